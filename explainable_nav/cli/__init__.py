@@ -1,0 +1,62 @@
+"""`explainable-nav` command line: one module per subcommand, each with ``add_parser`` and ``run``.
+
+A subcommand module registers itself in :data:`COMMANDS`; errors the user can fix
+(:class:`UserError` and the core's ``ModelError``) become one line on stderr and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from typing import Sequence
+
+# name -> module under explainable_nav.cli; imported lazily so `solve` never loads ROS.
+COMMANDS = {
+    "solve": "solve",
+    "explain": "explain",
+    "check-preference": "check_preference",
+    "render": "render",
+    "replay": "replay",
+    "bringup": "bringup",
+    "demo": "demo",
+}
+
+
+class UserError(Exception):
+    """An error the user can fix; printed as one line, no traceback."""
+
+
+def _load(name: str):
+    return importlib.import_module(f"explainable_nav.cli.{COMMANDS[name]}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(prog="explainable-nav", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    wanted = argv[0] if argv and argv[0] in COMMANDS else None
+    for name in COMMANDS:
+        if wanted is None or name == wanted:
+            try:
+                _load(name).add_parser(sub)
+            except ModuleNotFoundError as exc:
+                if not exc.name or not exc.name.startswith("explainable_nav.cli"):
+                    raise
+                sub.add_parser(name, help="(not available in this build)")
+        else:
+            sub.add_parser(name, add_help=False)
+    args = parser.parse_args(argv)
+    from explainable_nav.core.model import ModelError
+
+    try:
+        return int(_load(args.command).run(args) or 0)
+    except (UserError, ModelError, FileNotFoundError, IsADirectoryError) as exc:
+        print(f"explainable-nav {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,420 @@
+"""The explainable MDP: states, actions, quality attributes (QAs) and sparse arrays.
+
+Everything the solvers and the explainer need lives in one immutable :class:`MDP`.
+State-action pairs are flattened into *rows*: the rows of state ``s`` are
+``mdp.rows(s) == range(sa_start[s], sa_start[s+1])``. A deterministic stationary
+policy is therefore one row index per state (``-1`` where a state has no action:
+goals, or states the policy never reaches).
+
+>>> from explainable_nav.core.model import QA, QAKind, build_mdp
+>>> m = build_mdp(
+...     criterion="total", initial={"s0": 1.0}, goals=["g"],
+...     qas=[QA("time", QAKind.STANDARD, weight=1.0, unit="second")],
+...     transitions=[("s0", "go", {"g": 1.0}, {"time": 3.0})])
+>>> m.n_states, m.n_rows, float(m.cost()[0])
+(2, 1, 3.0)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+PROB_TOL = 1e-9
+
+
+class ModelError(ValueError):
+    """An MDP that cannot be built; the message names the place and the problem."""
+
+
+class Criterion(str, Enum):
+    TOTAL = "total"  # expected total cost until an absorbing goal (SSP)
+    AVERAGE = "average"  # long-run average cost per step
+
+
+class QAKind(str, Enum):
+    COUNT = "count"  # expected count of an event (e.g. collisions)
+    STANDARD = "standard"  # a measurement with a unit (e.g. seconds)
+    NONSTANDARD = "nonstandard"  # event levels with penalties (e.g. intrusiveness)
+
+
+@dataclass(frozen=True)
+class QA:
+    """One quality attribute and the words the explanations need for it.
+
+    ``levels`` (nonstandard only) is an ordered tuple of ``(level name, penalty)``;
+    its value per (s, a) is the sum over levels of expected occurrences x penalty.
+    ``noun`` is what the QA is called in a sentence ("travel time"); it defaults
+    to the name with underscores as spaces. ``event`` (count only) is the singular
+    noun of the counted event ("collision").
+    """
+
+    name: str
+    kind: QAKind
+    weight: float = 1.0
+    unit: str | None = None
+    levels: tuple[tuple[str, float], ...] = ()
+    noun: str | None = None
+    event: str | None = None
+    unit_plural: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", QAKind(self.kind))
+        if isinstance(self.levels, Mapping):
+            object.__setattr__(self, "levels", tuple((str(k), float(v)) for k, v in self.levels.items()))
+        else:
+            object.__setattr__(self, "levels", tuple((str(k), float(v)) for k, v in self.levels))
+        where = f"qa '{self.name}'"
+        if not self.name:
+            raise ModelError("qa: 'name' is empty; give every QA a name")
+        if not _finite_nonneg(self.weight):
+            raise ModelError(f"{where}: weight {self.weight!r} must be a finite number >= 0")
+        if self.kind is QAKind.NONSTANDARD:
+            if not self.levels:
+                raise ModelError(f"{where}: a nonstandard QA needs 'levels' (level name -> penalty)")
+            names = [n for n, _ in self.levels]
+            if len(set(names)) != len(names):
+                raise ModelError(f"{where}: level names repeat in {names}")
+            for n, pen in self.levels:
+                if not _finite_nonneg(pen):
+                    raise ModelError(f"{where}: level '{n}' penalty {pen!r} must be a finite number >= 0")
+        elif self.levels:
+            raise ModelError(f"{where}: only a nonstandard QA has 'levels' (kind is {self.kind.value})")
+
+    @property
+    def label(self) -> str:
+        return self.noun or self.name.replace("_", " ")
+
+    @property
+    def level_names(self) -> tuple[str, ...]:
+        return tuple(n for n, _ in self.levels)
+
+    @property
+    def penalties(self) -> np.ndarray:
+        return np.array([p for _, p in self.levels], dtype=float)
+
+
+@dataclass(frozen=True)
+class State:
+    """A state; ``attrs`` holds typed domain attributes (e.g. location, speed)."""
+
+    name: str
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Action:
+    """An action; ``attrs`` holds typed parameters (e.g. type=moveTo, target=L2)."""
+
+    name: str
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class MDP:
+    """An immutable multi-objective MDP with QA-grounded costs.
+
+    Arrays (``m`` = number of state-action rows, ``n`` = number of states):
+
+    - ``sa_state`` (m,) int: the state of each row; rows are grouped by state.
+    - ``sa_start`` (n+1,) int: rows of state s are ``sa_start[s]:sa_start[s+1]``.
+    - ``actions`` (m,) :class:`Action` per row.
+    - ``P`` (m x n) CSR: transition probabilities per row.
+    - ``qa_values`` (m x k): the per-row value of each QA (nonstandard: the penalty sum).
+    - ``events``: for each nonstandard QA, an (m x levels) array of expected occurrences.
+    - ``initial`` (n,): the initial distribution; ``goal`` (n,) bool: absorbing goals
+      (``total`` criterion only; they have no rows).
+    """
+
+    criterion: Criterion
+    states: tuple[State, ...]
+    qas: tuple[QA, ...]
+    initial: np.ndarray
+    goal: np.ndarray
+    sa_state: np.ndarray
+    sa_start: np.ndarray
+    actions: tuple[Action, ...]
+    P: sp.csr_matrix
+    qa_values: np.ndarray
+    events: Mapping[str, np.ndarray]
+    _index: Mapping[str, int] = field(default_factory=dict, repr=False)
+
+    # --- sizes and look-ups -------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return len(self.states)
+
+    @property
+    def n_rows(self) -> int:
+        return len(self.actions)
+
+    @property
+    def qa_names(self) -> tuple[str, ...]:
+        return tuple(q.name for q in self.qas)
+
+    @property
+    def weights(self) -> np.ndarray:
+        return np.array([q.weight for q in self.qas], dtype=float)
+
+    def state_index(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise ModelError(f"unknown state '{name}'") from None
+
+    def qa(self, name: str) -> QA:
+        for q in self.qas:
+            if q.name == name:
+                return q
+        raise ModelError(f"unknown QA '{name}'; known: {', '.join(self.qa_names)}")
+
+    def qa_index(self, name: str) -> int:
+        return self.qa_names.index(self.qa(name).name)
+
+    def rows(self, s: int) -> range:
+        return range(int(self.sa_start[s]), int(self.sa_start[s + 1]))
+
+    def row_of(self, state: str, action: str) -> int:
+        s = self.state_index(state)
+        for r in self.rows(s):
+            if self.actions[r].name == action:
+                return r
+        raise ModelError(f"state '{state}' has no action '{action}'")
+
+    # --- costs ----------------------------------------------------------------
+    def weight_vector(self, weights: Mapping[str, float] | Sequence[float] | None = None) -> np.ndarray:
+        """Weights as an array in QA order; a mapping may name only some QAs (the rest keep theirs)."""
+        if weights is None:
+            return self.weights
+        if isinstance(weights, Mapping):
+            w = self.weights.copy()
+            for name, value in weights.items():
+                w[self.qa_index(name)] = float(value)
+            return w
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (len(self.qas),):
+            raise ModelError(f"weights: expected {len(self.qas)} values, got {w.shape}")
+        return w
+
+    def cost(self, weights: Mapping[str, float] | Sequence[float] | None = None) -> np.ndarray:
+        """Scalarised cost per row, C(s,a) = sum_i k_i * QA_i(s,a)."""
+        return self.qa_values @ self.weight_vector(weights)
+
+    def with_weights(self, weights: Mapping[str, float] | Sequence[float]) -> "MDP":
+        """The same MDP with other QA weights (arrays are shared, not copied)."""
+        w = self.weight_vector(weights)
+        qas = tuple(QA(q.name, q.kind, float(wi), q.unit, q.levels, q.noun, q.event, q.unit_plural)
+                    for q, wi in zip(self.qas, w))
+        return MDP(self.criterion, self.states, qas, self.initial, self.goal, self.sa_state,
+                   self.sa_start, self.actions, self.P, self.qa_values, self.events, self._index)
+
+
+def _finite_nonneg(x: Any) -> bool:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(v) and v >= 0
+
+
+Transition = tuple  # (state, action, {next: prob}, {qa: value or {level: occurrences}}[, action attrs])
+
+
+def build_mdp(
+    criterion: Criterion | str,
+    initial: Mapping[str, float],
+    qas: Sequence[QA],
+    transitions: Iterable[Transition],
+    goals: Iterable[str] = (),
+    state_attrs: Mapping[str, Mapping[str, Any]] | None = None,
+    where: str = "transitions",
+) -> MDP:
+    """Build and validate an :class:`MDP` from plain Python data.
+
+    Each transition is ``(state, action, next, qa)`` or ``(state, action, next, qa, action_attrs)``
+    with ``next`` a mapping next-state -> probability and ``qa`` a mapping QA name -> value
+    (a nonstandard QA maps level -> expected occurrences; a missing QA is 0). States are
+    named by any string; the order of first appearance (initial, goals, then transitions)
+    fixes their index. Errors name the transition index (``where[i]``) and the problem.
+    """
+    try:
+        criterion = Criterion(criterion)
+    except ValueError:
+        raise ModelError(f"criterion: '{criterion}' is not one of 'total', 'average'") from None
+    qas = tuple(qas)
+    if not qas:
+        raise ModelError("qas: at least one QA is needed")
+    names = [q.name for q in qas]
+    if len(set(names)) != len(names):
+        raise ModelError(f"qas: QA names repeat in {names}")
+    qa_pos = {q.name: i for i, q in enumerate(qas)}
+    goals = list(goals)
+    if criterion is Criterion.AVERAGE and goals:
+        raise ModelError("goals: the 'average' criterion has no goals; remove 'goals' or use 'total'")
+    if criterion is Criterion.TOTAL and not goals:
+        raise ModelError("goals: the 'total' criterion needs at least one goal state")
+
+    index: dict[str, int] = {}
+
+    def idx(name: Any, place: str) -> int:
+        if not isinstance(name, str) or not name:
+            raise ModelError(f"{place}: state name {name!r} must be a non-empty string")
+        if name not in index:
+            index[name] = len(index)
+        return index[name]
+
+    for g in goals:
+        idx(g, "goals")
+    init_items = list(initial.items())
+    if not init_items:
+        raise ModelError("initial: empty; give at least one state with probability 1")
+    for s, p in init_items:
+        idx(s, "initial")
+        if not _finite_nonneg(p):
+            raise ModelError(f"initial['{s}']: probability {p!r} must be a finite number >= 0")
+
+    # Group by state while keeping the file's action order within a state.
+    per_state: dict[int, list[tuple[int, Action, dict[int, float], np.ndarray, dict[str, np.ndarray]]]] = {}
+    goal_set = set(goals)
+    raw = []
+    for i, tr in enumerate(transitions):
+        place = f"{where}[{i}]"
+        if len(tr) not in (4, 5):
+            raise ModelError(f"{place}: expected (state, action, next, qa[, attrs])")
+        s_name, a_name, nxt, qa_entry = tr[:4]
+        a_attrs = tr[4] if len(tr) == 5 else {}
+        s = idx(s_name, f"{place}.state")
+        if s_name in goal_set:
+            raise ModelError(f"{place}: goal state '{s_name}' is absorbing and cannot have actions")
+        if not isinstance(a_name, str) or not a_name:
+            raise ModelError(f"{place}.action: {a_name!r} must be a non-empty string")
+        if not isinstance(nxt, Mapping) or not nxt:
+            raise ModelError(f"{place}.next: must map next states to probabilities")
+        raw.append((place, s, a_name, nxt, qa_entry or {}, a_attrs))
+        for t in nxt:
+            idx(t, f"{place}.next")
+
+    n = len(index)
+    state_names = [None] * n
+    for name, i in index.items():
+        state_names[i] = name
+
+    level_pos = {q.name: {lv: j for j, lv in enumerate(q.level_names)} for q in qas if q.kind is QAKind.NONSTANDARD}
+    seen: set[tuple[int, str]] = set()
+    for place, s, a_name, nxt, qa_entry, a_attrs in raw:
+        if (s, a_name) in seen:
+            raise ModelError(f"{place}: action '{a_name}' of state '{state_names[s]}' is given twice")
+        seen.add((s, a_name))
+        probs: dict[int, float] = {}
+        for t, p in nxt.items():
+            if not _finite_nonneg(p):
+                raise ModelError(f"{place}.next['{t}']: probability {p!r} must be a finite number >= 0")
+            if float(p) > 0:
+                probs[index[t]] = probs.get(index[t], 0.0) + float(p)
+        total = sum(probs.values())
+        if abs(total - 1.0) > 1e-6:
+            raise ModelError(f"{place}.next: probabilities sum to {total:.9g}, not 1")
+        probs = {t: p / total for t, p in probs.items()}
+        values = np.zeros(len(qas))
+        ev: dict[str, np.ndarray] = {}
+        if not isinstance(qa_entry, Mapping):
+            raise ModelError(f"{place}.qa: must map QA names to values")
+        for qname, v in qa_entry.items():
+            if qname not in qa_pos:
+                raise ModelError(f"{place}.qa: unknown QA '{qname}'; known: {', '.join(names)}")
+            q = qas[qa_pos[qname]]
+            if q.kind is QAKind.NONSTANDARD:
+                if not isinstance(v, Mapping):
+                    raise ModelError(f"{place}.qa['{qname}']: a nonstandard QA maps level -> occurrences")
+                occ = np.zeros(len(q.levels))
+                for lv, c in v.items():
+                    if lv not in level_pos[qname]:
+                        raise ModelError(f"{place}.qa['{qname}']: unknown level '{lv}'; known: {', '.join(q.level_names)}")
+                    if not _finite_nonneg(c):
+                        raise ModelError(f"{place}.qa['{qname}']['{lv}']: {c!r} must be a finite number >= 0")
+                    occ[level_pos[qname][lv]] = float(c)
+                ev[qname] = occ
+                values[qa_pos[qname]] = float(occ @ q.penalties)
+            else:
+                if not _finite_nonneg(v):
+                    raise ModelError(f"{place}.qa['{qname}']: value {v!r} must be a finite number >= 0")
+                values[qa_pos[qname]] = float(v)
+        per_state.setdefault(s, []).append((s, Action(a_name, dict(a_attrs)), probs, values, ev))
+
+    sa_start = np.zeros(n + 1, dtype=np.int64)
+    actions: list[Action] = []
+    sa_state: list[int] = []
+    rows_i: list[int] = []
+    rows_j: list[int] = []
+    rows_p: list[float] = []
+    qa_rows: list[np.ndarray] = []
+    ev_rows = {q: [] for q in level_pos}
+    for s in range(n):
+        for _, act, probs, values, ev in per_state.get(s, []):
+            r = len(actions)
+            actions.append(act)
+            sa_state.append(s)
+            for t, p in probs.items():
+                rows_i.append(r)
+                rows_j.append(t)
+                rows_p.append(p)
+            qa_rows.append(values)
+            for qname in level_pos:
+                ev_rows[qname].append(ev.get(qname, np.zeros(len(qas[qa_pos[qname]].levels))))
+        sa_start[s + 1] = len(actions)
+    m = len(actions)
+    P = sp.csr_matrix((rows_p, (rows_i, rows_j)), shape=(m, n))
+    init = np.zeros(n)
+    for s_name, p in init_items:
+        init[index[s_name]] += float(p)
+    if abs(init.sum() - 1.0) > 1e-6:
+        raise ModelError(f"initial: probabilities sum to {init.sum():.9g}, not 1")
+    init /= init.sum()
+    goal = np.zeros(n, dtype=bool)
+    for g in goals:
+        goal[index[g]] = True
+    attrs = state_attrs or {}
+    states = tuple(State(nm, dict(attrs.get(nm, {}))) for nm in state_names)
+    mdp = MDP(
+        criterion=criterion,
+        states=states,
+        qas=qas,
+        initial=init,
+        goal=goal,
+        sa_state=np.asarray(sa_state, dtype=np.int64),
+        sa_start=sa_start,
+        actions=tuple(actions),
+        P=P,
+        qa_values=np.asarray(qa_rows, dtype=float).reshape(m, len(qas)),
+        events={q: np.asarray(v, dtype=float).reshape(m, len(qas[qa_pos[q]].levels)) for q, v in ev_rows.items()},
+        _index=dict(index),
+    )
+    _check_structure(mdp)
+    return mdp
+
+
+def _check_structure(mdp: MDP) -> None:
+    from explainable_nav.core.graph import proper_rows
+
+    counts = np.diff(mdp.sa_start)
+    if mdp.criterion is Criterion.AVERAGE:
+        dead = np.flatnonzero(counts == 0)
+        if dead.size:
+            raise ModelError(
+                f"state '{mdp.states[dead[0]].name}': no action; under the 'average' criterion every "
+                "state needs at least one action (add a self-loop to make it absorbing)")
+        return
+    keep = proper_rows(mdp)
+    ok_state = np.zeros(mdp.n_states, dtype=bool)
+    ok_state[mdp.goal] = True
+    ok_state[mdp.sa_state[keep]] = True
+    bad = np.flatnonzero((mdp.initial > 0) & ~ok_state)
+    if bad.size:
+        raise ModelError(
+            f"initial state '{mdp.states[bad[0]].name}': no proper policy (no policy reaches a goal "
+            "with probability 1 from it); add actions towards a goal or remove it from 'initial'")

@@ -1,0 +1,200 @@
+"""Deterministic stationary policies and their exact evaluation, under both criteria.
+
+Every value the package reports comes from :func:`evaluate`, never from an LP or
+MILP objective: those can differ from the recovered policy's true value.
+
+>>> from explainable_nav.core.model import QA, build_mdp
+>>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard", unit="second")], goals=["g"],
+...     transitions=[("s", "a", {"s": 0.5, "g": 0.5}, {"t": 1.0})])
+>>> ev = evaluate(m, Policy.from_actions(m, {"s": "a"}))
+>>> round(ev.qa["t"], 9)   # a geometric number of steps with mean 2
+2.0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+
+from explainable_nav.core.model import MDP, Criterion, ModelError
+
+
+class PolicyError(ValueError):
+    """A policy that cannot be evaluated (missing action, improper under 'total')."""
+
+
+@dataclass(frozen=True, eq=False)
+class Policy:
+    """One row index per state (``-1``: no action, for goals and unreached states)."""
+
+    rows: np.ndarray
+
+    @classmethod
+    def from_actions(cls, mdp: MDP, actions: Mapping[str, str]) -> "Policy":
+        rows = np.full(mdp.n_states, -1, dtype=np.int64)
+        for state, action in actions.items():
+            rows[mdp.state_index(state)] = mdp.row_of(state, action)
+        return cls(rows)
+
+    def action(self, mdp: MDP, state: int) -> str | None:
+        r = int(self.rows[state])
+        return None if r < 0 else mdp.actions[r].name
+
+    def as_dict(self, mdp: MDP, only_reachable: bool = True) -> dict[str, str]:
+        """``{state name: action name}``, by default only over states the policy reaches."""
+        mask = reachable_under(mdp, self) if only_reachable else np.ones(mdp.n_states, dtype=bool)
+        return {mdp.states[s].name: mdp.actions[r].name
+                for s, r in enumerate(self.rows) if r >= 0 and mask[s]}
+
+    def same_as(self, mdp: MDP, other: "Policy") -> bool:
+        """Equal on every state either policy reaches (unreached states do not matter)."""
+        a, b = self.as_dict(mdp), other.as_dict(mdp)
+        return a == b
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Exact values of a policy: per QA, per nonstandard level, the scalarised cost.
+
+    Under ``total`` they are expected totals until the goal; under ``average``,
+    long-run averages per step. ``occupation`` is the expected number of visits
+    (total) or the long-run frequency (average) of each state.
+    """
+
+    qa: dict[str, float]
+    events: dict[str, dict[str, float]]
+    cost: float
+    occupation: np.ndarray
+
+
+def _policy_matrix(mdp: MDP, policy: Policy, states: np.ndarray) -> sp.csr_matrix:
+    return mdp.P[policy.rows[states]][:, states]
+
+
+def reachable_under(mdp: MDP, policy: Policy) -> np.ndarray:
+    """States reachable from the initial distribution when following ``policy``."""
+    seen = mdp.initial > 0
+    frontier = np.flatnonzero(seen)
+    while frontier.size:
+        rows = policy.rows[frontier]
+        if (rows < 0).any():
+            bad = frontier[rows < 0]
+            bad = bad[~mdp.goal[bad]]
+            if bad.size:
+                raise PolicyError(f"policy: no action in reachable state '{mdp.states[bad[0]].name}'")
+            rows = rows[rows >= 0]
+        nxt = np.unique(mdp.P[rows].indices)
+        nxt = nxt[~seen[nxt]]
+        seen[nxt] = True
+        frontier = nxt
+    return seen
+
+
+def occupation(mdp: MDP, policy: Policy) -> np.ndarray:
+    """Expected visits per state (total) or long-run state frequencies (average)."""
+    reach = reachable_under(mdp, policy)
+    if mdp.criterion is Criterion.TOTAL:
+        return _visits_total(mdp, policy, reach)
+    return _frequencies_average(mdp, policy, reach)
+
+
+def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
+    T = np.flatnonzero(reach & ~mdp.goal)
+    x = np.zeros(mdp.n_states)
+    if not T.size:
+        return x
+    Q = _policy_matrix(mdp, policy, T)
+    # A finite chain reaches the goal w.p.1 iff every reachable state can reach it.
+    to_goal = mdp.P[policy.rows[T]][:, np.flatnonzero(mdp.goal)].sum(axis=1).A.ravel() > 0
+    can = to_goal.copy()
+    QT = Q.T.tocsr()
+    frontier = np.flatnonzero(can)
+    while frontier.size:
+        pred = np.unique(QT[frontier].indices)
+        pred = pred[~can[pred]]
+        can[pred] = True
+        frontier = pred
+    if not can.all():
+        s = T[np.flatnonzero(~can)[0]]
+        raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")
+    A = (sp.identity(T.size, format="csc") - Q.T.tocsc())
+    x[T] = spla.spsolve(A, mdp.initial[T]) if T.size > 1 else mdp.initial[T] / A.toarray()[0]
+    return np.maximum(x, 0.0)
+
+
+def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
+    R = np.flatnonzero(reach)
+    Pr = _policy_matrix(mdp, policy, R)
+    n_comp, label = connected_components(Pr, directed=True, connection="strong")
+    # A strongly connected component is recurrent iff no edge leaves it.
+    coo = Pr.tocoo()
+    leaves = np.zeros(n_comp, dtype=bool)
+    leaves[label[coo.row][label[coo.row] != label[coo.col]]] = True
+    recurrent = ~leaves
+    trans = ~recurrent[label]
+    freq = np.zeros(R.size)
+    init = mdp.initial[R]
+    # Probability mass that ends in each recurrent class.
+    mass = np.bincount(label, weights=init * ~trans, minlength=n_comp)
+    Ti = np.flatnonzero(trans)
+    if Ti.size:
+        Q = Pr[Ti][:, Ti]
+        y = spla.spsolve((sp.identity(Ti.size, format="csc") - Q.T.tocsc()), init[Ti]) if Ti.size > 1 \
+            else init[Ti] / (1.0 - Q.toarray()[0, 0])
+        y = np.atleast_1d(y)
+        flow = sp.csr_matrix(y.reshape(1, -1)) @ Pr[Ti]
+        flow = np.asarray(flow.todense()).ravel()
+        mass += np.bincount(label, weights=flow * ~trans, minlength=n_comp)
+    for c in np.flatnonzero(recurrent & (mass > 0)):
+        idx = np.flatnonzero(label == c)
+        freq[idx] = mass[c] * _stationary(Pr[idx][:, idx])
+    out = np.zeros(mdp.n_states)
+    out[R] = freq
+    return out
+
+
+def _stationary(P: sp.csr_matrix) -> np.ndarray:
+    """Stationary distribution of an irreducible chain: solve pi (P - I) = 0, sum pi = 1."""
+    k = P.shape[0]
+    if k == 1:
+        return np.ones(1)
+    A = (P.T - sp.identity(k)).tolil()
+    A[0, :] = np.ones(k)  # replace one (redundant) balance equation by the normalisation
+    b = np.zeros(k)
+    b[0] = 1.0
+    pi = spla.spsolve(A.tocsc(), b)
+    pi = np.maximum(np.atleast_1d(pi), 0.0)
+    return pi / pi.sum()
+
+
+def evaluate(mdp: MDP, policy: Policy, weights: Mapping[str, float] | None = None) -> Evaluation:
+    """Exact QA values, event counts and scalarised cost of a deterministic policy."""
+    x = occupation(mdp, policy)
+    active = np.flatnonzero((x > 0) & (policy.rows >= 0))
+    rows = policy.rows[active]
+    xs = x[active]
+    qa_tot = xs @ mdp.qa_values[rows] if rows.size else np.zeros(len(mdp.qas))
+    events = {}
+    for q in mdp.qas:
+        if q.name in mdp.events:
+            e = xs @ mdp.events[q.name][rows] if rows.size else np.zeros(len(q.levels))
+            events[q.name] = {lv: float(v) for lv, v in zip(q.level_names, e)}
+    cost = float(qa_tot @ mdp.weight_vector(weights))
+    return Evaluation(qa={q.name: float(v) for q, v in zip(mdp.qas, qa_tot)},
+                      events=events, cost=cost, occupation=x)
+
+
+def check_policy_covers(mdp: MDP, policy: Policy) -> None:
+    """Raise :class:`ModelError` if ``policy`` has the wrong shape or a row of another state."""
+    if policy.rows.shape != (mdp.n_states,):
+        raise ModelError(f"policy: expected {mdp.n_states} entries, got {policy.rows.shape}")
+    ok = policy.rows < 0
+    ok[~ok] = mdp.sa_state[policy.rows[~ok]] == np.flatnonzero(~ok)
+    if not ok.all():
+        s = int(np.flatnonzero(~ok)[0])
+        raise ModelError(f"policy: row for state '{mdp.states[s].name}' belongs to another state")

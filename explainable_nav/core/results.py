@@ -1,0 +1,156 @@
+"""Plain data the engine returns and the explainer / ROS shell consume.
+
+No solving happens here; these types are the contract between the layers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Mapping
+
+from explainable_nav.core.model import MDP
+from explainable_nav.core.policy import Evaluation, Policy
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A deterministic policy with its exact evaluation."""
+
+    policy: Policy
+    evaluation: Evaluation
+
+    @property
+    def qa(self) -> dict[str, float]:
+        return self.evaluation.qa
+
+    @property
+    def events(self) -> dict[str, dict[str, float]]:
+        return self.evaluation.events
+
+    @property
+    def cost(self) -> float:
+        return self.evaluation.cost
+
+
+@dataclass(frozen=True)
+class Improvement:
+    """How much an alternative must improve its QA: θ = (1 - relative) x value - absolute."""
+
+    relative: float = 0.01
+    absolute: float = 0.0
+
+    def threshold(self, value: float) -> float:
+        return (1.0 - self.relative) * value - self.absolute
+
+
+@dataclass(frozen=True)
+class SoftPenalty:
+    """Penalty on violation v = max(0, E[QA] - θ) of a soft constraint (paper eq. 3).
+
+    ``kind`` "linear": scale x v. "quadratic" (default convex penalty): scale x v**2,
+    approximated by ``pieces`` linear pieces over [0, max_violation] (default: the
+    largest violation the model allows).
+    """
+
+    scale: float
+    kind: str = "quadratic"
+    pieces: int = 8
+    max_violation: float | None = None
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """E[QA] <= bound; hard unless ``soft`` says how a violation is penalised."""
+
+    qa: str
+    bound: float
+    soft: SoftPenalty | None = None
+
+
+class SolveStatus(str, Enum):
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    TIME_LIMIT = "time_limit"  # stopped with no proven optimum
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class ConstrainedResult:
+    """Outcome of one constrained MILP. ``plan`` is evaluated exactly (not the MILP objective)."""
+
+    status: SolveStatus
+    plan: Plan | None = None
+    objective: float | None = None  # MILP objective, for diagnostics only
+    violation: Mapping[str, float] = field(default_factory=dict)  # soft constraints: E[QA] - θ if > 0
+    seconds: float = 0.0
+    message: str = ""
+
+
+class SkipReason(str, Enum):
+    ALREADY_BEST = "already_best"  # the solution already has the best possible value
+    IMPROVED_BY_EARLIER = "improved_by_earlier"  # an earlier alternative improves it
+    INFEASIBLE = "infeasible"  # no deterministic policy meets θ
+    TIME_LIMIT = "time_limit"  # the MILP stopped before proving anything usable
+
+
+@dataclass(frozen=True)
+class Skipped:
+    qa: str
+    reason: SkipReason
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """A Pareto-optimal alternative found for ``improves`` (θ = ``threshold``).
+
+    ``gains`` / ``losses`` hold, for every QA that differs by more than the tolerance,
+    solution value - alternative value (gains) or the reverse (losses), both > 0.
+    """
+
+    improves: str
+    plan: Plan
+    threshold: float
+    gains: Mapping[str, float]
+    losses: Mapping[str, float]
+    proven_optimal: bool = True
+
+
+@dataclass(frozen=True)
+class AlternativeSettings:
+    """How alternatives are chosen; the defaults are the original implementation's.
+
+    ``order``: QA exploration order (default: the MDP's QA order).
+    ``demote``: QA i's weight becomes demote x min(1, min of the other weights).
+    ``improvement``: per-QA θ rule; QAs not named use ``default_improvement``.
+    ``time_limit``: seconds per MILP. ``tolerance``: a difference counts as a gain or
+    a loss only when larger than this.
+    """
+
+    order: tuple[str, ...] | None = None
+    demote: float = 0.1
+    improvement: Mapping[str, Improvement] = field(default_factory=dict)
+    default_improvement: Improvement = Improvement()
+    time_limit: float = 30.0
+    tolerance: float = 1e-6
+
+    def improvement_for(self, qa: str) -> Improvement:
+        return self.improvement.get(qa, self.default_improvement)
+
+
+@dataclass(frozen=True)
+class Contrast:
+    """The solution, its alternatives and why other QAs got none: what an explanation says."""
+
+    mdp: MDP
+    solution: Plan
+    alternatives: tuple[Alternative, ...]
+    skipped: tuple[Skipped, ...]
+    settings: AlternativeSettings
+
+    @property
+    def unimproved(self) -> tuple[str, ...]:
+        """QAs (in MDP order) that no alternative improves: "it has the lowest ..."."""
+        better = {q for a in self.alternatives for q in a.gains}
+        return tuple(q for q in self.mdp.qa_names if q not in better)

@@ -1,0 +1,43 @@
+"""ament_python package: builds with colcon on a full Jazzy install and with pip in a venv."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "explainable_nav"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*", "bench"]),
+    package_data={PACKAGE: ["data/*", "data/**/*"]},
+    include_package_data=True,
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.json")),
+    ],
+    python_requires=">=3.10",
+    install_requires=[
+        "numpy>=1.24",
+        "scipy>=1.10",
+        "networkx>=3.0",
+        "highspy>=1.7",
+        "mcap>=1.1",
+        "PyYAML>=6.0",
+        "matplotlib>=3.6",
+    ],
+    extras_require={"test": ["pytest>=7", "hypothesis>=6", "pytest-timeout", "rosbags>=0.10", "mcap-ros2-support>=0.5"]},
+    zip_safe=True,
+    maintainer="explainable_nav developers",
+    maintainer_email="dev@explainable-nav.invalid",
+    description="Tradeoff-focused contrastive explanations of navigation plans",
+    license="BSD-3-Clause",
+    entry_points={
+        "console_scripts": [
+            "explainable-nav = explainable_nav.cli:main",
+            "planner = explainable_nav.ros.planner_node:main",
+            "explainer = explainable_nav.ros.explainer_node:main",
+        ],
+    },
+)
