@@ -17,6 +17,7 @@ goals, or states the policy never reaches).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -52,6 +53,10 @@ class QA:
     ``noun`` is what the QA is called in a sentence ("travel time"); it defaults
     to the name with underscores as spaces. ``event`` (count only) is the singular
     noun of the counted event ("collision").
+
+    ``weight`` is the user's scaling constant k; ``scale`` normalises the value, so the
+    QA adds ``weight * value / scale`` to the cost (the original's (v - lo) / (hi - lo)
+    with lo = 0 is ``scale = hi``). Alternatives demote ``weight``, never ``scale``.
     """
 
     name: str
@@ -62,6 +67,7 @@ class QA:
     noun: str | None = None
     event: str | None = None
     unit_plural: str | None = None
+    scale: float = 1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kind", QAKind(self.kind))
@@ -74,6 +80,8 @@ class QA:
             raise ModelError("qa: 'name' is empty; give every QA a name")
         if not _finite_nonneg(self.weight):
             raise ModelError(f"{where}: weight {self.weight!r} must be a finite number >= 0")
+        if not (_finite_nonneg(self.scale) and float(self.scale) > 0):
+            raise ModelError(f"{where}: scale {self.scale!r} must be a finite number > 0")
         if self.kind is QAKind.NONSTANDARD:
             if not self.levels:
                 raise ModelError(f"{where}: a nonstandard QA needs 'levels' (level name -> penalty)")
@@ -127,6 +135,8 @@ class MDP:
     - ``P`` (m x n) CSR: transition probabilities per row.
     - ``qa_values`` (m x k): the per-row value of each QA (nonstandard: the penalty sum).
     - ``events``: for each nonstandard QA, an (m x levels) array of expected occurrences.
+    - ``offset`` (m,): a cost per row that belongs to no QA (e.g. the original's 1e-4 per
+      action, which breaks ties towards shorter plans); never reported as a QA value.
     - ``initial`` (n,): the initial distribution; ``goal`` (n,) bool: absorbing goals
       (``total`` criterion only; they have no rows).
     """
@@ -142,6 +152,7 @@ class MDP:
     P: sp.csr_matrix
     qa_values: np.ndarray
     events: Mapping[str, np.ndarray]
+    offset: np.ndarray
     _index: Mapping[str, int] = field(default_factory=dict, repr=False)
 
     # --- sizes and look-ups -------------------------------------------------
@@ -160,6 +171,10 @@ class MDP:
     @property
     def weights(self) -> np.ndarray:
         return np.array([q.weight for q in self.qas], dtype=float)
+
+    @property
+    def scales(self) -> np.ndarray:
+        return np.array([q.scale for q in self.qas], dtype=float)
 
     def state_index(self, name: str) -> int:
         try:
@@ -202,16 +217,20 @@ class MDP:
         return w
 
     def cost(self, weights: Mapping[str, float] | Sequence[float] | None = None) -> np.ndarray:
-        """Scalarised cost per row, C(s,a) = sum_i k_i * QA_i(s,a)."""
-        return self.qa_values @ self.weight_vector(weights)
+        """Scalarised cost per row, C(s,a) = sum_i k_i * QA_i(s,a) / scale_i + offset(s,a)."""
+        return self.qa_values @ (self.weight_vector(weights) / self.scales) + self.offset
+
+    def cost_of(self, qa_values: Mapping[str, float] | np.ndarray, offset: float = 0.0,
+                weights: Mapping[str, float] | Sequence[float] | None = None) -> float:
+        """The scalarised cost of given QA totals (e.g. an evaluation) plus an offset total."""
+        v = np.array([qa_values[n] for n in self.qa_names]) if isinstance(qa_values, Mapping) else qa_values
+        return float(v @ (self.weight_vector(weights) / self.scales) + offset)
 
     def with_weights(self, weights: Mapping[str, float] | Sequence[float]) -> "MDP":
         """The same MDP with other QA weights (arrays are shared, not copied)."""
         w = self.weight_vector(weights)
-        qas = tuple(QA(q.name, q.kind, float(wi), q.unit, q.levels, q.noun, q.event, q.unit_plural)
-                    for q, wi in zip(self.qas, w))
-        return MDP(self.criterion, self.states, qas, self.initial, self.goal, self.sa_state,
-                   self.sa_start, self.actions, self.P, self.qa_values, self.events, self._index)
+        qas = tuple(dataclasses.replace(q, weight=float(wi)) for q, wi in zip(self.qas, w))
+        return dataclasses.replace(self, qas=qas)
 
 
 def _finite_nonneg(x: Any) -> bool:
@@ -233,6 +252,7 @@ def build_mdp(
     goals: Iterable[str] = (),
     state_attrs: Mapping[str, Mapping[str, Any]] | None = None,
     where: str = "transitions",
+    offset: float | Mapping[tuple[str, str], float] = 0.0,
 ) -> MDP:
     """Build and validate an :class:`MDP` from plain Python data.
 
@@ -241,6 +261,7 @@ def build_mdp(
     (a nonstandard QA maps level -> expected occurrences; a missing QA is 0). States are
     named by any string; the order of first appearance (initial, goals, then transitions)
     fixes their index. Errors name the transition index (``where[i]``) and the problem.
+    ``offset`` is a non-QA cost for every row (a number) or per ``(state, action)``.
     """
     try:
         criterion = Criterion(criterion)
@@ -392,10 +413,22 @@ def build_mdp(
         P=P,
         qa_values=np.asarray(qa_rows, dtype=float).reshape(m, len(qas)),
         events={q: np.asarray(v, dtype=float).reshape(m, len(qas[qa_pos[q]].levels)) for q, v in ev_rows.items()},
+        offset=_offsets(offset, state_names, sa_state, actions),
         _index=dict(index),
     )
     _check_structure(mdp)
     return mdp
+
+
+def _offsets(offset: float | Mapping[tuple[str, str], float], state_names: list, sa_state: list,
+             actions: list[Action]) -> np.ndarray:
+    if isinstance(offset, Mapping):
+        out = np.array([float(offset.get((state_names[s], a.name), 0.0)) for s, a in zip(sa_state, actions)])
+    else:
+        out = np.full(len(actions), float(offset))
+    if not np.all(np.isfinite(out)) or (out < 0).any():
+        raise ModelError("offset: every per-action offset must be a finite number >= 0")
+    return out
 
 
 def _check_structure(mdp: MDP) -> None:

@@ -62,7 +62,8 @@ class Evaluation:
     """Exact values of a policy: per QA, per nonstandard level, the scalarised cost.
 
     Under ``total`` they are expected totals until the goal; under ``average``,
-    long-run averages per step. ``occupation`` is the expected number of visits
+    long-run averages per step. ``cost`` is the scalarised cost under the MDP's
+    weights (offsets included). ``occupation`` is the expected number of visits
     (total) or the long-run frequency (average) of each state.
     """
 
@@ -184,7 +185,8 @@ def evaluate(mdp: MDP, policy: Policy, weights: Mapping[str, float] | None = Non
         if q.name in mdp.events:
             e = xs @ mdp.events[q.name][rows] if rows.size else np.zeros(len(q.levels))
             events[q.name] = {lv: float(v) for lv, v in zip(q.level_names, e)}
-    cost = float(qa_tot @ mdp.weight_vector(weights))
+    offset = float(xs @ mdp.offset[rows]) if rows.size else 0.0
+    cost = mdp.cost_of(qa_tot, offset, weights)
     return Evaluation(qa={q.name: float(v) for q, v in zip(mdp.qas, qa_tot)},
                       events=events, cost=cost, occupation=x)
 
