@@ -1,0 +1,12 @@
+# Parameters of the explainer node (explainable_nav.ros.explainer_node), every one with its default.
+#   ros2 run explainable_nav explainer --ros-args --params-file config/explainer.yaml
+explainer:
+  ros__parameters:
+    style: paper                 # paper | xplanning
+    planner: /planner            # the node whose ~/why_not and ~/check_preference solve queries
+    service_timeout: 60.0        # seconds to wait for the planner's answer
+    markers:
+      line_width: 0.15           # metres, a full-speed leg; slower legs are thinner
+      location_size: 0.3         # metres, a location's area-kind shape
+    record: false
+    record_dir: explainable_nav_logs   # one explainer_<UTC time>.mcap per run

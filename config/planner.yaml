@@ -1,0 +1,36 @@
+# Parameters of the planner node (explainable_nav.ros.planner_node), every one with its default.
+#   ros2 run explainable_nav planner --ros-args --params-file config/planner.yaml
+#   explainable-nav bringup --params-file config/planner.yaml --params-file config/explainer.yaml
+# `ros2 param describe /planner <name>` (or the node's source) gives each one's description.
+planner:
+  ros__parameters:
+    # Map source: a map file (our YAML or the original's JSON), or empty to build a roadmap
+    # from the occupancy grid on map_topic and the two Nav2-style semantic masks.
+    map_file: ""
+    map_topic: /map
+    area_mask_topic: /explainable_nav/area_mask        # cell values: roadmap.area_values
+    density_mask_topic: /explainable_nav/density_mask  # cell values: roadmap.density_values
+    goal_topic: /goal_pose                 # RViz "2D Goal Pose"
+    initialpose_topic: /initialpose        # RViz "2D Pose Estimate"
+    frame_id: map
+    start: ""                              # a location id or "x,y"; empty: the last /initialpose
+    snap_tolerance: 1.5                    # metres from a pose to its nearest location
+    roadmap:
+      spacing: 1.0                         # metres between roadmap locations
+      occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)
+      diagonal: true
+      area_kinds: [public, semi-private, private]
+      area_values: [0, 50, 100]            # mask value of each kind; -1 = no information = public
+      density_kinds: [clear, sparse, dense]
+      density_values: [0, 50, 100]         # -1 = no information = clear
+    domain_file: ""                        # empty: the embedded config/domain.yaml
+    profile_file: ""                       # empty: the embedded default mission's profile
+    cost:                                  # dollars per unit; setting one at run time re-plans
+      travel_time: 1.0                     # per second
+      collision: 100.0                     # per expected collision
+      intrusiveness: 11.0                  # per intrusiveness-penalty point
+    alternatives:
+      order: "travel_time,collision,intrusiveness"   # exploration order; "" = the profile's
+      time_limit: 30.0                     # seconds per alternative MILP
+    record: false
+    record_dir: explainable_nav_logs       # one planner_<UTC time>.mcap per run

@@ -1,0 +1,52 @@
+"""`explainable-nav explain`: a navigation plan, its Pareto alternatives, and why the robot chose it.
+
+With ``--json``::
+
+    {"mission": {...}, "order": [qa, ...],
+     "solution": {"qa": {"travel_time", "collision", "intrusiveness"},
+                  "events": {"intrusiveness": {"non-intrusive", "somewhat-intrusive", "very-intrusive"}},
+                  "cost", "policy": [{"location", "speed", "action", "target"}]},
+     "alternatives": [{... same ..., "improves": qa, "gains": {...}, "losses": {...}}],
+     "skipped": [{"qa", "reason", "detail"}],
+     "explanation": text}
+
+A patrol's values are per patrol round (``"per": "patrol round"``; the per-step averages
+are under ``"per_step"``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from explainable_nav.cli.nav_args import add_problem_args, load_problem
+from explainable_nav.navigation.explanation import explain, explanation_json, plan_json
+from explainable_nav.navigation.profiles import parse_order
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "explain", help="explain a navigation plan: the solution, its alternatives, the tradeoffs",
+        description="Plan a navigation mission, find one Pareto-optimal alternative per QA and explain "
+                    "in words why the robot chose its plan.")
+    add_problem_args(p)
+    p.add_argument("--style", choices=("paper", "xplanning"), default="paper",
+                   help="wording: 'paper' (default) or the original's stored texts ('xplanning')")
+    p.add_argument("--order", metavar="QA,QA,QA", help="QA exploration order for alternatives, names "
+                   "travel_time, collision, intrusiveness (default: the profile's order)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = load_problem(args)
+    order = parse_order(args.order) if args.order else None
+    ex = explain(problem, order, style=args.style)
+    if args.json:
+        print(json.dumps(explanation_json(ex), indent=2, allow_nan=False))
+    elif ex.text is not None:
+        print(ex.text)
+    else:  # verbaliser not installed: the numbers alone
+        print(json.dumps(plan_json(problem, ex.contrast.solution)["qa"], indent=2))
+    return 0

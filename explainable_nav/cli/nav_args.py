@@ -1,0 +1,23 @@
+"""Arguments the navigation subcommands share: --map, --mission, --domain."""
+
+from __future__ import annotations
+
+import argparse
+
+from explainable_nav.navigation.builder import NavProblem, build
+from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.navigation.formats import load_mission_and_map
+
+
+def add_problem_args(p: argparse.ArgumentParser, mission_help: str = "mission file") -> None:
+    p.add_argument("--map", metavar="MAP", help="map file: the original's JSON or our YAML "
+                   "(default: the map the mission names)")
+    p.add_argument("--mission", metavar="MISSION", help=f"{mission_help}: the original's JSON or our YAML "
+                   "(default: the embedded config/missions/default.yaml)")
+    p.add_argument("--domain", metavar="DOMAIN", help="domain constants YAML (default: the embedded "
+                   "config/domain.yaml, else the original's values)")
+
+
+def load_problem(args: argparse.Namespace) -> NavProblem:
+    mission, nav = load_mission_and_map(args.mission, args.map)
+    return build(nav, mission, DomainConstants.load(args.domain))

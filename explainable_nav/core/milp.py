@@ -1,0 +1,536 @@
+"""Constrained deterministic policies as MILPs over occupation measures (paper eqs. 1-3).
+
+Eq. (1), ``total``: variables x_sa = expected number of times (s, a) is taken,
+
+    min  sum c_sa x_sa  (+ soft penalties)
+    s.t. sum_a x_ja - sum_{s,a} P(j|s,a) x_sa = alpha_j      for every live non-goal j
+         sum_a Delta_ja = 1,  x_ja <= M_ja Delta_ja,  Delta binary
+         sum_sa QA_i(s,a) x_sa <= theta_i  (+ v_i if soft)
+
+Eq. (2), ``average`` (Puterman's multichain x/y form): x_sa = long-run frequency,
+y_sa = expected visits of the transient phase,
+
+    (E - P^T) x = 0,   E x + (E - P^T) y = alpha,   x_ja <= Delta_ja,  y_ja <= M'_ja Delta_ja.
+
+Why y is tied to Delta too (the fix of the paper's eq. 2): with Delta on x only, y may
+route the transient flow of a state through another action than the one the policy
+takes there, so x (and the MILP objective c.x) describes a chain that no deterministic
+policy produces, and the recovered policy's true average cost differs. With x and y on
+the same action everywhere, x = alpha P*_d for that one policy d (the second equation is
+solvable in y only if (alpha - x) P*_d = 0), so the objective equals the true value.
+
+Every recovered policy is evaluated exactly with :func:`~explainable_nav.core.policy.evaluate`;
+those values, not the MILP objective, are what a :class:`ConstrainedResult` reports.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from explainable_nav.core import lp
+from explainable_nav.core.graph import proper_rows, reachable_states
+from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
+                                          SolveStatus)
+from explainable_nav.core.solve import Weights, optimal_policy
+
+# A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
+# bounds are clipped there and the result's message says so.
+M_CAP = 1e6
+FLOW_TOL = 1e-9
+
+
+# --- soft-constraint penalties ----------------------------------------------------
+
+def penalty_pieces(soft: SoftPenalty, vmax: float) -> tuple[np.ndarray, np.ndarray]:
+    """(widths, slopes) of the convex piecewise-linear penalty of a soft constraint.
+
+    ``linear``: one unbounded piece of slope ``scale``. ``quadratic``: ``pieces`` chords
+    of scale * v**2 over [0, vmax]; the last chord continues beyond vmax (width inf).
+    """
+    if soft.kind == "linear":
+        return np.array([math.inf]), np.array([float(soft.scale)])
+    if soft.kind != "quadratic":
+        raise ModelError(f"soft penalty kind '{soft.kind}': use 'linear' or 'quadratic'")
+    k = int(soft.pieces)
+    if k < 1:
+        raise ModelError(f"soft penalty pieces {soft.pieces!r}: must be >= 1")
+    vmax = max(float(vmax), 1e-12)
+    b = np.linspace(0.0, vmax, k + 1)
+    slopes = soft.scale * (b[1:] ** 2 - b[:-1] ** 2) / np.diff(b)
+    widths = np.diff(b)
+    widths[-1] = math.inf
+    return widths, slopes
+
+
+def penalty_value(soft: SoftPenalty, violation: float, vmax: float) -> float:
+    """The exact penalty the MILP charges for ``violation`` (the piecewise-linear one)."""
+    widths, slopes = penalty_pieces(soft, vmax)
+    v = max(0.0, float(violation))
+    out = 0.0
+    for w, s in zip(widths, slopes):
+        take = min(v, w)
+        out += take * s
+        v -= take
+        if v <= 0:
+            break
+    return out
+
+
+# --- the model --------------------------------------------------------------------
+
+@dataclass
+class _Model:
+    """The pruned MILP: columns [x | y (average) | Delta | soft pieces]."""
+
+    mdp: MDP
+    rows: np.ndarray  # MDP rows kept, sorted
+    n_x: int
+    has_y: bool
+    d_pos: np.ndarray  # positions (into rows) of rows that carry a binary
+    soft_cols: list[tuple[int, int]]  # per constraint: (first column, count); (0, 0) if hard
+    c: np.ndarray
+    A: sp.csc_matrix
+    row_lo: np.ndarray
+    row_hi: np.ndarray
+    col_lo: np.ndarray
+    col_hi: np.ndarray
+    integer: np.ndarray
+    vmax: dict[str, float] = field(default_factory=dict)
+    capped: bool = False
+
+    @property
+    def d0(self) -> int:
+        return self.n_x * (2 if self.has_y else 1)
+
+
+def _kept_rows(mdp: MDP) -> np.ndarray:
+    """Rows that can lie on a feasible deterministic policy reached from the start.
+
+    ``total``: proper rows (all successors can still reach the goal w.p. 1) of states
+    reachable through proper rows, minus sure self-loops (a proper policy never takes
+    them). ``average``: every row of a state reachable from the initial distribution
+    (unreached states carry no x nor y: sum the second equation of eq. 2 over them).
+    """
+    if mdp.criterion is Criterion.TOTAL:
+        rows = proper_rows(mdp)
+        self_p = np.asarray(mdp.P[rows, mdp.sa_state[rows]]).ravel()
+        rows = rows[self_p < 1.0 - 1e-12]
+        live = reachable_states(mdp, rows)
+        return rows[live[mdp.sa_state[rows]] & ~mdp.goal[mdp.sa_state[rows]]]
+    live = reachable_states(mdp)
+    return np.flatnonzero(live[mdp.sa_state])
+
+
+def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
+    """Per kept row, an upper bound on x (total) / y (average) valid for EVERY deterministic
+    policy using that row (for the minimal y of eq. 2), or inf when none is cheap.
+
+    - Each row has at most one successor besides its own state ("deterministic skeleton",
+      e.g. deterministic moves, or moves that may fail and stay put): the jump chain of a
+      deterministic policy is deterministic, so a proper policy's path from each start is
+      simple and enters each state at most once (total start mass 1); each entry lasts
+      1/(1 - p_self) steps in expectation. For eq. 2 the same holds for transient states;
+      on a jump-cycle the out-flows f_k = y_k (1 - p_k) satisfy f_k - f_{k-1} = in_k - x_k
+      with in and x both of total mass <= 1, so the minimal y has f_k <= 1.
+    - Otherwise, generic: under a proper (total) / any (average) deterministic policy, from
+      every state some path of at most K distinct states leads to the goal (to a fixed
+      state of the recurrent class), followed with probability >= p^K (p = the smallest
+      positive transition probability), so expected visits (hitting times) are <= K/p^K;
+      the minimal y of eq. 2 is at most 3 such times (transient phase + the recurrent
+      correction, see the renewal argument in the report).
+    """
+    P = mdp.P[rows]
+    st = mdp.sa_state[rows]
+    self_p = np.asarray(P[np.arange(rows.size), st]).ravel()
+    nnz = np.diff(P.indptr)
+    others = nnz - (self_p > 0)
+    with np.errstate(divide="ignore"):
+        skel = 1.0 / np.maximum(1.0 - self_p, 0.0)
+    if mdp.criterion is Criterion.AVERAGE:
+        skel[self_p >= 1.0 - 1e-12] = 1.0  # an absorbing self-loop needs no transient y
+    if rows.size and (others <= 1).all():
+        return skel
+    K = np.unique(st).size
+    p = float(P.data[P.data > 0].min()) if P.nnz else 1.0
+    logb = math.log(K) - K * math.log(p) + (math.log(3.0) if mdp.criterion is Criterion.AVERAGE else 0.0)
+    generic = math.exp(logb) if logb < 700 else math.inf
+    return np.full(rows.size, generic)
+
+
+def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                incumbent: float | None = None) -> _Model:
+    """Assemble the pruned MILP with sparse blocks.
+
+    ``incumbent``: the objective value (cost + penalties) of a known feasible deterministic
+    policy. It tightens the total-criterion big-M: a solution at least as good has
+    c_r x_r <= incumbent for every row (costs are >= 0), so x_r <= incumbent / c_r; any
+    optimal solution satisfies it, so no optimum is cut off.
+    """
+    total = mdp.criterion is Criterion.TOTAL
+    rows = _kept_rows(mdp)
+    m = rows.size
+    st = mdp.sa_state[rows]
+    states = np.unique(st)
+    pos = np.full(mdp.n_states, -1, dtype=np.int64)
+    pos[states] = np.arange(states.size)
+    ns = states.size
+    Pk = mdp.P[rows][:, states]  # goal / pruned columns dropped: flow that leaves
+    E = sp.csr_matrix((np.ones(m), (pos[st], np.arange(m))), shape=(ns, m))
+    D = (E - Pk.T).tocsr()
+    alpha = mdp.initial[states]
+
+    qa_idx = [mdp.qa_index(k.qa) for k in constraints]
+    thetas = np.array([float(k.bound) for k in constraints])
+    if not np.all(np.isfinite(thetas)):
+        raise ModelError("constraints: every bound must be a finite number")
+
+    # big-M per kept row
+    bound = _structural_bounds(mdp, rows)
+    if total:
+        M = bound.copy()
+        cr = c_obj[rows]
+        if incumbent is not None and math.isfinite(incumbent):
+            with np.errstate(divide="ignore"):
+                M = np.minimum(M, np.where(cr > 0, incumbent / np.where(cr > 0, cr, 1), np.inf))
+        for i, k in zip(qa_idx, constraints):
+            if k.soft is None:
+                q = mdp.qa_values[rows, i]
+                th = max(float(k.bound), 0.0)
+                M = np.minimum(M, np.where(q > 0, th / np.where(q > 0, q, 1), np.inf))
+        My = None
+    else:
+        M = np.ones(m)  # long-run frequencies sum to 1
+        My = bound
+    capped = bool(np.any(M > M_CAP) or (My is not None and np.any(My > M_CAP)))
+    M = np.minimum(M, M_CAP)
+    if My is not None:
+        My = np.minimum(My, M_CAP)
+
+    # binaries only where a state has a choice
+    cnt = np.bincount(pos[st], minlength=ns)
+    d_pos = np.flatnonzero(cnt[pos[st]] >= 2)
+    nd = d_pos.size
+    multi = np.flatnonzero(cnt >= 2)
+    mpos = np.full(ns, -1)
+    mpos[multi] = np.arange(multi.size)
+
+    n_x = m
+    ny = m if not total else 0
+    d0 = n_x + ny
+    # soft columns
+    soft_cols: list[tuple[int, int]] = []
+    soft_c: list[np.ndarray] = []
+    soft_hi: list[np.ndarray] = []
+    vmax: dict[str, float] = {}
+    col = d0 + nd
+    for i, k in zip(qa_idx, constraints):
+        if k.soft is None:
+            soft_cols.append((0, 0))
+            continue
+        if k.soft.max_violation is not None:
+            vm = float(k.soft.max_violation)
+        else:
+            q = mdp.qa_values[rows, i]
+            ub = float(np.max(q)) if not total else float(np.sum(np.minimum(bound, M_CAP) * q))
+            vm = max(ub - float(k.bound), 1e-9)
+        vmax[k.qa] = vm
+        w, s = penalty_pieces(k.soft, vm)
+        soft_cols.append((col, w.size))
+        soft_c.append(s)
+        soft_hi.append(w)
+        col += w.size
+    n_soft = col - d0 - nd
+    n_col = col
+
+    blocks_rows: list[sp.spmatrix] = []
+    lo: list[np.ndarray] = []
+    hi: list[np.ndarray] = []
+
+    def pad(mat_x=None, mat_y=None, mat_d=None, mat_s=None, nrow=0) -> sp.csr_matrix:
+        parts = [mat_x if mat_x is not None else sp.csr_matrix((nrow, n_x))]
+        if ny:
+            parts.append(mat_y if mat_y is not None else sp.csr_matrix((nrow, ny)))
+        parts.append(mat_d if mat_d is not None else sp.csr_matrix((nrow, nd)))
+        parts.append(mat_s if mat_s is not None else sp.csr_matrix((nrow, n_soft)))
+        return sp.hstack(parts, format="csr")
+
+    if total:
+        blocks_rows.append(pad(mat_x=D, nrow=ns))
+        lo.append(alpha)
+        hi.append(alpha)
+    else:
+        blocks_rows.append(pad(mat_x=D, nrow=ns))
+        lo.append(np.zeros(ns))
+        hi.append(np.zeros(ns))
+        blocks_rows.append(pad(mat_x=E, mat_y=D, nrow=ns))
+        lo.append(alpha)
+        hi.append(alpha)
+    if nd:
+        G = sp.csr_matrix((np.ones(nd), (mpos[pos[st[d_pos]]], np.arange(nd))), shape=(multi.size, nd))
+        blocks_rows.append(pad(mat_d=G, nrow=multi.size))
+        lo.append(np.ones(multi.size))
+        hi.append(np.ones(multi.size))
+        sel = sp.csr_matrix((np.ones(nd), (np.arange(nd), d_pos)), shape=(nd, m))
+        blocks_rows.append(pad(mat_x=sel, mat_d=sp.diags(-M[d_pos]).tocsr(), nrow=nd))
+        lo.append(np.full(nd, -lp.INF))
+        hi.append(np.zeros(nd))
+        if ny:
+            blocks_rows.append(pad(mat_y=sel, mat_d=sp.diags(-My[d_pos]).tocsr(), nrow=nd))
+            lo.append(np.full(nd, -lp.INF))
+            hi.append(np.zeros(nd))
+    if constraints:
+        Q = sp.csr_matrix(mdp.qa_values[rows][:, qa_idx].T)
+        S = sp.lil_matrix((len(constraints), n_soft))
+        for j, (c0, cnt_s) in enumerate(soft_cols):
+            for t in range(cnt_s):
+                S[j, c0 - d0 - nd + t] = -1.0
+        blocks_rows.append(pad(mat_x=Q, mat_s=S.tocsr(), nrow=len(constraints)))
+        lo.append(np.full(len(constraints), -lp.INF))
+        hi.append(thetas)
+    A = sp.vstack(blocks_rows, format="csc")
+    c = np.zeros(n_col)
+    c[:n_x] = c_obj[rows]
+    if n_soft:
+        c[d0 + nd:] = np.concatenate(soft_c)
+    col_lo = np.zeros(n_col)
+    col_hi = np.full(n_col, lp.INF)
+    col_hi[d0:d0 + nd] = 1.0
+    if n_soft:
+        col_hi[d0 + nd:] = np.concatenate(soft_hi)
+    col_hi[~np.isfinite(col_hi)] = lp.INF
+    integer = np.zeros(n_col, dtype=bool)
+    integer[d0:d0 + nd] = True
+    return _Model(mdp, rows, n_x, bool(ny), d_pos, soft_cols, c, A, np.concatenate(lo),
+                  np.concatenate(hi), col_lo, col_hi, integer, vmax, capped)
+
+
+def _start_vector(model: _Model, policy: Policy) -> tuple[np.ndarray, np.ndarray] | None:
+    """A (sparse) MIP start from a deterministic policy: its binaries, and for eq. 1 its
+    occupation; HiGHS completes the continuous part itself when only binaries are given."""
+    mdp = model.mdp
+    rows = model.rows
+    where = np.full(mdp.n_rows, -1, dtype=np.int64)
+    where[rows] = np.arange(rows.size)
+    chosen = policy.rows[mdp.sa_state[rows]] == rows  # per kept row: is it the policy's
+    d_val = chosen[model.d_pos].astype(float)
+    idx = [model.d0 + np.arange(model.d_pos.size)]
+    val = [d_val]
+    if not model.has_y:
+        try:
+            occ = evaluate(mdp, policy).occupation
+        except PolicyError:
+            return None
+        x = np.where(chosen, occ[mdp.sa_state[rows]], 0.0)
+        used = policy.rows[occ > 0]
+        if np.any(where[used[used >= 0]] < 0):
+            return None  # the policy takes a pruned row
+        idx.append(np.arange(rows.size))
+        val.append(x)
+    return np.concatenate(idx).astype(np.int32), np.concatenate(val)
+
+
+def _recover(model: _Model, x_all: np.ndarray) -> Policy:
+    """Policy from a MILP solution: x's row where the state has x-flow, else (eq. 2) y's
+    row (transient states), else the binary's row; states without rows get -1."""
+    mdp = model.mdp
+    rows = model.rows
+    m = rows.size
+    x = x_all[:m]
+    y = x_all[m:2 * m] if model.has_y else np.zeros(m)
+    d = np.ones(m)
+    d[model.d_pos] = x_all[model.d0:model.d0 + model.d_pos.size]
+    st = mdp.sa_state[rows]
+    policy = np.full(mdp.n_states, -1, dtype=np.int64)
+    xs = np.bincount(st, weights=x, minlength=mdp.n_states)
+    ys = np.bincount(st, weights=y, minlength=mdp.n_states)
+    # per state take the row with the largest key: x first, then y, then Delta
+    key = np.where(xs[st] > FLOW_TOL, x, np.where(ys[st] > FLOW_TOL, y, d))
+    order = np.lexsort((-key, st))
+    first = np.r_[True, st[order[1:]] != st[order[:-1]]]
+    policy[st[order[first]]] = rows[order[first]]
+    return Policy(policy)
+
+
+# --- entry points -----------------------------------------------------------------
+
+def _objective_cost(mdp: MDP, weights: Weights) -> np.ndarray:
+    return mdp.cost(weights)
+
+
+def _violations(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float]) -> dict[str, float]:
+    out = {}
+    for k in constraints:
+        v = qa[mdp.qa(k.qa).name] - float(k.bound)
+        if k.soft is not None and v > 0:
+            out[k.qa] = v
+    return out
+
+
+def _feasible(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float], tol: float = 1e-9) -> bool:
+    return all(qa[mdp.qa(k.qa).name] <= float(k.bound) + tol * (1 + abs(float(k.bound)))
+               for k in constraints if k.soft is None)
+
+
+def heuristic_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                    first: Policy | None = None, max_solves: int = 12) -> Policy | None:
+    """A feasible deterministic policy for the hard constraints, by Lagrangian pricing.
+
+    Optimal policies of c + lam * sum_i QA_i / theta_i (over the violated hard constraints)
+    for growing lam, then a few bisection steps; the cheapest feasible one found (by c)
+    is returned, or None. It is only a MIP start and a big-M tightener: the MILP proves
+    optimality (or infeasibility) on its own.
+    """
+    hard = [k for k in constraints if k.soft is None]
+    pol = first if first is not None else optimal_policy(mdp, c_obj)
+    try:
+        ev = evaluate(mdp, pol)
+    except PolicyError:
+        ev = None
+    if ev is not None and _feasible(mdp, hard, ev.qa):
+        return pol
+    if not hard:
+        return pol if ev is not None else None
+    idx = [mdp.qa_index(k.qa) for k in hard]
+    th = np.array([max(float(k.bound), 1e-9) for k in hard])
+    g = mdp.qa_values[:, idx] @ (1.0 / th)
+    scale = float(np.mean(c_obj)) / max(float(np.mean(g)), 1e-12) if np.mean(c_obj) > 0 else 1.0
+    lam, lo_lam = scale * 0.25, 0.0
+    best: tuple[float, Policy] | None = None
+    solves = 0
+    while solves < max_solves:
+        p = optimal_policy(mdp, c_obj + lam * g)
+        solves += 1
+        e = evaluate(mdp, p)
+        if _feasible(mdp, hard, e.qa):
+            cost = float(e.occupation[mdp.sa_state[p.rows[p.rows >= 0]]] @ c_obj[p.rows[p.rows >= 0]])
+            if best is None or cost < best[0]:
+                best = (cost, p)
+            hi_lam = lam
+            lam = 0.5 * (lo_lam + hi_lam)
+            if hi_lam - lo_lam < 1e-3 * hi_lam:
+                break
+        else:
+            lo_lam = lam
+            lam = lam * 4.0 if best is None else 0.5 * (lam + hi_lam)
+    return best[1] if best else None
+
+
+def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], policy: Policy,
+                  c_obj: np.ndarray) -> float | None:
+    try:
+        ev = evaluate(mdp, policy)
+    except PolicyError:
+        return None
+    r = policy.rows
+    active = (ev.occupation > 0) & (r >= 0)
+    val = float(ev.occupation[active] @ c_obj[r[active]])
+    for k, v in _violations(mdp, constraints, ev.qa).items():
+        soft = next(c.soft for c in constraints if c.qa == k and c.soft is not None)
+        val += penalty_value(soft, v, model.vmax.get(k, v))
+    return val
+
+
+def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
+             mip_start: Policy | None) -> tuple[_Model, Policy | None, np.ndarray]:
+    for k in constraints:
+        mdp.qa(k.qa)  # unknown QA -> ModelError naming it
+    c_obj = _objective_cost(mdp, weights)
+    start = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+    model = build_model(mdp, constraints, c_obj)
+    if start is not None and mdp.criterion is Criterion.TOTAL:
+        inc = _objective_of(mdp, model, constraints, start, c_obj)
+        if inc is not None:
+            # slack keeps the start itself inside the tightened bounds despite round-off
+            model = build_model(mdp, constraints, c_obj, incumbent=inc * (1 + 1e-7) + 1e-9)
+    return model, start, c_obj
+
+
+def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
+                      time_limit: float = 30.0, mip_start: Policy | None = None) -> ConstrainedResult:
+    """The cheapest deterministic policy (under ``weights``) meeting ``constraints``.
+
+    Hard constraints must hold: E[qa] <= bound. Soft ones add their penalty on the
+    violation. The returned plan is evaluated exactly under the MDP's own weights;
+    ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
+    towards a non-dominated policy (a second MILP over the optimal face).
+
+    >>> from explainable_nav.core.model import QA, build_mdp
+    >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
+    ...     transitions=[("s", "fast", {"g": 1.0}, {"t": 2.0, "r": 1.0}),
+    ...                  ("s", "safe", {"g": 1.0}, {"t": 5.0})])
+    >>> res = solve_constrained(m, [Constraint("r", 0.5)])
+    >>> res.status.value, res.plan.policy.as_dict(m), res.plan.qa
+    ('optimal', {'s': 'safe'}, {'t': 5.0, 'r': 0.0})
+    """
+    t0 = time.perf_counter()
+    constraints = list(constraints)
+    model, start, c_obj = _prepare(mdp, constraints, weights, mip_start)
+    res = _run(model, start, time_limit)
+    w = mdp.weight_vector(weights)
+    if res.status == "optimal" and np.any(w == 0) and res.x is not None:
+        res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
+    return _result(mdp, model, constraints, res, t0)
+
+
+def _run(model: _Model, start: Policy | None, time_limit: float) -> lp.LPResult:
+    sv = _start_vector(model, start) if start is not None else None
+    return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
+                    model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv)
+
+
+def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResult | None:
+    """Among optimal solutions, minimise the sum of all normalised QAs: a policy that some
+    other policy dominates cannot then be returned (that one would be optimal too and
+    strictly better in this second objective)."""
+    mdp = model.mdp
+    z = float(res.objective)
+    sec = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
+    c2 = np.zeros_like(model.c)
+    c2[:model.n_x] = sec
+    A = sp.vstack([model.A, sp.csr_matrix(model.c.reshape(1, -1))], format="csc")
+    tol = 1e-9 * (1 + abs(z))
+    r2 = lp.solve(c2, A, np.r_[model.row_lo, -lp.INF], np.r_[model.row_hi, z + tol], model.col_lo,
+                  model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x)
+    return r2 if r2.status == "optimal" else None
+
+
+def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.LPResult,
+            t0: float) -> ConstrainedResult:
+    note = "big-M clipped at %g (optimality not proven)" % M_CAP if model.capped else ""
+    if res.status == "infeasible":
+        return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
+                                 message="no deterministic policy meets the constraints")
+    if res.x is None:
+        status = SolveStatus.TIME_LIMIT if res.status == "time_limit" else SolveStatus.ERROR
+        return ConstrainedResult(status, seconds=time.perf_counter() - t0,
+                                 message=(res.message or res.status) + ("; " + note if note else ""))
+    policy = _recover(model, res.x)
+    try:
+        ev = evaluate(mdp, policy)
+    except PolicyError as exc:
+        return ConstrainedResult(SolveStatus.ERROR, seconds=time.perf_counter() - t0,
+                                 message=f"recovered policy is not valid: {exc}")
+    status = SolveStatus.OPTIMAL if res.status == "optimal" else SolveStatus.TIME_LIMIT
+    if status is SolveStatus.OPTIMAL and not _feasible(mdp, constraints, ev.qa, tol=1e-6):
+        status = SolveStatus.ERROR
+        note = "recovered policy violates a hard constraint (numerical trouble)"
+    msg = "; ".join(s for s in (res.message if status is not SolveStatus.OPTIMAL else "", note) if s)
+    return ConstrainedResult(status, Plan(policy, ev), res.objective, _violations(mdp, constraints, ev.qa),
+                             time.perf_counter() - t0, msg)
+
+
+def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
+                     time_limit: float = 30.0) -> lp.LPResult:
+    """The LP relaxation of exactly the model :func:`solve_constrained` builds (benchmark)."""
+    constraints = list(constraints)
+    model, _, _ = _prepare(mdp, constraints, weights, None)
+    return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
+                    None, time_limit=time_limit)

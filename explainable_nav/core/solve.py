@@ -1,0 +1,199 @@
+"""Optimal deterministic policies for the scalarised cost, under both criteria.
+
+- ``total`` (SSP): policy iteration over the rows a proper policy can use
+  (:func:`~explainable_nav.core.graph.proper_rows`), started from a proper policy.
+  An action is switched only on a strict improvement, which keeps every iterate
+  proper even with zero-cost cycles (see :func:`_policy_iteration_total`).
+- ``average``: Puterman's multichain dual LP (Puterman 1994, section 9.3) solved by
+  simplex, with the policy recovered from the basic solution, transient states included.
+
+Reported values always come from :func:`~explainable_nav.core.policy.evaluate`.
+
+>>> from explainable_nav.core.model import QA, build_mdp
+>>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard", unit="second")], goals=["g"],
+...     transitions=[("s", "slow", {"g": 1.0}, {"t": 5.0}),
+...                  ("s", "fast", {"g": 1.0}, {"t": 2.0})])
+>>> plan = optimal_plan(m)
+>>> plan.policy.as_dict(m), plan.cost
+({'s': 'fast'}, 2.0)
+>>> best_value(m, "t")
+2.0
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from explainable_nav.core import lp
+from explainable_nav.core.graph import almost_sure_states, proper_rows
+from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.policy import Policy, evaluate
+from explainable_nav.core.results import Plan
+
+Weights = Mapping[str, float] | Sequence[float] | None
+
+# Relative margin a Q-value must beat the current value by before policy iteration
+# switches action: far below any cost difference that matters (the original's tie-
+# breaking offset is 1e-4 per action), far above the round-off of a sparse solve.
+IMPROVE_TOL = 1e-9
+
+
+def optimal_plan(mdp: MDP, weights: Weights = None) -> Plan:
+    """The optimal deterministic stationary policy for the cost under ``weights``
+    (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights)."""
+    policy = optimal_policy(mdp, mdp.cost(weights))
+    return Plan(policy, evaluate(mdp, policy, weights))
+
+
+def best_value(mdp: MDP, qa: str) -> float:
+    """The minimum achievable E[qa] over deterministic policies (proper ones for ``total``),
+    offsets and other QAs ignored."""
+    i = mdp.qa_index(qa)
+    policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float))
+    return evaluate(mdp, policy).qa[mdp.qas[i].name]
+
+
+def optimal_policy(mdp: MDP, cost: np.ndarray) -> Policy:
+    """The optimal deterministic policy for an arbitrary per-row cost vector (>= 0)."""
+    cost = np.asarray(cost, dtype=float)
+    if cost.shape != (mdp.n_rows,):
+        raise ModelError(f"cost: expected {mdp.n_rows} values, got {cost.shape}")
+    if mdp.criterion is Criterion.TOTAL:
+        return _policy_iteration_total(mdp, cost)
+    return _multichain_lp(mdp, cost)
+
+
+# --- total cost (SSP) -------------------------------------------------------------
+
+def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> np.ndarray:
+    """A proper policy over ``rows`` (rows per state, -1 elsewhere), by attractor layers.
+
+    Layer 0 is the goal; a state joins the next layer with a row (from ``rows``, whose
+    successors all lie in the almost-sure set) that reaches an earlier layer with positive
+    probability, the cheapest such row if ``cost`` is given. Every state then moves to a
+    lower layer with positive probability and never leaves the set, so the goal is
+    reached with probability 1.
+    """
+    n = mdp.n_states
+    S = mdp.P[rows]
+    reached = mdp.goal.copy()
+    policy = np.full(n, -1, dtype=np.int64)
+    row_state = mdp.sa_state[rows]
+    order_key = cost[rows] if cost is not None else np.zeros(rows.size)
+    while True:
+        hits = (S @ reached.astype(float)) > 0
+        cand = np.flatnonzero(hits & ~reached[row_state])
+        if not cand.size:
+            break
+        # cheapest candidate row per state: sort by (state, cost) and take the first
+        o = np.lexsort((order_key[cand], row_state[cand]))
+        cand = cand[o]
+        first = np.ones(cand.size, dtype=bool)
+        first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
+        chosen = cand[first]
+        policy[row_state[chosen]] = rows[chosen]
+        reached[row_state[chosen]] = True
+    return policy
+
+
+def _policy_iteration_total(mdp: MDP, cost: np.ndarray) -> Policy:
+    """Policy iteration over proper rows from a proper policy.
+
+    Why it stays proper: let mu be proper with values J and mu' switch only where
+    Q(s, mu'(s)) < J(s) strictly. If mu' had a closed class C avoiding the goal, then
+    summing J >= c + P J over C with mu''s stationary distribution pi on C gives
+    pi.c <= 0 with strict inequality if any state of C switched; costs are >= 0, so no
+    state of C switched, i.e. C is closed under mu too: impossible as mu is proper.
+    The usual monotonicity argument then gives termination at an optimal proper policy.
+    """
+    rows = proper_rows(mdp)
+    policy = proper_start(mdp, rows, cost)
+    live = np.flatnonzero(policy >= 0)
+    n = mdp.n_states
+    if not live.size:
+        return Policy(policy)
+    row_state = mdp.sa_state[rows]
+    # rows grouped by state (proper_rows keeps the MDP's order): segment starts
+    seg = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]])
+    seg_state = row_state[seg]
+    P_rows = mdp.P[rows]
+    c_rows = cost[rows]
+    J = np.zeros(n)
+    for _ in range(10 * n + 10):
+        Q = mdp.P[policy[live]][:, live]
+        A = (sp.identity(live.size, format="csc") - Q.tocsc())
+        J[:] = 0.0
+        J[live] = spla.spsolve(A, cost[policy[live]]) if live.size > 1 else \
+            cost[policy[live]] / A.toarray()[0, 0]
+        q = c_rows + P_rows @ J
+        best = np.minimum.reduceat(q, seg)
+        better = best < J[seg_state] - IMPROVE_TOL * (1.0 + np.abs(J[seg_state]))
+        if not better.any():
+            return Policy(policy)
+        # the best row of each improving state: first row reaching the segment minimum
+        is_best = q <= np.repeat(best, np.diff(np.r_[seg, rows.size]))
+        idx = np.flatnonzero(is_best)
+        first = idx[np.r_[True, row_state[idx[1:]] != row_state[idx[:-1]]]]
+        pick = dict(zip(row_state[first], rows[first]))
+        for s in seg_state[better]:
+            policy[s] = pick[s]
+    raise RuntimeError("policy iteration did not converge")  # pragma: no cover
+
+
+# --- long-run average cost (multichain) ------------------------------------------
+
+def multichain_matrices(mdp: MDP) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """``E`` (n x m) state-of-row indicator and ``E - P^T``, the blocks of eq. (2)."""
+    n, m = mdp.n_states, mdp.n_rows
+    E = sp.csr_matrix((np.ones(m), (mdp.sa_state, np.arange(m))), shape=(n, m))
+    return E, (E - mdp.P.T).tocsr()
+
+
+def _multichain_lp(mdp: MDP, cost: np.ndarray) -> Policy:
+    """Puterman's multichain dual LP, with a strictly positive start weight.
+
+    min c.x  s.t.  (E - P^T) x = 0,  E x + (E - P^T) y = alpha',  x, y >= 0.
+    With alpha' > 0 on every state, Puterman's Theorem 9.3.8 recovers an optimal
+    deterministic policy from a basic optimal solution: x's action on states with
+    x_s > 0, y's action on the others. A policy optimal for such an alpha' is optimal
+    from every state (a uniformly optimal deterministic policy exists, and alpha' > 0
+    forces the gain to be the pointwise minimum), hence from the real initial
+    distribution; using the real alpha, which is 0 on most states, would leave the
+    theorem's premise unmet.
+    """
+    n, m = mdp.n_states, mdp.n_rows
+    E, D = multichain_matrices(mdp)
+    alpha = 0.5 * mdp.initial + 0.5 / n
+    Z = sp.csr_matrix((n, m))
+    A = sp.bmat([[D, Z], [E, D]], format="csc")
+    rhs = np.r_[np.zeros(n), alpha]
+    c = np.r_[cost, np.zeros(m)]
+    res = lp.solve(c, A, rhs, rhs, np.zeros(2 * m), np.full(2 * m, lp.INF), simplex=True)
+    if res.status != "optimal":
+        raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
+    x, y = res.x[:m], res.x[m:]
+    return Policy(recover_multichain(mdp, x, y))
+
+
+def recover_multichain(mdp: MDP, x: np.ndarray, y: np.ndarray, tol: float = 1e-10) -> np.ndarray:
+    """Rows of a deterministic policy from (x, y): x's largest row where the state has
+    x-mass, else y's largest, else the state's first row (such states carry no flow)."""
+    n = mdp.n_states
+    policy = np.full(n, -1, dtype=np.int64)
+    xs = np.bincount(mdp.sa_state, weights=x, minlength=n)
+    ys = np.bincount(mdp.sa_state, weights=y, minlength=n)
+    for s in range(n):
+        r = mdp.rows(s)
+        if not len(r):
+            continue
+        if xs[s] > tol:
+            policy[s] = r.start + int(np.argmax(x[r.start:r.stop]))
+        elif ys[s] > tol:
+            policy[s] = r.start + int(np.argmax(y[r.start:r.stop]))
+        else:
+            policy[s] = r.start
+    return policy

@@ -1,0 +1,319 @@
+"""Pictures of plans on the navigation map, with matplotlib (Agg: no display needed).
+
+Drawn like the original study's pictures: locations as circles / squares / pentagons for
+public / semi-private / private areas, bars beside a corridor for its obstacle density (two
+for sparse, four for dense), the plan in blue at full speed and light blue at slower speeds,
+start and goal ringed and labelled. One panel per plan (solution first, then each
+alternative) with its QA values as the panel title, or all plans overlaid, one colour each.
+
+The map argument only needs ``locations`` (``id``, ``x``, ``y``, ``area``) and ``corridors``
+(``a``, ``b``, ``density``), as :class:`explainable_nav.navigation.map.NavMap` has.
+
+>>> from explainable_nav.navigation.map import Location, Corridor, NavMap
+>>> m = NavMap.build([Location("a", 0, 0), Location("b", 1, 0)], [Corridor("a", "b", 10.0)])
+>>> fig = render(m, [DrawnPlan("plan", (Leg("a", "b", 0.7),))], start="a", goal="b")
+>>> len(fig.axes)
+1
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # before pyplot: renders to files on machines without a display
+
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+AREA_STYLE = {  # area kind value -> (marker, face colour, legend label)
+    "public": ("o", "#22dd22", "public area"),
+    "semi-private": ("s", "#ffee00", "semi-private area"),
+    "private": ("p", "#ee1111", "private area"),
+}
+DENSITY_BARS = {"clear": 0, "sparse": 2, "dense": 4}
+BAR_COLOURS = ("#d4a017", "#8b6508")
+FULL_SPEED, SLOW_SPEED = "#0000ee", "#9fd3e6"
+OVERLAY_COLOURS = ("#0000ee", "#e66100", "#5e3c99", "#1b9e77", "#d01c8b", "#666666")
+FORMATS = (".png", ".svg")
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One move of a plan: from ``a`` to ``b`` at ``speed`` (m/s)."""
+
+    a: str
+    b: str
+    speed: float
+
+
+@dataclass(frozen=True)
+class DrawnPlan:
+    """A plan as drawn: a panel ``name`` ("solution"), its legs and a caption (QA values)."""
+
+    name: str
+    legs: tuple[Leg, ...]
+    caption: str = ""
+
+
+def legs_from_steps(steps: Iterable[Mapping[str, Any]]) -> tuple[Leg, ...]:
+    """The legs of a plan given as steps ``{"location", "speed", "action", "target"}`` in path
+    order (:func:`explainable_nav.navigation.policy_io.plan_steps`): one per moveTo."""
+    return tuple(Leg(str(st["location"]), str(st["target"]), float(st["speed"]))
+                 for st in steps if st.get("action") == "moveTo")
+
+
+def drawn_plans(facts: Any, legs: Sequence[Sequence[Leg]]) -> list[DrawnPlan]:
+    """The solution and each alternative of an :class:`~explainable_nav.explain.facts.ExplanationFacts`
+    as panels named and captioned by the verbaliser; ``legs[0]`` is the solution's route."""
+    from explainable_nav.explain.verbalize import plan_caption, plan_names
+
+    plans = [facts.solution] + [a.plan for a in facts.alternatives]
+    if len(legs) != len(plans):
+        raise ValueError(f"legs: {len(legs)} routes for {len(plans)} plans; give one per plan")
+    return [DrawnPlan(name, tuple(route), plan_caption(facts, pf))
+            for name, route, pf in zip(plan_names(facts), legs, plans)]
+
+
+def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str] | None = None,
+           goal: str | None = None, waypoints: Sequence[str] = (), overlay: bool = False,
+           title: str | None = None, labels: bool = True) -> Figure:
+    """A figure of ``plans`` on ``navmap``: a panel per plan, or one panel if ``overlay``.
+
+    A patrol has no ``goal``: give its ``waypoints`` (ringed and numbered in visiting order).
+    """
+    if not plans:
+        raise ValueError("plans: nothing to draw; give at least one plan")
+    locs = {loc.id: loc for loc in navmap.locations}
+    starts = [start] if isinstance(start, str) else list(start or [])
+    for which, ids in (("start", starts), ("goal", [goal] if goal else []), ("waypoints", list(waypoints))):
+        for i in ids:
+            if i not in locs:
+                raise ValueError(f"{which}: unknown location '{i}'")
+    for p in plans:
+        for leg in p.legs:
+            for end in (leg.a, leg.b):
+                if end not in locs:
+                    raise ValueError(f"plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
+    xs = [loc.x for loc in locs.values()]
+    ys = [loc.y for loc in locs.values()]
+    span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
+    pad = span * 0.07
+    box = (min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad)
+    n = 1 if overlay else len(plans)
+    speeds = sorted({leg.speed for p in plans for leg in p.legs})
+    groups = _legend_groups(navmap, plans, speeds, overlay)
+    w, h = _panel_size((box[1] - box[0]) / (box[3] - box[2]))
+    titles = [] if overlay else [_panel_title(p, w) for p in plans]
+    title_lines = max((t.count("\n") + 1 for t in titles), default=0)
+    legend_lines = max(sum(_label(hd).count("\n") + 1 for hd in g) for g in groups)
+    fig, axes = _layout(n, w, h, len(groups), legend_lines, title_lines, bool(title))
+    full = speeds[-1] if speeds else None
+    for i, ax in enumerate(axes):
+        _draw_map(ax, navmap, locs, span, labels)
+        shown = plans if overlay else [plans[i]]
+        for j, p in enumerate(shown):
+            colour = OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)] if overlay else None
+            offset = (j - (len(shown) - 1) / 2) * span * 0.014 if overlay else 0.0
+            _draw_legs(ax, p, locs, full, span, colour, offset)
+        _draw_ends(ax, locs, starts, goal, list(waypoints))
+        if not overlay:
+            ax.set_title(titles[i], fontsize=9.5, loc="left")
+        ax.set_xlim(box[0], box[1])
+        ax.set_ylim(box[2], box[3])
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+    # Column-major fill: one legend column per group (areas, obstacles, speeds / plans).
+    rows = max(map(len, groups))
+    handles = [h for g in groups for h in g + [_blank()] * (rows - len(g))]
+    fig.legend(handles=handles, loc="lower center", ncol=len(groups), fontsize=8.5, frameon=False,
+               handler_map={_Bars: _BarsHandler()}, columnspacing=1.5, bbox_to_anchor=(0.5, 0.0))
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+MAX_PANEL_WIDTH = 7.0
+PANEL_HEIGHT = 7.0  # inches of map per panel (a wide map gets less, see _layout)
+TITLE_LINE, LEGEND_ROW, GAP = 0.19, 0.2, 0.35
+
+
+def _panel_size(aspect: float) -> tuple[float, float]:
+    """Inches (width, height) of one map panel with the map's aspect (width / height)."""
+    h = PANEL_HEIGHT
+    w = h * aspect
+    if w > MAX_PANEL_WIDTH:  # a wide map: cap the width instead
+        w, h = MAX_PANEL_WIDTH, MAX_PANEL_WIDTH / aspect
+    return w, h
+
+
+def _layout(n: int, w: float, h: float, columns: int, legend_lines: int, title_lines: int,
+            suptitle: bool) -> tuple[Figure, list]:
+    """A figure whose panels have exactly the map's aspect, so no space is wasted around it."""
+    legend_h = legend_lines * LEGEND_ROW + 0.25
+    top = title_lines * TITLE_LINE + 0.15 + (0.35 if suptitle else 0.0)
+    fig_w = max(n * w + (n + 1) * GAP, columns * 2.1)
+    fig_h = top + h + legend_h
+    fig = plt.figure(figsize=(fig_w, fig_h))
+    left0 = (fig_w - (n * w + (n - 1) * GAP)) / 2
+    axes = [fig.add_axes(((left0 + i * (w + GAP)) / fig_w, legend_h / fig_h, w / fig_w, h / fig_h))
+            for i in range(n)]
+    return fig, axes
+
+
+def save(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as PNG or SVG (by suffix) and close it."""
+    path = Path(path)
+    if path.suffix.lower() not in FORMATS:
+        raise ValueError(f"--out: '{path.name}' must end in .png or .svg")
+    try:
+        fig.savefig(path, dpi=100)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _label(handle: Any) -> str:
+    return handle.get_label()
+
+
+def _panel_title(p: DrawnPlan, width_in: float) -> str:
+    # About 13 characters per inch at 9.5 pt keeps a caption inside its own panel.
+    lines = textwrap.wrap(p.caption, max(int(width_in * 13), 20)) if p.caption else []
+    return "\n".join([p.name] + lines)
+
+
+def _draw_map(ax, navmap, locs, span: float, labels: bool) -> None:
+    for c in navmap.corridors:
+        a, b = locs[c.a], locs[c.b]
+        ax.plot([a.x, b.x], [a.y, b.y], color="black", lw=0.9, zorder=1, gid="corridor")
+        bars = DENSITY_BARS.get(_value(c.density), 0)
+        if bars:
+            _draw_bars(ax, (a.x, a.y), (b.x, b.y), bars, span)
+    size = 15 if len(locs) <= 40 else 10
+    for area, (marker, colour, _) in AREA_STYLE.items():
+        pts = [loc for loc in locs.values() if _value(loc.area) == area]
+        if pts:
+            ax.scatter([p.x for p in pts], [p.y for p in pts], s=size ** 2, marker=marker, c=colour,
+                       edgecolors="black", linewidths=0.8, zorder=4, gid=f"area-{area}")
+    if labels:
+        for loc in locs.values():
+            ax.annotate(loc.id, (loc.x, loc.y), ha="center", va="center", fontsize=6.5, zorder=5)
+
+
+def _draw_bars(ax, p, q, count: int, span: float) -> None:
+    """``count`` bars beside the corridor's midpoint, like the original's obstacle marks."""
+    mx, my = (p[0] + q[0]) / 2, (p[1] + q[1]) / 2
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    norm = math.hypot(dx, dy) or 1.0
+    # Offset to the left of the corridor so the bars never hide the drawn path.
+    ox, oy = -dy / norm * span * 0.035, dx / norm * span * 0.035
+    w, h = span * 0.011, span * 0.022
+    x0 = mx + ox - count * w / 2
+    for k in range(count):
+        ax.add_patch(Rectangle((x0 + k * w, my + oy - h / 2), w * 0.9, h, color=BAR_COLOURS[k % 2],
+                               zorder=2, gid="obstacle"))
+
+
+def _draw_legs(ax, p: DrawnPlan, locs, full: float | None, span: float, colour: str | None,
+               offset: float) -> None:
+    for leg in p.legs:
+        a, b = locs[leg.a], locs[leg.b]
+        dx, dy = b.x - a.x, b.y - a.y
+        norm = math.hypot(dx, dy) or 1.0
+        ox, oy = -dy / norm * offset, dx / norm * offset
+        fast = full is not None and leg.speed >= full
+        if colour is None:
+            c, style = (FULL_SPEED if fast else SLOW_SPEED), "-"
+        else:  # overlay: the colour is the plan, so speed shows as solid vs dashed
+            c, style = colour, ("-" if fast else (0, (2, 1.2)))
+        ax.plot([a.x + ox, b.x + ox], [a.y + oy, b.y + oy], color=c, lw=4.5 if colour is None else 3.2, ls=style, zorder=3,
+                solid_capstyle="round", gid=f"leg-{'full' if fast else 'slow'}")
+        # An arrowhead mid-leg (no visible shaft) shows the direction of travel.
+        ax.annotate("", xy=(a.x + ox + dx * 0.53, a.y + oy + dy * 0.53),
+                    xytext=(a.x + ox + dx * 0.5, a.y + oy + dy * 0.5),
+                    arrowprops=dict(arrowstyle="-|>", color="#111111", lw=0.6, mutation_scale=13,
+                                    shrinkA=0, shrinkB=0), zorder=3)
+
+
+def _draw_ends(ax, locs, starts: list[str], goal: str | None, waypoints: list[str]) -> None:
+    marks = [("Start", i) for i in starts] + ([("Goal", goal)] if goal else [])
+    marks += [(str(k), w) for k, w in enumerate(waypoints, start=1)]
+    for which, i in marks:
+        loc = locs[i]
+        kind = which.lower() if which in ("Start", "Goal") else "waypoint"
+        ax.scatter([loc.x], [loc.y], s=25 ** 2, facecolors="none", edgecolors="black", linewidths=1.2,
+                   zorder=4, gid=f"end-{kind}")
+        ax.annotate(which, (loc.x, loc.y), xytext=(0, 15), textcoords="offset points", ha="center",
+                    fontsize=9, fontweight="bold", zorder=5)
+
+
+class _Bars:
+    """A legend proxy for obstacle bars."""
+
+    def __init__(self, count: int, label: str) -> None:
+        self.count = count
+        self.label = label
+
+    def get_label(self) -> str:
+        return self.label
+
+
+class _BarsHandler:
+    def legend_artist(self, legend, orig_handle, fontsize, handlebox):
+        x0, y0 = handlebox.xdescent, handlebox.ydescent
+        w, h = handlebox.width, handlebox.height
+        bw = w / 6
+        for k in range(orig_handle.count):
+            handlebox.add_artist(Rectangle((x0 + k * bw + (w - orig_handle.count * bw) / 2, y0 + h * 0.35),
+                                           bw * 0.9, h * 0.65, color=BAR_COLOURS[k % 2],
+                                           transform=handlebox.get_transform()))
+        line = Line2D([x0, x0 + w], [y0 + h * 0.15] * 2, color="black", lw=0.9, transform=handlebox.get_transform())
+        handlebox.add_artist(line)
+        return line
+
+
+def _blank() -> Line2D:
+    return Line2D([], [], ls="", label=" ")
+
+
+def _legend_groups(navmap, plans: Sequence[DrawnPlan], speeds: list[float], overlay: bool) -> list[list]:
+    used_areas = {_value(loc.area) for loc in navmap.locations}
+    areas: list = [Line2D([], [], ls="", marker=m, markersize=10, markerfacecolor=c, markeredgecolor="black",
+                          label=label) for a, (m, c, label) in AREA_STYLE.items() if a in used_areas]
+    used_density = {_value(c.density) for c in navmap.corridors}
+    bars = [_Bars(DENSITY_BARS[d], f"{d} obstacles") for d in ("sparse", "dense") if d in used_density]
+    full = speeds[-1] if speeds else None
+    handles: list = []
+    if overlay:
+        handles += [Line2D([], [], color=OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)], lw=4.5,
+                           label="\n".join([p.name] + textwrap.wrap(p.caption, 40)) if p.caption else p.name)
+                    for j, p in enumerate(plans)]
+        if len(speeds) > 1:
+            handles += [Line2D([], [], color="black", lw=2.5, label=f"full speed ({_speed(full)})"),
+                        Line2D([], [], color="black", lw=2.5, ls=(0, (2, 1.2)), label="slower speed")]
+    else:
+        for v in reversed(speeds):
+            fast = v >= full
+            name = "full speed" if fast else ("half speed" if math.isclose(v, full / 2) else "slower speed")
+            handles.append(Line2D([], [], color=FULL_SPEED if fast else SLOW_SPEED, lw=4.5,
+                                  label=f"{name} ({_speed(v)})"))
+    if overlay:  # plans in one column, speeds in the next
+        plan_lines, speed_lines = handles[:len(plans)], handles[len(plans):]
+        return [g for g in (areas, bars, plan_lines, speed_lines) if g]
+    return [g for g in (areas, bars, handles) if g]
+
+
+def _speed(v: float) -> str:
+    return f"{v:g} m/s"
+
+
+def _value(x: Any) -> str:
+    return str(getattr(x, "value", x))

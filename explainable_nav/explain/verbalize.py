@@ -1,0 +1,464 @@
+"""Every sentence the explainer says: the paper's QA phrases (Table I) and its contrastive template.
+
+Two styles:
+
+- ``paper`` (default): the template of Sukkerd et al. (2020), "I could [improve these QAs by
+  these amounts] by [carrying out this alternative] instead. However, this would [worsen these
+  other QAs by these amounts]. I decided not to do that because [the improvement] is not worth
+  [the deterioration].", with units, plurals and lists in plain English.
+- ``xplanning``: the original implementation's sentences word for word, quirks included
+  ("at 0 location", "have 0 expected collision"), so our texts can be compared with its
+  stored ones.
+
+Numbers are rounded half-up per QA (:data:`NUMBER_FORMATS`, else :data:`DEFAULT_FORMAT`), and a
+difference is rounded after subtracting the unrounded values, like the original.
+
+>>> from explainable_nav.core.model import QA
+>>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
+>>> t = QA("travel_time", "standard", unit="second")
+>>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}))))
+I'm planning to follow this policy. The expected travel time is 10 seconds. It already has the lowest possible expected travel time, so there is no tradeoff to explain.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from decimal import ROUND_FLOOR, ROUND_HALF_UP, Decimal
+from typing import Iterable, Mapping, Sequence
+
+from explainable_nav.core.model import QA, Criterion, QAKind
+from explainable_nav.core.results import SkipReason
+from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
+
+STYLES = ("paper", "xplanning")
+
+
+# --- numbers ------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class NumberFormat:
+    """How a QA's numbers are written: at most ``decimals`` decimals (trailing zeros dropped,
+    like the original's "0" and "1" for collisions), half-up; ``event_decimals`` for level counts."""
+
+    decimals: int = 2
+    event_decimals: int = 2
+
+
+# The original's rounding for the navigation QAs; any other QA gets DEFAULT_FORMAT.
+NUMBER_FORMATS: dict[str, NumberFormat] = {
+    "travel_time": NumberFormat(decimals=0, event_decimals=0),
+    "collision": NumberFormat(decimals=1, event_decimals=1),
+    "intrusiveness": NumberFormat(decimals=0, event_decimals=0),
+}
+DEFAULT_FORMAT = NumberFormat()
+
+
+def rounded(x: float, decimals: int, rounding: str = ROUND_HALF_UP) -> Decimal:
+    """``x`` rounded to ``decimals`` places, half-up on its shortest decimal form (not round())."""
+    if not math.isfinite(x):
+        raise ValueError(f"cannot state the non-finite number {x!r}")
+    d = Decimal(repr(float(x))).quantize(Decimal(1).scaleb(-decimals), rounding=rounding)
+    return d + 0  # turns -0 into 0
+
+
+def number_text(d: Decimal) -> str:
+    """A rounded number without trailing zeros or exponent: 1.0 -> "1", 0.20 -> "0.2"."""
+    s = format(d.normalize(), "f")
+    return "0" if s in ("-0", "") else s
+
+
+def format_of(qa: QA, formats: Mapping[str, NumberFormat] | None = None) -> NumberFormat:
+    for table in (formats or {}, NUMBER_FORMATS):
+        if qa.name in table:
+            return table[qa.name]
+    return DEFAULT_FORMAT
+
+
+def format_value(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
+    """A QA value as the text states it: ``format_value(travel_time, 165.5) == "166"``."""
+    return number_text(rounded(x, format_of(qa, formats).decimals))
+
+
+def format_event(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
+    return number_text(rounded(x, format_of(qa, formats).event_decimals))
+
+
+# --- words per QA -------------------------------------------------------------------------
+
+# Words the navigation QAs need that a QA definition may leave out; QA fields win.
+VOCABULARY: dict[str, dict[str, str]] = {
+    "travel_time": {"unit": "second"},
+    "collision": {"event": "collision"},
+    "intrusiveness": {"occurrence": "location", "preposition": "at"},
+}
+# Adverbs that are written "somewhat intrusive" in prose but "somewhat-intrusive" as a level name.
+_ADVERBS = {"somewhat", "very", "slightly", "highly", "extremely", "moderately", "fairly", "quite", "rather"}
+
+
+def plural(word: str) -> str:
+    if word.endswith(("s", "x", "z", "ch", "sh")):
+        return word + "es"
+    if word.endswith("y") and word[-2:-1] not in tuple("aeiou"):
+        return word[:-1] + "ies"
+    return word + "s"
+
+
+@dataclass(frozen=True)
+class Words:
+    """The words of one QA, from its definition, then :data:`VOCABULARY`, then its kind."""
+
+    noun: str  # "travel time", "intrusiveness"
+    unit: str | None  # standard: "second"
+    unit_plural: str | None
+    event: str  # count: "collision"
+    occurrence: str  # nonstandard: what a level count counts, "location"
+    preposition: str  # "at" (locations); "" for "5 times"
+
+    @classmethod
+    def of(cls, qa: QA) -> "Words":
+        extra = VOCABULARY.get(qa.name, {})
+        unit = qa.unit or extra.get("unit")
+        unit_plural = qa.unit_plural or extra.get("unit_plural") or (plural(unit) if unit else None)
+        event = qa.event or extra.get("event") or qa.label
+        if qa.kind is QAKind.NONSTANDARD:
+            occurrence = extra.get("occurrence") or qa.unit or "time"
+        else:
+            occurrence = "time"
+        prep = extra.get("preposition", "at" if occurrence != "time" else "")
+        return cls(qa.label, unit, unit_plural, event, occurrence, prep)
+
+    def unit_for(self, singular: bool) -> str:
+        if not self.unit:
+            return ""
+        return " " + (self.unit if singular else self.unit_plural)
+
+
+def _is_one(text: str) -> bool:
+    return Decimal(text) == 1
+
+
+def _at_most_one(text: str) -> bool:
+    return Decimal(text) <= 1
+
+
+def objective(qa: QA) -> str:
+    """Table I, objective: "minimize the expected travel time" / "... number of collisions"."""
+    return f"minimize the {_paper_noun(qa)}"
+
+
+def _paper_noun(qa: QA) -> str:
+    w = Words.of(qa)
+    if qa.kind is QAKind.COUNT:
+        return f"expected number of {plural(w.event)}"
+    if qa.kind is QAKind.NONSTANDARD:
+        return f"expected {w.noun} penalty"
+    return f"expected {w.noun}"
+
+
+def _paper_amount(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None) -> str:
+    """"17 seconds", "0.2", "less than 0.5 seconds" (a nonzero difference that rounds to 0)."""
+    w = Words.of(qa)
+    text = format_value(qa, x, formats)
+    if Decimal(text) == 0 and x > 0:
+        half = number_text(Decimal(5).scaleb(-format_of(qa, formats).decimals - 1))
+        return f"less than {half}{w.unit_for(_is_one(half))}"
+    return f"{text}{w.unit_for(_is_one(text))}"
+
+
+def _level_prose(level: str) -> str:
+    head, sep, tail = level.partition("-")
+    return f"{head} {tail}" if sep and head.lower() in _ADVERBS else level
+
+
+def _paper_levels(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None,
+                  verb: str, subject: str) -> str | None:
+    """"the robot is expected to be non-intrusive at 5 locations and somewhat intrusive at 2
+    locations"; levels that round to 0 are left out; None when every level does."""
+    w = Words.of(qa)
+    counts = plan.events.get(qa.name, {})
+    parts = []
+    for level in qa.level_names:
+        n = format_event(qa, counts.get(level, 0.0), formats)
+        if Decimal(n) == 0:
+            continue
+        noun = w.occurrence if _is_one(n) else plural(w.occurrence)
+        where = f"{w.preposition} " if w.preposition else ""
+        parts.append(f"{_level_prose(level)} {where}{n} {noun}")
+    if not parts:
+        return None
+    return f"{subject} {verb} {_join(parts)}"
+
+
+def value(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None,
+          subject: str = "the robot") -> str:
+    """Table I, value: "the expected travel time is 166 seconds", "the expected number of
+    collisions is 0.2", "the robot is expected to be non-intrusive at 5 locations and somewhat
+    intrusive at 2 locations (an intrusiveness penalty of 2)"."""
+    x = plan.qa[qa.name]
+    if qa.kind is QAKind.NONSTANDARD:
+        text = format_value(qa, x, formats)
+        levels = _paper_levels(qa, plan, formats, "is expected to be", subject)
+        if levels is None:
+            return f"the {_paper_noun(qa)} is {text}"
+        return f"{levels} ({_article(Words.of(qa).noun)} penalty of {text})"
+    return f"the {_paper_noun(qa)} is {_paper_amount(qa, x, formats)}"
+
+
+# --- lists --------------------------------------------------------------------------------
+
+def _article(phrase: str) -> str:
+    return ("an " if phrase[:1].lower() in "aeiou" else "a ") + phrase
+
+
+def _join(items: Sequence[str]) -> str:
+    """Plain English: "a", "a and b", "a, b and c"; semicolons when an item has its own list."""
+    items = list(items)
+    if len(items) <= 1:
+        return "".join(items)
+    nested = any("," in i or " and " in i for i in items)
+    if len(items) == 2:
+        return f"{items[0]}{', and ' if nested else ' and '}{items[1]}"
+    sep = "; " if nested else ", "
+    last = "; and " if sep == "; " else " and "
+    return sep.join(items[:-1]) + last + items[-1]
+
+
+def _join_xplanning(items: Sequence[str]) -> str:
+    """The original's lists: "a", "a, and b", "a, b, and c"."""
+    items = list(items)
+    if len(items) <= 1:
+        return "".join(items)
+    return ", ".join(items[:-1]) + ", and " + items[-1]
+
+
+def _sentence(text: str) -> str:
+    return text[:1].upper() + text[1:] + "."
+
+
+# --- the paper style ----------------------------------------------------------------------
+
+def _per(facts: ExplanationFacts) -> str | None:
+    if facts.criterion is Criterion.AVERAGE:
+        return facts.per or "step"
+    return None
+
+
+def _paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: PlanFacts,
+                   formats: Mapping[str, NumberFormat] | None, subject: str) -> str:
+    """"the expected travel time by 17 seconds and the expected number of collisions by 0.2
+    [per patrol round] (the robot would be ...)" for the QAs in ``amounts``, in QA order."""
+    parts, notes = [], []
+    for qa in facts.qas:
+        if qa.name not in amounts:
+            continue
+        parts.append(f"the {_paper_noun(qa)} by {_paper_amount(qa, amounts[qa.name], formats)}")
+        if qa.kind is QAKind.NONSTANDARD:
+            levels = _paper_levels(qa, plan, formats, "would be", subject)
+            if levels:
+                notes.append(levels)
+    text = _join(parts)
+    per = _per(facts)
+    if per:
+        text += f" per {per}"
+    if notes:
+        text += f" ({'; '.join(notes)})"
+    return text
+
+
+def _paper_nouns(facts: ExplanationFacts, names: Iterable[str]) -> list[str]:
+    wanted = set(names)
+    return [_paper_noun(q) for q in facts.qas if q.name in wanted]
+
+
+def _paper_reference(plan: PlanFacts) -> str:
+    return f" ({plan.policy})" if plan.policy else ""
+
+
+def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
+    sentences = [f"I'm planning to follow this policy{_paper_reference(facts.solution)}."]
+    values = _join([value(q, facts.solution, formats, subject) for q in facts.qas])
+    per = _per(facts)
+    sentences.append(_sentence(f"per {per}, {values}" if per else values))
+    best, fallback, notes = [], [], []
+    for name in facts.unimproved:
+        skip = facts.skip_of(name)
+        qa = facts.qa(name)
+        reason = skip.reason if skip else SkipReason.ALREADY_BEST
+        if reason is SkipReason.ALREADY_BEST:
+            best.append(name)
+        elif reason is SkipReason.INFEASIBLE:
+            notes.append(_paper_infeasible(qa, skip.threshold, formats, per))
+        elif reason is SkipReason.TIME_LIMIT:
+            limit = f" of {_seconds(skip.time_limit)}" if skip.time_limit else ""
+            notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa)} "
+                         f"within the time limit{limit}.")
+        else:  # improved by an earlier alternative only within the tolerance
+            fallback.append(name)
+    timed_out = any(s.reason is SkipReason.TIME_LIMIT for s in facts.skipped)
+    no_tradeoff = not facts.alternatives and not timed_out
+    if best:
+        tail = ", so there is no tradeoff to explain" if no_tradeoff and not notes else ""
+        sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best))}{tail}.")
+    if fallback:
+        sentences.append(f"None of the other policies I considered has a lower "
+                         f"{_join(_paper_nouns(facts, fallback))}.")
+    sentences.extend(notes)
+    if no_tradeoff and notes:
+        sentences.append("So there is no tradeoff to explain.")
+    return " ".join(sentences)
+
+
+def _seconds(x: float) -> str:
+    text = number_text(rounded(x, 2))
+    return f"{text} second" + ("" if _is_one(text) else "s")
+
+
+def _paper_infeasible(qa: QA, threshold: float | None, formats, per: str | None) -> str:
+    noun = _paper_noun(qa)
+    if threshold is None:
+        return f"No other policy could reduce the {noun} by enough to matter."
+    # Rounded down, so that "no policy reaches this or less" stays true after rounding.
+    d = rounded(max(threshold, 0.0), format_of(qa, formats).decimals, ROUND_FLOOR)
+    text = number_text(d)
+    unit = Words.of(qa).unit_for(_is_one(text))
+    per_text = f" per {per}" if per else ""
+    return f"No other policy could bring the {noun} down to {text}{unit}{per_text} or less."
+
+
+def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, formats, subject: str) -> str:
+    ref = _paper_reference(alt.plan)
+    if not alt.gains:
+        return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves))}, "
+                f"but it would not improve anything.")
+    gains = _paper_changes(facts, alt.gains, alt.plan, formats, subject)
+    first = f"I could reduce {gains} by following another policy{ref} instead."
+    if not alt.losses:
+        return (f"{first} This would not make anything else worse, but I decided not to do that "
+                f"because it would not lower the overall cost of my plan.")
+    losses = _paper_changes(facts, alt.losses, alt.plan, formats, subject)
+    gain_nouns = _join([f"the decrease in the {n}" for n in _paper_nouns(facts, alt.gains)])
+    loss_nouns = _join([f"the increase in the {n}" for n in _paper_nouns(facts, alt.losses)])
+    verb = "is" if len(alt.gains) == 1 else "are"
+    return (f"{first} However, this would increase {losses}. "
+            f"I decided not to do that because {gain_nouns} {verb} not worth {loss_nouns}.")
+
+
+# --- the xplanning style ------------------------------------------------------------------
+
+def _x_noun(qa: QA) -> str:
+    return Words.of(qa).event if qa.kind is QAKind.COUNT else Words.of(qa).noun
+
+
+def _x_levels(qa: QA, plan: PlanFacts, formats, verb: str) -> str:
+    """"it will be non-intrusive at 8 locations (0-penalty), ..., and very-intrusive at 0 location (0-penalty)"."""
+    w = Words.of(qa)
+    counts = plan.events.get(qa.name, {})
+    parts = []
+    for level, penalty in qa.levels:
+        c = counts.get(level, 0.0)
+        n = format_event(qa, c, formats)
+        noun = w.occurrence if _at_most_one(n) else plural(w.occurrence)
+        where = f"{w.preposition} " if w.preposition else ""
+        parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, formats)}-penalty)")
+    return f"it {verb} be {_join_xplanning(parts)}"
+
+
+def _x_amount(qa: QA, text: str) -> str:
+    return f"{text}{Words.of(qa).unit_for(_at_most_one(text))}"
+
+
+def _x_value_clause(qa: QA, plan: PlanFacts, formats) -> str:
+    text = format_value(qa, plan.qa[qa.name], formats)
+    if qa.kind is QAKind.NONSTANDARD:
+        return f"have {Words.of(qa).noun}-penalty of {text}: {_x_levels(qa, plan, formats, 'will')}"
+    if qa.kind is QAKind.COUNT:
+        event = Words.of(qa).event
+        return f"have {text} expected {event if _at_most_one(text) else plural(event)}"
+    if qa.name == "travel_time":
+        return f"take {_x_amount(qa, text)}"
+    return f"have {Words.of(qa).noun} of {_x_amount(qa, text)}"
+
+
+def _x_change(qa: QA, verb: str, amount: float, plan: PlanFacts, formats) -> str:
+    text = format_value(qa, amount, formats)
+    clause = f"{verb} the expected {_x_noun(qa)} by {_x_amount(qa, text)}"
+    if qa.kind is QAKind.NONSTANDARD:
+        clause += f": {_x_levels(qa, plan, formats, 'would')}"
+    return clause
+
+
+def _x_policy(plan: PlanFacts, fallback: str) -> str:
+    return f"[{plan.policy or fallback}]"
+
+
+def _xplanning(facts: ExplanationFacts, formats) -> str:
+    sol = facts.solution
+    first = [f"I'm planning to follow this policy {_x_policy(sol, 'solnPolicy.json')}."]
+    clauses = [_x_value_clause(q, sol, formats) for q in facts.qas]
+    joined = clauses[0] if len(clauses) == 1 else "; ".join(clauses[:-1]) + "; and " + clauses[-1]
+    per = _per(facts)
+    first.append(f"Per {per}, it is expected to {joined}." if per else f"It is expected to {joined}.")
+    lowest = [_x_noun(facts.qa(n)) for n in facts.unimproved]
+    if lowest:
+        first.append(f"It has the lowest expected {_join_xplanning(lowest)}.")
+    paragraphs = [" ".join(first)]
+    for i, alt in enumerate(facts.alternatives, start=1):
+        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, formats) for q in facts.qas if q.name in alt.gains]
+        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, formats) for q in facts.qas if q.name in alt.losses]
+        text = (f"Alternatively, following this policy {_x_policy(alt.plan, f'altPolicy{i}.json')} "
+                f"would {_join_xplanning(gains)}.")
+        if losses:
+            dec = [f"the decrease in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.gains]
+            inc = [f"the increase in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.losses]
+            verb = "is" if len(dec) == 1 else "are"
+            text += (f" However, I didn't choose that policy because it would {_join_xplanning(losses)}. "
+                     f"{_sentence(f'{_join_xplanning(dec)} {verb} not worth {_join_xplanning(inc)}')}")
+        paragraphs.append(text)
+    return "\n\n".join(paragraphs)
+
+
+# --- captions -----------------------------------------------------------------------------
+
+def plan_caption(facts: ExplanationFacts, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None) -> str:
+    """A plan's values in a few words, for a picture: "travel time 166 seconds, 0.2 collisions,
+    intrusiveness 10 (non-intrusive 8, somewhat intrusive 1, very intrusive 3)"."""
+    parts = []
+    for qa in facts.qas:
+        x = plan.qa[qa.name]
+        if qa.kind is QAKind.COUNT:
+            text = format_value(qa, x, formats)
+            parts.append(f"{text} {Words.of(qa).event if _is_one(text) else plural(Words.of(qa).event)}")
+        elif qa.kind is QAKind.NONSTANDARD:
+            counts = plan.events.get(qa.name, {})
+            levels = [f"{_level_prose(lv)} {format_event(qa, counts.get(lv, 0.0), formats)}" for lv in qa.level_names]
+            parts.append(f"{Words.of(qa).noun} {format_value(qa, x, formats)} ({', '.join(levels)})")
+        else:
+            parts.append(f"{Words.of(qa).noun} {_paper_amount(qa, x, formats)}")
+    per = _per(facts)
+    return ", ".join(parts) + (f" per {per}" if per else "")
+
+
+def plan_names(facts: ExplanationFacts) -> list[str]:
+    """Panel names: "solution", then "alternative k: lower <QA>" per alternative."""
+    return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves))}"
+                           for i, a in enumerate(facts.alternatives, start=1)]
+
+
+# --- entry point --------------------------------------------------------------------------
+
+def verbalize(facts: ExplanationFacts, style: str = "paper", *,
+              formats: Mapping[str, NumberFormat] | None = None, subject: str = "the robot") -> str:
+    """The explanation of ``facts`` in ``style`` ("paper" or "xplanning"); paragraphs are
+    separated by a blank line: the plan first, then one per alternative.
+
+    ``formats`` overrides :data:`NUMBER_FORMATS` per QA name; ``subject`` is who the level
+    phrases talk about ("the robot is expected to be non-intrusive at ...").
+    """
+    if style == "xplanning":
+        return _xplanning(facts, formats)
+    if style != "paper":
+        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+    paragraphs = [_paper_solution(facts, formats, subject)]
+    paragraphs += [_paper_alternative(facts, a, formats, subject) for a in facts.alternatives]
+    return "\n\n".join(paragraphs)

@@ -1,0 +1,126 @@
+"""Policies in and out: the original's policy JSON, and a plan as steps in path order.
+
+The original's file lists ``{"state": {"rLoc", "rSpeed"}, "action": {"type", "params"}}``
+over the reachable non-goal states, in no particular order.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.core.policy import Policy, occupation, reachable_under
+from explainable_nav.navigation.builder import move_name, speed_name, state_name
+from explainable_nav.navigation.map import MapError
+
+
+def policy_from_original(mdp: MDP, data: Any, where: str = "policy") -> Policy:
+    """A :class:`Policy` of a goal-mission MDP from the original's policy JSON (parsed)."""
+    entries = data.get("policy") if isinstance(data, dict) else None
+    if not isinstance(entries, list):
+        raise MapError(f"{where}: expected {{\"policy\": [{{\"state\", \"action\"}}, ...]}}")
+    actions: dict[str, str] = {}
+    for i, e in enumerate(entries):
+        w = f"{where}: policy[{i}]"
+        try:
+            st, act = e["state"], e["action"]
+            s = state_name(str(st["rLoc"]), float(st["rSpeed"]))
+            kind, params = act["type"], act.get("params", [])
+        except (KeyError, TypeError, ValueError):
+            raise MapError(f"{w}: expected state {{rLoc, rSpeed}} and action {{type, params}}") from None
+        if kind == "moveTo":
+            a = move_name(str(params[0]))
+        elif kind == "setSpeed":
+            a = speed_name(float(params[0]))
+        else:
+            raise MapError(f"{w}.action.type: '{kind}' is not moveTo or setSpeed")
+        actions[s] = a
+    try:
+        return Policy.from_actions(mdp, actions)
+    except ModelError as exc:
+        raise MapError(f"{where}: {exc}; is it a policy for this map and mission?") from None
+
+
+def load_original_policy(mdp: MDP, path: str | Path) -> Policy:
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise MapError(f"{p}: no such file; check the path") from None
+    except json.JSONDecodeError as exc:
+        raise MapError(f"{p}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    return policy_from_original(mdp, data, str(p))
+
+
+def policy_to_original(mdp: MDP, policy: Policy) -> dict:
+    """The original's JSON for a goal-mission policy, over the states it reaches."""
+    reach = reachable_under(mdp, policy)
+    out = []
+    for s in np.flatnonzero(reach):
+        r = int(policy.rows[s])
+        if r < 0:
+            continue
+        st, at = mdp.states[s].attrs, mdp.actions[r].attrs
+        if at.get("type") == "moveTo":
+            params: list = [at["target"]]
+        elif at.get("type") == "setSpeed":
+            params = [at["speed"]]
+        else:
+            continue  # our own extensions (recover, wait) have no counterpart
+        out.append({"state": {"rLoc": st["location"], "rSpeed": st["speed"]},
+                    "action": {"type": at["type"], "params": params}})
+    return {"policy": out}
+
+
+def plan_steps(mdp: MDP, policy: Policy, limit: int = 10_000) -> list[dict]:
+    """The plan as steps in path order from the initial state: ``{"location", "speed", "action",
+    "target"}`` (``target``: the destination of a moveTo, the new speed of a setSpeed).
+
+    A stochastic step follows its most likely outcome; the walk stops at a goal or when a
+    state repeats. A patrol's walk is one round of the long run: from the start of the round
+    the plan repeats forever to the start of the next.
+    """
+    s = _first_state(mdp, policy)
+    seen: set[int] = set()
+    steps: list[dict] = []
+    while not mdp.goal[s] and s not in seen and len(steps) < limit:
+        seen.add(s)
+        r = int(policy.rows[s])
+        if r < 0:
+            break
+        st, act = mdp.states[s].attrs, mdp.actions[r]
+        kind = act.attrs.get("type", act.name)
+        target = act.attrs.get("target", act.attrs.get("speed"))
+        step = {"location": st.get("location", mdp.states[s].name), "speed": st.get("speed"),
+                "action": kind, "target": target}
+        if "next" in st:
+            step["next_waypoint"] = st["next"]
+        steps.append(step)
+        row = mdp.P[r]
+        s = int(row.indices[np.argmax(row.data)])
+    return steps
+
+
+def _first_state(mdp: MDP, policy: Policy) -> int:
+    starts = [i for i, st in enumerate(mdp.states) if st.attrs.get("clock") == 0 and st.attrs.get("leg") == 1]
+    if not starts:
+        return int(np.argmax(mdp.initial))
+    occ = occupation(mdp, policy)
+    return max(starts, key=lambda i: occ[i])
+
+
+def describe_route(mdp: MDP, policy: Policy) -> str:
+    """A short route text: locations in order, full-speed legs marked ``=>``, half speed ``->``."""
+    steps = plan_steps(mdp, policy)
+    if not steps:
+        return ""
+    fastest = max((st.attrs.get("speed") or 0.0) for st in mdp.states)
+    parts = [str(steps[0]["location"])]
+    for st in steps:
+        if st["action"] == "moveTo":
+            parts.append(("=>" if st["speed"] == fastest else "->") + f" {st['target']}")
+    return " ".join(parts)

@@ -1,0 +1,50 @@
+"""Both nodes in one process, for a robot: ``explainable-nav bringup``.
+
+One shared MCAP recorder (one file per run) when recording is asked for on the command line;
+otherwise each node follows its own ``record`` parameter.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import rclpy
+
+from explainable_nav.ros.common import Recording, spin
+
+
+def make_nodes(recording: Recording | None = None, planner_overrides: Sequence = (),
+               explainer_overrides: Sequence = ()) -> list:
+    """A planner and an explainer; with a shared ``recording`` the explainer does not record the
+    planner's outputs a second time."""
+    from explainable_nav.ros.explainer_node import ExplainerNode
+    from explainable_nav.ros.planner_node import PlannerNode
+
+    planner = PlannerNode(recording, parameter_overrides=list(planner_overrides))
+    explainer = ExplainerNode(recording, record_inputs=recording is None,
+                              parameter_overrides=list(explainer_overrides))
+    return [planner, explainer]
+
+
+def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
+    """Init, start both nodes, spin until Ctrl-C, close the recording, shut down."""
+    rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
+    recording = Recording.open(True, record_dir, "bringup") if record_dir else None
+    try:
+        nodes = make_nodes(recording)
+    except Exception:
+        if recording:
+            recording.close()
+        rclpy.shutdown()
+        raise
+    if recording:
+        nodes[0].get_logger().info(f"recording both nodes to {recording.path}")
+
+    def close() -> None:
+        for n in nodes:
+            n.close()
+        if recording:
+            recording.close()
+
+    spin(nodes, on_exit=close)
+    return 0

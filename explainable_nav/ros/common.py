@@ -1,0 +1,107 @@
+"""What both nodes share: topic names, QoS profiles, parameter declaration, recording, spinning."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from explainable_nav.ros.recorder import McapRecorder
+
+# --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
+PLAN_TOPIC = "/explainable_nav/plan"  # explainable_nav_msgs/Explanation without text: planner -> explainer
+CONTEXT_TOPIC = "/explainable_nav/context"  # std_msgs/String JSON: QA vocabulary + roadmap, planner -> explainer
+STATUS_TOPIC = "/explainable_nav/status"  # explainable_nav_msgs/PlannerStatus
+EXPLANATION_TOPIC = "/explainable_nav/explanation"  # explainable_nav_msgs/Explanation
+TEXT_TOPIC = "/explainable_nav/explanation_text"  # std_msgs/String
+PATH_TOPIC = "/explainable_nav/path"  # nav_msgs/Path
+MARKERS_TOPIC = "/explainable_nav/markers"  # visualization_msgs/MarkerArray
+ANSWERS_TOPIC = "/explainable_nav/answers"  # explainable_nav_msgs/Explanation: Explain service answers (recorded)
+PARAMETERS_TOPIC = "/planner/parameter_changes"  # std_msgs/String JSON of each accepted change (recorded)
+EXPLAIN_SERVICE = "/explainable_nav/explain"
+CHECK_PREFERENCE_SERVICE = "/explainable_nav/check_preference"
+
+#: nav2 map_server's QoS for /map and the costmap-filter masks; also used for our latched outputs.
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: RViz's tools publish goal_pose / initialpose reliable, volatile, depth 10 (the rclcpp default).
+EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
+
+def declare(node: Node, name: str, default: Any, description: str, read_only: bool = False,
+            constraints: str = "") -> Any:
+    """Declare one parameter with its description; returns its (possibly overridden) value."""
+    desc = ParameterDescriptor(description=description, read_only=read_only, additional_constraints=constraints)
+    return node.declare_parameter(name, default, desc).value
+
+
+def finite(value: Any) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+class Recording:
+    """A node's view of the recorder: record() is a no-op when recording is off."""
+
+    def __init__(self, recorder: McapRecorder | None) -> None:
+        self.recorder = recorder
+
+    @classmethod
+    def open(cls, enabled: bool, directory: str, prefix: str) -> "Recording":
+        if not enabled:
+            return cls(None)
+        return cls(McapRecorder(Path(os.path.expanduser(directory or ".")), prefix=prefix))
+
+    @property
+    def path(self) -> str:
+        return str(self.recorder.path) if self.recorder else ""
+
+    def record(self, topic: str, msg: Any, qos: Any) -> None:
+        if self.recorder is not None:
+            self.recorder.record(topic, msg, qos)
+
+    def close(self) -> None:
+        if self.recorder is not None:
+            self.recorder.close()
+
+
+def spin(nodes: Sequence[Node], threads: int = 4, on_exit: Callable[[], None] | None = None) -> None:
+    """Spin until Ctrl-C / SIGTERM. ``spin_once`` in a loop, because ``rclpy.spin()`` can lose
+    the signal after serving another process's client (see the project's ROS notes)."""
+    executor = MultiThreadedExecutor(num_threads=threads)
+    for n in nodes:
+        executor.add_node(n)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if on_exit:
+            on_exit()
+        executor.shutdown(timeout_sec=1.0)
+        for n in nodes:
+            n.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def run_main(make_nodes: Callable[[], Iterable[Node]], args: Sequence[str] | None = None) -> int:
+    """``main()`` of a console script: init, build the nodes, spin, shut down cleanly."""
+    rclpy.init(args=args)
+    try:
+        nodes = list(make_nodes())
+    except Exception as exc:  # noqa: BLE001 - a bad parameter file must be one line, not a traceback
+        print(f"error: {exc}", flush=True)
+        if rclpy.ok():
+            rclpy.shutdown()
+        return 2
+    spin(nodes, on_exit=lambda: [getattr(n, "close", lambda: None)() for n in nodes])
+    return 0

@@ -1,0 +1,355 @@
+"""Pure conversions between the core's results and ROS messages (no node, no I/O).
+
+Everything the nodes put on or take off the wire passes through here, so it can be
+unit-tested without DDS:
+
+- core :class:`Contrast` / :class:`Plan` -> ``explainable_nav_msgs`` ``Explanation`` / ``Plan``;
+- ``Explanation`` message + QA vocabulary -> :class:`ExplanationFacts` (what the verbaliser reads);
+- ``nav_msgs/OccupancyGrid`` <-> :class:`~explainable_nav.navigation.roadmap.Grid`;
+- poses -> map-frame coordinates, with the errors a user can act on;
+- a plan -> ``nav_msgs/Path``; plans and area kinds -> ``visualization_msgs/MarkerArray``;
+- the problem context (QA vocabulary + roadmap) <-> JSON for a ``std_msgs/String``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point, Pose, PoseStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from explainable_nav.core.model import MDP, QA, ModelError, QAKind
+from explainable_nav.core.policy import Policy
+from explainable_nav.core.results import Contrast, Plan, SkipReason
+from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts, differences
+from explainable_nav.navigation.roadmap import Grid
+from explainable_nav_msgs import msg as xmsg
+
+Position = Callable[[str], "tuple[float, float] | None"]
+
+# ---------------------------------------------------------------------------- plans
+
+
+def qa_value_msg(qa: QA, value: float, events: Mapping[str, float] | None = None) -> "xmsg.QAValue":
+    """One QA's value with its vocabulary (kind, noun, unit, levels)."""
+    m = xmsg.QAValue(name=qa.name, kind=qa.kind.value, noun=qa.event or qa.label, unit=qa.unit or "",
+                     value=float(value))
+    if qa.kind is QAKind.NONSTANDARD:
+        m.event_levels = list(qa.level_names)
+        m.event_values = [float((events or {}).get(lv, 0.0)) for lv in qa.level_names]
+    return m
+
+
+def visiting_order(mdp: MDP, policy: Policy) -> list[int]:
+    """States the policy reaches from the initial distribution, breadth first, likelier first."""
+    start = [int(s) for s in np.argsort(-mdp.initial, kind="stable") if mdp.initial[s] > 0]
+    seen = set(start)
+    order: list[int] = []
+    queue = list(start)
+    while queue:
+        s = queue.pop(0)
+        order.append(s)
+        r = int(policy.rows[s])
+        if r < 0:
+            continue
+        row = mdp.P.getrow(r)
+        for t in row.indices[np.argsort(-row.data, kind="stable")]:
+            if int(t) not in seen:
+                seen.add(int(t))
+                queue.append(int(t))
+    return order
+
+
+def _location(attrs: Mapping[str, Any]) -> str:
+    return str(attrs.get("location", attrs.get("loc", "")))
+
+
+def policy_steps(mdp: MDP, policy: Policy, position: Position | None = None) -> list["xmsg.PolicyStep"]:
+    """The reachable, non-goal steps of a policy in visiting order."""
+    steps = []
+    for s in visiting_order(mdp, policy):
+        r = int(policy.rows[s])
+        if r < 0:
+            continue
+        st, act = mdp.states[s], mdp.actions[r]
+        loc = _location(st.attrs)
+        a_type = str(act.attrs.get("type", act.name.split("(")[0]))
+        step = xmsg.PolicyStep(state=st.name, action=act.name, location=loc,
+                               speed=float(st.attrs.get("speed", 0.0)), action_type=a_type)
+        if a_type == xmsg.PolicyStep.ACTION_MOVE_TO:
+            step.target = str(act.attrs.get("target", ""))
+        elif a_type == xmsg.PolicyStep.ACTION_SET_SPEED:
+            step.target_speed = float(act.attrs.get("speed", act.attrs.get("target_speed", 0.0)))
+        xy = position(loc) if position and loc else None
+        if xy is not None:
+            step.position = Point(x=float(xy[0]), y=float(xy[1]), z=0.0)
+        steps.append(step)
+    return steps
+
+
+def plan_msg(mdp: MDP, plan: Plan, position: Position | None = None) -> "xmsg.Plan":
+    """A core :class:`Plan` as a message: policy steps, every QA's exact value, the cost."""
+    return xmsg.Plan(policy=policy_steps(mdp, plan.policy, position),
+                     qa=[qa_value_msg(q, plan.qa[q.name], plan.events.get(q.name)) for q in mdp.qas],
+                     cost=float(plan.cost))
+
+
+def _qa_dict(mdp: MDP, values: Mapping[str, float]) -> list["xmsg.QAValue"]:
+    return [qa_value_msg(mdp.qa(name), v) for name, v in values.items()]
+
+
+def explanation_msg(contrast: Contrast, *, start: str = "", goal: str = "", plan_id: int = 0,
+                    header: Header | None = None, position: Position | None = None) -> "xmsg.Explanation":
+    """The typed explanation of a contrast; ``text`` and ``style`` are left empty for the explainer."""
+    mdp = contrast.mdp
+    return xmsg.Explanation(
+        header=header or Header(frame_id="map"), plan_id=int(plan_id), criterion=mdp.criterion.value,
+        start=start, goal=goal, solution=plan_msg(mdp, contrast.solution, position),
+        alternatives=[xmsg.Alternative(plan=plan_msg(mdp, a.plan, position), improves=a.improves,
+                                       gains=_qa_dict(mdp, a.gains), losses=_qa_dict(mdp, a.losses),
+                                       proven_optimal=bool(a.proven_optimal)) for a in contrast.alternatives],
+        already_best=[s.qa for s in contrast.skipped if s.reason is SkipReason.ALREADY_BEST],
+        skipped=[xmsg.SkippedQA(qa=s.qa, reason=s.reason.value, detail=s.detail) for s in contrast.skipped])
+
+
+# ---------------------------------------------------------------------------- facts
+
+
+def _plan_facts(plan: "xmsg.Plan", describe: Callable[["xmsg.Plan"], str] | None) -> PlanFacts:
+    return PlanFacts(qa={v.name: float(v.value) for v in plan.qa},
+                     events={v.name: dict(zip(v.event_levels, map(float, v.event_values)))
+                             for v in plan.qa if v.event_levels},
+                     policy=describe(plan) if describe else "")
+
+
+def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: float = 1e-6,
+                   thresholds: Mapping[str, float] | None = None, time_limit: float | None = None,
+                   describe: Callable[["xmsg.Plan"], str] | None = None) -> ExplanationFacts:
+    """What the verbaliser needs, from a typed explanation and the QA vocabulary.
+
+    Gains and losses are recomputed from the stated values (as :meth:`ExplanationFacts.from_contrast`
+    does) so they agree with the text. ``thresholds``: per infeasible QA, the θ no policy met.
+    """
+    sol = _plan_facts(msg.solution, describe)
+    names = tuple(q.name for q in qas)
+    alts = []
+    for a in msg.alternatives:
+        pf = _plan_facts(a.plan, describe)
+        alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, names, tolerance)))
+    skipped = []
+    for s in msg.skipped:
+        try:
+            reason = SkipReason(s.reason)
+        except ValueError:
+            raise ModelError(f"explanation.skipped['{s.qa}']: unknown reason '{s.reason}'; known: "
+                             f"{', '.join(r.value for r in SkipReason)}") from None
+        skipped.append(SkippedFacts(
+            qa=s.qa, reason=reason, detail=s.detail,
+            threshold=(thresholds or {}).get(s.qa) if reason is SkipReason.INFEASIBLE else None,
+            time_limit=time_limit if reason is SkipReason.TIME_LIMIT else None))
+    return ExplanationFacts(criterion=msg.criterion or "total", qas=tuple(qas), solution=sol,
+                            alternatives=tuple(alts), skipped=tuple(skipped), tolerance=tolerance)
+
+
+def route(plan: "xmsg.Plan") -> list[str]:
+    """Locations a plan visits, in order, the final destination included."""
+    locs: list[str] = []
+    for step in plan.policy:
+        if not locs or locs[-1] != step.location:
+            locs.append(step.location)
+    moves = [s for s in plan.policy if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO and s.target]
+    if moves and (not locs or locs[-1] != moves[-1].target):
+        locs.append(moves[-1].target)
+    return locs
+
+
+def describe_route(plan: "xmsg.Plan", fastest: float | None = None) -> str:
+    """The route as the CLI writes it: locations in order, legs at ``fastest`` speed ``=>``,
+    slower ones ``->`` (``fastest`` None: the fastest speed this plan uses)."""
+    moves = [s for s in plan.policy if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO]
+    if not plan.policy:
+        return ""
+    top = fastest if fastest is not None else max((s.speed for s in moves), default=0.0)
+    parts = [plan.policy[0].location]
+    for s in moves:
+        parts.append(("=>" if s.speed >= top else "->") + f" {s.target}")
+    return " ".join(parts)
+
+
+# ---------------------------------------------------------------------------- QA vocabulary / context
+
+
+def qa_to_dict(qa: QA) -> dict[str, Any]:
+    return {"name": qa.name, "kind": qa.kind.value, "weight": qa.weight, "unit": qa.unit,
+            "levels": [list(lv) for lv in qa.levels], "noun": qa.noun, "event": qa.event,
+            "unit_plural": qa.unit_plural, "scale": qa.scale}
+
+
+def qa_from_dict(d: Mapping[str, Any]) -> QA:
+    return QA(name=d["name"], kind=d["kind"], weight=d.get("weight", 1.0), unit=d.get("unit"),
+              levels=tuple((str(n), float(p)) for n, p in d.get("levels", ())), noun=d.get("noun"),
+              event=d.get("event"), unit_plural=d.get("unit_plural"), scale=d.get("scale", 1.0))
+
+
+def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping[str, Any]],
+                 corridors: Iterable[Mapping[str, Any]], frame_id: str = "map", tolerance: float = 1e-6,
+                 improvement: Mapping[str, Sequence[float]] | None = None, time_limit: float | None = None,
+                 fastest: float | None = None) -> str:
+    """The problem context the explainer needs besides the typed plan, as one JSON text.
+
+    It changes only with the map or the settings, not per goal. ``locations``: ``{"id", "x",
+    "y", "area"}``; ``corridors``: ``{"a", "b", "density"}``; ``improvement``: per QA the
+    alternatives' (relative, absolute) improvement, from which the explainer states the θ an
+    infeasible QA missed (:func:`thresholds`). ``plan_id``: the first plan it applies to.
+    ``fastest``: the top speed, which route texts mark with ``=>``.
+    """
+    return json.dumps({"plan_id": int(plan_id), "frame_id": frame_id, "fastest": fastest, "qas": [qa_to_dict(q) for q in qas],
+                       "tolerance": tolerance, "time_limit": time_limit,
+                       "improvement": {q: [float(r), float(a)] for q, (r, a) in (improvement or {}).items()},
+                       "locations": list(locations), "corridors": list(corridors)}, sort_keys=True)
+
+
+def thresholds(msg: "xmsg.Explanation", improvement: Mapping[str, Sequence[float]]) -> dict[str, float]:
+    """θ = (1 - relative) x solution value - absolute, per QA with an improvement rule."""
+    values = {v.name: float(v.value) for v in msg.solution.qa}
+    return {q: (1.0 - r) * values[q] - a for q, (r, a) in improvement.items() if q in values}
+
+
+def parse_context(text: str) -> dict[str, Any]:
+    """The inverse of :func:`context_json`; ``qas`` become :class:`QA` objects."""
+    d = json.loads(text)
+    d["qas"] = tuple(qa_from_dict(q) for q in d.get("qas", ()))
+    return d
+
+
+# ---------------------------------------------------------------------------- grids and poses
+
+
+def grid_from_msg(msg: OccupancyGrid, name: str = "map") -> Grid:
+    """An OccupancyGrid as a :class:`Grid`; a wrong size or bad geometry raises :class:`ModelError`."""
+    info = msg.info
+    o = info.origin
+    q = o.orientation
+    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    try:
+        return Grid.from_flat(msg.data, int(info.width), int(info.height), float(info.resolution),
+                              float(o.position.x), float(o.position.y), yaw, msg.header.frame_id, name=name)
+    except ModelError as exc:
+        text = str(exc)
+        raise ModelError(text if text.startswith(name) else f"{name}: {text}") from None
+
+
+def grid_msg(grid: Grid, stamp: Time | None = None) -> OccupancyGrid:
+    """A :class:`Grid` as the OccupancyGrid map_server would publish (yaw 0)."""
+    m = OccupancyGrid()
+    m.header = Header(frame_id=grid.frame_id, stamp=stamp or Time())
+    m.info.map_load_time = stamp or Time()
+    m.info.resolution = float(grid.resolution)
+    m.info.width, m.info.height = grid.width, grid.height
+    m.info.origin.position.x, m.info.origin.position.y = float(grid.origin_x), float(grid.origin_y)
+    m.info.origin.orientation.w = 1.0
+    m.data = np.clip(grid.data, -1, 100).astype(np.int8).ravel().tolist()
+    return m
+
+
+def pose_xy(pose: Pose, frame_id: str, expected_frame: str = "map", name: str = "pose") -> tuple[float, float]:
+    """The (x, y) of a pose, after checking its frame and that it is finite."""
+    if frame_id.lstrip("/") != expected_frame:
+        raise ModelError(f"{name}: frame '{frame_id}' is not '{expected_frame}'; send the pose in the "
+                         f"'{expected_frame}' frame (as RViz does with Fixed Frame = {expected_frame})")
+    x, y = float(pose.position.x), float(pose.position.y)
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ModelError(f"{name}: position ({x}, {y}) is not finite; send a real position")
+    return x, y
+
+
+def goal_pose(x: float, y: float, frame_id: str = "map", stamp: Time | None = None) -> PoseStamped:
+    """A goal as RViz's "2D Goal Pose" sends it."""
+    p = PoseStamped()
+    p.header = Header(frame_id=frame_id, stamp=stamp or Time())
+    p.pose.position.x, p.pose.position.y = float(x), float(y)
+    p.pose.orientation.w = 1.0
+    return p
+
+
+# ---------------------------------------------------------------------------- path and markers
+
+#: One colour per plan: the solution first, then each alternative (RGBA 0..1).
+PLAN_COLOURS = [(0.1, 0.35, 0.9), (0.9, 0.45, 0.0), (0.15, 0.65, 0.2), (0.75, 0.1, 0.6), (0.55, 0.35, 0.1)]
+AREA_COLOURS = {"public": (0.55, 0.8, 0.55), "semi-private": (0.95, 0.75, 0.2), "private": (0.9, 0.25, 0.25)}
+#: Circles, squares and (for want of a pentagon list) larger squares, like the original's pictures.
+AREA_SHAPES = {"public": (Marker.SPHERE_LIST, 1.0), "semi-private": (Marker.CUBE_LIST, 1.0),
+               "private": (Marker.CUBE_LIST, 1.4)}
+
+
+def path_msg(plan: "xmsg.Plan", positions: Mapping[str, Sequence[float]], header: Header) -> Path:
+    """The plan's route as a ``nav_msgs/Path`` (locations without a known position are left out)."""
+    path = Path(header=header)
+    for loc in route(plan):
+        if loc in positions:
+            p = PoseStamped(header=header)
+            p.pose.position.x, p.pose.position.y = float(positions[loc][0]), float(positions[loc][1])
+            p.pose.orientation.w = 1.0
+            path.poses.append(p)
+    return path
+
+
+def _segments(plan: "xmsg.Plan", positions: Mapping[str, Sequence[float]]) -> list[tuple[Point, Point, float]]:
+    out = []
+    for s in plan.policy:
+        if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO and s.location in positions and s.target in positions:
+            a, b = positions[s.location], positions[s.target]
+            out.append((Point(x=float(a[0]), y=float(a[1])), Point(x=float(b[0]), y=float(b[1])), float(s.speed)))
+    return out
+
+
+def plan_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[float]],
+                 base_width: float = 0.15) -> MarkerArray:
+    """Solution and alternatives as line lists, one colour per plan; line width grows with speed
+    (the fastest speed in the plans is drawn ``base_width`` wide, slower proportionally thinner)."""
+    header = msg.header
+    plans = [("solution", msg.solution)] + [(f"alternative_{a.improves}", a.plan) for a in msg.alternatives]
+    segs = [_segments(p, positions) for _, p in plans]
+    top = max([sp for ss in segs for *_, sp in ss] or [1.0]) or 1.0
+    arr = MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])
+    mid = 0
+    for k, ((ns, _), ss) in enumerate(zip(plans, segs)):
+        r, g, b = PLAN_COLOURS[k % len(PLAN_COLOURS)]
+        for speed in sorted({sp for *_, sp in ss}):
+            m = Marker(header=header, ns=ns, id=mid, type=Marker.LINE_LIST, action=Marker.ADD,
+                       lifetime=Duration(), frame_locked=False)
+            mid += 1
+            m.pose.orientation.w = 1.0
+            m.scale.x = base_width * max(speed / top, 0.2)
+            m.color = ColorRGBA(r=r, g=g, b=b, a=1.0 if speed >= top else 0.6)
+            lift = 0.02 * k  # keep overlapping plans visible
+            for a, bpt, sp in ss:
+                if sp == speed:
+                    m.points += [Point(x=a.x, y=a.y, z=lift), Point(x=bpt.x, y=bpt.y, z=lift)]
+            m.text = f"{ns} at {speed:g} m/s"
+            arr.markers.append(m)
+    return arr
+
+
+def area_markers(locations: Iterable[Mapping[str, Any]], header: Header, size: float = 0.3) -> list[Marker]:
+    """One list marker per area kind (namespace ``areas``), each location a coloured shape;
+    one marker per kind keeps a large roadmap cheap to draw."""
+    by_kind: dict[str, list[Point]] = {}
+    for loc in locations:
+        by_kind.setdefault(str(loc.get("area", "public")), []).append(Point(x=float(loc["x"]), y=float(loc["y"])))
+    out = []
+    for i, (area, points) in enumerate(sorted(by_kind.items())):
+        shape, grow = AREA_SHAPES.get(area, (Marker.SPHERE_LIST, 1.0))
+        m = Marker(header=header, ns="areas", id=i, type=shape, action=Marker.ADD, points=points, text=area)
+        m.pose.orientation.w = 1.0
+        m.scale.x = m.scale.y = m.scale.z = size * grow
+        r, g, b = AREA_COLOURS.get(area, (0.7, 0.7, 0.7))
+        m.color = ColorRGBA(r=r, g=g, b=b, a=0.8)
+        out.append(m)
+    return out

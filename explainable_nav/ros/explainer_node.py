@@ -1,0 +1,214 @@
+"""The explainer node: the planner's typed result in, words and pictures out.
+
+Subscribes to the planner's result (:data:`~explainable_nav.ros.common.PLAN_TOPIC`) and
+problem context; publishes the typed ``Explanation`` with its text, the text alone on a
+``std_msgs/String``, the solution's ``nav_msgs/Path`` and a ``MarkerArray`` (one colour per
+plan, full-speed legs wide and solid, half-speed legs thin and translucent; area kinds as
+coloured shapes). Serves ``Explain`` (the current explanation, or a "why not improve QA q by
+d?" answer) and ``CheckPreference``; the solving behind both is the planner's (``~/why_not``,
+``~/check_preference`` of the planner node), so the problem lives in one place.
+
+    ros2 run explainable_nav explainer --ros-args --params-file config/explainer.yaml
+"""
+
+from __future__ import annotations
+
+import copy
+import threading
+from typing import Any
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from std_msgs.msg import Header, String
+from visualization_msgs.msg import MarkerArray
+from nav_msgs.msg import Path
+
+from explainable_nav.core.model import ModelError
+from explainable_nav.explain.verbalize import STYLES, verbalize
+from explainable_nav.ros import convert
+from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
+                                        EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
+                                        TEXT_TOPIC, Recording, declare, run_main)
+from explainable_nav_msgs.msg import Explanation
+from explainable_nav_msgs.srv import CheckPreference, Explain
+
+
+class ExplainerNode(Node):
+    def __init__(self, recording: Recording | None = None, record_inputs: bool = True, **kwargs: Any) -> None:
+        super().__init__("explainer", **kwargs)
+        declare(self, "style", "paper", f"Wording of the explanations: {' | '.join(STYLES)}")
+        declare(self, "planner", "/planner", "Name of the planner node whose ~/why_not and ~/check_preference "
+                "services solve the queries", True)
+        declare(self, "service_timeout", 60.0, "Seconds to wait for the planner's answer to a query")
+        declare(self, "markers.line_width", 0.15, "Width in metres of a full-speed leg in the plan markers")
+        declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
+        declare(self, "record", False, "Record inputs and outputs to MCAP", True)
+        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
+        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
+        self._record_inputs = record_inputs
+        self._lock = threading.Lock()
+        self._context: dict[str, Any] | None = None
+        self._pending: Explanation | None = None
+        self._latest: Explanation | None = None
+
+        group = ReentrantCallbackGroup()
+        self._explanation_pub = self.create_publisher(Explanation, EXPLANATION_TOPIC, LATCHED)
+        self._text_pub = self.create_publisher(String, TEXT_TOPIC, LATCHED)
+        self._path_pub = self.create_publisher(Path, PATH_TOPIC, LATCHED)
+        self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
+        self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
+        self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
+        self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
+        planner = self._p("planner").rstrip("/")
+        self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
+        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
+        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, callback_group=group)
+        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference, callback_group=group)
+        self.add_on_set_parameters_callback(self._validate)
+        if self.recording.path:
+            self.get_logger().info(f"recording to {self.recording.path}")
+
+    def _p(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _validate(self, params: list) -> SetParametersResult:
+        for p in params:
+            if p.name == "style" and p.value not in STYLES:
+                reason = f"style: '{p.value}' is not one of {', '.join(STYLES)}"
+                self.get_logger().error(reason)
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    # --- inputs -----------------------------------------------------------------------------
+    def _on_context(self, msg: String) -> None:
+        if self._record_inputs:
+            self.recording.record(CONTEXT_TOPIC, msg, LATCHED)
+        try:
+            context = convert.parse_context(msg.data)
+        except (ValueError, KeyError, TypeError, ModelError) as exc:
+            self.get_logger().error(f"context: not a planner context ({exc}); ignored")
+            return
+        with self._lock:
+            self._context = context
+            pending, self._pending = self._pending, None
+        if pending is not None:
+            self._explain_and_publish(pending)
+
+    def _on_plan(self, msg: Explanation) -> None:
+        if self._record_inputs:
+            self.recording.record(PLAN_TOPIC, msg, LATCHED)
+        with self._lock:
+            if self._context is None:
+                self._pending = msg  # the latched context is on its way
+                return
+        self._explain_and_publish(msg)
+
+    # --- words and pictures --------------------------------------------------------------------
+    def _words(self, msg: Explanation, style: str, thresholds: dict[str, float] | None = None) -> str:
+        with self._lock:
+            ctx = self._context
+        if ctx is None:
+            raise ModelError("no problem context from the planner yet; is the planner running?")
+        refs = {id(msg.solution): "solnPolicy.json"}
+        refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
+        fastest = ctx.get("fastest")
+
+        def describe(plan: Any) -> str:
+            return refs.get(id(plan), "") if style == "xplanning" else convert.describe_route(plan, fastest)
+
+        if thresholds is None:
+            thresholds = convert.thresholds(msg, ctx.get("improvement", {}))
+        facts = convert.facts_from_msg(msg, ctx["qas"], tolerance=ctx.get("tolerance", 1e-6), thresholds=thresholds,
+                                       time_limit=ctx.get("time_limit"), describe=describe)
+        return verbalize(facts, style)
+
+    def _explain_and_publish(self, msg: Explanation) -> None:
+        style = self._p("style")
+        try:
+            out = copy.copy(msg)
+            out.style, out.text = style, self._words(msg, style)
+        except (ModelError, ValueError, KeyError) as exc:
+            self.get_logger().error(f"plan {msg.plan_id}: cannot explain it: {exc}")
+            return
+        with self._lock:
+            self._latest = out
+            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
+            locations = self._context.get("locations", ())
+        self._publish(self._explanation_pub, EXPLANATION_TOPIC, out, LATCHED)
+        self._publish(self._text_pub, TEXT_TOPIC, String(data=out.text), LATCHED)
+        header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
+        self._publish(self._path_pub, PATH_TOPIC, convert.path_msg(out.solution, positions, header), LATCHED)
+        markers = convert.plan_markers(out, positions, float(self._p("markers.line_width")))
+        markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
+        self._publish(self._markers_pub, MARKERS_TOPIC, markers, LATCHED)
+        self.get_logger().info(f"plan {out.plan_id}: {out.text.splitlines()[0] if out.text else ''}")
+
+    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+        pub.publish(msg)
+        self.recording.record(topic, msg, qos)
+
+    # --- services --------------------------------------------------------------------------------
+    def _call(self, client: Any, request: Any) -> Any:
+        """Call a planner service from inside a service callback (another thread answers it)."""
+        if not client.wait_for_service(timeout_sec=min(5.0, float(self._p("service_timeout")))):
+            raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(float(self._p("service_timeout"))):
+            client.remove_pending_request(future)
+            raise ModelError(f"{client.srv_name}: no answer within service_timeout = {self._p('service_timeout')} s")
+        return future.result()
+
+    def _on_explain(self, request: Any, response: Any) -> Any:
+        style = request.style or self._p("style")
+        try:
+            if style not in STYLES:
+                raise ModelError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+            if not request.why_not_qa:
+                with self._lock:
+                    latest = self._latest
+                if latest is None:
+                    raise ModelError("no explanation yet; send a goal on /goal_pose first")
+                out = copy.copy(latest)
+                if style != latest.style:
+                    out.style, out.text = style, self._words(latest, style)
+                response.message = f"plan {out.plan_id}"
+            else:
+                answer = self._call(self._why_not, request)
+                if not answer.success:
+                    raise ModelError(answer.message)
+                out = answer.explanation
+                values = {v.name: v.value for v in out.solution.qa}
+                theta = {request.why_not_qa: values.get(request.why_not_qa, 0.0) - float(request.why_not_amount)}
+                out.style, out.text = style, self._words(out, style, thresholds=theta)
+                response.message = answer.message
+            response.explanation, response.success = out, True
+            self.recording.record(ANSWERS_TOPIC, out, 10)
+            self._answers_pub.publish(out)
+        except ModelError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"explain: {exc}")
+        return response
+
+    def _on_check_preference(self, request: Any, response: Any) -> Any:
+        try:
+            answer = self._call(self._check, request)
+            for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
+                setattr(response, field, getattr(answer, field))
+        except ModelError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"check_preference: {exc}")
+        return response
+
+    def close(self) -> None:
+        self.recording.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_main(lambda: [ExplainerNode()], args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

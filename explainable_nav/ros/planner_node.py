@@ -1,0 +1,444 @@
+"""The planner node: map (+ semantic masks) and goals in, the typed plan with its alternatives out.
+
+Inputs: ``/map`` and two Nav2-style mask grids (area kinds, obstacle density) as map_server
+publishes them, or a map file (``map_file``); ``/goal_pose`` as RViz's "2D Goal Pose" sends it;
+``/initialpose`` ("2D Pose Estimate") or the ``start`` parameter. Outputs: the typed result
+:data:`~explainable_nav.ros.common.PLAN_TOPIC` (an ``Explanation`` without text), the problem
+context for the explainer (:data:`~explainable_nav.ros.common.CONTEXT_TOPIC`) and the status.
+
+The solve runs in its own callback group, off the threads that serve subscriptions and
+services; a newer goal supersedes an older one (only the latest result is published).
+The planner is the one source of truth for the problem: it also serves the explainer's
+"why not" and preference queries on ``~/why_not`` and ``~/check_preference``.
+
+    ros2 run explainable_nav planner --ros-args --params-file config/planner.yaml
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import threading
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.node import Node
+from std_msgs.msg import Header, String
+
+from explainable_nav.core.model import ModelError
+from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
+from explainable_nav.explain.facts import differences
+from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.navigation.formats import load_map, load_profile
+from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.profiles import QA_NAMES
+from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
+from explainable_nav.ros import convert
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, STATUS_TOPIC,
+                                        Recording, declare, run_main)
+from explainable_nav.ros.planning import (Planning, Settings, Snapper, Solved, Superseded, check_settings,
+                                          default_prices, default_profile, user_profile)
+from explainable_nav_msgs.msg import PlannerStatus
+from explainable_nav_msgs.srv import CheckPreference, Explain
+
+REPLAN_PREFIXES = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
+
+
+@dataclass(frozen=True)
+class Request:
+    """One thing to solve: the latest goal (or a re-plan of it) with the start as given."""
+
+    plan_id: int
+    goal_xy: tuple[float, float]
+    start: str | tuple[float, float] | None
+    reason: str
+
+
+class PlannerNode(Node):
+    def __init__(self, recording: Recording | None = None, **kwargs: Any) -> None:
+        super().__init__("planner", **kwargs)
+        self._declare_parameters()
+        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
+        self._lock = threading.Lock()
+        self._grids: dict[str, Any] = {}
+        self._roadmap_dirty = False
+        self._navmap: NavMap | None = None
+        self._snapper: Snapper | None = None
+        self._start: str | tuple[float, float] | None = self._start_param(self._p("start"))
+        self._goal: tuple[float, float] | None = None
+        self._plan_id = 0
+        self._request: Request | None = None
+        self._solved: Solved | None = None
+        self._context_key: Any = None
+
+        constants = DomainConstants.load(self._p("domain_file") or None)
+        self.planning = Planning(constants, self._settings_from_params())
+        if self._p("map_file"):
+            self._set_navmap(load_map(self._p("map_file")))
+
+        self._io = ReentrantCallbackGroup()
+        self._solver = MutuallyExclusiveCallbackGroup()
+        self._status_pub = self.create_publisher(PlannerStatus, STATUS_TOPIC, LATCHED)
+        self._plan_pub = self.create_publisher(convert.xmsg.Explanation, PLAN_TOPIC, LATCHED)
+        self._context_pub = self.create_publisher(String, CONTEXT_TOPIC, LATCHED)
+        if not self._p("map_file"):
+            for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
+                               ("density_mask", "density_mask_topic")):
+                self.create_subscription(OccupancyGrid, self._p(topic), self._grid_callback(key, self._p(topic)),
+                                         LATCHED, callback_group=self._io)
+        self.create_subscription(PoseStamped, self._p("goal_topic"), self._on_goal, EVENTS, callback_group=self._io)
+        self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"), self._on_initialpose,
+                                 EVENTS, callback_group=self._io)
+        self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
+        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
+        self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._parameters_set)
+        source = self._p("map_file") or f"{self._p('map_topic')} + masks"
+        self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._p('goal_topic')} (map: {source})")
+        if self.recording.path:
+            self.get_logger().info(f"recording to {self.recording.path}")
+
+    # --- parameters ---------------------------------------------------------------------
+    def _declare_parameters(self) -> None:
+        ro = True
+        declare(self, "map_file", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
+                "map_topic + the two mask topics", ro)
+        declare(self, "map_topic", "/map", "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
+        declare(self, "area_mask_topic", "/explainable_nav/area_mask",
+                "Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)", ro)
+        declare(self, "density_mask_topic", "/explainable_nav/density_mask",
+                "Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)", ro)
+        declare(self, "goal_topic", "/goal_pose", "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)", ro)
+        declare(self, "initialpose_topic", "/initialpose",
+                "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", ro)
+        declare(self, "frame_id", "map", "Frame every pose must be in", ro)
+        declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the last /initialpose")
+        declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
+        declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
+        declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (0..100) are obstacles; -1 is unknown")
+        declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
+        declare(self, "roadmap.area_kinds", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of area_values")
+        declare(self, "roadmap.area_values", list(DEFAULT_AREA_VALUES.values()),
+                "Area mask value (0..100) of each area kind; a cell takes the nearest; -1: the first kind")
+        declare(self, "roadmap.density_kinds", list(DEFAULT_DENSITY_VALUES), "Densities, in the order of density_values")
+        declare(self, "roadmap.density_values", list(DEFAULT_DENSITY_VALUES.values()),
+                "Density mask value (0..100) of each density; a cell takes the nearest; -1: the first")
+        declare(self, "domain_file", "", "Domain constants YAML (speeds, collision probabilities, penalties); "
+                "empty: the embedded config/domain.yaml", ro)
+        declare(self, "profile_file", "", "Cost profile file (our YAML, a mission, preference-info JSON or "
+                "simpleCostStructure.json); sets the cost.* defaults and the exploration order", ro)
+        profile = load_profile(self._p("profile_file")) if self._p("profile_file") else default_profile()
+        prices = default_prices(profile)
+        for qa in QA_NAMES:
+            declare(self, f"cost.{qa}", float(prices.get(qa, 0.0)),
+                    f"Dollars per unit of {qa} (second / expected collision / penalty point); setting it re-plans",
+                    False, ">=0")
+        declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
+                "QA exploration order for alternatives, comma separated; empty: the profile's order")
+        declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative MILP", False, ">0")
+        declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
+        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
+
+    def _p(self, name: str) -> Any:
+        return self.get_parameter(name).value
+
+    def _settings_from_params(self, overrides: dict[str, Any] | None = None) -> Settings:
+        v = {n: self._p(n) for n in [f"cost.{q}" for q in QA_NAMES] + ["alternatives.order", "alternatives.time_limit"]}
+        v.update(overrides or {})
+        return check_settings({q: v[f"cost.{q}"] for q in QA_NAMES}, v["alternatives.order"],
+                              v["alternatives.time_limit"])
+
+    def _roadmap_params(self, overrides: dict[str, Any] | None = None) -> RoadmapParams:
+        v = {n: self._p(n) for n in ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal",
+                                     "roadmap.area_kinds", "roadmap.area_values", "roadmap.density_kinds",
+                                     "roadmap.density_values")}
+        v.update(overrides or {})
+        for kinds, values in (("area_kinds", "area_values"), ("density_kinds", "density_values")):
+            if len(v[f"roadmap.{kinds}"]) != len(v[f"roadmap.{values}"]):
+                raise ModelError(f"roadmap.{values}: {len(v[f'roadmap.{values}'])} values for "
+                                 f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
+        return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
+                             diagonal=bool(v["roadmap.diagonal"]),
+                             area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
+                             density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
+
+    @staticmethod
+    def _start_param(text: str) -> str | tuple[float, float] | None:
+        text = str(text).strip()
+        if not text:
+            return None
+        parts = text.split(",")
+        if len(parts) == 2:
+            try:
+                return float(parts[0]), float(parts[1])
+            except ValueError:
+                pass
+        return text
+
+    def _validate_parameters(self, params: list) -> SetParametersResult:
+        changes = {p.name: p.value for p in params}
+        try:
+            self._settings_from_params(changes)
+            if any(n.startswith("roadmap.") for n in changes):
+                self._roadmap_params(changes)
+            if "snap_tolerance" in changes:
+                tol = changes["snap_tolerance"]
+                if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
+                    raise ModelError(f"snap_tolerance: {tol!r} must be a number of metres > 0")
+            if "start" in changes:
+                start = self._start_param(changes["start"])
+                if isinstance(start, str) and self._navmap is not None:
+                    self._navmap.require(start, "start")
+        except ModelError as exc:
+            self._error(str(exc))
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _parameters_set(self, params: list) -> None:
+        changes = {p.name: p.value for p in params}
+        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(changes, sort_keys=True)), 10)
+        self.planning.settings = self._settings_from_params()
+        with self._lock:
+            if "start" in changes:
+                self._start = self._start_param(changes["start"])
+            if any(n.startswith("roadmap.") for n in changes) and self._grids:
+                self._roadmap_dirty = True
+            replan = self._goal is not None and any(n.startswith(REPLAN_PREFIXES) or n == "start" for n in changes)
+            if replan:
+                self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}")
+        if replan or self._roadmap_dirty:
+            self._wake.trigger()
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _grid_callback(self, key: str, topic: str):
+        def callback(msg: OccupancyGrid) -> None:
+            self.recording.record(topic, msg, LATCHED)
+            try:
+                grid = convert.grid_from_msg(msg, name=key)
+                if grid.frame_id.lstrip("/") != self._p("frame_id"):
+                    raise ModelError(f"{key}: frame '{grid.frame_id}' is not '{self._p('frame_id')}'; "
+                                     f"publish the grid in the '{self._p('frame_id')}' frame")
+            except ModelError as exc:
+                self._error(str(exc))
+                return
+            with self._lock:
+                self._grids[key] = grid
+                self._roadmap_dirty = "map" in self._grids
+            self._wake.trigger()
+        return callback
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        self.recording.record(self._p("goal_topic"), msg, EVENTS)
+        try:
+            xy = convert.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
+        except ModelError as exc:
+            self._error(str(exc))
+            return
+        with self._lock:
+            self._goal = xy
+            req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})")
+        self._status(PlannerStatus.SOLVING, f"received {req.reason}", 0.0, req.plan_id)
+        self._wake.trigger()
+
+    def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
+        self.recording.record(self._p("initialpose_topic"), msg, EVENTS)
+        try:
+            xy = convert.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
+        except ModelError as exc:
+            self._error(str(exc))
+            return
+        with self._lock:
+            self._start = xy
+        self.get_logger().info(f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
+
+    def _new_request(self, goal: tuple[float, float], reason: str) -> Request:
+        """Caller holds the lock. A new plan id supersedes whatever is being solved."""
+        self._plan_id += 1
+        self._request = Request(self._plan_id, goal, self._start, reason)
+        return self._request
+
+    # --- solving (the solver callback group) -----------------------------------------------
+    def _work(self) -> None:
+        with self._lock:
+            rebuild, self._roadmap_dirty = self._roadmap_dirty, False
+            grids = dict(self._grids)
+            req, self._request = self._request, None
+        if rebuild:
+            self._rebuild(grids)
+        if req is not None:
+            self._solve(req)
+
+    def _rebuild(self, grids: dict[str, Any]) -> None:
+        try:
+            nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
+                                name="roadmap")
+        except ModelError as exc:
+            self._error(str(exc))
+            return
+        self._set_navmap(nav)
+        masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"
+        self._status(PlannerStatus.IDLE, f"roadmap ready: {len(nav.ids)} locations, "
+                     f"{nav.graph.number_of_edges()} corridors ({masks})", 0.0, self._plan_id)
+
+    def _set_navmap(self, nav: NavMap) -> None:
+        with self._lock:
+            self._navmap, self._snapper = nav, Snapper(nav)
+
+    def _current(self, plan_id: int) -> bool:
+        with self._lock:
+            return self._plan_id == plan_id
+
+    def _solve(self, req: Request) -> None:
+        with self._lock:
+            nav, snapper = self._navmap, self._snapper
+        try:
+            if nav is None:
+                raise ModelError(f"no map yet: publish {self._p('map_topic')} (and the masks) or set map_file")
+            tol = float(self._p("snap_tolerance"))
+            goal = snapper.snap(*req.goal_xy, tol, "goal_pose")
+            if req.start is None:
+                raise ModelError(f"no start: send {self._p('initialpose_topic')} (RViz 2D Pose Estimate) or set "
+                                 "the 'start' parameter")
+            if isinstance(req.start, str):
+                nav.require(req.start, "start")
+                start = req.start
+            else:
+                start = snapper.snap(*req.start, tol, "initialpose")
+
+            def progress(fraction: float, text: str) -> None:
+                self._status(PlannerStatus.SOLVING, text, fraction, req.plan_id)
+
+            solved = self.planning.solve(nav, start, goal, req.plan_id, progress,
+                                         cancelled=lambda: not self._current(req.plan_id))
+        except Superseded:
+            return
+        except ModelError as exc:
+            if self._current(req.plan_id):
+                self._error(str(exc), req.plan_id)
+            return
+        except Exception as exc:  # noqa: BLE001 - the node must keep serving; one line says what broke
+            self.get_logger().debug(traceback.format_exc())
+            if self._current(req.plan_id):
+                self._error(f"internal error while planning: {type(exc).__name__}: {exc}", req.plan_id)
+            return
+        if not self._current(req.plan_id):
+            return
+        with self._lock:
+            self._solved = solved
+        self._publish_context(solved)
+        msg = self._explanation(solved, solved.contrast)
+        self._publish(self._plan_pub, PLAN_TOPIC, msg, LATCHED)
+        c = solved.contrast
+        self._status(PlannerStatus.DONE, f"{start} -> {goal}: {len(c.alternatives)} alternatives in "
+                     f"{solved.seconds * 1000:.0f} ms", 1.0, req.plan_id)
+
+    @staticmethod
+    def _position(nav: NavMap):
+        def position(loc: str):
+            return (nav.location(loc).x, nav.location(loc).y) if loc in nav.graph else None
+        return position
+
+    def _explanation(self, solved: Solved, contrast: Contrast) -> Any:
+        position = self._position(solved.navmap)
+        header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
+        return convert.explanation_msg(contrast, start=solved.mission.start, goal=solved.mission.goal or "",
+                                       plan_id=solved.plan_id, header=header, position=position)
+
+    def _publish_context(self, solved: Solved) -> None:
+        qas = tuple(dataclasses.replace(q, weight=1.0) for q in solved.mdp.qas)
+        settings = solved.contrast.settings
+        key = (id(solved.navmap), qas, settings.time_limit, settings.default_improvement)
+        if key == self._context_key:
+            return
+        nav = solved.navmap
+        text = convert.context_json(
+            plan_id=solved.plan_id, qas=qas, frame_id=self._p("frame_id"), tolerance=settings.tolerance,
+            improvement={q.name: (settings.improvement_for(q.name).relative, settings.improvement_for(q.name).absolute)
+                         for q in qas}, time_limit=settings.time_limit,
+            fastest=max(self.planning.constants.speeds), locations=[{"id": l.id, "x": l.x, "y": l.y, "area": l.area.value} for l in nav.locations],
+            corridors=[{"a": c.a, "b": c.b, "density": c.density.value} for c in nav.corridors])
+        self._publish(self._context_pub, CONTEXT_TOPIC, String(data=text), LATCHED)
+        self._context_key = key
+
+    # --- queries (served on the io group, beside a running solve) -----------------------------
+    def _latest(self) -> Solved:
+        with self._lock:
+            solved = self._solved
+        if solved is None:
+            raise ModelError(f"no plan yet; send a goal on {self._p('goal_topic')} first")
+        return solved
+
+    def _on_why_not(self, request: Any, response: Any) -> Any:
+        try:
+            solved = self._latest()
+            result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
+            c = solved.contrast
+            theta = c.solution.qa[request.why_not_qa] - float(request.why_not_amount)
+            if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
+                gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
+                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses,
+                                  proven_optimal=result.status is SolveStatus.OPTIMAL)
+                contrast = dataclasses.replace(c, alternatives=(alt,), skipped=())
+            else:
+                reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
+                contrast = dataclasses.replace(c, alternatives=(), skipped=(Skipped(
+                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {theta:.6g}"),))
+            response.explanation = self._explanation(solved, contrast)
+            response.success = True
+            response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
+        except ModelError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"why_not: {exc}")
+        return response
+
+    def _on_check_preference(self, request: Any, response: Any) -> Any:
+        try:
+            solved = self._latest()
+            profile = user_profile(list(request.qa_names), list(request.weights), request.profile_file)
+            check = self.planning.check_preference(solved, profile)
+            position = self._position(solved.navmap)
+            response.aligned = bool(check.aligned)
+            response.score = float(check.robot.cost)
+            response.gain = max(0.0, float(check.robot.cost - check.best.cost))
+            response.best = convert.plan_msg(check.user.mdp, check.best, position)
+            response.robot = convert.plan_msg(check.user.mdp, check.robot, position)
+            response.success = True
+            response.message = (f"{'aligned' if check.aligned else 'not aligned'}: best cost / robot plan's cost "
+                                f"= {check.score:.6g} under the user's profile")
+        except ModelError as exc:
+            response.success, response.message = False, str(exc)
+            self.get_logger().warning(f"check_preference: {exc}")
+        return response
+
+    # --- outputs ----------------------------------------------------------------------------
+    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+        pub.publish(msg)
+        self.recording.record(topic, msg, qos)
+
+    def _status(self, state: int, message: str, progress: float = 0.0, plan_id: int | None = None) -> None:
+        msg = PlannerStatus(header=Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg()),
+                            state=state, progress=float(progress),
+                            plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
+        self._publish(self._status_pub, STATUS_TOPIC, msg, LATCHED)
+
+    def _error(self, message: str, plan_id: int | None = None) -> None:
+        self.get_logger().error(message)
+        self._status(PlannerStatus.ERROR, message, 0.0, plan_id)
+
+    def close(self) -> None:
+        self.recording.close()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_main(lambda: [PlannerNode()], args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,214 @@
+"""The planner's problem, without ROS: a map, the domain constants, a cost profile and the
+alternative settings; it snaps poses to locations, solves missions and answers queries.
+
+The planner node, the ``replay --replan`` hook and the latency benchmark all solve through
+this one class, so a recorded run and its re-plan take the same path.
+
+>>> from explainable_nav.navigation.formats import load_map
+>>> from explainable_nav.navigation.domain import find_config
+>>> p = Planning()
+>>> nav = load_map(find_config("maps/default_floor.yaml"))
+>>> solved = p.solve(nav, nav.ids[0], nav.ids[-1])      # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Mapping
+
+import numpy as np
+
+from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
+from explainable_nav.navigation.builder import NavProblem, build
+from explainable_nav.navigation.domain import DomainConstants, find_config
+from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, load_profile
+from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.preference import PreferenceCheck, check_preference
+from explainable_nav.navigation.profiles import (QA_NAMES, CostProfile, Objective, Price, PriceProfile, Profile,
+                                                 parse_order, qa_name)
+
+Progress = Callable[[float, str], None]
+
+
+class Superseded(Exception):
+    """A newer request replaced the one being solved; its result must not be published."""
+
+
+@dataclass(frozen=True, eq=False)
+class Solved:
+    """One solved mission: everything an explanation, a "why not" or a preference check needs."""
+
+    plan_id: int
+    problem: NavProblem
+    contrast: Contrast
+    seconds: float
+
+    @property
+    def navmap(self) -> NavMap:
+        return self.problem.nav
+
+    @property
+    def mission(self) -> Mission:
+        return self.problem.mission
+
+    @property
+    def mdp(self) -> MDP:
+        return self.problem.mdp
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What the planner's parameters set; ``prices`` are dollars per unit of each QA."""
+
+    prices: Mapping[str, float]
+    order: tuple[str, ...] = ()
+    time_limit: float = 30.0
+    relative_improvement: float = 0.01
+
+    def profile(self) -> PriceProfile:
+        """The prices as a profile whose order is the exploration order."""
+        order = self.order or tuple(self.prices)
+        return PriceProfile({q: Price(float(self.prices.get(q, 0.0)), 1.0) for q in order}, name="planner")
+
+
+def check_price(qa: str, value: object) -> float:
+    """A price parameter's value, or a :class:`ModelError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+        raise ModelError(f"cost.{qa}: {value!r} must be a finite number >= 0 (dollars per unit)")
+    return float(value)
+
+
+def check_settings(prices: Mapping[str, object], order: str, time_limit: object) -> Settings:
+    """Validate parameter values into :class:`Settings`; errors name the parameter."""
+    checked = {q: check_price(q, prices[q]) for q in QA_NAMES if q in prices}
+    if not any(checked.values()):
+        raise ModelError("cost: every price is 0; give at least one QA a price > 0")
+    names = parse_order(order, "alternatives.order") if str(order).strip() else ()
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not (
+            math.isfinite(time_limit) and time_limit > 0):
+        raise ModelError(f"alternatives.time_limit: {time_limit!r} must be a number of seconds > 0")
+    return Settings(prices=checked, order=tuple(names), time_limit=float(time_limit))
+
+
+#: Used when neither a profile file nor the embedded default mission is there: the study's prices.
+FALLBACK_PRICES = {"travel_time": 1.0, "collision": 100.0, "intrusiveness": 11.0}
+
+
+def default_profile() -> Profile | None:
+    """The embedded default mission's profile (config/missions/default.yaml), if installed."""
+    path = find_config(DEFAULT_MISSION)
+    return load_profile(path) if path else None
+
+
+def default_prices(profile: Profile | None) -> dict[str, float]:
+    """Dollars per unit of each QA from a profile; a preference-info profile without its max step
+    values cannot be priced without a map, so it must give them."""
+    if profile is None:
+        return dict(FALLBACK_PRICES)
+    if isinstance(profile, PriceProfile):
+        return {q: p.per_unit for q, p in profile.prices.items()}
+    missing = [o.qa for o in profile.objectives if o.hi is None]
+    if missing:
+        raise ModelError(f"profile_file: {profile.name}: give max-step-value for {', '.join(missing)} "
+                         "(the planner prices QAs per unit, independently of the map), or use 'prices'")
+    return {o.qa: o.k / o.scale for o in profile.objectives}
+
+
+def user_profile(qa_names: list[str], weights: list[float], profile_file: str = "") -> Profile:
+    """A CheckPreference request's profile: a file, or scaling constants k per QA (the original's
+    preference-info, max step values from the map)."""
+    if profile_file:
+        if qa_names or weights:
+            raise ModelError("check_preference: give either profile_file or qa_names + weights, not both")
+        return load_profile(profile_file)
+    if len(qa_names) != len(weights):
+        raise ModelError(f"check_preference: {len(qa_names)} qa_names but {len(weights)} weights; "
+                         "give one weight per QA name")
+    objectives = []
+    for name, k in zip(qa_names, weights):
+        q = qa_name(name, "check_preference.qa_names")
+        if not (math.isfinite(k) and k >= 0):
+            raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
+        objectives.append(Objective(q, float(k)))
+    return CostProfile(tuple(objectives), name="user")
+
+
+class Snapper:
+    """Nearest location of a map to a point, with a tolerance."""
+
+    def __init__(self, navmap: NavMap) -> None:
+        self.navmap = navmap
+        locs = navmap.locations
+        self._ids = [loc.id for loc in locs]
+        self._xy = np.array([(loc.x, loc.y) for loc in locs], dtype=float).reshape(-1, 2)
+
+    def snap(self, x: float, y: float, tolerance: float, name: str = "goal_pose") -> str:
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ModelError(f"{name}: position ({x}, {y}) is not finite; send a real position")
+        d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
+        i = int(np.argmin(d))
+        if d[i] > tolerance:
+            raise ModelError(f"{name}: ({x:.2f}, {y:.2f}) is {d[i]:.2f} m from the nearest location "
+                             f"'{self._ids[i]}', more than snap_tolerance = {tolerance:g} m; send a pose on the "
+                             "roadmap (inside the map's free space) or raise snap_tolerance")
+        return self._ids[i]
+
+
+class Planning:
+    """Solves start -> goal missions on a map with the current settings."""
+
+    def __init__(self, constants: DomainConstants | None = None, settings: Settings | None = None) -> None:
+        self.constants = constants or DomainConstants()
+        self.settings = settings or Settings(prices=default_prices(default_profile()))
+
+    def mission(self, start: str, goal: str) -> Mission:
+        return Mission(kind="goal", profile=self.settings.profile(), start=start, goal=goal, name="ros")
+
+    def build(self, navmap: NavMap, start: str, goal: str) -> NavProblem:
+        return build(navmap, self.mission(start, goal), self.constants)
+
+    def alternative_settings(self, problem: NavProblem) -> AlternativeSettings:
+        return replace(problem.settings(), time_limit=self.settings.time_limit,
+                       default_improvement=Improvement(relative=self.settings.relative_improvement))
+
+    def solve(self, navmap: NavMap, start: str, goal: str, plan_id: int = 0, progress: Progress | None = None,
+              cancelled: Callable[[], bool] | None = None) -> Solved:
+        """Optimal plan and alternatives; raises :class:`Superseded` between stages when ``cancelled()``."""
+        from explainable_nav.core.alternatives import find_alternatives
+        from explainable_nav.core.solve import optimal_plan
+
+        def stage(fraction: float, text: str) -> None:
+            if cancelled and cancelled():
+                raise Superseded(text)
+            if progress:
+                progress(fraction, text)
+
+        t0 = time.perf_counter()
+        navmap.require_path(start, goal)
+        if start == goal:
+            raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
+        stage(0.1, f"building the MDP for {start} -> {goal}")
+        problem = self.build(navmap, start, goal)
+        stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
+        solution = optimal_plan(problem.mdp)
+        stage(0.5, "computing alternatives")
+        contrast = find_alternatives(problem.mdp, self.alternative_settings(problem), solution=solution)
+        stage(1.0, "done")
+        return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
+
+    def why_not(self, solved: Solved, qa: str, amount: float) -> ConstrainedResult:
+        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount)."""
+        from explainable_nav.core.alternatives import why_not
+
+        if qa not in solved.mdp.qa_names:
+            raise ModelError(f"why_not_qa: unknown QA '{qa}'; known: {', '.join(solved.mdp.qa_names)}")
+        if not (math.isfinite(amount) and amount > 0):
+            raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
+        return why_not(solved.mdp, qa, float(amount), solved.contrast.settings, solution=solved.contrast.solution)
+
+    def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
+        """The robot's current plan judged under a user's profile."""
+        return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)

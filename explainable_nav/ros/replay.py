@@ -1,0 +1,296 @@
+"""Read an MCAP recording back: the explanations in time order, republishing, re-planning.
+
+A recording is what :class:`~explainable_nav.ros.recorder.McapRecorder` (or ``ros2 bag record -s
+mcap``) wrote: ``cdr`` messages with ``ros2msg`` schemas and per-channel ``offered_qos_profiles``.
+Messages are decoded with ``rclpy.serialization`` into the installed Python classes, looked up by
+type name with ``importlib`` (``pkg/msg/Type`` -> ``pkg.msg.Type``).
+
+>>> import tempfile
+>>> from std_msgs.msg import String
+>>> from explainable_nav.ros.recorder import McapRecorder
+>>> with McapRecorder(tempfile.mkdtemp()) as rec:
+...     _ = rec.record("/explainable_nav/explanation_text", String(data="Fast."), stamp_ns=2_000_000_000)
+>>> [e.text for e in explanations(read_recording(rec.path))]
+['Fast.']
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+
+from explainable_nav.ros import schemas
+
+EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
+STRING_TYPE = "std_msgs/msg/String"
+#: The explainer's typed explanations and their text twin (see ``explainable_nav.ros.common``).
+EXPLANATION_TOPIC = "/explainable_nav/explanation"
+TEXT_TOPIC = "/explainable_nav/explanation_text"
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class ReplayError(ValueError):
+    """The recording cannot be read or replayed; the message says which file and why."""
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """One recorded message, still serialised; ``message()`` decodes it."""
+
+    topic: str
+    type_name: str
+    stamp_ns: int  # log time, ns since the epoch
+    data: bytes
+    qos: str  # the channel's offered_qos_profiles YAML ("" when absent)
+
+    def message(self) -> Any:
+        from rclpy.serialization import deserialize_message
+
+        cls = schemas.message_class(self.type_name)
+        try:
+            return deserialize_message(self.data, cls)
+        except Exception as exc:  # rclpy raises a bare RuntimeError-like error on bad CDR
+            raise ReplayError(f"cannot decode a {self.type_name} on {self.topic} at {self.stamp_ns} ns: {exc}") from None
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Every message of one MCAP file, in log-time order."""
+
+    path: Path
+    messages: tuple[Recorded, ...]
+
+    def on(self, topic: str) -> list[Recorded]:
+        return [m for m in self.messages if m.topic == topic]
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """topic -> type name, in order of first appearance."""
+        found: dict[str, str] = {}
+        for m in self.messages:
+            found.setdefault(m.topic, m.type_name)
+        return found
+
+
+def read_recording(path: str | Path) -> Recording:
+    """Load a recording; a missing, non-MCAP, truncated or non-ROS file raises :class:`ReplayError`."""
+    path = _resolve(Path(path))
+    with open(path, "rb") as stream:
+        head = stream.read(len(MCAP_MAGIC))
+    if not head:
+        raise ReplayError(f"{path}: the file is empty (the recorder was killed before it wrote anything?)")
+    if head != MCAP_MAGIC:
+        raise ReplayError(f"{path}: not an MCAP file (it does not start with the MCAP magic bytes)")
+    messages: list[Recorded] = []
+    try:
+        with open(path, "rb") as stream:
+            reader = make_reader(stream)
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
+                if channel.message_encoding != schemas.MESSAGE_ENCODING:
+                    raise ReplayError(f"{path}: topic {channel.topic} is {channel.message_encoding!r}, "
+                                      f"not ROS 2 cdr; this is not a ROS 2 recording")
+                if schema is None or not schema.name:
+                    raise ReplayError(f"{path}: topic {channel.topic} has no message type (schema)")
+                messages.append(Recorded(channel.topic, schema.name, message.log_time, message.data,
+                                         channel.metadata.get("offered_qos_profiles", "")))
+    except ReplayError:
+        raise
+    except (McapError, EOFError, OSError, ValueError, KeyError, AssertionError) as exc:
+        detail = str(exc) or type(exc).__name__
+        raise ReplayError(f"{path}: not a readable MCAP file ({detail}); was the recording cut off?") from None
+    return Recording(path, tuple(messages))
+
+
+def _resolve(path: Path) -> Path:
+    """The .mcap file itself, or the single .mcap inside a rosbag2 directory."""
+    if path.is_dir():
+        found = sorted(path.glob("*.mcap"))
+        if len(found) == 1:
+            return found[0]
+        what = "no .mcap file" if not found else f"{len(found)} .mcap files"
+        raise ReplayError(f"{path}: a directory with {what}; give one .mcap file")
+    if not path.is_file():
+        raise ReplayError(f"{path}: no such file (give the .mcap file a recorder wrote)")
+    return path
+
+
+@dataclass(frozen=True)
+class RecordedExplanation:
+    stamp_ns: int
+    topic: str
+    text: str
+    plan_id: int | None  # None for a std_msgs/String explanation
+
+
+def explanations(recording: Recording, text_topic: str = TEXT_TOPIC) -> list[RecordedExplanation]:
+    """The recorded explanations in time order: every Explanation message with a text; the
+    String messages on ``text_topic`` only when the recording has no typed explanation (they
+    are the same words twice otherwise)."""
+    typed = [m for m in recording.messages if m.type_name == EXPLANATION_TYPE]
+    found: list[RecordedExplanation] = []
+    for recorded in typed:
+        msg = recorded.message()
+        if msg.text:  # the planner's result for the explainer has no words yet
+            found.append(RecordedExplanation(recorded.stamp_ns, recorded.topic, msg.text, int(msg.plan_id)))
+    if found:
+        return found
+    return [RecordedExplanation(m.stamp_ns, m.topic, m.message().data, None)
+            for m in recording.messages if m.topic == text_topic and m.type_name == STRING_TYPE]
+
+
+def format_stamp(stamp_ns: int, start_ns: int) -> str:
+    """``2026-12-14 18:10:01.123 UTC (+1.250 s)``: wall time and offset from the recording's start."""
+    wall = datetime.fromtimestamp(stamp_ns / 1e9, tz=timezone.utc).strftime("%Y-%m-%d %H:%M:%S.%f")[:-3]
+    return f"{wall} UTC (+{(stamp_ns - start_ns) / 1e9:.3f} s)"
+
+
+def format_explanations(recording: Recording, found: Sequence[RecordedExplanation]) -> str:
+    if not found:
+        return f"{recording.path}: no explanations recorded ({len(recording.messages)} messages)"
+    start = recording.messages[0].stamp_ns
+    blocks = []
+    for item in found:
+        plan = f", plan {item.plan_id}" if item.plan_id is not None else ""
+        text = "\n".join("    " + line for line in item.text.splitlines())
+        blocks.append(f"[{format_stamp(item.stamp_ns, start)}] {item.topic}{plan}\n{text}")
+    return "\n\n".join(blocks)
+
+
+# --- republishing ------------------------------------------------------------------------------
+
+def publish(recording: Recording, rate: float = 1.0, topics: Iterable[str] | None = None,
+            linger: float = 1.0, wait_for_subscribers: float = 0.0,
+            on_publish: Callable[[Recorded], None] | None = None) -> int:
+    """Republish the recorded topics with their recorded QoS, spaced as recorded / ``rate``.
+
+    Needs ``rclpy.init()`` done by the caller. Returns the number of messages published.
+    ``wait_for_subscribers``: up to this many seconds for every topic to have a subscriber first.
+    ``linger``: seconds to stay on the graph afterwards, so reliable subscribers get the tail.
+    """
+    import rclpy
+
+    if not rate > 0:
+        raise ReplayError(f"--rate {rate}: must be > 0 (1 = recorded speed, 2 = twice as fast)")
+    wanted = set(topics) if topics else None
+    selected = [m for m in recording.messages if wanted is None or m.topic in wanted]
+    if wanted is not None and (missing := wanted - {m.topic for m in selected}):
+        raise ReplayError(f"topics not in {recording.path}: {', '.join(sorted(missing))} "
+                          f"(recorded: {', '.join(recording.topics)})")
+    node = rclpy.create_node("explainable_nav_replay")
+    try:
+        publishers: dict[tuple[str, str], Any] = {}
+        for m in selected:
+            if (m.topic, m.type_name) not in publishers:
+                cls = schemas.message_class(m.type_name)
+                publishers[(m.topic, m.type_name)] = node.create_publisher(cls, m.topic, schemas.qos_from_yaml(m.qos))
+        decoded = [(m, m.message()) for m in selected]  # decode first: a bad message fails before any output
+        # Give subscribers' discovery a moment before the first message (0.1-0.4 s on localhost).
+        _spin_for(node, 0.5)
+        deadline = time.monotonic() + wait_for_subscribers
+        while time.monotonic() < deadline and any(p.get_subscription_count() == 0 for p in publishers.values()):
+            _spin_for(node, 0.05)
+        if not decoded:
+            return 0
+        start_wall, start_log = time.monotonic(), decoded[0][0].stamp_ns
+        for recorded, msg in decoded:
+            due = start_wall + (recorded.stamp_ns - start_log) / 1e9 / rate
+            _spin_for(node, due - time.monotonic())
+            publishers[(recorded.topic, recorded.type_name)].publish(msg)
+            if on_publish:
+                on_publish(recorded)
+        _spin_for(node, linger)
+        return len(decoded)
+    finally:
+        node.destroy_node()
+
+
+def _spin_for(node: Any, seconds: float) -> None:
+    import rclpy
+
+    deadline = time.monotonic() + max(0.0, seconds)
+    while rclpy.ok(context=node.context):
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            return
+        rclpy.spin_once(node, timeout_sec=min(remaining, 0.1))
+    raise KeyboardInterrupt  # the context was shut down (Ctrl-C / SIGTERM)
+
+
+# --- re-planning -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ReplanInputs:
+    """What a re-plan gets: the whole recording (inputs and outputs, log-time order).
+
+    The hook picks what it acts on — ``/map`` and mask grids, ``/goal_pose``, ``/initialpose``,
+    parameter changes, the planner's context — via :meth:`on` / :meth:`decoded`.
+    """
+
+    recording: Recording
+
+    def on(self, topic: str) -> list[Recorded]:
+        return self.recording.on(topic)
+
+    def decoded(self, topic: str | None = None) -> list[tuple[Recorded, Any]]:
+        """``(recorded, message)`` for every message (on ``topic``, when given), in time order."""
+        chosen = self.recording.messages if topic is None else self.recording.on(topic)
+        return [(m, m.message()) for m in chosen]
+
+
+Replan = Callable[[ReplanInputs], "list[str]"]
+
+
+def load_replan_hook() -> Replan:
+    """``explainable_nav.ros.replan.replan``, the planner's re-solve of recorded inputs."""
+    try:
+        module = importlib.import_module("explainable_nav.ros.replan")
+    except ModuleNotFoundError as exc:
+        if exc.name and exc.name.startswith("explainable_nav"):
+            raise ReplayError("--replan is not available in this build (explainable_nav.ros.replan is missing)") from None
+        raise
+    return module.replan
+
+
+@dataclass(frozen=True)
+class Difference:
+    index: int  # 0-based position among the recorded explanations
+    recorded: RecordedExplanation | None  # None: the re-plan produced more explanations
+    replanned: str | None  # None: the re-plan produced fewer explanations
+
+
+def replan_differences(recording: Recording, replan: Replan | None = None) -> tuple[int, list[Difference]]:
+    """Re-solve the recorded inputs; returns (explanations compared, differences).
+
+    The recorded side is the explainer's output on :data:`EXPLANATION_TOPIC` (one per solved
+    goal, in order); the hook returns the texts it would have published, in the same order.
+    """
+    recorded = [e for e in explanations(recording) if e.topic == EXPLANATION_TOPIC or e.plan_id is None]
+    replanned = list((replan or load_replan_hook())(ReplanInputs(recording)))
+    differences = []
+    for i in range(max(len(recorded), len(replanned))):
+        old = recorded[i] if i < len(recorded) else None
+        new = replanned[i] if i < len(replanned) else None
+        if old is None or new is None or old.text.strip() != new.strip():
+            differences.append(Difference(i, old, new))
+    return max(len(recorded), len(replanned)), differences
+
+
+def format_differences(recording: Recording, compared: int, differences: Sequence[Difference]) -> str:
+    if not differences:
+        return f"re-plan: all {compared} explanation(s) identical to the recording"
+    start = recording.messages[0].stamp_ns if recording.messages else 0
+    lines = [f"re-plan: {len(differences)} of {compared} explanation(s) differ from the recording"]
+    for d in differences:
+        where = f"at {format_stamp(d.recorded.stamp_ns, start)}" if d.recorded else "(not in the recording)"
+        lines.append(f"- explanation {d.index + 1} {where}:")
+        lines.append("    recorded:  " + (d.recorded.text if d.recorded else "(none)").replace("\n", "\n               "))
+        lines.append("    re-planned: " + (d.replanned if d.replanned is not None else "(none)").replace(
+            "\n", "\n                "))
+    return "\n".join(lines)

@@ -1,0 +1,7 @@
+# A Pareto-optimal alternative plan that improves one QA over the solution.
+
+Plan plan
+string improves       # name of the QA this alternative improves
+QAValue[] gains       # QAs that are better than in the solution (value = improvement amount)
+QAValue[] losses      # QAs that are worse than in the solution (value = deterioration amount)
+bool proven_optimal   # false when the solver stopped (e.g. time limit) before proving optimality

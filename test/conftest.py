@@ -1,0 +1,104 @@
+"""Shared pytest fixtures.
+
+ROS isolation (used by every test that touches rclpy or DDS):
+`pytest_configure` sets, before any test module is imported and in every xdist worker,
+  ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST  (no traffic leaves this machine),
+  ROS_DOMAIN_ID=<an id no other pytest run on this machine holds>  (claimed with a lock file,
+      so two runs or two xdist workers never see each other's nodes),
+  ROS_LOG_DIR=<a temp dir>  (no logs in ~/.ros),
+  AMENT_PREFIX_PATH=sys.prefix when unset  (the pip-installed ROS wheels keep their ament index there).
+Subprocesses inherit this environment; the `ros_env` fixture returns a copy of it for `subprocess`,
+and `rclpy_context` gives an initialised rclpy Context that is shut down after the test.
+
+`make_explanation(text)` builds a fully populated explainable_nav_msgs/Explanation (every nested
+type, arrays, non-default numbers) for wire, recording and replay tests.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import IO, Iterator
+
+import pytest
+
+# Linux DDS port arithmetic allows domain ids 0..101; 0 is the default that live robots use.
+_DOMAIN_IDS = range(1, 102)
+_domain_lock: IO[str] | None = None
+
+
+def _claim_domain_id() -> int:
+    """Hold an flock on a per-id file for the life of this process; return the claimed id."""
+    global _domain_lock
+    lock_dir = Path(tempfile.gettempdir()) / "explainable_nav_test_domains"
+    lock_dir.mkdir(exist_ok=True)
+    start = os.getpid() % len(_DOMAIN_IDS)
+    for i in range(len(_DOMAIN_IDS)):
+        domain = _DOMAIN_IDS[(start + i) % len(_DOMAIN_IDS)]
+        handle = open(lock_dir / f"{domain}.lock", "w")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _domain_lock = handle
+        return domain
+    raise RuntimeError(f"all ROS domain ids are held by other test runs (locks in {lock_dir})")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ.pop("ROS_STATIC_PEERS", None)
+    os.environ["ROS_DOMAIN_ID"] = str(_claim_domain_id())
+    os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="explainable_nav_roslog_")
+    if not os.environ.get("AMENT_PREFIX_PATH"):
+        os.environ["AMENT_PREFIX_PATH"] = sys.prefix
+
+
+@pytest.fixture(scope="session")
+def ros_env() -> dict[str, str]:
+    """The isolated ROS environment, as a dict to pass to `subprocess` (env=...)."""
+    return dict(os.environ)
+
+
+@pytest.fixture
+def rclpy_context() -> Iterator[object]:
+    """An initialised rclpy Context of its own, shut down after the test."""
+    import rclpy  # a hard dependency: a missing rclpy must fail, not skip
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        yield context
+    finally:
+        if context.ok():
+            rclpy.shutdown(context=context)
+
+
+def _explanation(text: str = "I chose the fast route.", plan_id: int = 42, stamp_sec: int = 1234) -> object:
+    from explainable_nav_msgs import msg
+
+    qa = msg.QAValue(name="intrusiveness", kind="nonstandard", noun="intrusion", unit="", value=2.5,
+                     event_levels=["none", "somewhat", "very"], event_values=[1.0, 0.5, 0.25])
+    time_qa = msg.QAValue(name="time", kind="standard", noun="travel time", unit="second", value=61.5)
+    step = msg.PolicyStep(state="l1,0.35", action="moveTo(l2)", location="l1", speed=0.35, action_type="moveTo",
+                          target="l2", target_speed=0.0)
+    step.position.x, step.position.y = 3.5, -1.25
+    plan = msg.Plan(policy=[step], qa=[qa, time_qa], cost=7.75)
+    alternative = msg.Alternative(plan=plan, improves="intrusiveness", gains=[qa], losses=[time_qa],
+                                  proven_optimal=True)
+    explanation = msg.Explanation(plan_id=plan_id, criterion="total", start="l1", goal="l9", solution=plan,
+                                  alternatives=[alternative], already_best=["collision"],
+                                  skipped=[msg.SkippedQA(qa="time", reason="infeasible", detail="no policy")],
+                                  style="paper", text=text)
+    explanation.header.frame_id = "map"
+    explanation.header.stamp.sec = stamp_sec
+    return explanation
+
+
+@pytest.fixture
+def make_explanation():
+    """Factory: `make_explanation(text=..., plan_id=..., stamp_sec=...)` -> a populated Explanation."""
+    return _explanation

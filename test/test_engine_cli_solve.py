@@ -1,0 +1,174 @@
+"""`explainable-nav solve` as a user runs it: a subprocess on the README's worked examples.
+
+The expected numbers are the hand computation written in the README (section engine):
+
+corridor.json: the corridor crossing gets through with probability 0.5, so it is made
+2 times on average (geometric). Routes:
+  via_corridor: time 1 + 2 x 2 = 5, collisions 2 x 0.25 = 0.5, intrusion 2 private x 3 = 6,
+                cost 5 + 10 x 0.5 + 6 = 16
+  via_lab:      time 2 + 4 = 6, collisions 0, intrusion 2 semi_private x 1 = 2, cost 8  <- solution
+  long_way:     time 12, collisions 0, intrusion 1 public x 0 = 0, cost 12
+Alternatives: time (theta = 0.99 x 6 = 5.94): only via_corridor is fast enough;
+collisions: the solution's 0 is the best possible -> skipped;
+intrusion (theta = 0.99 x 2 = 1.98): only long_way, which via_corridor (6) does not improve.
+
+patrol_average.yaml (long-run average per step): "careful" leaves the dock w.p. 0.5, so
+the chain spends 2/3 of the steps at the dock and 1/3 in the ward; "fast" alternates (1/2, 1/2).
+  careful+around: energy 2/3 x 1 + 1/3 x 3 = 5/3, collisions 0, intrusion 0, cost 5/3  <- solution
+  careful+through: energy 2/3 + 1/3 = 1, intrusion 1/3 private x 3 = 1, cost 2
+  fast+through: energy (2 + 1)/2 = 1.5, collisions 0.1, intrusion 1.5, cost 4
+  fast+around: energy 2.5, collisions 0.1, cost 3.5
+Energy alternative (theta = 0.99 x 5/3 = 1.65, energy weight demoted to 0.1): feasible are
+careful+through (0.1 + 1 = 1.1) and fast+through (0.15 + 1 + 1.5 = 2.65) -> careful+through.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "config" / "examples"
+ENTRY = Path(sys.executable).parent / "explainable-nav"
+
+
+def cli(*args: str) -> subprocess.CompletedProcess:
+    cmd = [str(ENTRY)] if ENTRY.exists() else [sys.executable, "-c",
+                                              "import sys; from explainable_nav.cli import main; sys.exit(main())"]
+    return subprocess.run([*cmd, "solve", *args], capture_output=True, text=True, timeout=120)
+
+
+def solve_json(*args: str) -> dict:
+    res = cli(*args, "--json")
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout)
+
+
+def approx(d: dict) -> dict:
+    return {k: pytest.approx(v, abs=1e-9) for k, v in d.items()}
+
+
+@pytest.fixture(scope="module")
+def corridor() -> dict:
+    return solve_json(str(EXAMPLES / "corridor.json"))
+
+
+def test_corridor_solution_matches_the_hand_computation(corridor):
+    sol = corridor["solution"]
+    assert sol["policy"] == {"start": "via_lab", "lab": "cross"}
+    assert sol["qa"] == approx({"time": 6.0, "collisions": 0.0, "intrusion": 2.0})
+    assert sol["events"] == {"intrusion": approx({"public": 0.0, "semi_private": 2.0, "private": 0.0})}
+    assert sol["cost"] == pytest.approx(8.0)
+
+
+def test_corridor_alternatives_match_the_hand_computation(corridor):
+    alts = {a["improves"]: a for a in corridor["alternatives"]}
+    assert [a["improves"] for a in corridor["alternatives"]] == ["time", "intrusion"]
+    fast = alts["time"]
+    assert fast["policy"] == {"start": "via_corridor", "corridor": "cross"}
+    assert fast["threshold"] == pytest.approx(5.94)
+    assert fast["qa"] == approx({"time": 5.0, "collisions": 0.5, "intrusion": 6.0})
+    assert fast["events"] == {"intrusion": approx({"public": 1.0, "semi_private": 0.0, "private": 2.0})}
+    assert fast["cost"] == pytest.approx(16.0)  # under the original weights, not the demoted ones
+    assert fast["gains"] == approx({"time": 1.0})
+    assert fast["losses"] == approx({"collisions": 0.5, "intrusion": 4.0})
+    quiet = alts["intrusion"]
+    assert quiet["policy"] == {"start": "long_way"}  # only reached states
+    assert quiet["threshold"] == pytest.approx(1.98)
+    assert quiet["qa"] == approx({"time": 12.0, "collisions": 0.0, "intrusion": 0.0})
+    assert quiet["cost"] == pytest.approx(12.0)
+    assert quiet["gains"] == approx({"intrusion": 2.0}) and quiet["losses"] == approx({"time": 6.0})
+
+
+def test_corridor_skips_collisions_as_already_best(corridor):
+    assert [(s["qa"], s["reason"]) for s in corridor["skipped"]] == [("collisions", "already_best")]
+    assert "constrained" not in corridor
+
+
+def test_order_option_changes_the_exploration_order():
+    out = solve_json(str(EXAMPLES / "corridor.json"), "--order", "intrusion,time", "--time-limit", "10")
+    assert [a["improves"] for a in out["alternatives"]] == ["intrusion", "time"]
+
+
+def test_average_criterion_example_matches_the_hand_computation():
+    out = solve_json(str(EXAMPLES / "patrol_average.yaml"))
+    assert out["criterion"] == "average"
+    sol = out["solution"]
+    assert sol["policy"] == {"dock": "careful", "ward": "around"}
+    assert sol["qa"] == approx({"energy": 5 / 3, "collisions": 0.0, "intrusion": 0.0})
+    assert sol["events"] == {"intrusion": approx({"public": 1 / 3, "private": 0.0})}
+    assert sol["cost"] == pytest.approx(5 / 3)
+    [alt] = out["alternatives"]
+    assert alt["improves"] == "energy"
+    assert alt["policy"] == {"dock": "careful", "ward": "through"}
+    assert alt["qa"] == approx({"energy": 1.0, "collisions": 0.0, "intrusion": 1.0})
+    assert alt["cost"] == pytest.approx(2.0)
+    assert {s["qa"]: s["reason"] for s in out["skipped"]} == {"collisions": "already_best",
+                                                              "intrusion": "already_best"}
+
+
+def test_constraints_in_the_file_give_the_constrained_plan(tmp_path):
+    data = json.loads((EXAMPLES / "corridor.json").read_text())
+    data["constraints"] = [{"qa": "time", "bound": 5.5}]  # only the corridor is that fast
+    f = tmp_path / "constrained.json"
+    f.write_text(json.dumps(data))
+    out = solve_json(str(f))
+    con = out["constrained"]
+    assert con["status"] == "optimal"
+    assert con["plan"]["policy"] == {"start": "via_corridor", "corridor": "cross"}
+    assert con["plan"]["cost"] == pytest.approx(16.0)
+    assert con["constraints"] == [{"qa": "time", "bound": 5.5}]
+
+
+def test_table_shows_plans_as_columns_with_units_and_skips():
+    res = cli(str(EXAMPLES / "corridor.json"))
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    header = next(line for line in lines if "solution" in line and "better time" in line)
+    assert header.split() == ["solution", "better", "time", "better", "intrusion"]
+    row = {line.split()[0]: line.split()[-3:] for line in lines if line.split()[:1] in (["time"], ["cost"])}
+    assert row["time"] == ["6", "5", "12"] and "(seconds)" not in row["time"]
+    assert row["cost"] == ["8", "16", "12"]
+    assert any(line.startswith("time (second)") for line in lines)
+    assert any(line.strip().startswith("private (count)") for line in lines)
+    assert any("collisions: the solution already has the best possible value" in line for line in lines)
+
+
+@pytest.mark.parametrize("content,words", [
+    ('{"criterion": "total", "initial": "s0",}', ["bad.json:1:", "invalid JSON"]),
+    (None, ["transitions[3].next", "sum to 0.9"]),
+])
+def test_bad_file_exits_2_with_one_line(tmp_path, content, words):
+    f = tmp_path / "bad.json"
+    if content is None:
+        data = json.loads((EXAMPLES / "corridor.json").read_text())
+        data["transitions"][3]["next"] = {"goal": 0.5, "corridor": 0.4}
+        content = json.dumps(data)
+    f.write_text(content)
+    res = cli(str(f), "--json")
+    assert res.returncode == 2
+    assert res.stdout == ""
+    assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in res.stderr
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--order", "time,colisions"], ["--order: unknown QA 'colisions'", "did you mean 'collisions'?"]),
+    (["--time-limit", "0"], ["--time-limit", "> 0"]),
+])
+def test_bad_options_exit_2_with_one_line(args, words):
+    res = cli(str(EXAMPLES / "corridor.json"), *args)
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    for w in words:
+        assert w in res.stderr
+
+
+def test_missing_file_exits_2_with_one_line(tmp_path):
+    res = cli(str(tmp_path / "nope.json"))
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
+    assert "nope.json" in res.stderr and "Traceback" not in res.stderr

@@ -1,0 +1,163 @@
+"""Core results <-> ROS messages (ros/convert.py), without DDS."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Pose
+from rclpy.serialization import deserialize_message, serialize_message
+
+from explainable_nav.core.model import QA, ModelError, build_mdp
+from explainable_nav.core.policy import Policy, evaluate
+from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason,
+                                          Skipped)
+from explainable_nav.explain.facts import ExplanationFacts
+from explainable_nav.explain.verbalize import verbalize
+from explainable_nav.navigation.roadmap import Grid
+from explainable_nav.ros import convert
+from explainable_nav_msgs.msg import Explanation, PolicyStep
+
+QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count", event="collision"),
+       QA("intrusiveness", "nonstandard", levels={"non-intrusive": 0, "somewhat-intrusive": 1, "very-intrusive": 3}))
+POS = {"A": (0.0, 0.0), "B": (1.0, 0.0), "C": (1.0, 2.0), "G": (3.0, 2.0)}
+
+
+def _move(loc, speed, target, qa):
+    return (f"{loc}_{speed}", f"moveTo({target})", {f"{target}_{speed}": 1.0}, qa,
+            {"type": "moveTo", "target": target})
+
+
+def small_contrast() -> Contrast:
+    """A -> G directly (slow, private) or A -> B -> C -> G (fast, a collision), with speeds."""
+    intr = lambda lv: {"intrusiveness": {lv: 1.0}}  # noqa: E731
+    tr = [
+        _move("A", 0.35, "G", {"travel_time": 20.0, **intr("very-intrusive")}),
+        ("A_0.35", "setSpeed(0.7)", {"A_0.7": 1.0}, {}, {"type": "setSpeed", "speed": 0.7}),
+        _move("A", 0.7, "B", {"travel_time": 2.0, "collision": 0.4, **intr("non-intrusive")}),
+        _move("B", 0.7, "C", {"travel_time": 3.0, **intr("somewhat-intrusive")}),
+        _move("C", 0.7, "G", {"travel_time": 3.0, **intr("non-intrusive")}),
+    ]
+    attrs = {f"{l}_{s}": {"location": l, "speed": s} for l in POS for s in (0.35, 0.7)}
+    mdp = build_mdp("total", {"A_0.35": 1.0}, QAS, tr, goals=["G_0.35", "G_0.7"], state_attrs=attrs)
+    slow = Policy.from_actions(mdp, {"A_0.35": "moveTo(G)"})
+    fast = Policy.from_actions(mdp, {"A_0.35": "setSpeed(0.7)", "A_0.7": "moveTo(B)", "B_0.7": "moveTo(C)",
+                                     "C_0.7": "moveTo(G)"})
+    sol, alt = Plan(slow, evaluate(mdp, slow)), Plan(fast, evaluate(mdp, fast))
+    gains = {"travel_time": 12.0, "intrusiveness": 2.0}
+    return Contrast(mdp, sol, (Alternative("travel_time", alt, 19.8, gains, {"collision": 0.4}),),
+                    (Skipped("collision", SkipReason.ALREADY_BEST),
+                     Skipped("intrusiveness", SkipReason.IMPROVED_BY_EARLIER, "by the travel_time alternative")),
+                    AlternativeSettings())
+
+
+def test_explanation_message_carries_the_contrast():
+    c = small_contrast()
+    msg = convert.explanation_msg(c, start="A", goal="G", plan_id=7, position=POS.get)
+    assert msg.plan_id == 7 and msg.criterion == "total" and (msg.start, msg.goal) == ("A", "G")
+    assert msg.text == "" and msg.style == ""
+    alt = msg.alternatives[0]
+    assert [s.action for s in alt.plan.policy] == ["setSpeed(0.7)", "moveTo(B)", "moveTo(C)", "moveTo(G)"]
+    first, second = alt.plan.policy[0], alt.plan.policy[1]
+    assert first.action_type == PolicyStep.ACTION_SET_SPEED and first.target_speed == 0.7 and first.speed == 0.35
+    assert second.action_type == PolicyStep.ACTION_MOVE_TO and second.target == "B" and second.location == "A"
+    assert (alt.plan.policy[2].position.x, alt.plan.policy[2].position.y) == (1.0, 0.0)
+    qa = {v.name: v for v in alt.plan.qa}
+    assert qa["travel_time"].value == pytest.approx(8.0) and qa["travel_time"].unit == "second"
+    assert qa["collision"].value == pytest.approx(0.4) and qa["collision"].noun == "collision"
+    assert list(qa["intrusiveness"].event_levels) == ["non-intrusive", "somewhat-intrusive", "very-intrusive"]
+    assert list(qa["intrusiveness"].event_values) == [2.0, 1.0, 0.0]
+    assert alt.plan.cost == pytest.approx(c.alternatives[0].plan.cost)
+    assert {g.name: g.value for g in alt.gains} == {"travel_time": 12.0, "intrusiveness": 2.0}
+    assert {g.name: g.value for g in alt.losses} == {"collision": 0.4}
+    assert list(msg.already_best) == ["collision"]
+    assert [(s.qa, s.reason) for s in msg.skipped] == [("collision", "already_best"),
+                                                       ("intrusiveness", "improved_by_earlier")]
+    # the message survives the wire format
+    back = deserialize_message(serialize_message(msg), Explanation)
+    assert back == msg
+
+
+@pytest.mark.parametrize("style", ["paper", "xplanning"])
+def test_facts_from_message_give_the_same_words_as_from_the_contrast(style):
+    c = small_contrast()
+    msg = convert.explanation_msg(c, position=POS.get)
+    direct = verbalize(ExplanationFacts.from_contrast(c), style)
+    via_msg = verbalize(convert.facts_from_msg(msg, c.mdp.qas), style)
+    assert via_msg == direct
+    assert "travel time" in direct
+
+
+def test_facts_from_message_rejects_unknown_skip_reason():
+    msg = convert.explanation_msg(small_contrast())
+    msg.skipped[0].reason = "bored"
+    with pytest.raises(ModelError, match="unknown reason 'bored'"):
+        convert.facts_from_msg(msg, QAS)
+
+
+def test_route_path_and_markers():
+    msg = convert.explanation_msg(small_contrast(), position=POS.get)
+    assert convert.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
+    assert convert.route(msg.solution) == ["A", "G"]
+    path = convert.path_msg(msg.alternatives[0].plan, POS, msg.header)
+    assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [POS[k] for k in "ABCG"]
+    arr = convert.plan_markers(msg, POS)
+    lines = [m for m in arr.markers if m.ns]
+    assert {m.ns for m in lines} == {"solution", "alternative_travel_time"}
+    colours = {m.ns: (m.color.r, m.color.g, m.color.b) for m in lines}
+    assert len(set(colours.values())) == 2
+    sol = [m for m in lines if m.ns == "solution"]
+    alt = [m for m in lines if m.ns == "alternative_travel_time"]
+    assert len(sol) == 1 and len(alt) == 1
+    assert sol[0].scale.x < alt[0].scale.x  # half speed is drawn thinner than full speed
+    assert len(alt[0].points) == 6  # three segments
+    areas = convert.area_markers([{"id": "A", "x": 0, "y": 0, "area": "private"},
+                                  {"id": "B", "x": 1, "y": 0, "area": "public"},
+                                  {"id": "C", "x": 2, "y": 0, "area": "public"}], msg.header)
+    kinds = {m.text: m for m in areas}
+    assert set(kinds) == {"private", "public"}
+    assert len(kinds["public"].points) == 2 and kinds["private"].points[0].x == 0.0
+    assert (kinds["public"].type, kinds["public"].scale.x) != (kinds["private"].type, kinds["private"].scale.x)
+    assert kinds["public"].color != kinds["private"].color
+
+
+def test_grid_round_trip_and_malformed_grid():
+    g = Grid(np.array([[0, 100, -1], [0, 0, 50]], dtype=np.int8), 0.05, -1.0, 2.0)
+    m = convert.grid_msg(g)
+    back = convert.grid_from_msg(m)
+    assert np.array_equal(back.data, g.data) and back.resolution == pytest.approx(0.05)
+    assert (back.origin_x, back.origin_y, back.frame_id) == (-1.0, 2.0, "map")
+    m.data = m.data[:-1]
+    with pytest.raises(ModelError, match="^map: data has 5 cells"):
+        convert.grid_from_msg(m)
+    m = convert.grid_msg(g)
+    m.info.origin.orientation.z, m.info.origin.orientation.w = math.sin(0.5), math.cos(0.5)
+    with pytest.raises(ModelError, match="yaw"):
+        convert.grid_from_msg(m, "area_mask")
+
+
+def test_pose_checks_frame_and_finiteness():
+    p = Pose()
+    p.position.x, p.position.y = 1.5, -2.0
+    assert convert.pose_xy(p, "map") == (1.5, -2.0)
+    assert convert.pose_xy(p, "/map") == (1.5, -2.0)
+    with pytest.raises(ModelError, match="frame 'odom' is not 'map'"):
+        convert.pose_xy(p, "odom", name="goal_pose")
+    p.position.x = float("nan")
+    with pytest.raises(ModelError, match="not finite"):
+        convert.pose_xy(p, "map")
+    g = convert.goal_pose(1.0, 2.0)
+    assert g.header.frame_id == "map" and g.pose.orientation.w == 1.0
+
+
+def test_context_round_trip():
+    text = convert.context_json(plan_id=3, qas=QAS, locations=[{"id": "A", "x": 0.0, "y": 1.0, "area": "public"}],
+                                corridors=[{"a": "A", "b": "B", "density": "dense"}],
+                                improvement={"collision": (0.01, 0.0), "travel_time": (0.0, 2.0)})
+    ctx = convert.parse_context(text)
+    assert ctx["qas"] == QAS
+    assert ctx["plan_id"] == 3
+    msg = convert.explanation_msg(small_contrast())  # solution: 20 s, 0 collisions
+    assert convert.thresholds(msg, ctx["improvement"]) == pytest.approx({"collision": 0.0, "travel_time": 18.0})
+    assert ctx["locations"][0]["id"] == "A"
