@@ -16,11 +16,11 @@ PKG_KEY  := $(call key,setup.py setup.cfg package.xml)
 
 REQ_STAMP  := $(VENV)/.stamp-requirements-$(REQ_KEY)
 MSGS_STAMP := $(VENV)/.stamp-msgs-$(MSGS_KEY)-$(REQ_KEY)
-PKG_STAMP  := $(VENV)/.stamp-package-$(PKG_KEY)-$(MSGS_KEY)-$(REQ_KEY)
+PKG_STAMP  := $(VENV)/.stamp-package-$(PKG_KEY)-$(REQ_KEY)
 
 .PHONY: install demo test clean-venv
 
-install: $(PKG_STAMP)
+install: $(MSGS_STAMP) $(PKG_STAMP)
 
 demo: install
 	$(VENV)/bin/explainable-nav $(DEMO)
@@ -40,7 +40,7 @@ $(MSGS_STAMP): $(REQ_STAMP)
 	$(PIP) install ./msg_defs
 	rm -f $(VENV)/.stamp-msgs-* && touch $@
 
-$(PKG_STAMP): $(MSGS_STAMP)
+$(PKG_STAMP): $(REQ_STAMP)
 	$(PIP) install -e .
 	rm -f $(VENV)/.stamp-package-* && touch $@
 

@@ -1,10 +1,21 @@
 """ament_python package: builds with colcon on a full Jazzy install and with pip in a venv."""
 
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
 
 PACKAGE = "explainable_nav"
+
+def _config_tree() -> list[tuple[str, list[str]]]:
+    """config/ and its sub-folders (maps, missions, examples) under share/explainable_nav."""
+    out = []
+    for root, _dirs, files in os.walk("config"):
+        paths = [os.path.join(root, f) for f in sorted(files) if f.endswith((".yaml", ".yml", ".json"))]
+        if paths:
+            out.append((os.path.join("share", PACKAGE, root), paths))
+    return sorted(out)
+
 
 setup(
     name=PACKAGE,
@@ -15,7 +26,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", glob("config/*.yaml") + glob("config/*.json")),
+        *_config_tree(),
     ],
     python_requires=">=3.10",
     install_requires=[

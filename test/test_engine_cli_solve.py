@@ -35,10 +35,10 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "config" / "examples"
 ENTRY = Path(sys.executable).parent / "explainable-nav"
 
 
-def cli(*args: str) -> subprocess.CompletedProcess:
+def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     cmd = [str(ENTRY)] if ENTRY.exists() else [sys.executable, "-c",
                                               "import sys; from explainable_nav.cli import main; sys.exit(main())"]
-    return subprocess.run([*cmd, "solve", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run([*cmd, "solve", *args], capture_output=True, text=True, timeout=120, cwd=cwd)
 
 
 def solve_json(*args: str) -> dict:
@@ -123,6 +123,25 @@ def test_constraints_in_the_file_give_the_constrained_plan(tmp_path):
     assert con["constraints"] == [{"qa": "time", "bound": 5.5}]
 
 
+@pytest.mark.parametrize("kind,scale,policy", [
+    # soft E[intrusion] <= 0: via_lab pays 8 + penalty(2), long_way 12 + 0, via_corridor 16 + penalty(6)
+    ("linear", 1.0, {"start": "via_lab", "lab": "cross"}),     # 8 + 1 x 2 = 10 < 12
+    ("linear", 3.0, {"start": "long_way"}),                    # 8 + 3 x 2 = 14 > 12
+    ("quadratic", 0.5, {"start": "via_lab", "lab": "cross"}),  # 8 + 0.5 x 2^2 = 10 < 12
+    ("quadratic", 2.0, {"start": "long_way"}),                 # 8 + 2 x 2^2 = 16 > 12
+])
+def test_soft_constraint_trades_violation_against_cost(tmp_path, kind, scale, policy):
+    data = json.loads((EXAMPLES / "corridor.json").read_text())
+    data["constraints"] = [{"qa": "intrusion", "bound": 0, "soft": {"scale": scale, "kind": kind}}]
+    f = tmp_path / "soft.json"
+    f.write_text(json.dumps(data))
+    con = solve_json(str(f))["constrained"]
+    assert con["status"] == "optimal"
+    assert con["plan"]["policy"] == policy
+    violation = con["plan"]["qa"]["intrusion"]
+    assert con["penalty"] == pytest.approx(scale * (violation if kind == "linear" else violation ** 2))
+
+
 def test_table_shows_plans_as_columns_with_units_and_skips():
     res = cli(str(EXAMPLES / "corridor.json"))
     assert res.returncode == 0, res.stderr
@@ -172,3 +191,29 @@ def test_missing_file_exits_2_with_one_line(tmp_path):
     res = cli(str(tmp_path / "nope.json"))
     assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1
     assert "nope.json" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_qa_improved_by_an_earlier_alternative_is_reported(tmp_path):
+    data = json.loads((EXAMPLES / "corridor.json").read_text())
+    # Half a semi-private area per crossing: via_corridor's intrusion becomes 2 x 0.5 = 1 < 2.
+    data["transitions"][3]["qa"]["intrusion"] = {"semi_private": 0.5}
+    f = tmp_path / "earlier.json"
+    f.write_text(json.dumps(data))
+    out = solve_json(str(f))
+    assert [a["improves"] for a in out["alternatives"]] == ["time"]
+    assert out["alternatives"][0]["gains"] == approx({"time": 1.0, "intrusion": 1.0})
+    assert [(s["qa"], s["reason"]) for s in out["skipped"]] == [("collisions", "already_best"),
+                                                               ("intrusion", "improved_by_earlier")]
+    table = cli(str(f)).stdout
+    assert "intrusion: the alternative for time already improves it" in table
+
+
+def test_readme_shows_the_real_output_of_the_worked_example():
+    root = EXAMPLES.parents[1]
+    section = (root / "README.md").read_text().split("<!-- section:engine -->")[1].split("<!-- /section:engine -->")[0]
+    assert (EXAMPLES / "corridor.json").read_text() in section
+    for args in (["config/examples/corridor.json"], ["config/examples/corridor.json", "--json"],
+                 ["config/examples/patrol_average.yaml"]):
+        res = cli(*args, cwd=root)
+        assert res.returncode == 0, res.stderr
+        assert res.stdout in section, f"README engine section is out of date for: solve {' '.join(args)}"

@@ -200,6 +200,7 @@ ERRORS = [
      "transitions[0].qa.intrusion", ["unknown level 'vry'", "did you mean 'very'?"]),
     ("unknown criterion", lambda d: d.update(criterion="avg"), "criterion", ["'avg'", "did you mean 'average'?"]),
     ("unknown QA kind", lambda d: d["qas"][1].update(kind="counts"), "qas[1].kind", ["did you mean 'count'?"]),
+    ("missing top-level key", lambda d: d.pop("initial"), "top level", ["missing key 'initial'"]),
     ("missing key", lambda d: d["transitions"][1].pop("next"), "transitions[1]", ["missing key 'next'", "add"]),
     ("missing levels", lambda d: d["qas"][2].pop("levels"), "qas[2]", ["no 'levels'", "add \"levels\""]),
     ("levels on a count QA", lambda d: d["qas"][1].update(levels={"x": 1}), "qas[1].levels", ["only a nonstandard"]),
@@ -292,6 +293,16 @@ def test_json_repeated_key_is_rejected(tmp_path):
     f = _write(tmp_path, "dup.json", ISSUE_JSON.replace('"risk": 0.1', '"risk": 0.1, "risk": 0.2'))
     with pytest.raises(ModelError, match=r"dup\.json: transitions\[0\]\.qa: key 'risk' appears twice; keep one"):
         load_mdp(f)
+
+
+def test_encoding(tmp_path):
+    f = tmp_path / "bom.json"
+    f.write_bytes(b"\xef\xbb\xbf" + ISSUE_JSON.replace('"transitions": [', '"transitions": [' + json.dumps(COMPLETION)[1:-1] + ",").encode())
+    assert load_mdp(f).mdp.n_states == 4  # a byte-order mark is tolerated
+    g = tmp_path / "latin1.json"
+    g.write_bytes(ISSUE_JSON.replace('"s0"', '"s\xe9"').encode("latin-1"))
+    with pytest.raises(ModelError, match=r"latin1\.json: not UTF-8 text .*save the file as UTF-8"):
+        load_mdp(g)
 
 
 def test_unknown_extension(tmp_path):

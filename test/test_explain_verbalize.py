@@ -212,6 +212,14 @@ def test_xplanning_style_keeps_the_original_quirks():
                     "intrusiveness."]
 
 
+def test_without_a_reason_no_best_value_is_claimed():
+    # Hand-built facts with no skip record: the plan is not said to be the best possible.
+    first = _text(_contrast(SOLUTION))[0]
+    assert first.endswith("I did not find a policy with a lower expected travel time, expected number of "
+                          "collisions and expected intrusiveness penalty.")
+    assert "lowest possible" not in first and "no tradeoff" not in first
+
+
 def test_unknown_style_is_a_clear_error():
     facts = ExplanationFacts.from_contrast(_contrast(SOLUTION))
     with pytest.raises(ValueError, match="style: 'fancy' is not one of paper, xplanning"):

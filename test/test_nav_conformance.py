@@ -88,15 +88,32 @@ def test_solution_values_equal_stored(folder: Path) -> None:
 # --- alternatives: the stored set for at least one exploration order -----------------------------
 @functools.lru_cache(maxsize=None)
 def _alternative_sets(mission_path: str, digest: str) -> dict[tuple[str, ...], frozenset]:
+    """Our alternative set per exploration order.
+
+    The alternative found for a QA does not depend on the order; only the skipping does
+    ("a QA an earlier alternative improves is not explored again"). So: one constrained
+    problem per QA (``find_alternatives`` with that QA alone), the skipping applied per order,
+    and ``find_alternatives`` itself run for the profile's order, which must agree.
+    """
     from explainable_nav.core.alternatives import find_alternatives
     from explainable_nav.core.solve import optimal_plan
 
     p = _problem(mission_path)
     solution = optimal_plan(p.mdp)
+    own = {q: find_alternatives(p.mdp, p.settings((q,)), solution=solution).alternatives for q in QA_NAMES}
+
+    def key(a) -> tuple:
+        return _key(*our_rounded(a.plan.qa, a.plan.events))
+
     out = {}
     for order in itertools.permutations(QA_NAMES):
-        c = find_alternatives(p.mdp, p.settings(order), solution=solution)
-        out[order] = frozenset(_key(*our_rounded(a.plan.qa, a.plan.events)) for a in c.alternatives)
+        found: list = []
+        for q in order:
+            if not any(q in a.gains for a in found):
+                found.extend(own[q])
+        out[order] = frozenset(key(a) for a in found)
+    full = find_alternatives(p.mdp, p.settings(), solution=solution)
+    assert frozenset(key(a) for a in full.alternatives) == out[p.order], "find_alternatives disagrees with its rule"
     return out
 
 

@@ -210,9 +210,13 @@ def test_patrol_mission_errors(tmp_path: Path) -> None:
     assert "max_steps_per_round: 3 steps cannot complete a round" in msg
 
 
+ENTRY = Path(sys.executable).parent / "explainable-nav"
+
+
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "explainable_nav.cli", *args], capture_output=True, text=True,
-                          cwd=REPO, timeout=120)
+    cmd = [str(ENTRY)] if ENTRY.exists() else [sys.executable, "-c",
+                                               "import sys; from explainable_nav.cli import main; sys.exit(main())"]
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, cwd=REPO, timeout=120)
 
 
 @pytest.mark.parametrize("case", ["unknown density", "duplicate id", "zero length"])
@@ -232,9 +236,10 @@ def test_cli_prints_one_error_line_for_an_unreachable_goal_and_a_missing_file(tm
     island = GOOD_MAP.replace("corridors:", "  - {id: d, x: 9, y: 9}\ncorridors:")
     write(tmp_path, "map.yaml", island)
     mis = write(tmp_path, "mission.yaml", GOOD_MISSION.replace("goal: c", "goal: d"))
+    good = write(tmp_path, "good.yaml", GOOD_MISSION)
     for cmd, part in ((["explain", "--mission", str(mis)], "not reachable"),
                       (["explain", "--mission", str(tmp_path / "nope.yaml")], "no such file"),
-                      (["explain", "--mission", str(mis), "--order", "travel_time,speed"], "unknown QA 'speed'")):
+                      (["explain", "--mission", str(good), "--order", "travel_time,speed"], "unknown QA 'speed'")):
         r = _cli(*cmd)
         assert r.returncode == 2 and "Traceback" not in r.stderr
         assert len(r.stderr.strip().splitlines()) == 1 and part in r.stderr, r.stderr

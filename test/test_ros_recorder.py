@@ -262,3 +262,24 @@ def test_stopping_the_process_with_a_signal_keeps_every_recorded_message(
         assert "KeyboardInterrupt" in errors  # the previous handler still ran after closing
     if signum == signal.SIGTERM and mode == "plain":
         assert process.returncode == -signal.SIGTERM  # the process still dies of SIGTERM
+
+
+@pytest.mark.parametrize("ament_prefix_path", [None, "/nonexistent/ros/prefix"], ids=["unset", "elsewhere"])
+def test_schemas_are_found_in_the_venv_whatever_ament_prefix_path_says(
+        tmp_path: Path, ros_env: dict[str, str], ament_prefix_path: str | None) -> None:
+    env = {k: v for k, v in ros_env.items() if k != "AMENT_PREFIX_PATH"}
+    if ament_prefix_path:
+        env["AMENT_PREFIX_PATH"] = ament_prefix_path
+    script = textwrap.dedent("""
+        import os, sys
+        from explainable_nav_msgs.msg import Explanation
+        from explainable_nav.ros.recorder import McapRecorder
+        with McapRecorder(sys.argv[1]) as recorder:
+            recorder.record("/explanation", Explanation(text="found"))
+        assert os.environ.get("AMENT_PREFIX_PATH") == (sys.argv[2] or None)  # the env is left alone
+    """)
+    subprocess.run([sys.executable, "-c", script, str(tmp_path / "run.mcap"), ament_prefix_path or ""],
+                   env=env, check=True, timeout=60)
+    with AnyReader([tmp_path / "run.mcap"]) as reader:
+        texts = [reader.deserialize(raw, c.msgtype).text for c, _, raw in reader.messages()]
+    assert texts == ["found"]

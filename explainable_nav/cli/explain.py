@@ -40,8 +40,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = load_problem(args)
     order = parse_order(args.order) if args.order else None
+    problem = load_problem(args)
     ex = explain(problem, order, style=args.style)
     if args.json:
         print(json.dumps(explanation_json(ex), indent=2, allow_nan=False))

@@ -41,6 +41,9 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--wait {args.wait}: must be >= 0 seconds")
     try:
         recording = replay.read_recording(args.log)
+        if recording.truncated:
+            print(f"explainable-nav replay: warning: {recording.path} has no summary (the recorder was killed?); "
+                  f"showing the {len(recording.messages)} message(s) it had written", file=sys.stderr, flush=True)
         if not args.quiet:
             print(replay.format_explanations(recording, replay.explanations(recording)), flush=True)
         status = 0

@@ -23,16 +23,20 @@ import json
 from typing import Any
 
 from explainable_nav.cli import UserError
-from explainable_nav.core.mdp_file import MdpFile, load_mdp
+from explainable_nav.core.alternatives import find_alternatives
+from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
+from explainable_nav.core.milp import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import AlternativeSettings, Contrast, SkipReason
+from explainable_nav.core.solve import optimal_plan
 
 REASONS = {
     SkipReason.ALREADY_BEST: "the solution already has the best possible value",
     SkipReason.IMPROVED_BY_EARLIER: "an earlier alternative already improves it",
     SkipReason.INFEASIBLE: "no deterministic policy improves it by the required amount",
     SkipReason.TIME_LIMIT: "the MILP stopped at the time limit without a usable policy",
+    SkipReason.ERROR: "the solver failed",
 }
 POLICY_SHOWN = 12  # states per policy line in the table; the JSON always has all of them
 
@@ -93,9 +97,6 @@ def _plan(mdp: MDP, policy: Policy) -> dict[str, Any]:
 
 def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> dict[str, Any]:
     """Solve the file's model and return the JSON-able report (see the module docstring)."""
-    from explainable_nav.core.alternatives import find_alternatives
-    from explainable_nav.core.solve import optimal_plan
-
     mdp = mf.mdp
     settings = mf.alternatives if settings is None else settings
     solution = optimal_plan(mdp)
@@ -116,14 +117,16 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
 
 
 def _constrained(mf: MdpFile, settings: AlternativeSettings) -> dict[str, Any]:
-    from explainable_nav.core.mdp_file import dump_mdp
-    from explainable_nav.core.milp import solve_constrained
-
     res = solve_constrained(mf.mdp, list(mf.constraints), time_limit=settings.time_limit)
-    return {"constraints": dump_mdp(mf.mdp, constraints=mf.constraints)["constraints"],
-            "status": res.status.value,
-            "plan": _plan(mf.mdp, res.plan.policy) if res.plan is not None else None,
-            "violation": dict(res.violation), "message": res.message}
+    plan = _plan(mf.mdp, res.plan.policy) if res.plan is not None else None
+    out = {"constraints": [dump_constraint(k) for k in mf.constraints],
+           "status": res.status.value, "plan": plan, "violation": dict(res.violation), "message": res.message}
+    if plan is not None:
+        # The exact penalty of the exact violations (the MILP only sees a piecewise-linear one).
+        out["penalty"] = sum(k.soft.scale * (v if k.soft.kind == "linear" else v * v)
+                             for k in mf.constraints if k.soft is not None
+                             for v in [max(0.0, plan["qa"][k.qa] - k.bound)])
+    return out
 
 
 # --- the table ----------------------------------------------------------------------------
@@ -141,7 +144,8 @@ def format_table(mdp: MDP, report: dict[str, Any]) -> str:
         columns.append(("constrained", con["plan"]))
     rows: list[tuple[str, list[str]]] = []
     for q in mdp.qas:
-        label = q.name + (f" ({q.unit})" if q.unit else "")
+        label = q.name + {QAKind.STANDARD: f" ({q.unit})" if q.unit else "", QAKind.COUNT: " (count)",
+                          QAKind.NONSTANDARD: " (penalty)"}[q.kind]
         rows.append((label, [_num(c["qa"][q.name]) for _, c in columns]))
         if q.kind is QAKind.NONSTANDARD:
             for lv in q.level_names:
@@ -164,12 +168,20 @@ def format_table(mdp: MDP, report: dict[str, Any]) -> str:
     if report["skipped"]:
         out += ["", "no alternative for:"]
         for s in report["skipped"]:
-            reason = REASONS.get(SkipReason(s["reason"]), s["reason"])
-            out.append(f"  {s['qa']}: {reason}" + (f" ({s['detail']})" if s["detail"] else ""))
+            reason = SkipReason(s["reason"])
+            if reason is SkipReason.IMPROVED_BY_EARLIER and s["detail"]:
+                text = f"the alternative for {s['detail']} already improves it"
+            else:
+                text = REASONS.get(reason, reason.value) + (f" ({s['detail']})" if s["detail"] else "")
+            out.append(f"  {s['qa']}: {text}")
     if con:
         bounds = "; ".join(f"{k['qa']} <= {_num(k['bound'])}" + (f" (soft, {k['soft']['kind']})" if "soft" in k else "")
                            for k in con["constraints"])
-        out += ["", f"constrained plan ({bounds}): {con['status']}" + (f" - {con['message']}" if con["message"] else "")]
+        status = con["status"] + (f" - {con['message']}" if con["message"] else "")
+        out += ["", f"constrained plan ({bounds}): {status}"]
         for q, v in con["violation"].items():
-            out.append(f"  {q} exceeds its bound by {_num(v)}")
+            out.append(f"  {q} exceeds its soft bound by {_num(v)}")
+        if con.get("penalty"):
+            total = con["plan"]["cost"] + con["penalty"]
+            out.append(f"  penalty {_num(con['penalty'])}, so cost + penalty = {_num(total)}")
     return "\n".join(out)

@@ -20,12 +20,13 @@ naming the file, the place (``transitions[3].next``), the problem and the fix.
 >>> parse_mdp({"initial": "s0", "goals": ["g"], "qas": [], "tarnsitions": []})  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-explainable_nav.core.model.ModelError: <data>: top level: unknown key 'tarnsitions'; did you mean 'transitions'?; valid keys: ...
+explainable_nav.core.model.ModelError: <data>: top level: unknown key 'tarnsitions'; did you mean 'transitions'? valid keys: ...
 """
 
 from __future__ import annotations
 
 import difflib
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -94,6 +95,7 @@ def _json_object(pairs: list[tuple[str, Any]]) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def _yaml_loader():
     import yaml
 
@@ -123,11 +125,13 @@ def _yaml_loader():
 def read_data(path: str | Path) -> Any:
     """The raw structure of a JSON or YAML file (by extension); syntax errors carry line:column."""
     path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".json", *YAML_SUFFIXES):
+        raise ModelError(f"{path}: unknown file type '{suffix}'; name the file *.json, *.yaml or *.yml")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # -sig: tolerate the BOM some editors write
     except UnicodeDecodeError as exc:
         raise ModelError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
-    suffix = path.suffix.lower()
     if suffix in YAML_SUFFIXES:
         import yaml
 
@@ -140,8 +144,6 @@ def read_data(path: str | Path) -> Any:
             raise ModelError(f"{where}: invalid YAML: {problem}") from None
         except yaml.YAMLError as exc:
             raise ModelError(f"{path}: invalid YAML: {' '.join(str(exc).split())}") from None
-    if suffix != ".json":
-        raise ModelError(f"{path}: unknown file type '{suffix}'; name the file *.json, *.yaml or *.yml")
     try:
         return json.loads(text, parse_constant=_NonFinite, object_pairs_hook=_json_object)
     except json.JSONDecodeError as exc:
@@ -178,7 +180,8 @@ class _Checker:
         self.source = source
 
     def fail(self, place: str, problem: str, fix: str | None = None) -> NoReturn:
-        raise ModelError(f"{self.source}: {place}: {problem}" + (f"; {fix}" if fix else ""))
+        sep = " " if problem.endswith("?") else "; "  # after "did you mean 'x'?"
+        raise ModelError(f"{self.source}: {place}: {problem}" + (f"{sep}{fix}" if fix else ""))
 
     def obj(self, value: Any, place: str, keys: Sequence[str], required: Sequence[str] = ()) -> Mapping:
         if not isinstance(value, Mapping):
@@ -539,7 +542,8 @@ def _parse_alternatives(c: _Checker, value: Any, qas: Mapping[str, QA]) -> Alter
     m = c.obj(value, "alternatives", ALTERNATIVE_KEYS)
     kw: dict[str, Any] = {}
     if "order" in m:
-        order = [c.string(q, f"alternatives.order[{i}]") for i, q in enumerate(c.seq(m["order"], "alternatives.order", "QA names"))]
+        items = c.seq(m["order"], "alternatives.order", "QA names")
+        order = [c.string(q, f"alternatives.order[{i}]") for i, q in enumerate(items)]
         for i, q in enumerate(order):
             if q not in qas:
                 c.fail(f"alternatives.order[{i}]", f"unknown QA '{q}'", _suggest(q, qas))
@@ -636,7 +640,8 @@ def _dump_alternatives(s: AlternativeSettings) -> dict:
     return out
 
 
-def _dump_constraint(k: Constraint) -> dict:
+def dump_constraint(k: Constraint) -> dict:
+    """One ``constraints`` entry of the file format."""
     out: dict[str, Any] = {"qa": k.qa, "bound": float(k.bound)}
     if k.soft is not None:
         soft: dict[str, Any] = {"scale": float(k.soft.scale), "kind": k.soft.kind, "pieces": int(k.soft.pieces)}
@@ -702,7 +707,7 @@ def dump_mdp(mdp: MDP | MdpFile, alternatives: AlternativeSettings | None = None
         if alt:
             out["alternatives"] = alt
     if constraints:
-        out["constraints"] = [_dump_constraint(k) for k in constraints]
+        out["constraints"] = [dump_constraint(k) for k in constraints]
     return out
 
 
@@ -720,4 +725,4 @@ def save_mdp(path: str | Path, mdp: MDP | MdpFile, **kwargs: Any) -> None:
         raise ModelError(f"{path}: unknown file type '{path.suffix}'; name the file *.json, *.yaml or *.yml")
 
 
-__all__ = ["MdpFile", "load_mdp", "parse_mdp", "dump_mdp", "save_mdp", "read_data"]
+__all__ = ["MdpFile", "load_mdp", "parse_mdp", "dump_mdp", "dump_constraint", "save_mdp", "read_data"]

@@ -39,11 +39,12 @@ from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
-from explainable_nav.core.solve import Weights, optimal_policy
+from explainable_nav.core.solve import Weights, memo, optimal_policy
 
 # A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
 # bounds are clipped there and the result's message says so.
 M_CAP = 1e6
+M_FLOOR = 1e-3
 FLOW_TOL = 1e-9
 
 
@@ -84,6 +85,25 @@ def penalty_value(soft: SoftPenalty, violation: float, vmax: float) -> float:
     return out
 
 
+def max_violation(mdp: MDP, constraint: Constraint) -> float:
+    """The range [0, vmax] a soft constraint's penalty pieces cover: ``max_violation`` if set,
+    else the largest violation the model allows (an upper bound on E[qa] from the per-row
+    bounds on x, minus the bound), at least 1e-9."""
+    soft = constraint.soft
+    if soft is not None and soft.max_violation is not None:
+        return max(float(soft.max_violation), 1e-9)
+    rows = memo(mdp, "milp_rows", lambda: _kept_rows(mdp))
+    q = mdp.qa_values[rows, mdp.qa_index(constraint.qa)]
+    if not rows.size:
+        return 1e-9
+    if mdp.criterion is Criterion.TOTAL:
+        bound = memo(mdp, "milp_bounds", lambda: _structural_bounds(mdp, rows))
+        ub = float(np.sum(np.minimum(bound, M_CAP) * q))
+    else:
+        ub = float(np.max(q))  # frequencies sum to 1
+    return max(ub - float(constraint.bound), 1e-9)
+
+
 # --- the model --------------------------------------------------------------------
 
 @dataclass
@@ -105,6 +125,7 @@ class _Model:
     integer: np.ndarray
     vmax: dict[str, float] = field(default_factory=dict)
     capped: bool = False
+    binary_x: bool = False
 
     @property
     def d0(self) -> int:
@@ -175,7 +196,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     optimal solution satisfies it, so no optimum is cut off.
     """
     total = mdp.criterion is Criterion.TOTAL
-    rows = _kept_rows(mdp)
+    rows = memo(mdp, "milp_rows", lambda: _kept_rows(mdp))
     m = rows.size
     st = mdp.sa_state[rows]
     states = np.unique(st)
@@ -193,7 +214,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         raise ModelError("constraints: every bound must be a finite number")
 
     # big-M per kept row
-    bound = _structural_bounds(mdp, rows)
+    bound = memo(mdp, "milp_bounds", lambda: _structural_bounds(mdp, rows))
     if total:
         M = bound.copy()
         cr = c_obj[rows]
@@ -209,14 +230,23 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     else:
         M = np.ones(m)  # long-run frequencies sum to 1
         My = bound
+    # Loosening an upper bound keeps it valid; tiny coefficients only hurt HiGHS numerics.
+    M = np.maximum(M, M_FLOOR)
     capped = bool(np.any(M > M_CAP) or (My is not None and np.any(My > M_CAP)))
     M = np.minimum(M, M_CAP)
     if My is not None:
         My = np.minimum(My, M_CAP)
 
+    # Deterministic moves from one start state (the navigation domain): a deterministic
+    # proper policy's occupation is the 0/1 indicator of a simple path, so x itself is the
+    # binary (Delta = x, M = 1). Far tighter for HiGHS: the QA rows become knapsacks on
+    # binaries (cover cuts), and the model has half the columns.
+    binary_x = bool(total and m and np.count_nonzero(mdp.initial[states]) == 1
+                    and np.isclose(mdp.initial[states].sum(), 1.0)
+                    and np.all(np.diff(mdp.P[rows].indptr) == 1))
     # binaries only where a state has a choice
     cnt = np.bincount(pos[st], minlength=ns)
-    d_pos = np.flatnonzero(cnt[pos[st]] >= 2)
+    d_pos = np.flatnonzero(cnt[pos[st]] >= 2) if not binary_x else np.zeros(0, dtype=np.int64)
     nd = d_pos.size
     multi = np.flatnonzero(cnt >= 2)
     mpos = np.full(ns, -1)
@@ -235,12 +265,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         if k.soft is None:
             soft_cols.append((0, 0))
             continue
-        if k.soft.max_violation is not None:
-            vm = float(k.soft.max_violation)
-        else:
-            q = mdp.qa_values[rows, i]
-            ub = float(np.max(q)) if not total else float(np.sum(np.minimum(bound, M_CAP) * q))
-            vm = max(ub - float(k.bound), 1e-9)
+        vm = max_violation(mdp, k)
         vmax[k.qa] = vm
         w, s = penalty_pieces(k.soft, vm)
         soft_cols.append((col, w.size))
@@ -273,6 +298,12 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         blocks_rows.append(pad(mat_x=E, mat_y=D, nrow=ns))
         lo.append(alpha)
         hi.append(alpha)
+    if binary_x and multi.size:
+        on = np.flatnonzero(cnt[pos[st]] >= 2)
+        G = sp.csr_matrix((np.ones(on.size), (mpos[pos[st[on]]], on)), shape=(multi.size, m))
+        blocks_rows.append(pad(mat_x=G, nrow=multi.size))
+        lo.append(np.full(multi.size, -lp.INF))
+        hi.append(np.ones(multi.size))
     if nd:
         G = sp.csr_matrix((np.ones(nd), (mpos[pos[st[d_pos]]], np.arange(nd))), shape=(multi.size, nd))
         blocks_rows.append(pad(mat_d=G, nrow=multi.size))
@@ -308,8 +339,12 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     col_hi[~np.isfinite(col_hi)] = lp.INF
     integer = np.zeros(n_col, dtype=bool)
     integer[d0:d0 + nd] = True
+    if binary_x:
+        col_hi[:n_x] = 1.0
+        integer[:n_x] = True
+        capped = False
     return _Model(mdp, rows, n_x, bool(ny), d_pos, soft_cols, c, A, np.concatenate(lo),
-                  np.concatenate(hi), col_lo, col_hi, integer, vmax, capped)
+                  np.concatenate(hi), col_lo, col_hi, integer, vmax, capped, binary_x)
 
 
 def _start_vector(model: _Model, policy: Policy) -> tuple[np.ndarray, np.ndarray] | None:
@@ -337,9 +372,10 @@ def _start_vector(model: _Model, policy: Policy) -> tuple[np.ndarray, np.ndarray
     return np.concatenate(idx).astype(np.int32), np.concatenate(val)
 
 
-def _recover(model: _Model, x_all: np.ndarray) -> Policy:
+def _recover(model: _Model, x_all: np.ndarray, fallback: Policy | None = None) -> Policy:
     """Policy from a MILP solution: x's row where the state has x-flow, else (eq. 2) y's
-    row (transient states), else the binary's row; states without rows get -1."""
+    row (transient states), else the binary's row (or, without one, ``fallback``'s row if
+    kept); states without rows get -1. States without flow are never reached."""
     mdp = model.mdp
     rows = model.rows
     m = rows.size
@@ -356,6 +392,14 @@ def _recover(model: _Model, x_all: np.ndarray) -> Policy:
     order = np.lexsort((-key, st))
     first = np.r_[True, st[order[1:]] != st[order[:-1]]]
     policy[st[order[first]]] = rows[order[first]]
+    if fallback is not None:
+        idle = (xs <= FLOW_TOL) & (ys <= FLOW_TOL)
+        kept = np.zeros(mdp.n_rows, dtype=bool)
+        kept[rows] = True
+        fb = fallback.rows
+        use = idle & (fb >= 0) & (policy >= 0)
+        use[use] = kept[fb[use]]
+        policy[use] = fb[use]
     return Policy(policy)
 
 
@@ -443,8 +487,11 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = _objective_cost(mdp, weights)
-    start = heuristic_start(mdp, constraints, c_obj, first=mip_start)
     model = build_model(mdp, constraints, c_obj)
+    if model.binary_x:
+        # no big-M to tighten, and HiGHS's own heuristics beat a Lagrangian start here
+        return model, mip_start, c_obj
+    start = heuristic_start(mdp, constraints, c_obj, first=mip_start)
     if start is not None and mdp.criterion is Criterion.TOTAL:
         inc = _objective_of(mdp, model, constraints, start, c_obj)
         if inc is not None:
@@ -477,7 +524,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     w = mdp.weight_vector(weights)
     if res.status == "optimal" and np.any(w == 0) and res.x is not None:
         res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
-    return _result(mdp, model, constraints, res, t0)
+    return _result(mdp, model, constraints, res, t0, mip_start or start)
 
 
 def _run(model: _Model, start: Policy | None, time_limit: float) -> lp.LPResult:
@@ -503,7 +550,7 @@ def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResul
 
 
 def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.LPResult,
-            t0: float) -> ConstrainedResult:
+            t0: float, fallback: Policy | None = None) -> ConstrainedResult:
     note = "big-M clipped at %g (optimality not proven)" % M_CAP if model.capped else ""
     if res.status == "infeasible":
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
@@ -512,7 +559,7 @@ def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.
         status = SolveStatus.TIME_LIMIT if res.status == "time_limit" else SolveStatus.ERROR
         return ConstrainedResult(status, seconds=time.perf_counter() - t0,
                                  message=(res.message or res.status) + ("; " + note if note else ""))
-    policy = _recover(model, res.x)
+    policy = _recover(model, res.x, fallback)
     try:
         ev = evaluate(mdp, policy)
     except PolicyError as exc:

@@ -19,7 +19,7 @@ from typing import Mapping
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from explainable_nav.core.model import MDP, Criterion, ModelError
 
@@ -79,20 +79,23 @@ def _policy_matrix(mdp: MDP, policy: Policy, states: np.ndarray) -> sp.csr_matri
 
 def reachable_under(mdp: MDP, policy: Policy) -> np.ndarray:
     """States reachable from the initial distribution when following ``policy``."""
-    seen = mdp.initial > 0
-    frontier = np.flatnonzero(seen)
-    while frontier.size:
-        rows = policy.rows[frontier]
-        if (rows < 0).any():
-            bad = frontier[rows < 0]
-            bad = bad[~mdp.goal[bad]]
-            if bad.size:
-                raise PolicyError(f"policy: no action in reachable state '{mdp.states[bad[0]].name}'")
-            rows = rows[rows >= 0]
-        nxt = np.unique(mdp.P[rows].indices)
-        nxt = nxt[~seen[nxt]]
-        seen[nxt] = True
-        frontier = nxt
+    n = mdp.n_states
+    has = policy.rows >= 0
+    idx = np.flatnonzero(has)
+    Pp = mdp.P[policy.rows[idx]]  # one row slice; the search runs in csgraph, not Python
+    counts = np.zeros(n + 1, dtype=np.int64)
+    counts[idx] = np.diff(Pp.indptr)
+    init = np.flatnonzero(mdp.initial > 0)
+    counts[n] = init.size  # a super-source pointing at the initial states
+    G = sp.csr_matrix((np.ones(Pp.nnz + init.size), np.r_[Pp.indices, init],
+                       np.r_[0, np.cumsum(counts)]), shape=(n + 1, n + 1))
+    order = breadth_first_order(G, n, directed=True, return_predecessors=False)
+    seen = np.zeros(n + 1, dtype=bool)
+    seen[order] = True
+    seen = seen[:n]
+    bad = np.flatnonzero(seen & ~has & ~mdp.goal)
+    if bad.size:
+        raise PolicyError(f"policy: no action in reachable state '{mdp.states[bad[0]].name}'")
     return seen
 
 
@@ -112,14 +115,14 @@ def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
     Q = _policy_matrix(mdp, policy, T)
     # A finite chain reaches the goal w.p.1 iff every reachable state can reach it.
     to_goal = mdp.P[policy.rows[T]][:, np.flatnonzero(mdp.goal)].sum(axis=1).A.ravel() > 0
-    can = to_goal.copy()
-    QT = Q.T.tocsr()
-    frontier = np.flatnonzero(can)
-    while frontier.size:
-        pred = np.unique(QT[frontier].indices)
-        pred = pred[~can[pred]]
-        can[pred] = True
-        frontier = pred
+    # states that can reach a goal-entering state: search the reversed chain from a super-node
+    k = T.size
+    R = sp.vstack([Q.T.tocsr(), sp.csr_matrix((np.ones(int(to_goal.sum())),
+                   (np.zeros(int(to_goal.sum()), dtype=np.int64), np.flatnonzero(to_goal))), shape=(1, k))])
+    R = sp.hstack([R, sp.csr_matrix((k + 1, 1))]).tocsr()
+    can = np.zeros(k + 1, dtype=bool)
+    can[breadth_first_order(R, k, directed=True, return_predecessors=False)] = True
+    can = can[:k]
     if not can.all():
         s = T[np.flatnonzero(~can)[0]]
         raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")

@@ -92,6 +92,7 @@ class SkipReason(str, Enum):
     IMPROVED_BY_EARLIER = "improved_by_earlier"  # an earlier alternative improves it
     INFEASIBLE = "infeasible"  # no deterministic policy meets θ
     TIME_LIMIT = "time_limit"  # the MILP stopped before proving anything usable
+    ERROR = "error"  # the solver failed (numerical trouble); ``detail`` says how
 
 
 @dataclass(frozen=True)

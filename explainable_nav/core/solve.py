@@ -22,19 +22,35 @@ Reported values always come from :func:`~explainable_nav.core.policy.evaluate`.
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+import weakref
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
-from explainable_nav.core.graph import almost_sure_states, proper_rows
+from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
 
 Weights = Mapping[str, float] | Sequence[float] | None
+
+_memo: "weakref.WeakKeyDictionary[MDP, dict]" = weakref.WeakKeyDictionary()
+
+
+def memo(mdp: MDP, key: str, fn: Callable[[], Any]) -> Any:
+    """Per-MDP cache of weight-independent analyses (an MDP is immutable)."""
+    store = _memo.setdefault(mdp, {})
+    if key not in store:
+        store[key] = fn()
+    return store[key]
+
+
+def cached_proper_rows(mdp: MDP) -> np.ndarray:
+    return memo(mdp, "proper_rows", lambda: proper_rows(mdp))
 
 # Relative margin a Q-value must beat the current value by before policy iteration
 # switches action: far below any cost difference that matters (the original's tie-
@@ -45,7 +61,11 @@ IMPROVE_TOL = 1e-9
 def optimal_plan(mdp: MDP, weights: Weights = None) -> Plan:
     """The optimal deterministic stationary policy for the cost under ``weights``
     (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights)."""
-    policy = optimal_policy(mdp, mdp.cost(weights))
+    w = mdp.weight_vector(weights)
+    # With a zero weight, policies that differ only in that QA tie; among the optimal ones
+    # take one minimising the sum of all normalised QAs, so no dominated policy is returned.
+    secondary = (mdp.qa_values / mdp.scales).sum(axis=1) if np.any(w == 0) else None
+    policy = optimal_policy(mdp, mdp.cost(weights), secondary)
     return Plan(policy, evaluate(mdp, policy, weights))
 
 
@@ -57,14 +77,24 @@ def best_value(mdp: MDP, qa: str) -> float:
     return evaluate(mdp, policy).qa[mdp.qas[i].name]
 
 
-def optimal_policy(mdp: MDP, cost: np.ndarray) -> Policy:
-    """The optimal deterministic policy for an arbitrary per-row cost vector (>= 0)."""
+def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
+    """The optimal deterministic policy for an arbitrary per-row cost vector (>= 0);
+    with ``secondary``, the one among the optimal policies that minimises that cost."""
     cost = np.asarray(cost, dtype=float)
     if cost.shape != (mdp.n_rows,):
         raise ModelError(f"cost: expected {mdp.n_rows} values, got {cost.shape}")
     if mdp.criterion is Criterion.TOTAL:
-        return _policy_iteration_total(mdp, cost)
-    return _multichain_lp(mdp, cost)
+        if secondary is None and memo(mdp, "deterministic", lambda: _is_deterministic(mdp)):
+            return _shortest_paths_total(mdp, cost)
+        policy, J = _policy_iteration_total(mdp, cost)
+        if secondary is None:
+            return policy
+        # The optimal proper policies are the proper ones using only rows greedy for J*.
+        rows = cached_proper_rows(mdp)
+        q = cost[rows] + mdp.P[rows] @ J
+        tight = q <= J[mdp.sa_state[rows]] + IMPROVE_TOL * (1.0 + np.abs(J[mdp.sa_state[rows]]))
+        return _policy_iteration_total(mdp, np.asarray(secondary, dtype=float), rows[tight])[0]
+    return _multichain_lp(mdp, cost, secondary)
 
 
 # --- total cost (SSP) -------------------------------------------------------------
@@ -100,7 +130,43 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     return policy
 
 
-def _policy_iteration_total(mdp: MDP, cost: np.ndarray) -> Policy:
+def _is_deterministic(mdp: MDP) -> bool:
+    rows = cached_proper_rows(mdp)
+    return bool(rows.size) and bool(np.all(np.diff(mdp.P[rows].indptr) == 1))
+
+
+def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
+    """Deterministic moves: an optimal proper policy is a shortest-path tree to the goals
+    (Dijkstra from a super-goal on the reversed graph; zero-cost edges are kept as explicit
+    zeros, and the tree cannot close a zero-cost cycle, unlike picking any greedy row)."""
+    rows = cached_proper_rows(mdp)
+    n = mdp.n_states
+    src = mdp.sa_state[rows]
+    dst = mdp.P[rows].indices
+    w = cost[rows]
+    # cheapest row per (state, next) pair
+    o = np.lexsort((w, dst, src))
+    keep = np.r_[True, (src[o][1:] != src[o][:-1]) | (dst[o][1:] != dst[o][:-1])]
+    o = o[keep]
+    sink = n
+    goals = np.flatnonzero(mdp.goal)
+    # reversed edges: next -> state, plus sink -> goal
+    ri = np.r_[dst[o], np.full(goals.size, sink)]
+    rj = np.r_[src[o], goals]
+    rw = np.r_[w[o], np.zeros(goals.size)]
+    order = np.lexsort((rj, ri))
+    indptr = np.r_[0, np.cumsum(np.bincount(ri[order], minlength=n + 1))]
+    G = sp.csr_matrix((rw[order], rj[order], indptr), shape=(n + 1, n + 1))
+    _, pred = dijkstra(G, directed=True, indices=sink, return_predecessors=True)
+    policy = np.full(n, -1, dtype=np.int64)
+    best_row = {(int(a), int(b)): int(r) for a, b, r in zip(src[o], dst[o], rows[o])}
+    for s_ in np.flatnonzero((pred[:n] >= 0) & ~mdp.goal):
+        policy[s_] = best_row[(int(s_), int(pred[s_]))]
+    return Policy(policy)
+
+
+def _policy_iteration_total(mdp: MDP, cost: np.ndarray, rows: np.ndarray | None = None
+                            ) -> tuple[Policy, np.ndarray]:
     """Policy iteration over proper rows from a proper policy.
 
     Why it stays proper: let mu be proper with values J and mu' switch only where
@@ -109,13 +175,16 @@ def _policy_iteration_total(mdp: MDP, cost: np.ndarray) -> Policy:
     pi.c <= 0 with strict inequality if any state of C switched; costs are >= 0, so no
     state of C switched, i.e. C is closed under mu too: impossible as mu is proper.
     The usual monotonicity argument then gives termination at an optimal proper policy.
+    ``rows`` (default: all proper rows) must keep every successor among states they cover.
+    Returns the policy and its values J (0 on goals).
     """
-    rows = proper_rows(mdp)
+    if rows is None:
+        rows = cached_proper_rows(mdp)
     policy = proper_start(mdp, rows, cost)
     live = np.flatnonzero(policy >= 0)
     n = mdp.n_states
     if not live.size:
-        return Policy(policy)
+        return Policy(policy), np.zeros(n)
     row_state = mdp.sa_state[rows]
     # rows grouped by state (proper_rows keeps the MDP's order): segment starts
     seg = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]])
@@ -133,7 +202,7 @@ def _policy_iteration_total(mdp: MDP, cost: np.ndarray) -> Policy:
         best = np.minimum.reduceat(q, seg)
         better = best < J[seg_state] - IMPROVE_TOL * (1.0 + np.abs(J[seg_state]))
         if not better.any():
-            return Policy(policy)
+            return Policy(policy), J
         # the best row of each improving state: first row reaching the segment minimum
         is_best = q <= np.repeat(best, np.diff(np.r_[seg, rows.size]))
         idx = np.flatnonzero(is_best)
@@ -153,7 +222,7 @@ def multichain_matrices(mdp: MDP) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     return E, (E - mdp.P.T).tocsr()
 
 
-def _multichain_lp(mdp: MDP, cost: np.ndarray) -> Policy:
+def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
     """Puterman's multichain dual LP, with a strictly positive start weight.
 
     min c.x  s.t.  (E - P^T) x = 0,  E x + (E - P^T) y = alpha',  x, y >= 0.
@@ -172,9 +241,18 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray) -> Policy:
     A = sp.bmat([[D, Z], [E, D]], format="csc")
     rhs = np.r_[np.zeros(n), alpha]
     c = np.r_[cost, np.zeros(m)]
-    res = lp.solve(c, A, rhs, rhs, np.zeros(2 * m), np.full(2 * m, lp.INF), simplex=True)
+    lo, hi = np.zeros(2 * m), np.full(2 * m, lp.INF)
+    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
+    if secondary is not None:
+        # second stage over the optimal face: its vertices are vertices of the polytope
+        z = float(res.objective)
+        A2 = sp.vstack([A, sp.csr_matrix(c.reshape(1, -1))], format="csc")
+        res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A2,
+                        np.r_[rhs, -lp.INF], np.r_[rhs, z + IMPROVE_TOL * (1 + abs(z))], lo, hi, simplex=True)
+        if res2.status == "optimal":
+            res = res2
     x, y = res.x[:m], res.x[m:]
     return Policy(recover_multichain(mdp, x, y))
 

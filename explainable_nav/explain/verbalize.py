@@ -14,9 +14,11 @@ Numbers are rounded half-up per QA (:data:`NUMBER_FORMATS`, else :data:`DEFAULT_
 difference is rounded after subtracting the unrounded values, like the original.
 
 >>> from explainable_nav.core.model import QA
->>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
+>>> from explainable_nav.core.results import SkipReason
+>>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts, SkippedFacts
 >>> t = QA("travel_time", "standard", unit="second")
->>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}))))
+>>> best = (SkippedFacts("travel_time", SkipReason.ALREADY_BEST),)
+>>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}), skipped=best)))
 I'm planning to follow this policy. The expected travel time is 10 seconds. It already has the lowest possible expected travel time, so there is no tradeoff to explain.
 """
 
@@ -284,7 +286,7 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
     for name in facts.unimproved:
         skip = facts.skip_of(name)
         qa = facts.qa(name)
-        reason = skip.reason if skip else SkipReason.ALREADY_BEST
+        reason = skip.reason if skip else None
         if reason is SkipReason.ALREADY_BEST:
             best.append(name)
         elif reason is SkipReason.INFEASIBLE:
@@ -293,16 +295,17 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
             limit = f" of {_seconds(skip.time_limit)}" if skip.time_limit else ""
             notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa)} "
                          f"within the time limit{limit}.")
-        else:  # improved by an earlier alternative only within the tolerance
+        else:  # no record of why (hand-built facts), or improved only within the tolerance
             fallback.append(name)
-    timed_out = any(s.reason is SkipReason.TIME_LIMIT for s in facts.skipped)
-    no_tradeoff = not facts.alternatives and not timed_out
+    # "No tradeoff" only when every QA is known to be (as good as) best: none was cut short.
+    settled = all((s := facts.skip_of(n)) is not None and s.reason in (SkipReason.ALREADY_BEST, SkipReason.INFEASIBLE)
+                  for n in facts.qa_names)
+    no_tradeoff = not facts.alternatives and settled
     if best:
         tail = ", so there is no tradeoff to explain" if no_tradeoff and not notes else ""
         sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best))}{tail}.")
     if fallback:
-        sentences.append(f"None of the other policies I considered has a lower "
-                         f"{_join(_paper_nouns(facts, fallback))}.")
+        sentences.append(f"I did not find a policy with a lower {_join(_paper_nouns(facts, fallback))}.")
     sentences.extend(notes)
     if no_tradeoff and notes:
         sentences.append("So there is no tradeoff to explain.")

@@ -141,6 +141,7 @@ class CostProfile:
                                   _number(it["scaling-const"], f"{w}.scaling-const"),
                                   float(it.get("min-step-value", 0.0)),
                                   None if hi is None else _number(hi, f"{w}.max-step-value", positive=True)))
+        _check_order([o.qa for o in objs], where)
         return cls(tuple(objs), name)
 
     def to_preference_info(self) -> list[dict]:
@@ -207,6 +208,7 @@ class PriceProfile:
                 prices[q] = Price(_number(val["cost"], f"{w}.cost"), per)
             else:
                 prices[q] = Price(_number(val, w), 1.0)
+        _check_order(list(prices), where)
         return cls(prices, name)
 
     def to_mapping(self) -> dict:

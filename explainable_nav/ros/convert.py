@@ -221,6 +221,43 @@ def thresholds(msg: "xmsg.Explanation", improvement: Mapping[str, Sequence[float
     return {q: (1.0 - r) * values[q] - a for q, (r, a) in improvement.items() if q in values}
 
 
+def context_of(solved: Any, frame_id: str = "map") -> str:
+    """The context JSON of a :class:`~explainable_nav.ros.planning.Solved` problem (QA vocabulary
+    without the weights, which the words do not need, and the roadmap)."""
+    import dataclasses
+
+    qas = tuple(dataclasses.replace(q, weight=1.0) for q in solved.mdp.qas)
+    settings = solved.contrast.settings
+    nav = solved.navmap
+    return context_json(
+        plan_id=solved.plan_id, qas=qas, frame_id=frame_id, tolerance=settings.tolerance,
+        improvement={q.name: (settings.improvement_for(q.name).relative, settings.improvement_for(q.name).absolute)
+                     for q in qas}, time_limit=settings.time_limit, fastest=max(solved.problem.domain.speeds),
+        locations=[{"id": loc.id, "x": loc.x, "y": loc.y, "area": loc.area.value} for loc in nav.locations],
+        corridors=[{"a": c.a, "b": c.b, "length": c.length, "density": c.density.value} for c in nav.corridors])
+
+
+def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style: str = "paper",
+                     theta: Mapping[str, float] | None = None) -> str:
+    """The words of a typed explanation, as the explainer says them. Plans are referred to by their
+    route (``paper``) or by the original's file names (``xplanning``). ``theta``: the bound an
+    infeasible QA missed (default: from the context's improvement rule)."""
+    from explainable_nav.explain.verbalize import verbalize
+
+    refs = {id(msg.solution): "solnPolicy.json"}
+    refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
+    fastest = context.get("fastest")
+
+    def describe(plan: Any) -> str:
+        return refs.get(id(plan), "") if style == "xplanning" else describe_route(plan, fastest)
+
+    if theta is None:
+        theta = thresholds(msg, context.get("improvement", {}))
+    facts = facts_from_msg(msg, context["qas"], tolerance=context.get("tolerance", 1e-6), thresholds=theta,
+                           time_limit=context.get("time_limit"), describe=describe)
+    return verbalize(facts, style)
+
+
 def parse_context(text: str) -> dict[str, Any]:
     """The inverse of :func:`context_json`; ``qas`` become :class:`QA` objects."""
     d = json.loads(text)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import threading
+import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -25,7 +26,7 @@ from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
-from explainable_nav.explain.verbalize import STYLES, verbalize
+from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
@@ -110,18 +111,7 @@ class ExplainerNode(Node):
             ctx = self._context
         if ctx is None:
             raise ModelError("no problem context from the planner yet; is the planner running?")
-        refs = {id(msg.solution): "solnPolicy.json"}
-        refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
-        fastest = ctx.get("fastest")
-
-        def describe(plan: Any) -> str:
-            return refs.get(id(plan), "") if style == "xplanning" else convert.describe_route(plan, fastest)
-
-        if thresholds is None:
-            thresholds = convert.thresholds(msg, ctx.get("improvement", {}))
-        facts = convert.facts_from_msg(msg, ctx["qas"], tolerance=ctx.get("tolerance", 1e-6), thresholds=thresholds,
-                                       time_limit=ctx.get("time_limit"), describe=describe)
-        return verbalize(facts, style)
+        return convert.explanation_text(msg, ctx, style, thresholds)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
         style = self._p("style")
@@ -151,8 +141,12 @@ class ExplainerNode(Node):
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
         """Call a planner service from inside a service callback (another thread answers it)."""
-        if not client.wait_for_service(timeout_sec=min(5.0, float(self._p("service_timeout")))):
-            raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
+        # Poll: Client.wait_for_service() of the Jazzy wheels fails inside a callback (its context is None).
+        deadline = time.monotonic() + min(5.0, float(self._p("service_timeout")))
+        while not client.service_is_ready():
+            if time.monotonic() > deadline:
+                raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
+            time.sleep(0.02)
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _: done.set())
@@ -187,9 +181,10 @@ class ExplainerNode(Node):
             response.explanation, response.success = out, True
             self.recording.record(ANSWERS_TOPIC, out, 10)
             self._answers_pub.publish(out)
-        except ModelError as exc:
-            response.success, response.message = False, str(exc)
-            self.get_logger().warning(f"explain: {exc}")
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+            response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
+                f"internal error: {type(exc).__name__}: {exc}"
+            self.get_logger().warning(f"explain: {response.message}")
         return response
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
@@ -197,9 +192,10 @@ class ExplainerNode(Node):
             answer = self._call(self._check, request)
             for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
                 setattr(response, field, getattr(answer, field))
-        except ModelError as exc:
-            response.success, response.message = False, str(exc)
-            self.get_logger().warning(f"check_preference: {exc}")
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+            response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
+                f"internal error: {type(exc).__name__}: {exc}"
+            self.get_logger().warning(f"check_preference: {response.message}")
         return response
 
     def close(self) -> None:

@@ -40,7 +40,8 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, STATUS_TOPIC,
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
+                                        STATUS_TOPIC,
                                         Recording, declare, run_main)
 from explainable_nav.ros.planning import (Planning, Settings, Snapper, Solved, Superseded, check_settings,
                                           default_prices, default_profile, user_profile)
@@ -76,6 +77,7 @@ class PlannerNode(Node):
         self._request: Request | None = None
         self._solved: Solved | None = None
         self._context_key: Any = None
+        self._closing = False
 
         constants = DomainConstants.load(self._p("domain_file") or None)
         self.planning = Planning(constants, self._settings_from_params())
@@ -90,16 +92,21 @@ class PlannerNode(Node):
         if not self._p("map_file"):
             for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
                                ("density_mask", "density_mask_topic")):
-                self.create_subscription(OccupancyGrid, self._p(topic), self._grid_callback(key, self._p(topic)),
+                self.create_subscription(OccupancyGrid, self._p(topic),
+                                         self._guard(self._grid_callback(key, self._p(topic)), key),
                                          LATCHED, callback_group=self._io)
-        self.create_subscription(PoseStamped, self._p("goal_topic"), self._on_goal, EVENTS, callback_group=self._io)
-        self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"), self._on_initialpose,
-                                 EVENTS, callback_group=self._io)
+        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), EVENTS,
+                                 callback_group=self._io)
+        self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
+                                 self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
         self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
         self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)
+        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
+            {"initial": True, "parameters": {n: p.value for n, p in self.get_parameters_by_prefix("").items()}},
+            sort_keys=True, default=list)), 10)
         source = self._p("map_file") or f"{self._p('map_topic')} + masks"
         self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._p('goal_topic')} (map: {source})")
         if self.recording.path:
@@ -196,14 +203,15 @@ class PlannerNode(Node):
                 start = self._start_param(changes["start"])
                 if isinstance(start, str) and self._navmap is not None:
                     self._navmap.require(start, "start")
-        except ModelError as exc:
-            self._error(str(exc))
-            return SetParametersResult(successful=False, reason=str(exc))
+        except Exception as exc:  # noqa: BLE001 - any bad value is a rejection with its reason, never a crash
+            self._error(_reason(exc))
+            return SetParametersResult(successful=False, reason=_reason(exc))
         return SetParametersResult(successful=True)
 
     def _parameters_set(self, params: list) -> None:
         changes = {p.name: p.value for p in params}
-        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(changes, sort_keys=True)), 10)
+        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
+            {"initial": False, "parameters": changes}, sort_keys=True, default=list)), 10)
         self.planning.settings = self._settings_from_params()
         with self._lock:
             if "start" in changes:
@@ -217,6 +225,15 @@ class PlannerNode(Node):
             self._wake.trigger()
 
     # --- inputs ---------------------------------------------------------------------------
+    def _guard(self, callback, what: str):
+        """A callback that turns any unexpected exception into an error status: the node keeps serving."""
+        def guarded(msg: Any) -> None:
+            try:
+                callback(msg)
+            except Exception as exc:  # noqa: BLE001
+                self._error(f"{what}: {_reason(exc)}")
+        return guarded
+
     def _grid_callback(self, key: str, topic: str):
         def callback(msg: OccupancyGrid) -> None:
             self.recording.record(topic, msg, LATCHED)
@@ -256,12 +273,14 @@ class PlannerNode(Node):
             return
         with self._lock:
             self._start = xy
-        self.get_logger().info(f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
+        self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
 
     def _new_request(self, goal: tuple[float, float], reason: str) -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved."""
         self._plan_id += 1
         self._request = Request(self._plan_id, goal, self._start, reason)
+        self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
+            {"plan_id": self._plan_id, "goal": list(goal), "start": self._start, "reason": reason})), 10)
         return self._request
 
     # --- solving (the solver callback group) -----------------------------------------------
@@ -293,7 +312,7 @@ class PlannerNode(Node):
 
     def _current(self, plan_id: int) -> bool:
         with self._lock:
-            return self._plan_id == plan_id
+            return self._plan_id == plan_id and not self._closing
 
     def _solve(self, req: Request) -> None:
         with self._lock:
@@ -352,18 +371,12 @@ class PlannerNode(Node):
                                        plan_id=solved.plan_id, header=header, position=position)
 
     def _publish_context(self, solved: Solved) -> None:
-        qas = tuple(dataclasses.replace(q, weight=1.0) for q in solved.mdp.qas)
-        settings = solved.contrast.settings
-        key = (id(solved.navmap), qas, settings.time_limit, settings.default_improvement)
+        """Publish the context when it differs from the last one (it changes with the map or settings)."""
+        text = convert.context_of(solved, self._p("frame_id"))
+        key = json.loads(text)
+        key.pop("plan_id")
         if key == self._context_key:
             return
-        nav = solved.navmap
-        text = convert.context_json(
-            plan_id=solved.plan_id, qas=qas, frame_id=self._p("frame_id"), tolerance=settings.tolerance,
-            improvement={q.name: (settings.improvement_for(q.name).relative, settings.improvement_for(q.name).absolute)
-                         for q in qas}, time_limit=settings.time_limit,
-            fastest=max(self.planning.constants.speeds), locations=[{"id": l.id, "x": l.x, "y": l.y, "area": l.area.value} for l in nav.locations],
-            corridors=[{"a": c.a, "b": c.b, "density": c.density.value} for c in nav.corridors])
         self._publish(self._context_pub, CONTEXT_TOPIC, String(data=text), LATCHED)
         self._context_key = key
 
@@ -393,9 +406,9 @@ class PlannerNode(Node):
             response.explanation = self._explanation(solved, contrast)
             response.success = True
             response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
-        except ModelError as exc:
-            response.success, response.message = False, str(exc)
-            self.get_logger().warning(f"why_not: {exc}")
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+            response.success, response.message = False, _reason(exc)
+            self.get_logger().warning(f"why_not: {response.message}")
         return response
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
@@ -412,9 +425,9 @@ class PlannerNode(Node):
             response.success = True
             response.message = (f"{'aligned' if check.aligned else 'not aligned'}: best cost / robot plan's cost "
                                 f"= {check.score:.6g} under the user's profile")
-        except ModelError as exc:
-            response.success, response.message = False, str(exc)
-            self.get_logger().warning(f"check_preference: {exc}")
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+            response.success, response.message = False, _reason(exc)
+            self.get_logger().warning(f"check_preference: {response.message}")
         return response
 
     # --- outputs ----------------------------------------------------------------------------
@@ -433,7 +446,13 @@ class PlannerNode(Node):
         self._status(PlannerStatus.ERROR, message, 0.0, plan_id)
 
     def close(self) -> None:
+        with self._lock:
+            self._closing = True  # a running solve stops at its next stage and publishes nothing
         self.recording.close()
+
+
+def _reason(exc: Exception) -> str:
+    return str(exc) if isinstance(exc, ModelError) else f"internal error: {type(exc).__name__}: {exc}"
 
 
 def main(args: list[str] | None = None) -> int:

@@ -26,7 +26,6 @@ import os
 import signal
 import threading
 import time
-import weakref
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Iterator
@@ -109,10 +108,8 @@ class McapRecorder:
         if flush_interval > 0:
             self._flusher = threading.Thread(target=self._flush_periodically, name="mcap-flush", daemon=True)
             self._flusher.start()
-        # A weak reference, so that atexit does not keep a forgotten recorder alive.
-        ref = weakref.ref(self)
-        self._atexit = lambda: (lambda r: r.close() if r is not None else None)(ref())
-        atexit.register(self._atexit)
+        # A strong reference on purpose: a recorder nobody closed still gets its summary at exit.
+        atexit.register(self.close)
         if handle_signals:
             self._install_signal_handlers()
 
@@ -200,7 +197,7 @@ class McapRecorder:
             finally:
                 self._stream.close()
         self._stop_flusher.set()
-        atexit.unregister(self._atexit)
+        atexit.unregister(self.close)
         self._restore_signal_handlers()
 
     @property

@@ -25,6 +25,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 
 from explainable_nav.ros import schemas
 
@@ -66,6 +68,7 @@ class Recording:
 
     path: Path
     messages: tuple[Recorded, ...]
+    truncated: bool = False  # no summary: the recorder was killed; these are the flushed messages
 
     def on(self, topic: str) -> list[Recorded]:
         return [m for m in self.messages if m.topic == topic]
@@ -88,24 +91,20 @@ def read_recording(path: str | Path) -> Recording:
         raise ReplayError(f"{path}: the file is empty (the recorder was killed before it wrote anything?)")
     if head != MCAP_MAGIC:
         raise ReplayError(f"{path}: not an MCAP file (it does not start with the MCAP magic bytes)")
-    messages: list[Recorded] = []
     try:
         with open(path, "rb") as stream:
-            reader = make_reader(stream)
-            for schema, channel, message in reader.iter_messages(log_time_order=True):
-                if channel.message_encoding != schemas.MESSAGE_ENCODING:
-                    raise ReplayError(f"{path}: topic {channel.topic} is {channel.message_encoding!r}, "
-                                      f"not ROS 2 cdr; this is not a ROS 2 recording")
-                if schema is None or not schema.name:
-                    raise ReplayError(f"{path}: topic {channel.topic} has no message type (schema)")
-                messages.append(Recorded(channel.topic, schema.name, message.log_time, message.data,
-                                         channel.metadata.get("offered_qos_profiles", "")))
+            messages = _read_indexed(path, stream)
+        truncated = False
     except ReplayError:
         raise
     except (McapError, EOFError, OSError, ValueError, KeyError, AssertionError) as exc:
-        detail = str(exc) or type(exc).__name__
-        raise ReplayError(f"{path}: not a readable MCAP file ({detail}); was the recording cut off?") from None
-    return Recording(path, tuple(messages))
+        # No footer or summary: a recorder killed with SIGKILL. Salvage the chunks it flushed.
+        messages = _salvage(path)
+        if not messages:
+            detail = str(exc) or type(exc).__name__
+            raise ReplayError(f"{path}: not a readable MCAP file ({detail}); was the recording cut off?") from None
+        truncated = True
+    return Recording(path, tuple(messages), truncated)
 
 
 def _resolve(path: Path) -> Path:
@@ -119,6 +118,44 @@ def _resolve(path: Path) -> Path:
     if not path.is_file():
         raise ReplayError(f"{path}: no such file (give the .mcap file a recorder wrote)")
     return path
+
+
+def _recorded(path: Path, schema: Any, channel: Any, message: Any) -> Recorded:
+    if channel.message_encoding != schemas.MESSAGE_ENCODING:
+        raise ReplayError(f"{path}: topic {channel.topic} is {channel.message_encoding!r}, "
+                          f"not ROS 2 cdr; this is not a ROS 2 recording")
+    if schema is None or not schema.name:
+        raise ReplayError(f"{path}: topic {channel.topic} has no message type (schema)")
+    return Recorded(channel.topic, schema.name, message.log_time, message.data,
+                    channel.metadata.get("offered_qos_profiles", ""))
+
+
+def _read_indexed(path: Path, stream: Any) -> list[Recorded]:
+    reader = make_reader(stream)
+    return [_recorded(path, schema, channel, message)
+            for schema, channel, message in reader.iter_messages(log_time_order=True)]
+
+
+def _salvage(path: Path) -> list[Recorded]:
+    """Every complete message before the point where the file stops, in log-time order."""
+    found: list[Recorded] = []
+    schemas_by_id: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    try:
+        with open(path, "rb") as stream:
+            for record in StreamReader(stream).records:
+                if isinstance(record, Schema):
+                    schemas_by_id[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    channel = channels[record.channel_id]
+                    found.append(_recorded(path, schemas_by_id.get(channel.schema_id), channel, record))
+    except ReplayError:
+        raise
+    except Exception:  # noqa: BLE001 - the cut: keep what was complete before it
+        pass
+    return sorted(found, key=lambda m: m.stamp_ns)
 
 
 @dataclass(frozen=True)

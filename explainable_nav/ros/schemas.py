@@ -75,11 +75,7 @@ def _split(name: str) -> tuple[str, str, str]:
 
 
 def _prefixes() -> list[Path]:
-    """Where installed packages live: AMENT_PREFIX_PATH, then this interpreter's prefix.
-
-    The pip-installed ROS wheels keep their ament index under ``sys.prefix``; a shell that did not
-    source a setup file has no AMENT_PREFIX_PATH. The environment is read, never modified.
-    """
+    """Where installed packages live: AMENT_PREFIX_PATH, then this interpreter's prefix."""
     found = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
     if Path(sys.prefix) not in found:
         found.append(Path(sys.prefix))
@@ -87,10 +83,22 @@ def _prefixes() -> list[Path]:
 
 
 def share_directory(package: str) -> Path:
-    """The ``share/<package>`` directory of an installed package, per the ament resource index."""
-    for prefix in _prefixes():
-        if (prefix / "share" / "ament_index" / "resource_index" / "packages" / package).is_file():
-            return prefix / "share" / package
+    """The ``share/<package>`` directory of an installed package, per the ament resource index.
+
+    The pip-installed ROS wheels keep their ament index under ``sys.prefix``, and a shell that did
+    not source a setup file has no AMENT_PREFIX_PATH; so after ament_index_python's own search
+    (which reads AMENT_PREFIX_PATH only) the same index is looked up under ``sys.prefix``. The
+    environment is never modified: other threads may be reading it or spawning processes.
+    """
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    try:
+        return Path(get_package_share_directory(package))
+    except (PackageNotFoundError, OSError, LookupError, ValueError):
+        pass
+    marker = Path(sys.prefix) / "share" / "ament_index" / "resource_index" / "packages" / package
+    if marker.is_file():
+        return Path(sys.prefix) / "share" / package
     raise SchemaError(
         f"ROS package {package!r} is not installed (searched the ament index of "
         f"{', '.join(map(str, _prefixes()))}); install it or source its setup file")

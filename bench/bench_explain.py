@@ -1,0 +1,65 @@
+"""Explain time per study mission: solution + every alternative + the text, in-process.
+
+Usage: python bench/bench_explain.py [--repeat N] [--shared DIR]
+
+For each of the 48 study questions of ../shared/xplanning (the participant's mission),
+times ``explain`` (optimal plan, one constrained MILP per explored QA, facts and the
+``paper`` text) on an already built MDP, and separately the build (map + mission -> MDP).
+Prints per-mission times and the median and p95 over missions. Target: median <= 30 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from explainable_nav.navigation.builder import build
+from explainable_nav.navigation.explanation import explain
+from explainable_nav.navigation.formats import load_map, load_mission
+
+
+def percentile(xs: list[float], q: float) -> float:
+    s = sorted(xs)
+    i = min(len(s) - 1, max(0, round(q * (len(s) - 1))))
+    return s[i]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=3, help="runs per mission; the fastest counts (default 3)")
+    default = Path(os.environ.get("EXPLAINABLE_NAV_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+    ap.add_argument("--shared", type=Path, default=default / "xplanning", help="the xplanning data directory")
+    args = ap.parse_args()
+    questions = sorted((args.shared / "study").glob("question-mission*"), key=lambda p: int(p.name.split("mission")[1]))
+    if not questions:
+        print(f"no study questions under {args.shared}", file=sys.stderr)
+        return 1
+    explain_ms, build_ms = [], []
+    for q in questions:
+        mission = load_mission(q / f"{q.name.replace('question-', '')}.json")
+        nav = load_map(mission.map_path)
+        t0 = time.perf_counter()
+        problem = build(nav, mission)
+        build_ms.append((time.perf_counter() - t0) * 1e3)
+        best = float("inf")
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            ex = explain(problem)
+            best = min(best, (time.perf_counter() - t0) * 1e3)
+        explain_ms.append(best)
+        print(f"{q.name:22s} states {problem.mdp.n_states:3d} rows {problem.mdp.n_rows:4d} "
+              f"alternatives {len(ex.contrast.alternatives)}  explain {best:7.1f} ms")
+    print(f"\nexplain over {len(questions)} study missions (best of {args.repeat}): "
+          f"median {statistics.median(explain_ms):.1f} ms, p95 {percentile(explain_ms, 0.95):.1f} ms, "
+          f"max {max(explain_ms):.1f} ms  (target: median <= 30 ms)")
+    print(f"build (map + mission -> MDP): median {statistics.median(build_ms):.1f} ms, "
+          f"p95 {percentile(build_ms, 0.95):.1f} ms")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""Which alternatives to compute, in what order, and why a QA gets none (paper, "Alternatives
+Selection for Contrastive Explanations"; the original's default rules).
+
+For each QA q in ``settings.order`` (default: the MDP's order):
+
+1. an earlier alternative already improves q (gain > tolerance) -> ``IMPROVED_BY_EARLIER``;
+2. the solution already has q's best achievable value -> ``ALREADY_BEST``;
+3. otherwise minimise the cost with q's weight demoted to demote x min(1, min_{j != q} k_j)
+   subject to E[q] <= theta = the improvement rule applied to the solution's E[q]:
+   a plan -> an :class:`Alternative`; none -> ``INFEASIBLE``; the time limit without an
+   incumbent -> ``TIME_LIMIT`` (with one: an alternative with ``proven_optimal=False``).
+
+>>> from explainable_nav.core.model import QA, build_mdp
+>>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard", weight=1.0), QA("r", "count", weight=5.0)],
+...     goals=["g"], transitions=[("s", "fast", {"g": 1.0}, {"t": 2.0, "r": 0.1}),
+...                               ("s", "safe", {"g": 1.0}, {"t": 5.0})])
+>>> c = find_alternatives(m)
+>>> [(a.improves, a.plan.policy.as_dict(m), a.gains, a.losses) for a in c.alternatives]
+[('r', {'s': 'safe'}, {'r': 0.1}, {'t': 3.0})]
+>>> [(s.qa, s.reason.value) for s in c.skipped]
+[('t', 'already_best')]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from explainable_nav.core.milp import solve_constrained
+from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Constraint,
+                                          Contrast, Plan, SkipReason, Skipped, SolveStatus)
+from explainable_nav.core.solve import best_value, optimal_plan
+
+
+def demoted_weights(mdp: MDP, qa: str, demote: float = 0.1) -> np.ndarray:
+    """The MDP's weights with ``qa``'s replaced by demote x min(1, min of the others)."""
+    w = mdp.weights.copy()
+    i = mdp.qa_index(qa)
+    others = np.delete(w, i)
+    w[i] = demote * min(1.0, float(others.min()) if others.size else 1.0)
+    return w
+
+
+def differences(solution: Plan, other: Plan, tolerance: float) -> tuple[dict[str, float], dict[str, float]]:
+    """(gains, losses) of ``other`` against ``solution``: QAs better / worse by > tolerance."""
+    gains, losses = {}, {}
+    for name, v in solution.qa.items():
+        d = v - other.qa[name]
+        if d > tolerance:
+            gains[name] = d
+        elif -d > tolerance:
+            losses[name] = -d
+    return gains, losses
+
+
+def _order(mdp: MDP, settings: AlternativeSettings) -> tuple[str, ...]:
+    if settings.order is None:
+        return mdp.qa_names
+    order = tuple(mdp.qa(q).name for q in settings.order)  # unknown QA -> ModelError naming it
+    if len(set(order)) != len(order):
+        raise ModelError(f"alternatives.order: QAs repeat in {list(order)}")
+    return order
+
+
+def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSettings(),
+                      solution: Plan | None = None) -> Contrast:
+    """The solution, one alternative per QA that can be improved, and why the others got none."""
+    if solution is None:
+        solution = optimal_plan(mdp)
+    alternatives: list[Alternative] = []
+    skipped: list[Skipped] = []
+    tol = settings.tolerance
+    for qa in _order(mdp, settings):
+        earlier = next((a for a in alternatives if qa in a.gains), None)
+        if earlier is not None:
+            skipped.append(Skipped(qa, SkipReason.IMPROVED_BY_EARLIER, earlier.improves))
+            continue
+        value = solution.qa[qa]
+        if value <= best_value(mdp, qa) + tol:
+            skipped.append(Skipped(qa, SkipReason.ALREADY_BEST))
+            continue
+        theta = settings.improvement_for(qa).threshold(value)
+        res = solve_constrained(mdp, [Constraint(qa, theta)], demoted_weights(mdp, qa, settings.demote),
+                                time_limit=settings.time_limit, mip_start=solution.policy)
+        if res.plan is None or res.status is SolveStatus.ERROR:
+            reason = {SolveStatus.INFEASIBLE: SkipReason.INFEASIBLE,
+                      SolveStatus.TIME_LIMIT: SkipReason.TIME_LIMIT}.get(res.status, SkipReason.ERROR)
+            skipped.append(Skipped(qa, reason, res.message))
+            continue
+        gains, losses = differences(solution, res.plan, tol)
+        if qa not in gains:  # theta did not ask for more than the tolerance
+            skipped.append(Skipped(qa, SkipReason.INFEASIBLE,
+                                   f"no policy improves {qa} by more than the tolerance {tol:g}"))
+            continue
+        alternatives.append(Alternative(qa, res.plan, theta, gains, losses,
+                                        proven_optimal=res.status is SolveStatus.OPTIMAL))
+    return Contrast(mdp, solution, tuple(alternatives), tuple(skipped), settings)
+
+
+def why_not(mdp: MDP, qa: str, amount: float, settings: AlternativeSettings = AlternativeSettings(),
+            solution: Plan | None = None) -> ConstrainedResult:
+    """"Why not improve ``qa`` by ``amount``?": the cheapest policy under the original weights
+    with E[qa] <= the solution's E[qa] - amount (its plan shows what that would cost)."""
+    if solution is None:
+        solution = optimal_plan(mdp)
+    name = mdp.qa(qa).name
+    theta = solution.qa[name] - float(amount)
+    return solve_constrained(mdp, [Constraint(name, theta)], time_limit=settings.time_limit,
+                             mip_start=solution.policy)

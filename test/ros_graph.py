@@ -1,0 +1,166 @@
+"""Helpers for the node tests: a small floor as map_server would publish it, the nodes as separate
+processes on the test run's isolated ROS domain, and a client node that plays map_server + RViz."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from explainable_nav.navigation.roadmap import Grid
+from explainable_nav.ros import convert
+from explainable_nav.ros.common import (CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE, EXPLANATION_TOPIC, LATCHED,
+                                        STATUS_TOPIC, TEXT_TOPIC)
+from explainable_nav_msgs.msg import Explanation, PlannerStatus
+from explainable_nav_msgs.srv import CheckPreference, Explain
+
+RES = 0.5
+START = (0.0, 0.0)
+GOAL = (8.0, 0.0)
+ISLAND = (4.0, 2.0)
+
+
+def floor() -> tuple[Grid, Grid, Grid]:
+    """9 m x 5 m: a dense lower corridor y in [0, 1) from x = 0 to 9, a clear semi-private upper
+    corridor y in [4, 5), joined at both ends; a free island around (4, 2) that nothing reaches."""
+    occ = np.full((10, 18), 100, dtype=np.int8)
+    occ[0:2, :] = 0
+    occ[8:10, :] = 0
+    occ[:, 0:2] = 0
+    occ[:, 16:18] = 0
+    occ[4:6, 8:10] = 0  # the island
+    area = np.full(occ.shape, -1, dtype=np.int8)
+    area[8:10, 2:16] = 50  # semi-private upper corridor
+    dens = np.full(occ.shape, -1, dtype=np.int8)
+    dens[0:2, 2:16] = 100  # dense lower corridor
+    return Grid(occ, RES), Grid(area, RES), Grid(dens, RES)
+
+
+def start_node(module: str, log: Path, env: dict, *params: str) -> subprocess.Popen:
+    args = [sys.executable, "-m", f"explainable_nav.ros.{module}", "--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return subprocess.Popen(args, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
+
+
+def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
+    """Ctrl-C, as a user would; returns the exit status."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+            raise AssertionError(f"{proc.args[2]} did not exit within {timeout} s of SIGINT")
+    return proc.returncode
+
+
+class Client:
+    """map_server + RViz + a service user, in the test process."""
+
+    def __init__(self, context: Any) -> None:
+        self.node = rclpy.create_node("test_client", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.statuses: list[PlannerStatus] = []
+        self.explanations: list[Explanation] = []
+        self.texts: list[str] = []
+        deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        n = self.node
+        n.create_subscription(PlannerStatus, STATUS_TOPIC, self.statuses.append, deep)
+        n.create_subscription(Explanation, EXPLANATION_TOPIC, self.explanations.append, deep)
+        n.create_subscription(String, TEXT_TOPIC, lambda m: self.texts.append(m.data), deep)
+        self.grid_pubs = {t: n.create_publisher(OccupancyGrid, t, LATCHED)
+                          for t in ("/map", "/explainable_nav/area_mask", "/explainable_nav/density_mask")}
+        self.goal_pub = n.create_publisher(PoseStamped, "/goal_pose", 10)
+        self.initial_pub = n.create_publisher(PoseWithCovarianceStamped, "/initialpose", 10)
+        self.explain = n.create_client(Explain, EXPLAIN_SERVICE)
+        self.check = n.create_client(CheckPreference, CHECK_PREFERENCE_SERVICE)
+        self.set_parameters = n.create_client(SetParameters, "/planner/set_parameters")
+
+    def spin_until(self, done: Callable[[], Any], timeout: float, what: str) -> Any:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = done()
+            if value:
+                return value
+            self.executor.spin_once(timeout_sec=0.05)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}; statuses: "
+                             f"{[(s.state, s.plan_id, s.message) for s in self.statuses[-5:]]}")
+
+    # --- like map_server and RViz --------------------------------------------------------
+    def publish_floor(self, grids: tuple[Grid, Grid, Grid]) -> None:
+        for pub, grid in zip(self.grid_pubs.values(), grids):
+            pub.publish(convert.grid_msg(grid, self.node.get_clock().now().to_msg()))
+
+    def publish_map(self, msg: OccupancyGrid) -> None:
+        self.grid_pubs["/map"].publish(msg)
+
+    def wait_for_subscribers(self, timeout: float = 20.0) -> None:
+        self.spin_until(lambda: self.goal_pub.get_subscription_count() and self.initial_pub.get_subscription_count()
+                        and all(p.get_subscription_count() for p in self.grid_pubs.values()), timeout,
+                        "the planner's subscriptions")
+
+    def set_start(self, xy: tuple[float, float]) -> None:
+        m = PoseWithCovarianceStamped()
+        m.header.frame_id = "map"
+        m.header.stamp = self.node.get_clock().now().to_msg()
+        m.pose.pose.position.x, m.pose.pose.position.y = xy
+        m.pose.pose.orientation.w = 1.0
+        mark = len(self.statuses)
+        self.initial_pub.publish(m)
+        self.spin_until(lambda: any(s.message.startswith("start set") for s in self.statuses[mark:]), 10,
+                        "the planner to take the start")
+
+    def send_goal(self, xy: tuple[float, float], frame: str = "map") -> int:
+        """Send a goal and return the index of the first status that follows it."""
+        mark = len(self.statuses)
+        self.goal_pub.publish(convert.goal_pose(*xy, frame_id=frame, stamp=self.node.get_clock().now().to_msg()))
+        return mark
+
+    def next_error(self, mark: int, timeout: float = 20.0) -> PlannerStatus:
+        return self.spin_until(lambda: next((s for s in self.statuses[mark:] if s.state == PlannerStatus.ERROR), None),
+                               timeout, "an error status")
+
+    def next_explanation(self, after_plan_id: int, timeout: float = 60.0) -> Explanation:
+        return self.spin_until(lambda: next((e for e in self.explanations if e.plan_id > after_plan_id), None),
+                               timeout, f"an explanation of a plan after {after_plan_id}")
+
+    @property
+    def last_plan_id(self) -> int:
+        return max((e.plan_id for e in self.explanations), default=0)
+
+    # --- services ------------------------------------------------------------------------------
+    def call(self, client: Any, request: Any, timeout: float = 60.0) -> Any:
+        self.spin_until(lambda: client.service_is_ready(), 20, f"service {client.srv_name}")
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout, f"the answer of {client.srv_name}")
+        return future.result()
+
+    def set_double(self, name: str, value: float) -> Any:
+        p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
+        return self.call(self.set_parameters, SetParameters.Request(parameters=[p])).results[0]
+
+
+def qa(plan: Any) -> dict[str, float]:
+    return {v.name: v.value for v in plan.qa}
+
+
+def nan_goal() -> tuple[float, float]:
+    return (math.nan, 0.0)
