@@ -3,7 +3,6 @@ processes on the test run's isolated ROS domain, and a client node that plays ma
 
 from __future__ import annotations
 
-import math
 import signal
 import subprocess
 import sys
@@ -109,12 +108,18 @@ class Client:
         for pub, grid in zip(self.grid_pubs.values(), grids):
             pub.publish(convert.grid_msg(grid, self.node.get_clock().now().to_msg()))
 
+    def wait_roadmap(self, mark: int = 0, timeout: float = 30.0) -> PlannerStatus:
+        """The first "roadmap ready" status after ``mark`` built from the map and both masks."""
+        return self.spin_until(lambda: next((s for s in self.statuses[mark:] if s.message.startswith("roadmap ready")
+                                             and "(area_mask, density_mask)" in s.message), None), timeout,
+                               "the roadmap from the map and both masks")
+
     def publish_map(self, msg: OccupancyGrid) -> None:
         self.grid_pubs["/map"].publish(msg)
 
-    def wait_for_subscribers(self, timeout: float = 20.0) -> None:
+    def wait_for_subscribers(self, timeout: float = 20.0, grids: bool = True) -> None:
         self.spin_until(lambda: self.goal_pub.get_subscription_count() and self.initial_pub.get_subscription_count()
-                        and all(p.get_subscription_count() for p in self.grid_pubs.values()), timeout,
+                        and (not grids or all(p.get_subscription_count() for p in self.grid_pubs.values())), timeout,
                         "the planner's subscriptions")
 
     def set_start(self, xy: tuple[float, float]) -> None:
@@ -160,7 +165,3 @@ class Client:
 
 def qa(plan: Any) -> dict[str, float]:
     return {v.name: v.value for v in plan.qa}
-
-
-def nan_goal() -> tuple[float, float]:
-    return (math.nan, 0.0)

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import pytest
 from matplotlib.lines import Line2D
-from matplotlib.patches import Rectangle
 
 from explainable_nav.core.model import QA
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
@@ -45,7 +44,7 @@ def test_a_panel_per_plan_with_its_legs_speeds_and_title(small_map):
     assert full.get_color() != slow.get_color()  # full vs half speed is visibly different
     for ax in (sol, alt):
         assert len(_gids(ax, "corridor")) == 4
-        assert len([p for p in _gids(ax, "obstacle") if isinstance(p, Rectangle)]) == 2 + 4  # sparse + dense
+        assert len(_gids(ax, "obstacle")) == 2 + 4  # bars: two on the sparse corridor, four on the dense one
         assert len(_gids(ax, "end-start")) == 1 and len(_gids(ax, "end-goal")) == 1
         assert {g.get_gid() for g in _gids(ax, "area-")} == {"area-public", "area-semi-private", "area-private"}
     assert sol.get_title(loc="left") == "solution\ntravel time 9 seconds"
@@ -121,3 +120,83 @@ def test_legend_handles_are_real_artists(small_map):
     fig = render(small_map, [SOLUTION], start="a", goal="d")
     speed_lines = [h for h in fig.legends[0].legend_handles if isinstance(h, Line2D) and h.get_linewidth() > 3]
     assert len(speed_lines) == 2
+
+
+# --- the command line ---------------------------------------------------------------------
+
+MAP_YAML = """\
+name: tiny
+locations:
+  - {id: a, x: 0, y: 0, area: public}
+  - {id: b, x: 10, y: 0, area: public}
+  - {id: c, x: 5, y: 4, area: semi-private}
+  - {id: d, x: 15, y: 0, area: private}
+corridors:
+  - {from: a, to: b, density: dense}
+  - {from: a, to: c}
+  - {from: c, to: b}
+  - {from: b, to: d, density: sparse}
+"""
+MISSION_YAML = """\
+mission: goal
+map: tiny.yaml
+start: a
+goal: d
+profile:
+  prices:
+    travel_time: {cost: 1, per: 1}
+    collision: {cost: 10, per: 0.1}
+    intrusiveness: {cost: 11, per: 1}
+"""
+
+
+@pytest.fixture
+def mission_file(tmp_path):
+    (tmp_path / "tiny.yaml").write_text(MAP_YAML)
+    path = tmp_path / "mission.yaml"
+    path.write_text(MISSION_YAML)
+    return path
+
+
+def _png_size(path) -> tuple[int, int]:
+    import struct
+
+    data = path.read_bytes()
+    assert data.startswith(b"\x89PNG")
+    return struct.unpack(">II", data[16:24])
+
+
+def test_cli_renders_panels_overlay_and_svg(mission_file, tmp_path, capsys):
+    from explainable_nav.cli import main
+
+    panels, overlay, svg = tmp_path / "p.png", tmp_path / "o.png", tmp_path / "p.svg"
+    assert main(["render", "--mission", str(mission_file), "--out", str(panels)]) == 0
+    assert capsys.readouterr().out.strip() == str(panels)
+    assert main(["render", "--mission", str(mission_file), "--out", str(overlay), "--overlay"]) == 0
+    assert main(["render", "--mission", str(mission_file), "--out", str(svg)]) == 0
+    # A wide map with two plans: two stacked panels, so about twice the overlay's map height.
+    assert _png_size(panels)[1] > 1.4 * _png_size(overlay)[1]
+    assert b"<svg" in svg.read_bytes()
+
+
+def test_cli_bad_output_is_one_clear_line(mission_file, tmp_path, capsys):
+    from explainable_nav.cli import main
+
+    assert main(["render", "--mission", str(mission_file), "--out", str(tmp_path / "x.jpg")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--out" in err and "must end in .png or .svg" in err
+    assert main(["render", "--mission", str(mission_file), "--out", str(tmp_path / "no" / "x.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["render", "--mission", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "x.png")]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_tall_maps_sit_side_by_side_and_wide_maps_are_stacked(small_map):
+    wide = render(small_map, [SOLUTION, ALTERNATIVE], start="a", goal="d")
+    top, bottom = (ax.get_position() for ax in wide.axes)
+    assert top.y0 > bottom.y1 and abs(top.x0 - bottom.x0) < 1e-9
+    tall_map = NavMap.build([Location(loc.id, loc.y, loc.x, loc.area) for loc in small_map.locations],
+                            small_map.corridors)
+    tall = render(tall_map, [SOLUTION, ALTERNATIVE], start="a", goal="d")
+    left, right = (ax.get_position() for ax in tall.axes)
+    assert right.x0 > left.x1 and abs(left.y0 - right.y0) < 1e-9

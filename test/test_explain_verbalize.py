@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from explainable_nav.core.model import QA, build_mdp
-from explainable_nav.core.policy import Evaluation, Policy
+from explainable_nav.core.policy import Evaluation, Policy, evaluate
 from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason,
                                           Skipped)
-from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
+from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
 from explainable_nav.explain.verbalize import (NumberFormat, format_value, objective, rounded, value,
                                                verbalize)
 
@@ -53,7 +53,8 @@ SOLUTION = _plan(166.4, 0.0, 8, 1, 3)
 
 
 def test_no_tradeoff_when_every_qa_is_already_best():
-    c = _contrast(SOLUTION, skipped=[Skipped(q, SkipReason.ALREADY_BEST) for q in ("travel_time", "collision", "intrusiveness")])
+    c = _contrast(SOLUTION, skipped=[Skipped(q, SkipReason.ALREADY_BEST) for q in ("travel_time", "collision",
+                                                                                    "intrusiveness")])
     assert _text(c) == [
         "I'm planning to follow this policy. The expected travel time is 166 seconds; the expected number of "
         "collisions is 0; and the robot is expected to be non-intrusive at 8 locations, somewhat intrusive at "
@@ -82,7 +83,8 @@ def test_several_alternatives_with_several_gains_and_losses():
     a2 = _plan(120.0, 0.4, 6, 5, 1)  # two gains, one loss with level counts
     a3 = _plan(140.0, 0.8, 8, 4, 0)  # one gain in intrusiveness, two losses
     c = _contrast(sol, [_alt("collision", a1), _alt("travel_time", a2), _alt("intrusiveness", a3)])
-    paragraphs = _text(c, describe=lambda p: {id(a1): "route A", id(a2): "route B", id(a3): "route C"}.get(id(p), "route S"))
+    routes = {id(a1): "route A", id(a2): "route B", id(a3): "route C"}
+    paragraphs = _text(c, describe=lambda p: routes.get(id(p), "route S"))
     assert paragraphs == [
         "I'm planning to follow this policy (route S). The expected travel time is 125 seconds; the expected "
         "number of collisions is 0.6; and the robot is expected to be non-intrusive at 7 locations and "
@@ -153,6 +155,38 @@ def test_patrol_states_values_per_round():
         "in the expected number of collisions."]
 
 
+def test_patrol_on_a_real_average_cost_mdp_against_a_hand_computation():
+    # A two-stop patrol a -> b -> a. At a the robot can go carefully (10 s, no collision risk) or
+    # fast (6 s, 0.4 expected collisions); b -> a takes 14 s. Arrivals: b semi-private, a public.
+    mdp = build_mdp("average", {"a": 1.0}, QAS, transitions=[
+        ("a", "careful", {"b": 1.0}, {"travel_time": 10.0, "intrusiveness": {"somewhat-intrusive": 1.0}}),
+        ("a", "fast", {"b": 1.0}, {"travel_time": 6.0, "collision": 0.4, "intrusiveness": {"somewhat-intrusive": 1.0}}),
+        ("b", "back", {"a": 1.0}, {"travel_time": 14.0, "intrusiveness": {"non-intrusive": 1.0}})])
+    plans = {}
+    for name, first in (("careful", "careful"), ("fast", "fast")):
+        policy = Policy.from_actions(mdp, {"a": first, "b": "back"})
+        plans[name] = Plan(policy, evaluate(mdp, policy))
+    # By hand: each state is visited half the time, so a round (2 steps) is twice the average per step.
+    assert plans["careful"].qa["travel_time"] == pytest.approx(12.0)
+    c = Contrast(mdp, plans["careful"], (_alt("travel_time", plans["fast"]),),
+                 (Skipped("collision", SkipReason.ALREADY_BEST), Skipped("intrusiveness", SkipReason.ALREADY_BEST)),
+                 AlternativeSettings())
+
+    def per_round(plan: Plan):
+        return ({k: 2 * v for k, v in plan.qa.items()},
+                {q: {lv: 2 * n for lv, n in d.items()} for q, d in plan.events.items()})
+
+    assert _text(c, values=per_round, per="patrol round") == [
+        "I'm planning to follow this policy. Per patrol round, the expected travel time is 24 seconds; the "
+        "expected number of collisions is 0; and the robot is expected to be non-intrusive at 1 location and "
+        "somewhat intrusive at 1 location (an intrusiveness penalty of 1). It already has the lowest possible "
+        "expected number of collisions and expected intrusiveness penalty.",
+        "I could reduce the expected travel time by 4 seconds per patrol round by following another policy "
+        "instead. However, this would increase the expected number of collisions by 0.4 per patrol round. "
+        "I decided not to do that because the decrease in the expected travel time is not worth the increase "
+        "in the expected number of collisions."]
+
+
 def test_differences_are_rounded_after_subtracting():
     # Both round to 10 s, yet the difference 0.8 s is stated as 1 second; 0.24 s as "less than".
     sol, alt = _plan(10.4, 0.0, 1, 0, 0), _plan(9.6, 0.2, 1, 0, 0)
@@ -218,6 +252,25 @@ def test_without_a_reason_no_best_value_is_claimed():
     assert first.endswith("I did not find a policy with a lower expected travel time, expected number of "
                           "collisions and expected intrusiveness penalty.")
     assert "lowest possible" not in first and "no tradeoff" not in first
+
+
+def test_a_generic_mdp_gets_words_from_its_qa_definitions():
+    energy = QA("energy", "standard", unit="joule")
+    spills = QA("spills", "count", event="spill")
+    noise = QA("noise", "nonstandard", levels=(("quiet", 0.0), ("very-loud", 2.0)), unit="room")
+    sol = PlanFacts({"energy": 12.345, "spills": 1.0, "noise": 4.0}, {"noise": {"quiet": 1.0, "very-loud": 2.0}})
+    alt = PlanFacts({"energy": 10.0, "spills": 1.5, "noise": 2.0}, {"noise": {"quiet": 2.0, "very-loud": 1.0}})
+    facts = ExplanationFacts("total", (energy, spills, noise), sol, (
+        AlternativeFacts("energy", alt, {"energy": 2.345, "noise": 2.0}, {"spills": 0.5}),))
+    assert verbalize(facts, subject="the rover").split("\n\n") == [
+        "I'm planning to follow this policy. The expected energy is 12.35 joules; the expected number of spills "
+        "is 1; and the rover is expected to be quiet at 1 room and very loud at 2 rooms (a noise penalty of 4). "
+        "I did not find a policy with a lower expected number of spills.",
+        "I could reduce the expected energy by 2.35 joules and the expected noise penalty by 2 (the rover would "
+        "be quiet at 2 rooms and very loud at 1 room) by following another policy instead. However, this would "
+        "increase the expected number of spills by 0.5. I decided not to do that because the decrease in the "
+        "expected energy and the decrease in the expected noise penalty are not worth the increase in the "
+        "expected number of spills."]
 
 
 def test_unknown_style_is_a_clear_error():

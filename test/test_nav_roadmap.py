@@ -38,8 +38,9 @@ def test_wall_cuts_corridors_and_unknown_is_not_free():
     data[:, 4] = 100  # a wall down the middle column
     data[0, 0] = -1  # an unknown cell under a lattice point
     g = lattice_graph(Grid(data, 0.5), RoadmapParams(spacing=1.0))
-    assert "r0c0" not in g
-    assert "r0c4" not in g and "r2c4" not in g
+    cells = {d["cell"] for _, d in g.nodes(data=True)}
+    assert (0, 0) not in cells
+    assert (0, 4) not in cells and (2, 4) not in cells
     left = {n for n in g if g.nodes[n]["x"] < 2.0}
     right = set(g) - left
     assert left and right
@@ -58,9 +59,10 @@ def test_masks_give_area_kinds_and_densest_density_on_segment():
     area = Grid(np.array([[100, 0, 50, 0, -1]], dtype=np.int8), 1.0)
     dens = Grid(np.array([[0, 60, 0, 0, 0]], dtype=np.int8), 1.0)
     g = lattice_graph(grid, RoadmapParams(spacing=2.0), area, dens)
-    assert [g.nodes[n]["area"] for n in ("r0c0", "r0c2", "r0c4")] == [Area.PRIVATE, Area.SEMI_PRIVATE, Area.PUBLIC]
-    assert g.edges["r0c0", "r0c2"]["density"] is Density.SPARSE  # 60 is nearest to 50
-    assert g.edges["r0c2", "r0c4"]["density"] is Density.CLEAR
+    a, b, c = "(0.5, 0.5)", "(2.5, 0.5)", "(4.5, 0.5)"  # the cells holding x = 0, 2, 4
+    assert [g.nodes[n]["area"] for n in (a, b, c)] == [Area.PRIVATE, Area.SEMI_PRIVATE, Area.PUBLIC]
+    assert g.edges[a, b]["density"] is Density.SPARSE  # 60 is nearest to 50
+    assert g.edges[b, c]["density"] is Density.CLEAR
 
 
 def test_mask_with_other_geometry_is_looked_up_in_map_frame():
@@ -145,3 +147,10 @@ def test_every_corridor_runs_over_free_cells(h, w, res, spacing_cells):
         cols = np.rint(np.linspace(c1, c2, n)).astype(int)
         assert (data[rows, cols] == 0).all()
         assert d["length"] > 0
+
+
+def test_float32_resolution_keeps_the_lattice_on_whole_multiples():
+    # OccupancyGrid.resolution is a float32: 0.1 arrives as 0.10000000149...
+    res = float(np.float32(0.1))
+    g = lattice_graph(Grid(np.zeros((21, 21), dtype=np.int8), res), RoadmapParams(spacing=1.0, diagonal=False))
+    assert sorted({d["cell"][1] for _, d in g.nodes(data=True)}) == list(range(0, 21, 10))

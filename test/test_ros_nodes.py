@@ -38,8 +38,7 @@ def graph(tmp_path_factory, ros_env):
     try:
         client.wait_for_subscribers()
         client.publish_floor(floor())
-        client.spin_until(lambda: any(s.message.startswith("roadmap ready") for s in client.statuses), 20,
-                          "the roadmap")
+        client.wait_roadmap()
         client.set_start(START)
         yield state
     finally:
@@ -53,12 +52,12 @@ def graph(tmp_path_factory, ros_env):
 
 def test_goal_like_rviz_gives_typed_explanation_and_text(graph):
     c = graph["client"]
-    ready = next(s for s in c.statuses if s.message.startswith("roadmap ready"))
-    assert "area_mask" in ready.message and "density_mask" in ready.message
+    ready = c.wait_roadmap()
+    assert ready.state == PlannerStatus.IDLE and "locations" in ready.message
     c.send_goal(GOAL)
     ex = c.next_explanation(0)
     assert ex.header.frame_id == "map" and ex.style == "paper"
-    assert (ex.start, ex.goal) == ("r0c0", "r0c16")  # lattice cells of (0, 0) and (8, 0)
+    assert (ex.start, ex.goal) == ("(0.25, 0.25)", "(8.25, 0.25)")  # centres of the cells holding (0, 0), (8, 0)
     sol = qa(ex.solution)
     # half speed along the dense lower corridor: 8 m at 0.35 m/s, no collision, nothing intrusive
     assert sol["travel_time"] == pytest.approx(8 / 0.35)
@@ -161,7 +160,7 @@ def test_bad_input_gives_error_status_and_the_nodes_keep_serving(graph, case):
     graph["errors"].append(err.message)
     if case == "malformed grid":
         c.publish_floor(floor())  # the good map again, as the latched sample for later subscribers
-        c.spin_until(lambda: any(s.message.startswith("roadmap ready") for s in c.statuses[mark:]), 20, "the roadmap")
+        c.wait_roadmap(mark)
     # ... and the next good goal is planned and explained
     last = c.last_plan_id
     c.send_goal(GOAL)
@@ -201,7 +200,9 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     assert len(topics["/explainable_nav/plan"]) == len(recorded) * 2  # planner's output + explainer's input
     assert len(topics["/explainable_nav/path"]) == len(topics["/explainable_nav/markers"]) == len(recorded)
     path = topics["/explainable_nav/path"][0]
-    assert (path.poses[0].pose.position.x, path.poses[-1].pose.position.x) == (START[0], GOAL[0])
+    # the lattice locations are the centres of the cells holding (0, 0) and (8, 0)
+    assert [(p.pose.position.x, p.pose.position.y) for p in (path.poses[0], path.poses[-1])] == [(0.25, 0.25),
+                                                                                                (8.25, 0.25)]
     marker_ns = {m.ns for m in topics["/explainable_nav/markers"][0].markers}
     assert {"solution", "alternative_travel_time", "areas"} <= marker_ns
     maps = topics["/map"]

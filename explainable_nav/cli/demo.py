@@ -13,10 +13,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "/goal_pose as RViz does, print the explanation, write an MCAP and exit. Runs on a random "
         "ROS_DOMAIN_ID on localhost unless ROS_DOMAIN_ID is set.")
     p.add_argument("--mission", metavar="FILE", help="a start -> goal mission (default: config/missions/default.yaml)")
-    p.add_argument("--source", choices=("topics", "file"), default="file",
-                   help="how the planner gets the map: 'file' (map_file parameter, default) or 'topics' "
-                   "(/map + masks rendered from the map, roadmap on a lattice)")
-    p.add_argument("--spacing", type=float, default=1.0, help="roadmap spacing in metres for --source topics")
+    p.add_argument("--source", choices=("topics", "file"), default="topics",
+                   help="how the planner gets the floor: 'topics' (default: /map + area and density masks rendered "
+                   "from the map file, as map_server publishes them; the planner builds a lattice roadmap) or "
+                   "'file' (the planner reads the map file: named locations)")
+    p.add_argument("--spacing", type=float, default=1.0, help="roadmap spacing in metres (--source topics)")
     p.add_argument("--style", choices=("paper", "xplanning"), default="paper")
     p.add_argument("--record-dir", default="explainable_nav_logs", metavar="DIR",
                    help="where the MCAP file goes (default: %(default)s)")

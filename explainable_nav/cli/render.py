@@ -30,11 +30,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "travel_time, collision, intrusiveness (default: the profile's order)")
     p.add_argument("--overlay", action="store_true", help="draw every plan on one map, a colour per plan")
     p.add_argument("--solution-only", action="store_true", help="draw the solution alone")
+    p.add_argument("--dpi", type=float, default=100.0, help="pixels per inch of a PNG (default 100)")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
+    if not 10 <= args.dpi <= 1000:
+        raise UserError(f"--dpi: {args.dpi:g} must be between 10 and 1000")
     if out.suffix.lower() not in FORMATS:
         raise UserError(f"--out: '{out}' must end in .png or .svg")
     if not out.parent.is_dir():
@@ -47,15 +50,15 @@ def run(args: argparse.Namespace) -> int:
     if args.solution_only:
         panels = panels[:1]
     if mission.is_patrol:
-        title = f"{mission.name or 'patrol'}: patrol {', '.join(mission.waypoints)}"
-        fig = render(problem.nav, panels, start=list(mission.waypoints), goal=None, overlay=args.overlay,
-                     title=title)
+        loop = " → ".join(mission.waypoints + mission.waypoints[:1])
+        title = f"{mission.name or 'patrol'}: {loop}, repeated"
+        fig = render(problem.nav, panels, waypoints=mission.waypoints, overlay=args.overlay, title=title)
     else:
-        title = f"{mission.name or 'mission'}: {mission.start} to {mission.goal}"
+        title = f"{mission.name or 'mission'}: {mission.start} → {mission.goal}"
         fig = render(problem.nav, panels, start=mission.start, goal=mission.goal, overlay=args.overlay,
                      title=title)
     try:
-        save(fig, out)
+        save(fig, out, dpi=args.dpi)
     except OSError as exc:
         raise UserError(f"--out: cannot write '{out}': {exc.strerror or exc}") from None
     print(out)

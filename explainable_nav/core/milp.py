@@ -25,6 +25,7 @@ those values, not the MILP objective, are what a :class:`ConstrainedResult` repo
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,7 +40,7 @@ from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
-from explainable_nav.core.solve import Weights, memo, optimal_policy
+from explainable_nav.core.solve import Weights, _policy_iteration_total, memo, optimal_policy
 
 # A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
 # bounds are clipped there and the result's message says so.
@@ -186,14 +187,31 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
     return np.full(rows.size, generic)
 
 
+def _reduced_cost_bound(mdp: MDP, rows: np.ndarray, cost: np.ndarray, budget: float,
+                        J: np.ndarray | None = None) -> np.ndarray:
+    """x_r <= (budget - L) / rc_r for rows with a positive reduced cost (see build_model)."""
+    J = _policy_iteration_total(mdp, cost)[1] if J is None else J
+    st = mdp.sa_state[rows]
+    rc = cost[rows] + mdp.P[rows] @ J - J[st]
+    L = float(J @ mdp.initial)
+    slack = max(budget - L, 0.0) + 1e-9 * (1.0 + abs(budget))
+    tol = 1e-9 * (1.0 + np.abs(J[st]))
+    with np.errstate(divide="ignore"):
+        return np.where(rc > tol, slack / np.where(rc > tol, rc, 1.0), np.inf)
+
+
 def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
                 incumbent: float | None = None) -> _Model:
     """Assemble the pruned MILP with sparse blocks.
 
-    ``incumbent``: the objective value (cost + penalties) of a known feasible deterministic
-    policy. It tightens the total-criterion big-M: a solution at least as good has
-    c_r x_r <= incumbent for every row (costs are >= 0), so x_r <= incumbent / c_r; any
-    optimal solution satisfies it, so no optimum is cut off.
+    ``incumbent``: the objective value U (cost + penalties) of a known feasible deterministic
+    policy. It tightens the total-criterion big-M by reduced costs: for ANY J (0 on goals)
+    and any x meeting the flow equations, c.x = J.alpha + sum_r rc_r x_r with
+    rc_r = c_r + P_r J - J(s_r). With J the optimal unconstrained values, rc >= 0 and
+    J.alpha = L, the unconstrained optimum, so a solution at least as good as the incumbent
+    has rc_r x_r <= U - L, i.e. x_r <= (U - L) / rc_r; no optimum is cut off. The same
+    identity with a hard constraint's QA values and their optimal W gives
+    x_r <= (theta - best) / rq_r for every feasible solution.
     """
     total = mdp.criterion is Criterion.TOTAL
     rows = memo(mdp, "milp_rows", lambda: _kept_rows(mdp))
@@ -221,11 +239,15 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         if incumbent is not None and math.isfinite(incumbent):
             with np.errstate(divide="ignore"):
                 M = np.minimum(M, np.where(cr > 0, incumbent / np.where(cr > 0, cr, 1), np.inf))
+            M = np.minimum(M, _reduced_cost_bound(mdp, rows, c_obj, incumbent))
         for i, k in zip(qa_idx, constraints):
             if k.soft is None:
                 q = mdp.qa_values[rows, i]
                 th = max(float(k.bound), 0.0)
                 M = np.minimum(M, np.where(q > 0, th / np.where(q > 0, q, 1), np.inf))
+                qa_cost = mdp.qa_values[:, i].astype(float)
+                W = memo(mdp, f"qa_values_{i}", lambda: _policy_iteration_total(mdp, qa_cost)[1])
+                M = np.minimum(M, _reduced_cost_bound(mdp, rows, qa_cost, th, W))
         My = None
     else:
         M = np.ones(m)  # long-run frequencies sum to 1
@@ -482,6 +504,56 @@ def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], po
     return val
 
 
+def _lp_rounding_starts(model: _Model, max_mixed: int = 3) -> list[Policy]:
+    """Deterministic roundings of the LP relaxation's (randomised) optimum: the largest row
+    per state, and every choice among the positive rows at up to ``max_mixed`` mixing
+    states. With k constraints a vertex mixes at most k states, and along one state's mix
+    E[QA] is monotone (a ratio of linear functions), so one rounding meets each bound."""
+    res = lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi, None,
+                   simplex=True)
+    if res.x is None:
+        return []
+    mdp = model.mdp
+    rows = model.rows
+    m = rows.size
+    flow = res.x[:m] + (res.x[m:2 * m] if model.has_y else 0.0)
+    base = _recover(model, res.x)
+    st = mdp.sa_state[rows]
+    pos_rows = np.flatnonzero(flow > FLOW_TOL * (1 + flow.max(initial=0.0)))
+    cnt = np.bincount(st[pos_rows], minlength=mdp.n_states)
+    mixed = np.flatnonzero(cnt >= 2)[:max_mixed]
+    out = [base]
+    choices = [rows[pos_rows[st[pos_rows] == s]] for s in mixed]
+    for combo in itertools.product(*choices):
+        r = base.rows.copy()
+        r[mixed] = combo
+        out.append(Policy(r))
+    return out
+
+
+def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                mip_start: Policy | None) -> tuple[Policy | None, float | None]:
+    """The cheapest feasible deterministic policy among the given start, LP roundings and,
+    if those fail, the Lagrangian heuristic; with its objective (cost + penalties)."""
+    cands = ([mip_start] if mip_start is not None else []) + _lp_rounding_starts(model)
+    best: tuple[float, Policy] | None = None
+    for p in cands:
+        try:
+            qa = evaluate(mdp, p).qa
+        except PolicyError:
+            continue
+        if not _feasible(mdp, constraints, qa):
+            continue
+        val = _objective_of(mdp, model, constraints, p, c_obj)
+        if val is not None and (best is None or val < best[0]):
+            best = (val, p)
+    if best is None:
+        p = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+        val = _objective_of(mdp, model, constraints, p, c_obj) if p is not None else None
+        return (p, val) if val is not None else (None, None)
+    return best[1], best[0]
+
+
 def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
              mip_start: Policy | None) -> tuple[_Model, Policy | None, np.ndarray]:
     for k in constraints:
@@ -491,9 +563,8 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     if model.binary_x:
         # no big-M to tighten, and HiGHS's own heuristics beat a Lagrangian start here
         return model, mip_start, c_obj
-    start = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+    start, inc = _best_start(mdp, model, constraints, c_obj, mip_start)
     if start is not None and mdp.criterion is Criterion.TOTAL:
-        inc = _objective_of(mdp, model, constraints, start, c_obj)
         if inc is not None:
             # slack keeps the start itself inside the tightened bounds despite round-off
             model = build_model(mdp, constraints, c_obj, incumbent=inc * (1 + 1e-7) + 1e-9)

@@ -259,7 +259,7 @@ def build_mdp(
     Each transition is ``(state, action, next, qa)`` or ``(state, action, next, qa, action_attrs)``
     with ``next`` a mapping next-state -> probability and ``qa`` a mapping QA name -> value
     (a nonstandard QA maps level -> expected occurrences; a missing QA is 0). States are
-    named by any string; the order of first appearance (initial, goals, then transitions)
+    named by any string; the order of first appearance (goals, initial, then transitions)
     fixes their index. Errors name the transition index (``where[i]``) and the problem.
     ``offset`` is a non-QA cost for every row (a number) or per ``(state, action)``.
     """

@@ -33,10 +33,12 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-AREA_STYLE = {  # area kind value -> (marker, face colour, legend label)
-    "public": ("o", "#22dd22", "public area"),
-    "semi-private": ("s", "#ffee00", "semi-private area"),
-    "private": ("p", "#ee1111", "private area"),
+from explainable_nav.explain.verbalize import PICTURE_WORDS, plan_caption, plan_names  # noqa: E402
+
+AREA_STYLE = {  # area kind value -> (marker, face colour)
+    "public": ("o", "#22dd22"),
+    "semi-private": ("s", "#ffee00"),
+    "private": ("p", "#ee1111"),
 }
 DENSITY_BARS = {"clear": 0, "sparse": 2, "dense": 4}
 BAR_COLOURS = ("#d4a017", "#8b6508")
@@ -73,8 +75,6 @@ def legs_from_steps(steps: Iterable[Mapping[str, Any]]) -> tuple[Leg, ...]:
 def drawn_plans(facts: Any, legs: Sequence[Sequence[Leg]]) -> list[DrawnPlan]:
     """The solution and each alternative of an :class:`~explainable_nav.explain.facts.ExplanationFacts`
     as panels named and captioned by the verbaliser; ``legs[0]`` is the solution's route."""
-    from explainable_nav.explain.verbalize import plan_caption, plan_names
-
     plans = [facts.solution] + [a.plan for a in facts.alternatives]
     if len(legs) != len(plans):
         raise ValueError(f"legs: {len(legs)} routes for {len(plans)} plans; give one per plan")
@@ -117,12 +117,12 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     fig, axes = _layout(n, w, h, len(groups), legend_lines, title_lines, bool(title))
     full = speeds[-1] if speeds else None
     for i, ax in enumerate(axes):
-        _draw_map(ax, navmap, locs, span, labels)
+        _draw_map(ax, navmap, locs, labels)
         shown = plans if overlay else [plans[i]]
         for j, p in enumerate(shown):
             colour = OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)] if overlay else None
             offset = (j - (len(shown) - 1) / 2) * span * 0.014 if overlay else 0.0
-            _draw_legs(ax, p, locs, full, span, colour, offset)
+            _draw_legs(ax, p, locs, full, colour, offset)
         _draw_ends(ax, locs, starts, goal, list(waypoints))
         if not overlay:
             ax.set_title(titles[i], fontsize=9.5, loc="left")
@@ -156,25 +156,33 @@ def _panel_size(aspect: float) -> tuple[float, float]:
 
 def _layout(n: int, w: float, h: float, columns: int, legend_lines: int, title_lines: int,
             suptitle: bool) -> tuple[Figure, list]:
-    """A figure whose panels have exactly the map's aspect, so no space is wasted around it."""
+    """A figure whose panels have exactly the map's aspect, so no space is wasted around it.
+
+    Tall maps (like the original's floor) sit side by side; wide maps are stacked."""
+    cols = n if w <= 1.2 * h else 1
+    rows = math.ceil(n / cols)
     legend_h = legend_lines * LEGEND_ROW + 0.25
-    top = title_lines * TITLE_LINE + 0.15 + (0.35 if suptitle else 0.0)
-    fig_w = max(n * w + (n + 1) * GAP, columns * 2.1)
-    fig_h = top + h + legend_h
+    title_h = title_lines * TITLE_LINE + 0.15
+    head = 0.35 if suptitle else 0.0
+    fig_w = max(cols * w + (cols + 1) * GAP, columns * 2.1)
+    fig_h = head + rows * (title_h + h) + (rows - 1) * GAP * 0.5 + legend_h
     fig = plt.figure(figsize=(fig_w, fig_h))
-    left0 = (fig_w - (n * w + (n - 1) * GAP)) / 2
-    axes = [fig.add_axes(((left0 + i * (w + GAP)) / fig_w, legend_h / fig_h, w / fig_w, h / fig_h))
-            for i in range(n)]
+    left0 = (fig_w - (cols * w + (cols - 1) * GAP)) / 2
+    axes = []
+    for i in range(n):
+        r, c = divmod(i, cols)
+        bottom = fig_h - head - (r + 1) * (title_h + h) - r * GAP * 0.5
+        axes.append(fig.add_axes(((left0 + c * (w + GAP)) / fig_w, bottom / fig_h, w / fig_w, h / fig_h)))
     return fig, axes
 
 
-def save(fig: Figure, path: str | Path) -> Path:
-    """Write ``fig`` as PNG or SVG (by suffix) and close it."""
+def save(fig: Figure, path: str | Path, dpi: float = 100) -> Path:
+    """Write ``fig`` as PNG or SVG (by suffix) and close it; ``dpi``: pixels per inch of a PNG."""
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f"--out: '{path.name}' must end in .png or .svg")
     try:
-        fig.savefig(path, dpi=100)
+        fig.savefig(path, dpi=dpi)
     finally:
         plt.close(fig)
     return path
@@ -190,40 +198,61 @@ def _panel_title(p: DrawnPlan, width_in: float) -> str:
     return "\n".join([p.name] + lines)
 
 
-def _draw_map(ax, navmap, locs, span: float, labels: bool) -> None:
+def _draw_map(ax, navmap, locs, labels: bool) -> None:
     for c in navmap.corridors:
         a, b = locs[c.a], locs[c.b]
         ax.plot([a.x, b.x], [a.y, b.y], color="black", lw=0.9, zorder=1, gid="corridor")
         bars = DENSITY_BARS.get(_value(c.density), 0)
         if bars:
-            _draw_bars(ax, (a.x, a.y), (b.x, b.y), bars, span)
-    size = 15 if len(locs) <= 40 else 10
-    for area, (marker, colour, _) in AREA_STYLE.items():
+            _draw_bars(ax, (a.x, a.y), (b.x, b.y), bars)
+    for area, (marker, colour) in AREA_STYLE.items():
         pts = [loc for loc in locs.values() if _value(loc.area) == area]
         if pts:
-            ax.scatter([p.x for p in pts], [p.y for p in pts], s=size ** 2, marker=marker, c=colour,
+            ax.scatter([p.x for p in pts], [p.y for p in pts], s=MARKER_SIZE ** 2, marker=marker, c=colour,
                        edgecolors="black", linewidths=0.8, zorder=4, gid=f"area-{area}")
-    if labels:
-        for loc in locs.values():
+    if not labels:
+        return
+    # Short ids (the original's "L12") fit inside a marker; longer names go beneath it.
+    inside = max(len(i) for i in locs) <= 3
+    for loc in locs.values():
+        if inside:
             ax.annotate(loc.id, (loc.x, loc.y), ha="center", va="center", fontsize=6.5, zorder=5)
+        else:
+            ax.annotate(loc.id, (loc.x, loc.y), xytext=(0, -MARKER_SIZE * 0.55 - 1), textcoords="offset points",
+                        ha="center", va="top", fontsize=6.5, zorder=5,
+                        bbox=dict(boxstyle="square,pad=0.05", fc="white", ec="none", alpha=0.55))
 
 
-def _draw_bars(ax, p, q, count: int, span: float) -> None:
-    """``count`` bars beside the corridor's midpoint, like the original's obstacle marks."""
+MARKER_SIZE = 14  # points
+_BAR = [(-0.5, -1.0), (0.5, -1.0), (0.5, 1.0), (-0.5, 1.0), (-0.5, -1.0)]
+
+
+def _draw_bars(ax, p, q, count: int) -> None:
+    """``count`` upright bars beside the corridor's midpoint, like the original's obstacle marks.
+
+    Offsets are in points, not map units, so the bars sit next to their corridor on any map."""
+    from matplotlib.transforms import ScaledTranslation
+
     mx, my = (p[0] + q[0]) / 2, (p[1] + q[1]) / 2
     dx, dy = q[0] - p[0], q[1] - p[1]
     norm = math.hypot(dx, dy) or 1.0
-    # Offset to the left of the corridor so the bars never hide the drawn path.
-    ox, oy = -dy / norm * span * 0.035, dx / norm * span * 0.035
-    w, h = span * 0.011, span * 0.022
-    x0 = mx + ox - count * w / 2
+    ux, uy = dx / norm, dy / norm
+    # The side above the corridor (right of a vertical one), clear of a path drawn on it.
+    px, py = -uy, ux
+    if py < 0 or (py == 0 and px < 0):
+        px, py = -px, -py
+    gap = 4.75  # points between bar centres: the bars touch, like the original's
+    half_row = count * gap / 2
+    dist = 8.0 + half_row * abs(px)  # a horizontal row beside a vertical corridor needs more room
     for k in range(count):
-        ax.add_patch(Rectangle((x0 + k * w, my + oy - h / 2), w * 0.9, h, color=BAR_COLOURS[k % 2],
-                               zorder=2, gid="obstacle"))
+        ox = px * dist + (k - (count - 1) / 2) * gap
+        oy = py * dist
+        shift = ScaledTranslation(ox / 72, oy / 72, ax.figure.dpi_scale_trans)
+        ax.plot([mx], [my], ls="", marker=_BAR, markersize=9.5, markerfacecolor=BAR_COLOURS[k % 2],
+                markeredgewidth=0, zorder=2, transform=ax.transData + shift, gid="obstacle")
 
 
-def _draw_legs(ax, p: DrawnPlan, locs, full: float | None, span: float, colour: str | None,
-               offset: float) -> None:
+def _draw_legs(ax, p: DrawnPlan, locs, full: float | None, colour: str | None, offset: float) -> None:
     for leg in p.legs:
         a, b = locs[leg.a], locs[leg.b]
         dx, dy = b.x - a.x, b.y - a.y
@@ -234,8 +263,8 @@ def _draw_legs(ax, p: DrawnPlan, locs, full: float | None, span: float, colour: 
             c, style = (FULL_SPEED if fast else SLOW_SPEED), "-"
         else:  # overlay: the colour is the plan, so speed shows as solid vs dashed
             c, style = colour, ("-" if fast else (0, (2, 1.2)))
-        ax.plot([a.x + ox, b.x + ox], [a.y + oy, b.y + oy], color=c, lw=4.5 if colour is None else 3.2, ls=style, zorder=3,
-                solid_capstyle="round", gid=f"leg-{'full' if fast else 'slow'}")
+        ax.plot([a.x + ox, b.x + ox], [a.y + oy, b.y + oy], color=c, lw=4.5 if colour is None else 3.2, ls=style,
+                zorder=3, solid_capstyle="round", gid=f"leg-{'full' if fast else 'slow'}")
         # An arrowhead mid-leg (no visible shaft) shows the direction of travel.
         ax.annotate("", xy=(a.x + ox + dx * 0.53, a.y + oy + dy * 0.53),
                     xytext=(a.x + ox + dx * 0.5, a.y + oy + dy * 0.5),
@@ -244,11 +273,12 @@ def _draw_legs(ax, p: DrawnPlan, locs, full: float | None, span: float, colour: 
 
 
 def _draw_ends(ax, locs, starts: list[str], goal: str | None, waypoints: list[str]) -> None:
-    marks = [("Start", i) for i in starts] + ([("Goal", goal)] if goal else [])
+    marks = [("start", i) for i in starts] + ([("goal", goal)] if goal else [])
     marks += [(str(k), w) for k, w in enumerate(waypoints, start=1)]
-    for which, i in marks:
+    for kind, i in marks:
         loc = locs[i]
-        kind = which.lower() if which in ("Start", "Goal") else "waypoint"
+        which = PICTURE_WORDS.get(kind, kind)
+        kind = kind if kind in ("start", "goal") else "waypoint"
         ax.scatter([loc.x], [loc.y], s=25 ** 2, facecolors="none", edgecolors="black", linewidths=1.2,
                    zorder=4, gid=f"end-{kind}")
         ax.annotate(which, (loc.x, loc.y), xytext=(0, 15), textcoords="offset points", ha="center",
@@ -287,28 +317,25 @@ def _blank() -> Line2D:
 def _legend_groups(navmap, plans: Sequence[DrawnPlan], speeds: list[float], overlay: bool) -> list[list]:
     used_areas = {_value(loc.area) for loc in navmap.locations}
     areas: list = [Line2D([], [], ls="", marker=m, markersize=10, markerfacecolor=c, markeredgecolor="black",
-                          label=label) for a, (m, c, label) in AREA_STYLE.items() if a in used_areas]
+                          label=PICTURE_WORDS[a]) for a, (m, c) in AREA_STYLE.items() if a in used_areas]
     used_density = {_value(c.density) for c in navmap.corridors}
-    bars = [_Bars(DENSITY_BARS[d], f"{d} obstacles") for d in ("sparse", "dense") if d in used_density]
+    bars = [_Bars(DENSITY_BARS[d], PICTURE_WORDS[d]) for d in ("sparse", "dense") if d in used_density]
     full = speeds[-1] if speeds else None
-    handles: list = []
-    if overlay:
-        handles += [Line2D([], [], color=OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)], lw=4.5,
-                           label="\n".join([p.name] + textwrap.wrap(p.caption, 40)) if p.caption else p.name)
-                    for j, p in enumerate(plans)]
-        if len(speeds) > 1:
-            handles += [Line2D([], [], color="black", lw=2.5, label=f"full speed ({_speed(full)})"),
-                        Line2D([], [], color="black", lw=2.5, ls=(0, (2, 1.2)), label="slower speed")]
-    else:
-        for v in reversed(speeds):
-            fast = v >= full
-            name = "full speed" if fast else ("half speed" if math.isclose(v, full / 2) else "slower speed")
-            handles.append(Line2D([], [], color=FULL_SPEED if fast else SLOW_SPEED, lw=4.5,
-                                  label=f"{name} ({_speed(v)})"))
-    if overlay:  # plans in one column, speeds in the next
-        plan_lines, speed_lines = handles[:len(plans)], handles[len(plans):]
-        return [g for g in (areas, bars, plan_lines, speed_lines) if g]
-    return [g for g in (areas, bars, handles) if g]
+    speed_lines = []
+    for v in reversed(speeds):
+        fast = v >= full
+        name = PICTURE_WORDS["full" if fast else ("half" if math.isclose(v, full / 2) else "slower")]
+        if overlay:  # the colour is the plan: speed shows as solid vs dashed
+            style = dict(color="black", lw=2.5, ls="-" if fast else (0, (2, 1.2)))
+        else:
+            style = dict(color=FULL_SPEED if fast else SLOW_SPEED, lw=4.5)
+        speed_lines.append(Line2D([], [], label=f"{name} ({_speed(v)})", **style))
+    if not overlay:
+        return [g for g in (areas, bars, speed_lines) if g]
+    plan_lines = [Line2D([], [], color=OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)], lw=4.5,
+                         label="\n".join([p.name] + textwrap.wrap(p.caption, 40)) if p.caption else p.name)
+                  for j, p in enumerate(plans)]
+    return [g for g in (areas, bars, plan_lines, speed_lines if len(speeds) > 1 else []) if g]
 
 
 def _speed(v: float) -> str:

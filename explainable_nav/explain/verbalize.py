@@ -121,12 +121,13 @@ class Words:
     def of(cls, qa: QA) -> "Words":
         extra = VOCABULARY.get(qa.name, {})
         unit = qa.unit or extra.get("unit")
-        unit_plural = qa.unit_plural or extra.get("unit_plural") or (plural(unit) if unit else None)
-        event = qa.event or extra.get("event") or qa.label
+        occurrence = "time"
         if qa.kind is QAKind.NONSTANDARD:
-            occurrence = extra.get("occurrence") or qa.unit or "time"
-        else:
-            occurrence = "time"
+            # A nonstandard QA's amounts are penalty points; its unit, if any, names what a level counts.
+            occurrence = extra.get("occurrence") or unit or "time"
+            unit = None
+        unit_plural = (qa.unit_plural or extra.get("unit_plural") or plural(unit)) if unit else None
+        event = qa.event or extra.get("event") or qa.label
         prep = extra.get("preposition", "at" if occurrence != "time" else "")
         return cls(qa.label, unit, unit_plural, event, occurrence, prep)
 
@@ -361,7 +362,7 @@ def _x_levels(qa: QA, plan: PlanFacts, formats, verb: str) -> str:
     for level, penalty in qa.levels:
         c = counts.get(level, 0.0)
         n = format_event(qa, c, formats)
-        noun = w.occurrence if _at_most_one(n) else plural(w.occurrence)
+        noun = w.occurrence if _is_one(n) else plural(w.occurrence)
         where = f"{w.preposition} " if w.preposition else ""
         parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, formats)}-penalty)")
     return f"it {verb} be {_join_xplanning(parts)}"
@@ -407,8 +408,10 @@ def _xplanning(facts: ExplanationFacts, formats) -> str:
         first.append(f"It has the lowest expected {_join_xplanning(lowest)}.")
     paragraphs = [" ".join(first)]
     for i, alt in enumerate(facts.alternatives, start=1):
-        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, formats) for q in facts.qas if q.name in alt.gains]
-        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, formats) for q in facts.qas if q.name in alt.losses]
+        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, formats)
+                 for q in facts.qas if q.name in alt.gains]
+        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, formats)
+                  for q in facts.qas if q.name in alt.losses]
         text = (f"Alternatively, following this policy {_x_policy(alt.plan, f'altPolicy{i}.json')} "
                 f"would {_join_xplanning(gains)}.")
         if losses:
@@ -425,7 +428,7 @@ def _xplanning(facts: ExplanationFacts, formats) -> str:
 
 def plan_caption(facts: ExplanationFacts, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None) -> str:
     """A plan's values in a few words, for a picture: "travel time 166 seconds, 0.2 collisions,
-    intrusiveness 10 (non-intrusive 8, somewhat intrusive 1, very intrusive 3)"."""
+    intrusiveness 10 (non-intrusive 8, very intrusive 3)" (levels that round to 0 left out)."""
     parts = []
     for qa in facts.qas:
         x = plan.qa[qa.name]
@@ -434,8 +437,10 @@ def plan_caption(facts: ExplanationFacts, plan: PlanFacts, formats: Mapping[str,
             parts.append(f"{text} {Words.of(qa).event if _is_one(text) else plural(Words.of(qa).event)}")
         elif qa.kind is QAKind.NONSTANDARD:
             counts = plan.events.get(qa.name, {})
-            levels = [f"{_level_prose(lv)} {format_event(qa, counts.get(lv, 0.0), formats)}" for lv in qa.level_names]
-            parts.append(f"{Words.of(qa).noun} {format_value(qa, x, formats)} ({', '.join(levels)})")
+            shown = [(lv, format_event(qa, counts.get(lv, 0.0), formats)) for lv in qa.level_names]
+            levels = [f"{_level_prose(lv)} {n}" for lv, n in shown if Decimal(n) != 0]
+            detail = f" ({', '.join(levels)})" if levels else ""
+            parts.append(f"{Words.of(qa).noun} {format_value(qa, x, formats)}{detail}")
         else:
             parts.append(f"{Words.of(qa).noun} {_paper_amount(qa, x, formats)}")
     per = _per(facts)
@@ -446,6 +451,15 @@ def plan_names(facts: ExplanationFacts) -> list[str]:
     """Panel names: "solution", then "alternative k: lower <QA>" per alternative."""
     return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves))}"
                            for i, a in enumerate(facts.alternatives, start=1)]
+
+
+# Words on pictures (explain.render): legend entries and end-point labels.
+PICTURE_WORDS: dict[str, str] = {
+    "public": "public area", "semi-private": "semi-private area", "private": "private area",
+    "sparse": "sparse obstacles", "dense": "dense obstacles",
+    "full": "full speed", "half": "half speed", "slower": "slower speed",
+    "start": "Start", "goal": "Goal",
+}
 
 
 # --- entry point --------------------------------------------------------------------------

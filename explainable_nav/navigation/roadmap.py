@@ -38,7 +38,7 @@ import networkx as nx
 import numpy as np
 
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap, parse_area, parse_density
+from explainable_nav.navigation.map import Corridor, Density, Location, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
 DEFAULT_AREA_VALUES: Mapping[str, int] = {"public": 0, "semi-private": 50, "private": 100}
@@ -142,10 +142,13 @@ def classify(values: np.ndarray, classes: Mapping[str, int]) -> np.ndarray:
 def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Rows and columns of the lattice: the cells that hold the map-frame points whose x and y
     are whole multiples of ``spacing`` (so the lattice does not move when the grid is cropped)."""
+    # OccupancyGrid.resolution is a float32 (0.1 arrives as 0.10000000149): allow for that.
+    eps = 1e-5
+
     def axis(origin: float, n: int) -> np.ndarray:
-        lo = math.ceil(origin / spacing - 1e-9)
-        hi = math.floor((origin + n * grid.resolution) / spacing - 1e-9)
-        idx = np.floor((np.arange(lo, hi + 1) * spacing - origin) / grid.resolution + 1e-9).astype(np.int64)
+        lo = math.ceil(origin / spacing - eps)
+        hi = math.floor((origin + n * grid.resolution) / spacing - eps)
+        idx = np.floor((np.arange(lo, hi + 1) * spacing - origin) / grid.resolution + eps).astype(np.int64)
         return np.unique(idx[(idx >= 0) & (idx < n)])
 
     return axis(grid.origin_y, grid.height), axis(grid.origin_x, grid.width)
@@ -156,11 +159,17 @@ def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> tuple[np.ndarray, np.n
     return (np.rint(np.linspace(r1, r2, n)).astype(np.int64), np.rint(np.linspace(c1, c2, n)).astype(np.int64))
 
 
+def location_id(x: float, y: float) -> str:
+    """A lattice location's id: its map-frame position in metres, e.g. ``(4, 10.5)``, so that a
+    route in an explanation says where the robot goes."""
+    return f"({round(x, 2):g}, {round(y, 2):g})"
+
+
 def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
                   density_mask: Grid | None = None) -> nx.Graph:
     """The roadmap as a plain graph.
 
-    Nodes ``"r{row}c{col}"`` (the grid cell) with ``x``, ``y`` (metres, map frame) and ``area``;
+    Nodes :func:`location_id` ``"(x, y)"`` with ``x``, ``y`` (metres, map frame), ``area`` and ``cell`` (row, col);
     edges with ``length`` (metres) and ``density`` (:class:`Area` / :class:`Density` members). No location is dropped for being in a
     small component: reachability is the mission's concern.
     """
@@ -185,7 +194,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     for (i, j) in zip(*np.nonzero(ok)):
         r, c = int(rr[i, j]), int(cc[i, j])
         x, y = grid.position(r, c)
-        g.add_node(f"r{r}c{c}", x=x, y=y, area=areas[int(node_area[i, j])], cell=(r, c))
+        g.add_node(location_id(x, y), x=x, y=y, area=areas[int(node_area[i, j])], cell=(r, c))
     offsets = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
     for (i, j) in zip(*np.nonzero(ok)):
         r1, c1 = int(rr[i, j]), int(cc[i, j])
@@ -199,7 +208,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
                 continue
             dens = kinds(density_mask, sr, sc, params.density_values)
             length = math.hypot(r2 - r1, c2 - c1) * grid.resolution
-            g.add_edge(f"r{r1}c{c1}", f"r{r2}c{c2}", length=length,
+            g.add_edge(location_id(*grid.position(r1, c1)), location_id(*grid.position(r2, c2)), length=length,
                        density=densities[int(dens[np.argmax(rank[dens])])])
     return g
 

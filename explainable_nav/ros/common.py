@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
@@ -100,7 +101,7 @@ def run_main(make_nodes: Callable[[], Iterable[Node]], args: Sequence[str] | Non
     try:
         nodes = list(make_nodes())
     except Exception as exc:  # noqa: BLE001 - a bad parameter file must be one line, not a traceback
-        print(f"error: {exc}", flush=True)
+        print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr, flush=True)
         if rclpy.ok():
             rclpy.shutdown()
         return 2

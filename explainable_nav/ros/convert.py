@@ -169,17 +169,35 @@ def route(plan: "xmsg.Plan") -> list[str]:
     return locs
 
 
-def describe_route(plan: "xmsg.Plan", fastest: float | None = None) -> str:
+def describe_route(plan: "xmsg.Plan", fastest: float | None = None,
+                   positions: Mapping[str, Sequence[float]] | None = None) -> str:
     """The route as the CLI writes it: locations in order, legs at ``fastest`` speed ``=>``,
-    slower ones ``->`` (``fastest`` None: the fastest speed this plan uses)."""
+    slower ones ``->`` (``fastest`` None: the fastest speed this plan uses).
+
+    With ``positions`` (a lattice roadmap, whose locations are many and unnamed), straight runs at
+    one speed are one leg: ``(0, 0) => (5, 0) -> (9, 0)``.
+    """
     moves = [s for s in plan.policy if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO]
     if not plan.policy:
         return ""
     top = fastest if fastest is not None else max((s.speed for s in moves), default=0.0)
-    parts = [plan.policy[0].location]
+    legs: list[tuple[str, str]] = []  # (arrow, target)
+    heading: tuple[float, float] | None = None
     for s in moves:
-        parts.append(("=>" if s.speed >= top else "->") + f" {s.target}")
-    return " ".join(parts)
+        arrow = "=>" if s.speed >= top else "->"
+        new_heading = None
+        if positions and s.location in positions and s.target in positions:
+            (x1, y1), (x2, y2) = positions[s.location][:2], positions[s.target][:2]
+            d = math.hypot(x2 - x1, y2 - y1) or 1.0
+            new_heading = ((x2 - x1) / d, (y2 - y1) / d)
+        if (legs and new_heading is not None and heading is not None and legs[-1][0] == arrow
+                and math.isclose(new_heading[0], heading[0], abs_tol=1e-6)
+                and math.isclose(new_heading[1], heading[1], abs_tol=1e-6)):
+            legs[-1] = (arrow, s.target)
+        else:
+            legs.append((arrow, s.target))
+        heading = new_heading
+    return " ".join([plan.policy[0].location] + [f"{a} {t}" for a, t in legs])
 
 
 # ---------------------------------------------------------------------------- QA vocabulary / context
@@ -200,16 +218,17 @@ def qa_from_dict(d: Mapping[str, Any]) -> QA:
 def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping[str, Any]],
                  corridors: Iterable[Mapping[str, Any]], frame_id: str = "map", tolerance: float = 1e-6,
                  improvement: Mapping[str, Sequence[float]] | None = None, time_limit: float | None = None,
-                 fastest: float | None = None) -> str:
+                 fastest: float | None = None, lattice: bool = False) -> str:
     """The problem context the explainer needs besides the typed plan, as one JSON text.
 
     It changes only with the map or the settings, not per goal. ``locations``: ``{"id", "x",
     "y", "area"}``; ``corridors``: ``{"a", "b", "density"}``; ``improvement``: per QA the
     alternatives' (relative, absolute) improvement, from which the explainer states the θ an
     infeasible QA missed (:func:`thresholds`). ``plan_id``: the first plan it applies to.
-    ``fastest``: the top speed, which route texts mark with ``=>``.
+    ``fastest``: the top speed, which route texts mark with ``=>``; ``lattice``: the map is a
+    roadmap built from a grid (routes are then told by their straight runs).
     """
-    return json.dumps({"plan_id": int(plan_id), "frame_id": frame_id, "fastest": fastest, "qas": [qa_to_dict(q) for q in qas],
+    return json.dumps({"plan_id": int(plan_id), "frame_id": frame_id, "fastest": fastest, "lattice": bool(lattice), "qas": [qa_to_dict(q) for q in qas],
                        "tolerance": tolerance, "time_limit": time_limit,
                        "improvement": {q: [float(r), float(a)] for q, (r, a) in (improvement or {}).items()},
                        "locations": list(locations), "corridors": list(corridors)}, sort_keys=True)
@@ -221,7 +240,7 @@ def thresholds(msg: "xmsg.Explanation", improvement: Mapping[str, Sequence[float
     return {q: (1.0 - r) * values[q] - a for q, (r, a) in improvement.items() if q in values}
 
 
-def context_of(solved: Any, frame_id: str = "map") -> str:
+def context_of(solved: Any, frame_id: str = "map", lattice: bool = False) -> str:
     """The context JSON of a :class:`~explainable_nav.ros.planning.Solved` problem (QA vocabulary
     without the weights, which the words do not need, and the roadmap)."""
     import dataclasses
@@ -232,7 +251,7 @@ def context_of(solved: Any, frame_id: str = "map") -> str:
     return context_json(
         plan_id=solved.plan_id, qas=qas, frame_id=frame_id, tolerance=settings.tolerance,
         improvement={q.name: (settings.improvement_for(q.name).relative, settings.improvement_for(q.name).absolute)
-                     for q in qas}, time_limit=settings.time_limit, fastest=max(solved.problem.domain.speeds),
+                     for q in qas}, time_limit=settings.time_limit, fastest=max(solved.problem.domain.speeds), lattice=lattice,
         locations=[{"id": loc.id, "x": loc.x, "y": loc.y, "area": loc.area.value} for loc in nav.locations],
         corridors=[{"a": c.a, "b": c.b, "length": c.length, "density": c.density.value} for c in nav.corridors])
 
@@ -247,9 +266,11 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
     refs = {id(msg.solution): "solnPolicy.json"}
     refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
     fastest = context.get("fastest")
+    positions = {loc["id"]: (loc["x"], loc["y"]) for loc in context.get("locations", ())} \
+        if context.get("lattice") else None
 
     def describe(plan: Any) -> str:
-        return refs.get(id(plan), "") if style == "xplanning" else describe_route(plan, fastest)
+        return refs.get(id(plan), "") if style == "xplanning" else describe_route(plan, fastest, positions)
 
     if theta is None:
         theta = thresholds(msg, context.get("improvement", {}))

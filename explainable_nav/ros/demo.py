@@ -77,7 +77,8 @@ class Environment(Node):
             self.text = msg.data
 
     def _on_status(self, msg: PlannerStatus) -> None:
-        if msg.state == PlannerStatus.IDLE and msg.message.startswith("roadmap ready"):
+        if msg.state == PlannerStatus.IDLE and msg.message.startswith("roadmap ready") \
+                and "(area_mask, density_mask)" in msg.message:
             self.roadmap_ready = True
         if msg.state == PlannerStatus.IDLE and msg.message.startswith("start set"):
             self.start_set = True

@@ -46,6 +46,8 @@ class ExplainerNode(Node):
         declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
         declare(self, "record", False, "Record inputs and outputs to MCAP", True)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
+        if self._p("style") not in STYLES:
+            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
         self._record_inputs = record_inputs
         self._lock = threading.Lock()

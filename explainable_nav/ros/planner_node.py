@@ -23,7 +23,6 @@ import traceback
 from dataclasses import dataclass
 from typing import Any
 
-import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
 from rcl_interfaces.msg import SetParametersResult
@@ -43,8 +42,9 @@ from explainable_nav.ros import convert
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC,
                                         Recording, declare, run_main)
-from explainable_nav.ros.planning import (Planning, Settings, Snapper, Solved, Superseded, check_settings,
-                                          default_prices, default_profile, user_profile)
+from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
+                                          check_settings, default_prices, default_profile, roadmap_params,
+                                          start_param, user_profile)
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -65,7 +65,6 @@ class PlannerNode(Node):
     def __init__(self, recording: Recording | None = None, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
         self._declare_parameters()
-        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
         self._lock = threading.Lock()
         self._grids: dict[str, Any] = {}
         self._roadmap_dirty = False
@@ -83,6 +82,8 @@ class PlannerNode(Node):
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
+        # Opened once the configuration is known to be good: a bad file leaves no empty recording.
+        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
 
         self._io = ReentrantCallbackGroup()
         self._solver = MutuallyExclusiveCallbackGroup()
@@ -163,31 +164,11 @@ class PlannerNode(Node):
                               v["alternatives.time_limit"])
 
     def _roadmap_params(self, overrides: dict[str, Any] | None = None) -> RoadmapParams:
-        v = {n: self._p(n) for n in ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal",
-                                     "roadmap.area_kinds", "roadmap.area_values", "roadmap.density_kinds",
-                                     "roadmap.density_values")}
+        v = {n: self._p(n) for n in ROADMAP_PARAMETERS}
         v.update(overrides or {})
-        for kinds, values in (("area_kinds", "area_values"), ("density_kinds", "density_values")):
-            if len(v[f"roadmap.{kinds}"]) != len(v[f"roadmap.{values}"]):
-                raise ModelError(f"roadmap.{values}: {len(v[f'roadmap.{values}'])} values for "
-                                 f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
-        return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
-                             diagonal=bool(v["roadmap.diagonal"]),
-                             area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
-                             density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
+        return roadmap_params(v)
 
-    @staticmethod
-    def _start_param(text: str) -> str | tuple[float, float] | None:
-        text = str(text).strip()
-        if not text:
-            return None
-        parts = text.split(",")
-        if len(parts) == 2:
-            try:
-                return float(parts[0]), float(parts[1])
-            except ValueError:
-                pass
-        return text
+    _start_param = staticmethod(start_param)
 
     def _validate_parameters(self, params: list) -> SetParametersResult:
         changes = {p.name: p.value for p in params}
@@ -372,7 +353,7 @@ class PlannerNode(Node):
 
     def _publish_context(self, solved: Solved) -> None:
         """Publish the context when it differs from the last one (it changes with the map or settings)."""
-        text = convert.context_of(solved, self._p("frame_id"))
+        text = convert.context_of(solved, self._p("frame_id"), lattice=not self._p("map_file"))
         key = json.loads(text)
         key.pop("plan_id")
         if key == self._context_key:

@@ -4,19 +4,21 @@ alternative settings; it snaps poses to locations, solves missions and answers q
 The planner node, the ``replay --replan`` hook and the latency benchmark all solve through
 this one class, so a recorded run and its re-plan take the same path.
 
->>> from explainable_nav.navigation.formats import load_map
->>> from explainable_nav.navigation.domain import find_config
->>> p = Planning()
->>> nav = load_map(find_config("maps/default_floor.yaml"))
->>> solved = p.solve(nav, nav.ids[0], nav.ids[-1])      # doctest: +SKIP
+>>> from explainable_nav.navigation.map import Corridor, Density, Location, NavMap
+>>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0, Density.DENSE)])
+>>> p = Planning(settings=Settings(prices={"travel_time": 1, "collision": 100, "intrusiveness": 11}))
+>>> goal = Snapper(nav).snap(6.5, 0.4, tolerance=1.0)
+>>> solved = p.solve(nav, "a", goal)
+>>> goal, round(solved.contrast.solution.qa["travel_time"]), [a.improves for a in solved.contrast.alternatives]
+('b', 20, ['travel_time'])
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
-from typing import Callable, Mapping
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -26,6 +28,7 @@ from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, load_profile
 from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference
 from explainable_nav.navigation.profiles import (QA_NAMES, CostProfile, Objective, Price, PriceProfile, Profile,
                                                  parse_order, qa_name)
@@ -134,6 +137,37 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
             raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
         objectives.append(Objective(q, float(k)))
     return CostProfile(tuple(objectives), name="user")
+
+
+ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal", "roadmap.area_kinds",
+                      "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values")
+
+
+def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
+    """:class:`RoadmapParams` from the planner's ``roadmap.*`` parameter values."""
+    v = values
+    for kinds, vals in (("area_kinds", "area_values"), ("density_kinds", "density_values")):
+        if len(v[f"roadmap.{kinds}"]) != len(v[f"roadmap.{vals}"]):
+            raise ModelError(f"roadmap.{vals}: {len(v[f'roadmap.{vals}'])} values for "
+                             f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
+    return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
+                         diagonal=bool(v["roadmap.diagonal"]),
+                         area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
+                         density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
+
+
+def start_param(text: Any) -> str | tuple[float, float] | None:
+    """The ``start`` parameter: a location id, ``"x,y"`` in the map frame, or empty (None)."""
+    text = str(text).strip()
+    if not text:
+        return None
+    parts = text.split(",")
+    if len(parts) == 2:
+        try:
+            return float(parts[0]), float(parts[1])
+        except ValueError:
+            pass
+    return text
 
 
 class Snapper:

@@ -1,0 +1,124 @@
+"""The ``replay --replan`` hook: re-solve what a recorded planner acted on, in the recorded order.
+
+The planner records everything a re-plan needs (see :mod:`~explainable_nav.ros.planner_node`):
+all its parameters at start-up and each accepted change (``/planner/parameter_changes``), the
+grids it received, and each request it took on (``/planner/requests``: plan id, goal, start).
+This hook feeds them through the same :class:`~explainable_nav.ros.planning.Planning` and the
+same words (:func:`~explainable_nav.ros.convert.explanation_text`) as the nodes. A request
+the recording never finished (superseded by a newer goal, or stopped) is skipped: its status
+stream has no DONE or ERROR for that plan id.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from explainable_nav.core.model import ModelError
+from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.map import Corridor, Location, NavMap, parse_area, parse_density
+from explainable_nav.navigation.profiles import QA_NAMES
+from explainable_nav.navigation.roadmap import build_roadmap
+from explainable_nav.ros import convert
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, REQUESTS_TOPIC,
+                                        STATUS_TOPIC)
+from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Snapper, check_settings, roadmap_params,
+                                          start_param)
+
+GRIDS = (("map_topic", "map"), ("area_mask_topic", "area_mask"), ("density_mask_topic", "density_mask"))
+
+
+def navmap_from_context(context: dict[str, Any]) -> NavMap:
+    """The roadmap a planner published in its context (used when its map file is gone)."""
+    locs = [Location(d["id"], float(d["x"]), float(d["y"]), parse_area(d["area"])) for d in context["locations"]]
+    cors = [Corridor(d["a"], d["b"], float(d["length"]), parse_density(d["density"])) for d in context["corridors"]]
+    return NavMap.build(locs, cors, name="recorded")
+
+
+class _Replanner:
+    def __init__(self, parameters: dict[str, Any], contexts: list[dict[str, Any]]) -> None:
+        self.p = dict(parameters)
+        self.grids: dict[str, Any] = {}
+        self.nav: NavMap | None = None
+        self.dirty = False
+        self.contexts = contexts
+        self.start = start_param(self.p.get("start", ""))
+        self.constants = DomainConstants.load(self.p.get("domain_file") or None)
+
+    def planning(self) -> Planning:
+        settings = check_settings({q: self.p[f"cost.{q}"] for q in QA_NAMES}, self.p["alternatives.order"],
+                                  self.p["alternatives.time_limit"])
+        return Planning(self.constants, settings)
+
+    def navmap(self) -> NavMap:
+        if self.p.get("map_file"):
+            if self.nav is None:
+                path = Path(self.p["map_file"])
+                self.nav = load_map(path) if path.is_file() else navmap_from_context(self._context())
+            return self.nav
+        if self.dirty or self.nav is None:
+            if "map" not in self.grids:
+                raise ModelError("the recording has no map grid before this goal")
+            self.nav = build_roadmap(self.grids["map"], roadmap_params({n: self.p[n] for n in ROADMAP_PARAMETERS}),
+                                     self.grids.get("area_mask"), self.grids.get("density_mask"), name="roadmap")
+            self.dirty = False
+        return self.nav
+
+    def _context(self) -> dict[str, Any]:
+        if not self.contexts:
+            raise ModelError(f"map file '{self.p['map_file']}' is gone and the recording has no context")
+        return self.contexts[0]
+
+    def solve(self, request: dict[str, Any], style: str) -> str:
+        nav = self.navmap()
+        snapper = Snapper(nav)
+        tol = float(self.p["snap_tolerance"])
+        start = request.get("start")
+        start = start if isinstance(start, str) else snapper.snap(*start, tol, "initialpose")
+        goal = snapper.snap(*request["goal"], tol, "goal_pose")
+        solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
+        context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"),
+                                                           lattice=not self.p.get("map_file")))
+        msg = convert.explanation_msg(solved.contrast, start=start, goal=goal, plan_id=solved.plan_id)
+        return convert.explanation_text(msg, context, style)
+
+
+def replan(inputs: Any) -> list[str]:
+    """Re-solve the recorded inputs; the explanation texts the explainer would publish, in order."""
+    finished = {m.plan_id for _, m in inputs.decoded(STATUS_TOPIC) if m.state in (2, 3)}  # DONE, ERROR
+    styles = [m.style or "paper" for _, m in inputs.decoded(EXPLANATION_TOPIC) if m.text]
+    contexts = [json.loads(m.data) for _, m in inputs.decoded(CONTEXT_TOPIC)]
+    r: _Replanner | None = None
+    texts: list[str] = []
+    for rec, msg in inputs.decoded():
+        if rec.topic == PARAMETERS_TOPIC:
+            data = json.loads(msg.data)
+            if data.get("initial") or r is None:
+                r = _Replanner(data["parameters"], contexts)
+            else:
+                r.p.update(data["parameters"])
+                if "start" in data["parameters"]:
+                    r.start = start_param(data["parameters"]["start"])
+                if any(n.startswith("roadmap.") for n in data["parameters"]):
+                    r.dirty = True
+        elif r is None:
+            continue
+        elif rec.type_name == "nav_msgs/msg/OccupancyGrid":
+            for param, key in GRIDS:
+                if rec.topic == r.p.get(param):
+                    try:
+                        r.grids[key] = convert.grid_from_msg(msg, key)
+                        r.dirty = True
+                    except ModelError:
+                        pass  # the planner rejected it too
+        elif rec.topic == REQUESTS_TOPIC:
+            request = json.loads(msg.data)
+            if request["plan_id"] not in finished:
+                continue
+            try:
+                texts.append(r.solve(request, styles[len(texts)] if len(texts) < len(styles) else "paper"))
+            except ModelError:
+                continue  # an error then (recorded as an ERROR status), an error now: no explanation either way
+    return texts
