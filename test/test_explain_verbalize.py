@@ -22,11 +22,9 @@ QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count", ev
        QA("intrusiveness", "nonstandard", levels=LEVELS))
 
 
-def _mdp(criterion: str = "total"):
+def _mdp():
     """A two-state MDP carrying the navigation QAs: all a Contrast needs from it."""
-    if criterion == "total":
-        return build_mdp("total", {"s": 1.0}, QAS, goals=["g"], transitions=[("s", "go", {"g": 1.0}, {})])
-    return build_mdp("average", {"s": 1.0}, QAS, transitions=[("s", "stay", {"s": 1.0}, {})])
+    return build_mdp("total", {"s": 1.0}, QAS, goals=["g"], transitions=[("s", "go", {"g": 1.0}, {})])
 
 
 def _plan(t: float, c: float, non: float, some: float, very: float) -> Plan:
@@ -41,8 +39,8 @@ def _alt(improves: str, plan: Plan) -> Alternative:
     return Alternative(improves=improves, plan=plan, threshold=0.0, gains={}, losses={})
 
 
-def _contrast(solution, alternatives=(), skipped=(), criterion="total", **settings) -> Contrast:
-    return Contrast(_mdp(criterion), solution, tuple(alternatives), tuple(skipped), AlternativeSettings(**settings))
+def _contrast(solution, alternatives=(), skipped=(), **settings) -> Contrast:
+    return Contrast(_mdp(), solution, tuple(alternatives), tuple(skipped), AlternativeSettings(**settings))
 
 
 def _text(contrast: Contrast, style: str = "paper", **kw) -> list[str]:
@@ -132,47 +130,27 @@ def test_time_limit_says_the_search_stopped_and_claims_no_lack_of_tradeoff():
     assert "no tradeoff" not in _text(no_alt)[0]
 
 
-def test_patrol_states_values_per_round():
-    # Long-run averages per step; a round takes 4 steps, so per round = 4 x per step.
-    sol = _plan(30.0, 0.05, 1.0, 0.25, 0.25)
-    alt = _plan(25.0, 0.1, 1.0, 0.25, 0.25)
-    c = _contrast(sol, [_alt("travel_time", alt)], [Skipped("collision", SkipReason.ALREADY_BEST),
-                                                     Skipped("intrusiveness", SkipReason.ALREADY_BEST)],
-                  criterion="average")
-
-    def per_round(plan: Plan):
-        return ({k: 4 * v for k, v in plan.qa.items()},
-                {q: {lv: 4 * n for lv, n in d.items()} for q, d in plan.events.items()})
-
-    assert _text(c, values=per_round, per="patrol round") == [
-        "I'm planning to follow this policy. Per patrol round, the expected travel time is 120 seconds; the "
-        "expected number of collisions is 0.2; and the robot is expected to be non-intrusive at 4 locations, "
-        "somewhat intrusive at 1 location and very intrusive at 1 location (an intrusiveness penalty of 4). "
-        "It already has the lowest possible expected number of collisions and expected intrusiveness penalty.",
-        "I could reduce the expected travel time by 20 seconds per patrol round by following another policy "
-        "instead. However, this would increase the expected number of collisions by 0.2 per patrol round. "
-        "I decided not to do that because the decrease in the expected travel time is not worth the increase "
-        "in the expected number of collisions."]
-
-
 def test_patrol_on_a_real_average_cost_mdp_against_a_hand_computation():
     # A two-stop patrol a -> b -> a. At a the robot can go carefully (10 s, no collision risk) or
     # fast (6 s, 0.4 expected collisions); b -> a takes 14 s. Arrivals: b semi-private, a public.
     mdp = build_mdp("average", {"a": 1.0}, QAS, transitions=[
         ("a", "careful", {"b": 1.0}, {"travel_time": 10.0, "intrusiveness": {"somewhat-intrusive": 1.0}}),
-        ("a", "fast", {"b": 1.0}, {"travel_time": 6.0, "collision": 0.4, "intrusiveness": {"somewhat-intrusive": 1.0}}),
+        ("a", "fast", {"b": 1.0}, {"travel_time": 6.0, "collision": 0.4,
+                                   "intrusiveness": {"somewhat-intrusive": 1.0}}),
         ("b", "back", {"a": 1.0}, {"travel_time": 14.0, "intrusiveness": {"non-intrusive": 1.0}})])
     plans = {}
     for name, first in (("careful", "careful"), ("fast", "fast")):
         policy = Policy.from_actions(mdp, {"a": first, "b": "back"})
         plans[name] = Plan(policy, evaluate(mdp, policy))
-    # By hand: each state is visited half the time, so a round (2 steps) is twice the average per step.
-    assert plans["careful"].qa["travel_time"] == pytest.approx(12.0)
+    # By hand: each state is visited half the time, so the averages per step are half a round's.
+    assert plans["careful"].qa["travel_time"] == pytest.approx((10 + 14) / 2)
+    assert plans["fast"].qa["collision"] == pytest.approx(0.4 / 2)
+    assert plans["careful"].events["intrusiveness"]["somewhat-intrusive"] == pytest.approx(1 / 2)
     c = Contrast(mdp, plans["careful"], (_alt("travel_time", plans["fast"]),),
                  (Skipped("collision", SkipReason.ALREADY_BEST), Skipped("intrusiveness", SkipReason.ALREADY_BEST)),
                  AlternativeSettings())
 
-    def per_round(plan: Plan):
+    def per_round(plan: Plan):  # a round is 2 steps
         return ({k: 2 * v for k, v in plan.qa.items()},
                 {q: {lv: 2 * n for lv, n in d.items()} for q, d in plan.events.items()})
 

@@ -24,9 +24,10 @@ def test_lattice_positions_follow_origin_and_resolution():
     g = lattice_graph(free_grid(5, 5, res=0.5, ox=-2.0, oy=10.0), RoadmapParams(spacing=1.0, diagonal=False))
     xs = sorted({d["x"] for _, d in g.nodes(data=True)})
     ys = sorted({d["y"] for _, d in g.nodes(data=True)})
-    # cell centres of columns/rows 0, 2, 4 at 0.5 m per cell
-    assert xs == pytest.approx([-1.75, -0.75, 0.25])
-    assert ys == pytest.approx([10.25, 11.25, 12.25])
+    # the whole metres inside the grid (columns/rows 0, 2, 4 at 0.5 m per cell)
+    assert xs == pytest.approx([-2.0, -1.0, 0.0])
+    assert ys == pytest.approx([10.0, 11.0, 12.0])
+    assert sorted(d["cell"] for _, d in g.nodes(data=True))[:3] == [(0, 0), (0, 2), (0, 4)]
     for a, b, d in g.edges(data=True):
         pa, pb = g.nodes[a], g.nodes[b]
         assert d["length"] == pytest.approx(math.hypot(pa["x"] - pb["x"], pa["y"] - pb["y"]))
@@ -59,7 +60,7 @@ def test_masks_give_area_kinds_and_densest_density_on_segment():
     area = Grid(np.array([[100, 0, 50, 0, -1]], dtype=np.int8), 1.0)
     dens = Grid(np.array([[0, 60, 0, 0, 0]], dtype=np.int8), 1.0)
     g = lattice_graph(grid, RoadmapParams(spacing=2.0), area, dens)
-    a, b, c = "(0.5, 0.5)", "(2.5, 0.5)", "(4.5, 0.5)"  # the cells holding x = 0, 2, 4
+    a, b, c = "(0, 0)", "(2, 0)", "(4, 0)"  # in the cells of columns 0, 2, 4
     assert [g.nodes[n]["area"] for n in (a, b, c)] == [Area.PRIVATE, Area.SEMI_PRIVATE, Area.PUBLIC]
     assert g.edges[a, b]["density"] is Density.SPARSE  # 60 is nearest to 50
     assert g.edges[b, c]["density"] is Density.CLEAR
@@ -71,7 +72,7 @@ def test_mask_with_other_geometry_is_looked_up_in_map_frame():
     mask = Grid(np.array([[0, 0], [0, 100]], dtype=np.int8), 1.0, 0.0, 0.0)
     g = lattice_graph(grid, RoadmapParams(spacing=0.5, diagonal=False), mask)
     private = {n for n in g if g.nodes[n]["area"] is Area.PRIVATE}
-    assert private == {n for n in g if g.nodes[n]["x"] > 1.0 and g.nodes[n]["y"] > 1.0}
+    assert private == {n for n in g if g.nodes[n]["x"] >= 1.0 and g.nodes[n]["y"] >= 1.0}
     assert len(private) == 4
 
 

@@ -57,7 +57,7 @@ def test_goal_like_rviz_gives_typed_explanation_and_text(graph):
     c.send_goal(GOAL)
     ex = c.next_explanation(0)
     assert ex.header.frame_id == "map" and ex.style == "paper"
-    assert (ex.start, ex.goal) == ("(0.25, 0.25)", "(8.25, 0.25)")  # centres of the cells holding (0, 0), (8, 0)
+    assert (ex.start, ex.goal) == ("(0, 0)", "(8, 0)")  # the lattice locations the poses snap to
     sol = qa(ex.solution)
     # half speed along the dense lower corridor: 8 m at 0.35 m/s, no collision, nothing intrusive
     assert sol["travel_time"] == pytest.approx(8 / 0.35)
@@ -200,9 +200,7 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     assert len(topics["/explainable_nav/plan"]) == len(recorded) * 2  # planner's output + explainer's input
     assert len(topics["/explainable_nav/path"]) == len(topics["/explainable_nav/markers"]) == len(recorded)
     path = topics["/explainable_nav/path"][0]
-    # the lattice locations are the centres of the cells holding (0, 0) and (8, 0)
-    assert [(p.pose.position.x, p.pose.position.y) for p in (path.poses[0], path.poses[-1])] == [(0.25, 0.25),
-                                                                                                (8.25, 0.25)]
+    assert [(p.pose.position.x, p.pose.position.y) for p in (path.poses[0], path.poses[-1])] == [START, GOAL]
     marker_ns = {m.ns for m in topics["/explainable_nav/markers"][0].markers}
     assert {"solution", "alternative_travel_time", "areas"} <= marker_ns
     maps = topics["/map"]

@@ -231,9 +231,19 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     if not np.all(np.isfinite(thetas)):
         raise ModelError("constraints: every bound must be a finite number")
 
+    # Deterministic moves from one start state (the navigation domain): a deterministic
+    # proper policy's occupation is the 0/1 indicator of a simple path, so x itself is the
+    # binary (Delta = x, M = 1). Far tighter for HiGHS: the QA rows become knapsacks on
+    # binaries (cover cuts), and the model has half the columns.
+    binary_x = bool(total and m and np.count_nonzero(mdp.initial[states]) == 1
+                    and np.isclose(mdp.initial[states].sum(), 1.0)
+                    and np.all(np.diff(mdp.P[rows].indptr) == 1))
     # big-M per kept row
     bound = memo(mdp, "milp_bounds", lambda: _structural_bounds(mdp, rows))
-    if total:
+    if binary_x:
+        M = np.ones(m)
+        My = None
+    elif total:
         M = bound.copy()
         cr = c_obj[rows]
         if incumbent is not None and math.isfinite(incumbent):
@@ -259,13 +269,6 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     if My is not None:
         My = np.minimum(My, M_CAP)
 
-    # Deterministic moves from one start state (the navigation domain): a deterministic
-    # proper policy's occupation is the 0/1 indicator of a simple path, so x itself is the
-    # binary (Delta = x, M = 1). Far tighter for HiGHS: the QA rows become knapsacks on
-    # binaries (cover cuts), and the model has half the columns.
-    binary_x = bool(total and m and np.count_nonzero(mdp.initial[states]) == 1
-                    and np.isclose(mdp.initial[states].sum(), 1.0)
-                    and np.all(np.diff(mdp.P[rows].indptr) == 1))
     # binaries only where a state has a choice
     cnt = np.bincount(pos[st], minlength=ns)
     d_pos = np.flatnonzero(cnt[pos[st]] >= 2) if not binary_x else np.zeros(0, dtype=np.int64)
@@ -617,7 +620,10 @@ def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResul
     tol = 1e-9 * (1 + abs(z))
     r2 = lp.solve(c2, A, np.r_[model.row_lo, -lp.INF], np.r_[model.row_hi, z + tol], model.col_lo,
                   model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x)
-    return r2 if r2.status == "optimal" else None
+    if r2.status != "optimal" or r2.x is None:
+        return None
+    r2.objective = float(model.c @ r2.x)  # report the primary objective, not the tie-breaker
+    return r2
 
 
 def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.LPResult,

@@ -362,7 +362,7 @@ def _x_levels(qa: QA, plan: PlanFacts, formats, verb: str) -> str:
     for level, penalty in qa.levels:
         c = counts.get(level, 0.0)
         n = format_event(qa, c, formats)
-        noun = w.occurrence if _is_one(n) else plural(w.occurrence)
+        noun = w.occurrence if _at_most_one(n) else plural(w.occurrence)
         where = f"{w.preposition} " if w.preposition else ""
         parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, formats)}-penalty)")
     return f"it {verb} be {_join_xplanning(parts)}"

@@ -15,12 +15,15 @@ stochastic: with probability p the robot ends in a "bumped" state at the target 
 only action, ``recover``, costs the bump's seconds. The engine sees ordinary stochastic rows.
 
 A **patrol** visits its waypoints in order forever under the long-run average criterion
-(eq. 2). States also carry the next waypoint and a round clock: every round is padded to
-exactly ``max_steps_per_round`` steps with zero-cost ``wait`` steps at the first waypoint.
-Why the clock: an average per *step* would otherwise reward useless extra steps (a
-``setSpeed`` costs almost nothing, so toggling it dilutes the average); with a fixed number
-of steps per round, minimising the average per step is minimising the cost per round, and
-:func:`per_round` (average per step / rounds per step) states the values per round.
+(eq. 2). States also carry the next waypoint and a round clock, and every round is padded to
+exactly ``max_steps_per_round`` steps with zero-cost ``wait`` steps at the first waypoint; a
+step is one move (a speed change is part of the move that follows it, and pays its offset).
+Why: an average per *step* would otherwise reward useless extra steps (a ``setSpeed`` costs
+almost nothing, so toggling it dilutes the average, and so do detours over many short
+corridors). With a fixed number of steps per round, minimising the average per step is
+minimising the cost per round, and :func:`per_round` (average per step / rounds per step)
+states the values per round. ``max_steps_per_round`` bounds the moves of a round (default:
+the fewest possible plus 4, room for detours).
 
 >>> from explainable_nav.navigation.map import NavMap, Location, Corridor
 >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0)])
@@ -196,10 +199,10 @@ def _bumped(loc: str, speed: float, attrs: dict) -> str:
 
 # --- patrol -----------------------------------------------------------------------
 def default_round_steps(nav: NavMap, waypoints: tuple[str, ...]) -> int:
-    """Twice the fewest moves of a round, plus 4: room for a speed change at every move and detours."""
+    """The fewest moves of a round plus 4: room for detours around dense corridors or private rooms."""
     hops = sum(nx.shortest_path_length(nav.graph, waypoints[i], waypoints[(i + 1) % len(waypoints)])
                for i in range(len(waypoints)))
-    return 2 * hops + 4
+    return hops + 4
 
 
 def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants, where: str) -> MDP:
@@ -250,20 +253,17 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
         for nb in nav.neighbours(loc):
             if nb == wps[t]:
                 nt = (t + 1) % n
-                nxt = after_round(v, k + 1) if t == 0 else (node(nb, v, nt, k + 1) if viable(nb, nt, k + 1) else None)
+                ok = t == 0 or viable(nb, nt, k + 1)
             else:
-                nxt = node(nb, v, t, k + 1) if viable(nb, t, k + 1) else None
-            if nxt is None:
+                nt, ok = t, viable(nb, t, k + 1)
+            if not ok:
                 continue
-            a = move_name(nb)
-            transitions.append((s, a, {nxt: 1.0}, _move_values(nav, loc, nb, v, domain),
-                                {"type": "moveTo", "target": nb}))
-            offset[(s, a)] = step + move_extra
-        for w in domain.speeds:
-            if w != v and viable(loc, t, k + 1):
-                a = speed_name(w)
-                transitions.append((s, a, {node(loc, w, t, k + 1): 1.0}, {}, {"type": "setSpeed", "speed": w}))
-                offset[(s, a)] = step
+            for w in domain.speeds:
+                nxt = after_round(w, k + 1) if t == 0 and nb == wps[0] else node(nb, w, nt, k + 1)
+                a = move_name(nb) if w == v else f"{speed_name(w)}+{move_name(nb)}"
+                transitions.append((s, a, {nxt: 1.0}, _move_values(nav, loc, nb, w, domain),
+                                    {"type": "moveTo", "target": nb, "speed": w, "set_speed": w != v}))
+                offset[(s, a)] = step * (1 + (w != v)) + move_extra
     return build_mdp(Criterion.AVERAGE, {init: 1.0}, make_qas(profile, domain), transitions,
                      state_attrs=attrs, offset=offset)
 

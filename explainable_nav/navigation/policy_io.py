@@ -95,11 +95,12 @@ def plan_steps(mdp: MDP, policy: Policy, limit: int = 10_000) -> list[dict]:
         st, act = mdp.states[s].attrs, mdp.actions[r]
         kind = act.attrs.get("type", act.name)
         target = act.attrs.get("target", act.attrs.get("speed"))
-        step = {"location": st.get("location", mdp.states[s].name), "speed": st.get("speed"),
-                "action": kind, "target": target}
-        if "next" in st:
-            step["next_waypoint"] = st["next"]
-        steps.append(step)
+        loc, speed = st.get("location", mdp.states[s].name), st.get("speed")
+        extra = {"next_waypoint": st["next"]} if "next" in st else {}
+        if act.attrs.get("set_speed"):  # a patrol move that changes speed first: show both steps
+            steps.append({"location": loc, "speed": speed, "action": "setSpeed", "target": act.attrs["speed"], **extra})
+            speed, target = act.attrs["speed"], act.attrs["target"]
+        steps.append({"location": loc, "speed": speed, "action": kind, "target": target, **extra})
         row = mdp.P[r]
         s = int(row.indices[np.argmax(row.data)])
     return steps

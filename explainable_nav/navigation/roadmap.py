@@ -13,8 +13,8 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   whose value is nearest (ties: the earlier one), "no information" takes the first kind
   (public, clear). A mask may have its own resolution and origin: it is looked up at the
   cell's position in the map frame.
-- Locations are free cells on a square lattice ``spacing`` metres apart, anchored in the
-  map frame (the cells holding the points whose x and y are multiples of ``spacing``); a corridor joins
+- Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
+  square lattice) and whose cell is free; a corridor joins
   two lattice neighbours (4-neighbourhood, plus diagonals when ``diagonal``) when every
   cell on the straight segment between them is free. Its length is the distance between
   the two positions, its density the densest class (clear < sparse < dense) met along the
@@ -139,19 +139,24 @@ def classify(values: np.ndarray, classes: Mapping[str, int]) -> np.ndarray:
     return np.where(vals < 0, 0, idx)
 
 
-def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows and columns of the lattice: the cells that hold the map-frame points whose x and y
-    are whole multiples of ``spacing`` (so the lattice does not move when the grid is cropped)."""
+def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(rows, ys, cols, xs) of the lattice: the map-frame points whose x and y are whole multiples of
+    ``spacing`` (so the lattice does not move when the grid is cropped), and the cells holding them."""
     # OccupancyGrid.resolution is a float32 (0.1 arrives as 0.10000000149): allow for that.
     eps = 1e-5
 
-    def axis(origin: float, n: int) -> np.ndarray:
+    def axis(origin: float, n: int) -> tuple[np.ndarray, np.ndarray]:
         lo = math.ceil(origin / spacing - eps)
         hi = math.floor((origin + n * grid.resolution) / spacing - eps)
-        idx = np.floor((np.arange(lo, hi + 1) * spacing - origin) / grid.resolution + eps).astype(np.int64)
-        return np.unique(idx[(idx >= 0) & (idx < n)])
+        coords = np.arange(lo, hi + 1) * spacing
+        idx = np.floor((coords - origin) / grid.resolution + eps).astype(np.int64)
+        keep = (idx >= 0) & (idx < n)
+        idx, first = np.unique(idx[keep], return_index=True)
+        return idx, coords[keep][first]
 
-    return axis(grid.origin_y, grid.height), axis(grid.origin_x, grid.width)
+    rows, ys = axis(grid.origin_y, grid.height)
+    cols, xs = axis(grid.origin_x, grid.width)
+    return rows, ys, cols, xs
 
 
 def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
@@ -174,7 +179,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     small component: reachability is the mission's concern.
     """
     free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
-    rows, cols = _lattice_cells(grid, params.spacing)
+    rows, ys, cols, xs = _lattice_cells(grid, params.spacing)
     areas = [parse_area(k) for k in params.area_values]
     # Rank densities clear < sparse < dense whatever order the parameters list them in.
     densities = [parse_density(k) for k in params.density_values]
@@ -191,10 +196,13 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
     ok = free[rr, cc]
     node_area = kinds(area_mask, rr, cc, params.area_values)
+
+    def name(i: int, j: int) -> str:
+        return location_id(float(xs[j]), float(ys[i]))
+
     for (i, j) in zip(*np.nonzero(ok)):
-        r, c = int(rr[i, j]), int(cc[i, j])
-        x, y = grid.position(r, c)
-        g.add_node(location_id(x, y), x=x, y=y, area=areas[int(node_area[i, j])], cell=(r, c))
+        g.add_node(name(i, j), x=float(xs[j]), y=float(ys[i]), area=areas[int(node_area[i, j])],
+                   cell=(int(rr[i, j]), int(cc[i, j])))
     offsets = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
     for (i, j) in zip(*np.nonzero(ok)):
         r1, c1 = int(rr[i, j]), int(cc[i, j])
@@ -207,9 +215,8 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
             if not free[sr, sc].all():
                 continue
             dens = kinds(density_mask, sr, sc, params.density_values)
-            length = math.hypot(r2 - r1, c2 - c1) * grid.resolution
-            g.add_edge(location_id(*grid.position(r1, c1)), location_id(*grid.position(r2, c2)), length=length,
-                       density=densities[int(dens[np.argmax(rank[dens])])])
+            length = math.hypot(float(xs[j2] - xs[j]), float(ys[i2] - ys[i]))
+            g.add_edge(name(i, j), name(i2, j2), length=length, density=densities[int(dens[np.argmax(rank[dens])])])
     return g
 
 
