@@ -25,7 +25,8 @@ planner:
       density_values: [0, 50, 100]         # -1 = no information = clear
     domain_file: ""                        # empty: the embedded config/domain.yaml
     profile_file: ""                       # empty: the embedded default mission's profile
-    cost:                                  # dollars per unit; setting one at run time re-plans
+    cost:                                  # dollars per unit; setting one at run time re-plans;
+                                           # these override profile_file's prices (delete them to use its)
       travel_time: 1.0                     # per second
       collision: 100.0                     # per expected collision
       intrusiveness: 11.0                  # per intrusiveness-penalty point

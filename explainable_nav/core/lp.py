@@ -64,6 +64,7 @@ class LPResult:
     has_incumbent: bool = False
     mip_gap: float | None = None
     message: str = ""
+    reduced_costs: np.ndarray | None = None  # LPs only: HiGHS's column duals
 
 
 def solve(
@@ -131,7 +132,8 @@ def solve(
     seconds = time.perf_counter() - t0
     gap = float(info.mip_gap) if is_mip else None
     if status == S.kOptimal:
-        return LPResult("optimal", x, obj, seconds, has_x, gap)
+        rc = np.asarray(solution.col_dual, dtype=float) if not is_mip and solution.dual_valid else None
+        return LPResult("optimal", x, obj, seconds, has_x, gap, reduced_costs=rc)
     if status == S.kInfeasible:
         return LPResult("infeasible", None, None, seconds)
     if status in (S.kUnbounded, S.kUnboundedOrInfeasible):

@@ -245,12 +245,15 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
-    if secondary is not None:
-        # second stage over the optimal face: its vertices are vertices of the polytope
-        z = float(res.objective)
-        A2 = sp.vstack([A, sp.csr_matrix(c.reshape(1, -1))], format="csc")
-        res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A2,
-                        np.r_[rhs, -lp.INF], np.r_[rhs, z + IMPROVE_TOL * (1 + abs(z))], lo, hi, simplex=True)
+    if secondary is not None and res.reduced_costs is not None:
+        # Second stage over the optimal face. By complementary slackness with the optimal
+        # dual, the optimal face is exactly {feasible, zero on columns of positive reduced
+        # cost}: a face given by bounds, so its basic solutions are vertices of the
+        # polytope and Theorem 9.3.8's recovery still applies.
+        hi2 = hi.copy()
+        hi2[res.reduced_costs > IMPROVE_TOL * (1.0 + np.abs(c))] = 0.0
+        res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A, rhs, rhs, lo, hi2,
+                        simplex=True)
         if res2.status == "optimal":
             res = res2
     x, y = res.x[:m], res.x[m:]

@@ -89,8 +89,8 @@ class ExplainerNode(Node):
             self.recording.record(CONTEXT_TOPIC, msg, LATCHED)
         try:
             context = convert.parse_context(msg.data)
-        except (ValueError, KeyError, TypeError, ModelError) as exc:
-            self.get_logger().error(f"context: not a planner context ({exc}); ignored")
+        except Exception as exc:  # noqa: BLE001 - a bad message is one log line; the node keeps serving
+            self.get_logger().error(f"context: not a planner context ({type(exc).__name__}: {exc}); ignored")
             return
         with self._lock:
             self._context = context
@@ -120,8 +120,8 @@ class ExplainerNode(Node):
         try:
             out = copy.copy(msg)
             out.style, out.text = style, self._words(msg, style)
-        except (ModelError, ValueError, KeyError) as exc:
-            self.get_logger().error(f"plan {msg.plan_id}: cannot explain it: {exc}")
+        except Exception as exc:  # noqa: BLE001 - a bad message is one log line; the node keeps serving
+            self.get_logger().error(f"plan {msg.plan_id}: cannot explain it: {type(exc).__name__}: {exc}")
             return
         with self._lock:
             self._latest = out

@@ -77,6 +77,8 @@ class PlannerNode(Node):
         self._solved: Solved | None = None
         self._context_key: Any = None
         self._closing = False
+        self._last_status: PlannerStatus | None = None
+        self._status_lock = threading.RLock()
 
         constants = DomainConstants.load(self._p("domain_file") or None)
         self.planning = Planning(constants, self._settings_from_params())
@@ -103,6 +105,7 @@ class PlannerNode(Node):
         self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
         self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
+        self.create_timer(1.0, self._heartbeat, callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)
         self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
@@ -420,7 +423,16 @@ class PlannerNode(Node):
         msg = PlannerStatus(header=Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg()),
                             state=state, progress=float(progress),
                             plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
-        self._publish(self._status_pub, STATUS_TOPIC, msg, LATCHED)
+        with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
+            self._last_status = msg
+            self._publish(self._status_pub, STATUS_TOPIC, msg, LATCHED)
+
+    def _heartbeat(self) -> None:
+        """While a long MILP runs, say every second that the planner is still solving."""
+        with self._status_lock:
+            last = self._last_status
+            if last is not None and last.state == PlannerStatus.SOLVING and self._current(last.plan_id):
+                self._status(PlannerStatus.SOLVING, last.message, last.progress, last.plan_id)
 
     def _error(self, message: str, plan_id: int | None = None) -> None:
         self.get_logger().error(message)

@@ -1,0 +1,109 @@
+"""The nodes in-process, without spinning, so that the order of events is exact: a newer goal
+supersedes the one being solved, the status heartbeat, bad messages to the explainer.
+In the supersede test the second goal arrives while the first is being solved (from the
+solver's first progress report)."""
+
+from __future__ import annotations
+
+import pytest
+from rclpy.parameter import Parameter
+
+from explainable_nav.navigation.domain import find_config
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.ros import convert
+from explainable_nav.ros.planner_node import PlannerNode
+from explainable_nav_msgs.msg import PlannerStatus
+
+
+def test_newer_goal_supersedes_the_running_solve(rclpy_context):
+    floor = find_config("maps/default_floor.yaml")
+    nav = load_map(floor)
+    node = PlannerNode(context=rclpy_context, parameter_overrides=[
+        Parameter("map_file", value=str(floor)), Parameter("start", value="lobby")])
+    try:
+        published, statuses = [], []
+        node._plan_pub.publish = published.append
+        node._status_pub.publish = statuses.append
+        second = convert.goal_pose(nav.location("lab").x, nav.location("lab").y)
+
+        def progress_then_new_goal(status):
+            statuses.append(status)
+            if status.state == PlannerStatus.SOLVING and status.plan_id == 1 and status.progress > 0:
+                node._status_pub.publish = statuses.append
+                node._on_goal(second)  # arrives while plan 1 is being solved
+
+        node._status_pub.publish = progress_then_new_goal
+        node._on_goal(convert.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
+        node._work()  # solves plan 1 until it sees plan 2, then drops it
+        assert published == []
+        node._work()  # solves plan 2
+        assert [(m.plan_id, m.goal) for m in published] == [(2, "lab")]
+        assert not any(s.state in (PlannerStatus.DONE, PlannerStatus.ERROR) and s.plan_id == 1 for s in statuses)
+        assert [s.plan_id for s in statuses if s.state == PlannerStatus.DONE] == [2]
+    finally:
+        node.close()
+        node.destroy_node()
+
+
+def test_goal_before_any_map_is_an_error_and_the_node_keeps_going(rclpy_context):
+    node = PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])
+    try:
+        statuses = []
+        node._status_pub.publish = statuses.append
+        node._on_goal(convert.goal_pose(1.0, 1.0))
+        node._work()
+        [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
+        assert err.message.startswith("no map yet: publish /map")
+    finally:
+        node.close()
+        node.destroy_node()
+
+
+def test_heartbeat_repeats_solving_but_never_after_done(rclpy_context):
+    node = PlannerNode(context=rclpy_context)
+    try:
+        statuses = []
+        node._status_pub.publish = statuses.append
+        node._plan_id = 3
+        node._status(PlannerStatus.SOLVING, "computing alternatives", 0.5, 3)
+        node._heartbeat()
+        assert [(s.state, s.plan_id, s.message) for s in statuses[-2:]] == [
+            (PlannerStatus.SOLVING, 3, "computing alternatives")] * 2
+        node._status(PlannerStatus.DONE, "done", 1.0, 3)
+        before = len(statuses)
+        node._heartbeat()
+        assert len(statuses) == before
+    finally:
+        node.close()
+        node.destroy_node()
+
+
+def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
+    from std_msgs.msg import String
+
+    from explainable_nav.navigation.map import NavMap
+    from explainable_nav.ros.explainer_node import ExplainerNode
+    from explainable_nav.ros.planning import Planning
+
+    node = ExplainerNode(context=rclpy_context)
+    try:
+        texts = []
+        node._text_pub.publish = lambda m: texts.append(m.data)
+        node._on_context(String(data="{not json"))
+        assert node._context is None
+        nav: NavMap = load_map(find_config("maps/default_floor.yaml"))
+        solved = Planning().solve(nav, "lobby", "lab", plan_id=1)
+        good = convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=1)
+        node._on_plan(good)  # held until the context arrives
+        assert texts == []
+        node._on_context(String(data=convert.context_of(solved)))
+        assert len(texts) == 1 and texts[0].startswith("I'm planning to follow this policy (lobby")
+        bad = convert.explanation_msg(solved.contrast, plan_id=2)
+        bad.solution.qa = bad.solution.qa[:1]  # values missing for two QAs
+        node._on_plan(bad)
+        assert len(texts) == 1 and node._latest.plan_id == 1
+        node._on_plan(convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=3))
+        assert len(texts) == 2 and node._latest.plan_id == 3
+    finally:
+        node.close()
+        node.destroy_node()
