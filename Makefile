@@ -3,7 +3,8 @@
 #   make test   - same install, then the test suite
 # The install is skipped when nothing it depends on changed (stamp files keyed on content).
 
-PYTHON ?= python3
+# The ROS 2 Jazzy wheels are CPython 3.11 builds: prefer python3.11 when it is on the PATH.
+PYTHON ?= $(shell command -v python3.11 2>/dev/null || echo python3)
 VENV   ?= .venv
 PIP    := $(VENV)/bin/python -m pip
 # Until `explainable-nav demo` exists, the demo explains the default mission.

@@ -247,13 +247,14 @@ def slippery_grid(w: int, h: int):
 def test_time_limit_is_reported_and_keeps_an_incumbent():
     m = slippery_grid(14, 14)
     sol = optimal_plan(m)
-    res = solve_constrained(m, [Constraint("risk", 0.9 * sol.qa["risk"])], time_limit=1e-4,
-                            mip_start=sol.policy)
+    theta = 0.5 * (sol.qa["risk"] + best_value(m, "risk"))  # feasible, but not by the solution
+    assert sol.qa["risk"] > theta
+    res = solve_constrained(m, [Constraint("risk", theta)], time_limit=1e-4, mip_start=sol.policy)
     if res.status is SolveStatus.OPTIMAL:  # pragma: no cover - only on an absurdly fast machine
         pytest.skip("HiGHS proved optimality within 0.1 ms")
     assert res.status is SolveStatus.TIME_LIMIT
     if res.plan is not None:  # a feasible incumbent (the Lagrangian start) is kept, flagged
-        assert res.plan.qa["risk"] <= 0.9 * sol.qa["risk"] + 1e-9
+        assert res.plan.qa["risk"] <= theta + 1e-9
 
 
 def test_solvers_print_nothing_on_stdout():

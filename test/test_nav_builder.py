@@ -156,7 +156,7 @@ def test_patrol_values_per_round_match_a_hand_computation(c_area: Area, per_roun
     assert p.mdp.criterion is Criterion.AVERAGE and p.per == "patrol round"
     plan = optimal_plan(p.mdp)
     qa, events = per_round(p.mdp, plan)
-    L = 2 * 2 + 4  # default: twice the fewest moves of a round, plus 4
+    L = 2 + 4  # default: the fewest moves of a round (a-b, b-a), plus 4
     assert rounds_per_step(p.mdp, plan) == pytest.approx(1 / L)
     got = {**qa, **events["intrusiveness"]}
     assert got == pytest.approx(per_round_hand)
@@ -172,6 +172,12 @@ def test_patrol_states_carry_the_next_waypoint_and_every_state_can_act() -> None
     assert {s.attrs["next"] for s in m.states} == {"a", "b", "c", None}  # None: waiting at the first waypoint
     assert (np.diff(m.sa_start) > 0).all()
     assert max(s.attrs["clock"] for s in m.states) == 8
+    # a speed change is part of the move after it, so a round has exactly 9 steps whatever the speeds
+    assert not any(a.attrs["type"] == "setSpeed" for a in m.actions)
+    fast = m.row_of("a@0.35>b.1#0", "setSpeed(0.7)+moveTo(b)")
+    assert m.actions[fast].attrs == {"type": "moveTo", "target": "b", "speed": 0.7, "set_speed": True}
+    assert m.offset[fast] == pytest.approx(2e-4) and m.offset[m.row_of("a@0.35>b.1#0", "moveTo(b)")] == pytest.approx(1e-4)
+    assert m.qa_values[fast, m.qa_index("collision")] == pytest.approx(0.4)  # charged at the new speed
 
 
 def test_patrol_must_start_at_its_first_waypoint() -> None:
@@ -190,3 +196,58 @@ def test_every_embedded_mission_builds() -> None:
         assert 25 <= len(nav.ids) <= 40
         assert max_steps(nav, p.domain)["travel_time"] == pytest.approx(nav.longest_corridor() / 0.35)
     assert kinds == {"goal", "patrol"}
+
+
+def test_plan_steps_are_in_path_order_and_policy_json_round_trips() -> None:
+    from explainable_nav.navigation.policy_io import plan_steps, policy_from_original, policy_to_original
+
+    p = build(line_map(), Mission("goal", STUDY_PRICES, "a", "g"))
+    pol = Policy.from_actions(p.mdp, {"a@0.35": "setSpeed(0.7)", "a@0.7": "moveTo(b)", "b@0.7": "moveTo(g)",
+                                      "b@0.35": "moveTo(a)"})  # b@0.35 is never reached
+    assert plan_steps(p.mdp, pol) == [
+        {"location": "a", "speed": 0.35, "action": "setSpeed", "target": 0.7},
+        {"location": "a", "speed": 0.7, "action": "moveTo", "target": "b"},
+        {"location": "b", "speed": 0.7, "action": "moveTo", "target": "g"}]
+    data = policy_to_original(p.mdp, pol)
+    assert len(data["policy"]) == 3 and {"state": {"rLoc": "a", "rSpeed": 0.35},
+                                         "action": {"type": "setSpeed", "params": [0.7]}} in data["policy"]
+    assert policy_from_original(p.mdp, data).same_as(p.mdp, pol)
+    with pytest.raises(MapError, match=r"policy\[0\]: expected state"):
+        policy_from_original(p.mdp, {"policy": [{"state": {"loc": "a"}}]})
+    with pytest.raises(MapError, match="is it a policy for this map and mission"):
+        policy_from_original(p.mdp, {"policy": [{"state": {"rLoc": "zz", "rSpeed": 0.35},
+                                                 "action": {"type": "moveTo", "params": ["a"]}}]})
+
+
+def test_a_bump_is_refused_for_a_patrol() -> None:
+    dom = DomainConstants().replace(bump=Bump(0.5, 3.0))
+    with pytest.raises(MapError, match="bump applies to goal missions only"):
+        build(triangle(Area.PUBLIC), Mission("patrol", STUDY_PRICES, "a", waypoints=("a", "b")), dom)
+
+
+def test_the_config_directory_can_be_pointed_elsewhere(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "domain.yaml").write_text("step_offset: 0.001\n")
+    monkeypatch.setenv("EXPLAINABLE_NAV_CONFIG", str(tmp_path))
+    assert find_config("domain.yaml") == tmp_path / "domain.yaml"
+    assert DomainConstants.load().step_offset == 0.001
+    # files it lacks still come from the next place (the source checkout here)
+    assert find_config("missions/default.yaml") == REPO / "config" / "missions" / "default.yaml"
+
+
+def test_check_preference_on_a_patrol_states_costs_per_round() -> None:
+    from explainable_nav.navigation.preference import check_preference
+
+    robot = build(triangle(Area.PUBLIC), Mission("patrol", STUDY_PRICES, "a", waypoints=("a", "b")))
+    slow_user = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
+    res = check_preference(robot, slow_user)
+    assert res.aligned and res.score == pytest.approx(1.0)
+    # a round: 4 moves of sqrt(50) m at full speed ($1/s), one somewhat-intrusive arrival ($11), 4 offsets
+    assert res.user.cost(res.robot) == pytest.approx(4 * math.sqrt(50) / 0.7 + 11 + 4e-4)
+    # a user for whom collisions are free: the direct corridor at full speed is best
+    reckless = PriceProfile({"travel_time": Price(1), "collision": Price(0, 0.1), "intrusiveness": Price(11)})
+    res = check_preference(robot, reckless)
+    assert not res.aligned
+    assert res.user.values(res.best)[0]["travel_time"] == pytest.approx(2 * 10 / 0.7)
+    assert res.gain["travel_time"] == pytest.approx(4 * math.sqrt(50) / 0.7 - 20 / 0.7)
+    assert res.gain["cost"] == pytest.approx(res.gain["travel_time"], abs=1e-3)
+    assert res.score == pytest.approx(res.user.cost(res.best) / res.user.cost(res.robot))

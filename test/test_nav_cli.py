@@ -38,10 +38,11 @@ def test_explain_json_on_the_default_mission_without_arguments(tmp_path: Path) -
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     _check_plan(out["solution"])
+    default, _ = load_mission_and_map(MISSIONS / "default.yaml")
     steps = out["solution"]["policy"]
-    assert steps[0]["location"] == "lobby"
+    assert steps[0]["location"] == default.start == out["mission"]["start"]
     moves = [s for s in steps if s["action"] == "moveTo"]
-    assert moves[-1]["target"] == "server_room"
+    assert moves[-1]["target"] == default.goal
     # path order: each move starts where the previous one ended
     for a, b in zip(moves, moves[1:]):
         assert b["location"] == a["target"]
@@ -72,10 +73,11 @@ def test_explain_patrol_states_values_per_round() -> None:
     _check_plan(sol)
     steps = sol["policy"]
     targets = [s["target"] for s in steps if s["action"] == "moveTo"]
-    assert targets[-1] == "h2" and {"copy_room", "lab", "open_desks"} <= set(targets)
+    assert steps[0]["location"] == "h4" and targets[-1] == "h4" and "lab" in targets
     # per round = per step x steps per round (every round is padded to max_steps_per_round)
-    assert len(steps) == 20
-    assert sol["qa"]["travel_time"] == pytest.approx(sol["per_step"]["qa"]["travel_time"] * 20)
+    assert sum(s["action"] in ("moveTo", "wait") for s in steps) == 8
+    assert sol["qa"]["travel_time"] == pytest.approx(sol["per_step"]["qa"]["travel_time"] * 8)
+    assert "per patrol round" in out["explanation"]
 
 
 def test_check_preference_json_on_the_embedded_floor() -> None:

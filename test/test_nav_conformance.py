@@ -226,3 +226,21 @@ def test_explanation_score_card_by_solving(folder: Path) -> None:
         assert res.score == pytest.approx(card[name], abs=1e-9), name
         checked += 1
     assert checked == len(card)
+
+
+# --- policy files: ours write what the original wrote -------------------------------------------
+def _entries(data: dict) -> set:
+    return {(e["state"]["rLoc"], float(e["state"]["rSpeed"]), e["action"]["type"], str(e["action"]["params"][0]))
+            for e in data["policy"]}
+
+
+@pytest.mark.parametrize("folder", FOLDERS[::7], ids=folder_id)
+def test_policy_json_round_trips_like_the_stored_files(folder: Path) -> None:
+    from explainable_nav.navigation.policy_io import policy_to_original
+
+    p = problem_of(robot_mission(folder))
+    for name in stored_entries(folder):
+        stored = load_json(folder / name)
+        pol = load_original_policy(p.mdp, folder / name)
+        # the same entries: reachable non-goal states only
+        assert _entries(policy_to_original(p.mdp, pol)) == _entries(stored), name

@@ -135,16 +135,21 @@ BAD_MAPS = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BAD_MAPS))
-def test_bad_map_gives_one_error_naming_file_and_field(tmp_path: Path, case: str) -> None:
-    text, parts = BAD_MAPS[case]
-    p = write(tmp_path, "map.yaml", text)
+def assert_one_error(load, p: Path, parts: list[str]) -> None:
+    """``load(p)`` fails with one line that names the file and contains every part."""
     with pytest.raises(MapError) as err:
-        load_map(p)
+        load(p)
     msg = str(err.value)
     assert "\n" not in msg and str(p) in msg
     for part in parts:
         assert part in msg
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MAPS))
+def test_bad_map_gives_one_error_naming_file_and_field(tmp_path: Path, case: str) -> None:
+    text, parts = BAD_MAPS[case]
+    p = write(tmp_path, "map.yaml", text)
+    assert_one_error(load_map, p, parts)
 
 
 def test_bad_original_map_names_the_node(tmp_path: Path) -> None:
@@ -191,12 +196,7 @@ def test_unknown_start_is_an_error_with_a_suggestion(tmp_path: Path) -> None:
 def test_bad_mission_gives_one_error(tmp_path: Path, change: tuple[str, str], parts: list[str]) -> None:
     write(tmp_path, "map.yaml", GOOD_MAP)
     p = write(tmp_path, "mission.yaml", GOOD_MISSION.replace(*change))
-    with pytest.raises(MapError) as err:
-        load_mission(p)
-    msg = str(err.value)
-    assert "\n" not in msg and str(p) in msg
-    for part in parts:
-        assert part in msg
+    assert_one_error(load_mission, p, parts)
 
 
 def test_patrol_mission_errors(tmp_path: Path) -> None:

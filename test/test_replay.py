@@ -275,3 +275,51 @@ def test_a_recording_killed_with_sigkill_is_salvaged_up_to_the_last_flush(tmp_pa
     shown = [line.strip() for line in out.splitlines() if line.strip().startswith("explanation ")]
     assert len(shown) >= 20
     assert shown == [f"explanation {i}" for i in range(len(shown))]
+
+
+# --- end to end: a recording made by the real nodes (`explainable-nav demo`) -------------------
+
+@pytest.fixture(scope="module")
+def demo_recording(tmp_path_factory: pytest.TempPathFactory, ros_env: dict[str, str]) -> tuple[Path, str]:
+    out_dir = tmp_path_factory.mktemp("demo")
+    done = subprocess.run([sys.executable, "-c", CLI, "demo", "--record-dir", str(out_dir), "--timeout", "60"],
+                          env=ros_env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    files = list(out_dir.glob("*.mcap"))
+    assert len(files) == 1
+    return files[0], done.stdout
+
+
+@pytest.mark.timeout(300)
+def test_replay_of_a_demo_recording_prints_its_explanation_and_replans_identically(demo_recording, capsys) -> None:
+    log, demo_output = demo_recording
+    code, out, _ = run_cli(capsys, str(log))
+    assert code == 0
+    recording = replay.read_recording(log)
+    texts = [e.text for e in replay.explanations(recording)]
+    assert len(texts) == 1 and texts[0].split("\n")[0] in demo_output  # the words the demo printed
+    assert texts[0].split("\n")[0] in out
+    code, out, _ = run_cli(capsys, str(log), "--replan", "--quiet")
+    assert (code, out.strip()) == (0, "re-plan: all 1 explanation(s) identical to the recording")
+
+
+@pytest.mark.timeout(300)
+def test_replan_detects_an_explanation_that_differs_from_what_the_inputs_give(
+        demo_recording, tmp_path: Path, capsys) -> None:
+    from explainable_nav.ros.schemas import qos_from_yaml
+
+    log, _ = demo_recording
+    original = replay.explanations(replay.read_recording(log))[0].text
+    forged = tmp_path / "forged.mcap"
+    with McapRecorder(forged) as recorder:
+        for m in replay.read_recording(log).messages:
+            if m.topic == replay.EXPLANATION_TOPIC:
+                msg = m.message()
+                msg.text = "I went the long way round."
+                recorder.record(m.topic, msg, qos_from_yaml(m.qos), stamp_ns=m.stamp_ns)
+            else:
+                recorder.record_serialized(m.topic, m.type_name, m.data, qos_from_yaml(m.qos), stamp_ns=m.stamp_ns)
+    code, out, _ = run_cli(capsys, str(forged), "--replan", "--quiet")
+    assert code == 1
+    assert "1 of 1 explanation(s) differ" in out and "recorded:  I went the long way round." in out
+    assert "re-planned: " + original.split("\n")[0] in out  # the inputs still give the true words

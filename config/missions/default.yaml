@@ -1,10 +1,10 @@
-# The default mission: cross the floor from the lobby to the server room.
+# The default mission: carry the mail from the east stairs to the copy room.
 # Prices like the original study's: dollars per unit of each QA. The listing order is the
 # order in which alternatives are explored.
 mission: goal
 map: ../maps/default_floor.yaml
-start: lobby
-goal: server_room
+start: east_stairs
+goal: copy_room
 profile:
   prices:
     travel_time: {cost: 1, per: 1}       # $1 per second of travel time

@@ -1,9 +1,11 @@
-# A security round repeated forever: copy room, lab, open desks, back to the first hallway
-# junction. Planned under the long-run average cost criterion; explained per patrol round.
+# A security round repeated forever: from the main hallway down to the lab and back.
+# Planned under the long-run average cost criterion; explained per patrol round.
 mission: patrol
 map: ../maps/default_floor.yaml
-waypoints: [h2, copy_room, lab, open_desks]
-max_steps_per_round: 20    # every round is padded to 20 steps with zero-cost waits at h2
+waypoints: [h4, lab]
+# Every round is padded to this many steps (moves, then zero-cost waits at h4); default:
+# the fewest moves of a round plus 4.
+max_steps_per_round: 8
 profile:
   prices:
     travel_time: {cost: 1, per: 1}

@@ -6,7 +6,7 @@ With ``--json``::
      "robot": plan, "best": plan, "gain": {qa: robot - best, "cost": robot - best}}
 
 Each plan is ``{"qa", "events", "cost", "policy": [{"location", "speed", "action", "target"}]}``;
-costs are under the user's profile (dollars when the profile gives prices).
+costs are under the user's profile (dollars when the profile gives prices), per round for a patrol.
 """
 
 from __future__ import annotations
@@ -21,8 +21,17 @@ from explainable_nav.navigation.policy_io import describe_route
 from explainable_nav.navigation.preference import check_preference
 from explainable_nav.navigation.explanation import plan_json
 
-LABELS = {"travel_time": ("travel time", "s", 0), "collision": ("expected collisions", "", 1),
-          "intrusiveness": ("intrusiveness", " points", 0)}
+LABELS = {"travel_time": ("travel time", 0), "collision": ("expected collisions", 1),
+          "intrusiveness": ("intrusiveness", 0)}
+
+
+def amount(qa: str, x: float) -> str:
+    text = f"{x:.{LABELS[qa][1]}f}"
+    if qa == "travel_time":
+        return f"{text} s"
+    if qa == "intrusiveness":
+        return f"{text} point" + ("" if text == "1" else "s")
+    return text
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -50,16 +59,16 @@ def run(args: argparse.Namespace) -> int:
     if res.aligned:
         print(f"Aligned: the robot's plan is the best one for your costs (score {res.score:.4f}).")
     else:
-        print(f"Not aligned: the robot's plan costs you {res.robot.cost:.2f}{per}; the best plan costs "
-              f"{res.best.cost:.2f} (score {res.score:.4f}).")
+        print(f"Not aligned: the robot's plan costs you ${res.user.cost(res.robot):.2f}{per}; the best plan "
+              f"costs ${res.user.cost(res.best):.2f} (score {res.score:.4f}).")
     for label, plan in (("robot", res.robot), ("best", res.best)):
         vals, _ = res.user.values(plan)
-        nums = ", ".join(f"{LABELS[q][0]} {vals[q]:.{LABELS[q][2]}f}{LABELS[q][1]}" for q in LABELS)
+        nums = ", ".join(f"{LABELS[q][0]} {amount(q, vals[q])}" for q in LABELS)
         print(f"  {label:5s} {describe_route(res.user.mdp, plan.policy)}\n        {nums}")
     if not res.aligned:
         g = res.gain
-        better = [f"{LABELS[q][0]} by {g[q]:.{LABELS[q][2]}f}{LABELS[q][1]}" for q in LABELS if g[q] > 1e-6]
-        worse = [f"{LABELS[q][0]} by {-g[q]:.{LABELS[q][2]}f}{LABELS[q][1]}" for q in LABELS if g[q] < -1e-6]
-        print(f"  the best plan saves you {g['cost']:.2f}{per}" + (f": it lowers {', '.join(better)}" if better else "")
+        better = [f"{LABELS[q][0]} by {amount(q, g[q])}" for q in LABELS if g[q] > 1e-6]
+        worse = [f"{LABELS[q][0]} by {amount(q, -g[q])}" for q in LABELS if g[q] < -1e-6]
+        print(f"  the best plan saves you ${g['cost']:.2f}{per}" + (f": it lowers {', '.join(better)}" if better else "")
               + (f" and raises {', '.join(worse)}" if worse else "") + ".")
     return 0

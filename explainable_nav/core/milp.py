@@ -40,7 +40,7 @@ from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
-from explainable_nav.core.solve import Weights, _policy_iteration_total, memo, optimal_policy
+from explainable_nav.core.solve import Weights, memo, optimal_policy
 
 # A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
 # bounds are clipped there and the result's message says so.
@@ -127,6 +127,8 @@ class _Model:
     vmax: dict[str, float] = field(default_factory=dict)
     capped: bool = False
     binary_x: bool = False
+    n_flow_rows: int = 0
+    n_qa_rows: int = 0
 
     @property
     def d0(self) -> int:
@@ -187,43 +189,36 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
     return np.full(rows.size, generic)
 
 
-def _reduced_cost_bound(mdp: MDP, rows: np.ndarray, cost: np.ndarray, budget: float,
-                        J: np.ndarray | None = None) -> np.ndarray:
-    """x_r <= (budget - L) / rc_r for rows with a positive reduced cost (see build_model)."""
-    J = _policy_iteration_total(mdp, cost)[1] if J is None else J
-    st = mdp.sa_state[rows]
-    rc = cost[rows] + mdp.P[rows] @ J - J[st]
-    L = float(J @ mdp.initial)
-    slack = max(budget - L, 0.0) + 1e-9 * (1.0 + abs(budget))
-    tol = 1e-9 * (1.0 + np.abs(J[st]))
-    with np.errstate(divide="ignore"):
-        return np.where(rc > tol, slack / np.where(rc > tol, rc, 1.0), np.inf)
-
-
-def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
-                incumbent: float | None = None) -> _Model:
-    """Assemble the pruned MILP with sparse blocks.
-
-    ``incumbent``: the objective value U (cost + penalties) of a known feasible deterministic
-    policy. It tightens the total-criterion big-M by reduced costs: for ANY J (0 on goals)
-    and any x meeting the flow equations, c.x = J.alpha + sum_r rc_r x_r with
-    rc_r = c_r + P_r J - J(s_r). With J the optimal unconstrained values, rc >= 0 and
-    J.alpha = L, the unconstrained optimum, so a solution at least as good as the incumbent
-    has rc_r x_r <= U - L, i.e. x_r <= (U - L) / rc_r; no optimum is cut off. The same
-    identity with a hard constraint's QA values and their optimal W gives
-    x_r <= (theta - best) / rq_r for every feasible solution.
-    """
-    total = mdp.criterion is Criterion.TOTAL
+def _skeleton(mdp: MDP) -> tuple:
+    """The weight-independent part of the model: kept rows, their states, and the flow
+    blocks E (state of row) and E - P^T over kept states (goal / pruned columns dropped:
+    flow that leaves)."""
     rows = memo(mdp, "milp_rows", lambda: _kept_rows(mdp))
     m = rows.size
     st = mdp.sa_state[rows]
     states = np.unique(st)
     pos = np.full(mdp.n_states, -1, dtype=np.int64)
     pos[states] = np.arange(states.size)
-    ns = states.size
-    Pk = mdp.P[rows][:, states]  # goal / pruned columns dropped: flow that leaves
-    E = sp.csr_matrix((np.ones(m), (pos[st], np.arange(m))), shape=(ns, m))
+    Pk = mdp.P[rows][:, states]
+    E = sp.csr_matrix((np.ones(m), (pos[st], np.arange(m))), shape=(states.size, m))
     D = (E - Pk.T).tocsr()
+    return rows, st, states, pos, E, D
+
+
+def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                incumbent: float | None = None,
+                extra_bounds: tuple[np.ndarray, np.ndarray | None] | None = None) -> _Model:
+    """Assemble the pruned MILP with sparse blocks.
+
+    ``incumbent``: the objective value U (cost + penalties) of a known feasible deterministic
+    policy: a solution at least as good has c_r x_r <= U (costs >= 0), so x_r <= U / c_r.
+    ``extra_bounds``: further valid upper bounds on x (and y) per kept row, from
+    :func:`_reduced_cost_bounds`. A hard constraint gives x_r <= theta / QA(r).
+    """
+    total = mdp.criterion is Criterion.TOTAL
+    rows, st, states, pos, E, D = memo(mdp, "milp_skeleton", lambda: _skeleton(mdp))
+    m = rows.size
+    ns = states.size
     alpha = mdp.initial[states]
 
     qa_idx = [mdp.qa_index(k.qa) for k in constraints]
@@ -249,21 +244,23 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         if incumbent is not None and math.isfinite(incumbent):
             with np.errstate(divide="ignore"):
                 M = np.minimum(M, np.where(cr > 0, incumbent / np.where(cr > 0, cr, 1), np.inf))
-            M = np.minimum(M, _reduced_cost_bound(mdp, rows, c_obj, incumbent))
         for i, k in zip(qa_idx, constraints):
             if k.soft is None:
                 q = mdp.qa_values[rows, i]
                 th = max(float(k.bound), 0.0)
                 M = np.minimum(M, np.where(q > 0, th / np.where(q > 0, q, 1), np.inf))
-                qa_cost = mdp.qa_values[:, i].astype(float)
-                W = memo(mdp, f"qa_values_{i}", lambda: _policy_iteration_total(mdp, qa_cost)[1])
-                M = np.minimum(M, _reduced_cost_bound(mdp, rows, qa_cost, th, W))
         My = None
     else:
         M = np.ones(m)  # long-run frequencies sum to 1
         My = bound
+    if extra_bounds is not None and not binary_x:
+        M = np.minimum(M, extra_bounds[0])
+        if My is not None and extra_bounds[1] is not None:
+            My = np.minimum(My, extra_bounds[1])
     # Loosening an upper bound keeps it valid; tiny coefficients only hurt HiGHS numerics.
     M = np.maximum(M, M_FLOOR)
+    if My is not None:
+        My = np.maximum(My, M_FLOOR)
     capped = bool(np.any(M > M_CAP) or (My is not None and np.any(My > M_CAP)))
     M = np.minimum(M, M_CAP)
     if My is not None:
@@ -300,58 +297,58 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     n_soft = col - d0 - nd
     n_col = col
 
-    blocks_rows: list[sp.spmatrix] = []
+    # Assembled as one set of (row, column, value) triplets: a block per constraint family.
+    ti: list[np.ndarray] = []
+    tj: list[np.ndarray] = []
+    tv: list[np.ndarray] = []
     lo: list[np.ndarray] = []
     hi: list[np.ndarray] = []
+    n_row = 0
 
-    def pad(mat_x=None, mat_y=None, mat_d=None, mat_s=None, nrow=0) -> sp.csr_matrix:
-        parts = [mat_x if mat_x is not None else sp.csr_matrix((nrow, n_x))]
-        if ny:
-            parts.append(mat_y if mat_y is not None else sp.csr_matrix((nrow, ny)))
-        parts.append(mat_d if mat_d is not None else sp.csr_matrix((nrow, nd)))
-        parts.append(mat_s if mat_s is not None else sp.csr_matrix((nrow, n_soft)))
-        return sp.hstack(parts, format="csr")
+    def block(mat: sp.spmatrix, col0: int, row0: int) -> None:
+        coo = mat.tocoo()
+        ti.append(coo.row + row0)
+        tj.append(coo.col + col0)
+        tv.append(coo.data)
+
+    def family(nrow: int, low: np.ndarray, high: np.ndarray) -> int:
+        nonlocal n_row
+        lo.append(low)
+        hi.append(high)
+        n_row += nrow
+        return n_row - nrow
 
     if total:
-        blocks_rows.append(pad(mat_x=D, nrow=ns))
-        lo.append(alpha)
-        hi.append(alpha)
+        block(D, 0, family(ns, alpha, alpha))
     else:
-        blocks_rows.append(pad(mat_x=D, nrow=ns))
-        lo.append(np.zeros(ns))
-        hi.append(np.zeros(ns))
-        blocks_rows.append(pad(mat_x=E, mat_y=D, nrow=ns))
-        lo.append(alpha)
-        hi.append(alpha)
+        block(D, 0, family(ns, np.zeros(ns), np.zeros(ns)))
+        r0 = family(ns, alpha, alpha)
+        block(E, 0, r0)
+        block(D, n_x, r0)
     if binary_x and multi.size:
         on = np.flatnonzero(cnt[pos[st]] >= 2)
-        G = sp.csr_matrix((np.ones(on.size), (mpos[pos[st[on]]], on)), shape=(multi.size, m))
-        blocks_rows.append(pad(mat_x=G, nrow=multi.size))
-        lo.append(np.full(multi.size, -lp.INF))
-        hi.append(np.ones(multi.size))
+        r0 = family(multi.size, np.full(multi.size, -lp.INF), np.ones(multi.size))
+        ti.append(mpos[pos[st[on]]] + r0)
+        tj.append(on)
+        tv.append(np.ones(on.size))
     if nd:
-        G = sp.csr_matrix((np.ones(nd), (mpos[pos[st[d_pos]]], np.arange(nd))), shape=(multi.size, nd))
-        blocks_rows.append(pad(mat_d=G, nrow=multi.size))
-        lo.append(np.ones(multi.size))
-        hi.append(np.ones(multi.size))
-        sel = sp.csr_matrix((np.ones(nd), (np.arange(nd), d_pos)), shape=(nd, m))
-        blocks_rows.append(pad(mat_x=sel, mat_d=sp.diags(-M[d_pos]).tocsr(), nrow=nd))
-        lo.append(np.full(nd, -lp.INF))
-        hi.append(np.zeros(nd))
-        if ny:
-            blocks_rows.append(pad(mat_y=sel, mat_d=sp.diags(-My[d_pos]).tocsr(), nrow=nd))
-            lo.append(np.full(nd, -lp.INF))
-            hi.append(np.zeros(nd))
+        r0 = family(multi.size, np.ones(multi.size), np.ones(multi.size))
+        ti.append(mpos[pos[st[d_pos]]] + r0)
+        tj.append(d0 + np.arange(nd))
+        tv.append(np.ones(nd))
+        for c0, bound_m in ((0, M), (n_x, My)) if ny else ((0, M),):
+            r0 = family(nd, np.full(nd, -lp.INF), np.zeros(nd))
+            ti += [r0 + np.arange(nd), r0 + np.arange(nd)]
+            tj += [c0 + d_pos, d0 + np.arange(nd)]
+            tv += [np.ones(nd), -bound_m[d_pos]]
     if constraints:
-        Q = sp.csr_matrix(mdp.qa_values[rows][:, qa_idx].T)
-        S = sp.lil_matrix((len(constraints), n_soft))
+        r0 = family(len(constraints), np.full(len(constraints), -lp.INF), thetas)
+        block(sp.csr_matrix(mdp.qa_values[rows][:, qa_idx].T), 0, r0)
         for j, (c0, cnt_s) in enumerate(soft_cols):
-            for t in range(cnt_s):
-                S[j, c0 - d0 - nd + t] = -1.0
-        blocks_rows.append(pad(mat_x=Q, mat_s=S.tocsr(), nrow=len(constraints)))
-        lo.append(np.full(len(constraints), -lp.INF))
-        hi.append(thetas)
-    A = sp.vstack(blocks_rows, format="csc")
+            ti.append(np.full(cnt_s, r0 + j))
+            tj.append(c0 + np.arange(cnt_s))
+            tv.append(-np.ones(cnt_s))
+    A = sp.csc_matrix((np.concatenate(tv), (np.concatenate(ti), np.concatenate(tj))), shape=(n_row, n_col))
     c = np.zeros(n_col)
     c[:n_x] = c_obj[rows]
     if n_soft:
@@ -369,7 +366,8 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         integer[:n_x] = True
         capped = False
     return _Model(mdp, rows, n_x, bool(ny), d_pos, soft_cols, c, A, np.concatenate(lo),
-                  np.concatenate(hi), col_lo, col_hi, integer, vmax, capped, binary_x)
+                  np.concatenate(hi), col_lo, col_hi, integer, vmax, capped, binary_x,
+                  n_flow_rows=ns * (1 if total else 2), n_qa_rows=len(constraints))
 
 
 def _start_vector(model: _Model, policy: Policy) -> tuple[np.ndarray, np.ndarray] | None:
@@ -507,20 +505,55 @@ def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], po
     return val
 
 
-def _lp_rounding_starts(model: _Model, max_mixed: int = 3) -> list[Policy]:
-    """Deterministic roundings of the LP relaxation's (randomised) optimum: the largest row
-    per state, and every choice among the positive rows at up to ``max_mixed`` mixing
-    states. With k constraints a vertex mixes at most k states, and along one state's mix
-    E[QA] is monotone (a ratio of linear functions), so one rounding meets each bound."""
-    res = lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi, None,
-                   simplex=True)
+def _pure_lp(model: _Model) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
+    """The occupation LP of the model without binaries (randomised policies), by simplex.
+    Returns the result and the kept column / row indices into the MILP."""
+    n_col, n_row = model.A.shape[1], model.A.shape[0]
+    nd = model.d_pos.size
+    cols = np.r_[np.arange(model.d0), np.arange(model.d0 + nd, n_col)]
+    rows = np.r_[np.arange(model.n_flow_rows), np.arange(n_row - model.n_qa_rows, n_row)]
+    A = model.A.tocsr()[rows][:, cols]
+    res = lp.solve(model.c[cols], A, model.row_lo[rows], model.row_hi[rows], model.col_lo[cols],
+                   model.col_hi[cols], None, simplex=True)
+    return res, cols, rows
+
+
+def _reduced_cost_bounds(model: _Model, res: lp.LPResult, cols: np.ndarray, incumbent: float
+                         ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Upper bounds on x (and y) from the pure LP's reduced costs and an incumbent U.
+
+    With row duals u and reduced costs rc = c - A^T u, every x satisfies
+    c.x = u.(A x) + rc.x. For a feasible x, u.(A x) >= u.b* (equalities give alpha, and a
+    <= row's dual is <= 0) and rc_j x_j >= rc_j ub_j on columns with rc_j < 0 (at their
+    upper bound), so c.x >= L* + sum_{rc_j > 0} rc_j x_j with L* the LP optimum. A solution
+    at least as good as the incumbent therefore has x_j <= (U - L*) / rc_j: no optimum is
+    cut off, and the bound is tight exactly where the deterministic problem is hard (U - L*
+    is the integrality gap). y of eq. (2) has zero cost but may have rc > 0: bounded too.
+    """
+    rc = np.zeros(model.A.shape[1])
+    rc[cols] = res.reduced_costs
+    slack = max(incumbent - float(res.objective), 0.0) + 1e-7 * (1.0 + abs(incumbent))
+    m = model.n_x
+    tol = 1e-9 * (1.0 + np.abs(model.c))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = np.where(rc > tol, slack / np.where(rc > tol, rc, 1.0), np.inf)
+    return bound[:m], (bound[m:2 * m] if model.has_y else None)
+
+
+def _lp_roundings(model: _Model, res: lp.LPResult, cols: np.ndarray, max_mixed: int = 3) -> list[Policy]:
+    """Deterministic roundings of the pure LP's (randomised) optimum: the largest row per
+    state, and every choice among the positive rows at up to ``max_mixed`` mixing states.
+    With k constraints a vertex mixes at most k states, and along one state's mix E[QA] is
+    monotone (a ratio of linear functions), so one rounding meets each bound."""
     if res.x is None:
         return []
+    full = np.zeros(model.A.shape[1])
+    full[cols] = res.x
     mdp = model.mdp
     rows = model.rows
     m = rows.size
-    flow = res.x[:m] + (res.x[m:2 * m] if model.has_y else 0.0)
-    base = _recover(model, res.x)
+    flow = full[:m] + (full[m:2 * m] if model.has_y else 0.0)
+    base = _recover(model, full)
     st = mdp.sa_state[rows]
     pos_rows = np.flatnonzero(flow > FLOW_TOL * (1 + flow.max(initial=0.0)))
     cnt = np.bincount(st[pos_rows], minlength=mdp.n_states)
@@ -535,10 +568,9 @@ def _lp_rounding_starts(model: _Model, max_mixed: int = 3) -> list[Policy]:
 
 
 def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: np.ndarray,
-                mip_start: Policy | None) -> tuple[Policy | None, float | None]:
-    """The cheapest feasible deterministic policy among the given start, LP roundings and,
-    if those fail, the Lagrangian heuristic; with its objective (cost + penalties)."""
-    cands = ([mip_start] if mip_start is not None else []) + _lp_rounding_starts(model)
+                cands: list[Policy], mip_start: Policy | None) -> tuple[Policy | None, float | None]:
+    """The cheapest feasible deterministic policy among the candidates and, if none is
+    feasible, the Lagrangian heuristic's; with its objective (cost + penalties)."""
     best: tuple[float, Policy] | None = None
     for p in cands:
         try:
@@ -558,20 +590,29 @@ def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_ob
 
 
 def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
-             mip_start: Policy | None) -> tuple[_Model, Policy | None, np.ndarray]:
+             mip_start: Policy | None) -> tuple[_Model, Policy | None, np.ndarray, bool]:
+    """The model to hand to HiGHS, a MIP start, the objective costs, and whether the
+    relaxation already proved infeasibility."""
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = _objective_cost(mdp, weights)
     model = build_model(mdp, constraints, c_obj)
     if model.binary_x:
-        # no big-M to tighten, and HiGHS's own heuristics beat a Lagrangian start here
-        return model, mip_start, c_obj
-    start, inc = _best_start(mdp, model, constraints, c_obj, mip_start)
-    if start is not None and mdp.criterion is Criterion.TOTAL:
-        if inc is not None:
-            # slack keeps the start itself inside the tightened bounds despite round-off
-            model = build_model(mdp, constraints, c_obj, incumbent=inc * (1 + 1e-7) + 1e-9)
-    return model, start, c_obj
+        # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
+        # usual start (the solution) violates theta, so offering it only costs time.
+        return model, None, c_obj, False
+    res, cols, _ = _pure_lp(model)
+    if res.status == "infeasible":
+        return model, None, c_obj, True  # no randomised policy, so no deterministic one
+    cands = ([mip_start] if mip_start is not None else []) + _lp_roundings(model, res, cols)
+    start, inc = _best_start(mdp, model, constraints, c_obj, cands, mip_start)
+    if start is None or inc is None:
+        return model, start, c_obj, False
+    inc = inc * (1 + 1e-7) + 1e-9  # keeps the start itself inside the bounds despite round-off
+    extra = _reduced_cost_bounds(model, res, cols, inc) if res.reduced_costs is not None else None
+    model = build_model(mdp, constraints, c_obj, incumbent=inc if mdp.criterion is Criterion.TOTAL else None,
+                        extra_bounds=extra)
+    return model, start, c_obj, False
 
 
 def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
@@ -593,7 +634,10 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     """
     t0 = time.perf_counter()
     constraints = list(constraints)
-    model, start, c_obj = _prepare(mdp, constraints, weights, mip_start)
+    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start)
+    if infeasible:
+        return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
+                                 message="no policy, even randomised, meets the constraints")
     res = _run(model, start, time_limit)
     w = mdp.weight_vector(weights)
     if res.status == "optimal" and np.any(w == 0) and res.x is not None:
@@ -655,6 +699,6 @@ def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weigh
                      time_limit: float = 30.0) -> lp.LPResult:
     """The LP relaxation of exactly the model :func:`solve_constrained` builds (benchmark)."""
     constraints = list(constraints)
-    model, _, _ = _prepare(mdp, constraints, weights, None)
+    model, _, _, _ = _prepare(mdp, constraints, weights, None)
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     None, time_limit=time_limit)

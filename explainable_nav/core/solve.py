@@ -73,8 +73,12 @@ def best_value(mdp: MDP, qa: str) -> float:
     """The minimum achievable E[qa] over deterministic policies (proper ones for ``total``),
     offsets and other QAs ignored."""
     i = mdp.qa_index(qa)
-    policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float))
-    return evaluate(mdp, policy).qa[mdp.qas[i].name]
+
+    def compute() -> float:
+        policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float))
+        return evaluate(mdp, policy).qa[mdp.qas[i].name]
+
+    return memo(mdp, f"best_value_{i}", compute)  # weight-independent
 
 
 def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:

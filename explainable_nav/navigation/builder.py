@@ -39,8 +39,6 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Mapping
-
 import networkx as nx
 import numpy as np
 
@@ -49,7 +47,7 @@ from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
 from explainable_nav.navigation.map import MapError, NavMap
-from explainable_nav.navigation.profiles import QA_NAMES, CostProfile, Profile, PriceProfile
+from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile
 
 PER_ROUND = "patrol round"
 
@@ -117,6 +115,10 @@ class NavProblem:
 
     def settings(self, order: tuple[str, ...] | None = None) -> AlternativeSettings:
         return AlternativeSettings(order=tuple(order) if order else self.order)
+
+    def cost(self, plan: Plan) -> float:
+        """The plan's scalarised cost in stated units: total, or per patrol round."""
+        return plan.cost / rounds_per_step(self.mdp, plan) if self.mission.is_patrol else plan.cost
 
     def values(self, plan: Plan) -> tuple[dict[str, float], dict[str, dict[str, float]]]:
         """The values an explanation states: totals, or per patrol round."""
@@ -214,6 +216,9 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     rest = [0] * n
     for t in range(n - 1, 0, -1):
         rest[t] = dist[wps[t]][wps[(t + 1) % n]] + (rest[t + 1] if t + 1 < n else 0)
+    if domain.bump.active:
+        raise MapError(f"{where}: the domain's bump applies to goal missions only; set bump.probability: 0 "
+                       "for a patrol")
     if mission.start != wps[0]:
         raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
                        "or put the start first in 'waypoints'")
@@ -285,13 +290,3 @@ def per_round(mdp: MDP, plan: Plan) -> tuple[dict[str, float], dict[str, dict[st
     qa = {k: v / rps for k, v in plan.qa.items()}
     events = {k: {lv: c / rps for lv, c in d.items()} for k, d in plan.events.items()}
     return qa, events
-
-
-def qa_order_check(order: tuple[str, ...]) -> None:
-    bad = [q for q in order if q not in QA_NAMES]
-    if bad:
-        raise MapError(f"--order: unknown QA '{bad[0]}'; use {', '.join(QA_NAMES)}")
-
-
-def as_weights(profile: CostProfile) -> Mapping[str, float]:
-    return {o.qa: o.k for o in profile.objectives}

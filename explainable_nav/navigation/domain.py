@@ -178,7 +178,8 @@ def config_dirs() -> list[Path]:
 
     ``EXPLAINABLE_NAV_CONFIG`` (a directory), the source checkout's ``config/``, the
     ament share directory (colcon install), and ``<prefix>/share/explainable_nav/config``
-    (``pip install .`` puts setup.py's data_files there).
+    (``pip install .`` puts setup.py's data_files there) for the interpreter's prefix, the
+    prefix the package is installed under, and every ``AMENT_PREFIX_PATH`` entry.
     """
     out: list[Path] = []
     env = os.environ.get("EXPLAINABLE_NAV_CONFIG")
@@ -191,9 +192,12 @@ def config_dirs() -> list[Path]:
         out.append(Path(get_package_share_directory(PACKAGE)) / "config")
     except Exception:  # noqa: BLE001 - any failure just means "not installed with ament"
         pass
-    for prefix in dict.fromkeys([sys.prefix, sys.base_prefix, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)[0]]):
-        if prefix:
-            out.append(Path(prefix) / "share" / PACKAGE / "config")
+    here = Path(__file__).resolve()
+    # <prefix>/lib/pythonX.Y/site-packages/explainable_nav/navigation/domain.py: a --prefix or --user install
+    installed = here.parents[5] if len(here.parents) > 5 else None
+    prefixes = [sys.prefix, sys.base_prefix, installed, *os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)]
+    for prefix in dict.fromkeys(str(p) for p in prefixes if p):
+        out.append(Path(prefix) / "share" / PACKAGE / "config")
     return out
 
 

@@ -53,14 +53,15 @@ def explain(problem: NavProblem, order: tuple[str, ...] | None = None, style: st
 
 
 def plan_json(problem: NavProblem, plan: Plan) -> dict:
-    """``{"qa", "events", "cost", "policy"}``; a patrol's values are per round (raw per-step
-    averages under ``"per_step"``)."""
+    """``{"qa", "events", "cost", "policy"}``; a patrol's values and cost are per round (the
+    raw per-step averages under ``"per_step"``)."""
     qa, events = problem.values(plan)
-    out: dict[str, Any] = {"qa": qa, "events": events, "cost": plan.cost,
+    out: dict[str, Any] = {"qa": qa, "events": events, "cost": problem.cost(plan),
                            "policy": plan_steps(problem.mdp, plan.policy)}
     if problem.per:
         out["per"] = problem.per
-        out["per_step"] = {"qa": dict(plan.qa), "events": {k: dict(v) for k, v in plan.events.items()}}
+        out["per_step"] = {"qa": dict(plan.qa), "events": {k: dict(v) for k, v in plan.events.items()},
+                           "cost": plan.cost}
     return out
 
 

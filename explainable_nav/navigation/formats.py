@@ -38,10 +38,9 @@ from typing import Any, Mapping
 import yaml
 
 from explainable_nav.navigation.domain import _yaml_line, find_config
-from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, parse_area,
+from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
-from explainable_nav.navigation.profiles import (CostProfile, PriceProfile, Profile, profile_from_mapping,
-                                                 reorder)
+from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
 
 DEFAULT_MISSION = "missions/default.yaml"
 
@@ -150,9 +149,7 @@ def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     corridors: dict[frozenset, Corridor] = {}
     for a, b, w in links:
         if b not in by_id:
-            from explainable_nav.navigation.map import _suggest
-
-            raise MapError(f"{w}: unknown location '{b}'{_suggest(b, by_id)}; fix the id or add the location")
+            raise MapError(f"{w}: unknown location '{b}'{suggest(b, by_id)}; fix the id or add the location")
         key = frozenset((a, b))
         if key not in corridors and a != b:
             la, lb = by_id[a], by_id[b]
@@ -319,5 +316,4 @@ def load_profile(path: str | Path) -> Profile:
     raise MapError(f"{p}: not a profile; give 'prices: {{travel_time: {{cost, per}}, ...}}' or 'preference: [...]'")
 
 
-__all__ = ["Mission", "load_map", "load_mission", "load_mission_and_map", "load_profile", "dump_yaml_map",
-           "reorder"]
+__all__ = ["Mission", "load_map", "load_mission", "load_mission_and_map", "load_profile", "dump_yaml_map"]

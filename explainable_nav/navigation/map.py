@@ -113,7 +113,7 @@ class NavMap:
             for end in (c.a, c.b):
                 if end not in g:
                     raise MapError(f"{where}: corridor {c.a}-{c.b} names unknown location '{end}'"
-                                   f"{_suggest(end, g.nodes)}; add it to the locations or fix the id")
+                                   f"{suggest(end, g.nodes)}; add it to the locations or fix the id")
             if c.a == c.b:
                 raise MapError(f"{where}: corridor {c.a}-{c.b} connects a location to itself; remove it")
             if not isinstance(c.length, (int, float)) or not math.isfinite(c.length) or c.length <= 0:
@@ -154,7 +154,7 @@ class NavMap:
 
     def require(self, loc_id: str, field: str = "location") -> None:
         if loc_id not in self.graph:
-            raise MapError(f"{field}: unknown location '{loc_id}'{_suggest(loc_id, self.graph.nodes)}; "
+            raise MapError(f"{field}: unknown location '{loc_id}'{suggest(loc_id, self.graph.nodes)}; "
                            f"the map '{self.name}' has {len(self.graph)} locations")
 
     def require_path(self, start: str, goal: str, field: str = "goal") -> None:
@@ -166,6 +166,6 @@ class NavMap:
                            "add a corridor that connects them")
 
 
-def _suggest(name: str, known: Iterable[str]) -> str:
+def suggest(name: str, known: Iterable[str]) -> str:
     close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1)
     return f" (did you mean '{close[0]}'?)" if close else ""

@@ -39,7 +39,7 @@ class PreferenceCheck:
         rv, _ = self.user.values(self.robot)
         bv, _ = self.user.values(self.best)
         out = {q: rv[q] - bv[q] for q in self.user.mdp.qa_names}
-        out["cost"] = self.robot.cost - self.best.cost
+        out["cost"] = self.user.cost(self.robot) - self.user.cost(self.best)
         return out
 
 

@@ -195,7 +195,7 @@ def format_explanations(recording: Recording, found: Sequence[RecordedExplanatio
     blocks = []
     for item in found:
         plan = f", plan {item.plan_id}" if item.plan_id is not None else ""
-        text = "\n".join("    " + line for line in item.text.splitlines())
+        text = "\n".join("    " + line if line else "" for line in item.text.splitlines())
         blocks.append(f"[{format_stamp(item.stamp_ns, start)}] {item.topic}{plan}\n{text}")
     return "\n\n".join(blocks)
 
