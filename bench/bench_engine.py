@@ -11,7 +11,8 @@ Models:
   travel time per move by terrain (1-3 s), collisions (count) on cluttered cells,
   intrusiveness (nonstandard) on entering semi-private / private cells.
 - average: a patrol ring with docks; 'step' moves on w.p. 0.9 (else stays), 'dash' jumps
-  two cells w.p. 0.7 (else one), docks can 'rest'; energy, collisions, intrusiveness per step.
+  two cells w.p. 0.7 (else one), docks can 'rest' (forever: a recurrent class of its own);
+  energy, collisions, intrusiveness and idle steps, per step.
 """
 
 from __future__ import annotations
@@ -81,14 +82,15 @@ def patrol_ring(n_states: int, seed: int = 0) -> MDP:
         tr.append((name(i), "dash", {name(k): 0.7, name(j): 0.3},
                    {"energy": 2.0, "collision": 0.2 * (0.7 * clutter[k] + 0.3 * clutter[j]),
                     "intrusiveness": {area[k]: 0.7, area[j]: 0.3} if area[k] != area[j] else {area[k]: 1.0}}))
-        if dock[i]:
-            tr.append((name(i), "rest", {name(i): 1.0}, {"energy": 1.5}))
+        if dock[i]:  # resting forever is an absorbing class of its own: multichain
+            tr.append((name(i), "rest", {name(i): 1.0}, {"energy": 0.1, "idle": 1.0}))
     qas = [QA("energy", "standard", weight=1.0, unit="joule"), QA("collision", "count", weight=3.0),
-           QA("intrusiveness", "nonstandard", weight=1.0, levels=LEVELS, scale=3.0)]
+           QA("intrusiveness", "nonstandard", weight=1.0, levels=LEVELS, scale=3.0),
+           QA("idle", "count", weight=2.0)]
     return build_mdp("average", {name(0): 1.0}, qas, tr)
 
 
-def bench(mdp: MDP, label: str, time_limit: float) -> None:
+def bench(mdp: MDP, label: str, time_limit: float, mip_gap: float) -> None:
     t0 = time.perf_counter()
     sol = optimal_plan(mdp)
     t_opt = time.perf_counter() - t0
@@ -98,7 +100,7 @@ def bench(mdp: MDP, label: str, time_limit: float) -> None:
         theta = 0.99 * sol.qa[qa]
         k = [Constraint(qa, theta)]
         w = demoted_weights(mdp, qa)
-        res = solve_constrained(mdp, k, w, time_limit=time_limit, mip_start=sol.policy)
+        res = solve_constrained(mdp, k, w, time_limit=time_limit, mip_start=sol.policy, mip_gap=mip_gap)
         lp_res = solve_relaxation(mdp, k, w, time_limit=time_limit)
         # the relaxation's own solve time (model assembly is shared and timed in the MILP)
         ratio = res.seconds / lp_res.seconds if lp_res.seconds > 0 else float("inf")
@@ -115,12 +117,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000, 10000])
     ap.add_argument("--criterion", choices=["total", "average", "both"], default="both")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per MILP")
+    ap.add_argument("--mip-gap", type=float, default=1e-9, help="relative MILP gap (default: exact)")
     args = ap.parse_args(argv)
     for n in args.sizes:
         if args.criterion in ("total", "both"):
-            bench(slippery_grid(n), "grid", args.time_limit)
+            bench(slippery_grid(n), "grid", args.time_limit, args.mip_gap)
         if args.criterion in ("average", "both"):
-            bench(patrol_ring(n), "patrol", args.time_limit)
+            bench(patrol_ring(n), "patrol", args.time_limit, args.mip_gap)
     return 0
 
 

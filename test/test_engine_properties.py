@@ -49,8 +49,10 @@ def qa_entry(draw) -> dict:
 
 
 @st.composite
-def mdps(draw, criterion: str | None = None) -> MDP:
-    criterion = criterion or draw(st.sampled_from(["total", "average"]))
+def mdps(draw, criterion: str | None = None, deterministic: bool = False) -> MDP:
+    """Random MDPs; ``deterministic``: one start and every move certain (the navigation
+    domain's shape; under ``total`` (its default) solved by the exact path search)."""
+    criterion = criterion or ("total" if deterministic else draw(st.sampled_from(["total", "average"])))
     total = criterion == "total"
     n = draw(st.integers(2, 5))
     names = [f"s{i}" for i in range(n)]
@@ -68,7 +70,7 @@ def mdps(draw, criterion: str | None = None) -> MDP:
             if total and a == 0:  # a chain s0 -> s1 -> ... -> g keeps some policy proper
                 nxt = {names[i + 1] if i + 1 < n else "g": 1.0}
             else:
-                k = draw(st.integers(1, min(3, len(targets))))
+                k = 1 if deterministic else draw(st.integers(1, min(3, len(targets))))
                 succ = draw(st.lists(st.sampled_from(targets), min_size=k, max_size=k, unique=True))
                 nxt = dict(zip(succ, draw(probabilities(len(succ)))))
             tr.append((s, f"a{a}", nxt, draw(qa_entry())))
@@ -80,7 +82,7 @@ def mdps(draw, criterion: str | None = None) -> MDP:
     qas = [QA("time", "standard", weight=w[0], unit="second"), QA("risk", "count", weight=w[1]),
            QA("intr", "nonstandard", weight=w[2], levels=LEVELS, scale=3.0)]
     offset = draw(st.sampled_from([0.0, 0.0, 1e-3]))
-    initial = {"s0": 1.0} if draw(st.booleans()) else {"s0": 0.5, names[-1]: 0.5}
+    initial = {"s0": 1.0} if deterministic or draw(st.booleans()) else {"s0": 0.5, names[-1]: 0.5}
     try:
         return build_mdp(criterion, initial, qas, tr, goals=["g"] if total else [], offset=offset)
     except ModelError:  # e.g. no action anywhere reaches the goal from some start
@@ -199,6 +201,42 @@ def test_alternatives_are_cheapest_feasible_non_dominated_and_follow_skip_rules(
         for j in QA_NAMES:
             d = sol.qa[j] - a.plan.qa[j]
             assert (j in a.gains) == (d > tol) and (j in a.losses) == (-d > tol)
+
+
+@SETTINGS
+@given(mdps(deterministic=True), st.lists(st.sampled_from(QA_NAMES), min_size=1, max_size=2, unique=True),
+       st.integers(0, 10**6), st.booleans())
+def test_deterministic_models_path_search_and_binary_milp_match_brute_force(m, qas, pick, zero):
+    # positive weights take the exact path search; a zero weight forces the 0/1 MILP
+    cands = enumerate_all(m)
+    thetas = [sorted({c.qa[q] for c in cands})[(pick >> (8 * i)) % len({c.qa[q] for c in cands})]
+              for i, q in enumerate(qas)]
+    weights = demoted_weights(m, qas[0])
+    if zero:
+        weights[QA_NAMES.index("intr")] = 0.0
+    res = solve_constrained(m, [Constraint(q, t) for q, t in zip(qas, thetas)], weights)
+    feasible = [c for c in cands if all(c.qa[q] <= t + 1e-9 for q, t in zip(qas, thetas))]
+    if not feasible:
+        assert res.status is SolveStatus.INFEASIBLE
+        return
+    assert res.status is SolveStatus.OPTIMAL
+    assert all(res.plan.qa[q] <= t + 1e-7 for q, t in zip(qas, thetas))
+    assert close(weighted_cost(m, res.plan.evaluation, weights),
+                 min(weighted_cost(m, c.evaluation, weights) for c in feasible))
+    assert close(res.objective, weighted_cost(m, res.plan.evaluation, weights))
+
+
+@SETTINGS
+@given(mdps("average", deterministic=True), st.sampled_from(QA_NAMES), st.integers(0, 10**6))
+def test_deterministic_average_milp_with_cycle_bounds_matches_brute_force(m, qa, pick):
+    # deterministic moves tighten eq. (2) with 1/girth frequency bounds: must cut no policy
+    cands = enumerate_all(m)
+    theta = sorted({c.qa[qa] for c in cands})[pick % len({c.qa[qa] for c in cands})]
+    w = demoted_weights(m, qa)
+    res = solve_constrained(m, [Constraint(qa, theta)], w)
+    feasible = [c for c in cands if c.qa[qa] <= theta + 1e-9]
+    assert res.status is SolveStatus.OPTIMAL
+    assert close(weighted_cost(m, res.plan.evaluation, w), min(weighted_cost(m, c.evaluation, w) for c in feasible))
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])

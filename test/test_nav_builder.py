@@ -172,12 +172,13 @@ def test_patrol_states_carry_the_next_waypoint_and_every_state_can_act() -> None
     assert {s.attrs["next"] for s in m.states} == {"a", "b", "c", None}  # None: waiting at the first waypoint
     assert (np.diff(m.sa_start) > 0).all()
     assert max(s.attrs["clock"] for s in m.states) == 8
-    # a speed change is part of the move after it, so a round has exactly 9 steps whatever the speeds
+    # each move picks its speed, so a round has exactly 9 steps whatever the speeds
     assert not any(a.attrs["type"] == "setSpeed" for a in m.actions)
-    fast = m.row_of("a@0.35>b.1#0", "setSpeed(0.7)+moveTo(b)")
-    assert m.actions[fast].attrs == {"type": "moveTo", "target": "b", "speed": 0.7, "set_speed": True}
-    assert m.offset[fast] == pytest.approx(2e-4) and m.offset[m.row_of("a@0.35>b.1#0", "moveTo(b)")] == pytest.approx(1e-4)
-    assert m.qa_values[fast, m.qa_index("collision")] == pytest.approx(0.4)  # charged at the new speed
+    fast = m.row_of("a>b.1#0", "moveTo(b)@0.7")
+    assert m.actions[fast].attrs == {"type": "moveTo", "target": "b", "speed": 0.7}
+    assert m.offset[fast] == pytest.approx(1e-4)
+    assert m.qa_values[fast, m.qa_index("collision")] == pytest.approx(0.4)
+    assert m.qa_values[m.row_of("a>b.1#0", "moveTo(b)@0.35"), m.qa_index("collision")] == 0.0
 
 
 def test_patrol_must_start_at_its_first_waypoint() -> None:

@@ -71,12 +71,16 @@ def test_explain_patrol_states_values_per_round() -> None:
     sol = out["solution"]
     assert out["mission"]["criterion"] == "average" and sol["per"] == "patrol round"
     _check_plan(sol)
+    mission, _ = load_mission_and_map(MISSIONS / "patrol.yaml")
     steps = sol["policy"]
     targets = [s["target"] for s in steps if s["action"] == "moveTo"]
-    assert steps[0]["location"] == "h4" and targets[-1] == "h4" and "lab" in targets
+    first = mission.waypoints[0]
+    assert steps[0]["location"] == first and targets[-1] == first and set(mission.waypoints) <= set(targets)
     # per round = per step x steps per round (every round is padded to max_steps_per_round)
-    assert sum(s["action"] in ("moveTo", "wait") for s in steps) == 8
-    assert sol["qa"]["travel_time"] == pytest.approx(sol["per_step"]["qa"]["travel_time"] * 8)
+    L = mission.max_steps_per_round
+    assert sum(s["action"] in ("moveTo", "wait") for s in steps) == L
+    assert sol["qa"]["travel_time"] == pytest.approx(sol["per_step"]["qa"]["travel_time"] * L)
+    assert sol["cost"] == pytest.approx(sol["per_step"]["cost"] * L)
     assert "per patrol round" in out["explanation"]
 
 

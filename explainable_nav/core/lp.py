@@ -80,6 +80,7 @@ def solve(
     start: np.ndarray | None = None,
     start_sparse: tuple[np.ndarray, np.ndarray] | None = None,
     simplex: bool = False,
+    mip_gap: float = 1e-9,
 ) -> LPResult:
     """Minimise ``c @ x`` s.t. ``row_lo <= A x <= row_hi``, ``col_lo <= x <= col_hi``.
 
@@ -110,7 +111,7 @@ def solve(
     if is_mip:
         lp.integrality_ = [highspy.HighsVarType.kInteger if b else highspy.HighsVarType.kContinuous
                            for b in integer]
-    h = new_highs(time_limit)
+    h = new_highs(time_limit, mip_gap)
     if simplex and not is_mip:
         h.setOptionValue("solver", "simplex")
     h.passModel(lp)

@@ -33,10 +33,12 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import shortest_path
 
 from explainable_nav.core import lp
 from explainable_nav.core.graph import proper_rows, reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.paths import constrained_path
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
@@ -86,23 +88,31 @@ def penalty_value(soft: SoftPenalty, violation: float, vmax: float) -> float:
     return out
 
 
-def max_violation(mdp: MDP, constraint: Constraint) -> float:
-    """The range [0, vmax] a soft constraint's penalty pieces cover: ``max_violation`` if set,
-    else the largest violation the model allows (an upper bound on E[qa] from the per-row
-    bounds on x, minus the bound), at least 1e-9."""
+def max_violation(mdp: MDP, constraint: Constraint, weights: Weights = None,
+                  constraints: Sequence[Constraint] = ()) -> float:
+    """The range [0, vmax] over which a quadratic penalty is cut into ``pieces`` chords.
+
+    ``max_violation`` if the penalty sets it; else the violation v0 of the policy that is
+    optimal without the soft constraints (for the objective ``weights``). That range holds
+    the optimum's violation: the optimum pi* has cost(pi*) >= cost(pi0), so its penalty is
+    at most pi0's, and the penalty increases with the violation. With several soft
+    constraints (``constraints``) the sum of penalties is bounded instead, giving
+    v_i <= sqrt(sum_j scale_j v0_j^2 / scale_i). The penalty the MILP charges is
+    :func:`penalty_value` with this vmax, for any violation (beyond vmax the last chord
+    continues), so the choice only affects how close it is to scale * v^2.
+    """
     soft = constraint.soft
     if soft is not None and soft.max_violation is not None:
         return max(float(soft.max_violation), 1e-9)
-    rows = memo(mdp, "milp_rows", lambda: _kept_rows(mdp))
-    q = mdp.qa_values[rows, mdp.qa_index(constraint.qa)]
-    if not rows.size:
-        return 1e-9
-    if mdp.criterion is Criterion.TOTAL:
-        bound = memo(mdp, "milp_bounds", lambda: _structural_bounds(mdp, rows))
-        ub = float(np.sum(np.minimum(bound, M_CAP) * q))
-    else:
-        ub = float(np.max(q))  # frequencies sum to 1
-    return max(ub - float(constraint.bound), 1e-9)
+    others = [k for k in constraints if k.soft is not None] or [constraint]
+    if constraint not in others:
+        others.append(constraint)
+    qa = evaluate(mdp, optimal_policy(mdp, mdp.cost(weights))).qa
+    v0 = {k.qa: max(qa[mdp.qa(k.qa).name] - float(k.bound), 0.0) for k in others}
+    if len(others) == 1:
+        return max(v0[constraint.qa], 1e-9)
+    total = sum(float(k.soft.scale) * v0[k.qa] ** 2 for k in others)
+    return max(v0[constraint.qa], math.sqrt(total / max(float(soft.scale), 1e-12)), 1e-9)
 
 
 # --- the model --------------------------------------------------------------------
@@ -189,6 +199,29 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
     return np.full(rows.size, generic)
 
 
+GIRTH_MAX_STATES = 3000  # all-pairs hop distances beyond this cost more than they save
+
+
+def _frequency_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
+    """Per kept row, an upper bound on its long-run frequency x_r (eq. 2).
+
+    Frequencies sum to 1. With deterministic moves, more: a deterministic policy's
+    recurrent class through row r = (s, a) is a simple cycle, at least as long as the
+    shortest cycle through r (1 + hop distance from r's successor back to s), and each of
+    its states has frequency (mass of the class) / (cycle length) <= 1 / that length.
+    """
+    out = np.ones(rows.size)
+    P = mdp.P[rows]
+    if mdp.n_states > GIRTH_MAX_STATES or not np.all(np.diff(P.indptr) == 1):
+        return out
+    st = mdp.sa_state[rows]
+    G = sp.csr_matrix((np.ones(rows.size), (st, P.indices)), shape=(mdp.n_states, mdp.n_states))
+    dist = shortest_path(G, directed=True, unweighted=True)
+    back = dist[P.indices, st]
+    girth = np.where(P.indices == st, 1.0, 1.0 + back)
+    return np.where(np.isfinite(girth), 1.0 / np.maximum(girth, 1.0), 0.0)
+
+
 def _skeleton(mdp: MDP) -> tuple:
     """The weight-independent part of the model: kept rows, their states, and the flow
     blocks E (state of row) and E - P^T over kept states (goal / pruned columns dropped:
@@ -207,8 +240,10 @@ def _skeleton(mdp: MDP) -> tuple:
 
 def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
                 incumbent: float | None = None,
-                extra_bounds: tuple[np.ndarray, np.ndarray | None] | None = None) -> _Model:
-    """Assemble the pruned MILP with sparse blocks.
+                extra_bounds: tuple[np.ndarray, np.ndarray | None] | None = None,
+                vmax_given: Mapping[str, float] | None = None) -> _Model:
+    """Assemble the pruned MILP with sparse blocks (``vmax_given``: per quadratic soft
+    constraint, the range of its chords, see :func:`max_violation`).
 
     ``incumbent``: the objective value U (cost + penalties) of a known feasible deterministic
     policy: a solution at least as good has c_r x_r <= U (costs >= 0), so x_r <= U / c_r.
@@ -230,9 +265,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     # proper policy's occupation is the 0/1 indicator of a simple path, so x itself is the
     # binary (Delta = x, M = 1). Far tighter for HiGHS: the QA rows become knapsacks on
     # binaries (cover cuts), and the model has half the columns.
-    binary_x = bool(total and m and np.count_nonzero(mdp.initial[states]) == 1
-                    and np.isclose(mdp.initial[states].sum(), 1.0)
-                    and np.all(np.diff(mdp.P[rows].indptr) == 1))
+    binary_x = memo(mdp, "binary_x", lambda: _is_binary_x(mdp, rows, states))
     # big-M per kept row
     bound = memo(mdp, "milp_bounds", lambda: _structural_bounds(mdp, rows))
     if binary_x:
@@ -251,7 +284,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
                 M = np.minimum(M, np.where(q > 0, th / np.where(q > 0, q, 1), np.inf))
         My = None
     else:
-        M = np.ones(m)  # long-run frequencies sum to 1
+        M = memo(mdp, "frequency_bounds", lambda: _frequency_bounds(mdp, rows))
         My = bound
     if extra_bounds is not None and not binary_x:
         M = np.minimum(M, extra_bounds[0])
@@ -287,7 +320,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
         if k.soft is None:
             soft_cols.append((0, 0))
             continue
-        vm = max_violation(mdp, k)
+        vm = (vmax_given or {}).get(k.qa, 1.0)
         vmax[k.qa] = vm
         w, s = penalty_pieces(k.soft, vm)
         soft_cols.append((col, w.size))
@@ -596,7 +629,9 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = _objective_cost(mdp, weights)
-    model = build_model(mdp, constraints, c_obj)
+    vm = {k.qa: max_violation(mdp, k, weights, constraints) for k in constraints
+          if k.soft is not None and k.soft.kind == "quadratic"}
+    model = build_model(mdp, constraints, c_obj, vmax_given=vm)
     if model.binary_x:
         # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
         # usual start (the solution) violates theta, so offering it only costs time.
@@ -611,18 +646,21 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     inc = inc * (1 + 1e-7) + 1e-9  # keeps the start itself inside the bounds despite round-off
     extra = _reduced_cost_bounds(model, res, cols, inc) if res.reduced_costs is not None else None
     model = build_model(mdp, constraints, c_obj, incumbent=inc if mdp.criterion is Criterion.TOTAL else None,
-                        extra_bounds=extra)
+                        extra_bounds=extra, vmax_given=vm)
     return model, start, c_obj, False
 
 
 def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
-                      time_limit: float = 30.0, mip_start: Policy | None = None) -> ConstrainedResult:
+                      time_limit: float = 30.0, mip_start: Policy | None = None,
+                      mip_gap: float = 1e-9) -> ConstrainedResult:
     """The cheapest deterministic policy (under ``weights``) meeting ``constraints``.
 
     Hard constraints must hold: E[qa] <= bound. Soft ones add their penalty on the
     violation. The returned plan is evaluated exactly under the MDP's own weights;
     ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
-    towards a non-dominated policy (a second MILP over the optimal face).
+    towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
+    relative optimality gap at which HiGHS stops (default: exact up to round-off); OPTIMAL
+    then means "within that gap".
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
@@ -634,21 +672,67 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     """
     t0 = time.perf_counter()
     constraints = list(constraints)
+    fast = _path_search(mdp, constraints, weights, t0, mip_start)
+    if fast is not None:
+        return fast
     model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no policy, even randomised, meets the constraints")
-    res = _run(model, start, time_limit)
+    res = _run(model, start, time_limit, mip_gap)
     w = mdp.weight_vector(weights)
     if res.status == "optimal" and np.any(w == 0) and res.x is not None:
         res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
     return _result(mdp, model, constraints, res, t0, mip_start or start)
 
 
-def _run(model: _Model, start: Policy | None, time_limit: float) -> lp.LPResult:
+def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
+                 fallback: Policy | None) -> ConstrainedResult | None:
+    """The exact label-setting search of :mod:`~explainable_nav.core.paths` where the MILP
+    would be its 0/1-path form (deterministic moves, one start), the constraints are hard
+    and no weight is zero (no tie-break needed); None means "use the MILP"."""
+    if mdp.criterion is not Criterion.TOTAL or any(k.soft is not None for k in constraints):
+        return None
+    w = mdp.weight_vector(weights)
+    if np.any(w == 0):
+        return None
+    rows, st, states, *_ = memo(mdp, "milp_skeleton", lambda: _skeleton(mdp))
+    if not memo(mdp, "binary_x", lambda: _is_binary_x(mdp, rows, states)):
+        return None
+    c_obj = _objective_cost(mdp, weights)
+    idx = [mdp.qa_index(k.qa) for k in constraints]
+    theta = np.array([float(k.bound) for k in constraints])
+    if not np.all(np.isfinite(theta)):
+        raise ModelError("constraints: every bound must be a finite number")
+    found = constrained_path(mdp, rows, c_obj[rows], mdp.qa_values[rows][:, idx].T.reshape(len(idx), -1),
+                             theta)
+    if found is None:
+        return None
+    if isinstance(found, str):
+        return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
+                                 message="no deterministic policy meets the constraints")
+    policy = (fallback.rows.copy() if fallback is not None
+              else np.full(mdp.n_states, -1, dtype=np.int64))
+    if fallback is None:  # states off the path are never reached: any row of theirs will do
+        has = np.diff(mdp.sa_start) > 0
+        policy[has] = mdp.sa_start[:-1][has]
+    policy[mdp.sa_state[found]] = found
+    ev = evaluate(mdp, Policy(policy))
+    return ConstrainedResult(SolveStatus.OPTIMAL, Plan(Policy(policy), ev), float(c_obj[found].sum()),
+                             {}, time.perf_counter() - t0)
+
+
+def _is_binary_x(mdp: MDP, rows: np.ndarray, states: np.ndarray) -> bool:
+    return bool(mdp.criterion is Criterion.TOTAL and rows.size
+                and np.count_nonzero(mdp.initial[states]) == 1
+                and np.isclose(mdp.initial[states].sum(), 1.0)
+                and np.all(np.diff(mdp.P[rows].indptr) == 1))
+
+
+def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float = 1e-9) -> lp.LPResult:
     sv = _start_vector(model, start) if start is not None else None
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
-                    model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv)
+                    model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv, mip_gap=mip_gap)
 
 
 def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResult | None:

@@ -15,15 +15,17 @@ stochastic: with probability p the robot ends in a "bumped" state at the target 
 only action, ``recover``, costs the bump's seconds. The engine sees ordinary stochastic rows.
 
 A **patrol** visits its waypoints in order forever under the long-run average criterion
-(eq. 2). States also carry the next waypoint and a round clock, and every round is padded to
-exactly ``max_steps_per_round`` steps with zero-cost ``wait`` steps at the first waypoint; a
-step is one move (a speed change is part of the move that follows it, and pays its offset).
-Why: an average per *step* would otherwise reward useless extra steps (a ``setSpeed`` costs
-almost nothing, so toggling it dilutes the average, and so do detours over many short
-corridors). With a fixed number of steps per round, minimising the average per step is
-minimising the cost per round, and :func:`per_round` (average per step / rounds per step)
-states the values per round. ``max_steps_per_round`` bounds the moves of a round (default:
-the fewest possible plus 4, room for detours).
+(eq. 2). States are (location, next waypoint, round clock); each move chooses its speed
+(``moveTo(b)@0.7``; a speed change between moves is free, the ``setSpeed`` tie-breaking offset
+only exists in goal missions), and every round is padded to exactly ``max_steps_per_round``
+steps with zero-cost ``wait`` steps at the first waypoint. Why: an average per *step* would
+otherwise reward useless extra steps (a ``setSpeed`` costs almost nothing, so toggling it
+dilutes the average, and so do detours over many short corridors). With a fixed number of
+steps per round, minimising the average per step is minimising the cost per round, and
+:func:`per_round` (average per step / rounds per step) states the values per round.
+``max_steps_per_round`` bounds the moves of a round (default: the fewest possible plus 4,
+room for detours). Speed is not part of a patrol state: it would double the states for a
+1e-4 tie-breaker, and the engine's average-criterion MILPs grow much harder with it.
 
 >>> from explainable_nav.navigation.map import NavMap, Location, Corridor
 >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0)])
@@ -229,31 +231,31 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     def viable(loc: str, t: int, k: int) -> bool:
         return k + dist[wps[t]][loc] + rest[t] <= L
 
-    def name(loc: str, v: float, t: int | None, k: int) -> str:
+    def name(loc: str, t: int | None, k: int) -> str:
         tag = "wait" if t is None else f">{wps[t]}.{t}"
-        return f"{state_name(loc, v)}{tag}#{k}"
+        return f"{loc}{tag}#{k}"
 
     attrs: dict[str, dict] = {}
 
-    def node(loc: str, v: float, t: int | None, k: int) -> str:
-        s = name(loc, v, t, k)
+    def node(loc: str, t: int | None, k: int) -> str:
+        s = name(loc, t, k)
         if s not in attrs:
-            attrs[s] = {"location": loc, "speed": v, "next": None if t is None else wps[t], "leg": t, "clock": k}
-            queue.append((loc, v, t, k))
+            attrs[s] = {"location": loc, "speed": None, "next": None if t is None else wps[t], "leg": t, "clock": k}
+            queue.append((loc, t, k))
         return s
 
-    def after_round(v: float, k: int) -> str:
-        return node(wps[0], v, 1, 0) if k >= L else node(wps[0], v, None, k)
+    def after_round(k: int) -> str:
+        return node(wps[0], 1, 0) if k >= L else node(wps[0], None, k)
 
     step, move_extra = domain.step_offset, profile.moveto_offset()
     queue: deque = deque()
-    init = node(wps[0], domain.start_speed, 1, 0)
+    init = node(wps[0], 1, 0)
     transitions, offset = [], {}
     while queue:
-        loc, v, t, k = queue.popleft()
-        s = name(loc, v, t, k)
+        loc, t, k = queue.popleft()
+        s = name(loc, t, k)
         if t is None:  # waiting at the first waypoint for the round's clock to run out
-            transitions.append((s, "wait", {after_round(v, k + 1): 1.0}, {}, {"type": "wait"}))
+            transitions.append((s, "wait", {after_round(k + 1): 1.0}, {}, {"type": "wait"}))
             continue
         for nb in nav.neighbours(loc):
             if nb == wps[t]:
@@ -263,12 +265,12 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
                 nt, ok = t, viable(nb, t, k + 1)
             if not ok:
                 continue
+            nxt = after_round(k + 1) if t == 0 and nb == wps[0] else node(nb, nt, k + 1)
             for w in domain.speeds:
-                nxt = after_round(w, k + 1) if t == 0 and nb == wps[0] else node(nb, w, nt, k + 1)
-                a = move_name(nb) if w == v else f"{speed_name(w)}+{move_name(nb)}"
+                a = f"{move_name(nb)}@{speed_key(w)}"
                 transitions.append((s, a, {nxt: 1.0}, _move_values(nav, loc, nb, w, domain),
-                                    {"type": "moveTo", "target": nb, "speed": w, "set_speed": w != v}))
-                offset[(s, a)] = step * (1 + (w != v)) + move_extra
+                                    {"type": "moveTo", "target": nb, "speed": w}))
+                offset[(s, a)] = step + move_extra
     return build_mdp(Criterion.AVERAGE, {init: 1.0}, make_qas(profile, domain), transitions,
                      state_attrs=attrs, offset=offset)
 

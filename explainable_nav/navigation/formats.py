@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -64,7 +64,6 @@ class Mission:
     name: str = ""
     source: Path | None = None
     max_steps_per_round: int | None = None
-    extra: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def is_patrol(self) -> bool:

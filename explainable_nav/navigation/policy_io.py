@@ -82,27 +82,35 @@ def plan_steps(mdp: MDP, policy: Policy, limit: int = 10_000) -> list[dict]:
 
     A stochastic step follows its most likely outcome; the walk stops at a goal or when a
     state repeats. A patrol's walk is one round of the long run: from the start of the round
-    the plan repeats forever to the start of the next.
+    the plan repeats forever to the start of the next. A patrol move carries its own speed;
+    where it differs from the previous move's, a ``setSpeed`` step is shown before it.
     """
     s = _first_state(mdp, policy)
     seen: set[int] = set()
-    steps: list[dict] = []
-    while not mdp.goal[s] and s not in seen and len(steps) < limit:
+    walk: list[tuple[dict, object]] = []
+    while not mdp.goal[s] and s not in seen and len(walk) < limit:
         seen.add(s)
         r = int(policy.rows[s])
         if r < 0:
             break
-        st, act = mdp.states[s].attrs, mdp.actions[r]
-        kind = act.attrs.get("type", act.name)
-        target = act.attrs.get("target", act.attrs.get("speed"))
-        loc, speed = st.get("location", mdp.states[s].name), st.get("speed")
-        extra = {"next_waypoint": st["next"]} if "next" in st else {}
-        if act.attrs.get("set_speed"):  # a patrol move that changes speed first: show both steps
-            steps.append({"location": loc, "speed": speed, "action": "setSpeed", "target": act.attrs["speed"], **extra})
-            speed, target = act.attrs["speed"], act.attrs["target"]
-        steps.append({"location": loc, "speed": speed, "action": kind, "target": target, **extra})
+        walk.append((mdp.states[s].attrs | {"_name": mdp.states[s].name}, mdp.actions[r]))
         row = mdp.P[r]
         s = int(row.indices[np.argmax(row.data)])
+    move_speeds = [a.attrs["speed"] for _, a in walk if a.attrs.get("type") == "moveTo" and "speed" in a.attrs]
+    current = move_speeds[-1] if move_speeds else None  # a patrol round starts at the speed the last one ended
+    steps: list[dict] = []
+    for st, act in walk:
+        kind = act.attrs.get("type", act.name)
+        loc = st.get("location", st["_name"])
+        speed = st.get("speed") if st.get("speed") is not None else current
+        extra = {"next_waypoint": st["next"]} if "next" in st else {}
+        if kind == "moveTo" and "speed" in act.attrs:
+            if act.attrs["speed"] != speed:
+                steps.append({"location": loc, "speed": speed, "action": "setSpeed", "target": act.attrs["speed"],
+                              **extra})
+            speed = current = act.attrs["speed"]
+        target = act.attrs.get("target", act.attrs.get("speed"))
+        steps.append({"location": loc, "speed": speed, "action": kind, "target": target, **extra})
     return steps
 
 
@@ -119,7 +127,8 @@ def describe_route(mdp: MDP, policy: Policy) -> str:
     steps = plan_steps(mdp, policy)
     if not steps:
         return ""
-    fastest = max((st.attrs.get("speed") or 0.0) for st in mdp.states)
+    speeds = [st.attrs.get("speed") for st in mdp.states] + [a.attrs.get("speed") for a in mdp.actions]
+    fastest = max(v for v in speeds if v is not None)
     parts = [str(steps[0]["location"])]
     for st in steps:
         if st["action"] == "moveTo":
