@@ -19,6 +19,21 @@ policy produces, and the recovered policy's true average cost differs. With x an
 the same action everywhere, x = alpha P*_d for that one policy d (the second equation is
 solvable in y only if (alpha - x) P*_d = 0), so the objective equals the true value.
 
+Tightness, pruning and starts (a textbook big-M model is hopeless on HiGHS):
+
+- rows that no feasible deterministic policy can use are pruned (improper rows, sure
+  self-loops, states unreachable from the start) and binaries exist only where a state
+  has a choice;
+- big-M per row, each bound proven in its docstring: structural (:func:`_structural_bounds`,
+  :func:`_frequency_bounds`: x <= 1/girth for deterministic moves under eq. 2), from a
+  hard constraint (x_r <= theta / QA(r)), and from LP reduced costs and an incumbent
+  (:func:`_reduced_cost_bounds`, which also bounds y);
+- deterministic moves from one start under eq. (1): x is itself the 0/1 path indicator,
+  and with hard constraints and positive weights an exact label-setting search
+  (:mod:`~explainable_nav.core.paths`) replaces HiGHS altogether;
+- a MIP start: the cheapest feasible deterministic rounding of the LP optimum (or of a
+  Lagrangian search), which also yields the incumbent for the reduced-cost bounds.
+
 Every recovered policy is evaluated exactly with :func:`~explainable_nav.core.policy.evaluate`;
 those values, not the MILP objective, are what a :class:`ConstrainedResult` reports.
 """
@@ -174,12 +189,15 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
       1/(1 - p_self) steps in expectation. For eq. 2 the same holds for transient states;
       on a jump-cycle the out-flows f_k = y_k (1 - p_k) satisfy f_k - f_{k-1} = in_k - x_k
       with in and x both of total mass <= 1, so the minimal y has f_k <= 1.
-    - Otherwise, generic: under a proper (total) / any (average) deterministic policy, from
-      every state some path of at most K distinct states leads to the goal (to a fixed
-      state of the recurrent class), followed with probability >= p^K (p = the smallest
-      positive transition probability), so expected visits (hitting times) are <= K/p^K;
-      the minimal y of eq. 2 is at most 3 such times (transient phase + the recurrent
-      correction, see the renewal argument in the report).
+    - Otherwise, generic, with K states and p the smallest positive probability: under a
+      proper (total) / any (average) deterministic policy, from every state a path of at
+      most K steps leads to the goal (to a chosen reference state r of each recurrent
+      class), followed with probability >= p^K, so the expected time H to get there is
+      <= K/p^K; under ``total`` visits <= H. Under eq. 2, y = w + z is a nonnegative
+      solution with w = visits before hitting a reference (sum <= H) and, per class C of
+      mass m, z = m (c pi - v), v = visits before hitting r from pi (v (I - P) = pi - delta_r),
+      c = max_j v_j / pi_j <= 1 / (pi_r P_r(hit j before returning)) <= (H + 1) / p^K.
+      So the minimal y is <= H + (H + 1) / p^K.
     """
     P = mdp.P[rows]
     st = mdp.sa_state[rows]
@@ -194,8 +212,10 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
         return skel
     K = np.unique(st).size
     p = float(P.data[P.data > 0].min()) if P.nnz else 1.0
-    logb = math.log(K) - K * math.log(p) + (math.log(3.0) if mdp.criterion is Criterion.AVERAGE else 0.0)
-    generic = math.exp(logb) if logb < 700 else math.inf
+    log_h = math.log(K) - K * math.log(p)
+    if mdp.criterion is Criterion.AVERAGE:  # H + (H + 1) / p^K <= (H + 1) (1 + p^-K)
+        log_h = math.log1p(math.exp(min(log_h, 700))) + math.log1p(math.exp(min(-K * math.log(p), 700)))
+    generic = math.exp(log_h) if log_h < 700 else math.inf
     return np.full(rows.size, generic)
 
 
