@@ -7,11 +7,14 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
+import yaml
 from rosbags.highlevel import AnyReader
 
 pytestmark = pytest.mark.timeout(120)
+REPO = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())"]
 
 
@@ -35,7 +38,8 @@ def test_demo_prints_the_explanation_records_it_and_replans_the_same(tmp_path, r
                          capture_output=True, text=True, timeout=90)
     assert run.returncode == 0, run.stderr[-2000:]
     out = run.stdout
-    assert out.startswith("# lobby -> server_room (goal sent on /goal_pose")
+    mission = yaml.safe_load((REPO / "config" / "missions" / "default.yaml").read_text())
+    assert out.startswith(f"# {mission['start']} -> {mission['goal']} (goal sent on /goal_pose")
     assert "I'm planning to follow this policy" in out and "I decided not to do that because" in out
     path = _mcap(tmp_path)
     assert f"# recorded to {path}" in out
@@ -66,7 +70,7 @@ def test_bringup_runs_both_nodes_and_stops_cleanly_on_ctrl_c(tmp_path, ros_env):
     proc = subprocess.Popen(CLI + ["bringup", "--params-file", "config/planner.yaml", "--params-file",
                                    "config/explainer.yaml", "--record-dir", str(tmp_path)],
                             env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            cwd=str(__import__("pathlib").Path(__file__).resolve().parents[1]))
+                            cwd=str(REPO))
     try:
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not list(tmp_path.glob("*.mcap")):

@@ -80,14 +80,17 @@ def solve(
     start: np.ndarray | None = None,
     start_sparse: tuple[np.ndarray, np.ndarray] | None = None,
     simplex: bool = False,
+    ipm: bool = False,
     mip_gap: float = 1e-9,
+    integrality_tol: float = 1e-6,
 ) -> LPResult:
     """Minimise ``c @ x`` s.t. ``row_lo <= A x <= row_hi``, ``col_lo <= x <= col_hi``.
 
     ``integer``: boolean mask of integer columns (a MILP if any). ``start``: a full
     column vector offered to HiGHS as a MIP start (ignored by HiGHS if infeasible);
     ``start_sparse`` = (indices, values), a partial one that HiGHS completes.
-    ``simplex``: force the simplex solver so an LP answer is a basic (vertex) solution.
+    ``simplex``: force the simplex solver so an LP answer is a basic (vertex) solution;
+    ``ipm``: interior point with crossover instead (also basic, faster on big models).
     """
     t0 = time.perf_counter()
     A = sp.csc_matrix(A)
@@ -112,8 +115,13 @@ def solve(
         lp.integrality_ = [highspy.HighsVarType.kInteger if b else highspy.HighsVarType.kContinuous
                            for b in integer]
     h = new_highs(time_limit, mip_gap)
+    if is_mip:
+        h.setOptionValue("mip_feasibility_tolerance", float(integrality_tol))
     if simplex and not is_mip:
         h.setOptionValue("solver", "simplex")
+    elif ipm and not is_mip:
+        h.setOptionValue("solver", "ipm")
+        h.setOptionValue("run_crossover", "on")
     h.passModel(lp)
     if is_mip and start is not None:
         sol = highspy.HighsSolution()

@@ -57,7 +57,7 @@ from explainable_nav.core.paths import constrained_path
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
-from explainable_nav.core.solve import Weights, memo, optimal_policy
+from explainable_nav.core.solve import LP_IPM_ROWS, Weights, memo, optimal_policy
 
 # A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
 # bounds are clipped there and the result's message says so.
@@ -566,8 +566,9 @@ def _pure_lp(model: _Model) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
     cols = np.r_[np.arange(model.d0), np.arange(model.d0 + nd, n_col)]
     rows = np.r_[np.arange(model.n_flow_rows), np.arange(n_row - model.n_qa_rows, n_row)]
     A = model.A.tocsr()[rows][:, cols]
+    big = model.n_x > LP_IPM_ROWS
     res = lp.solve(model.c[cols], A, model.row_lo[rows], model.row_hi[rows], model.col_lo[cols],
-                   model.col_hi[cols], None, simplex=True)
+                   model.col_hi[cols], None, simplex=not big, ipm=big)
     return res, cols, rows
 
 
@@ -703,7 +704,17 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     w = mdp.weight_vector(weights)
     if res.status == "optimal" and np.any(w == 0) and res.x is not None:
         res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
-    return _result(mdp, model, constraints, res, t0, mip_start or start)
+    out = _result(mdp, model, constraints, res, t0, mip_start or start)
+    if out.status is SolveStatus.ERROR or _gap(mdp, model, constraints, out, c_obj):
+        # A binary within HiGHS's tolerance of 0 times a big M let flow leak through a row
+        # the policy does not take (the recovered policy then misses a bound or its value
+        # differs from the objective), or HiGHS failed: once more, integrality to 1e-9 and
+        # no MIP start (HiGHS is fragile with both).
+        res = _run(model, None, time_limit - (time.perf_counter() - t0), mip_gap, strict=True)
+        if res.status == "optimal" and np.any(w == 0) and res.x is not None:
+            res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
+        out = _result(mdp, model, constraints, res, t0, mip_start or start)
+    return out
 
 
 def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
@@ -749,10 +760,32 @@ def _is_binary_x(mdp: MDP, rows: np.ndarray, states: np.ndarray) -> bool:
                 and np.all(np.diff(mdp.P[rows].indptr) == 1))
 
 
-def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float = 1e-9) -> lp.LPResult:
+def _gap(mdp: MDP, model: _Model, constraints: Sequence[Constraint], out: ConstrainedResult,
+         c_obj: np.ndarray) -> bool:
+    """The MILP objective and the recovered policy's exact objective disagree."""
+    if out.plan is None or out.objective is None:
+        return False
+    true = _objective_of(mdp, model, constraints, out.plan.policy, c_obj)
+    return true is None or abs(true - out.objective) > 1e-6 * (1.0 + abs(true))
+
+
+def _integrality_tol(model: _Model, strict: bool = False) -> float:
+    """HiGHS accepts Delta within this of 0/1; x <= M Delta then leaks up to M x tol, so the
+    tolerance shrinks with the largest big-M (``strict``: the retry after a leak)."""
+    nd = model.d_pos.size
+    coef = model.A[:, model.d0:model.d0 + nd]
+    big = float(np.max(np.abs(coef.data))) if nd and coef.nnz else 1.0
+    # HiGHS itself fails below ~1e-9 (seen with a MIP start at 1e-10)
+    tol = 1e-6 if big <= 1.0 else max(1e-9, 1e-6 / big)
+    return 1e-9 if strict else tol
+
+
+def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float = 1e-9,
+         strict: bool = False) -> lp.LPResult:
     sv = _start_vector(model, start) if start is not None else None
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
-                    model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv, mip_gap=mip_gap)
+                    model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv, mip_gap=mip_gap,
+                    integrality_tol=_integrality_tol(model, strict))
 
 
 def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResult | None:
@@ -767,7 +800,8 @@ def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResul
     A = sp.vstack([model.A, sp.csr_matrix(model.c.reshape(1, -1))], format="csc")
     tol = 1e-9 * (1 + abs(z))
     r2 = lp.solve(c2, A, np.r_[model.row_lo, -lp.INF], np.r_[model.row_hi, z + tol], model.col_lo,
-                  model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x)
+                  model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x,
+                  integrality_tol=_integrality_tol(model))
     if r2.status != "optimal" or r2.x is None:
         return None
     r2.objective = float(model.c @ r2.x)  # report the primary objective, not the tie-breaker

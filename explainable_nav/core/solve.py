@@ -56,6 +56,7 @@ def cached_proper_rows(mdp: MDP) -> np.ndarray:
 # switches action: far below any cost difference that matters (the original's tie-
 # breaking offset is 1e-4 per action), far above the round-off of a sparse solve.
 IMPROVE_TOL = 1e-9
+LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM + crossover
 
 
 def optimal_plan(mdp: MDP, weights: Weights = None) -> Plan:
@@ -246,7 +247,8 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     rhs = np.r_[np.zeros(n), alpha]
     c = np.r_[cost, np.zeros(m)]
     lo, hi = np.zeros(2 * m), np.full(2 * m, lp.INF)
-    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
+    big = m > LP_IPM_ROWS  # crossover still returns a basic solution, as recovery needs
+    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big)
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
     if secondary is not None and res.reduced_costs is not None:
@@ -257,7 +259,7 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
         hi2 = hi.copy()
         hi2[res.reduced_costs > IMPROVE_TOL * (1.0 + np.abs(c))] = 0.0
         res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A, rhs, rhs, lo, hi2,
-                        simplex=True)
+                        simplex=not big, ipm=big)
         if res2.status == "optimal":
             res = res2
     x, y = res.x[:m], res.x[m:]
@@ -268,17 +270,12 @@ def recover_multichain(mdp: MDP, x: np.ndarray, y: np.ndarray, tol: float = 1e-1
     """Rows of a deterministic policy from (x, y): x's largest row where the state has
     x-mass, else y's largest, else the state's first row (such states carry no flow)."""
     n = mdp.n_states
+    st = mdp.sa_state
+    xs = np.bincount(st, weights=x, minlength=n)
+    ys = np.bincount(st, weights=y, minlength=n)
+    key = np.where(xs[st] > tol, x, np.where(ys[st] > tol, y, 0.0))
+    order = np.lexsort((-key, st))  # per state, largest key first; ties: the first row
+    first = np.r_[True, st[order[1:]] != st[order[:-1]]]
     policy = np.full(n, -1, dtype=np.int64)
-    xs = np.bincount(mdp.sa_state, weights=x, minlength=n)
-    ys = np.bincount(mdp.sa_state, weights=y, minlength=n)
-    for s in range(n):
-        r = mdp.rows(s)
-        if not len(r):
-            continue
-        if xs[s] > tol:
-            policy[s] = r.start + int(np.argmax(x[r.start:r.stop]))
-        elif ys[s] > tol:
-            policy[s] = r.start + int(np.argmax(y[r.start:r.stop]))
-        else:
-            policy[s] = r.start
+    policy[st[order[first]]] = order[first]
     return policy
