@@ -58,6 +58,10 @@ def stored_number(text: str) -> Decimal:
     return Decimal(text)
 
 
+# The shared README: in these robot missions a float tie made the original skip an alternative
+# that exact arithmetic finds, so ours has one alternative (and one paragraph) more.
+TIE_MISSIONS = frozenset({"mission22", "mission23", "mission25"})
+
 DECIMALS = {"travel_time": 0, "collision": 1, "intrusiveness": 0}
 ORIGINAL_KEY = {"travel_time": "travelTime", "collision": "collision", "intrusiveness": "intrusiveness"}
 

@@ -31,7 +31,7 @@ from explainable_nav.explain.verbalize import format_event, format_value, verbal
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.formats import load_mission_and_map
 from explainable_nav.navigation.policy_io import load_original_policy
-from nav_helpers import explanation_file, explanation_folders, folder_id, needs_shared
+from nav_helpers import TIE_MISSIONS, explanation_file, explanation_folders, folder_id, needs_shared
 
 
 pytestmark = needs_shared
@@ -143,9 +143,6 @@ def test_xplanning_text_of_the_stored_policies(case: Path):
 
 # --- end to end: the engine's own solution and alternatives --------------------------------
 
-# The README: in these robot missions a float tie made the original skip an alternative that
-# exact arithmetic finds, so our text has one alternative paragraph more.
-TIE_MISSIONS = {"mission22", "mission23", "mission25"}
 
 
 @functools.lru_cache(maxsize=None)

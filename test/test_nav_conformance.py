@@ -19,16 +19,13 @@ from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.formats import load_map, load_mission
 from explainable_nav.navigation.policy_io import load_original_policy
 from explainable_nav.navigation.profiles import QA_NAMES
-from nav_helpers import (explanation_file, explanation_folders, folder_id, load_json, needs_shared, our_rounded,
+from nav_helpers import (TIE_MISSIONS, explanation_file, explanation_folders, folder_id, load_json, needs_shared, our_rounded,
                          stored_values, study_questions)
 
 pytestmark = needs_shared
 
 FOLDERS = explanation_folders()
 QUESTIONS = study_questions()
-# The README: in these robot missions a float tie made the original skip an alternative
-# that exact arithmetic finds.
-TIE_MISSIONS = {"mission22", "mission23", "mission25"}
 
 
 @functools.lru_cache(maxsize=None)

@@ -20,7 +20,7 @@ import argparse
 import json
 from typing import Any
 
-from explainable_nav.cli.nav_args import add_problem_args, load_problem
+from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
 from explainable_nav.navigation.explanation import explain, explanation_json, plan_json
 from explainable_nav.navigation.profiles import parse_order
 
@@ -33,8 +33,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     add_problem_args(p)
     p.add_argument("--style", choices=("paper", "xplanning"), default="paper",
                    help="wording: 'paper' (default) or the original's stored texts ('xplanning')")
-    p.add_argument("--order", metavar="QA,QA,QA", help="QA exploration order for alternatives, names "
-                   "travel_time, collision, intrusiveness (default: the profile's order)")
+    add_order_arg(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     return p
 

@@ -1,4 +1,4 @@
-"""Arguments the navigation subcommands share: --map, --mission, --domain."""
+"""Arguments the navigation subcommands share: --map, --mission, --domain, --order."""
 
 from __future__ import annotations
 
@@ -16,6 +16,11 @@ def add_problem_args(p: argparse.ArgumentParser, mission_help: str = "mission fi
                    "(default: the embedded config/missions/default.yaml)")
     p.add_argument("--domain", metavar="DOMAIN", help="domain constants YAML (default: the embedded "
                    "config/domain.yaml, else the original's values)")
+
+
+def add_order_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--order", metavar="QA,QA,QA", help="QA exploration order for alternatives, names "
+                   "travel_time, collision, intrusiveness (default: the profile's order)")
 
 
 def load_problem(args: argparse.Namespace) -> NavProblem:

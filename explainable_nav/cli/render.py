@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from explainable_nav.cli import UserError
-from explainable_nav.cli.nav_args import add_problem_args, load_problem
+from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
 from explainable_nav.explain.render import FORMATS, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.policy_io import plan_steps
@@ -26,8 +26,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     "one panel per plan with its QA values, and a legend.")
     add_problem_args(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output picture, .png or .svg")
-    p.add_argument("--order", metavar="QA,QA,QA", help="QA exploration order for alternatives, names "
-                   "travel_time, collision, intrusiveness (default: the profile's order)")
+    add_order_arg(p)
     p.add_argument("--overlay", action="store_true", help="draw every plan on one map, a colour per plan")
     p.add_argument("--solution-only", action="store_true", help="draw the solution alone")
     p.add_argument("--dpi", type=float, default=100.0, help="pixels per inch of a PNG (default 100)")
