@@ -113,6 +113,9 @@ def test_check_preference(graph):
     assert careful.success and careful.aligned and careful.gain == pytest.approx(0.0, abs=1e-6)
     bad = c.call(c.check, CheckPreference.Request(qa_names=["travel_time"], weights=[1.0, 2.0]))
     assert not bad.success and "weights" in bad.message
+    graph["preferences"] = [(["travel_time", "collision", "intrusiveness"], [10.0, 0.0, 0.0]),
+                            (["travel_time", "collision", "intrusiveness"], [1.0, 1000.0, 1000.0]),
+                            (["travel_time"], [1.0, 2.0])]  # what the recording must hold, in order
 
 
 def test_setting_a_cost_parameter_replans(graph):
@@ -190,6 +193,8 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
         "/explainable_nav/explanation_text": "std_msgs/msg/String", "/explainable_nav/path": "nav_msgs/msg/Path",
         "/explainable_nav/markers": "visualization_msgs/msg/MarkerArray",
         "/explainable_nav/answers": "explainable_nav_msgs/msg/Explanation",
+        "/explainable_nav/preference_requests": "std_msgs/msg/String",
+        "/explainable_nav/preference_answers": "std_msgs/msg/String",
     }
     assert types == expected_types
     c = graph["client"]
@@ -214,7 +219,36 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     statuses = topics["/explainable_nav/status"]
     assert {s.message for s in statuses if s.state == PlannerStatus.ERROR} >= set(graph["errors"])
     assert len(topics["/explainable_nav/answers"]) == 4  # plain, restyled, two "why not"
+    # each CheckPreference request and its answer (the refused one too), in the order they were asked
+    asked = [convert.json.loads(m.data) for m in topics["/explainable_nav/preference_requests"]]
+    assert [(r["qa_names"], r["weights"]) for r in asked] == graph["preferences"]
+    answered = [convert.json.loads(m.data) for m in topics["/explainable_nav/preference_answers"]]
+    assert [(a["success"], a["aligned"]) for a in answered] == [(True, False), (True, True), (False, False)]
+    hurry = answered[0]
+    assert hurry["gain"] > 0 and hurry["score"] == pytest.approx(hurry["best"]["cost"] + hurry["gain"])
+    travel = [{v["name"]: v["value"] for v in hurry[p]["qa"]}["travel_time"] for p in ("best", "robot")]
+    assert travel[0] < travel[1] and hurry["robot"]["policy"][0]["location"] == "(0, 0)"
+    assert "weights" in answered[2]["message"]
     # one clear log line per error
     log = graph["logs"]["planner"].read_text()
     for message in graph["errors"]:
         assert sum(message in line for line in log.splitlines()) == 1, message
+
+
+def test_replay_replans_the_two_files_of_separately_started_nodes(graph, capsys):
+    from explainable_nav.cli import main
+    from explainable_nav.ros import replay
+
+    files = sorted((graph["tmp"] / "mcap").glob("*.mcap"))  # explainer_..., planner_... (nodes stopped above)
+    planner_file = next(str(f) for f in files if f.name.startswith("planner"))
+    # The planner's file alone has the inputs but not the explainer's words: every re-plan is "extra".
+    assert main(["replay", planner_file, "--replan", "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert "(not in the recording)" in out and "give the explainer's file too" in out
+    assert main(["replay", *map(str, files), "--replan", "--quiet"]) == 0
+    n = len(graph["client"].explanations)
+    assert capsys.readouterr().out.strip() == f"re-plan: all {n} explanation(s) identical to the recording"
+    # Merged, each message once: the typed plan the planner sent and the explainer received is one message.
+    merged = replay.merge([replay.read_recording(f) for f in files])
+    assert len(merged.on("/explainable_nav/plan")) == n
+    assert [m.stamp_ns for m in merged.messages] == sorted(m.stamp_ns for m in merged.messages)

@@ -8,15 +8,17 @@ import argparse
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "demo", help="run the planner and explainer on the default floor and explain one goal",
-        description="Start the planner and explainer nodes in this process, publish the embedded floor as "
-        "map_server would (/map + area and density masks), set the start with /initialpose and send a goal on "
-        "/goal_pose as RViz does, print the explanation, write an MCAP and exit. Runs on a random "
-        "ROS_DOMAIN_ID on localhost unless ROS_DOMAIN_ID is set.")
+        description="Start the planner and explainer nodes in this process on the embedded floor (read from its "
+        "map file, or published as map_server would: /map + area and density masks), set the start with "
+        "/initialpose and send a goal on /goal_pose as RViz does, print the explanation, write an MCAP and exit. "
+        "Runs on a random ROS_DOMAIN_ID on localhost unless ROS_DOMAIN_ID is set.")
     p.add_argument("--mission", metavar="FILE", help="a start -> goal mission (default: config/missions/default.yaml)")
-    p.add_argument("--source", choices=("topics", "file"), default="topics",
-                   help="how the planner gets the floor: 'topics' (default: /map + area and density masks rendered "
-                   "from the map file, as map_server publishes them; the planner builds a lattice roadmap) or "
-                   "'file' (the planner reads the map file: named locations)")
+    # 'file' is the default because its named locations make the explanation readable; 'topics'
+    # runs the map_server path (a lattice roadmap, whose locations are grid positions).
+    p.add_argument("--source", choices=("topics", "file"), default="file",
+                   help="how the planner gets the floor: 'file' (default: the planner reads the map file; named "
+                   "locations) or 'topics' (/map + area and density masks rendered from the map file, as "
+                   "map_server publishes them; the planner builds a lattice roadmap)")
     p.add_argument("--spacing", type=float, default=1.0, help="roadmap spacing in metres (--source topics)")
     p.add_argument("--style", choices=("paper", "xplanning"), default="paper")
     p.add_argument("--record-dir", default="explainable_nav_logs", metavar="DIR",
@@ -35,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     result = run_demo(args.mission, source=args.source, style=args.style,
                       record_dir=None if args.no_record else args.record_dir, timeout=args.timeout,
                       spacing=args.spacing)
-    print(f"# {result.start} -> {result.goal} (goal sent on /goal_pose; {where})\n")
+    print(f"# {result.start} -> {result.goal} (goal sent on /goal_pose; {where})")
+    print("# routes: '->' a leg at half speed, '=>' at full speed\n")
     print(result.text)
     if result.mcap:
         print(f"\n# recorded to {result.mcap}")

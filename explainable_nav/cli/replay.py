@@ -1,4 +1,8 @@
-"""`explainable-nav replay LOG.mcap`: the recorded explanations in time order, with timestamps.
+"""`explainable-nav replay LOG.mcap [LOG.mcap ...]`: the recorded explanations in time order, with timestamps.
+
+Several files (e.g. the planner's and the explainer's, when they ran as separate processes) are
+read as one recording: merged in time order, a message both recorded (one's output, the other's
+input) taken once.
 
 ``--publish`` republishes every recorded topic (or ``--topic`` ones) at the recorded rate, times
 ``--rate``, with each topic's recorded QoS — for RViz or Foxglove. ``--replan`` solves the recorded
@@ -17,7 +21,9 @@ from explainable_nav.cli import UserError
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser("replay", help="print, republish or re-plan an MCAP recording",
                                    description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("log", metavar="LOG.mcap", help="a recording written by the nodes (or ros2 bag -s mcap)")
+    parser.add_argument("logs", nargs="+", metavar="LOG.mcap",
+                        help="a recording written by the nodes (or ros2 bag -s mcap); several files of one run "
+                        "are merged in time order")
     parser.add_argument("--publish", action="store_true", help="republish the recorded topics with rclpy")
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor for --publish (2 = twice as fast)")
     parser.add_argument("--topic", action="append", dest="topics", metavar="TOPIC",
@@ -40,10 +46,12 @@ def run(args: argparse.Namespace) -> int:
     if args.wait < 0:
         raise UserError(f"--wait {args.wait}: must be >= 0 seconds")
     try:
-        recording = replay.read_recording(args.log)
-        if recording.truncated:
-            print(f"explainable-nav replay: warning: {recording.path} has no summary (the recorder was killed?); "
-                  f"showing the {len(recording.messages)} message(s) it had written", file=sys.stderr, flush=True)
+        recordings = [replay.read_recording(log) for log in args.logs]
+        for one in recordings:
+            if one.truncated:
+                print(f"explainable-nav replay: warning: {one.path} has no summary (the recorder was killed?); "
+                      f"showing the {len(one.messages)} message(s) it had written", file=sys.stderr, flush=True)
+        recording = replay.merge(recordings)
         if not args.quiet:
             print(replay.format_explanations(recording, replay.explanations(recording)), flush=True)
         status = 0
@@ -53,12 +61,12 @@ def run(args: argparse.Namespace) -> int:
             status = 1 if differences else 0
         if args.publish:
             count = _publish(recording, args)
-            print(f"published {count} message(s) from {recording.path}", flush=True)
+            print(f"published {count} message(s) from {recording.name}", flush=True)
         return status
     except replay.ReplayError as exc:
         raise UserError(str(exc)) from None
     except replay.schemas.SchemaError as exc:
-        raise UserError(f"{args.log}: {exc}") from None
+        raise UserError(f"{', '.join(args.logs)}: {exc}") from None
 
 
 def _publish(recording: Any, args: argparse.Namespace) -> int:

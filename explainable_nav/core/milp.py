@@ -558,9 +558,9 @@ def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], po
     return val
 
 
-def _pure_lp(model: _Model) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
-    """The occupation LP of the model without binaries (randomised policies), by simplex.
-    Returns the result and the kept column / row indices into the MILP."""
+def _pure_lp(model: _Model, time_limit: float | None = None) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
+    """The occupation LP of the model without binaries (randomised policies), as a basic
+    solution. Returns the result and the kept column / row indices into the MILP."""
     n_col, n_row = model.A.shape[1], model.A.shape[0]
     nd = model.d_pos.size
     cols = np.r_[np.arange(model.d0), np.arange(model.d0 + nd, n_col)]
@@ -568,7 +568,7 @@ def _pure_lp(model: _Model) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
     A = model.A.tocsr()[rows][:, cols]
     big = model.n_x > LP_IPM_ROWS
     res = lp.solve(model.c[cols], A, model.row_lo[rows], model.row_hi[rows], model.col_lo[cols],
-                   model.col_hi[cols], None, simplex=not big, ipm=big)
+                   model.col_hi[cols], None, simplex=not big, ipm=big, time_limit=time_limit)
     return res, cols, rows
 
 
@@ -644,7 +644,8 @@ def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_ob
 
 
 def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
-             mip_start: Policy | None) -> tuple[_Model, Policy | None, np.ndarray, bool]:
+             mip_start: Policy | None, time_limit: float | None = None
+             ) -> tuple[_Model, Policy | None, np.ndarray, bool]:
     """The model to hand to HiGHS, a MIP start, the objective costs, and whether the
     relaxation already proved infeasibility."""
     for k in constraints:
@@ -657,9 +658,12 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
         # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
         # usual start (the solution) violates theta, so offering it only costs time.
         return model, None, c_obj, False
-    res, cols, _ = _pure_lp(model)
+    # at most half the time limit on the relaxation that tightens the model
+    res, cols, _ = _pure_lp(model, None if time_limit is None else 0.5 * time_limit)
     if res.status == "infeasible":
         return model, None, c_obj, True  # no randomised policy, so no deterministic one
+    if res.status != "optimal":  # out of time: solve the untightened model with the given start
+        return model, mip_start, c_obj, False
     cands = ([mip_start] if mip_start is not None else []) + _lp_roundings(model, res, cols)
     start, inc = _best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
@@ -696,11 +700,11 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     fast = _path_search(mdp, constraints, weights, t0, mip_start)
     if fast is not None:
         return fast
-    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start)
+    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start, time_limit)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no policy, even randomised, meets the constraints")
-    res = _run(model, start, time_limit, mip_gap)
+    res = _run(model, start, time_limit - (time.perf_counter() - t0), mip_gap)
     w = mdp.weight_vector(weights)
     if res.status == "optimal" and np.any(w == 0) and res.x is not None:
         res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res

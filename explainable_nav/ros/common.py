@@ -25,6 +25,9 @@ TEXT_TOPIC = "/explainable_nav/explanation_text"  # std_msgs/String
 PATH_TOPIC = "/explainable_nav/path"  # nav_msgs/Path
 MARKERS_TOPIC = "/explainable_nav/markers"  # visualization_msgs/MarkerArray
 ANSWERS_TOPIC = "/explainable_nav/answers"  # explainable_nav_msgs/Explanation: Explain service answers (recorded)
+PREFERENCE_REQUESTS_TOPIC = "/explainable_nav/preference_requests"  # std_msgs/String JSON: CheckPreference
+#   requests as received (recorded); the answers, each field of the response (the plans too):
+PREFERENCE_ANSWERS_TOPIC = "/explainable_nav/preference_answers"
 PARAMETERS_TOPIC = "/planner/parameter_changes"  # std_msgs/String JSON: all at start-up, then each change (recorded)
 REQUESTS_TOPIC = "/planner/requests"  # std_msgs/String JSON: each goal / re-plan the planner took on (recorded)
 EXPLAIN_SERVICE = "/explainable_nav/explain"

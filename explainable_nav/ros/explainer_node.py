@@ -14,6 +14,7 @@ d?" answer) and ``CheckPreference``; the solving behind both is the planner's (`
 from __future__ import annotations
 
 import copy
+import json
 import threading
 import time
 from typing import Any
@@ -30,7 +31,8 @@ from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
-                                        TEXT_TOPIC, Recording, declare, run_main)
+                                        PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
+                                        declare, run_main)
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -60,7 +62,10 @@ class ExplainerNode(Node):
         self._text_pub = self.create_publisher(String, TEXT_TOPIC, LATCHED)
         self._path_pub = self.create_publisher(Path, PATH_TOPIC, LATCHED)
         self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
+        # Service traffic goes out on topics too, so a recording (and any tool) sees it.
         self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
+        self._preference_requests_pub = self.create_publisher(String, PREFERENCE_REQUESTS_TOPIC, 10)
+        self._preference_answers_pub = self.create_publisher(String, PREFERENCE_ANSWERS_TOPIC, 10)
         self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
         self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
         planner = self._p("planner").rstrip("/")
@@ -181,8 +186,7 @@ class ExplainerNode(Node):
                 out.style, out.text = style, self._words(out, style, thresholds=theta)
                 response.message = answer.message
             response.explanation, response.success = out, True
-            self.recording.record(ANSWERS_TOPIC, out, 10)
-            self._answers_pub.publish(out)
+            self._publish(self._answers_pub, ANSWERS_TOPIC, out, 10)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
                 f"internal error: {type(exc).__name__}: {exc}"
@@ -190,6 +194,7 @@ class ExplainerNode(Node):
         return response
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
+        self._publish(self._preference_requests_pub, PREFERENCE_REQUESTS_TOPIC, _as_json(request), 10)
         try:
             answer = self._call(self._check, request)
             for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
@@ -198,10 +203,16 @@ class ExplainerNode(Node):
             response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
                 f"internal error: {type(exc).__name__}: {exc}"
             self.get_logger().warning(f"check_preference: {response.message}")
+        # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
+        self._publish(self._preference_answers_pub, PREFERENCE_ANSWERS_TOPIC, _as_json(response), 10)
         return response
 
     def close(self) -> None:
         self.recording.close()
+
+
+def _as_json(msg: Any) -> String:
+    return String(data=json.dumps(convert.message_dict(msg), sort_keys=True))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -16,6 +16,7 @@ type name with ``importlib`` (``pkg/msg/Type`` -> ``pkg.msg.Type``).
 
 from __future__ import annotations
 
+import heapq
 import importlib
 import time
 from dataclasses import dataclass
@@ -69,6 +70,12 @@ class Recording:
     path: Path
     messages: tuple[Recorded, ...]
     truncated: bool = False  # no summary: the recorder was killed; these are the flushed messages
+    merged_from: tuple[Path, ...] = ()  # the files of a :func:`merge`d recording
+
+    @property
+    def name(self) -> str:
+        """The file, or the files a merged recording came from, for messages to the user."""
+        return ", ".join(map(str, self.merged_from)) if self.merged_from else str(self.path)
 
     def on(self, topic: str) -> list[Recorded]:
         return [m for m in self.messages if m.topic == topic]
@@ -105,6 +112,29 @@ def read_recording(path: str | Path) -> Recording:
             raise ReplayError(f"{path}: not a readable MCAP file ({detail}); was the recording cut off?") from None
         truncated = True
     return Recording(path, tuple(messages), truncated)
+
+
+def merge(recordings: Sequence[Recording]) -> Recording:
+    """The files of one run as one recording, in log-time order, each message once.
+
+    With planner and explainer in separate processes each writes its own file, and a topic
+    between them (the typed plan, the context) is in both: the publisher's copy and the
+    subscriber's. Such a copy is recognised by its bytes: a message is kept unless another file
+    already gave as many identical ones (same topic, type and data) as this file has so far,
+    so a message one file recorded twice (a map sent twice) is kept twice.
+    """
+    if len(recordings) == 1:
+        return recordings[0]
+    seen: dict[tuple[str, str, bytes], list[int]] = {}
+    kept: list[Recorded] = []
+    tagged = [((m.stamp_ns, i, m) for m in r.messages) for i, r in enumerate(recordings)]
+    for _, i, m in heapq.merge(*tagged, key=lambda t: (t[0], t[1])):
+        counts = seen.setdefault((m.topic, m.type_name, m.data), [0] * len(recordings))
+        counts[i] += 1
+        if counts[i] > max(c for j, c in enumerate(counts) if j != i):
+            kept.append(m)
+    return Recording(recordings[0].path, tuple(kept), any(r.truncated for r in recordings),
+                     tuple(r.path for r in recordings))
 
 
 def _resolve(path: Path) -> Path:
@@ -190,7 +220,7 @@ def format_stamp(stamp_ns: int, start_ns: int) -> str:
 
 def format_explanations(recording: Recording, found: Sequence[RecordedExplanation]) -> str:
     if not found:
-        return f"{recording.path}: no explanations recorded ({len(recording.messages)} messages)"
+        return f"{recording.name}: no explanations recorded ({len(recording.messages)} messages)"
     start = recording.messages[0].stamp_ns
     blocks = []
     for item in found:
@@ -218,7 +248,7 @@ def publish(recording: Recording, rate: float = 1.0, topics: Iterable[str] | Non
     wanted = set(topics) if topics else None
     selected = [m for m in recording.messages if wanted is None or m.topic in wanted]
     if wanted is not None and (missing := wanted - {m.topic for m in selected}):
-        raise ReplayError(f"topics not in {recording.path}: {', '.join(sorted(missing))} "
+        raise ReplayError(f"topics not in {recording.name}: {', '.join(sorted(missing))} "
                           f"(recorded: {', '.join(recording.topics)})")
     node = rclpy.create_node("explainable_nav_replay")
     try:
@@ -324,6 +354,9 @@ def format_differences(recording: Recording, compared: int, differences: Sequenc
         return f"re-plan: all {compared} explanation(s) identical to the recording"
     start = recording.messages[0].stamp_ns if recording.messages else 0
     lines = [f"re-plan: {len(differences)} of {compared} explanation(s) differ from the recording"]
+    if not recording.on(EXPLANATION_TOPIC) and not recording.on(TEXT_TOPIC):
+        lines.append(f"  ({recording.name} has no explainer output on {EXPLANATION_TOPIC}: with the nodes in "
+                     "separate processes, give the explainer's file too)")
     for d in differences:
         where = f"at {format_stamp(d.recorded.stamp_ns, start)}" if d.recorded else "(not in the recording)"
         lines.append(f"- explanation {d.index + 1} {where}:")
