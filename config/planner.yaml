@@ -14,6 +14,8 @@ planner:
     initialpose_topic: /initialpose        # RViz "2D Pose Estimate"
     frame_id: map
     start: ""                              # a location id or "x,y"; empty: the last /initialpose
+    patrol: []                             # e.g. [h2, copy_room, lab]: patrol them in order forever (long-run
+                                           # average cost, explained per round); [] = goals from goal_topic
     snap_tolerance: 1.5                    # metres from a pose to its nearest location
     roadmap:
       spacing: 1.0                         # metres between roadmap locations

@@ -162,6 +162,11 @@ class Client:
         p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value)))
         return self.call(self.set_parameters, SetParameters.Request(parameters=[p])).results[0]
 
+    def set_strings(self, name: str, values: list[str]) -> Any:
+        p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY,
+                                                      string_array_value=list(values)))
+        return self.call(self.set_parameters, SetParameters.Request(parameters=[p])).results[0]
+
 
 def qa(plan: Any) -> dict[str, float]:
     return {v.name: v.value for v in plan.qa}

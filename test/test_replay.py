@@ -120,6 +120,31 @@ def test_bad_options_give_one_clear_error_line(tmp_path: Path, capsys, args: lis
     assert code == 2 and says in err and len(err.strip().splitlines()) == 1
 
 
+def test_several_files_are_one_recording_in_time_order_each_message_once(tmp_path: Path, make_explanation,
+                                                                         capsys) -> None:
+    plan = make_explanation("", plan_id=1)  # the planner's output = the explainer's input
+    planner = write(tmp_path / "planner.mcap", [
+        ("/map", OccupancyGrid(), LATCHED, T0),
+        ("/map", OccupancyGrid(), LATCHED, T0 + 2),  # sent twice: both kept
+        ("/explainable_nav/plan", plan, LATCHED, T0 + SECOND + 5),
+        (replay.EXPLANATION_TOPIC, make_explanation("Later.", plan_id=2), LATCHED, T0 + 3 * SECOND),
+    ])
+    explainer = write(tmp_path / "explainer.mcap", [
+        ("/explainable_nav/plan", plan, LATCHED, T0 + SECOND),  # received before the publisher logged it
+        (replay.EXPLANATION_TOPIC, make_explanation("Earlier.", plan_id=1), LATCHED, T0 + 2 * SECOND),
+    ])
+    merged = replay.merge([replay.read_recording(planner), replay.read_recording(explainer)])
+    assert [(m.topic, m.stamp_ns - T0) for m in merged.messages] == [
+        ("/map", 0), ("/map", 2), ("/explainable_nav/plan", SECOND), (replay.EXPLANATION_TOPIC, 2 * SECOND),
+        (replay.EXPLANATION_TOPIC, 3 * SECOND)]
+    code, out, err = run_cli(capsys, str(planner), str(explainer))
+    assert (code, err) == (0, "")
+    assert out.index("Earlier.") < out.index("Later.")
+    assert "(+2.000 s)" in out and "(+3.000 s)" in out
+    code, _, err = run_cli(capsys, str(planner), str(tmp_path / "missing.mcap"))
+    assert code == 2 and "missing.mcap: no such file" in err and len(err.strip().splitlines()) == 1
+
+
 # --- re-plan comparison -------------------------------------------------------------------------
 
 @pytest.fixture
@@ -197,10 +222,14 @@ def test_publish_republishes_every_topic_with_recorded_qos_and_timing(
         goal.header.frame_id = "map"
         goal.pose.position.x = x
         goals.append(goal)
+    # Two files of one run, as two nodes write them: both have the map (publisher and subscriber).
     log = write(tmp_path / "pub.mcap", [
         ("/map", grid, LATCHED, T0),
-        ("/goal_pose", goals[0], 10, T0 + SECOND // 2),
         ("/goal_pose", goals[1], 10, T0 + SECOND),
+    ])
+    other = write(tmp_path / "pub_other.mcap", [
+        ("/map", grid, LATCHED, T0 + 1000),
+        ("/goal_pose", goals[0], 10, T0 + SECOND // 2),
         (replay.EXPLANATION_TOPIC, make_explanation("Republished."), LATCHED, T0 + 3 * SECOND // 2),
     ])
     node = rclpy.create_node("replay_listener", context=rclpy_context)
@@ -216,7 +245,7 @@ def test_publish_republishes_every_topic_with_recorded_qos_and_timing(
     node.create_subscription(OccupancyGrid, "/map", keep("/map"), LATCHED)
     node.create_subscription(PoseStamped, "/goal_pose", keep("/goal_pose"), 10)
     node.create_subscription(Explanation, replay.EXPLANATION_TOPIC, keep("explanation"), LATCHED)
-    process = subprocess.Popen([sys.executable, "-c", CLI, "replay", str(log), "--publish",
+    process = subprocess.Popen([sys.executable, "-c", CLI, "replay", str(log), str(other), "--publish",
                                 "--quiet", "--rate", "2", "--wait", "20"], env=ros_env,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -63,6 +63,7 @@ from explainable_nav.core.solve import LP_IPM_ROWS, Weights, memo, optimal_polic
 # bounds are clipped there and the result's message says so.
 M_CAP = 1e6
 M_FLOOR = 1e-3
+HEURISTIC_MAX_ROWS = 5000  # the Lagrangian search solves ~12 MDPs: only on models this small
 FLOW_TOL = 1e-9
 
 
@@ -219,7 +220,7 @@ def _structural_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
     return np.full(rows.size, generic)
 
 
-GIRTH_MAX_STATES = 3000  # all-pairs hop distances beyond this cost more than they save
+GIRTH_MAX_STATES = 2000  # all-pairs hop distances (n^2 floats) beyond this cost more than they save
 
 
 def _frequency_bounds(mdp: MDP, rows: np.ndarray) -> np.ndarray:
@@ -636,11 +637,14 @@ def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_ob
         val = _objective_of(mdp, model, constraints, p, c_obj)
         if val is not None and (best is None or val < best[0]):
             best = (val, p)
-    if best is None:
-        p = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+    if best is None and mdp.n_rows <= HEURISTIC_MAX_ROWS:
+        try:
+            p = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+        except RuntimeError:  # an LP of the search failed: go without a start
+            return None, None
         val = _objective_of(mdp, model, constraints, p, c_obj) if p is not None else None
         return (p, val) if val is not None else (None, None)
-    return best[1], best[0]
+    return (best[1], best[0]) if best is not None else (None, None)
 
 
 def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
@@ -841,6 +845,6 @@ def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weigh
                      time_limit: float = 30.0) -> lp.LPResult:
     """The LP relaxation of exactly the model :func:`solve_constrained` builds (benchmark)."""
     constraints = list(constraints)
-    model, _, _, _ = _prepare(mdp, constraints, weights, None)
+    model, _, _, _ = _prepare(mdp, constraints, weights, None, time_limit)
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     None, time_limit=time_limit)

@@ -249,6 +249,9 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     lo, hi = np.zeros(2 * m), np.full(2 * m, lp.INF)
     big = m > LP_IPM_ROWS  # crossover still returns a basic solution, as recovery needs
     res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big)
+    if res.status != "optimal" and big:  # IPM trouble (badly scaled costs): simplex then
+        big = False
+        res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
     if secondary is not None and res.reduced_costs is not None:

@@ -70,6 +70,18 @@ class Mission:
         return self.kind == "patrol"
 
 
+def check_waypoints(waypoints: Any, where: str = "waypoints") -> tuple[str, ...]:
+    """A patrol's waypoints: a list of at least two location ids, none following itself (the
+    list repeats forever, so the last must not be the first either); errors name ``where``."""
+    if not isinstance(waypoints, (list, tuple)) or len(waypoints) < 2:
+        raise MapError(f"{where}: give a list of at least two locations to patrol")
+    wps = tuple(str(x) for x in waypoints)
+    for i in range(len(wps)):
+        if wps[i] == wps[(i + 1) % len(wps)]:
+            raise MapError(f"{where}: '{wps[i]}' follows itself (the list repeats forever); remove the repeat")
+    return wps
+
+
 # --- reading files ---------------------------------------------------------------
 def _read(path: str | Path) -> tuple[Path, Any]:
     p = Path(path)
@@ -257,13 +269,7 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
             raise MapError(f"{w}: waypoints: only a patrol mission has waypoints; set 'mission: patrol' or remove them")
         return Mission("goal", prof, str(_require(data, "start", w, "the start location id")),
                        str(_require(data, "goal", w, "the goal location id")), map_path=map_path, name=name, source=p)
-    wps = _require(data, "waypoints", w, "the list of locations to patrol")
-    if not isinstance(wps, list) or len(wps) < 2:
-        raise MapError(f"{w}: waypoints: give a list of at least two locations to patrol")
-    wps = tuple(str(x) for x in wps)
-    for i in range(len(wps)):
-        if wps[i] == wps[(i + 1) % len(wps)]:
-            raise MapError(f"{w}: waypoints: '{wps[i]}' follows itself (the list repeats forever); remove the repeat")
+    wps = check_waypoints(_require(data, "waypoints", w, "the list of locations to patrol"), f"{w}: waypoints")
     if "goal" in data:
         raise MapError(f"{w}: goal: a patrol has no goal; remove it (waypoints repeat forever)")
     msr = data.get("max_steps_per_round")

@@ -32,6 +32,8 @@ from explainable_nav.navigation.roadmap import Grid
 from explainable_nav_msgs import msg as xmsg
 
 Position = Callable[[str], "tuple[float, float] | None"]
+#: A plan's values as an explanation states them: ``(qa, events)`` (a patrol: per round).
+Values = Callable[[Plan], "tuple[Mapping[str, float], Mapping[str, Mapping[str, float]]]"]
 
 # ---------------------------------------------------------------------------- plans
 
@@ -80,8 +82,10 @@ def policy_steps(mdp: MDP, policy: Policy, position: Position | None = None) -> 
         st, act = mdp.states[s], mdp.actions[r]
         loc = _location(st.attrs)
         a_type = str(act.attrs.get("type", act.name.split("(")[0]))
-        step = xmsg.PolicyStep(state=st.name, action=act.name, location=loc,
-                               speed=float(st.attrs.get("speed", 0.0)), action_type=a_type)
+        speed = st.attrs.get("speed")
+        if speed is None:  # a patrol state has no speed: each move chooses its own
+            speed = act.attrs.get("speed", 0.0) if a_type == xmsg.PolicyStep.ACTION_MOVE_TO else 0.0
+        step = xmsg.PolicyStep(state=st.name, action=act.name, location=loc, speed=float(speed), action_type=a_type)
         if a_type == xmsg.PolicyStep.ACTION_MOVE_TO:
             step.target = str(act.attrs.get("target", ""))
         elif a_type == xmsg.PolicyStep.ACTION_SET_SPEED:
@@ -93,11 +97,17 @@ def policy_steps(mdp: MDP, policy: Policy, position: Position | None = None) -> 
     return steps
 
 
-def plan_msg(mdp: MDP, plan: Plan, position: Position | None = None) -> "xmsg.Plan":
-    """A core :class:`Plan` as a message: policy steps, every QA's exact value, the cost."""
+def plan_msg(mdp: MDP, plan: Plan, position: Position | None = None, values: Values | None = None,
+             cost: Callable[[Plan], float] | None = None) -> "xmsg.Plan":
+    """A core :class:`Plan` as a message: policy steps, every QA's exact value, the cost.
+
+    ``values`` / ``cost``: the stated values and cost (a patrol's per round, see
+    :meth:`~explainable_nav.navigation.builder.NavProblem.values`); default: the evaluation's.
+    """
+    qa, events = values(plan) if values else (plan.qa, plan.events)
     return xmsg.Plan(policy=policy_steps(mdp, plan.policy, position),
-                     qa=[qa_value_msg(q, plan.qa[q.name], plan.events.get(q.name)) for q in mdp.qas],
-                     cost=float(plan.cost))
+                     qa=[qa_value_msg(q, qa[q.name], events.get(q.name)) for q in mdp.qas],
+                     cost=float(cost(plan) if cost else plan.cost))
 
 
 def _qa_dict(mdp: MDP, values: Mapping[str, float]) -> list["xmsg.QAValue"]:
@@ -105,15 +115,31 @@ def _qa_dict(mdp: MDP, values: Mapping[str, float]) -> list["xmsg.QAValue"]:
 
 
 def explanation_msg(contrast: Contrast, *, start: str = "", goal: str = "", plan_id: int = 0,
-                    header: Header | None = None, position: Position | None = None) -> "xmsg.Explanation":
-    """The typed explanation of a contrast; ``text`` and ``style`` are left empty for the explainer."""
+                    header: Header | None = None, position: Position | None = None, values: Values | None = None,
+                    cost: Callable[[Plan], float] | None = None) -> "xmsg.Explanation":
+    """The typed explanation of a contrast; ``text`` and ``style`` are left empty for the explainer.
+
+    With ``values`` (stated units, e.g. per patrol round) the gains and losses are recomputed
+    from the stated values, as :meth:`ExplanationFacts.from_contrast` does.
+    """
     mdp = contrast.mdp
+
+    def gains_losses(alt: Any) -> tuple[Mapping[str, float], Mapping[str, float]]:
+        if values is None:
+            return alt.gains, alt.losses
+        return differences(values(contrast.solution)[0], values(alt.plan)[0], mdp.qa_names,
+                           contrast.settings.tolerance)
+
+    alternatives = []
+    for a in contrast.alternatives:
+        gains, losses = gains_losses(a)
+        alternatives.append(xmsg.Alternative(plan=plan_msg(mdp, a.plan, position, values, cost), improves=a.improves,
+                                             gains=_qa_dict(mdp, gains), losses=_qa_dict(mdp, losses),
+                                             proven_optimal=bool(a.proven_optimal)))
     return xmsg.Explanation(
         header=header or Header(frame_id="map"), plan_id=int(plan_id), criterion=mdp.criterion.value,
-        start=start, goal=goal, solution=plan_msg(mdp, contrast.solution, position),
-        alternatives=[xmsg.Alternative(plan=plan_msg(mdp, a.plan, position), improves=a.improves,
-                                       gains=_qa_dict(mdp, a.gains), losses=_qa_dict(mdp, a.losses),
-                                       proven_optimal=bool(a.proven_optimal)) for a in contrast.alternatives],
+        start=start, goal=goal, solution=plan_msg(mdp, contrast.solution, position, values, cost),
+        alternatives=alternatives,
         already_best=[s.qa for s in contrast.skipped if s.reason is SkipReason.ALREADY_BEST],
         skipped=[xmsg.SkippedQA(qa=s.qa, reason=s.reason.value, detail=s.detail) for s in contrast.skipped])
 
@@ -130,8 +156,11 @@ def _plan_facts(plan: "xmsg.Plan", describe: Callable[["xmsg.Plan"], str] | None
 
 def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: float = 1e-6,
                    thresholds: Mapping[str, float] | None = None, time_limit: float | None = None,
-                   describe: Callable[["xmsg.Plan"], str] | None = None) -> ExplanationFacts:
+                   describe: Callable[["xmsg.Plan"], str] | None = None, per: str | None = None) -> ExplanationFacts:
     """What the verbaliser needs, from a typed explanation and the QA vocabulary.
+
+    ``per``: the unit the message's long-run averages are stated in ("patrol round"), as
+    :meth:`ExplanationFacts.from_contrast` takes it; None under the total criterion.
 
     Gains and losses are recomputed from the stated values (as :meth:`ExplanationFacts.from_contrast`
     does) so they agree with the text. ``thresholds``: per infeasible QA, the θ no policy met.
@@ -154,7 +183,7 @@ def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: flo
             threshold=(thresholds or {}).get(s.qa) if reason is SkipReason.INFEASIBLE else None,
             time_limit=time_limit if reason is SkipReason.TIME_LIMIT else None))
     return ExplanationFacts(criterion=msg.criterion or "total", qas=tuple(qas), solution=sol,
-                            alternatives=tuple(alts), skipped=tuple(skipped), tolerance=tolerance)
+                            alternatives=tuple(alts), skipped=tuple(skipped), per=per, tolerance=tolerance)
 
 
 def route(plan: "xmsg.Plan") -> list[str]:
@@ -218,7 +247,7 @@ def qa_from_dict(d: Mapping[str, Any]) -> QA:
 def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping[str, Any]],
                  corridors: Iterable[Mapping[str, Any]], frame_id: str = "map", tolerance: float = 1e-6,
                  improvement: Mapping[str, Sequence[float]] | None = None, time_limit: float | None = None,
-                 fastest: float | None = None, lattice: bool = False) -> str:
+                 fastest: float | None = None, lattice: bool = False, per: str | None = None) -> str:
     """The problem context the explainer needs besides the typed plan, as one JSON text.
 
     It changes only with the map or the settings, not per goal. ``locations``: ``{"id", "x",
@@ -226,9 +255,11 @@ def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping
     alternatives' (relative, absolute) improvement, from which the explainer states the θ an
     infeasible QA missed (:func:`thresholds`). ``plan_id``: the first plan it applies to.
     ``fastest``: the top speed, which route texts mark with ``=>``; ``lattice``: the map is a
-    roadmap built from a grid (routes are then told by their straight runs).
+    roadmap built from a grid (routes are then told by their straight runs); ``per``: the unit of
+    the plans' long-run averages (a patrol: "patrol round"), None for goal missions.
     """
-    return json.dumps({"plan_id": int(plan_id), "frame_id": frame_id, "fastest": fastest, "lattice": bool(lattice), "qas": [qa_to_dict(q) for q in qas],
+    return json.dumps({"plan_id": int(plan_id), "frame_id": frame_id, "fastest": fastest, "lattice": bool(lattice),
+                       "per": per, "qas": [qa_to_dict(q) for q in qas],
                        "tolerance": tolerance, "time_limit": time_limit,
                        "improvement": {q: [float(r), float(a)] for q, (r, a) in (improvement or {}).items()},
                        "locations": list(locations), "corridors": list(corridors)}, sort_keys=True)
@@ -252,8 +283,20 @@ def context_of(solved: Any, frame_id: str = "map", lattice: bool = False) -> str
         plan_id=solved.plan_id, qas=qas, frame_id=frame_id, tolerance=settings.tolerance,
         improvement={q.name: (settings.improvement_for(q.name).relative, settings.improvement_for(q.name).absolute)
                      for q in qas}, time_limit=settings.time_limit, fastest=max(solved.problem.domain.speeds), lattice=lattice,
+        per=solved.problem.per,
         locations=[{"id": loc.id, "x": loc.x, "y": loc.y, "area": loc.area.value} for loc in nav.locations],
         corridors=[{"a": c.a, "b": c.b, "length": c.length, "density": c.density.value} for c in nav.corridors])
+
+
+def solved_msg(solved: Any, contrast: Contrast | None = None, *, header: Header | None = None,
+               position: Position | None = None) -> "xmsg.Explanation":
+    """The typed explanation of a :class:`~explainable_nav.ros.planning.Solved` mission (or of
+    another ``contrast`` on its problem, e.g. a "why not" answer), values in the units the text
+    states: totals, or per round for a patrol (start = the first waypoint, goal empty)."""
+    problem = solved.problem
+    return explanation_msg(contrast or solved.contrast, start=solved.mission.start, goal=solved.mission.goal or "",
+                           plan_id=solved.plan_id, header=header, position=position, values=problem.values,
+                           cost=problem.cost)
 
 
 def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style: str = "paper",
@@ -275,7 +318,7 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
     if theta is None:
         theta = thresholds(msg, context.get("improvement", {}))
     facts = facts_from_msg(msg, context["qas"], tolerance=context.get("tolerance", 1e-6), thresholds=theta,
-                           time_limit=context.get("time_limit"), describe=describe)
+                           time_limit=context.get("time_limit"), describe=describe, per=context.get("per"))
     return verbalize(facts, style)
 
 

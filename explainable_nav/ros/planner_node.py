@@ -25,9 +25,11 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
 from explainable_nav.core.model import ModelError
@@ -43,8 +45,8 @@ from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETE
                                         STATUS_TOPIC,
                                         Recording, declare, run_main)
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
-                                          check_settings, default_prices, default_profile, roadmap_params,
-                                          start_param, user_profile)
+                                          check_patrol, check_settings, default_prices, default_profile,
+                                          roadmap_params, start_param, user_profile)
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -53,12 +55,14 @@ REPLAN_PREFIXES = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
 
 @dataclass(frozen=True)
 class Request:
-    """One thing to solve: the latest goal (or a re-plan of it) with the start as given."""
+    """One thing to solve: the latest goal (or a re-plan of it) with the start as given, or the
+    patrol (``patrol`` set: its waypoints; then there is no goal and the start is the first)."""
 
     plan_id: int
-    goal_xy: tuple[float, float]
+    goal_xy: tuple[float, float] | None
     start: str | tuple[float, float] | None
     reason: str
+    patrol: tuple[str, ...] = ()
 
 
 class PlannerNode(Node):
@@ -72,6 +76,7 @@ class PlannerNode(Node):
         self._snapper: Snapper | None = None
         self._start: str | tuple[float, float] | None = self._start_param(self._p("start"))
         self._goal: tuple[float, float] | None = None
+        self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
         self._plan_id = 0
         self._request: Request | None = None
         self._solved: Solved | None = None
@@ -84,6 +89,7 @@ class PlannerNode(Node):
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
+        self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
 
@@ -113,6 +119,10 @@ class PlannerNode(Node):
             sort_keys=True, default=list)), 10)
         source = self._p("map_file") or f"{self._p('map_topic')} + masks"
         self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._p('goal_topic')} (map: {source})")
+        if self._patrol and self._navmap is not None:
+            with self._lock:
+                self._new_request(None, f"patrol {', '.join(self._patrol)}")
+            self._wake.trigger()
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")
 
@@ -131,6 +141,14 @@ class PlannerNode(Node):
                 "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", ro)
         declare(self, "frame_id", "map", "Frame every pose must be in", ro)
         declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the last /initialpose")
+        # rclpy types an empty list default as a byte array: declare the type, then the empty default.
+        self.declare_parameter("patrol", Parameter.Type.STRING_ARRAY, ParameterDescriptor(description=(
+            "Patrol: location ids visited in order forever, planned under the long-run average cost and "
+            "explained per round (starts at the first; goals are refused meanwhile); empty: goal missions")))
+        try:
+            self.get_parameter("patrol").value
+        except ParameterUninitializedException:  # not set by an override or a params file
+            self.set_parameters([Parameter("patrol", Parameter.Type.STRING_ARRAY, [])])
         declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
         declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (0..100) are obstacles; -1 is unknown")
@@ -183,6 +201,10 @@ class PlannerNode(Node):
                 tol = changes["snap_tolerance"]
                 if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
                     raise ModelError(f"snap_tolerance: {tol!r} must be a number of metres > 0")
+            if "patrol" in changes:
+                with self._lock:
+                    nav = self._navmap
+                check_patrol(changes["patrol"], nav)
             if "start" in changes:
                 start = self._start_param(changes["start"])
                 if isinstance(start, str) and self._navmap is not None:
@@ -200,11 +222,17 @@ class PlannerNode(Node):
         with self._lock:
             if "start" in changes:
                 self._start = self._start_param(changes["start"])
+            if "patrol" in changes:
+                self._patrol = tuple(changes["patrol"])
             if any(n.startswith("roadmap.") for n in changes) and self._grids:
                 self._roadmap_dirty = True
-            replan = self._goal is not None and any(n.startswith(REPLAN_PREFIXES) or n == "start" for n in changes)
+            mission = self._patrol or self._goal is not None
+            replan = mission and any(n.startswith(REPLAN_PREFIXES) or n in ("start", "patrol") for n in changes)
             if replan:
                 self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}")
+            elif "patrol" in changes:
+                self._plan_id += 1  # a patrol still being solved is not published any more
+                self._status(PlannerStatus.IDLE, f"patrol cleared: waiting for a goal on {self._p('goal_topic')}")
         if replan or self._roadmap_dirty:
             self._wake.trigger()
 
@@ -243,8 +271,14 @@ class PlannerNode(Node):
             self._error(str(exc))
             return
         with self._lock:
-            self._goal = xy
-            req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})")
+            patrol = self._patrol
+            if not patrol:
+                self._goal = xy
+                req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})")
+        if patrol:
+            self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
+                        "to [] to send goals")
+            return
         self._status(PlannerStatus.SOLVING, f"received {req.reason}", 0.0, req.plan_id)
         self._wake.trigger()
 
@@ -259,12 +293,15 @@ class PlannerNode(Node):
             self._start = xy
         self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
 
-    def _new_request(self, goal: tuple[float, float], reason: str) -> Request:
-        """Caller holds the lock. A new plan id supersedes whatever is being solved."""
+    def _new_request(self, goal: tuple[float, float] | None, reason: str) -> Request:
+        """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
+        is set, the request is the patrol."""
         self._plan_id += 1
-        self._request = Request(self._plan_id, goal, self._start, reason)
+        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol)
+        r = self._request
         self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
-            {"plan_id": self._plan_id, "goal": list(goal), "start": self._start, "reason": reason})), 10)
+            {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
+             "patrol": list(r.patrol), "reason": reason})), 10)
         return self._request
 
     # --- solving (the solver callback group) -----------------------------------------------
@@ -273,22 +310,26 @@ class PlannerNode(Node):
             rebuild, self._roadmap_dirty = self._roadmap_dirty, False
             grids = dict(self._grids)
             req, self._request = self._request, None
-        if rebuild:
-            self._rebuild(grids)
+        if rebuild and self._rebuild(grids) and req is None:
+            with self._lock:
+                if self._patrol and self._request is None:  # a patrol needs no goal: plan it on the new roadmap
+                    req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap")
+                    self._request = None
         if req is not None:
             self._solve(req)
 
-    def _rebuild(self, grids: dict[str, Any]) -> None:
+    def _rebuild(self, grids: dict[str, Any]) -> bool:
         try:
             nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
                                 name="roadmap")
         except ModelError as exc:
             self._error(str(exc))
-            return
+            return False
         self._set_navmap(nav)
         masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"
         self._status(PlannerStatus.IDLE, f"roadmap ready: {len(nav.ids)} locations, "
                      f"{nav.graph.number_of_edges()} corridors ({masks})", 0.0, self._plan_id)
+        return True
 
     def _set_navmap(self, nav: NavMap) -> None:
         with self._lock:
@@ -301,25 +342,22 @@ class PlannerNode(Node):
     def _solve(self, req: Request) -> None:
         with self._lock:
             nav, snapper = self._navmap, self._snapper
+
+        def progress(fraction: float, text: str) -> None:
+            self._status(PlannerStatus.SOLVING, text, fraction, req.plan_id)
+
+        def cancelled() -> bool:
+            return not self._current(req.plan_id)
+
         try:
             if nav is None:
                 raise ModelError(f"no map yet: publish {self._p('map_topic')} (and the masks) or set map_file")
-            tol = float(self._p("snap_tolerance"))
-            goal = snapper.snap(*req.goal_xy, tol, "goal_pose")
-            if req.start is None:
-                raise ModelError(f"no start: send {self._p('initialpose_topic')} (RViz 2D Pose Estimate) or set "
-                                 "the 'start' parameter")
-            if isinstance(req.start, str):
-                nav.require(req.start, "start")
-                start = req.start
+            if req.patrol:
+                solved = self.planning.solve_patrol(nav, req.patrol, req.plan_id, progress, cancelled)
+                what = "patrol " + " -> ".join(req.patrol + req.patrol[:1])
             else:
-                start = snapper.snap(*req.start, tol, "initialpose")
-
-            def progress(fraction: float, text: str) -> None:
-                self._status(PlannerStatus.SOLVING, text, fraction, req.plan_id)
-
-            solved = self.planning.solve(nav, start, goal, req.plan_id, progress,
-                                         cancelled=lambda: not self._current(req.plan_id))
+                solved = self._solve_goal(nav, snapper, req, progress, cancelled)
+                what = f"{solved.mission.start} -> {solved.mission.goal}"
         except Superseded:
             return
         except ModelError as exc:
@@ -339,8 +377,21 @@ class PlannerNode(Node):
         msg = self._explanation(solved, solved.contrast)
         self._publish(self._plan_pub, PLAN_TOPIC, msg, LATCHED)
         c = solved.contrast
-        self._status(PlannerStatus.DONE, f"{start} -> {goal}: {len(c.alternatives)} alternatives in "
+        self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
                      f"{solved.seconds * 1000:.0f} ms", 1.0, req.plan_id)
+
+    def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
+        tol = float(self._p("snap_tolerance"))
+        goal = snapper.snap(*req.goal_xy, tol, "goal_pose")
+        if req.start is None:
+            raise ModelError(f"no start: send {self._p('initialpose_topic')} (RViz 2D Pose Estimate) or set "
+                             "the 'start' parameter")
+        if isinstance(req.start, str):
+            nav.require(req.start, "start")
+            start = req.start
+        else:
+            start = snapper.snap(*req.start, tol, "initialpose")
+        return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
 
     @staticmethod
     def _position(nav: NavMap):
@@ -351,8 +402,7 @@ class PlannerNode(Node):
     def _explanation(self, solved: Solved, contrast: Contrast) -> Any:
         position = self._position(solved.navmap)
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
-        return convert.explanation_msg(contrast, start=solved.mission.start, goal=solved.mission.goal or "",
-                                       plan_id=solved.plan_id, header=header, position=position)
+        return convert.solved_msg(solved, contrast, header=header, position=position)
 
     def _publish_context(self, solved: Solved) -> None:
         """Publish the context when it differs from the last one (it changes with the map or settings)."""
@@ -377,7 +427,8 @@ class PlannerNode(Node):
             solved = self._latest()
             result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
             c = solved.contrast
-            theta = c.solution.qa[request.why_not_qa] - float(request.why_not_amount)
+            theta = c.solution.qa[request.why_not_qa] - self.planning.raw_amount(solved, request.why_not_amount)
+            stated = solved.problem.values(c.solution)[0][request.why_not_qa] - float(request.why_not_amount)
             if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
                 gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
                 alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses,
@@ -386,7 +437,7 @@ class PlannerNode(Node):
             else:
                 reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
                 contrast = dataclasses.replace(c, alternatives=(), skipped=(Skipped(
-                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {theta:.6g}"),))
+                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {stated:.6g}"),))
             response.explanation = self._explanation(solved, contrast)
             response.success = True
             response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
@@ -401,11 +452,12 @@ class PlannerNode(Node):
             profile = user_profile(list(request.qa_names), list(request.weights), request.profile_file)
             check = self.planning.check_preference(solved, profile)
             position = self._position(solved.navmap)
+            user = check.user  # costs and values in stated units: totals, or per round for a patrol
             response.aligned = bool(check.aligned)
-            response.score = float(check.robot.cost)
-            response.gain = max(0.0, float(check.robot.cost - check.best.cost))
-            response.best = convert.plan_msg(check.user.mdp, check.best, position)
-            response.robot = convert.plan_msg(check.user.mdp, check.robot, position)
+            response.score = float(user.cost(check.robot))
+            response.gain = max(0.0, float(check.gain["cost"]))
+            response.best = convert.plan_msg(user.mdp, check.best, position, user.values, user.cost)
+            response.robot = convert.plan_msg(user.mdp, check.robot, position, user.values, user.cost)
             response.success = True
             response.message = (f"{'aligned' if check.aligned else 'not aligned'}: best cost / robot plan's cost "
                                 f"= {check.score:.6g} under the user's profile")

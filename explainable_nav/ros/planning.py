@@ -1,5 +1,6 @@
 """The planner's problem, without ROS: a map, the domain constants, a cost profile and the
-alternative settings; it snaps poses to locations, solves missions and answers queries.
+alternative settings; it snaps poses to locations, solves missions (start -> goal, or a patrol
+under the long-run average criterion) and answers queries.
 
 The planner node, the ``replay --replan`` hook and the latency benchmark all solve through
 this one class, so a recorded run and its re-plan take the same path.
@@ -24,9 +25,9 @@ import numpy as np
 
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
-from explainable_nav.navigation.builder import NavProblem, build
+from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
-from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, load_profile
+from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference
@@ -60,6 +61,10 @@ class Solved:
     @property
     def mdp(self) -> MDP:
         return self.problem.mdp
+
+    @property
+    def is_patrol(self) -> bool:
+        return self.mission.is_patrol
 
 
 @dataclass(frozen=True)
@@ -191,8 +196,20 @@ class Snapper:
         return self._ids[i]
 
 
+def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...]:
+    """The ``patrol`` parameter: empty (goal missions) or at least two location ids, each on
+    ``navmap`` when it is known; errors name the parameter."""
+    if not waypoints:
+        return ()
+    wps = check_waypoints(list(waypoints), "patrol")
+    if navmap is not None:
+        for i, w in enumerate(wps):
+            navmap.require(w, f"patrol[{i}]")
+    return wps
+
+
 class Planning:
-    """Solves start -> goal missions on a map with the current settings."""
+    """Solves missions on a map with the current settings: start -> goal, or a patrol."""
 
     def __init__(self, constants: DomainConstants | None = None, settings: Settings | None = None) -> None:
         self.constants = constants or DomainConstants()
@@ -200,6 +217,11 @@ class Planning:
 
     def mission(self, start: str, goal: str) -> Mission:
         return Mission(kind="goal", profile=self.settings.profile(), start=start, goal=goal, name="ros")
+
+    def patrol_mission(self, waypoints: tuple[str, ...]) -> Mission:
+        """Visit ``waypoints`` in order forever, from the first (a patrol starts at its first waypoint)."""
+        return Mission(kind="patrol", profile=self.settings.profile(), start=waypoints[0],
+                       waypoints=tuple(waypoints), name="ros patrol")
 
     def build(self, navmap: NavMap, start: str, goal: str) -> NavProblem:
         return build(navmap, self.mission(start, goal), self.constants)
@@ -211,6 +233,22 @@ class Planning:
     def solve(self, navmap: NavMap, start: str, goal: str, plan_id: int = 0, progress: Progress | None = None,
               cancelled: Callable[[], bool] | None = None) -> Solved:
         """Optimal plan and alternatives; raises :class:`Superseded` between stages when ``cancelled()``."""
+        navmap.require_path(start, goal)
+        if start == goal:
+            raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
+        return self._solve(navmap, self.mission(start, goal), f"{start} -> {goal}", plan_id, progress, cancelled)
+
+    def solve_patrol(self, navmap: NavMap, waypoints: tuple[str, ...], plan_id: int = 0,
+                     progress: Progress | None = None, cancelled: Callable[[], bool] | None = None) -> Solved:
+        """A patrol of ``waypoints`` (long-run average cost) and its alternatives; as :meth:`solve`."""
+        wps = check_patrol(waypoints, navmap)
+        if not wps:
+            raise ModelError("patrol: no waypoints; give at least two location ids")
+        return self._solve(navmap, self.patrol_mission(wps), "patrol " + " -> ".join(wps + wps[:1]), plan_id,
+                           progress, cancelled)
+
+    def _solve(self, navmap: NavMap, mission: Mission, what: str, plan_id: int, progress: Progress | None,
+               cancelled: Callable[[], bool] | None) -> Solved:
         from explainable_nav.core.alternatives import find_alternatives
         from explainable_nav.core.solve import optimal_plan
 
@@ -221,11 +259,8 @@ class Planning:
                 progress(fraction, text)
 
         t0 = time.perf_counter()
-        navmap.require_path(start, goal)
-        if start == goal:
-            raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
-        stage(0.1, f"building the MDP for {start} -> {goal}")
-        problem = self.build(navmap, start, goal)
+        stage(0.1, f"building the MDP for {what}")
+        problem = build(navmap, mission, self.constants)
         stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
         solution = optimal_plan(problem.mdp)
         stage(0.5, "computing alternatives")
@@ -234,14 +269,23 @@ class Planning:
         return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
 
     def why_not(self, solved: Solved, qa: str, amount: float) -> ConstrainedResult:
-        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount)."""
+        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount); for a
+        patrol the amount is per round, as the explanation states values."""
         from explainable_nav.core.alternatives import why_not
 
         if qa not in solved.mdp.qa_names:
             raise ModelError(f"why_not_qa: unknown QA '{qa}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
-        return why_not(solved.mdp, qa, float(amount), solved.contrast.settings, solution=solved.contrast.solution)
+        solution = solved.contrast.solution
+        return why_not(solved.mdp, qa, self.raw_amount(solved, amount), solved.contrast.settings, solution=solution)
+
+    @staticmethod
+    def raw_amount(solved: Solved, amount: float) -> float:
+        """An amount in stated units (per round for a patrol) in the engine's (per step)."""
+        # A patrol's engine values are long-run averages per step; a round lasts 1/rps steps.
+        return float(amount) * rounds_per_step(solved.mdp, solved.contrast.solution) if solved.is_patrol \
+            else float(amount)
 
     def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
         """The robot's current plan judged under a user's profile."""

@@ -73,16 +73,18 @@ class _Replanner:
 
     def solve(self, request: dict[str, Any], style: str) -> str:
         nav = self.navmap()
-        snapper = Snapper(nav)
-        tol = float(self.p["snap_tolerance"])
-        start = request.get("start")
-        start = start if isinstance(start, str) else snapper.snap(*start, tol, "initialpose")
-        goal = snapper.snap(*request["goal"], tol, "goal_pose")
-        solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
+        if request.get("patrol"):
+            solved = self.planning().solve_patrol(nav, tuple(request["patrol"]), int(request["plan_id"]))
+        else:
+            snapper = Snapper(nav)
+            tol = float(self.p["snap_tolerance"])
+            start = request.get("start")
+            start = start if isinstance(start, str) else snapper.snap(*start, tol, "initialpose")
+            goal = snapper.snap(*request["goal"], tol, "goal_pose")
+            solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
         context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"),
                                                            lattice=not self.p.get("map_file")))
-        msg = convert.explanation_msg(solved.contrast, start=start, goal=goal, plan_id=solved.plan_id)
-        return convert.explanation_text(msg, context, style)
+        return convert.explanation_text(convert.solved_msg(solved), context, style)
 
 
 def replan(inputs: Any) -> list[str]:

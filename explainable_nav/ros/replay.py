@@ -119,17 +119,25 @@ def merge(recordings: Sequence[Recording]) -> Recording:
 
     With planner and explainer in separate processes each writes its own file, and a topic
     between them (the typed plan, the context) is in both: the publisher's copy and the
-    subscriber's. Such a copy is recognised by its bytes: a message is kept unless another file
-    already gave as many identical ones (same topic, type and data) as this file has so far,
-    so a message one file recorded twice (a map sent twice) is kept twice.
+    subscriber's. Such a copy is recognised by its content (decoded: CDR alignment padding is
+    not initialised, so equal messages can differ in their bytes): a message on a topic several
+    files have is kept unless another file already gave as many equal ones as this file has so
+    far, so a message one file recorded twice (a map sent twice) is kept twice.
     """
     if len(recordings) == 1:
         return recordings[0]
-    seen: dict[tuple[str, str, bytes], list[int]] = {}
+    files_of: dict[tuple[str, str], set[int]] = {}
+    for i, r in enumerate(recordings):
+        for m in r.messages:
+            files_of.setdefault((m.topic, m.type_name), set()).add(i)
+    seen: dict[tuple[str, str, str], list[int]] = {}
     kept: list[Recorded] = []
-    tagged = [((m.stamp_ns, i, m) for m in r.messages) for i, r in enumerate(recordings)]
+    tagged = [[(m.stamp_ns, i, m) for m in r.messages] for i, r in enumerate(recordings)]
     for _, i, m in heapq.merge(*tagged, key=lambda t: (t[0], t[1])):
-        counts = seen.setdefault((m.topic, m.type_name, m.data), [0] * len(recordings))
+        if len(files_of[(m.topic, m.type_name)]) == 1:
+            kept.append(m)
+            continue
+        counts = seen.setdefault((m.topic, m.type_name, repr(m.message())), [0] * len(recordings))
         counts[i] += 1
         if counts[i] > max(c for j, c in enumerate(counts) if j != i):
             kept.append(m)

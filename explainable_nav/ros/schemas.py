@@ -104,36 +104,14 @@ def share_directory(package: str) -> Path:
         f"{', '.join(map(str, _prefixes()))}); install it or source its setup file")
 
 
-_SERVICE_PARTS = ("_Request", "_Response")
-
-
-def _service_part(kind: str, cls: str) -> tuple[str, int] | None:
-    """``("Explain", 0)`` for ``srv/Explain_Request``, ``(..., 1)`` for ``_Response``; else None."""
-    if kind != "srv":
-        return None
-    for i, suffix in enumerate(_SERVICE_PARTS):
-        if cls.endswith(suffix) and len(cls) > len(suffix):
-            return cls[: -len(suffix)], i
-    return None
-
-
 @lru_cache(maxsize=None)
 def _definition_text(name: str) -> str:
-    """The ``.msg`` text of a message, or one half of a ``.srv`` for ``pkg/srv/Name_Request`` /
-    ``_Response`` (the wheels install no ``.msg`` for those; rosidl splits the ``.srv`` at ``---``)."""
     package, kind, cls = _split(name)
-    part = _service_part(kind, cls)
-    path = share_directory(package) / kind / (f"{part[0]}.srv" if part else f"{cls}.msg")
+    path = share_directory(package) / kind / f"{cls}.msg"
     try:
-        text = path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SchemaError(f"no definition for {name!r}: {exc}") from None
-    if part is None:
-        return text
-    halves = re.split(r"^---[ \t]*$\n?", text, maxsplit=1, flags=re.MULTILINE)
-    if len(halves) != 2:
-        raise SchemaError(f"no definition for {name!r}: {path} has no '---' line between request and response")
-    return halves[part[1]]
 
 
 def _field_type(line: str) -> str | None:
@@ -186,10 +164,8 @@ def message_definition(name: str) -> str:
 def type_hash(name: str) -> str | None:
     """The RIHS01 type hash the wheels install beside the .msg (``None`` if not shipped)."""
     package, kind, cls = _split(name)
-    part = _service_part(kind, cls)
     try:
-        data = json.loads((share_directory(package) / kind / f"{part[0] if part else cls}.json").read_text(
-            encoding="utf-8"))
+        data = json.loads((share_directory(package) / kind / f"{cls}.json").read_text(encoding="utf-8"))
     except (OSError, ValueError, SchemaError):
         return None
     for entry in data.get("type_hashes", []):
