@@ -7,8 +7,9 @@ over the reachable non-goal states, in no particular order.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -122,6 +123,38 @@ def _first_state(mdp: MDP, policy: Policy) -> int:
     return max(starts, key=lambda i: occ[i])
 
 
+def route_text(start: str, legs: Iterable[tuple[str, str, bool]],
+               positions: Mapping[str, Sequence[float]] | None = None) -> str:
+    """A short route text from ``(from, to, at full speed)`` legs: ``=>`` full speed, ``->`` slower.
+
+    With ``positions`` (a lattice roadmap, whose locations are many and unnamed), straight runs
+    at one speed are told as one leg.
+
+    >>> route_text("a", [("a", "b", False), ("b", "c", True)])
+    'a -> b => c'
+    >>> route_text("(0, 0)", [("(0, 0)", "(1, 0)", True), ("(1, 0)", "(2, 0)", True)],
+    ...            {"(0, 0)": (0, 0), "(1, 0)": (1, 0), "(2, 0)": (2, 0)})
+    '(0, 0) => (2, 0)'
+    """
+    told: list[tuple[str, str]] = []  # (arrow, target)
+    heading: tuple[float, float] | None = None
+    for here, there, fast in legs:
+        arrow = "=>" if fast else "->"
+        new_heading = None
+        if positions and here in positions and there in positions:
+            (x1, y1), (x2, y2) = positions[here][:2], positions[there][:2]
+            d = math.hypot(x2 - x1, y2 - y1) or 1.0
+            new_heading = ((x2 - x1) / d, (y2 - y1) / d)
+        if (told and new_heading is not None and heading is not None and told[-1][0] == arrow
+                and math.isclose(new_heading[0], heading[0], abs_tol=1e-6)
+                and math.isclose(new_heading[1], heading[1], abs_tol=1e-6)):
+            told[-1] = (arrow, there)
+        else:
+            told.append((arrow, there))
+        heading = new_heading
+    return " ".join([str(start)] + [f"{a} {t}" for a, t in told])
+
+
 def describe_route(mdp: MDP, policy: Policy) -> str:
     """A short route text: locations in order, full-speed legs marked ``=>``, half speed ``->``."""
     steps = plan_steps(mdp, policy)
@@ -129,8 +162,5 @@ def describe_route(mdp: MDP, policy: Policy) -> str:
         return ""
     speeds = [st.attrs.get("speed") for st in mdp.states] + [a.attrs.get("speed") for a in mdp.actions]
     fastest = max(v for v in speeds if v is not None)
-    parts = [str(steps[0]["location"])]
-    for st in steps:
-        if st["action"] == "moveTo":
-            parts.append(("=>" if st["speed"] == fastest else "->") + f" {st['target']}")
-    return " ".join(parts)
+    return route_text(str(steps[0]["location"]), [(st["location"], st["target"], st["speed"] == fastest)
+                                                  for st in steps if st["action"] == "moveTo"])

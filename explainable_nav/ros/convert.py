@@ -28,6 +28,7 @@ from explainable_nav.core.model import MDP, QA, ModelError, QAKind
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan, SkipReason
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts, differences
+from explainable_nav.navigation.policy_io import route_text
 from explainable_nav.navigation.roadmap import Grid
 from explainable_nav_msgs import msg as xmsg
 
@@ -200,33 +201,15 @@ def route(plan: "xmsg.Plan") -> list[str]:
 
 def describe_route(plan: "xmsg.Plan", fastest: float | None = None,
                    positions: Mapping[str, Sequence[float]] | None = None) -> str:
-    """The route as the CLI writes it: locations in order, legs at ``fastest`` speed ``=>``,
-    slower ones ``->`` (``fastest`` None: the fastest speed this plan uses).
-
-    With ``positions`` (a lattice roadmap, whose locations are many and unnamed), straight runs at
-    one speed are one leg: ``(0, 0) => (5, 0) -> (9, 0)``.
+    """The route as the CLI writes it (:func:`~explainable_nav.navigation.policy_io.route_text`):
+    legs at ``fastest`` speed ``=>``, slower ones ``->`` (``fastest`` None: the fastest speed this
+    plan uses); with ``positions`` (a lattice roadmap) straight runs at one speed are one leg.
     """
     moves = [s for s in plan.policy if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO]
     if not plan.policy:
         return ""
     top = fastest if fastest is not None else max((s.speed for s in moves), default=0.0)
-    legs: list[tuple[str, str]] = []  # (arrow, target)
-    heading: tuple[float, float] | None = None
-    for s in moves:
-        arrow = "=>" if s.speed >= top else "->"
-        new_heading = None
-        if positions and s.location in positions and s.target in positions:
-            (x1, y1), (x2, y2) = positions[s.location][:2], positions[s.target][:2]
-            d = math.hypot(x2 - x1, y2 - y1) or 1.0
-            new_heading = ((x2 - x1) / d, (y2 - y1) / d)
-        if (legs and new_heading is not None and heading is not None and legs[-1][0] == arrow
-                and math.isclose(new_heading[0], heading[0], abs_tol=1e-6)
-                and math.isclose(new_heading[1], heading[1], abs_tol=1e-6)):
-            legs[-1] = (arrow, s.target)
-        else:
-            legs.append((arrow, s.target))
-        heading = new_heading
-    return " ".join([plan.policy[0].location] + [f"{a} {t}" for a, t in legs])
+    return route_text(plan.policy[0].location, [(s.location, s.target, s.speed >= top) for s in moves], positions)
 
 
 # ---------------------------------------------------------------------------- QA vocabulary / context
