@@ -362,3 +362,24 @@ def test_why_not_uses_original_weights():
     assert res.plan.policy.as_dict(m) == {"s0": "fast"}
     assert res.plan.cost == pytest.approx(7.0)
     assert why_not(m, "time", 4.0).status is SolveStatus.INFEASIBLE
+
+
+def test_alternative_survives_a_big_m_leak():
+    """Average cost, generic (huge) y bounds: at HiGHS's default integrality tolerance a
+    binary of 1e-6 times M let y flow through a row the policy does not take, and the
+    recovered policy missed theta; the verified retry must find the true alternative."""
+    q = [QA("time", "standard", weight=0.5), QA("risk", "count", weight=0.5),
+         QA("intr", "nonstandard", weight=0.5, levels={"none": 0, "some": 1, "very": 3}, scale=3.0)]
+    m = build_mdp("average", {"s0": 0.5, "s2": 0.5}, q, transitions=[
+        ("s0", "a0", {"s0": 0.25, "s1": 0.75}, {}), ("s0", "a1", {"s0": 0.25, "s1": 0.75}, {}),
+        ("s0", "a2", {"s1": 1.0}, {}), ("s2", "a0", {"s2": 1.0}, {"time": 1.0}),
+        ("s1", "a0", {"s0": 0.25, "s2": 0.5, "s1": 0.25}, {}), ("s1", "a1", {"s0": 1.0}, {"risk": 0.5}),
+        ("s1", "a2", {"s0": 0.25, "s2": 0.75}, {})])
+    c = find_alternatives(m)
+    alt = next(a for a in c.alternatives if a.improves == "risk")
+    theta = 0.99 * c.solution.qa["risk"]
+    w = demoted_weights(m, "risk")
+    feas = [p for p in policies(m) if p.qa["risk"] <= theta + 1e-9]
+    assert alt.plan.qa["risk"] <= theta + 1e-9
+    assert weighted_cost(m, alt.plan.evaluation, w) == pytest.approx(
+        min(weighted_cost(m, p.evaluation, w) for p in feas))

@@ -777,15 +777,13 @@ def _gap(mdp: MDP, model: _Model, constraints: Sequence[Constraint], out: Constr
     return true is None or abs(true - out.objective) > 1e-6 * (1.0 + abs(true))
 
 
-def _integrality_tol(model: _Model, strict: bool = False) -> float:
-    """HiGHS accepts Delta within this of 0/1; x <= M Delta then leaks up to M x tol, so the
-    tolerance shrinks with the largest big-M (``strict``: the retry after a leak)."""
-    nd = model.d_pos.size
-    coef = model.A[:, model.d0:model.d0 + nd]
-    big = float(np.max(np.abs(coef.data))) if nd and coef.nnz else 1.0
-    # HiGHS itself fails below ~1e-9 (seen with a MIP start at 1e-10)
-    tol = 1e-6 if big <= 1.0 else max(1e-9, 1e-6 / big)
-    return 1e-9 if strict else tol
+def _integrality_tol(strict: bool = False) -> float:
+    """HiGHS accepts Delta within this of 0/1, and x <= M Delta then leaks up to M x tol
+    through a row the policy does not take. HiGHS's default (1e-6) is kept for speed (3x
+    on the benchmark's patrol) because every answer is verified (constraints met, MILP
+    objective = the recovered policy's exact objective); on a mismatch the model is solved
+    again with 1e-9 (``strict``; HiGHS itself fails below that)."""
+    return 1e-9 if strict else 1e-6
 
 
 def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float = 1e-9,
@@ -793,7 +791,7 @@ def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float 
     sv = _start_vector(model, start) if start is not None else None
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     model.integer, time_limit=max(time_limit, 0.01), start_sparse=sv, mip_gap=mip_gap,
-                    integrality_tol=_integrality_tol(model, strict))
+                    integrality_tol=_integrality_tol(strict))
 
 
 def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResult | None:
@@ -809,7 +807,7 @@ def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResul
     tol = 1e-9 * (1 + abs(z))
     r2 = lp.solve(c2, A, np.r_[model.row_lo, -lp.INF], np.r_[model.row_hi, z + tol], model.col_lo,
                   model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x,
-                  integrality_tol=_integrality_tol(model))
+                  integrality_tol=_integrality_tol())
     if r2.status != "optimal" or r2.x is None:
         return None
     r2.objective = float(model.c @ r2.x)  # report the primary objective, not the tie-breaker
