@@ -7,23 +7,17 @@ Each policy is evaluated with :func:`~explainable_nav.core.policy.evaluate`; und
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
 from typing import Callable, Iterator
 
 import numpy as np
 
 from explainable_nav.core.model import MDP
 from explainable_nav.core.policy import Evaluation, Policy, PolicyError, evaluate
+from explainable_nav.core.results import Plan
 
 
-@dataclass(frozen=True)
-class Candidate:
-    policy: Policy
-    evaluation: Evaluation
-
-    @property
-    def qa(self) -> dict[str, float]:
-        return self.evaluation.qa
+# A candidate is a core Plan: a deterministic policy with its exact evaluation.
+Candidate = Plan
 
 
 def policies(mdp: MDP) -> Iterator[Candidate]:
