@@ -383,3 +383,35 @@ def test_alternative_survives_a_big_m_leak():
     assert alt.plan.qa["risk"] <= theta + 1e-9
     assert weighted_cost(m, alt.plan.evaluation, w) == pytest.approx(
         min(weighted_cost(m, p.evaluation, w) for p in feas))
+
+
+# --- a stochastic ring: HiGHS presolve trouble, and big-M that must be clipped -------------------
+
+def _stochastic_ring(n: int = 30):
+    """Average cost on a ring: 'walk' is safe (risk 0), 'run' is quicker but risky; each move may
+    slip one state further, so only the generic (clipped) occupation bound applies to y."""
+    tr = []
+    for i in range(n):
+        a, b, c = f"s{i}", f"s{(i + 1) % n}", f"s{(i + 2) % n}"
+        tr.append((a, "walk", {b: 0.9, c: 0.1}, {"time": 1.0}))
+        tr.append((a, "run", {c: 0.9, b: 0.1}, {"time": 0.5, "risk": 1.0 if i % 3 else 0.2}))
+    return build_mdp("average", {"s0": 1.0}, [QA("time", "standard", weight=1.0, unit="second"),
+                                             QA("risk", "count", weight=1.0)], tr)
+
+
+def test_best_value_survives_a_degenerate_lp_that_presolve_rejects():
+    # The multichain dual LP for the risk alone has optimum 0 (walk everywhere); HiGHS's presolve
+    # answered "Not Set" on it before lp.solve retried without presolve.
+    m = _stochastic_ring()
+    assert best_value(m, "risk") == pytest.approx(0.0, abs=1e-12)
+
+
+def test_a_clipped_big_m_is_reported_as_not_proven():
+    m = _stochastic_ring()
+    sol = optimal_plan(m)
+    res = solve_constrained(m, [Constraint("risk", 0.99 * sol.qa["risk"])], weights={"risk": 0.1})
+    assert res.status is SolveStatus.OPTIMAL and res.plan is not None
+    assert res.plan.qa["risk"] <= 0.99 * sol.qa["risk"] + 1e-9
+    assert not res.proven and "clipped" in res.message
+    contrast = find_alternatives(m)
+    assert contrast.alternatives and all(not a.proven_optimal for a in contrast.alternatives)

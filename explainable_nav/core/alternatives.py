@@ -93,7 +93,7 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
                                    f"no policy improves {qa} by more than the tolerance {tol:g}"))
             continue
         alternatives.append(Alternative(qa, res.plan, theta, gains, losses,
-                                        proven_optimal=res.status is SolveStatus.OPTIMAL))
+                                        proven_optimal=res.status is SolveStatus.OPTIMAL and res.proven))
     return Contrast(mdp, solution, tuple(alternatives), tuple(skipped), settings)
 
 

@@ -130,7 +130,11 @@ def solve(
     elif is_mip and start_sparse is not None:
         idx, val = start_sparse
         h.setSolution(int(len(idx)), np.asarray(idx, dtype=np.int32), np.asarray(val, dtype=float))
-    h.run()
+    if h.run() == highspy.HighsStatus.kError and h.getModelStatus() == highspy.HighsModelStatus.kNotset:
+        # HiGHS's presolve sometimes fails outright on degenerate LPs (seen with highspy 1.16 on a
+        # multichain dual LP whose optimum is 0: "Not Set"); the same model solves without it.
+        h.setOptionValue("presolve", "off")
+        h.run()
     status = h.getModelStatus()
     info = h.getInfo()
     S = highspy.HighsModelStatus

@@ -819,7 +819,8 @@ def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.
     note = "big-M clipped at %g (optimality not proven)" % M_CAP if model.capped else ""
     if res.status == "infeasible":
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
-                                 message="no deterministic policy meets the constraints")
+                                 message="no deterministic policy meets the constraints" + ("; " + note if note else ""),
+                                 proven=not model.capped)
     if res.x is None:
         status = SolveStatus.TIME_LIMIT if res.status == "time_limit" else SolveStatus.ERROR
         return ConstrainedResult(status, seconds=time.perf_counter() - t0,
@@ -836,7 +837,7 @@ def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.
         note = "recovered policy violates a hard constraint (numerical trouble)"
     msg = "; ".join(s for s in (res.message if status is not SolveStatus.OPTIMAL else "", note) if s)
     return ConstrainedResult(status, Plan(policy, ev), res.objective, _violations(mdp, constraints, ev.qa),
-                             time.perf_counter() - t0, msg)
+                             time.perf_counter() - t0, msg, proven=status is SolveStatus.OPTIMAL and not model.capped)
 
 
 def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,

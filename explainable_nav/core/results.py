@@ -85,6 +85,9 @@ class ConstrainedResult:
     violation: Mapping[str, float] = field(default_factory=dict)  # soft constraints: E[QA] - θ if > 0
     seconds: float = 0.0
     message: str = ""
+    # False when the status rests on a big-M that had to be clipped (see core.milp.M_CAP): the
+    # answer is then the best found under the clipped bounds, not a proof.
+    proven: bool = True
 
 
 class SkipReason(str, Enum):
