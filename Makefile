@@ -7,8 +7,7 @@
 PYTHON ?= $(shell command -v python3.11 2>/dev/null || echo python3)
 VENV   ?= .venv
 PIP    := $(VENV)/bin/python -m pip
-# Until `explainable-nav demo` exists, the demo explains the default mission.
-DEMO   ?= $(if $(wildcard explainable_nav/cli/demo.py),demo,explain)
+DEMO   ?= demo
 
 key = $(shell cat $(1) 2>/dev/null | sha256sum | cut -c1-16)
 REQ_KEY  := $(call key,requirements.txt requirements-test.txt)
