@@ -93,7 +93,7 @@ class Grid:
         return int(self.data.shape[1])
 
     def position(self, row: int, col: int) -> tuple[float, float]:
-        """Centre of a cell in the map frame."""
+        """Centre of a cell (or, given arrays, of each cell) in the map frame."""
         return (self.origin_x + (col + 0.5) * self.resolution, self.origin_y + (row + 0.5) * self.resolution)
 
     def values_at(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
@@ -188,9 +188,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     def kinds(mask: Grid | None, rr: np.ndarray, cc: np.ndarray, classes: Mapping[str, int]) -> np.ndarray:
         if mask is None:
             return np.zeros(rr.shape, dtype=np.int64)
-        xs = grid.origin_x + (cc + 0.5) * grid.resolution
-        ys = grid.origin_y + (rr + 0.5) * grid.resolution
-        return classify(mask.values_at(xs, ys), classes)
+        return classify(mask.values_at(*grid.position(rr, cc)), classes)
 
     g = nx.Graph()
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
