@@ -81,6 +81,17 @@ def test_snap_to_nearest_location_within_tolerance():
         s.snap(math.nan, 0.0, 1.5, "initialpose")
 
 
+def test_endpoints_of_a_goal_request():
+    """The planner node and the replay --replan hook resolve a request's start and goal alike."""
+    s = Snapper(two_ways())
+    assert s.endpoints("a", (6.7, 0.3), 0.5) == ("a", "b")
+    assert s.endpoints([0.2, 0.1], [6.7, 0.3], 0.5) == ("a", "b")  # as a recorded request's JSON has them
+    with pytest.raises(ModelError, match="no start: send /initialpose"):
+        s.endpoints(None, (6.7, 0.3), 0.5)
+    with pytest.raises(ModelError, match="start: unknown location 'zz'"):
+        s.endpoints("zz", (6.7, 0.3), 0.5)
+
+
 def test_solve_reports_progress_can_be_superseded_and_answers_queries():
     p = Planning(settings=Settings(prices=PRICES))
     seen = []

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from pathlib import Path
@@ -14,6 +13,7 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from explainable_nav.core.model import ModelError
 from explainable_nav.ros.recorder import McapRecorder
 
 # --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
@@ -48,8 +48,9 @@ def declare(node: Node, name: str, default: Any, description: str, read_only: bo
     return node.declare_parameter(name, default, desc).value
 
 
-def finite(value: Any) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+def failure_reason(exc: Exception) -> str:
+    """What a refusal says: a :class:`ModelError`'s own words, anything else as an internal error."""
+    return str(exc) if isinstance(exc, ModelError) else f"internal error: {type(exc).__name__}: {exc}"
 
 
 class Recording:

@@ -32,7 +32,7 @@ from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
-                                        declare, run_main)
+                                        declare, failure_reason, run_main)
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -188,8 +188,7 @@ class ExplainerNode(Node):
             response.explanation, response.success = out, True
             self._publish(self._answers_pub, ANSWERS_TOPIC, out, 10)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
-            response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
-                f"internal error: {type(exc).__name__}: {exc}"
+            response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"explain: {response.message}")
         return response
 
@@ -200,8 +199,7 @@ class ExplainerNode(Node):
             for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
                 setattr(response, field, getattr(answer, field))
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
-            response.success, response.message = False, str(exc) if isinstance(exc, ModelError) else \
-                f"internal error: {type(exc).__name__}: {exc}"
+            response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
         self._publish(self._preference_answers_pub, PREFERENCE_ANSWERS_TOPIC, _as_json(response), 10)

@@ -43,7 +43,7 @@ from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENS
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC,
-                                        Recording, declare, run_main)
+                                        Recording, declare, failure_reason, run_main)
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
@@ -210,8 +210,8 @@ class PlannerNode(Node):
                 if isinstance(start, str) and self._navmap is not None:
                     self._navmap.require(start, "start")
         except Exception as exc:  # noqa: BLE001 - any bad value is a rejection with its reason, never a crash
-            self._error(_reason(exc))
-            return SetParametersResult(successful=False, reason=_reason(exc))
+            self._error(failure_reason(exc))
+            return SetParametersResult(successful=False, reason=failure_reason(exc))
         return SetParametersResult(successful=True)
 
     def _parameters_set(self, params: list) -> None:
@@ -243,7 +243,7 @@ class PlannerNode(Node):
             try:
                 callback(msg)
             except Exception as exc:  # noqa: BLE001
-                self._error(f"{what}: {_reason(exc)}")
+                self._error(f"{what}: {failure_reason(exc)}")
         return guarded
 
     def _grid_callback(self, key: str, topic: str):
@@ -381,16 +381,8 @@ class PlannerNode(Node):
                      f"{solved.seconds * 1000:.0f} ms", 1.0, req.plan_id)
 
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
-        tol = float(self._p("snap_tolerance"))
-        goal = snapper.snap(*req.goal_xy, tol, "goal_pose")
-        if req.start is None:
-            raise ModelError(f"no start: send {self._p('initialpose_topic')} (RViz 2D Pose Estimate) or set "
-                             "the 'start' parameter")
-        if isinstance(req.start, str):
-            nav.require(req.start, "start")
-            start = req.start
-        else:
-            start = snapper.snap(*req.start, tol, "initialpose")
+        start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
+                                        self._p("initialpose_topic"))
         return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
 
     @staticmethod
@@ -442,7 +434,7 @@ class PlannerNode(Node):
             response.success = True
             response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
-            response.success, response.message = False, _reason(exc)
+            response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"why_not: {response.message}")
         return response
 
@@ -462,7 +454,7 @@ class PlannerNode(Node):
             response.message = (f"{'aligned' if check.aligned else 'not aligned'}: best cost / robot plan's cost "
                                 f"= {check.score:.6g} under the user's profile")
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
-            response.success, response.message = False, _reason(exc)
+            response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         return response
 
@@ -494,10 +486,6 @@ class PlannerNode(Node):
         with self._lock:
             self._closing = True  # a running solve stops at its next stage and publishes nothing
         self.recording.close()
-
-
-def _reason(exc: Exception) -> str:
-    return str(exc) if isinstance(exc, ModelError) else f"internal error: {type(exc).__name__}: {exc}"
 
 
 def main(args: list[str] | None = None) -> int:

@@ -82,9 +82,14 @@ class Settings:
         return PriceProfile({q: Price(float(self.prices.get(q, 0.0)), 1.0) for q in order}, name="planner")
 
 
+def finite(value: object) -> bool:
+    """A parameter value that is a finite number (an int or a float, not a bool)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
 def check_price(qa: str, value: object) -> float:
     """A price parameter's value, or a :class:`ModelError` naming it."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+    if not finite(value) or value < 0:
         raise ModelError(f"cost.{qa}: {value!r} must be a finite number >= 0 (dollars per unit)")
     return float(value)
 
@@ -95,8 +100,7 @@ def check_settings(prices: Mapping[str, object], order: str, time_limit: object)
     if not any(checked.values()):
         raise ModelError("cost: every price is 0; give at least one QA a price > 0")
     names = parse_order(order, "alternatives.order") if str(order).strip() else ()
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not (
-            math.isfinite(time_limit) and time_limit > 0):
+    if not (finite(time_limit) and time_limit > 0):
         raise ModelError(f"alternatives.time_limit: {time_limit!r} must be a number of seconds > 0")
     return Settings(prices=checked, order=tuple(names), time_limit=float(time_limit))
 
@@ -194,6 +198,19 @@ class Snapper:
                              f"'{self._ids[i]}', more than snap_tolerance = {tolerance:g} m; send a pose on the "
                              "roadmap (inside the map's free space) or raise snap_tolerance")
         return self._ids[i]
+
+    def endpoints(self, start: str | tuple[float, float] | None, goal_xy: tuple[float, float], tolerance: float,
+                  initialpose_topic: str = "/initialpose") -> tuple[str, str]:
+        """A goal request's (start, goal) location ids: the goal pose snapped, the start a location
+        id (checked) or a pose (snapped); no start is an error that names ``initialpose_topic``."""
+        goal = self.snap(*goal_xy, tolerance, "goal_pose")
+        if start is None:
+            raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
+                             "the 'start' parameter")
+        if isinstance(start, str):
+            self.navmap.require(start, "start")
+            return start, goal
+        return self.snap(*start, tolerance, "initialpose"), goal
 
 
 def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...]:

@@ -24,8 +24,7 @@ from explainable_nav.navigation.roadmap import build_roadmap
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC)
-from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Snapper, check_settings, roadmap_params,
-                                          start_param)
+from explainable_nav.ros.planning import ROADMAP_PARAMETERS, Planning, Snapper, check_settings, roadmap_params
 
 GRIDS = (("map_topic", "map"), ("area_mask_topic", "area_mask"), ("density_mask_topic", "density_mask"))
 
@@ -44,7 +43,6 @@ class _Replanner:
         self.nav: NavMap | None = None
         self.dirty = False
         self.contexts = contexts
-        self.start = start_param(self.p.get("start", ""))
         self.constants = DomainConstants.load(self.p.get("domain_file") or None)
 
     def planning(self) -> Planning:
@@ -76,11 +74,8 @@ class _Replanner:
         if request.get("patrol"):
             solved = self.planning().solve_patrol(nav, tuple(request["patrol"]), int(request["plan_id"]))
         else:
-            snapper = Snapper(nav)
-            tol = float(self.p["snap_tolerance"])
-            start = request.get("start")
-            start = start if isinstance(start, str) else snapper.snap(*start, tol, "initialpose")
-            goal = snapper.snap(*request["goal"], tol, "goal_pose")
+            start, goal = Snapper(nav).endpoints(request.get("start"), request["goal"], float(self.p["snap_tolerance"]),
+                                                 self.p.get("initialpose_topic", "/initialpose"))
             solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
         context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"),
                                                            lattice=not self.p.get("map_file")))
@@ -101,8 +96,6 @@ def replan(inputs: Any) -> list[str]:
                 r = _Replanner(data["parameters"], contexts)
             else:
                 r.p.update(data["parameters"])
-                if "start" in data["parameters"]:
-                    r.start = start_param(data["parameters"]["start"])
                 if any(n.startswith("roadmap.") for n in data["parameters"]):
                     r.dirty = True
         elif r is None:
