@@ -10,16 +10,16 @@ them. Unknown keys are errors, so a typo cannot silently leave a default in plac
 
 from __future__ import annotations
 
-import difflib
+import dataclasses
 import os
 import sys
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import yaml
 
-from explainable_nav.navigation.map import Area, Density, MapError, parse_area, parse_density
+from explainable_nav.navigation.map import Area, Density, MapError, parse_area, parse_density, suggest
 
 PACKAGE = "explainable_nav"
 
@@ -103,9 +103,8 @@ class DomainConstants:
                  "step_offset", "max_step", "bump"}
         for key in data:
             if key not in known:
-                close = difflib.get_close_matches(str(key), sorted(known), n=1)
-                hint = f" (did you mean '{close[0]}'?)" if close else ""
-                raise MapError(f"{where}: unknown key '{key}'{hint}; known: {', '.join(sorted(known))}")
+                raise MapError(f"{where}: unknown key '{key}'{suggest(key, sorted(known))}; "
+                               f"known: {', '.join(sorted(known))}")
         kw: dict[str, Any] = {}
         try:
             if "speeds" in data:
@@ -156,9 +155,7 @@ class DomainConstants:
         return cls.from_mapping(data, where=str(path))
 
     def replace(self, **changes: Any) -> "DomainConstants":
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values.update(changes)
-        return DomainConstants(**values)
+        return dataclasses.replace(self, **changes)
 
 
 def _mapping(value: Any, where: str) -> Mapping:

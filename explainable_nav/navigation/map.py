@@ -54,8 +54,7 @@ def _parse_enum(enum: type[Enum], aliases: dict, value: object, where: str) -> E
     if text in aliases:
         return aliases[text]
     valid = [m.value for m in enum]
-    close = difflib.get_close_matches(text, valid + list(aliases), n=1)
-    hint = f" (did you mean '{close[0]}'?)" if close else ""
+    hint = suggest(text, valid + list(aliases))
     raise MapError(f"{where}: unknown name '{value}'{hint}; use one of {', '.join(valid)}")
 
 
