@@ -163,11 +163,12 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     step, move_extra = domain.step_offset, profile.moveto_offset()
     start = state_name(mission.start, domain.start_speed)
     goals = [state_name(goal, v) for v in domain.speeds]
+    reachable = nx.node_connected_component(nav.graph, mission.start)
     attrs: dict[str, dict] = {state_name(loc, v): {"location": loc, "speed": v}
-                              for loc in nx.node_connected_component(nav.graph, mission.start) for v in domain.speeds}
+                              for loc in reachable for v in domain.speeds}
     transitions, offset = [], {}
     bump = domain.bump
-    for loc in nx.node_connected_component(nav.graph, mission.start):
+    for loc in reachable:
         if loc == goal:
             continue
         for v in domain.speeds:
@@ -275,9 +276,14 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
                      state_attrs=attrs, offset=offset)
 
 
+def round_starts(mdp: MDP) -> np.ndarray:
+    """Per state: is it the first step of a patrol round? All False in a goal mission."""
+    return np.array([s.attrs.get("clock") == 0 and s.attrs.get("leg") == 1 for s in mdp.states], dtype=bool)
+
+
 def rounds_per_step(mdp: MDP, plan: Plan) -> float:
     """Long-run patrol rounds completed per step: the frequency of entering a round's first step."""
-    starts = np.array([s.attrs.get("clock") == 0 and s.attrs.get("leg") == 1 for s in mdp.states], dtype=float)
+    starts = round_starts(mdp).astype(float)
     occ = plan.evaluation.occupation
     rows = plan.policy.rows
     active = np.flatnonzero((occ > 0) & (rows >= 0))

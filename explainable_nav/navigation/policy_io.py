@@ -15,7 +15,7 @@ import numpy as np
 
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy, occupation, reachable_under
-from explainable_nav.navigation.builder import move_name, speed_name, state_name
+from explainable_nav.navigation.builder import move_name, round_starts, speed_name, state_name
 from explainable_nav.navigation.map import MapError
 
 
@@ -116,11 +116,11 @@ def plan_steps(mdp: MDP, policy: Policy, limit: int = 10_000) -> list[dict]:
 
 
 def _first_state(mdp: MDP, policy: Policy) -> int:
-    starts = [i for i, st in enumerate(mdp.states) if st.attrs.get("clock") == 0 and st.attrs.get("leg") == 1]
-    if not starts:
+    starts = np.flatnonzero(round_starts(mdp))
+    if not starts.size:
         return int(np.argmax(mdp.initial))
     occ = occupation(mdp, policy)
-    return max(starts, key=lambda i: occ[i])
+    return int(max(starts, key=lambda i: occ[i]))
 
 
 def route_text(start: str, legs: Iterable[tuple[str, str, bool]],
