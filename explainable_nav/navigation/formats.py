@@ -260,10 +260,10 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
     kind = str(data.get("mission", "goal"))
     if kind not in ("goal", "patrol"):
         raise MapError(f"{w}: mission: '{kind}' is not a mission kind; use goal or patrol")
-    prof = profile_from_mapping(_require(data, "profile", w, "a profile: {prices: ...}"), f"{w}: profile",
-                                name=str(data.get("name", p.stem)))
-    map_path = _locate(p, str(data["map"])) if "map" in data else None
     name = str(data.get("name", p.stem))
+    prof = profile_from_mapping(_require(data, "profile", w, "a profile: {prices: ...}"), f"{w}: profile",
+                                name=name)
+    map_path = _locate(p, str(data["map"])) if "map" in data else None
     if kind == "goal":
         if "waypoints" in data:
             raise MapError(f"{w}: waypoints: only a patrol mission has waypoints; set 'mission: patrol' or remove them")
