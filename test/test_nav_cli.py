@@ -121,3 +121,9 @@ def test_check_preference_text_output() -> None:
             "--profile", str(MISSIONS / "default.yaml"))
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("Aligned")
+
+
+def test_a_missing_domain_file_is_one_line(tmp_path):
+    run = cli("explain", "--domain", str(tmp_path / "nowhere.yaml"))
+    assert run.returncode == 2
+    assert run.stderr.strip() == f"explainable-nav explain: error: {tmp_path / 'nowhere.yaml'}: no such file; check the path"

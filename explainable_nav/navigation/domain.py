@@ -11,6 +11,7 @@ them. Unknown keys are errors, so a typo cannot silently leave a default in plac
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import sys
 from dataclasses import dataclass, field
@@ -147,15 +148,30 @@ class DomainConstants:
             if found is None:
                 return cls()
             path = found
-        path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise MapError(f"{path}: not valid YAML ({_yaml_line(exc)}); fix the syntax") from None
-        return cls.from_mapping(data, where=str(path))
+        path, data = _read(path)
+        return cls.from_mapping(data or {}, where=str(path))
 
     def replace(self, **changes: Any) -> "DomainConstants":
         return dataclasses.replace(self, **changes)
+
+
+def _read(path: str | Path) -> tuple[Path, Any]:
+    """A JSON or YAML file's data; a missing file, a folder or bad syntax is a one-line MapError."""
+    p = Path(path)
+    if not p.exists():
+        raise MapError(f"{p}: no such file; check the path")
+    if p.is_dir():
+        raise MapError(f"{p}: is a directory; give a .json or .yaml file")
+    text = p.read_text()
+    if p.suffix.lower() == ".json":
+        try:
+            return p, json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise MapError(f"{p}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg}); fix the syntax") from None
+    try:
+        return p, yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise MapError(f"{p}: not valid YAML ({_yaml_line(exc)}); fix the syntax") from None
 
 
 def _mapping(value: Any, where: str) -> Mapping:

@@ -29,7 +29,6 @@ file, the field and the fix.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +36,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from explainable_nav.navigation.domain import _yaml_line, find_config
+from explainable_nav.navigation.domain import _read, _yaml_line, find_config
 from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
@@ -83,24 +82,6 @@ def check_waypoints(waypoints: Any, where: str = "waypoints") -> tuple[str, ...]
 
 
 # --- reading files ---------------------------------------------------------------
-def _read(path: str | Path) -> tuple[Path, Any]:
-    p = Path(path)
-    if not p.exists():
-        raise MapError(f"{p}: no such file; check the path")
-    if p.is_dir():
-        raise MapError(f"{p}: is a directory; give a .json or .yaml file")
-    text = p.read_text()
-    if p.suffix.lower() == ".json":
-        try:
-            return p, json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise MapError(f"{p}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg}); fix the syntax") from None
-    try:
-        return p, yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapError(f"{p}: not valid YAML ({_yaml_line(exc)}); fix the syntax") from None
-
-
 def _require(data: Mapping, key: str, where: str, what: str) -> Any:
     if key not in data:
         raise MapError(f"{where}: missing '{key}'; add {what}")
