@@ -27,8 +27,7 @@ from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
 from explainable_nav.core.milp import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
-from explainable_nav.core.policy import Policy, evaluate
-from explainable_nav.core.results import AlternativeSettings, Contrast, SkipReason
+from explainable_nav.core.results import AlternativeSettings, Contrast, Plan, SkipReason
 from explainable_nav.core.solve import optimal_plan
 
 REASONS = {
@@ -87,12 +86,11 @@ def _settings(mf: MdpFile, order: str | None, time_limit: float | None) -> Alter
     return settings
 
 
-def _plan(mdp: MDP, policy: Policy) -> dict[str, Any]:
-    # Re-evaluated here so that `cost` is under the original weights whatever weights
-    # the solver used to find the policy (alternatives are found under demoted ones).
-    ev = evaluate(mdp, policy)
-    return {"cost": ev.cost, "qa": dict(ev.qa), "events": {q: dict(v) for q, v in ev.events.items()},
-            "policy": policy.as_dict(mdp)}
+def _plan(mdp: MDP, plan: Plan) -> dict[str, Any]:
+    # Every engine Plan is evaluated under the MDP's own weights (solve_constrained's too,
+    # whatever weights it optimised), so `cost` is under the original weights.
+    return {"cost": plan.cost, "qa": dict(plan.qa), "events": {q: dict(v) for q, v in plan.events.items()},
+            "policy": plan.policy.as_dict(mdp)}
 
 
 def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> dict[str, Any]:
@@ -104,9 +102,9 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
     out: dict[str, Any] = {
         "criterion": mdp.criterion.value,
         "weights": {q.name: q.weight for q in mdp.qas},
-        "solution": _plan(mdp, contrast.solution.policy),
+        "solution": _plan(mdp, contrast.solution),
         "alternatives": [
-            {"improves": a.improves, "threshold": a.threshold, **_plan(mdp, a.plan.policy),
+            {"improves": a.improves, "threshold": a.threshold, **_plan(mdp, a.plan),
              "gains": dict(a.gains), "losses": dict(a.losses), "proven_optimal": a.proven_optimal}
             for a in contrast.alternatives],
         "skipped": [{"qa": s.qa, "reason": s.reason.value, "detail": s.detail} for s in contrast.skipped],
@@ -118,7 +116,7 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
 
 def _constrained(mf: MdpFile, settings: AlternativeSettings) -> dict[str, Any]:
     res = solve_constrained(mf.mdp, list(mf.constraints), time_limit=settings.time_limit)
-    plan = _plan(mf.mdp, res.plan.policy) if res.plan is not None else None
+    plan = _plan(mf.mdp, res.plan) if res.plan is not None else None
     out = {"constraints": [dump_constraint(k) for k in mf.constraints],
            "status": res.status.value, "plan": plan, "violation": dict(res.violation), "message": res.message}
     if plan is not None:
