@@ -26,9 +26,11 @@ INFEASIBLE = "infeasible"
 LABEL_CAP = 200_000
 
 
-def _to_goal(mdp: MDP, src: np.ndarray, dst: np.ndarray, w: np.ndarray) -> np.ndarray:
+def to_goal(mdp: MDP, src: np.ndarray, dst: np.ndarray, w: np.ndarray, return_predecessors: bool = False):
     """Least sum of ``w`` from every state to a goal (inf if none), Dijkstra on the reversed
-    graph from a super-goal; zero weights are kept as explicit zero edges."""
+    graph from a super-goal; zero weights are kept as explicit zero edges. With
+    ``return_predecessors``, also each state's next state on a cheapest path (the
+    super-goal, index n, for goals; negative where none)."""
     n = mdp.n_states
     goals = np.flatnonzero(mdp.goal)
     ri = np.r_[dst, np.full(goals.size, n)]
@@ -40,6 +42,9 @@ def _to_goal(mdp: MDP, src: np.ndarray, dst: np.ndarray, w: np.ndarray) -> np.nd
     ri, rj, rw = ri[keep], rj[keep], rw[keep]
     indptr = np.r_[0, np.cumsum(np.bincount(ri, minlength=n + 1))]
     G = sp.csr_matrix((rw, rj, indptr), shape=(n + 1, n + 1))
+    if return_predecessors:
+        dist, pred = dijkstra(G, directed=True, indices=n, return_predecessors=True)
+        return dist[:n], pred[:n]
     return dijkstra(G, directed=True, indices=n)[:n]
 
 
@@ -55,8 +60,8 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     src = mdp.sa_state[rows]
     dst = mdp.P[rows].indices
     k = res.shape[0]
-    h = _to_goal(mdp, src, dst, cost)
-    h_res = np.array([_to_goal(mdp, src, dst, res[i]) for i in range(k)]).reshape(k, mdp.n_states)
+    h = to_goal(mdp, src, dst, cost)
+    h_res = np.array([to_goal(mdp, src, dst, res[i]) for i in range(k)]).reshape(k, mdp.n_states)
     tol = 1e-9 * (1.0 + np.abs(theta))
     if mdp.goal[start]:
         return np.zeros(0, dtype=np.int64)

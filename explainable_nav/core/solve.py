@@ -28,11 +28,11 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.paths import to_goal
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
 
@@ -153,19 +153,10 @@ def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
     o = np.lexsort((w, dst, src))
     keep = np.r_[True, (src[o][1:] != src[o][:-1]) | (dst[o][1:] != dst[o][:-1])]
     o = o[keep]
-    sink = n
-    goals = np.flatnonzero(mdp.goal)
-    # reversed edges: next -> state, plus sink -> goal
-    ri = np.r_[dst[o], np.full(goals.size, sink)]
-    rj = np.r_[src[o], goals]
-    rw = np.r_[w[o], np.zeros(goals.size)]
-    order = np.lexsort((rj, ri))
-    indptr = np.r_[0, np.cumsum(np.bincount(ri[order], minlength=n + 1))]
-    G = sp.csr_matrix((rw[order], rj[order], indptr), shape=(n + 1, n + 1))
-    _, pred = dijkstra(G, directed=True, indices=sink, return_predecessors=True)
+    _, pred = to_goal(mdp, src[o], dst[o], w[o], return_predecessors=True)
     policy = np.full(n, -1, dtype=np.int64)
     best_row = {(int(a), int(b)): int(r) for a, b, r in zip(src[o], dst[o], rows[o])}
-    for s_ in np.flatnonzero((pred[:n] >= 0) & ~mdp.goal):
+    for s_ in np.flatnonzero((pred >= 0) & ~mdp.goal):
         policy[s_] = best_row[(int(s_), int(pred[s_]))]
     return Policy(policy)
 
