@@ -51,13 +51,13 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 
 from explainable_nav.core import lp
-from explainable_nav.core.graph import proper_rows, reachable_states
+from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
-from explainable_nav.core.solve import LP_IPM_ROWS, Weights, memo, optimal_policy
+from explainable_nav.core.solve import LP_IPM_ROWS, Weights, cached_proper_rows, memo, optimal_policy
 
 # A big-M above this is numerically meaningless next to HiGHS's integrality tolerance;
 # bounds are clipped there and the result's message says so.
@@ -170,7 +170,7 @@ def _kept_rows(mdp: MDP) -> np.ndarray:
     (unreached states carry no x nor y: sum the second equation of eq. 2 over them).
     """
     if mdp.criterion is Criterion.TOTAL:
-        rows = proper_rows(mdp)
+        rows = cached_proper_rows(mdp)
         self_p = np.asarray(mdp.P[rows, mdp.sa_state[rows]]).ravel()
         rows = rows[self_p < 1.0 - 1e-12]
         live = reachable_states(mdp, rows)
@@ -278,9 +278,7 @@ def build_model(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
     alpha = mdp.initial[states]
 
     qa_idx = [mdp.qa_index(k.qa) for k in constraints]
-    thetas = np.array([float(k.bound) for k in constraints])
-    if not np.all(np.isfinite(thetas)):
-        raise ModelError("constraints: every bound must be a finite number")
+    thetas = _bounds(constraints)
 
     # Deterministic moves from one start state (the navigation domain): a deterministic
     # proper policy's occupation is the 0/1 indicator of a simple path, so x itself is the
@@ -482,10 +480,6 @@ def _recover(model: _Model, x_all: np.ndarray, fallback: Policy | None = None) -
 
 # --- entry points -----------------------------------------------------------------
 
-def _objective_cost(mdp: MDP, weights: Weights) -> np.ndarray:
-    return mdp.cost(weights)
-
-
 def _violations(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float]) -> dict[str, float]:
     out = {}
     for k in constraints:
@@ -493,6 +487,13 @@ def _violations(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, fl
         if k.soft is not None and v > 0:
             out[k.qa] = v
     return out
+
+
+def _bounds(constraints: Sequence[Constraint]) -> np.ndarray:
+    theta = np.array([float(k.bound) for k in constraints])
+    if not np.all(np.isfinite(theta)):
+        raise ModelError("constraints: every bound must be a finite number")
+    return theta
 
 
 def _feasible(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float], tol: float = 1e-9) -> bool:
@@ -654,7 +655,7 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     relaxation already proved infeasibility."""
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
-    c_obj = _objective_cost(mdp, weights)
+    c_obj = mdp.cost(weights)
     vm = {k.qa: max_violation(mdp, k, weights, constraints) for k in constraints
           if k.soft is not None and k.soft.kind == "quadratic"}
     model = build_model(mdp, constraints, c_obj, vmax_given=vm)
@@ -738,11 +739,9 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
     rows, st, states, *_ = memo(mdp, "milp_skeleton", lambda: _skeleton(mdp))
     if not memo(mdp, "binary_x", lambda: _is_binary_x(mdp, rows, states)):
         return None
-    c_obj = _objective_cost(mdp, weights)
+    c_obj = mdp.cost(weights)
     idx = [mdp.qa_index(k.qa) for k in constraints]
-    theta = np.array([float(k.bound) for k in constraints])
-    if not np.all(np.isfinite(theta)):
-        raise ModelError("constraints: every bound must be a finite number")
+    theta = _bounds(constraints)
     found = constrained_path(mdp, rows, c_obj[rows], mdp.qa_values[rows][:, idx].T.reshape(len(idx), -1),
                              theta)
     if found is None:
