@@ -512,19 +512,18 @@ def _check_state_names(c: _Checker, criterion: Criterion, goals: list[str], decl
         for nxt in t[2]:
             check(nxt, f"transitions[{i}].next")
     if criterion is Criterion.AVERAGE:
+        def needs_action(name: str, place: str) -> None:
+            if name not in acting:
+                c.fail(place, f"state '{name}' has no action; under 'average' every state needs one",
+                       f"add a transition from '{name}' (a self-loop makes it absorbing)")
+
         for s in (declared or ()):
-            if s not in acting:
-                c.fail(f"states.{s}", f"state '{s}' has no action; under 'average' every state needs one",
-                       f"add a transition from '{s}' (a self-loop makes it absorbing)")
+            needs_action(s, f"states.{s}")
         for i, t in enumerate(transitions):
             for nxt in t[2]:
-                if nxt not in acting:
-                    c.fail(f"transitions[{i}].next", f"state '{nxt}' has no action; under 'average' every "
-                           "state needs one", f"add a transition from '{nxt}' (a self-loop makes it absorbing)")
+                needs_action(nxt, f"transitions[{i}].next")
         for s in initial:
-            if s not in acting:
-                c.fail(f"initial.{s}", f"state '{s}' has no action; under 'average' every state needs one",
-                       f"add a transition from '{s}' (a self-loop makes it absorbing)")
+            needs_action(s, f"initial.{s}")
 
 
 def _parse_improvement(c: _Checker, value: Any, place: str) -> Improvement:
