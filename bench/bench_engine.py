@@ -1,10 +1,13 @@
 """Engine benchmark (prints figures, asserts nothing): generated MDPs from 100 to 10,000
-states; the time of the optimal solve, of one constrained MILP per QA (theta = 0.99 x the
-solution's value, the QA's weight demoted as for an alternative), of the LP relaxation of
-the same model, and the ratio MILP / LP.
+states; the time of the optimal solve, of one constrained problem per QA (theta = 0.99 x the
+solution's value, the QA's weight demoted as for an alternative) by each ``--methods``
+(auto: branch-and-bound under total, HiGHS under average; milp: HiGHS on eq. 1/2), of the
+occupation LP they both relax to (solved cold), and the ratio to that LP ("x12.3"), the
+gap between the answer and the LP bound, and "unproven" where a clipped big-M leaves
+HiGHS's "optimal" without proof.
 
     python bench/bench_engine.py                      # all sizes, both criteria
-    python bench/bench_engine.py --sizes 100 1000 --criterion total --time-limit 30
+    python bench/bench_engine.py --sizes 100 1000 --criterion total --time-limit 30 --methods auto milp
 
 Models:
 - total: a slippery grid (moves go sideways w.p. 0.1 each), goal in the far corner;
@@ -25,7 +28,7 @@ import time
 import numpy as np
 
 from explainable_nav.core.alternatives import demoted_weights
-from explainable_nav.core.milp import solve_constrained, solve_relaxation
+from explainable_nav.core.milp import METHODS, solve_constrained, solve_relaxation
 from explainable_nav.core.model import MDP, QA, build_mdp
 from explainable_nav.core.results import Constraint
 from explainable_nav.core.solve import optimal_plan
@@ -90,7 +93,7 @@ def patrol_ring(n_states: int, seed: int = 0) -> MDP:
     return build_mdp("average", {name(0): 1.0}, qas, tr)
 
 
-def bench(mdp: MDP, label: str, time_limit: float, mip_gap: float) -> None:
+def bench(mdp: MDP, label: str, time_limit: float, mip_gap: float, methods: list[str]) -> None:
     t0 = time.perf_counter()
     sol = optimal_plan(mdp)
     t_opt = time.perf_counter() - t0
@@ -100,16 +103,18 @@ def bench(mdp: MDP, label: str, time_limit: float, mip_gap: float) -> None:
         theta = 0.99 * sol.qa[qa]
         k = [Constraint(qa, theta)]
         w = demoted_weights(mdp, qa)
-        res = solve_constrained(mdp, k, w, time_limit=time_limit, mip_start=sol.policy, mip_gap=mip_gap)
-        lp_res = solve_relaxation(mdp, k, w, time_limit=time_limit)
-        # the relaxation's own solve time (model assembly is shared and timed in the MILP)
-        ratio = res.seconds / lp_res.seconds if lp_res.seconds > 0 else float("inf")
-        gap = ""
-        if res.objective is not None and lp_res.objective is not None:
-            gap = f"  LP gap {100 * (res.objective - lp_res.objective) / max(abs(res.objective), 1e-12):.3f}%"
-        print(f"    {qa:14s} theta {theta:10.5g}  MILP {res.seconds * 1e3:9.1f} ms [{res.status.value}]"
-              f"  LP {lp_res.seconds * 1e3:8.1f} ms [{lp_res.status}]  MILP/LP {ratio:7.1f}{gap}"
-              + (f"  ({res.message})" if res.message else ""), flush=True)
+        lp_res = solve_relaxation(mdp, k, w, time_limit=time_limit)  # the occupation LP, cold
+        line = f"    {qa:14s} theta {theta:10.5g}  LP {lp_res.seconds * 1e3:8.1f} ms"
+        for method in methods:
+            res = solve_constrained(mdp, k, w, time_limit=time_limit, mip_start=sol.policy, mip_gap=mip_gap,
+                                    method=method)
+            ratio = res.seconds / lp_res.seconds if lp_res.seconds > 0 else float("inf")
+            gap = ""
+            if res.objective is not None and lp_res.objective is not None:
+                gap = f" gap {100 * (res.objective - lp_res.objective) / max(abs(res.objective), 1e-12):.3f}%"
+            proof = "" if res.proven or res.status.value != "optimal" else " unproven"
+            line += (f" | {method} {res.seconds * 1e3:9.1f} ms [{res.status.value}{proof}] x{ratio:.1f}{gap}")
+        print(line, flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -118,12 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--criterion", choices=["total", "average", "both"], default="both")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per MILP")
     ap.add_argument("--mip-gap", type=float, default=1e-9, help="relative MILP gap (default: exact)")
+    ap.add_argument("--methods", nargs="+", choices=METHODS, default=["auto"],
+                    help="solve_constrained methods to time (e.g. auto milp: the search against HiGHS)")
     args = ap.parse_args(argv)
     for n in args.sizes:
         if args.criterion in ("total", "both"):
-            bench(slippery_grid(n), "grid", args.time_limit, args.mip_gap)
+            bench(slippery_grid(n), "grid", args.time_limit, args.mip_gap, args.methods)
         if args.criterion in ("average", "both"):
-            bench(patrol_ring(n), "patrol", args.time_limit, args.mip_gap)
+            bench(patrol_ring(n), "patrol", args.time_limit, args.mip_gap, args.methods)
     return 0
 
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from brute_force import Candidate, policies, weighted_cost
 from explainable_nav.core.alternatives import demoted_weights, find_alternatives
-from explainable_nav.core.milp import max_violation, penalty_value, solve_constrained
+from explainable_nav.core.milp import METHODS, max_violation, penalty_value, solve_constrained
 from explainable_nav.core.model import MDP, QA, ModelError, build_mdp
 from explainable_nav.core.results import (AlternativeSettings, Constraint, SkipReason, SoftPenalty,
                                           SolveStatus)
@@ -121,18 +121,20 @@ def test_optimal_cost_and_best_values_match_brute_force(m):
 
 
 @SETTINGS
-@given(mdps(), st.sampled_from(QA_NAMES), st.integers(0, 10**6), st.sampled_from([0.0, 0.0, -0.01, 0.05]))
-def test_hard_constraint_matches_brute_force(m, qa, pick, shift):
+@given(mdps(), st.sampled_from(QA_NAMES), st.integers(0, 10**6), st.sampled_from([0.0, 0.0, -0.01, 0.05]),
+       st.sampled_from(METHODS))
+def test_hard_constraint_matches_brute_force(m, qa, pick, shift, method):
     cands = enumerate_all(m)
     values = sorted({c.qa[qa] for c in cands})
     theta = values[pick % len(values)] + shift
     weights = demoted_weights(m, qa)
-    res = solve_constrained(m, [Constraint(qa, theta)], weights)
+    res = solve_constrained(m, [Constraint(qa, theta)], weights, method=method)
     feasible = [c for c in cands if c.qa[qa] <= theta + 1e-9]
     if not feasible:
         assert res.status is SolveStatus.INFEASIBLE and res.plan is None
         return
     assert res.status is SolveStatus.OPTIMAL
+    assert res.proven or method != "branch"  # no big-M: the search always proves
     assert res.plan.qa[qa] <= theta + 1e-7
     assert close(weighted_cost(m, res.plan.evaluation, weights),
                  min(weighted_cost(m, c.evaluation, weights) for c in feasible))
@@ -141,13 +143,13 @@ def test_hard_constraint_matches_brute_force(m, qa, pick, shift):
 @SETTINGS
 @given(mdps(), st.sampled_from(QA_NAMES), st.sampled_from(["linear", "quadratic"]),
        st.sampled_from([0.3, 2.0, 20.0]), st.integers(1, 6), st.sampled_from([None, 1.0, 4.0]),
-       st.sampled_from([0.1, 0.5, 1.0]))
-def test_soft_constraint_trades_violation_as_the_penalty_says(m, qa, kind, scale, pieces, vmax, frac):
+       st.sampled_from([0.1, 0.5, 1.0]), st.sampled_from(METHODS))
+def test_soft_constraint_trades_violation_as_the_penalty_says(m, qa, kind, scale, pieces, vmax, frac, method):
     cands = enumerate_all(m)
     theta = frac * min(c.qa[qa] for c in cands)  # at or below the best: some violation
     k = Constraint(qa, theta, SoftPenalty(scale, kind, pieces=pieces, max_violation=vmax))
     vm = max_violation(m, k)
-    res = solve_constrained(m, [k])
+    res = solve_constrained(m, [k], method=method)
     assert res.status is SolveStatus.OPTIMAL
 
     def total(c) -> float:
@@ -242,13 +244,14 @@ def test_deterministic_average_milp_with_cycle_bounds_matches_brute_force(m, qa,
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mdps("average"), st.sampled_from(QA_NAMES), st.integers(0, 10**6))
-def test_multichain_average_milp_objective_is_the_true_value(m, qa, pick):
+@given(mdps("average"), st.sampled_from(QA_NAMES), st.integers(0, 10**6), st.sampled_from(METHODS))
+def test_multichain_average_milp_objective_is_the_true_value(m, qa, pick, method):
     cands = enumerate_all(m)
     values = sorted({c.qa[qa] for c in cands})
     theta = values[pick % len(values)]
-    res = solve_constrained(m, [Constraint(qa, theta)])
+    res = solve_constrained(m, [Constraint(qa, theta)], method=method)
     assert res.status is SolveStatus.OPTIMAL
+    assert close(res.plan.cost, min(c.evaluation.cost for c in cands if c.qa[qa] <= theta + 1e-9))
     # the objective of eq. (2) with y tied to the binaries equals the recovered policy's value
     assert close(res.objective, res.plan.cost)
 

@@ -415,3 +415,21 @@ def test_a_clipped_big_m_is_reported_as_not_proven():
     assert not res.proven and "clipped" in res.message
     contrast = find_alternatives(m)
     assert contrast.alternatives and all(not a.proven_optimal for a in contrast.alternatives)
+
+
+def test_branch_and_bound_proves_what_a_clipped_big_m_cannot():
+    m = _stochastic_ring(14)
+    k = [Constraint("risk", 0.99 * optimal_plan(m).qa["risk"])]
+    milp_res = solve_constrained(m, k, weights={"risk": 0.1}, method="milp")
+    assert not milp_res.proven
+    res = solve_constrained(m, k, weights={"risk": 0.1}, method="branch")
+    assert res.status is SolveStatus.OPTIMAL and res.proven and res.message == ""
+    assert res.plan.qa["risk"] <= k[0].bound + 1e-9
+    # same optimum (both exact); the search's objective is the plan's exact value
+    assert res.objective == pytest.approx(milp_res.objective, rel=1e-7)
+    assert res.objective == pytest.approx(weighted_cost(m, res.plan.evaluation, {"risk": 0.1}), rel=1e-12)
+
+
+def test_unknown_method_is_a_model_error():
+    with pytest.raises(ModelError, match="method 'simplex': use one of auto, branch, milp"):
+        solve_constrained(_stochastic_ring(4), [Constraint("risk", 0.1)], method="simplex")

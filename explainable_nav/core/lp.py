@@ -67,6 +67,28 @@ class LPResult:
     reduced_costs: np.ndarray | None = None  # LPs only: HiGHS's column duals
 
 
+def _highs_lp(c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
+              col_lo: np.ndarray, col_hi: np.ndarray) -> highspy.HighsLp:
+    A = sp.csc_matrix(A)
+    A.sort_indices()
+    n_col = A.shape[1]
+    lp = highspy.HighsLp()
+    lp.num_col_ = n_col
+    lp.num_row_ = A.shape[0]
+    lp.col_cost_ = np.asarray(c, dtype=float)
+    lp.col_lower_ = np.asarray(col_lo, dtype=float)
+    lp.col_upper_ = np.asarray(col_hi, dtype=float)
+    lp.row_lower_ = np.asarray(row_lo, dtype=float)
+    lp.row_upper_ = np.asarray(row_hi, dtype=float)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.num_col_ = n_col
+    lp.a_matrix_.num_row_ = A.shape[0]
+    lp.a_matrix_.start_ = A.indptr.astype(np.int32)
+    lp.a_matrix_.index_ = A.indices.astype(np.int32)
+    lp.a_matrix_.value_ = A.data.astype(float)
+    return lp
+
+
 def solve(
     c: np.ndarray,
     A: sp.spmatrix,
@@ -93,23 +115,8 @@ def solve(
     ``ipm``: interior point with crossover instead (also basic, faster on big models).
     """
     t0 = time.perf_counter()
-    A = sp.csc_matrix(A)
-    A.sort_indices()
-    n_col = A.shape[1]
-    lp = highspy.HighsLp()
-    lp.num_col_ = n_col
-    lp.num_row_ = A.shape[0]
-    lp.col_cost_ = np.asarray(c, dtype=float)
-    lp.col_lower_ = np.asarray(col_lo, dtype=float)
-    lp.col_upper_ = np.asarray(col_hi, dtype=float)
-    lp.row_lower_ = np.asarray(row_lo, dtype=float)
-    lp.row_upper_ = np.asarray(row_hi, dtype=float)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.num_col_ = n_col
-    lp.a_matrix_.num_row_ = A.shape[0]
-    lp.a_matrix_.start_ = A.indptr.astype(np.int32)
-    lp.a_matrix_.index_ = A.indices.astype(np.int32)
-    lp.a_matrix_.value_ = A.data.astype(float)
+    lp = _highs_lp(c, A, row_lo, row_hi, col_lo, col_hi)
+    n_col = lp.num_col_
     is_mip = integer is not None and bool(np.any(integer))
     if is_mip:
         lp.integrality_ = [highspy.HighsVarType.kInteger if b else highspy.HighsVarType.kContinuous
@@ -154,3 +161,59 @@ def solve(
     if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt, S.kSolutionLimit):
         return LPResult("time_limit", x, obj, seconds, has_x, gap, h.modelStatusToString(status))
     return LPResult("error", x, obj, seconds, has_x, gap, h.modelStatusToString(status))
+
+
+class WarmLP:
+    """One HiGHS LP kept alive across solves that differ only in column upper bounds.
+
+    Branch-and-bound changes a few bounds per node; HiGHS's dual simplex then restarts
+    from the previous optimal basis instead of from scratch (a few pivots, not thousands).
+
+    >>> import numpy as np, scipy.sparse as sp
+    >>> w = WarmLP(np.array([1.0, 2.0]), sp.csc_matrix([[1.0, 1.0]]), np.ones(1), np.ones(1),
+    ...            np.zeros(2), np.full(2, INF))
+    >>> w.solve().objective, w.set_upper(np.array([0.0, INF])) or w.solve().objective
+    (1.0, 2.0)
+    """
+
+    def __init__(self, c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
+                 col_lo: np.ndarray, col_hi: np.ndarray) -> None:
+        self._h = new_highs()
+        self._h.setOptionValue("solver", "simplex")  # basic solutions, and warm starts
+        self._h.passModel(_highs_lp(c, A, row_lo, row_hi, col_lo, col_hi))
+        self._lo = np.asarray(col_lo, dtype=float)
+        self._hi = np.asarray(col_hi, dtype=float).copy()
+        self.n_col = self._hi.size
+
+    def set_upper(self, col_hi: np.ndarray) -> None:
+        """Make ``col_hi`` the column upper bounds (only the changed ones reach HiGHS)."""
+        diff = np.flatnonzero(col_hi != self._hi)
+        if diff.size:
+            self._h.changeColsBounds(int(diff.size), diff.astype(np.int32), self._lo[diff],
+                                     np.asarray(col_hi[diff], dtype=float))
+            self._hi = np.asarray(col_hi, dtype=float).copy()
+
+    def solve(self, time_limit: float | None = None) -> LPResult:
+        t0 = time.perf_counter()
+        self._h.setOptionValue("time_limit", float(time_limit) if time_limit is not None else INF)
+        if (self._h.run() == highspy.HighsStatus.kError
+                and self._h.getModelStatus() == highspy.HighsModelStatus.kNotset):
+            self._h.setOptionValue("presolve", "off")  # as in solve(): presolve failing outright
+            self._h.run()
+        S = highspy.HighsModelStatus
+        status = self._h.getModelStatus()
+        if status not in (S.kOptimal, S.kInfeasible, S.kTimeLimit, S.kIterationLimit, S.kInterrupt):
+            # A long chain of warm starts can end in "Unknown" (seen after ~1000 nodes on a
+            # degenerate average-cost LP); the same LP solved cold is fine.
+            self._h.clearSolver()
+            self._h.run()
+            status = self._h.getModelStatus()
+        seconds = time.perf_counter() - t0
+        if status == S.kOptimal:
+            x = np.asarray(self._h.getSolution().col_value, dtype=float)
+            return LPResult("optimal", x, float(self._h.getInfo().objective_function_value), seconds, True)
+        if status == S.kInfeasible:
+            return LPResult("infeasible", None, None, seconds)
+        if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt):
+            return LPResult("time_limit", None, None, seconds, message=self._h.modelStatusToString(status))
+        return LPResult("error", None, None, seconds, message=self._h.modelStatusToString(status))

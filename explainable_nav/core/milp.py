@@ -43,18 +43,21 @@ from __future__ import annotations
 import itertools
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
+from scipy.sparse.linalg import splu
 
 from explainable_nav.core import lp
+from explainable_nav.core.branch import OccupationLP, branch_and_bound
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
-from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.policy import Policy, PolicyError, evaluate, reachable_under
 from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
 from explainable_nav.core.solve import LP_IPM_ROWS, Weights, cached_proper_rows, memo, optimal_policy
@@ -129,6 +132,12 @@ def max_violation(mdp: MDP, constraint: Constraint, weights: Weights = None,
         return max(v0[constraint.qa], 1e-9)
     total = sum(float(k.soft.scale) * v0[k.qa] ** 2 for k in others)
     return max(v0[constraint.qa], math.sqrt(total / max(float(soft.scale), 1e-12)), 1e-9)
+
+
+def _chord_ranges(mdp: MDP, constraints: Sequence[Constraint], weights: Weights) -> dict[str, float]:
+    """Per quadratic soft constraint, the range its chords cover (:func:`max_violation`)."""
+    return {k.qa: max_violation(mdp, k, weights, constraints) for k in constraints
+            if k.soft is not None and k.soft.kind == "quadratic"}
 
 
 # --- the model --------------------------------------------------------------------
@@ -546,28 +555,33 @@ def heuristic_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarr
 
 
 def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], policy: Policy,
-                  c_obj: np.ndarray) -> float | None:
-    try:
-        ev = evaluate(mdp, policy)
-    except PolicyError:
-        return None
+                  c_obj: np.ndarray, ev=None) -> float | None:
+    """The MILP objective (cost under ``c_obj`` + soft penalties) of ``policy``, valued
+    exactly; ``ev``: its evaluation, if already at hand."""
+    if ev is None:
+        try:
+            ev = evaluate(mdp, policy)
+        except PolicyError:
+            return None
     r = policy.rows
     active = (ev.occupation > 0) & (r >= 0)
-    val = float(ev.occupation[active] @ c_obj[r[active]])
-    for k, v in _violations(mdp, constraints, ev.qa).items():
-        soft = next(c.soft for c in constraints if c.qa == k and c.soft is not None)
-        val += penalty_value(soft, v, model.vmax.get(k, v))
-    return val
+    return _penalised(model, constraints, ev.qa, float(ev.occupation[active] @ c_obj[r[active]]))
+
+
+def _pure_parts(model: _Model) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix]:
+    """The occupation LP inside the model: its columns (x, y, soft pieces: no binaries),
+    its rows (flow and QA rows: no big-M rows) and that block of the matrix."""
+    n_col, n_row = model.A.shape[1], model.A.shape[0]
+    nd = model.d_pos.size
+    cols = np.r_[np.arange(model.d0), np.arange(model.d0 + nd, n_col)]
+    rows = np.r_[np.arange(model.n_flow_rows), np.arange(n_row - model.n_qa_rows, n_row)]
+    return cols, rows, model.A.tocsr()[rows][:, cols]
 
 
 def _pure_lp(model: _Model, time_limit: float | None = None) -> tuple[lp.LPResult, np.ndarray, np.ndarray]:
     """The occupation LP of the model without binaries (randomised policies), as a basic
     solution. Returns the result and the kept column / row indices into the MILP."""
-    n_col, n_row = model.A.shape[1], model.A.shape[0]
-    nd = model.d_pos.size
-    cols = np.r_[np.arange(model.d0), np.arange(model.d0 + nd, n_col)]
-    rows = np.r_[np.arange(model.n_flow_rows), np.arange(n_row - model.n_qa_rows, n_row)]
-    A = model.A.tocsr()[rows][:, cols]
+    cols, rows, A = _pure_parts(model)
     big = model.n_x > LP_IPM_ROWS
     res = lp.solve(model.c[cols], A, model.row_lo[rows], model.row_hi[rows], model.col_lo[cols],
                    model.col_hi[cols], None, simplex=not big, ipm=big, time_limit=time_limit)
@@ -596,15 +610,15 @@ def _reduced_cost_bounds(model: _Model, res: lp.LPResult, cols: np.ndarray, incu
     return bound[:m], (bound[m:2 * m] if model.has_y else None)
 
 
-def _lp_roundings(model: _Model, res: lp.LPResult, cols: np.ndarray, max_mixed: int = 3) -> list[Policy]:
+def _lp_roundings(model: _Model, x_lp: np.ndarray | None, cols: np.ndarray, max_mixed: int = 3) -> list[Policy]:
     """Deterministic roundings of the pure LP's (randomised) optimum: the largest row per
     state, and every choice among the positive rows at up to ``max_mixed`` mixing states.
     With k constraints a vertex mixes at most k states, and along one state's mix E[QA] is
     monotone (a ratio of linear functions), so one rounding meets each bound."""
-    if res.x is None:
+    if x_lp is None:
         return []
     full = np.zeros(model.A.shape[1])
-    full[cols] = res.x
+    full[cols] = x_lp
     mdp = model.mdp
     rows = model.rows
     m = rows.size
@@ -656,8 +670,7 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = mdp.cost(weights)
-    vm = {k.qa: max_violation(mdp, k, weights, constraints) for k in constraints
-          if k.soft is not None and k.soft.kind == "quadratic"}
+    vm = _chord_ranges(mdp, constraints, weights)
     model = build_model(mdp, constraints, c_obj, vmax_given=vm)
     if model.binary_x:
         # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
@@ -669,7 +682,7 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
         return model, None, c_obj, True  # no randomised policy, so no deterministic one
     if res.status != "optimal":  # out of time: solve the untightened model with the given start
         return model, mip_start, c_obj, False
-    cands = ([mip_start] if mip_start is not None else []) + _lp_roundings(model, res, cols)
+    cands = ([mip_start] if mip_start is not None else []) + _lp_roundings(model, res.x, cols)
     start, inc = _best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
         return model, start, c_obj, False
@@ -680,17 +693,30 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     return model, start, c_obj, False
 
 
+METHODS = ("auto", "branch", "milp")
+
+
 def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
                       time_limit: float = 30.0, mip_start: Policy | None = None,
-                      mip_gap: float = 1e-9) -> ConstrainedResult:
+                      mip_gap: float = 1e-9, method: str = "auto") -> ConstrainedResult:
     """The cheapest deterministic policy (under ``weights``) meeting ``constraints``.
 
     Hard constraints must hold: E[qa] <= bound. Soft ones add their penalty on the
     violation. The returned plan is evaluated exactly under the MDP's own weights;
     ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
     towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
-    relative optimality gap at which HiGHS stops (default: exact up to round-off); OPTIMAL
-    then means "within that gap".
+    relative optimality gap at which the search stops (default: exact up to round-off);
+    OPTIMAL then means "within that gap".
+
+    ``method``: ``"milp"`` hands eq. (1)/(2) to HiGHS; ``"branch"`` runs
+    :func:`~explainable_nav.core.branch.branch_and_bound` on the occupation LP (no big-M,
+    so always a proof); ``"auto"`` takes the exact path search where it applies (deterministic
+    moves), else the branch-and-bound under ``total``, and HiGHS under ``average`` or where
+    a weight is zero (its tie-break is a second MILP). Why: on the benchmark's stochastic
+    grids the branch-and-bound is 15-40x faster than HiGHS and proves what HiGHS cannot
+    close; on average-cost models the y of eq. (2) is degenerate, its trees grow to
+    thousands of nodes, and HiGHS's cuts do better (though a clipped big-M leaves its
+    answer unproven: ask for ``"branch"`` to get a proof).
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
@@ -701,10 +727,18 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     ('optimal', {'s': 'safe'}, {'t': 5.0, 'r': 0.0})
     """
     t0 = time.perf_counter()
+    if method not in METHODS:
+        raise ModelError(f"method '{method}': use one of {', '.join(METHODS)}")
     constraints = list(constraints)
-    fast = _path_search(mdp, constraints, weights, t0, mip_start)
-    if fast is not None:
-        return fast
+    if method == "auto":
+        fast = _path_search(mdp, constraints, weights, t0, mip_start)
+        if fast is not None:
+            return fast
+    if method != "milp":
+        found = _branch_search(mdp, constraints, weights, t0, time_limit, mip_start, mip_gap,
+                               forced=method == "branch")
+        if found is not None:
+            return found
     model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start, time_limit)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
@@ -724,6 +758,114 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
             res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
         out = _result(mdp, model, constraints, res, t0, mip_start or start)
     return out
+
+
+def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
+                   time_limit: float, mip_start: Policy | None, mip_gap: float, forced: bool
+                   ) -> ConstrainedResult | None:
+    """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
+    LP; None means "use the MILP" (``auto`` declined it, or the LP failed numerically)."""
+    w = mdp.weight_vector(weights)
+    for k in constraints:
+        mdp.qa(k.qa)  # unknown QA -> ModelError naming it
+    if not forced and (np.any(w == 0) or mdp.criterion is Criterion.AVERAGE):
+        return None
+    c_obj = mdp.cost(weights)
+    model = build_model(mdp, constraints, c_obj, vmax_given=_chord_ranges(mdp, constraints, weights))
+    if model.rows.size == 0:
+        return None
+    cols, lp_rows, A = _pure_parts(model)
+    occ = OccupationLP(model.c[cols], A, model.row_lo[lp_rows], model.row_hi[lp_rows],
+                       model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
+    tried: set[bytes] = set()
+    quick = _occupation_solver(mdp, c_obj) if mdp.criterion is Criterion.TOTAL else None
+
+    def valued(policies: Sequence[Policy]):
+        for p in policies:
+            key = p.rows.tobytes()
+            if key in tried:  # neighbouring nodes round to the same policies
+                continue
+            tried.add(key)
+            got = quick(p) if quick is not None else None
+            if got is None:
+                try:
+                    ev = evaluate(mdp, p)
+                except PolicyError:
+                    continue
+                r = p.rows
+                active = (ev.occupation > 0) & (r >= 0)
+                got = ev.qa, float(ev.occupation[active] @ c_obj[r[active]])
+            if _feasible(mdp, constraints, got[0]):
+                yield _penalised(model, constraints, *got), p
+
+    start = next(iter(valued([mip_start])), None) if mip_start is not None else None
+    found = branch_and_bound(occ, lambda z: valued(_lp_roundings(model, z, cols)), incumbent=start,
+                             time_limit=max(time_limit - (time.perf_counter() - t0), 0.0), gap=mip_gap)
+    seconds = time.perf_counter() - t0
+    if found.status == "error":
+        return None
+    if found.status == "infeasible":
+        return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=seconds,
+                                 message="no deterministic policy meets the constraints")
+    if found.best is None:
+        return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds,
+                                 message=f"no feasible policy found ({found.message})")
+    policy = found.best
+    if mip_start is not None:  # states the plan never reaches keep the given policy's rows
+        idle = ~reachable_under(mdp, policy) & (mip_start.rows >= 0)
+        policy = Policy(np.where(idle, mip_start.rows, policy.rows))
+    ev = evaluate(mdp, policy)
+    status = SolveStatus.OPTIMAL if found.status == "optimal" else SolveStatus.TIME_LIMIT
+    msg = "" if status is SolveStatus.OPTIMAL else (
+        f"{found.message}; best bound {found.bound:.10g}" if np.isfinite(found.bound) else found.message)
+    return ConstrainedResult(status, Plan(policy, ev), _objective_of(mdp, model, constraints, policy, c_obj, ev),
+                             _violations(mdp, constraints, ev.qa), time.perf_counter() - t0, msg,
+                             proven=status is SolveStatus.OPTIMAL)
+
+
+def _occupation_solver(mdp: MDP, c_obj: np.ndarray):
+    """A lean exact evaluator for ``total``: policy -> ({qa: expected total}, expected total
+    of ``c_obj``), or None when
+    the policy leaves the kept rows or is improper (the caller then uses ``evaluate``).
+
+    The search values thousands of candidates; ``evaluate`` (events, reachability, checks)
+    costs ~2 ms each on 100 states, mostly sparse-matrix overhead. With one kept row per
+    kept state, the flow block E - P^T restricted to those columns is I - P_pi^T over the
+    kept states, and solving it for the start distribution gives the visits directly; it is
+    singular exactly when some kept state cannot leave (an improper cycle)."""
+    rows, st, states, pos, E, D = memo(mdp, "milp_skeleton", lambda: _skeleton(mdp))
+    Dc = memo(mdp, "milp_flow_csc", lambda: D.tocsc())
+    where = np.full(mdp.n_rows, -1, dtype=np.int64)
+    where[rows] = np.arange(rows.size)
+    alpha = mdp.initial[states]
+    names = mdp.qa_names
+
+    def values(policy: Policy) -> tuple[dict[str, float], float] | None:
+        r = policy.rows[states]
+        sel = where[np.where(r >= 0, r, 0)]
+        if np.any(r < 0) or np.any(sel < 0):
+            return None
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # a singular factor warns; treat it as "improper"
+                x = splu(Dc[:, sel].tocsc()).solve(alpha)
+        except (RuntimeError, sp.linalg.MatrixRankWarning):
+            return None
+        if not np.all(np.isfinite(x)) or np.any(x < -1e-9):
+            return None
+        q = mdp.qa_values[rows[sel]].T @ x
+        return dict(zip(names, map(float, q))), float(c_obj[rows[sel]] @ x)
+
+    return values
+
+
+def _penalised(model: _Model, constraints: Sequence[Constraint], qa: Mapping[str, float], cost: float) -> float:
+    """The MILP objective of a policy with exact QA values ``qa`` and cost ``cost`` (under the
+    objective's weights, offsets included): the cost plus the soft penalties."""
+    for k, v in _violations(model.mdp, constraints, qa).items():
+        soft = next(c.soft for c in constraints if c.qa == k and c.soft is not None)
+        cost += penalty_value(soft, v, model.vmax.get(k, v))
+    return cost
 
 
 def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
@@ -840,9 +982,14 @@ def _result(mdp: MDP, model: _Model, constraints: Sequence[Constraint], res: lp.
 
 
 def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
-                     time_limit: float = 30.0) -> lp.LPResult:
-    """The LP relaxation of exactly the model :func:`solve_constrained` builds (benchmark)."""
+                     time_limit: float = 30.0, method: str = "branch") -> lp.LPResult:
+    """The LP relaxation a method starts from (benchmark): ``"branch"``, the occupation LP
+    over randomised policies, solved cold; ``"milp"``, the relaxation of exactly the
+    (tightened) model that HiGHS is given. Both bound the deterministic optimum from below."""
     constraints = list(constraints)
+    if method == "branch":
+        vm = _chord_ranges(mdp, constraints, weights)
+        return _pure_lp(build_model(mdp, constraints, mdp.cost(weights), vmax_given=vm), time_limit)[0]
     model, _, _, _ = _prepare(mdp, constraints, weights, None, time_limit)
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     None, time_limit=time_limit)
