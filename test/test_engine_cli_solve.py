@@ -123,6 +123,20 @@ def test_constraints_in_the_file_give_the_constrained_plan(tmp_path):
     assert con["constraints"] == [{"qa": "time", "bound": 5.5}]
 
 
+@pytest.mark.parametrize("method", ["branch", "milp"])
+def test_every_method_gives_the_same_answers(tmp_path, method):
+    # the corridor is stochastic: 'auto' takes the branch-and-bound; HiGHS must agree
+    data = json.loads((EXAMPLES / "corridor.json").read_text())
+    data["constraints"] = [{"qa": "intrusion", "bound": 1.0, "soft": {"scale": 1.5, "kind": "quadratic"}}]
+    f = tmp_path / "soft.json"
+    f.write_text(json.dumps(data))
+    auto, other = solve_json(str(f)), solve_json(str(f), "--method", method)
+    strip = lambda alts: [(a["improves"], a["policy"], round(a["cost"], 9), a["proven_optimal"]) for a in alts]
+    assert strip(other["alternatives"]) == strip(auto["alternatives"])
+    assert other["constrained"]["plan"]["policy"] == auto["constrained"]["plan"]["policy"]
+    assert other["constrained"]["status"] == auto["constrained"]["status"] == "optimal"
+
+
 @pytest.mark.parametrize("kind,scale,policy", [
     # soft E[intrusion] <= 0: via_lab pays 8 + penalty(2), long_way 12 + 0, via_corridor 16 + penalty(6)
     ("linear", 1.0, {"start": "via_lab", "lab": "cross"}),     # 8 + 1 x 2 = 10 < 12

@@ -118,7 +118,7 @@ def test_optional_keys_map_to_the_core_types():
     data["transitions"][0].update(offset=1e-4, attrs={"type": "moveTo", "target": "s1"})
     data["states"] = {"s0": {"x": 1.5, "tags": ["a", None, True]}}
     data["alternatives"] = {"order": ["risk", "time"], "demote": 0.2, "time_limit": 5, "tolerance": 1e-4,
-                            "improvement": {"time": {"absolute": 2.0}},
+                            "method": "milp", "improvement": {"time": {"absolute": 2.0}},
                             "default_improvement": {"relative": 0.05}}
     data["constraints"] = [{"qa": "risk", "bound": 0.1},
                            {"qa": "time", "bound": 4, "soft": {"scale": 2.0, "kind": "linear"}},
@@ -132,7 +132,7 @@ def test_optional_keys_map_to_the_core_types():
     assert m.actions[r].attrs == {"type": "moveTo", "target": "s1"}
     assert m.states[m.state_index("s0")].attrs == {"x": 1.5, "tags": ["a", None, True]}
     assert mf.alternatives == AlternativeSettings(
-        order=("risk", "time"), demote=0.2, time_limit=5.0, tolerance=1e-4,
+        order=("risk", "time"), demote=0.2, time_limit=5.0, tolerance=1e-4, method="milp",
         improvement={"time": Improvement(relative=0.0, absolute=2.0)},
         default_improvement=Improvement(relative=0.05))
     assert mf.alternatives.improvement_for("time").threshold(10.0) == 8.0
@@ -230,6 +230,8 @@ ERRORS = [
      "alternatives.default_improvement.relative", ["must be < 1"]),
     ("unknown alternatives key", lambda d: d.update(alternatives={"timelimit": 3}), "alternatives",
      ["did you mean 'time_limit'?"]),
+    ("unknown method", lambda d: d.update(alternatives={"method": "simplex"}), "alternatives.method",
+     ["unknown method 'simplex'", "use one of auto, branch, milp"]),
     ("soft penalty kind", lambda d: d.update(constraints=[{"qa": "risk", "bound": 1, "soft": {"scale": 1, "kind": "cubic"}}]),
      "constraints[0].soft.kind", ["'cubic'", "'linear' or 'quadratic'"]),
     ("constraint on unknown QA", lambda d: d.update(constraints=[{"qa": "danger", "bound": 1}]),

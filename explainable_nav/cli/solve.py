@@ -27,7 +27,7 @@ from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
 from explainable_nav.core.milp import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
-from explainable_nav.core.results import AlternativeSettings, Contrast, Plan, SkipReason
+from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason
 from explainable_nav.core.solve import optimal_plan
 
 REASONS = {
@@ -52,12 +52,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "(default: the file's 'alternatives.order', else the order of 'qas')")
     p.add_argument("--time-limit", type=float, metavar="S", help="seconds per MILP (default: the file's "
                    f"'alternatives.time_limit', else {AlternativeSettings().time_limit:g})")
+    p.add_argument("--method", choices=METHODS, help="how each constrained problem is solved: 'branch' "
+                   "(branch-and-bound on the occupation LP), 'milp' (HiGHS on the paper's eq. 1/2) or 'auto' "
+                   "(the path search or branch-and-bound for total cost, HiGHS for average cost; default: "
+                   "the file's 'alternatives.method', else auto)")
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     mf = load_mdp(args.file)
     settings = _settings(mf, args.order, args.time_limit)
+    if args.method is not None:
+        settings = dataclasses.replace(settings, method=args.method)
     report = solve_report(mf, settings)
     report = {"file": str(args.file), **report}
     print(json.dumps(report, indent=2, allow_nan=False) if args.json else format_table(mf.mdp, report))
@@ -115,7 +121,7 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
 
 
 def _constrained(mf: MdpFile, settings: AlternativeSettings) -> dict[str, Any]:
-    res = solve_constrained(mf.mdp, list(mf.constraints), time_limit=settings.time_limit)
+    res = solve_constrained(mf.mdp, list(mf.constraints), time_limit=settings.time_limit, method=settings.method)
     plan = _plan(mf.mdp, res.plan) if res.plan is not None else None
     out = {"constraints": [dump_constraint(k) for k in mf.constraints],
            "status": res.status.value, "plan": plan, "violation": dict(res.violation), "message": res.message}

@@ -81,7 +81,8 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
             continue
         theta = settings.improvement_for(qa).threshold(value)
         res = solve_constrained(mdp, [Constraint(qa, theta)], demoted_weights(mdp, qa, settings.demote),
-                                time_limit=settings.time_limit, mip_start=solution.policy)
+                                time_limit=settings.time_limit, mip_start=solution.policy,
+                                method=settings.method)
         if res.plan is None or res.status is SolveStatus.ERROR:
             reason = {SolveStatus.INFEASIBLE: SkipReason.INFEASIBLE,
                       SolveStatus.TIME_LIMIT: SkipReason.TIME_LIMIT}.get(res.status, SkipReason.ERROR)
@@ -105,5 +106,5 @@ def why_not(mdp: MDP, qa: str, amount: float, settings: AlternativeSettings = Al
         solution = optimal_plan(mdp)
     name = mdp.qa(qa).name
     theta = solution.qa[name] - float(amount)
-    return solve_constrained(mdp, [Constraint(name, theta)], time_limit=settings.time_limit,
+    return solve_constrained(mdp, [Constraint(name, theta)], time_limit=settings.time_limit, method=settings.method,
                              mip_start=solution.policy)

@@ -37,7 +37,7 @@ from typing import Any, Iterable, Mapping, NoReturn, Sequence
 import numpy as np
 
 from explainable_nav.core.model import MDP, QA, Criterion, ModelError, QAKind, build_mdp
-from explainable_nav.core.results import AlternativeSettings, Constraint, Improvement, SoftPenalty
+from explainable_nav.core.results import METHODS, AlternativeSettings, Constraint, Improvement, SoftPenalty
 
 PROB_SUM_TOL = 1e-6
 
@@ -45,7 +45,7 @@ TOP_KEYS = ("description", "criterion", "initial", "goals", "states", "qas", "tr
             "alternatives", "constraints")
 QA_KEYS = ("name", "kind", "weight", "unit", "unit_plural", "noun", "event", "scale", "levels")
 TRANSITION_KEYS = ("state", "action", "next", "qa", "offset", "attrs")
-ALTERNATIVE_KEYS = ("order", "demote", "improvement", "default_improvement", "time_limit", "tolerance")
+ALTERNATIVE_KEYS = ("order", "demote", "improvement", "default_improvement", "time_limit", "tolerance", "method")
 IMPROVEMENT_KEYS = ("relative", "absolute")
 CONSTRAINT_KEYS = ("qa", "bound", "soft")
 SOFT_KEYS = ("scale", "kind", "pieces", "max_violation")
@@ -563,6 +563,11 @@ def _parse_alternatives(c: _Checker, value: Any, qas: Mapping[str, QA]) -> Alter
         kw["time_limit"] = c.number(m["time_limit"], "alternatives.time_limit", positive=True)
     if "tolerance" in m:
         kw["tolerance"] = c.number(m["tolerance"], "alternatives.tolerance")
+    if "method" in m:
+        method = c.string(m["method"], "alternatives.method")
+        if method not in METHODS:
+            c.fail("alternatives.method", f"unknown method '{method}'", f"use one of {', '.join(METHODS)}")
+        kw["method"] = method
     return AlternativeSettings(**kw)
 
 
@@ -636,6 +641,8 @@ def _dump_alternatives(s: AlternativeSettings) -> dict:
         out["improvement"] = {q: _dump_improvement(i) for q, i in s.improvement.items()}
     if s.default_improvement != d.default_improvement:
         out["default_improvement"] = _dump_improvement(s.default_improvement)
+    if s.method != d.method:
+        out["method"] = s.method
     return out
 
 

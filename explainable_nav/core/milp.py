@@ -53,12 +53,12 @@ from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import OccupationLP, branch_and_bound
+from explainable_nav.core.branch import OccupationLP, branch_and_bound, mixed_states
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
 from explainable_nav.core.policy import Policy, PolicyError, evaluate, reachable_under
-from explainable_nav.core.results import (ConstrainedResult, Constraint, Plan, SoftPenalty,
+from explainable_nav.core.results import (METHODS, ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
 from explainable_nav.core.solve import LP_IPM_ROWS, Weights, cached_proper_rows, memo, optimal_policy
 
@@ -612,7 +612,8 @@ def _reduced_cost_bounds(model: _Model, res: lp.LPResult, cols: np.ndarray, incu
 
 def _lp_roundings(model: _Model, x_lp: np.ndarray | None, cols: np.ndarray, max_mixed: int = 3) -> list[Policy]:
     """Deterministic roundings of the pure LP's (randomised) optimum: the largest row per
-    state, and every choice among the positive rows at up to ``max_mixed`` mixing states.
+    state, and every choice among the positive rows at up to ``max_mixed`` mixing states
+    (the most significant, :func:`~explainable_nav.core.branch.mixed_states`).
     With k constraints a vertex mixes at most k states, and along one state's mix E[QA] is
     monotone (a ratio of linear functions), so one rounding meets each bound."""
     if x_lp is None:
@@ -626,8 +627,7 @@ def _lp_roundings(model: _Model, x_lp: np.ndarray | None, cols: np.ndarray, max_
     base = _recover(model, full)
     st = mdp.sa_state[rows]
     pos_rows = np.flatnonzero(flow > FLOW_TOL * (1 + flow.max(initial=0.0)))
-    cnt = np.bincount(st[pos_rows], minlength=mdp.n_states)
-    mixed = np.flatnonzero(cnt >= 2)[:max_mixed]
+    mixed = mixed_states(full, st, m, model.has_y)[:max_mixed]
     out = [base]
     choices = [rows[pos_rows[st[pos_rows] == s]] for s in mixed]
     for combo in itertools.product(*choices):
@@ -691,9 +691,6 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
     model = build_model(mdp, constraints, c_obj, incumbent=inc if mdp.criterion is Criterion.TOTAL else None,
                         extra_bounds=extra, vmax_given=vm)
     return model, start, c_obj, False
-
-
-METHODS = ("auto", "branch", "milp")
 
 
 def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,

@@ -121,6 +121,11 @@ class Alternative:
     proven_optimal: bool = True
 
 
+# How a constrained problem is solved (core.milp.solve_constrained): "milp", HiGHS on eq. 1/2;
+# "branch", branch-and-bound on the occupation LP; "auto", the faster of them per model class.
+METHODS = ("auto", "branch", "milp")
+
+
 @dataclass(frozen=True)
 class AlternativeSettings:
     """How alternatives are chosen; the defaults are the original implementation's.
@@ -129,7 +134,8 @@ class AlternativeSettings:
     ``demote``: QA i's weight becomes demote x min(1, min of the other weights).
     ``improvement``: per-QA θ rule; QAs not named use ``default_improvement``.
     ``time_limit``: seconds per MILP. ``tolerance``: a difference counts as a gain or
-    a loss only when larger than this.
+    a loss only when larger than this. ``method``: how each constrained problem is solved
+    (``auto``, ``branch`` or ``milp``; see :func:`explainable_nav.core.milp.solve_constrained`).
     """
 
     order: tuple[str, ...] | None = None
@@ -138,6 +144,7 @@ class AlternativeSettings:
     default_improvement: Improvement = Improvement()
     time_limit: float = 30.0
     tolerance: float = 1e-6
+    method: str = "auto"
 
     def improvement_for(self, qa: str) -> Improvement:
         return self.improvement.get(qa, self.default_improvement)
