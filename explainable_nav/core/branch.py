@@ -133,9 +133,13 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
         if model.has_y:
             hi[m + forbid] = 0.0
         warm.set_upper(hi)
-        res = warm.solve(left)
+        cutoff = best_val - tol(best_val) if np.isfinite(best_val) else None
+        res = warm.solve(left, cutoff)
         nodes += 1
         if res.status == "infeasible":
+            continue
+        if res.status == "cutoff":  # the node's bound reaches the incumbent's value
+            lowest = min(lowest, cutoff)
             continue
         if res.status != "optimal":
             heapq.heappush(heap, node)

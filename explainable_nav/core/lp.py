@@ -193,16 +193,20 @@ class WarmLP:
                                      np.asarray(col_hi[diff], dtype=float))
             self._hi = np.asarray(col_hi, dtype=float).copy()
 
-    def solve(self, time_limit: float | None = None) -> LPResult:
+    def solve(self, time_limit: float | None = None, cutoff: float | None = None) -> LPResult:
+        """Solve from the last basis. ``cutoff``: the dual simplex may stop as soon as the
+        objective is proven to reach it (status "cutoff": the optimum is >= cutoff)."""
         t0 = time.perf_counter()
         self._h.setOptionValue("time_limit", float(time_limit) if time_limit is not None else INF)
+        self._h.setOptionValue("objective_bound", float(cutoff) if cutoff is not None else INF)
         if (self._h.run() == highspy.HighsStatus.kError
                 and self._h.getModelStatus() == highspy.HighsModelStatus.kNotset):
             self._h.setOptionValue("presolve", "off")  # as in solve(): presolve failing outright
             self._h.run()
         S = highspy.HighsModelStatus
         status = self._h.getModelStatus()
-        if status not in (S.kOptimal, S.kInfeasible, S.kTimeLimit, S.kIterationLimit, S.kInterrupt):
+        if status not in (S.kOptimal, S.kInfeasible, S.kTimeLimit, S.kIterationLimit, S.kInterrupt,
+                          S.kObjectiveBound):
             # A long chain of warm starts can end in "Unknown" (seen after ~1000 nodes on a
             # degenerate average-cost LP); the same LP solved cold is fine.
             self._h.clearSolver()
@@ -214,6 +218,8 @@ class WarmLP:
             return LPResult("optimal", x, float(self._h.getInfo().objective_function_value), seconds, True)
         if status == S.kInfeasible:
             return LPResult("infeasible", None, None, seconds)
+        if status == S.kObjectiveBound:
+            return LPResult("cutoff", None, cutoff, seconds)
         if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt):
             return LPResult("time_limit", None, None, seconds, message=self._h.modelStatusToString(status))
         return LPResult("error", None, None, seconds, message=self._h.modelStatusToString(status))
