@@ -265,3 +265,26 @@ def test_generator_produces_multichain_and_improper_cases():
 
     m = find(mdps("total"), has_improper, settings=settings(max_examples=500, deadline=None))
     assert has_improper(m)
+
+
+@SETTINGS
+@given(mdps(), st.sampled_from(["branch", "milp"]))
+def test_zero_weight_answers_are_cheapest_and_not_dominated_by_an_equally_cheap_policy(m, method):
+    # with a zero weight many policies tie on cost; both methods break the tie (branch: a
+    # second search over the optimal face) so that no tying policy dominates the answer
+    cands = enumerate_all(m)
+    q = QA_NAMES[0]
+    values = sorted({c.qa[q] for c in cands})
+    theta = values[len(values) // 2]
+    w = {QA_NAMES[1]: 0.0}
+    res = solve_constrained(m, [Constraint(q, theta)], w, method=method)
+    feasible = [c for c in cands if c.qa[q] <= theta + 1e-9]
+    assert res.status is SolveStatus.OPTIMAL
+    best = min(weighted_cost(m, c.evaluation, w) for c in feasible)
+    assert close(weighted_cost(m, res.plan.evaluation, w), best)
+    assert close(res.objective, best)
+    for c in feasible:
+        if close(weighted_cost(m, c.evaluation, w), best):
+            no_worse = all(c.qa[j] <= res.plan.qa[j] + 1e-9 for j in QA_NAMES)
+            better = any(c.qa[j] < res.plan.qa[j] - 1e-6 for j in QA_NAMES)
+            assert not (no_worse and better), (c.qa, res.plan.qa)

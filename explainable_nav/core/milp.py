@@ -50,10 +50,10 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
-from scipy.sparse.linalg import splu
+from scipy.sparse.linalg import MatrixRankWarning, splu
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import OccupationLP, branch_and_bound, mixed_states
+from explainable_nav.core.branch import LP_TOL, OccupationLP, branch_and_bound, mixed_states
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
@@ -774,30 +774,14 @@ def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights
     cols, lp_rows, A = _pure_parts(model)
     occ = OccupationLP(model.c[cols], A, model.row_lo[lp_rows], model.row_hi[lp_rows],
                        model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
-    tried: set[bytes] = set()
-    quick = _occupation_solver(mdp, c_obj) if mdp.criterion is Criterion.TOTAL else None
-
-    def valued(policies: Sequence[Policy]):
-        for p in policies:
-            key = p.rows.tobytes()
-            if key in tried:  # neighbouring nodes round to the same policies
-                continue
-            tried.add(key)
-            got = quick(p) if quick is not None else None
-            if got is None:
-                try:
-                    ev = evaluate(mdp, p)
-                except PolicyError:
-                    continue
-                r = p.rows
-                active = (ev.occupation > 0) & (r >= 0)
-                got = ev.qa, float(ev.occupation[active] @ c_obj[r[active]])
-            if _feasible(mdp, constraints, got[0]):
-                yield _penalised(model, constraints, *got), p
-
-    start = next(iter(valued([mip_start])), None) if mip_start is not None else None
-    found = branch_and_bound(occ, lambda z: valued(_lp_roundings(model, z, cols)), incumbent=start,
-                             time_limit=max(time_limit - (time.perf_counter() - t0), 0.0), gap=mip_gap)
+    valued = _valuer(mdp, model, constraints, c_obj)
+    start = next(((v, p) for _, v, p in valued([mip_start])), None) if mip_start is not None else None
+    found = branch_and_bound(occ, lambda z: ((v, p) for _, v, p in valued(_lp_roundings(model, z, cols))),
+                             incumbent=start, gap=mip_gap,
+                             time_limit=max(time_limit - (time.perf_counter() - t0), 0.0))
+    if found.status == "optimal" and np.any(w == 0):
+        found = _branch_tie_break(model, occ, cols, c_obj, constraints, found,
+                                  max(time_limit - (time.perf_counter() - t0), 0.0)) or found
     seconds = time.perf_counter() - t0
     if found.status == "error":
         return None
@@ -820,16 +804,73 @@ def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights
                              proven=status is SolveStatus.OPTIMAL)
 
 
+def _valuer(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: np.ndarray):
+    """policies -> (exact QA values, objective, policy) for those that meet the hard
+    constraints, each distinct policy once (neighbouring nodes round to the same ones)."""
+    tried: set[bytes] = set()
+    quick = _occupation_solver(mdp, c_obj) if mdp.criterion is Criterion.TOTAL else None
+
+    def valued(policies: Sequence[Policy]):
+        for p in policies:
+            key = p.rows.tobytes()
+            if key in tried:
+                continue
+            tried.add(key)
+            got = quick(p) if quick is not None else None
+            if got is None:
+                try:
+                    ev = evaluate(mdp, p)
+                except PolicyError:
+                    continue
+                r = p.rows
+                active = (ev.occupation > 0) & (r >= 0)
+                got = ev.qa, float(ev.occupation[active] @ c_obj[r[active]])
+            if _feasible(mdp, constraints, got[0]):
+                yield got[0], _penalised(model, constraints, *got), p
+
+    return valued
+
+
+def _branch_tie_break(model: _Model, occ: OccupationLP, cols: np.ndarray, c_obj: np.ndarray,
+                      constraints: Sequence[Constraint], found, time_limit: float):
+    """As :func:`_tie_break` for the search: among the policies within the LP's tolerance of
+    the optimum z, the least sum of normalised QAs (so with a zero weight no dominated
+    policy is returned); a second search on the occupation LP plus the row c.x <= z."""
+    mdp = model.mdp
+    z = float(found.value)
+    face = z + LP_TOL * (1.0 + abs(z))
+    sec_rows = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
+    sec = np.zeros(cols.size)
+    sec[:model.n_x] = sec_rows
+    A2 = sp.vstack([occ.A, sp.csr_matrix(occ.c.reshape(1, -1))], format="csc")
+    occ2 = OccupationLP(sec, A2, np.r_[occ.row_lo, -lp.INF], np.r_[occ.row_hi, face], occ.col_lo,
+                        occ.col_hi, occ.state, occ.has_y)
+    valued = _valuer(mdp, model, constraints, c_obj)
+    secondary = lambda qa: sum(qa[q.name] / q.scale for q in mdp.qas)  # noqa: E731
+
+    def on_face(policies):
+        return ((secondary(qa), p) for qa, v, p in valued(policies) if v <= face)
+
+    start = next(on_face([found.best]), None)
+    second = branch_and_bound(occ2, lambda x: on_face(_lp_roundings(model, x, cols)), incumbent=start,
+                              time_limit=time_limit)
+    if second.status != "optimal" or second.best is None:
+        return None
+    # report the primary objective, not the tie-breaker
+    second.value = next(_valuer(mdp, model, constraints, c_obj)([second.best]))[1]
+    return second
+
+
 def _occupation_solver(mdp: MDP, c_obj: np.ndarray):
     """A lean exact evaluator for ``total``: policy -> ({qa: expected total}, expected total
-    of ``c_obj``), or None when
-    the policy leaves the kept rows or is improper (the caller then uses ``evaluate``).
+    of ``c_obj``), or None when the policy leaves the kept rows or is improper (the caller
+    then uses ``evaluate``).
 
     The search values thousands of candidates; ``evaluate`` (events, reachability, checks)
     costs ~2 ms each on 100 states, mostly sparse-matrix overhead. With one kept row per
     kept state, the flow block E - P^T restricted to those columns is I - P_pi^T over the
     kept states, and solving it for the start distribution gives the visits directly; it is
-    singular exactly when some kept state cannot leave (an improper cycle)."""
+    singular exactly when some kept states form a class that never reaches the goal."""
     rows, st, states, pos, E, D = memo(mdp, "milp_skeleton", lambda: _skeleton(mdp))
     Dc = memo(mdp, "milp_flow_csc", lambda: D.tocsc())
     where = np.full(mdp.n_rows, -1, dtype=np.int64)
@@ -846,7 +887,7 @@ def _occupation_solver(mdp: MDP, c_obj: np.ndarray):
             with warnings.catch_warnings():
                 warnings.simplefilter("error")  # a singular factor warns; treat it as "improper"
                 x = splu(Dc[:, sel].tocsc()).solve(alpha)
-        except (RuntimeError, sp.linalg.MatrixRankWarning):
+        except (RuntimeError, MatrixRankWarning):
             return None
         if not np.all(np.isfinite(x)) or np.any(x < -1e-9):
             return None
