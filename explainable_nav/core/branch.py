@@ -37,10 +37,13 @@ from explainable_nav.core import lp
 
 T = TypeVar("T")
 
-# HiGHS's primal and dual feasibility tolerances (1e-7) make each node's LP bound good to
-# about that, relative; a finer gap only explores near-ties the LP cannot tell apart
-# (measured: 11,000 nodes on a 1,000-state grid chasing a 2e-8 gap, against ~200 at 1e-7).
-LP_TOL = 1e-7
+# The search stops when the incumbent is within this (relative) of the bound. HiGHS's
+# feasibility tolerances (1e-7) make each node's LP bound good to about 1e-7, and stochastic
+# models have many policies within 1e-6 of each other: on the benchmark's 1,000-state grid a
+# 1e-9 gap did not close in minutes (11,000 nodes for a 2e-8 gap), 1e-7 took 170 nodes / 3.9 s,
+# 1e-6 took 29 nodes / 0.6 s. 1e-6 is far below what any explanation prints, and finer than
+# the usual MIP default (1e-4); values are then exact, only the optimality is to 1e-6.
+MIN_GAP = 1e-6
 
 
 @dataclass
@@ -87,8 +90,8 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
     hard constraints, each with its exact value (the caller evaluates them; an LP
     optimum that is itself deterministic must be among them). ``incumbent``: a known
     (value, policy) to prune with. Stops when the bound is within ``gap`` (relative; at
-    least :data:`LP_TOL`, what the LP bounds are good to) of the best value, or at
-    ``time_limit`` seconds ("time_limit", with the best so far).
+    least :data:`MIN_GAP`) of the best value, or at ``time_limit`` seconds ("time_limit",
+    with the best so far).
 
     >>> import numpy as np, scipy.sparse as sp
     >>> # one state, two actions to the goal; a randomised mix would meet q <= 0.5 for less
@@ -111,7 +114,7 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
     group = lambda s: order[bounds[s]:bounds[s + 1]]  # noqa: E731 - the x columns of state s
 
     best_val, best = (incumbent if incumbent is not None else (np.inf, None))
-    tol = lambda u: max(gap, LP_TOL) * max(1.0, abs(u))  # noqa: E731
+    tol = lambda u: max(gap, MIN_GAP) * max(1.0, abs(u))  # noqa: E731
     # (bound, -depth, tie, forbidden columns): best bound first, deeper first on ties so
     # a dive reaches a deterministic leaf (an incumbent) early
     heap: list[tuple[float, int, int, np.ndarray]] = [(-np.inf, 0, 0, np.zeros(0, dtype=np.int64))]

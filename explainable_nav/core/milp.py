@@ -53,7 +53,7 @@ from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import MatrixRankWarning, splu
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import LP_TOL, OccupationLP, branch_and_bound, mixed_states
+from explainable_nav.core.branch import OccupationLP, branch_and_bound, mixed_states
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
@@ -702,7 +702,8 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     violation. The returned plan is evaluated exactly under the MDP's own weights;
     ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
     towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
-    relative optimality gap at which the search stops (default: exact up to round-off);
+    relative optimality gap at which the search stops (default: HiGHS exact up to round-off;
+    the branch-and-bound never finer than :data:`~explainable_nav.core.branch.MIN_GAP`, 1e-6);
     OPTIMAL then means "within that gap".
 
     ``method``: ``"milp"`` hands eq. (1)/(2) to HiGHS; ``"branch"`` runs
@@ -710,10 +711,10 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     so always a proof); ``"auto"`` takes the exact path search where it applies (deterministic
     moves), else the branch-and-bound under ``total``, and HiGHS under ``average`` or where
     a weight is zero (its tie-break is a second MILP). Why: on the benchmark's stochastic
-    grids the branch-and-bound is 15-40x faster than HiGHS and proves what HiGHS cannot
-    close; on average-cost models the y of eq. (2) is degenerate, its trees grow to
-    thousands of nodes, and HiGHS's cuts do better (though a clipped big-M leaves its
-    answer unproven: ask for ``"branch"`` to get a proof).
+    grids (100-1,000 states) the branch-and-bound takes a few times its LP where HiGHS
+    spends seconds at the root or does not finish; on average-cost models the y of eq. (2)
+    is degenerate, trees grow to thousands of nodes, and HiGHS's cuts often do better
+    (though a clipped big-M leaves its answer unproven: ask for ``"branch"`` for a proof).
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
@@ -833,12 +834,12 @@ def _valuer(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: n
 
 def _branch_tie_break(model: _Model, occ: OccupationLP, cols: np.ndarray, c_obj: np.ndarray,
                       constraints: Sequence[Constraint], found, time_limit: float):
-    """As :func:`_tie_break` for the search: among the policies within the LP's tolerance of
-    the optimum z, the least sum of normalised QAs (so with a zero weight no dominated
+    """As :func:`_tie_break` for the search: among the policies as cheap as the optimum z,
+    the least sum of normalised QAs (so with a zero weight no dominated
     policy is returned); a second search on the occupation LP plus the row c.x <= z."""
     mdp = model.mdp
     z = float(found.value)
-    face = z + LP_TOL * (1.0 + abs(z))
+    face = z + 1e-9 * (1.0 + abs(z))  # as _tie_break: the optimum's own cost level
     sec_rows = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
     sec = np.zeros(cols.size)
     sec[:model.n_x] = sec_rows
