@@ -36,6 +36,11 @@ Tightness, pruning and starts (a textbook big-M model is hopeless on HiGHS):
 
 Every recovered policy is evaluated exactly with :func:`~explainable_nav.core.policy.evaluate`;
 those values, not the MILP objective, are what a :class:`ConstrainedResult` reports.
+
+:func:`solve_constrained` is the entry point, and HiGHS is one of its methods: for total cost
+on stochastic models it runs the exact branch-and-bound of :mod:`~explainable_nav.core.branch`
+over this module's occupation LP instead (no binaries, no big-M), which is what makes those
+models practical; see its docstring for which method runs when.
 """
 
 from __future__ import annotations

@@ -98,7 +98,7 @@ class Environment(Node):
         self.goal.publish(convert.goal_pose(*xy, stamp=self.get_clock().now().to_msg()))
 
 
-def run_demo(mission_path: str | Path | None = None, source: str = "topics", style: str = "paper",
+def run_demo(mission_path: str | Path | None = None, source: str = "file", style: str = "paper",
              record_dir: str | None = "explainable_nav_logs", timeout: float = 30.0, spacing: float = 1.0) -> DemoResult:
     """Run the demo once and return the explanation text and the MCAP path."""
     from explainable_nav.ros.bringup import make_nodes
