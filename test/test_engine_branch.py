@@ -71,3 +71,12 @@ def test_gap_is_never_finer_than_min_gap(gap):
     # the root LP mixes actions 0 and 1 at cost 1 + MIN_GAP / 4: within MIN_GAP of the incumbent
     r = branch_and_bound(occ, pure(c, q, 1.0), incumbent=(1.0 + 0.5 * MIN_GAP, 1), gap=gap)
     assert r.status == "optimal" and r.best == 1 and r.nodes == 1
+
+
+def test_node_limit_stops_with_the_best_so_far():
+    occ, c, q = one_state([1.0, 5.0], [3.0, 0.0], 1.0)
+    r = branch_and_bound(occ, pure(c, q, 1.0), node_limit=1)
+    # the root mixes 1/3 of action 0 with 2/3 of action 1 (cost 11/3); rounding finds action 1
+    assert r.status == "node_limit" and r.nodes == 1 and (r.best, r.value) == (1, 5.0)
+    assert r.bound == pytest.approx(11 / 3)
+    assert branch_and_bound(occ, pure(c, q, 1.0)).status == "optimal"

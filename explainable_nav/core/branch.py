@@ -69,7 +69,7 @@ class OccupationLP:
 
 @dataclass
 class BranchResult(Generic[T]):
-    status: str  # "optimal" | "infeasible" | "time_limit" | "error"
+    status: str  # "optimal" | "infeasible" | "time_limit" | "node_limit" | "error"
     best: T | None  # the best candidate found
     value: float | None  # its exact value, as the caller gave it
     bound: float  # a lower bound on every deterministic policy's value (-inf if none proven)
@@ -83,7 +83,7 @@ Candidates = Callable[[np.ndarray], Iterable[tuple[float, T]]]
 
 def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
                      incumbent: tuple[float, T] | None = None, time_limit: float = 30.0,
-                     gap: float = 1e-9) -> BranchResult[T]:
+                     gap: float = 1e-9, node_limit: int | None = None) -> BranchResult[T]:
     """The cheapest deterministic policy of ``model``, by best-first branch-and-bound.
 
     ``candidates(z)``: for an LP optimum z of a node, deterministic policies that meet the
@@ -91,7 +91,7 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
     optimum that is itself deterministic must be among them). ``incumbent``: a known
     (value, policy) to prune with. Stops when the bound is within ``gap`` (relative; at
     least :data:`MIN_GAP`) of the best value, or at ``time_limit`` seconds ("time_limit",
-    with the best so far).
+    with the best so far), or after ``node_limit`` LPs ("node_limit", likewise).
 
     >>> import numpy as np, scipy.sparse as sp
     >>> # one state, two actions to the goal; a randomised mix would meet q <= 0.5 for less
@@ -128,9 +128,9 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
             lowest = min(lowest, bound)
             continue
         left = time_limit - (time.perf_counter() - t0)
-        if left <= 0:
+        if left <= 0 or (node_limit is not None and nodes >= node_limit):
             heapq.heappush(heap, node)
-            return _stopped("time_limit", heap, best, best_val, nodes, t0)
+            return _stopped("time_limit" if left <= 0 else "node_limit", heap, best, best_val, nodes, t0)
         hi = base_hi.copy()
         hi[forbid] = 0.0
         if model.has_y:

@@ -668,10 +668,10 @@ def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_ob
 
 
 def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
-             mip_start: Policy | None, time_limit: float | None = None
+             mip_start: Policy | None, time_limit: float | None = None, other_start: Policy | None = None
              ) -> tuple[_Model, Policy | None, np.ndarray, bool]:
     """The model to hand to HiGHS, a MIP start, the objective costs, and whether the
-    relaxation already proved infeasibility."""
+    relaxation already proved infeasibility (``other_start``: one more candidate start)."""
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = mdp.cost(weights)
@@ -687,7 +687,7 @@ def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
         return model, None, c_obj, True  # no randomised policy, so no deterministic one
     if res.status != "optimal":  # out of time: solve the untightened model with the given start
         return model, mip_start, c_obj, False
-    cands = ([mip_start] if mip_start is not None else []) + _lp_roundings(model, res.x, cols)
+    cands = [p for p in (mip_start, other_start) if p is not None] + _lp_roundings(model, res.x, cols)
     start, inc = _best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
         return model, start, c_obj, False
@@ -714,12 +714,13 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     ``method``: ``"milp"`` hands eq. (1)/(2) to HiGHS; ``"branch"`` runs
     :func:`~explainable_nav.core.branch.branch_and_bound` on the occupation LP (no big-M,
     so always a proof); ``"auto"`` takes the exact path search where it applies (deterministic
-    moves), else the branch-and-bound under ``total``, and HiGHS under ``average`` or where
-    a weight is zero (its tie-break is a second MILP). Why: on the benchmark's stochastic
+    moves), HiGHS where a weight is zero (its tie-break is a second MILP), else the
+    branch-and-bound: to the end under ``total``, for :data:`AVERAGE_NODE_BUDGET` nodes under
+    ``average`` before HiGHS takes over from its incumbent. Why: on the benchmark's stochastic
     grids (100-1,000 states) the branch-and-bound takes a few times its LP where HiGHS
-    spends seconds at the root or does not finish; on average-cost models the y of eq. (2)
-    is degenerate, trees grow to thousands of nodes, and HiGHS's cuts often do better
-    (though a clipped big-M leaves its answer unproven: ask for ``"branch"`` for a proof).
+    spends seconds at the root or does not finish; on average-cost models its trees are
+    small or grow to thousands of nodes, where HiGHS's cuts do better (though a clipped
+    big-M leaves HiGHS's answer unproven: ask for ``"branch"`` for a proof).
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
@@ -737,12 +738,13 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
         fast = _path_search(mdp, constraints, weights, t0, mip_start)
         if fast is not None:
             return fast
+    found_start = None
     if method != "milp":
-        found = _branch_search(mdp, constraints, weights, t0, time_limit, mip_start, mip_gap,
-                               forced=method == "branch")
+        found, found_start = _branch_search(mdp, constraints, weights, t0, time_limit, mip_start, mip_gap,
+                                            forced=method == "branch")
         if found is not None:
             return found
-    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start, time_limit)
+    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start, time_limit, found_start)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no policy, even randomised, meets the constraints")
@@ -763,40 +765,51 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     return out
 
 
+# Under ``average``, ``auto`` gives the search this many node LPs before handing the problem
+# (and the search's incumbent, as a MIP start) to HiGHS. Measured on the benchmark's patrols
+# (100-1,000 states): the search proves most problems within 1-45 nodes, 3-4x faster than
+# HiGHS, whose answers there are unproven (clipped big-M); where recurrent classes can mix
+# actions (resting at one of many docks) it needs hundreds and HiGHS's cuts do better. A node
+# count, not a time, so the same model always takes the same path.
+AVERAGE_NODE_BUDGET = 64
+
+
 def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
                    time_limit: float, mip_start: Policy | None, mip_gap: float, forced: bool
-                   ) -> ConstrainedResult | None:
+                   ) -> tuple[ConstrainedResult | None, Policy | None]:
     """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
-    LP; None means "use the MILP" (``auto`` declined it, or the LP failed numerically)."""
+    LP. A None result means "use the MILP" (``auto`` declined the search or it used up its
+    node budget, or the LP failed numerically), with the search's best policy if any."""
     w = mdp.weight_vector(weights)
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
-    if not forced and (np.any(w == 0) or mdp.criterion is Criterion.AVERAGE):
-        return None
+    if not forced and np.any(w == 0):
+        return None, None
+    budget = AVERAGE_NODE_BUDGET if not forced and mdp.criterion is Criterion.AVERAGE else None
     c_obj = mdp.cost(weights)
     model = build_model(mdp, constraints, c_obj, vmax_given=_chord_ranges(mdp, constraints, weights))
     if model.rows.size == 0:
-        return None
+        return None, None
     cols, lp_rows, A = _pure_parts(model)
     occ = OccupationLP(model.c[cols], A, model.row_lo[lp_rows], model.row_hi[lp_rows],
                        model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
     valued = _valuer(mdp, model, constraints, c_obj)
     start = next(((v, p) for _, v, p in valued([mip_start])), None) if mip_start is not None else None
     found = branch_and_bound(occ, lambda z: ((v, p) for _, v, p in valued(_lp_roundings(model, z, cols))),
-                             incumbent=start, gap=mip_gap,
+                             incumbent=start, gap=mip_gap, node_limit=budget,
                              time_limit=max(time_limit - (time.perf_counter() - t0), 0.0))
     if found.status == "optimal" and np.any(w == 0):
         found = _branch_tie_break(model, occ, cols, c_obj, constraints, found,
                                   max(time_limit - (time.perf_counter() - t0), 0.0)) or found
     seconds = time.perf_counter() - t0
-    if found.status == "error":
-        return None
+    if found.status in ("error", "node_limit"):
+        return None, found.best
     if found.status == "infeasible":
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=seconds,
-                                 message="no deterministic policy meets the constraints")
+                                 message="no deterministic policy meets the constraints"), None
     if found.best is None:
         return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds,
-                                 message=f"no feasible policy found ({found.message})")
+                                 message=f"no feasible policy found ({found.message})"), None
     policy = found.best
     if mip_start is not None:  # states the plan never reaches keep the given policy's rows
         idle = ~reachable_under(mdp, policy) & (mip_start.rows >= 0)
@@ -807,7 +820,7 @@ def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights
         f"{found.message}; best bound {found.bound:.10g}" if np.isfinite(found.bound) else found.message)
     return ConstrainedResult(status, Plan(policy, ev), _objective_of(mdp, model, constraints, policy, c_obj, ev),
                              _violations(mdp, constraints, ev.qa), time.perf_counter() - t0, msg,
-                             proven=status is SolveStatus.OPTIMAL)
+                             proven=status is SolveStatus.OPTIMAL), None
 
 
 def _valuer(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: np.ndarray):
