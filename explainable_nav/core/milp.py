@@ -795,7 +795,10 @@ def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights
                        model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
     valued = _valuer(mdp, model, constraints, c_obj)
     start = next(((v, p) for _, v, p in valued([mip_start])), None) if mip_start is not None else None
-    found = branch_and_bound(occ, lambda z: ((v, p) for _, v, p in valued(_lp_roundings(model, z, cols))),
+    # An LP vertex mixes at most one state per constraint; rounding more states only multiplies
+    # the candidates (under eq. 2, y mixes at many states: 3x the time on the patrols).
+    mixed = min(3, max(1, len(constraints)))
+    found = branch_and_bound(occ, lambda z: ((v, p) for _, v, p in valued(_lp_roundings(model, z, cols, mixed))),
                              incumbent=start, gap=mip_gap, node_limit=budget,
                              time_limit=max(time_limit - (time.perf_counter() - t0), 0.0))
     if found.status == "optimal" and np.any(w == 0):
