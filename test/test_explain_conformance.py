@@ -26,7 +26,8 @@ import pytest
 
 from explainable_nav.core.policy import evaluate
 from explainable_nav.core.results import Plan
-from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, differences
+from explainable_nav.core.alternatives import differences
+from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
 from explainable_nav.explain.verbalize import format_event, format_value, verbalize
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.formats import load_mission_and_map

@@ -23,6 +23,8 @@ For each QA q in ``settings.order`` (default: the MDP's order):
 
 from __future__ import annotations
 
+from typing import Iterable, Mapping
+
 import numpy as np
 
 from explainable_nav.core.milp import solve_constrained
@@ -41,15 +43,22 @@ def demoted_weights(mdp: MDP, qa: str, demote: float = 0.1) -> np.ndarray:
     return w
 
 
-def differences(solution: Plan, other: Plan, tolerance: float) -> tuple[dict[str, float], dict[str, float]]:
-    """(gains, losses) of ``other`` against ``solution``: QAs better / worse by > tolerance."""
+def differences(solution: Mapping[str, float], other: Mapping[str, float], names: Iterable[str],
+                tolerance: float) -> tuple[dict[str, float], dict[str, float]]:
+    """(gains, losses) of ``other`` against ``solution`` (QA values, e.g. ``Plan.qa``, or the
+    values an explanation states): per QA of ``names``, the positive difference where it is
+    better / worse by more than ``tolerance``.
+
+    >>> differences({"time": 10.0, "risk": 0.0}, {"time": 8.0, "risk": 0.5}, ("time", "risk"), 1e-6)
+    ({'time': 2.0}, {'risk': 0.5})
+    """
     gains, losses = {}, {}
-    for name, v in solution.qa.items():
-        d = v - other.qa[name]
+    for n in names:
+        d = solution[n] - other[n]
         if d > tolerance:
-            gains[name] = d
+            gains[n] = d
         elif -d > tolerance:
-            losses[name] = -d
+            losses[n] = -d
     return gains, losses
 
 
@@ -88,7 +97,7 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
                       SolveStatus.TIME_LIMIT: SkipReason.TIME_LIMIT}.get(res.status, SkipReason.ERROR)
             skipped.append(Skipped(qa, reason, res.message))
             continue
-        gains, losses = differences(solution, res.plan, tol)
+        gains, losses = differences(solution.qa, res.plan.qa, mdp.qa_names, tol)
         if qa not in gains:  # theta did not ask for more than the tolerance
             skipped.append(Skipped(qa, SkipReason.INFEASIBLE,
                                    f"no policy improves {qa} by more than the tolerance {tol:g}"))

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
+from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import QA, Criterion
 from explainable_nav.core.results import Contrast, Plan, SkipReason, Skipped
 
@@ -133,19 +134,6 @@ class ExplanationFacts:
         skipped = tuple(_skipped_facts(s, contrast, sol) for s in contrast.skipped)
         return cls(criterion=contrast.mdp.criterion, qas=contrast.mdp.qas, solution=sol,
                    alternatives=tuple(alts), skipped=skipped, per=per, tolerance=tol)
-
-
-def differences(solution: Mapping[str, float], alternative: Mapping[str, float], names: tuple[str, ...],
-                tolerance: float) -> tuple[dict[str, float], dict[str, float]]:
-    """(gains, losses) of an alternative: QA -> positive difference larger than ``tolerance``."""
-    gains, losses = {}, {}
-    for n in names:
-        d = solution[n] - alternative[n]
-        if d > tolerance:
-            gains[n] = d
-        elif -d > tolerance:
-            losses[n] = -d
-    return gains, losses
 
 
 def _skipped_facts(s: Skipped, contrast: Contrast, sol: PlanFacts) -> SkippedFacts:

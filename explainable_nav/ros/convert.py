@@ -24,10 +24,11 @@ from nav_msgs.msg import OccupancyGrid, Path
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import MDP, QA, ModelError, QAKind
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan, SkipReason
-from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts, differences
+from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts
 from explainable_nav.navigation.policy_io import route_text
 from explainable_nav.navigation.roadmap import Grid
 from explainable_nav_msgs import msg as xmsg

@@ -32,9 +32,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
+from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import ModelError
 from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
-from explainable_nav.explain.facts import differences
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
