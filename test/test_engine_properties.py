@@ -288,3 +288,20 @@ def test_zero_weight_answers_are_cheapest_and_not_dominated_by_an_equally_cheap_
             no_worse = all(c.qa[j] <= res.plan.qa[j] + 1e-9 for j in QA_NAMES)
             better = any(c.qa[j] < res.plan.qa[j] - 1e-6 for j in QA_NAMES)
             assert not (no_worse and better), (c.qa, res.plan.qa)
+
+
+@SETTINGS
+@given(mdps("average"), st.integers(0, 10**6))
+def test_average_frequencies_are_the_cesaro_limit(m, pick):
+    # independent of the class decomposition in core.policy: the lazy chain (I + P) / 2 has
+    # the same limiting matrix and is aperiodic, so its powers converge to it (2^60 steps;
+    # rows renormalised, else round-off above 1 grows like (1 + eps)^(2^60))
+    cands = list(policies(m))
+    c = cands[pick % len(cands)]
+    P = m.P[c.policy.rows].toarray()
+    L = 0.5 * (np.eye(m.n_states) + P)
+    for _ in range(60):
+        L = L @ L
+        L /= L.sum(axis=1, keepdims=True)
+    expected = m.initial @ L
+    assert np.allclose(c.evaluation.occupation, expected, atol=1e-9)

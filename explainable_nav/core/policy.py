@@ -163,16 +163,23 @@ def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndar
 
 
 def _stationary(P: sp.csr_matrix) -> np.ndarray:
-    """Stationary distribution of an irreducible chain: solve pi (P - I) = 0, sum pi = 1."""
+    """Stationary distribution of an irreducible chain.
+
+    pi_0 is fixed to 1 and the balance equations of the other states solved,
+    (I - Q^T) pi_rest = P[0, rest] with Q = P without state 0 (substochastic and, the chain
+    being irreducible, transient: the system is nonsingular), then normalised. The usual
+    "replace one equation by sum(pi) = 1" puts a dense row into the LU: O(k^2) fill, 16 ms
+    on a 1,000-state ring against well under 1 ms this way.
+    """
     k = P.shape[0]
     if k == 1:
         return np.ones(1)
-    A = (P.T - sp.identity(k)).tolil()
-    A[0, :] = np.ones(k)  # replace one (redundant) balance equation by the normalisation
-    b = np.zeros(k)
-    b[0] = 1.0
-    pi = spla.spsolve(A.tocsc(), b)
-    pi = np.maximum(np.atleast_1d(pi), 0.0)
+    P = sp.csr_matrix(P)
+    Q = P[1:][:, 1:]
+    b = np.asarray(P[0, 1:].todense()).ravel()
+    rest = spla.spsolve((sp.identity(k - 1, format="csc") - Q.T.tocsc()), b) if k > 2 \
+        else b / (1.0 - Q.toarray()[0, 0])
+    pi = np.maximum(np.r_[1.0, np.atleast_1d(rest)], 0.0)
     return pi / pi.sum()
 
 
