@@ -197,7 +197,9 @@ class WarmLP:
         """Solve from the last basis. ``cutoff``: the dual simplex may stop as soon as the
         objective is proven to reach it (status "cutoff": the optimum is >= cutoff)."""
         t0 = time.perf_counter()
-        self._h.setOptionValue("time_limit", float(time_limit) if time_limit is not None else INF)
+        # HiGHS's time limit counts the instance's run time over all solves: add what is spent
+        limit = self._h.getRunTime() + float(time_limit) if time_limit is not None else INF
+        self._h.setOptionValue("time_limit", limit)
         self._h.setOptionValue("objective_bound", float(cutoff) if cutoff is not None else INF)
         if (self._h.run() == highspy.HighsStatus.kError
                 and self._h.getModelStatus() == highspy.HighsModelStatus.kNotset):
