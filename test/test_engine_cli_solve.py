@@ -25,6 +25,7 @@ careful+through (0.1 + 1 = 1.1) and fast+through (0.15 + 1 + 1.5 = 2.65) -> care
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -231,3 +232,17 @@ def test_readme_shows_the_real_output_of_the_worked_example():
         res = cli(*args, cwd=root)
         assert res.returncode == 0, res.stderr
         assert res.stdout in section, f"README engine section is out of date for: solve {' '.join(args)}"
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback():
+    # `explainable-nav solve FILE | head -1`: the pipe closes before the report is written
+    cmd = [str(ENTRY)] if ENTRY.exists() else [sys.executable, "-c",
+                                              "import sys; from explainable_nav.cli import main; sys.exit(main())"]
+    r, w = os.pipe()
+    os.close(r)
+    try:
+        res = subprocess.run([*cmd, "solve", str(EXAMPLES / "corridor.json")], stdout=w,
+                             stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(w)
+    assert res.returncode == 141 and res.stderr == ""
