@@ -89,6 +89,14 @@ def _highs_lp(c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndar
     return lp
 
 
+def _run(h: highspy.Highs) -> None:
+    if h.run() == highspy.HighsStatus.kError and h.getModelStatus() == highspy.HighsModelStatus.kNotset:
+        # HiGHS's presolve sometimes fails outright on degenerate LPs (seen with highspy 1.16 on a
+        # multichain dual LP whose optimum is 0: "Not Set"); the same model solves without it.
+        h.setOptionValue("presolve", "off")
+        h.run()
+
+
 def solve(
     c: np.ndarray,
     A: sp.spmatrix,
@@ -137,11 +145,7 @@ def solve(
     elif is_mip and start_sparse is not None:
         idx, val = start_sparse
         h.setSolution(int(len(idx)), np.asarray(idx, dtype=np.int32), np.asarray(val, dtype=float))
-    if h.run() == highspy.HighsStatus.kError and h.getModelStatus() == highspy.HighsModelStatus.kNotset:
-        # HiGHS's presolve sometimes fails outright on degenerate LPs (seen with highspy 1.16 on a
-        # multichain dual LP whose optimum is 0: "Not Set"); the same model solves without it.
-        h.setOptionValue("presolve", "off")
-        h.run()
+    _run(h)
     status = h.getModelStatus()
     info = h.getInfo()
     S = highspy.HighsModelStatus
@@ -183,7 +187,6 @@ class WarmLP:
         self._h.passModel(_highs_lp(c, A, row_lo, row_hi, col_lo, col_hi))
         self._lo = np.asarray(col_lo, dtype=float)
         self._hi = np.asarray(col_hi, dtype=float).copy()
-        self.n_col = self._hi.size
 
     def set_upper(self, col_hi: np.ndarray) -> None:
         """Make ``col_hi`` the column upper bounds (only the changed ones reach HiGHS)."""
@@ -201,10 +204,7 @@ class WarmLP:
         limit = self._h.getRunTime() + float(time_limit) if time_limit is not None else INF
         self._h.setOptionValue("time_limit", limit)
         self._h.setOptionValue("objective_bound", float(cutoff) if cutoff is not None else INF)
-        if (self._h.run() == highspy.HighsStatus.kError
-                and self._h.getModelStatus() == highspy.HighsModelStatus.kNotset):
-            self._h.setOptionValue("presolve", "off")  # as in solve(): presolve failing outright
-            self._h.run()
+        _run(self._h)
         S = highspy.HighsModelStatus
         status = self._h.getModelStatus()
         if status not in (S.kOptimal, S.kInfeasible, S.kTimeLimit, S.kIterationLimit, S.kInterrupt,
