@@ -546,7 +546,7 @@ def heuristic_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarr
         solves += 1
         e = evaluate(mdp, p)
         if _feasible(mdp, hard, e.qa):
-            cost = float(e.occupation[mdp.sa_state[p.rows[p.rows >= 0]]] @ c_obj[p.rows[p.rows >= 0]])
+            cost = _cost_under(e, p, c_obj)
             if best is None or cost < best[0]:
                 best = (cost, p)
             hi_lam = lam
@@ -559,6 +559,14 @@ def heuristic_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarr
     return best[1] if best else None
 
 
+def _cost_under(ev, policy: Policy, c_obj: np.ndarray) -> float:
+    """The expected total (long-run average) of the per-row costs ``c_obj`` under ``policy``,
+    from its evaluation ``ev``."""
+    r = policy.rows
+    active = (ev.occupation > 0) & (r >= 0)
+    return float(ev.occupation[active] @ c_obj[r[active]])
+
+
 def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], policy: Policy,
                   c_obj: np.ndarray, ev=None) -> float | None:
     """The MILP objective (cost under ``c_obj`` + soft penalties) of ``policy``, valued
@@ -568,9 +576,7 @@ def _objective_of(mdp: MDP, model: _Model, constraints: Sequence[Constraint], po
             ev = evaluate(mdp, policy)
         except PolicyError:
             return None
-    r = policy.rows
-    active = (ev.occupation > 0) & (r >= 0)
-    return _penalised(model, constraints, ev.qa, float(ev.occupation[active] @ c_obj[r[active]]))
+    return _penalised(model, constraints, ev.qa, _cost_under(ev, policy, c_obj))
 
 
 def _pure_parts(model: _Model) -> tuple[np.ndarray, np.ndarray, sp.csr_matrix]:
@@ -844,9 +850,7 @@ def _valuer(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_obj: n
                     ev = evaluate(mdp, p)
                 except PolicyError:
                     continue
-                r = p.rows
-                active = (ev.occupation > 0) & (r >= 0)
-                got = ev.qa, float(ev.occupation[active] @ c_obj[r[active]])
+                got = ev.qa, _cost_under(ev, p, c_obj)
             if _feasible(mdp, constraints, got[0]):
                 yield got[0], _penalised(model, constraints, *got), p
 
