@@ -863,27 +863,20 @@ def _branch_tie_break(model: _Model, occ: OccupationLP, cols: np.ndarray, c_obj:
     the least sum of normalised QAs (so with a zero weight no dominated
     policy is returned); a second search on the occupation LP plus the row c.x <= z."""
     mdp = model.mdp
-    z = float(found.value)
-    face = z + 1e-9 * (1.0 + abs(z))  # as _tie_break: the optimum's own cost level
-    sec_rows = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
-    sec = np.zeros(cols.size)
-    sec[:model.n_x] = sec_rows
-    A2 = sp.vstack([occ.A, sp.csr_matrix(occ.c.reshape(1, -1))], format="csc")
-    occ2 = OccupationLP(sec, A2, np.r_[occ.row_lo, -lp.INF], np.r_[occ.row_hi, face], occ.col_lo,
-                        occ.col_hi, occ.state, occ.has_y)
+    sec, A2, lo2, hi2, face = _face_problem(model, occ.c, occ.A, occ.row_lo, occ.row_hi, float(found.value))
+    occ2 = OccupationLP(sec, A2, lo2, hi2, occ.col_lo, occ.col_hi, occ.state, occ.has_y)
     valued = _valuer(mdp, model, constraints, c_obj)
-    secondary = lambda qa: sum(qa[q.name] / q.scale for q in mdp.qas)  # noqa: E731
+    secondary = lambda qa: sum(qa[q.name] / q.scale for q in mdp.qas)  # noqa: E731 - sec . x
 
-    def on_face(policies):
-        return ((secondary(qa), p) for qa, v, p in valued(policies) if v <= face)
+    def on_face(policies):  # (tie-breaker, (policy, primary objective))
+        return ((secondary(qa), (p, v)) for qa, v, p in valued(policies) if v <= face)
 
     start = next(on_face([found.best]), None)
     second = branch_and_bound(occ2, lambda x: on_face(_lp_roundings(model, x, cols)), incumbent=start,
                               time_limit=time_limit)
     if second.status != "optimal" or second.best is None:
         return None
-    # report the primary objective, not the tie-breaker
-    second.value = next(_valuer(mdp, model, constraints, c_obj)([second.best]))[1]
+    second.best, second.value = second.best  # report the primary objective, not the tie-breaker
     return second
 
 
@@ -999,20 +992,26 @@ def _run(model: _Model, start: Policy | None, time_limit: float, mip_gap: float 
                     integrality_tol=_integrality_tol(strict))
 
 
+def _face_problem(model: _Model, c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
+                  z: float) -> tuple[np.ndarray, sp.csc_matrix, np.ndarray, np.ndarray, float]:
+    """The tie-break over the optimal face of a problem (c, A, rows) whose first columns are
+    the kept rows' x: the objective "sum of all normalised QAs" on x, and the row
+    c.x <= face, the optimum z's own cost level. Returns (objective, A, row_lo, row_hi, face)."""
+    mdp = model.mdp
+    sec = np.zeros(c.size)
+    sec[:model.n_x] = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
+    face = z + 1e-9 * (1.0 + abs(z))
+    A2 = sp.vstack([A, sp.csr_matrix(np.asarray(c).reshape(1, -1))], format="csc")
+    return sec, A2, np.r_[row_lo, -lp.INF], np.r_[row_hi, face], face
+
+
 def _tie_break(model: _Model, res: lp.LPResult, time_limit: float) -> lp.LPResult | None:
     """Among optimal solutions, minimise the sum of all normalised QAs: a policy that some
     other policy dominates cannot then be returned (that one would be optimal too and
     strictly better in this second objective)."""
-    mdp = model.mdp
-    z = float(res.objective)
-    sec = (mdp.qa_values[model.rows] / mdp.scales).sum(axis=1)
-    c2 = np.zeros_like(model.c)
-    c2[:model.n_x] = sec
-    A = sp.vstack([model.A, sp.csr_matrix(model.c.reshape(1, -1))], format="csc")
-    tol = 1e-9 * (1 + abs(z))
-    r2 = lp.solve(c2, A, np.r_[model.row_lo, -lp.INF], np.r_[model.row_hi, z + tol], model.col_lo,
-                  model.col_hi, model.integer, time_limit=max(time_limit, 0.01), start=res.x,
-                  integrality_tol=_integrality_tol())
+    c2, A, lo2, hi2, _ = _face_problem(model, model.c, model.A, model.row_lo, model.row_hi, float(res.objective))
+    r2 = lp.solve(c2, A, lo2, hi2, model.col_lo, model.col_hi, model.integer, time_limit=max(time_limit, 0.01),
+                  start=res.x, integrality_tol=_integrality_tol())
     if r2.status != "optimal" or r2.x is None:
         return None
     r2.objective = float(model.c @ r2.x)  # report the primary objective, not the tie-breaker
