@@ -673,35 +673,39 @@ def _best_start(mdp: MDP, model: _Model, constraints: Sequence[Constraint], c_ob
     return (best[1], best[0]) if best is not None else (None, None)
 
 
-def _prepare(mdp: MDP, constraints: Sequence[Constraint], weights: Weights,
-             mip_start: Policy | None, time_limit: float | None = None, other_start: Policy | None = None
-             ) -> tuple[_Model, Policy | None, np.ndarray, bool]:
-    """The model to hand to HiGHS, a MIP start, the objective costs, and whether the
-    relaxation already proved infeasibility (``other_start``: one more candidate start)."""
+def _base_model(mdp: MDP, constraints: Sequence[Constraint], weights: Weights) -> tuple[_Model, np.ndarray]:
+    """The untightened model both methods start from, and the objective's per-row costs."""
     for k in constraints:
         mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     c_obj = mdp.cost(weights)
-    vm = _chord_ranges(mdp, constraints, weights)
-    model = build_model(mdp, constraints, c_obj, vmax_given=vm)
+    return build_model(mdp, constraints, c_obj, vmax_given=_chord_ranges(mdp, constraints, weights)), c_obj
+
+
+def _prepare(model: _Model, constraints: Sequence[Constraint], c_obj: np.ndarray, mip_start: Policy | None,
+             time_limit: float | None = None, other_start: Policy | None = None
+             ) -> tuple[_Model, Policy | None, bool]:
+    """From the base model: the model to hand to HiGHS, a MIP start, and whether the
+    relaxation already proved infeasibility (``other_start``: one more candidate start)."""
+    mdp = model.mdp
     if model.binary_x:
         # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
         # usual start (the solution) violates theta, so offering it only costs time.
-        return model, None, c_obj, False
+        return model, None, False
     # at most half the time limit on the relaxation that tightens the model
     res, cols, _ = _pure_lp(model, None if time_limit is None else 0.5 * time_limit)
     if res.status == "infeasible":
-        return model, None, c_obj, True  # no randomised policy, so no deterministic one
+        return model, None, True  # no randomised policy, so no deterministic one
     if res.status != "optimal":  # out of time: solve the untightened model with the given start
-        return model, mip_start, c_obj, False
+        return model, mip_start, False
     cands = [p for p in (mip_start, other_start) if p is not None] + _lp_roundings(model, res.x, cols)
     start, inc = _best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
-        return model, start, c_obj, False
+        return model, start, False
     inc = inc * (1 + 1e-7) + 1e-9  # keeps the start itself inside the bounds despite round-off
     extra = _reduced_cost_bounds(model, res, cols, inc) if res.reduced_costs is not None else None
     model = build_model(mdp, constraints, c_obj, incumbent=inc if mdp.criterion is Criterion.TOTAL else None,
-                        extra_bounds=extra, vmax_given=vm)
-    return model, start, c_obj, False
+                        extra_bounds=extra, vmax_given=model.vmax)
+    return model, start, False
 
 
 def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
@@ -744,13 +748,14 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
         fast = _path_search(mdp, constraints, weights, t0, mip_start)
         if fast is not None:
             return fast
+    base, c_obj = _base_model(mdp, constraints, weights)
     found_start = None
     if method != "milp":
-        found, found_start = _branch_search(mdp, constraints, weights, t0, time_limit, mip_start, mip_gap,
-                                            forced=method == "branch")
+        found, found_start = _branch_search(base, constraints, weights, c_obj, t0, time_limit, mip_start,
+                                            mip_gap, forced=method == "branch")
         if found is not None:
             return found
-    model, start, c_obj, infeasible = _prepare(mdp, constraints, weights, mip_start, time_limit, found_start)
+    model, start, infeasible = _prepare(base, constraints, c_obj, mip_start, time_limit, found_start)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no policy, even randomised, meets the constraints")
@@ -780,20 +785,17 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 AVERAGE_NODE_BUDGET = 64
 
 
-def _branch_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
-                   time_limit: float, mip_start: Policy | None, mip_gap: float, forced: bool
+def _branch_search(model: _Model, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
+                   t0: float, time_limit: float, mip_start: Policy | None, mip_gap: float, forced: bool
                    ) -> tuple[ConstrainedResult | None, Policy | None]:
     """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
     LP. A None result means "use the MILP" (``auto`` declined the search or it used up its
     node budget, or the LP failed numerically), with the search's best policy if any."""
+    mdp = model.mdp
     w = mdp.weight_vector(weights)
-    for k in constraints:
-        mdp.qa(k.qa)  # unknown QA -> ModelError naming it
     if not forced and np.any(w == 0):
         return None, None
     budget = AVERAGE_NODE_BUDGET if not forced and mdp.criterion is Criterion.AVERAGE else None
-    c_obj = mdp.cost(weights)
-    model = build_model(mdp, constraints, c_obj, vmax_given=_chord_ranges(mdp, constraints, weights))
     if model.rows.size == 0:
         return None, None
     cols, lp_rows, A = _pure_parts(model)
@@ -1050,9 +1052,9 @@ def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weigh
     over randomised policies, solved cold; ``"milp"``, the relaxation of exactly the
     (tightened) model that HiGHS is given. Both bound the deterministic optimum from below."""
     constraints = list(constraints)
+    base, c_obj = _base_model(mdp, constraints, weights)
     if method == "branch":
-        vm = _chord_ranges(mdp, constraints, weights)
-        return _pure_lp(build_model(mdp, constraints, mdp.cost(weights), vmax_given=vm), time_limit)[0]
-    model, _, _, _ = _prepare(mdp, constraints, weights, None, time_limit)
+        return _pure_lp(base, time_limit)[0]
+    model, _, _ = _prepare(base, constraints, c_obj, None, time_limit)
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     None, time_limit=time_limit)
