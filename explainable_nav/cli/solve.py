@@ -54,8 +54,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    f"'alternatives.time_limit', else {AlternativeSettings().time_limit:g})")
     p.add_argument("--method", choices=METHODS, help="how each constrained problem is solved: 'branch' "
                    "(branch-and-bound on the occupation LP), 'milp' (HiGHS on the paper's eq. 1/2) or 'auto' "
-                   "(the path search or branch-and-bound for total cost, HiGHS for average cost; default: "
-                   "the file's 'alternatives.method', else auto)")
+                   "(path search for deterministic moves, else branch-and-bound, handing average-cost problems "
+                   "it has not closed in 64 nodes to HiGHS; default: the file's 'alternatives.method', else auto)")
     return p
 
 
