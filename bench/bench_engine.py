@@ -1,7 +1,8 @@
 """Engine benchmark (prints figures, asserts nothing): generated MDPs from 100 to 10,000
 states; the time of the optimal solve, of one constrained problem per QA (theta = 0.99 x the
 solution's value, the QA's weight demoted as for an alternative) by each ``--methods``
-(auto: branch-and-bound under total, HiGHS under average; milp: HiGHS on eq. 1/2), of the
+(auto: branch-and-bound, under average handing over to HiGHS after 64 nodes; branch: the
+search alone; milp: HiGHS on eq. 1/2), of the
 occupation LP they both relax to (solved cold), and the ratio to that LP ("x12.3"), the
 gap between the answer and the LP bound, and "unproven" where a clipped big-M leaves
 HiGHS's "optimal" without proof.
@@ -122,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 300, 1000, 3000, 10000])
     ap.add_argument("--criterion", choices=["total", "average", "both"], default="both")
     ap.add_argument("--time-limit", type=float, default=60.0, help="seconds per MILP")
-    ap.add_argument("--mip-gap", type=float, default=1e-9, help="relative MILP gap (default: exact)")
+    ap.add_argument("--mip-gap", type=float, default=1e-9, help="relative gap (default: exact for HiGHS; the search stops at 1e-6 at the finest)")
     ap.add_argument("--methods", nargs="+", choices=METHODS, default=["auto"],
                     help="solve_constrained methods to time (e.g. auto milp: the search against HiGHS)")
     args = ap.parse_args(argv)

@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import OccupationLP, branch_and_bound, mixed_states
+from explainable_nav.core.branch import MIN_GAP, OccupationLP, branch_and_bound, mixed_states
 
 
 def one_state(c, q, theta):
@@ -66,7 +66,6 @@ def test_mixed_states_rank_x_mixing_before_y_only_mixing():
 
 @pytest.mark.parametrize("gap", [1e-9, 1e-3])
 def test_gap_is_never_finer_than_min_gap(gap):
-    from explainable_nav.core.branch import MIN_GAP
     occ, c, q = one_state([1.0, 1.0 + 0.5 * MIN_GAP, 3.0], [2.0, 0.0, 0.0], 1.0)
     # the root LP mixes actions 0 and 1 at cost 1 + MIN_GAP / 4: within MIN_GAP of the incumbent
     r = branch_and_bound(occ, pure(c, q, 1.0), incumbent=(1.0 + 0.5 * MIN_GAP, 1), gap=gap)
