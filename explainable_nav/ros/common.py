@@ -9,7 +9,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -92,11 +92,16 @@ def spin(nodes: Sequence[Node], threads: int = 4, on_exit: Callable[[], None] | 
     finally:
         if on_exit:
             on_exit()
-        executor.shutdown(timeout_sec=1.0)
-        for n in nodes:
-            n.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        stop(executor, nodes)
+
+
+def stop(executor: Executor, nodes: Iterable[Node]) -> None:
+    """Stop the executor, destroy the nodes and shut rclpy down (if a signal has not)."""
+    executor.shutdown(timeout_sec=1.0)
+    for n in nodes:
+        n.destroy_node()
+    if rclpy.ok():
+        rclpy.shutdown()
 
 
 def run_main(make_nodes: Callable[[], Iterable[Node]], args: Sequence[str] | None = None) -> int:

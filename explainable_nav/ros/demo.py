@@ -26,7 +26,7 @@ from explainable_nav.navigation.formats import load_map, load_mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import rasterize
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import EVENTS, LATCHED, STATUS_TOPIC, TEXT_TOPIC, Recording
+from explainable_nav.ros.common import EVENTS, LATCHED, STATUS_TOPIC, TEXT_TOPIC, Recording, stop
 from explainable_nav_msgs.msg import PlannerStatus
 
 
@@ -141,8 +141,4 @@ def run_demo(mission_path: str | Path | None = None, source: str = "file", style
         for n in nodes:
             getattr(n, "close", lambda: None)()
         recording.close()
-        executor.shutdown(timeout_sec=1.0)
-        for n in nodes:
-            n.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        stop(executor, nodes)
