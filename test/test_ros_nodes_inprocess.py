@@ -5,7 +5,9 @@ solver's first progress report)."""
 
 from __future__ import annotations
 
-import pytest
+import contextlib
+from typing import Iterator, TypeVar
+
 from rclpy.parameter import Parameter
 
 from explainable_nav.navigation.domain import find_config
@@ -14,13 +16,24 @@ from explainable_nav.ros import convert
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 
+N = TypeVar("N")
+
+
+@contextlib.contextmanager
+def closing(node: N) -> Iterator[N]:
+    """The node for the test's body; closed (recorder, worker) and destroyed however it ends."""
+    try:
+        yield node
+    finally:
+        node.close()
+        node.destroy_node()
+
 
 def test_newer_goal_supersedes_the_running_solve(rclpy_context):
     floor = find_config("maps/default_floor.yaml")
     nav = load_map(floor)
-    node = PlannerNode(context=rclpy_context, parameter_overrides=[
-        Parameter("map_file", value=str(floor)), Parameter("start", value="lobby")])
-    try:
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
+            Parameter("map_file", value=str(floor)), Parameter("start", value="lobby")])) as node:
         published, statuses = [], []
         node._plan_pub.publish = published.append
         node._status_pub.publish = statuses.append
@@ -40,28 +53,20 @@ def test_newer_goal_supersedes_the_running_solve(rclpy_context):
         assert [(m.plan_id, m.goal) for m in published] == [(2, "lab")]
         assert not any(s.state in (PlannerStatus.DONE, PlannerStatus.ERROR) and s.plan_id == 1 for s in statuses)
         assert [s.plan_id for s in statuses if s.state == PlannerStatus.DONE] == [2]
-    finally:
-        node.close()
-        node.destroy_node()
 
 
 def test_goal_before_any_map_is_an_error_and_the_node_keeps_going(rclpy_context):
-    node = PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])
-    try:
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])) as node:
         statuses = []
         node._status_pub.publish = statuses.append
         node._on_goal(convert.goal_pose(1.0, 1.0))
         node._work()
         [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
         assert err.message.startswith("no map yet: publish /map")
-    finally:
-        node.close()
-        node.destroy_node()
 
 
 def test_heartbeat_repeats_solving_but_never_after_done(rclpy_context):
-    node = PlannerNode(context=rclpy_context)
-    try:
+    with closing(PlannerNode(context=rclpy_context)) as node:
         statuses = []
         node._status_pub.publish = statuses.append
         node._plan_id = 3
@@ -73,9 +78,6 @@ def test_heartbeat_repeats_solving_but_never_after_done(rclpy_context):
         before = len(statuses)
         node._heartbeat()
         assert len(statuses) == before
-    finally:
-        node.close()
-        node.destroy_node()
 
 
 def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
@@ -85,8 +87,7 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
     from explainable_nav.ros.explainer_node import ExplainerNode
     from explainable_nav.ros.planning import Planning
 
-    node = ExplainerNode(context=rclpy_context)
-    try:
+    with closing(ExplainerNode(context=rclpy_context)) as node:
         texts = []
         node._text_pub.publish = lambda m: texts.append(m.data)
         node._on_context(String(data="{not json"))
@@ -104,6 +105,3 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
         assert len(texts) == 1 and node._latest.plan_id == 1
         node._on_plan(convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=3))
         assert len(texts) == 2 and node._latest.plan_id == 3
-    finally:
-        node.close()
-        node.destroy_node()
