@@ -26,7 +26,6 @@ explainable_nav.core.model.ModelError: <data>: top level: unknown key 'tarnsitio
 from __future__ import annotations
 
 import difflib
-import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -36,10 +35,10 @@ from typing import Any, Iterable, Mapping, NoReturn, Sequence
 
 import numpy as np
 
-from explainable_nav.core.model import MDP, QA, Criterion, ModelError, QAKind, build_mdp
+from explainable_nav.core.documents import YAML_SUFFIXES, read_document
+from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Criterion, ModelError, QAKind, build_mdp,
+                                        check_probability, probability_sum_error)
 from explainable_nav.core.results import METHODS, AlternativeSettings, Constraint, Improvement, SoftPenalty
-
-PROB_SUM_TOL = 1e-6
 
 TOP_KEYS = ("description", "criterion", "initial", "goals", "states", "qas", "transitions",
             "alternatives", "constraints")
@@ -50,7 +49,6 @@ IMPROVEMENT_KEYS = ("relative", "absolute")
 CONSTRAINT_KEYS = ("qa", "bound", "soft")
 SOFT_KEYS = ("scale", "kind", "pieces", "max_violation")
 SOFT_KINDS = ("linear", "quadratic")
-YAML_SUFFIXES = (".yaml", ".yml")
 
 
 @dataclass(frozen=True)
@@ -66,88 +64,9 @@ class MdpFile:
 
 # --- reading ------------------------------------------------------------------------------
 
-class _NonFinite:
-    """Stands for a NaN/Infinity literal, which Python's json accepts but JSON does not.
-
-    Kept as a marker (instead of failing in the decoder) so the error can name its place.
-    """
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-
-
-class _DuplicateKeys(dict):
-    """A JSON object whose keys repeat (json keeps the last silently); the checker reports it."""
-
-    duplicates: tuple[str, ...] = ()
-
-
-def _json_object(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict = {}
-    dups = []
-    for k, v in pairs:
-        if k in out:
-            dups.append(k)
-        out[k] = v
-    if dups:
-        out = _DuplicateKeys(out)
-        out.duplicates = tuple(dups)
-    return out
-
-
-@functools.lru_cache(maxsize=1)
-def _yaml_loader():
-    import yaml
-
-    class Loader(yaml.SafeLoader):
-        """SafeLoader that refuses repeated keys (PyYAML keeps the last silently)."""
-
-    def construct_map(loader, node):
-        seen = set()
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue
-            key = loader.construct_object(key_node, deep=True)
-            try:
-                repeated = key in seen
-                seen.add(key)
-            except TypeError:  # unhashable key: construct_mapping reports it
-                continue
-            if repeated:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} appears twice; keep one", key_node.start_mark)
-        return loader.construct_mapping(node, deep=True)
-
-    Loader.add_constructor("tag:yaml.org,2002:map", construct_map)
-    return Loader
-
-
 def read_data(path: str | Path) -> Any:
-    """The raw structure of a JSON or YAML file (by extension); syntax errors carry line:column."""
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in (".json", *YAML_SUFFIXES):
-        raise ModelError(f"{path}: unknown file type '{suffix}'; name the file *.json, *.yaml or *.yml")
-    try:
-        text = path.read_text(encoding="utf-8-sig")  # -sig: tolerate the BOM some editors write
-    except UnicodeDecodeError as exc:
-        raise ModelError(f"{path}: not UTF-8 text (byte {exc.start}); save the file as UTF-8") from None
-    if suffix in YAML_SUFFIXES:
-        import yaml
-
-        try:
-            return yaml.load(text, Loader=_yaml_loader())
-        except yaml.MarkedYAMLError as exc:
-            mark = exc.problem_mark or exc.context_mark
-            where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-            problem = " ".join(str(exc.problem or exc.context or "syntax error").split())
-            raise ModelError(f"{where}: invalid YAML: {problem}") from None
-        except yaml.YAMLError as exc:
-            raise ModelError(f"{path}: invalid YAML: {' '.join(str(exc).split())}") from None
-    try:
-        return json.loads(text, parse_constant=_NonFinite, object_pairs_hook=_json_object)
-    except json.JSONDecodeError as exc:
-        raise ModelError(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}") from None
+    """The plain data of a JSON or YAML file (by extension), through :func:`~explainable_nav.core.documents.read_document`."""
+    return read_document(path)
 
 
 def load_mdp(path: str | Path) -> MdpFile:
@@ -186,7 +105,6 @@ class _Checker:
     def obj(self, value: Any, place: str, keys: Sequence[str], required: Sequence[str] = ()) -> Mapping:
         if not isinstance(value, Mapping):
             self.fail(place, f"expected an object with keys {', '.join(keys)}, got {_kind(value)}")
-        self.no_duplicates(value, place)
         for k in value:
             if k not in keys:
                 self.fail(place, f"unknown key '{k}'" + _close(k, keys), f"valid keys: {', '.join(keys)}")
@@ -198,16 +116,10 @@ class _Checker:
     def mapping(self, value: Any, place: str, what: str) -> Mapping:
         if not isinstance(value, Mapping):
             self.fail(place, f"expected an object mapping {what}, got {_kind(value)}")
-        self.no_duplicates(value, place)
         for k in value:
             if not isinstance(k, str) or not k:
                 self.fail(place, f"key {k!r} must be a non-empty string", "quote it (in YAML, e.g. '1' or 'no')")
         return value
-
-    def no_duplicates(self, value: Mapping, place: str) -> None:
-        dups = getattr(value, "duplicates", ())
-        if dups:
-            self.fail(place, f"key '{dups[0]}' appears twice", "keep one")
 
     def seq(self, value: Any, place: str, what: str) -> list:
         if not isinstance(value, list):
@@ -222,14 +134,18 @@ class _Checker:
 
     def number(self, value: Any, place: str, *, minimum: float | None = 0.0, positive: bool = False,
                below: float | None = None) -> float:
-        if isinstance(value, _NonFinite):
-            self.fail(place, f"{value.text} is not a number JSON allows", "use a finite number")
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             hint = "write the number without quotes" if isinstance(value, str) and _is_number(value) else None
             self.fail(place, f"expected a number, got {_kind(value)}", hint)
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:  # an int beyond any float
+            v = math.inf
         if not math.isfinite(v):
             self.fail(place, f"{value!r} is not a finite number", "use a finite number")
+        if abs(v) > MAX_MAGNITUDE:
+            self.fail(place, f"{value!r} is beyond ±{MAX_MAGNITUDE:g}, the largest magnitude the solvers "
+                      "handle exactly", "rescale the units")
         if positive and v <= 0:
             self.fail(place, f"{value!r} must be > 0", None)
         if minimum is not None and v < minimum:
@@ -252,7 +168,7 @@ class _Checker:
             return {k: self.plain(v, f"{place}.{k}") for k, v in value.items()}
         if isinstance(value, list):
             return [self.plain(v, f"{place}[{i}]") for i, v in enumerate(value)]
-        if isinstance(value, _NonFinite) or (isinstance(value, float) and not math.isfinite(value)):
+        if isinstance(value, float) and not math.isfinite(value):
             self.number(value, place)
         if value is None or isinstance(value, (str, bool, int, float)):
             return value
@@ -268,8 +184,6 @@ def _is_number(text: str) -> bool:
 
 
 def _kind(value: Any) -> str:
-    if isinstance(value, _NonFinite):
-        return value.text
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if value is None:
@@ -416,11 +330,7 @@ def _parse_initial(c: _Checker, value: Any) -> dict[str, float]:
     m = c.mapping(value, "initial", "states to probabilities (or give one state name)")
     if not m:
         c.fail("initial", "empty", "give the start state, e.g. \"initial\": \"s0\"")
-    out = {s: c.number(p, f"initial.{s}") for s, p in m.items()}
-    total = sum(out.values())
-    if abs(total - 1.0) > PROB_SUM_TOL:
-        c.fail("initial", f"probabilities sum to {total:.9g}, not 1", "make them add up to 1")
-    return out
+    return _distribution(c, m, "initial")
 
 
 def _parse_transitions(c: _Checker, value: Any, qas: Mapping[str, QA], goals: set[str]):
@@ -456,9 +366,20 @@ def _parse_next(c: _Checker, value: Any, place: str) -> dict[str, float]:
     m = c.mapping(value, place, "next states to probabilities")
     if not m:
         c.fail(place, "no next state", "give next states with probabilities, e.g. {\"s1\": 1.0}")
-    out = {t: c.number(p, f"{place}.{t}") for t, p in m.items()}
-    total = sum(out.values())
-    if abs(total - 1.0) > PROB_SUM_TOL:
+    return _distribution(c, m, place)
+
+
+def _distribution(c: _Checker, m: Mapping, place: str) -> dict[str, float]:
+    """Probabilities that sum to 1 within PROB_SUM_TOL (one rule for every distribution), none tiny."""
+    out = {}
+    for t, p in m.items():
+        out[t] = c.number(p, f"{place}.{t}")
+        try:
+            check_probability(out[t], f"{place}.{t}")
+        except ModelError as exc:
+            raise ModelError(f"{c.source}: {exc}") from None
+    total = probability_sum_error(out.values())
+    if total is not None:
         c.fail(place, f"probabilities sum to {total:.9g}, not 1", "make them add up to 1")
     return out
 

@@ -27,6 +27,30 @@ import numpy as np
 import scipy.sparse as sp
 
 PROB_TOL = 1e-9
+#: How far the probabilities of one distribution may sum from 1: the sum is taken exactly
+#: (math.fsum), and a slack of 1e-15 absorbs decimal-to-binary rounding, so 0.999999 and
+#: {0.5, 0.500001} are both exactly 1e-6 away and both accepted, whatever the shape.
+PROB_SUM_TOL = 1e-6
+#: The smallest nonzero probability: below it 1 - p rounds to 1 and a policy's value matrix
+#: becomes singular, so the solvers could not give an exact answer.
+MIN_PROBABILITY = 1e-9
+#: The largest magnitude of a number in a model, and of a row's scalarised cost: beyond it,
+#: sums lose the digits the solvers compare (HiGHS reads 1e20 as infinite).
+MAX_MAGNITUDE = 1e12
+
+
+def probability_sum_error(probabilities: Iterable[float]) -> float | None:
+    """The exact sum of a distribution if it is not within :data:`PROB_SUM_TOL` of 1, else None."""
+    total = math.fsum(probabilities)
+    return None if abs(total - 1.0) <= PROB_SUM_TOL + 1e-15 else total
+
+
+def check_probability(p: float, place: str) -> None:
+    """Refuse a nonzero probability too small to solve with exactly."""
+    if 0 < p < MIN_PROBABILITY:
+        raise ModelError(f"{place}: probability {p!r} is below {MIN_PROBABILITY:g}, too small to solve exactly "
+                         "(1 - p rounds to 1); use 0 or a probability >= "
+                         f"{MIN_PROBABILITY:g}")
 
 
 class ModelError(ValueError):
@@ -335,11 +359,13 @@ def build_mdp(
         for t, p in nxt.items():
             if not _finite_nonneg(p):
                 raise ModelError(f"{place}.next['{t}']: probability {p!r} must be a finite number >= 0")
+            check_probability(float(p), f"{place}.next['{t}']")
             if float(p) > 0:
                 probs[index[t]] = probs.get(index[t], 0.0) + float(p)
-        total = sum(probs.values())
-        if abs(total - 1.0) > 1e-6:
-            raise ModelError(f"{place}.next: probabilities sum to {total:.9g}, not 1")
+        bad_sum = probability_sum_error(probs.values())
+        if bad_sum is not None:
+            raise ModelError(f"{place}.next: probabilities sum to {bad_sum:.9g}, not 1")
+        total = math.fsum(probs.values())
         probs = {t: p / total for t, p in probs.items()}
         values = np.zeros(len(qas))
         ev: dict[str, np.ndarray] = {}
@@ -393,9 +419,12 @@ def build_mdp(
     init = np.zeros(n)
     for s_name, p in init_items:
         init[index[s_name]] += float(p)
-    if abs(init.sum() - 1.0) > 1e-6:
-        raise ModelError(f"initial: probabilities sum to {init.sum():.9g}, not 1")
-    init /= init.sum()
+    bad_sum = probability_sum_error(init)
+    if bad_sum is not None:
+        raise ModelError(f"initial: probabilities sum to {bad_sum:.9g}, not 1")
+    for s_name, p in init_items:
+        check_probability(float(p), f"initial['{s_name}']")
+    init /= math.fsum(init)
     goal = np.zeros(n, dtype=bool)
     for g in goals:
         goal[index[g]] = True
@@ -433,6 +462,16 @@ def _offsets(offset: float | Mapping[tuple[str, str], float], state_names: list,
 
 def _check_structure(mdp: MDP) -> None:
     from explainable_nav.core.graph import proper_rows
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        cost = mdp.cost()
+    big = np.flatnonzero(~(np.abs(cost) <= MAX_MAGNITUDE))
+    if big.size:
+        r = int(big[0])
+        raise ModelError(
+            f"state '{mdp.states[mdp.sa_state[r]].name}' action '{mdp.actions[r].name}': its cost "
+            f"(weight x value / scale + offset) is {cost[r]:.3g}, beyond {MAX_MAGNITUDE:g}, where the solvers "
+            "lose exactness; rescale the weights, the values or the units")
 
     counts = np.diff(mdp.sa_start)
     if mdp.criterion is Criterion.AVERAGE:

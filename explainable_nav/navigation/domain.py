@@ -11,15 +11,13 @@ them. Unknown keys are errors, so a typo cannot silently leave a default in plac
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
+from explainable_nav.core.documents import read_document
 from explainable_nav.navigation.map import Area, Density, MapError, parse_area, parse_density, suggest
 
 PACKAGE = "explainable_nav"
@@ -156,34 +154,15 @@ class DomainConstants:
 
 
 def _read(path: str | Path) -> tuple[Path, Any]:
-    """A JSON or YAML file's data; a missing file, a folder or bad syntax is a one-line MapError."""
+    """A JSON (``.json``) or YAML (any other suffix) file's plain data; every problem is one MapError line."""
     p = Path(path)
-    if not p.exists():
-        raise MapError(f"{p}: no such file; check the path")
-    if p.is_dir():
-        raise MapError(f"{p}: is a directory; give a .json or .yaml file")
-    text = p.read_text()
-    if p.suffix.lower() == ".json":
-        try:
-            return p, json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise MapError(f"{p}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg}); fix the syntax") from None
-    try:
-        return p, yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapError(f"{p}: not valid YAML ({_yaml_line(exc)}); fix the syntax") from None
+    return p, read_document(p, error=MapError, other_suffix="yaml")
 
 
 def _mapping(value: Any, where: str) -> Mapping:
     if not isinstance(value, Mapping):
         raise MapError(f"{where}: expected a mapping, got {type(value).__name__}")
     return value
-
-
-def _yaml_line(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or "syntax error"
-    return f"line {mark.line + 1}: {problem}" if mark is not None else str(problem)
 
 
 def config_dirs() -> list[Path]:

@@ -36,7 +36,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from explainable_nav.navigation.domain import _read, _yaml_line, find_config
+from explainable_nav.navigation.domain import _read, find_config
 from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping

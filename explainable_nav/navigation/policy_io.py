@@ -6,13 +6,13 @@ over the reachable non-goal states, in no particular order.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from explainable_nav.core.documents import read_document
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy, occupation, reachable_under
 from explainable_nav.navigation.builder import move_name, round_starts, speed_name, state_name
@@ -48,13 +48,7 @@ def policy_from_original(mdp: MDP, data: Any, where: str = "policy") -> Policy:
 
 def load_original_policy(mdp: MDP, path: str | Path) -> Policy:
     p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise MapError(f"{p}: no such file; check the path") from None
-    except json.JSONDecodeError as exc:
-        raise MapError(f"{p}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
-    return policy_from_original(mdp, data, str(p))
+    return policy_from_original(mdp, read_document(p, error=MapError, other_suffix="json"), str(p))
 
 
 def policy_to_original(mdp: MDP, policy: Policy) -> dict:
