@@ -55,6 +55,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UserError, ModelError, FileNotFoundError, IsADirectoryError) as exc:
         print(f"explainable-nav {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except MemoryError:
+        print(f"explainable-nav {args.command}: error: out of memory; the model is too large for this machine, "
+              "use a smaller model or map", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:
@@ -62,6 +66,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # goes to /dev/null so the interpreter's own flush at exit cannot fail again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except Exception as exc:  # a bug, not the input: still one line; the traceback on request
+        if os.environ.get("EXPLAINABLE_NAV_DEBUG"):
+            raise
+        print(f"explainable-nav {args.command}: internal error: {type(exc).__name__}: {' '.join(str(exc).split())}; "
+              "please report it (EXPLAINABLE_NAV_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from explainable_nav.cli import UserError
+from explainable_nav.core.limits import check_number
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
 from explainable_nav.explain.render import FORMATS, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
@@ -35,8 +36,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    if not 10 <= args.dpi <= 1000:
-        raise UserError(f"--dpi: {args.dpi:g} must be between 10 and 1000")
+    check_number("dpi", args.dpi, "--dpi")
     if out.suffix.lower() not in FORMATS:
         raise UserError(f"--out: '{out}' must end in .png or .svg")
     if not out.parent.is_dir():

@@ -24,6 +24,7 @@ from typing import Any
 
 from explainable_nav.cli import UserError
 from explainable_nav.core.alternatives import find_alternatives
+from explainable_nav.core.limits import check_number
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
 from explainable_nav.core.milp import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
@@ -86,9 +87,7 @@ def _settings(mf: MdpFile, order: str | None, time_limit: float | None) -> Alter
             raise UserError("--order: a QA is listed twice; list each once")
         settings = dataclasses.replace(settings, order=tuple(names))
     if time_limit is not None:
-        if not time_limit > 0:
-            raise UserError(f"--time-limit: {time_limit:g} must be a number of seconds > 0")
-        settings = dataclasses.replace(settings, time_limit=float(time_limit))
+        settings = dataclasses.replace(settings, time_limit=check_number("time_limit", time_limit, "--time-limit"))
     return settings
 
 

@@ -255,9 +255,9 @@ def _parse_yaml(path: Path, text: str, error: type[ModelError]) -> Any:
                                               "fix the syntax")) from None
     except yaml.YAMLError as exc:
         raise error(f"{path}: invalid YAML: {' '.join(str(exc).split())}; fix the syntax") from None
-    except (ValueError, OverflowError) as exc:  # e.g. an integer of more than 4300 digits
-        raise error(f"{path}: a value cannot be read ({' '.join(str(exc).split())}); "
-                    "shorten the number or quote it") from None
+    except (ValueError, OverflowError):  # Python refuses to convert an integer of more than 4300 digits
+        raise error(f"{path}: an integer too long to read (over 4300 digits); use a number below 1.8e308 "
+                    "or quote it") from None
 
 
 # --- the values -----------------------------------------------------------------------

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse import csgraph
 
 from explainable_nav.core.model import MDP
 
@@ -30,25 +31,35 @@ def almost_sure_states(mdp: MDP) -> np.ndarray:
     >>> [m.states[i].name for i in np.flatnonzero(almost_sure_states(m))]
     ['g', 'a']
     """
-    S = _support(mdp)
-    n, m = mdp.n_states, mdp.n_rows
-    owner = sp.csr_matrix((np.ones(m), (mdp.sa_state, np.arange(m))), shape=(n, m))
-    out_deg = np.asarray(S.sum(axis=1)).ravel()
+    S = _support(mdp).tocsr()
+    n = mdp.n_states
+    out_deg = np.diff(S.indptr)
     U = np.ones(n, dtype=bool)
     while True:
-        # rows that stay inside U
-        stay = np.asarray(S @ (~U).astype(float)).ravel() == 0
-        R = mdp.goal.copy()
-        while True:
-            hits = np.asarray(S @ R.astype(float)).ravel() > 0
-            ok_rows = stay & hits & (out_deg > 0)
-            new = R | (np.asarray(owner @ ok_rows.astype(float)).ravel() > 0)
-            if np.array_equal(new, R):
-                break
-            R = new
+        # rows that stay inside U; R = the states that reach a goal through such rows (a
+        # backward search from the goals, in linear time: a chain of 60,000 states is one pass)
+        stay = (np.asarray(S @ (~U).astype(float)).ravel() == 0) & (out_deg > 0)
+        R = _reach(S[stay], mdp.sa_state[stay], mdp.goal, backward=True)
         if np.array_equal(R, U):
             return U
         U = R
+
+
+def _reach(S: sp.csr_matrix, owners: np.ndarray, sources: np.ndarray, backward: bool) -> np.ndarray:
+    """States reachable from ``sources`` over rows ``S`` (owner state -> successors); ``backward``
+    follows them from successor to owner."""
+    n = sources.size
+    coo = S.tocoo()
+    a, b = owners[coo.row], coo.col
+    src, dst = (b, a) if backward else (a, b)
+    # one extra node, n, linked to every source, so one breadth-first search covers them all
+    start = np.flatnonzero(sources)
+    G = sp.csr_matrix((np.ones(src.size + start.size), (np.concatenate([src, np.full(start.size, n)]),
+                                                          np.concatenate([dst, start]))), shape=(n + 1, n + 1))
+    order = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=False)
+    seen = np.zeros(n + 1, dtype=bool)
+    seen[order] = True
+    return seen[:n]
 
 
 def proper_rows(mdp: MDP) -> np.ndarray:
@@ -64,15 +75,8 @@ def proper_rows(mdp: MDP) -> np.ndarray:
 
 def reachable_states(mdp: MDP, rows: np.ndarray | None = None) -> np.ndarray:
     """Boolean mask of states reachable from the initial distribution using ``rows`` (default: all)."""
-    S = _support(mdp)
-    n = mdp.n_states
-    use = np.zeros(mdp.n_rows, dtype=bool)
-    use[np.arange(mdp.n_rows) if rows is None else rows] = True
-    seen = mdp.initial > 0
-    frontier = seen.copy()
-    while frontier.any():
-        row_mask = use & frontier[mdp.sa_state]
-        nxt = np.asarray(S.T @ row_mask.astype(float)).ravel() > 0
-        frontier = nxt & ~seen
-        seen |= nxt
-    return seen if n else seen
+    S = _support(mdp).tocsr()
+    mask = np.zeros(mdp.n_rows, dtype=bool)
+    mask[np.arange(mdp.n_rows) if rows is None else rows] = True
+    use = np.flatnonzero(mask)
+    return _reach(S[use], mdp.sa_state[use], mdp.initial > 0, backward=False)

@@ -36,6 +36,7 @@ from typing import Any, Iterable, Mapping, NoReturn, Sequence
 import numpy as np
 
 from explainable_nav.core.documents import YAML_SUFFIXES, read_document
+from explainable_nav.core.limits import limit, over_limit
 from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Criterion, ModelError, QAKind, build_mdp,
                                         check_probability, probability_sum_error)
 from explainable_nav.core.results import METHODS, AlternativeSettings, Constraint, Improvement, SoftPenalty
@@ -508,9 +509,11 @@ def _parse_constraints(c: _Checker, value: Any, qas: Mapping[str, QA]) -> tuple[
             if kind not in SOFT_KINDS:
                 c.fail(f"{place}.soft.kind", f"'{kind}' is not a penalty kind",
                        "use 'linear' or 'quadratic'" + _close(kind, SOFT_KINDS))
+            pieces = c.integer(s.get("pieces", SoftPenalty(1.0).pieces), f"{place}.soft.pieces", 1)
+            if pieces > limit("max_pieces"):  # each piece is a column of every MILP solved
+                c.fail(f"{place}.soft.pieces", over_limit("max_pieces", pieces))
             soft = SoftPenalty(
-                scale=c.number(s["scale"], f"{place}.soft.scale", positive=True), kind=kind,
-                pieces=c.integer(s.get("pieces", SoftPenalty(1.0).pieces), f"{place}.soft.pieces", 1),
+                scale=c.number(s["scale"], f"{place}.soft.scale", positive=True), kind=kind, pieces=pieces,
                 max_violation=(c.number(s["max_violation"], f"{place}.soft.max_violation", positive=True)
                                if s.get("max_violation") is not None else None))
         out.append(Constraint(q, bound, soft))

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
+from explainable_nav.core.limits import limit, over_limit
 from explainable_nav.core.model import MDP, QA, Criterion, QAKind, build_mdp
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
@@ -214,6 +215,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     wps = mission.waypoints
     n = len(wps)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
+    if L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
+        raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
     dist = {w: nx.single_source_shortest_path_length(nav.graph, w) for w in set(wps)}
     # rest[t]: moves from waypoint t through the remaining legs back to waypoint 0.
     rest = [0] * n

@@ -18,6 +18,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from explainable_nav.core.documents import read_document
+from explainable_nav.core.limits import check_number
+from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.map import Area, Density, MapError, parse_area, parse_density, suggest
 
 PACKAGE = "explainable_nav"
@@ -61,27 +63,34 @@ class DomainConstants:
 
     def __post_init__(self) -> None:
         where = "domain"
-        if len(self.speeds) < 1 or any(not (isinstance(v, (int, float)) and v > 0) for v in self.speeds):
-            raise MapError(f"{where}.speeds: {list(self.speeds)} must be numbers > 0 (m/s)")
+        if len(self.speeds) < 1:
+            raise MapError(f"{where}.speeds: give at least one speed (m/s)")
+        for i, v in enumerate(self.speeds):
+            _checked("speed", v, f"{where}.speeds[{i}]")
+        _checked("speed", self.start_speed, f"{where}.start_speed")
+        _checked("speed", self.collision_above, f"{where}.collision_above")
+        _checked("offset", self.step_offset, f"{where}.step_offset")
+        _checked("qa_value", self.bump.seconds, f"{where}.bump.seconds")
+        for name, (_, pen) in self.levels.items():
+            _checked("weight", pen, f"{where}.intrusiveness.{name.value}.penalty")
+        for qa, hi in self.max_step.items():
+            if _checked("qa_value", hi, f"{where}.max_step.{qa}") <= 0:
+                raise MapError(f"{where}.max_step.{qa}: {hi!r} must be > 0")
         if len(set(self.speeds)) != len(self.speeds):
             raise MapError(f"{where}.speeds: {list(self.speeds)} repeat a speed; list each once")
         if self.start_speed not in self.speeds:
             raise MapError(f"{where}.start_speed: {self.start_speed} is not one of speeds {list(self.speeds)}")
         for d, p in self.collision_probability.items():
-            if not 0 <= p:
-                raise MapError(f"{where}.collision_probability.{d.value}: {p} must be >= 0")
+            if not 0 <= _checked("qa_value", p, f"{where}.collision_probability.{d.value}") <= 1:
+                raise MapError(f"{where}.collision_probability.{d.value}: {p} must be in [0, 1]")
         if set(self.collision_probability) != set(Density):
             missing = [d.value for d in Density if d not in self.collision_probability]
             raise MapError(f"{where}.collision_probability: give a value for {', '.join(missing)}")
         if set(self.levels) != set(Area):
             missing = [a.value for a in Area if a not in self.levels]
             raise MapError(f"{where}.intrusiveness: give a level for {', '.join(missing)}")
-        if self.step_offset < 0:
-            raise MapError(f"{where}.step_offset: {self.step_offset} must be >= 0")
         if not 0 <= self.bump.probability <= 1:
             raise MapError(f"{where}.bump.probability: {self.bump.probability} must be in [0, 1]")
-        if self.bump.seconds < 0:
-            raise MapError(f"{where}.bump.seconds: {self.bump.seconds} must be >= 0")
 
     @property
     def slowest(self) -> float:
@@ -136,7 +145,10 @@ class DomainConstants:
             if isinstance(exc, MapError):
                 raise
             raise MapError(f"{where}: bad value ({exc}); see config/domain.yaml for the expected shape") from None
-        return cls(**kw)
+        try:
+            return cls(**kw)
+        except MapError as exc:
+            raise MapError(f"{where}: {exc}") from None
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "DomainConstants":
@@ -151,6 +163,16 @@ class DomainConstants:
 
     def replace(self, **changes: Any) -> "DomainConstants":
         return dataclasses.replace(self, **changes)
+
+
+def _checked(kind: str, value: Any, where: str) -> float:
+    """A domain number checked by the shared table (limits.RANGES), as a MapError."""
+    try:
+        return check_number(kind, value, where)
+    except MapError:
+        raise
+    except ModelError as exc:
+        raise MapError(str(exc)) from None
 
 
 def _read(path: str | Path) -> tuple[Path, Any]:

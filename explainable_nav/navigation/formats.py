@@ -36,6 +36,7 @@ from typing import Any, Mapping
 
 import yaml
 
+from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
 from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
@@ -89,9 +90,23 @@ def _require(data: Mapping, key: str, where: str, what: str) -> Any:
 
 
 def _num(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MapError(f"{where}: {value!r} must be a finite number")
+    if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or abs(value) > MAX_MAGNITUDE):
+        raise MapError(f"{where}: {value!r} must be a finite number between -{MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g}")
     return float(value)
+
+
+def _list(value: Any, where: str, what: str) -> list:
+    """A field that must be a list (the original's JSON has no schema, so say which shape is wanted)."""
+    if not isinstance(value, list):
+        raise MapError(f"{where}: expected a list of {what}, got {type(value).__name__} {value!r:.40}")
+    return value
+
+
+def _obj(value: Any, where: str, what: str) -> Mapping:
+    if not isinstance(value, Mapping):
+        raise MapError(f"{where}: expected {{{what}}}, got {type(value).__name__} {value!r:.40}")
+    return value
 
 
 # --- maps -------------------------------------------------------------------------
@@ -124,7 +139,7 @@ def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:
         locs.append(Location(str(nid), _num(_require(coords, "x", f"{w}.coords", "x"), f"{w}.coords.x"),
                              _num(_require(coords, "y", f"{w}.coords", "y"), f"{w}.coords.y"),
                              parse_area(nd.get("area", "PUBLIC"), f"{w}.area")))
-        for other in nd.get("connected-to", []):
+        for other in _list(nd.get("connected-to", []), f"{w}.connected-to", "location ids"):
             links.append((str(nid), str(other), f"{w}.connected-to"))
     by_id: dict[str, Location] = {}
     for loc in locs:
@@ -132,8 +147,9 @@ def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:
             raise MapError(f"{where}: duplicate node-id '{loc.id}'; give every location its own id")
         by_id[loc.id] = loc
     density: dict[frozenset, Density] = {}
-    for i, ob in enumerate(data.get("obstacles", [])):
+    for i, ob in enumerate(_list(data.get("obstacles", []), f"{where}: obstacles", "obstacles")):
         w = f"{where}: obstacles[{i}]"
+        ob = _obj(ob, w, "from-id, to-id, occlusion")
         a = str(_require(ob, "from-id", w, "the corridor's first location"))
         b = str(_require(ob, "to-id", w, "the corridor's second location"))
         density[frozenset((a, b))] = parse_density(_require(ob, "occlusion", w, "OCCLUDED or PARTIALLY_OCCLUDED"),
@@ -162,7 +178,8 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
         raise MapError(f"{where}: unknown key '{sorted(unknown)[0]}'; known: {', '.join(sorted(known))}")
     scale = _num(data.get("scale", 1.0), f"{where}: scale")
     locs = []
-    for i, nd in enumerate(_require(data, "locations", where, "a list of locations") or []):
+    for i, nd in enumerate(_list(_require(data, "locations", where, "a list of locations") or [],
+                                 f"{where}: locations", "locations {id, x, y, area}")):
         w = f"{where}: locations[{i}]"
         if not isinstance(nd, Mapping):
             raise MapError(f"{w}: expected {{id, x, y, area}}")
@@ -173,7 +190,7 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
                              _num(_require(nd, "y", w, "y"), f"{w}.y"), parse_area(nd.get("area", "public"), f"{w}.area")))
     pos = {loc.id: loc for loc in locs}
     cors = []
-    for i, c in enumerate(data.get("corridors") or []):
+    for i, c in enumerate(_list(data.get("corridors") or [], f"{where}: corridors", "corridors {from, to, density}")):
         w = f"{where}: corridors[{i}]"
         if not isinstance(c, Mapping):
             raise MapError(f"{w}: expected {{from, to, density, length}}")
@@ -183,8 +200,8 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
         a, b = str(_require(c, "from", w, "a location id")), str(_require(c, "to", w, "a location id"))
         if "length" in c:
             length = c["length"]
-            if isinstance(length, bool) or not isinstance(length, (int, float)):
-                raise MapError(f"{w}.length: {length!r} must be a number > 0 (metres)")
+            if isinstance(length, bool) or not isinstance(length, (int, float)) or not abs(length) <= MAX_MAGNITUDE:
+                raise MapError(f"{w}.length: {length!r} must be a number > 0 and <= {MAX_MAGNITUDE:g} (metres)")
         elif a in pos and b in pos:
             length = math.hypot(pos[a].x - pos[b].x, pos[a].y - pos[b].y) * scale
         else:
@@ -256,6 +273,7 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
     msr = data.get("max_steps_per_round")
     if msr is not None and (isinstance(msr, bool) or not isinstance(msr, int) or msr < 1):
         raise MapError(f"{w}: max_steps_per_round: {msr!r} must be a whole number >= 1")
+
     return Mission("patrol", prof, str(data.get("start", wps[0])), None, wps, map_path=map_path, name=name,
                    source=p, max_steps_per_round=msr)
 

@@ -27,6 +27,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
+from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.map import MapError
 
 QA_NAMES = ("travel_time", "collision", "intrusiveness")
@@ -52,13 +53,16 @@ def qa_name(name: Any, where: str) -> str:
     raise MapError(f"{where}: unknown QA '{name}'; use one of {', '.join(QA_NAMES)}")
 
 
-def _number(value: Any, where: str, positive: bool = False) -> float:
+def _number(value: Any, where: str, positive: bool = False, minimum: float | None = 0.0) -> float:
+    """A number of a profile (a quoted number is accepted, as the study's files quote some)."""
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise MapError(f"{where}: {value!r} is not a number; write a number") from None
-    if not math.isfinite(v) or v < 0 or (positive and v == 0):
-        raise MapError(f"{where}: {value!r} must be a finite number {'> 0' if positive else '>= 0'}")
+    except (TypeError, ValueError, OverflowError):
+        raise MapError(f"{where}: {value!r:.40} is not a number; write a number") from None
+    low = f"{'>' if positive else '>='} {minimum:g} and " if minimum is not None else ""
+    if (not math.isfinite(v) or abs(v) > MAX_MAGNITUDE or (minimum is not None and v < minimum)
+            or (positive and v == 0)):
+        raise MapError(f"{where}: {value!r:.40} must be a finite number {low}<= {MAX_MAGNITUDE:g}")
     return v
 
 
@@ -82,6 +86,12 @@ class Objective:
         return -self.k * self.lo / self.scale if self.lo else 0.0
 
 
+def _not_all_zero(values: Sequence[float], where: str, what: str) -> None:
+    """Every plan would cost 0, so there would be nothing to choose or explain."""
+    if values and not any(values):
+        raise MapError(f"{where}: every {what} is 0; give at least one QA a {what} > 0")
+
+
 def _check_order(names: Sequence[str], where: str) -> None:
     if len(set(names)) != len(names):
         raise MapError(f"{where}: a QA is listed twice in {list(names)}; list each once")
@@ -100,6 +110,7 @@ class CostProfile:
     def __post_init__(self) -> None:
         object.__setattr__(self, "objectives", tuple(self.objectives))
         _check_order([o.qa for o in self.objectives], f"profile {self.name}".strip())
+        _not_all_zero([o.k for o in self.objectives], f"profile {self.name}".strip(), "scaling-const")
         for o in self.objectives:
             if o.hi is not None and not o.hi > o.lo:
                 raise MapError(f"profile {self.name}: {o.qa} max-step-value {o.hi} must be > min-step-value {o.lo}")
@@ -139,9 +150,10 @@ class CostProfile:
             hi = it.get("max-step-value")
             objs.append(Objective(qa_name(it["objective"], f"{w}.objective"),
                                   _number(it["scaling-const"], f"{w}.scaling-const"),
-                                  float(it.get("min-step-value", 0.0)),
+                                  _number(it.get("min-step-value", 0.0), f"{w}.min-step-value", minimum=None),
                                   None if hi is None else _number(hi, f"{w}.max-step-value", positive=True)))
         _check_order([o.qa for o in objs], where)
+        _not_all_zero([o.k for o in objs], where, "scaling-const")
         return cls(tuple(objs), name)
 
     def to_preference_info(self) -> list[dict]:
@@ -175,6 +187,7 @@ class PriceProfile:
 
     def __post_init__(self) -> None:
         _check_order(list(self.prices), f"profile {self.name}".strip())
+        _not_all_zero([p.cost for p in self.prices.values()], f"profile {self.name}".strip(), "cost")
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -209,6 +222,7 @@ class PriceProfile:
             else:
                 prices[q] = Price(_number(val, w), 1.0)
         _check_order(list(prices), where)
+        _not_all_zero([p.cost for p in prices.values()], where, "cost")
         return cls(prices, name)
 
     def to_mapping(self) -> dict:
@@ -249,6 +263,9 @@ def _our_keys(item: Any) -> Any:
 
 
 def parse_order(text: Any, where: str = "--order") -> tuple[str, ...]:
+    if not isinstance(text, (str, list, tuple)):
+        raise MapError(f"{where}: {text!r:.40} is not a list of QA names; give e.g. "
+                       f"[{', '.join(QA_NAMES)}] or \"{','.join(QA_NAMES)}\"")
     items = text.split(",") if isinstance(text, str) else list(text)
     names = tuple(qa_name(x.strip() if isinstance(x, str) else x, where) for x in items if str(x).strip())
     _check_order(names, where)

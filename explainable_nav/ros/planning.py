@@ -23,6 +23,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from explainable_nav.core.limits import check_number, check_prices
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
 from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
@@ -88,21 +89,18 @@ def finite(value: object) -> bool:
 
 
 def check_price(qa: str, value: object) -> float:
-    """A price parameter's value, or a :class:`ModelError` naming it."""
-    if not finite(value) or value < 0:
-        raise ModelError(f"cost.{qa}: {value!r} must be a finite number >= 0 (dollars per unit)")
-    return float(value)
+    """A price parameter's value, or a :class:`ModelError` naming it (the rule of limits.RANGES)."""
+    return check_number("price", value, f"cost.{qa}")
 
 
 def check_settings(prices: Mapping[str, object], order: str, time_limit: object) -> Settings:
     """Validate parameter values into :class:`Settings`; errors name the parameter."""
-    checked = {q: check_price(q, prices[q]) for q in QA_NAMES if q in prices}
-    if not any(checked.values()):
-        raise ModelError("cost: every price is 0; give at least one QA a price > 0")
+    checked = check_prices({q: prices[q] for q in QA_NAMES if q in prices}, "cost")
+    if not checked:
+        raise ModelError("cost: no price given; give at least one QA a price > 0")
     names = parse_order(order, "alternatives.order") if str(order).strip() else ()
-    if not (finite(time_limit) and time_limit > 0):
-        raise ModelError(f"alternatives.time_limit: {time_limit!r} must be a number of seconds > 0")
-    return Settings(prices=checked, order=tuple(names), time_limit=float(time_limit))
+    return Settings(prices=checked, order=tuple(names),
+                    time_limit=check_number("time_limit", time_limit, "alternatives.time_limit"))
 
 
 #: Used when neither a profile file nor the embedded default mission is there: the study's prices.
