@@ -247,6 +247,8 @@ def _parse_yaml(path: Path, text: str, error: type[ModelError]) -> Any:
     try:
         _check_yaml_events(path, text, error)
         return yaml.load(text, Loader=_loader())
+    except ModelError:
+        raise
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = " ".join(str(exc.problem or exc.context or "syntax error").split())
