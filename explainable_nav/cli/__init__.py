@@ -28,6 +28,14 @@ class UserError(Exception):
     """An error the user can fix; printed as one line, no traceback."""
 
 
+def one_line(text: str) -> str:
+    """``text`` with every character that could break the line or hide in a terminal (newlines,
+    controls, separators: a file's names are echoed in errors) written as an escape."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
+
+
 def _load(name: str):
     return importlib.import_module(f"explainable_nav.cli.{COMMANDS[name]}")
 
@@ -53,7 +61,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(_load(args.command).run(args) or 0)
     except (UserError, ModelError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"explainable-nav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"explainable-nav {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except MemoryError:
         print(f"explainable-nav {args.command}: error: out of memory; the model is too large for this machine, "
@@ -69,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # a bug, not the input: still one line; the traceback on request
         if os.environ.get("EXPLAINABLE_NAV_DEBUG"):
             raise
-        print(f"explainable-nav {args.command}: internal error: {type(exc).__name__}: {' '.join(str(exc).split())}; "
+        print(f"explainable-nav {args.command}: internal error: {type(exc).__name__}: {one_line(str(exc))}; "
               "please report it (EXPLAINABLE_NAV_DEBUG=1 shows the traceback)", file=sys.stderr)
         return 70
 
