@@ -12,7 +12,7 @@ one, so the CLI and a node refuse the same values with the same words.
 >>> check_number("time_limit", 0, "--time-limit")
 Traceback (most recent call last):
 ...
-explainable_nav.core.model.ModelError: --time-limit: 0 must be > 0 (seconds)
+explainable_nav.core.model.ModelError: --time-limit: 0 must be > 0 and <= 1e+06 (seconds)
 """
 
 from __future__ import annotations
