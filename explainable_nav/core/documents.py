@@ -125,16 +125,25 @@ def decode(path: Path, data: bytes, error: type[ModelError] = ModelError) -> str
 _JSON_STRING = re.compile(r'"(?:[^"\\\n]|\\.)*"')
 
 
+def _max_depth(text: str) -> tuple[int, int]:
+    """The deepest nesting of brackets in ``text`` and the offset where it is first reached."""
+    b = np.frombuffer(text.encode("latin-1", "replace"), dtype=np.uint8)
+    opens = (b == ord("[")) | (b == ord("{"))
+    where = np.flatnonzero(opens | (b == ord("]")) | (b == ord("}")))
+    if not where.size:
+        return 0, 0
+    depth = np.cumsum(np.where(opens[where], 1, -1))
+    i = int(np.argmax(depth))
+    return int(depth[i]), int(where[i])
+
+
 def _check_json_depth(path: Path, text: str, error: type[ModelError]) -> None:
     max_depth = limit("max_depth")
     if text.count("[") + text.count("{") <= max_depth:
         return
-    bare = _JSON_STRING.sub('""', text).encode("latin-1", "replace")
-    b = np.frombuffer(bare, dtype=np.uint8)
-    step = (b == ord("[")).astype(np.int32) + (b == ord("{")) - (b == ord("]")) - (b == ord("}"))
-    depth = np.cumsum(step, dtype=np.int64)
-    if depth.size and depth.max() > max_depth:
-        offset = int(np.argmax(depth > max_depth))
+    bare = _JSON_STRING.sub('""', text)  # a bracket inside a string does not nest
+    depth, offset = _max_depth(bare)
+    if depth > max_depth:
         line, col = _line_col(bare, offset)
         raise error(f"{path}:{line}:{col}: nesting too deep: " + over_limit("max_depth", "the depth here"))
 
@@ -176,44 +185,58 @@ def _check_yaml_events(path: Path, text: str, error: type[ModelError]) -> None:
 
 # --- parsing --------------------------------------------------------------------------
 
-def _json_object(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict = {}
-    dups = []
-    for k, v in pairs:
-        if k in out:
-            dups.append(k)
-        out[k] = v
-    if dups:
-        out = _DuplicateKeys(out)
-        out.duplicates = tuple(dups)
-    return out
+class _JsonHooks:
+    """json.loads hooks that keep what JSON data may not hold as markers (so the error can name
+    its field) and remember whether they kept any, so clean files skip the walk over every value."""
 
+    def __init__(self) -> None:
+        self.marked = False
 
-def _json_float(text: str) -> float | BadNumber:
-    v = float(text)
-    return v if math.isfinite(v) else BadNumber(text, "is beyond the largest number a float holds (1.8e308)")
+    def object(self, pairs: list[tuple[str, Any]]) -> dict:
+        out = dict(pairs)
+        if len(out) < len(pairs):
+            seen: set[str] = set()
+            out = _DuplicateKeys(out)
+            out.duplicates = tuple(k for k, _ in pairs if k in seen or seen.add(k))
+            self.marked = True
+        return out
 
+    def float(self, text: str) -> float | BadNumber:
+        v = float(text)
+        if math.isfinite(v):
+            return v
+        self.marked = True
+        return BadNumber(text, "is beyond the largest number a float holds (1.8e308)")
 
-def _json_int(text: str) -> int | BadNumber:
-    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+    def int(self, text: str) -> int | BadNumber:
+        if len(text) <= MAX_INT_DIGITS:
+            return int(text)
+        self.marked = True
         return BadNumber(f"an integer of {len(text.lstrip('-'))} digits",
                          "is beyond the largest number a float holds (1.8e308)")
-    return int(text)
+
+    def constant(self, text: str) -> BadNumber:
+        self.marked = True
+        return BadNumber(text, "is not a number JSON allows")
 
 
-def _json_constant(text: str) -> BadNumber:
-    return BadNumber(text, "is not a number JSON allows")
+# a \ud800-\udfff escape, the only way a JSON text read as UTF-8 can hold a surrogate
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
 
 
 def _parse_json(path: Path, text: str, error: type[ModelError]) -> Any:
     _check_json_depth(path, text, error)
+    hooks = _JsonHooks()
     try:
-        return json.loads(text, parse_constant=_json_constant, parse_float=_json_float, parse_int=_json_int,
-                          object_pairs_hook=_json_object)
+        data = json.loads(text, parse_constant=hooks.constant, parse_float=hooks.float, parse_int=hooks.int,
+                          object_pairs_hook=hooks.object)
     except json.JSONDecodeError as exc:
         raise error(f"{path}:{exc.lineno}:{exc.colno}: invalid JSON: {exc.msg}; fix the syntax") from None
     except RecursionError:  # only if the depth limit was raised past what Python's parser can nest
         raise error(f"{path}: nesting too deep for the parser; lower {over_limit('max_depth', 'it')}") from None
+    if hooks.marked or _SURROGATE_ESCAPE.search(text):
+        check_values(data, str(path), error)
+    return data
 
 
 @functools.lru_cache(maxsize=1)
@@ -246,7 +269,7 @@ def _loader() -> type:
 def _parse_yaml(path: Path, text: str, error: type[ModelError]) -> Any:
     try:
         _check_yaml_events(path, text, error)
-        return yaml.load(text, Loader=_loader())
+        data = yaml.load(text, Loader=_loader())
     except ModelError:
         raise
     except yaml.MarkedYAMLError as exc:
@@ -260,6 +283,8 @@ def _parse_yaml(path: Path, text: str, error: type[ModelError]) -> Any:
     except (ValueError, OverflowError):  # Python refuses to convert an integer of more than 4300 digits
         raise error(f"{path}: an integer too long to read (over 4300 digits); use a number below 1.8e308 "
                     "or quote it") from None
+    check_values(data, str(path), error)
+    return data
 
 
 # --- the values -----------------------------------------------------------------------
@@ -342,9 +367,7 @@ def read_document(path: str | Path, *, error: type[ModelError] = ModelError,
         raise error(f"{p}: unknown file type '{suffix}'; name the file *.json, *.yaml or *.yml")
     text = decode(p, read_bytes(p, error), error)
     parse: Callable[[Path, str, type[ModelError]], Any] = _parse_json if kind == "json" else _parse_yaml
-    data = parse(p, text, error)
-    check_values(data, str(p), error)
-    return data
+    return parse(p, text, error)
 
 
 __all__ = ["read_document", "read_bytes", "decode", "check_values", "JSON_SUFFIXES", "YAML_SUFFIXES"]
