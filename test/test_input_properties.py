@@ -85,10 +85,14 @@ def broken(draw: st.DrawFn, doc: Any, suffix: str) -> bytes:
     return text
 
 
-def assert_contract(argv: list[str]) -> None:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(argv)
+def assert_contract(text: bytes, name: str, *argv: str) -> None:
+    """Write ``text`` as ``name``, run the CLI with the file as the last argument, check the contract."""
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / name
+        f.write_bytes(text)
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([*argv, str(f)])
     lines = err.getvalue().strip().splitlines()
     assert code in (0, 2), (code, err.getvalue())
     if code == 2:
@@ -103,30 +107,18 @@ PROPERTY = settings(max_examples=150, deadline=None, derandomize=False,
 @PROPERTY
 @given(data=st.data(), suffix=st.sampled_from([".json", ".yaml"]))
 def test_malformed_mdp_files_get_one_line(data, suffix):
-    text = data.draw(broken(CORRIDOR, suffix))
-    with tempfile.TemporaryDirectory() as d:
-        f = Path(d) / f"model{suffix}"
-        f.write_bytes(text)
-        assert_contract(["solve", str(f)])
+    assert_contract(data.draw(broken(CORRIDOR, suffix)), f"model{suffix}", "solve")
 
 
 @pytest.mark.timeout(900)
 @settings(PROPERTY, max_examples=100)
 @given(data=st.data())
 def test_malformed_maps_get_one_line(data):
-    text = data.draw(broken(FLOOR, ".yaml"))
-    with tempfile.TemporaryDirectory() as d:
-        f = Path(d) / "map.yaml"
-        f.write_bytes(text)
-        assert_contract(["explain", "--map", str(f)])
+    assert_contract(data.draw(broken(FLOOR, ".yaml")), "map.yaml", "explain", "--map")
 
 
 @pytest.mark.timeout(900)
 @settings(PROPERTY, max_examples=100)
 @given(data=st.data(), suffix=st.sampled_from([".json", ".yaml"]))
 def test_malformed_missions_get_one_line(data, suffix):
-    text = data.draw(broken(MISSION, suffix))
-    with tempfile.TemporaryDirectory() as d:
-        f = Path(d) / f"mission{suffix}"
-        f.write_bytes(text)
-        assert_contract(["explain", "--mission", str(f)])
+    assert_contract(data.draw(broken(MISSION, suffix)), f"mission{suffix}", "explain", "--mission")
