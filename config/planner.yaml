@@ -34,6 +34,6 @@ planner:
       intrusiveness: 11.0                  # per intrusiveness-penalty point
     alternatives:
       order: "travel_time,collision,intrusiveness"   # exploration order; "" = the profile's
-      time_limit: 30.0                     # seconds per alternative MILP
+      time_limit: 30.0                     # seconds per alternative's constrained solve
     record: false
     record_dir: explainable_nav_logs       # one planner_<UTC time>.mcap per run

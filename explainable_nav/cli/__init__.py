@@ -1,7 +1,9 @@
 """`explainable-nav` command line: one module per subcommand, each with ``add_parser`` and ``run``.
 
-A subcommand module registers itself in :data:`COMMANDS`; errors the user can fix
-(:class:`UserError` and the core's ``ModelError``) become one line on stderr and exit 2.
+:data:`COMMANDS` is the one list of subcommands (name -> module): a new subcommand is a module
+here plus a line there. Errors the user can fix (any
+:class:`~explainable_nav.errors.ExplainableNavError`, :class:`UserError` among them, and a
+missing file) become one line on stderr and exit 2.
 """
 
 from __future__ import annotations
@@ -12,7 +14,9 @@ import os
 import sys
 from typing import Sequence
 
-# name -> module under explainable_nav.cli; imported lazily so `solve` never loads ROS.
+from explainable_nav.errors import ExplainableNavError, InputError
+
+# name -> module under explainable_nav.cli; only the chosen one is imported, so `solve` never loads ROS.
 COMMANDS = {
     "solve": "solve",
     "explain": "explain",
@@ -24,7 +28,7 @@ COMMANDS = {
 }
 
 
-class UserError(Exception):
+class UserError(InputError):
     """An error the user can fix; printed as one line, no traceback."""
 
 
@@ -48,11 +52,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             sub.add_parser(name, add_help=False)
     args = parser.parse_args(argv)
-    from explainable_nav.core.model import ModelError
-
     try:
         return int(_load(args.command).run(args) or 0)
-    except (UserError, ModelError, FileNotFoundError, IsADirectoryError) as exc:
+    except (ExplainableNavError, FileNotFoundError, IsADirectoryError) as exc:
         print(f"explainable-nav {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

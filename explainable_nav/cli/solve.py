@@ -25,7 +25,7 @@ from typing import Any
 from explainable_nav.cli import UserError
 from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
-from explainable_nav.core.milp import solve_constrained
+from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
 from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason
 from explainable_nav.core.solve import optimal_plan
@@ -34,7 +34,7 @@ REASONS = {
     SkipReason.ALREADY_BEST: "the solution already has the best possible value",
     SkipReason.IMPROVED_BY_EARLIER: "an earlier alternative already improves it",
     SkipReason.INFEASIBLE: "no deterministic policy improves it by the required amount",
-    SkipReason.TIME_LIMIT: "the MILP stopped at the time limit without a usable policy",
+    SkipReason.TIME_LIMIT: "the constrained solve stopped at the time limit without a usable policy",
     SkipReason.ERROR: "the solver failed",
 }
 POLICY_SHOWN = 12  # states per policy line in the table; the JSON always has all of them
@@ -50,7 +50,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--order", metavar="QA,QA", help="QAs to explore for alternatives, in this order "
                    "(default: the file's 'alternatives.order', else the order of 'qas')")
-    p.add_argument("--time-limit", type=float, metavar="S", help="seconds per MILP (default: the file's "
+    p.add_argument("--time-limit", type=float, metavar="S", help="seconds per constrained solve (default: the file's "
                    f"'alternatives.time_limit', else {AlternativeSettings().time_limit:g})")
     p.add_argument("--method", choices=METHODS, help="how each constrained problem is solved: 'branch' "
                    "(branch-and-bound on the occupation LP), 'milp' (HiGHS on the paper's eq. 1/2) or 'auto' "
@@ -126,7 +126,7 @@ def _constrained(mf: MdpFile, settings: AlternativeSettings) -> dict[str, Any]:
     out = {"constraints": [dump_constraint(k) for k in mf.constraints],
            "status": res.status.value, "plan": plan, "violation": dict(res.violation), "message": res.message}
     if plan is not None:
-        # The exact penalty of the exact violations (the MILP only sees a piecewise-linear one).
+        # The exact penalty of the exact violations (the solvers only see a piecewise-linear one).
         out["penalty"] = sum(k.soft.scale * (v if k.soft.kind == "linear" else v * v)
                              for k in mf.constraints if k.soft is not None
                              for v in [max(0.0, plan["qa"][k.qa] - k.bound)])

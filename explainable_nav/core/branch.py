@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from explainable_nav.core import lp
+from explainable_nav.core.results import SolveStatus
 
 T = TypeVar("T")
 
@@ -69,7 +70,7 @@ class OccupationLP:
 
 @dataclass
 class BranchResult(Generic[T]):
-    status: str  # "optimal" | "infeasible" | "time_limit" | "node_limit" | "error"
+    status: SolveStatus  # OPTIMAL, INFEASIBLE, TIME_LIMIT, NODE_LIMIT or ERROR
     best: T | None  # the best candidate found
     value: float | None  # its exact value, as the caller gave it
     bound: float  # a lower bound on every deterministic policy's value (-inf if none proven)
@@ -90,8 +91,8 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
     hard constraints, each with its exact value (the caller evaluates them; an LP
     optimum that is itself deterministic must be among them). ``incumbent``: a known
     (value, policy) to prune with. Stops when the bound is within ``gap`` (relative; at
-    least :data:`MIN_GAP`) of the best value, or at ``time_limit`` seconds ("time_limit",
-    with the best so far), or after ``node_limit`` LPs ("node_limit", likewise).
+    least :data:`MIN_GAP`) of the best value, or at ``time_limit`` seconds (TIME_LIMIT,
+    with the best so far), or after ``node_limit`` LPs (NODE_LIMIT, likewise).
 
     >>> import numpy as np, scipy.sparse as sp
     >>> # one state, two actions to the goal; a randomised mix would meet q <= 0.5 for less
@@ -101,7 +102,7 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
     >>> def det(z):  # the pure policies among the LP's support that meet q <= 0.5
     ...     return [(float(c[j]), int(j)) for j in np.flatnonzero(z > 1e-9) if q[j] <= 0.5]
     >>> r = branch_and_bound(occ, det)
-    >>> r.status, r.best, r.value
+    >>> r.status.value, r.best, r.value
     ('optimal', 1, 3.0)
     """
     t0 = time.perf_counter()
@@ -130,7 +131,7 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
         left = time_limit - (time.perf_counter() - t0)
         if left <= 0 or (node_limit is not None and nodes >= node_limit):
             heapq.heappush(heap, node)
-            return _stopped("time_limit" if left <= 0 else "node_limit", heap, best, best_val, nodes, t0)
+            return _stopped(SolveStatus.TIME_LIMIT if left <= 0 else SolveStatus.NODE_LIMIT, heap, best, best_val, nodes, t0)
         hi = base_hi.copy()
         hi[forbid] = 0.0
         if model.has_y:
@@ -139,12 +140,12 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
         cutoff = best_val - tol(best_val) if np.isfinite(best_val) else None
         res = warm.solve(left, cutoff)
         nodes += 1
-        if res.status == "infeasible":
+        if res.status is SolveStatus.INFEASIBLE:
             continue
-        if res.status == "cutoff":  # the node's bound reaches the incumbent's value
+        if res.status is SolveStatus.CUTOFF:  # the node's bound reaches the incumbent's value
             lowest = min(lowest, cutoff)
             continue
-        if res.status != "optimal":
+        if res.status is not SolveStatus.OPTIMAL:
             heapq.heappush(heap, node)
             return _stopped(res.status, heap, best, best_val, nodes, t0, res.message)
         z = res.x
@@ -167,11 +168,11 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
             tie += 1
             heapq.heappush(heap, (obj, neg_depth - 1, tie, child))
     if best is None:
-        return BranchResult("infeasible", None, None, np.inf, nodes, time.perf_counter() - t0)
-    return BranchResult("optimal", best, best_val, min(lowest, best_val), nodes, time.perf_counter() - t0)
+        return BranchResult(SolveStatus.INFEASIBLE, None, None, np.inf, nodes, time.perf_counter() - t0)
+    return BranchResult(SolveStatus.OPTIMAL, best, best_val, min(lowest, best_val), nodes, time.perf_counter() - t0)
 
 
-def _stopped(status: str, heap: list, best: T | None, best_val: float, nodes: int, t0: float,
+def _stopped(status: SolveStatus, heap: list, best: T | None, best_val: float, nodes: int, t0: float,
              message: str = "") -> BranchResult[T]:
     bound = min(b for b, *_ in heap)
     return BranchResult(status, best, None if best is None else best_val,

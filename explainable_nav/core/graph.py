@@ -7,10 +7,13 @@ proper policy, so it is removed instead of being left to big-M constraints.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
 
-from explainable_nav.core.model import MDP
+if TYPE_CHECKING:  # annotations only: model.py imports this module to check a model's structure
+    from explainable_nav.core.model import MDP
 
 
 def _support(mdp: MDP) -> sp.csr_matrix:

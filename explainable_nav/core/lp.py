@@ -15,6 +15,8 @@ import highspy
 import numpy as np
 import scipy.sparse as sp
 
+from explainable_nav.core.results import SolveStatus
+
 INF = highspy.kHighsInf
 
 _banner_shown = False
@@ -57,7 +59,7 @@ def new_highs(time_limit: float | None = None, mip_rel_gap: float = 1e-9) -> hig
 
 @dataclass
 class LPResult:
-    status: str  # "optimal" | "infeasible" | "unbounded" | "time_limit" | "error"
+    status: SolveStatus  # OPTIMAL, INFEASIBLE, UNBOUNDED, TIME_LIMIT, ERROR; WarmLP also CUTOFF
     x: np.ndarray | None
     objective: float | None
     seconds: float
@@ -157,14 +159,14 @@ def solve(
     gap = float(info.mip_gap) if is_mip else None
     if status == S.kOptimal:
         rc = np.asarray(solution.col_dual, dtype=float) if not is_mip and solution.dual_valid else None
-        return LPResult("optimal", x, obj, seconds, has_x, gap, reduced_costs=rc)
+        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, has_x, gap, reduced_costs=rc)
     if status == S.kInfeasible:
-        return LPResult("infeasible", None, None, seconds)
+        return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
     if status in (S.kUnbounded, S.kUnboundedOrInfeasible):
-        return LPResult("unbounded", None, None, seconds, message=h.modelStatusToString(status))
+        return LPResult(SolveStatus.UNBOUNDED, None, None, seconds, message=h.modelStatusToString(status))
     if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt, S.kSolutionLimit):
-        return LPResult("time_limit", x, obj, seconds, has_x, gap, h.modelStatusToString(status))
-    return LPResult("error", x, obj, seconds, has_x, gap, h.modelStatusToString(status))
+        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, has_x, gap, h.modelStatusToString(status))
+    return LPResult(SolveStatus.ERROR, x, obj, seconds, has_x, gap, h.modelStatusToString(status))
 
 
 class WarmLP:
@@ -198,7 +200,7 @@ class WarmLP:
 
     def solve(self, time_limit: float | None = None, cutoff: float | None = None) -> LPResult:
         """Solve from the last basis. ``cutoff``: the dual simplex may stop as soon as the
-        objective is proven to reach it (status "cutoff": the optimum is >= cutoff)."""
+        objective is proven to reach it (status CUTOFF: the optimum is >= cutoff)."""
         t0 = time.perf_counter()
         # HiGHS's time limit counts the instance's run time over all solves: add what is spent
         limit = self._h.getRunTime() + float(time_limit) if time_limit is not None else INF
@@ -217,11 +219,11 @@ class WarmLP:
         seconds = time.perf_counter() - t0
         if status == S.kOptimal:
             x = np.asarray(self._h.getSolution().col_value, dtype=float)
-            return LPResult("optimal", x, float(self._h.getInfo().objective_function_value), seconds, True)
+            return LPResult(SolveStatus.OPTIMAL, x, float(self._h.getInfo().objective_function_value), seconds, True)
         if status == S.kInfeasible:
-            return LPResult("infeasible", None, None, seconds)
+            return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
         if status == S.kObjectiveBound:
-            return LPResult("cutoff", None, cutoff, seconds)
+            return LPResult(SolveStatus.CUTOFF, None, cutoff, seconds)
         if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt):
-            return LPResult("time_limit", None, None, seconds, message=self._h.modelStatusToString(status))
-        return LPResult("error", None, None, seconds, message=self._h.modelStatusToString(status))
+            return LPResult(SolveStatus.TIME_LIMIT, None, None, seconds, message=self._h.modelStatusToString(status))
+        return LPResult(SolveStatus.ERROR, None, None, seconds, message=self._h.modelStatusToString(status))

@@ -26,11 +26,10 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from explainable_nav.core.graph import proper_rows
+from explainable_nav.errors import ModelError
+
 PROB_TOL = 1e-9
-
-
-class ModelError(ValueError):
-    """An MDP that cannot be built; the message names the place and the problem."""
 
 
 class Criterion(str, Enum):
@@ -432,8 +431,6 @@ def _offsets(offset: float | Mapping[tuple[str, str], float], state_names: list,
 
 
 def _check_structure(mdp: MDP) -> None:
-    from explainable_nav.core.graph import proper_rows
-
     counts = np.diff(mdp.sa_start)
     if mdp.criterion is Criterion.AVERAGE:
         dead = np.flatnonzero(counts == 0)

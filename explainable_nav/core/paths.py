@@ -7,7 +7,7 @@ A label-setting search (A* on cost with Dijkstra lower bounds, Pareto dominance 
 (cost, resources), pruning by the resource lower bounds) solves it exactly in a few
 milliseconds on navigation-sized models, where a HiGHS MILP costs ~15 ms of fixed
 overhead. Cycles never help (costs and resources are >= 0; an equal label is dominated),
-so the path found is simple. :func:`~explainable_nav.core.milp.solve_constrained` uses it
+so the path found is simple. :func:`~explainable_nav.core.constrained.solve_constrained` uses it
 for hard constraints with positive weights and falls back to the MILP otherwise or when
 the label count exceeds a cap.
 """

@@ -22,9 +22,10 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
 from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.errors import ExplainableNavError
 
 
-class PolicyError(ValueError):
+class PolicyError(ExplainableNavError, ValueError):
     """A policy that cannot be evaluated (missing action, improper under 'total')."""
 
 

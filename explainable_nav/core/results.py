@@ -69,19 +69,32 @@ class Constraint:
 
 
 class SolveStatus(str, Enum):
+    """How a solve ended, for every solver of the engine: a :class:`ConstrainedResult` is one of
+    the first four; an LP (:class:`~explainable_nav.core.lp.LPResult`) may also be UNBOUNDED or
+    CUTOFF, the branch-and-bound (:class:`~explainable_nav.core.branch.BranchResult`) NODE_LIMIT."""
+
     OPTIMAL = "optimal"
     INFEASIBLE = "infeasible"
     TIME_LIMIT = "time_limit"  # stopped with no proven optimum
     ERROR = "error"
+    UNBOUNDED = "unbounded"  # an LP without a finite optimum
+    CUTOFF = "cutoff"  # an LP proven to reach the objective bound it was given
+    NODE_LIMIT = "node_limit"  # the branch-and-bound used up its node budget
+
+    def __format__(self, spec: str) -> str:
+        # the value in f-strings on every Python (3.12 would print "SolveStatus.OPTIMAL")
+        return format(self.value, spec)
 
 
 @dataclass(frozen=True)
 class ConstrainedResult:
-    """Outcome of one constrained MILP. ``plan`` is evaluated exactly (not the MILP objective)."""
+    """Outcome of one constrained solve (MILP, branch-and-bound or path search, see
+    :func:`~explainable_nav.core.constrained.solve_constrained`). ``plan`` is evaluated exactly
+    (not the solver's objective)."""
 
     status: SolveStatus
     plan: Plan | None = None
-    objective: float | None = None  # MILP objective, for diagnostics only
+    objective: float | None = None  # the solver's objective (cost + penalties), for diagnostics only
     violation: Mapping[str, float] = field(default_factory=dict)  # soft constraints: E[QA] - θ if > 0
     seconds: float = 0.0
     message: str = ""
@@ -94,7 +107,7 @@ class SkipReason(str, Enum):
     ALREADY_BEST = "already_best"  # the solution already has the best possible value
     IMPROVED_BY_EARLIER = "improved_by_earlier"  # an earlier alternative improves it
     INFEASIBLE = "infeasible"  # no deterministic policy meets θ
-    TIME_LIMIT = "time_limit"  # the MILP stopped before proving anything usable
+    TIME_LIMIT = "time_limit"  # the constrained solve stopped before proving anything usable
     ERROR = "error"  # the solver failed (numerical trouble); ``detail`` says how
 
 
@@ -121,7 +134,7 @@ class Alternative:
     proven_optimal: bool = True
 
 
-# How a constrained problem is solved (core.milp.solve_constrained): "milp", HiGHS on eq. 1/2;
+# How a constrained problem is solved (core.constrained.solve_constrained): "milp", HiGHS on eq. 1/2;
 # "branch", branch-and-bound on the occupation LP; "auto", the faster of them per model class.
 METHODS = ("auto", "branch", "milp")
 
@@ -133,9 +146,9 @@ class AlternativeSettings:
     ``order``: QA exploration order (default: the MDP's QA order).
     ``demote``: QA i's weight becomes demote x min(1, min of the other weights).
     ``improvement``: per-QA θ rule; QAs not named use ``default_improvement``.
-    ``time_limit``: seconds per MILP. ``tolerance``: a difference counts as a gain or
+    ``time_limit``: seconds per constrained solve. ``tolerance``: a difference counts as a gain or
     a loss only when larger than this. ``method``: how each constrained problem is solved
-    (``auto``, ``branch`` or ``milp``; see :func:`explainable_nav.core.milp.solve_constrained`).
+    (``auto``, ``branch`` or ``milp``; see :func:`explainable_nav.core.constrained.solve_constrained`).
     """
 
     order: tuple[str, ...] | None = None

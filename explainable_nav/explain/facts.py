@@ -53,7 +53,7 @@ class SkippedFacts:
     """A QA that got no alternative of its own, and why.
 
     ``threshold`` (infeasible only): the value, in stated units, that no policy could reach.
-    ``time_limit``: seconds per MILP, for the time-limit wording.
+    ``time_limit``: seconds per constrained solve, for the time-limit wording.
     """
 
     qa: str

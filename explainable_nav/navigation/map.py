@@ -3,7 +3,7 @@
 A :class:`NavMap` wraps an undirected :class:`networkx.Graph` whose nodes are location
 ids (node attribute ``location``: :class:`Location`) and whose edges are corridors
 (edge attribute ``corridor``: :class:`Corridor`). Every check raises :class:`MapError`
-(a :class:`~explainable_nav.core.model.ModelError`, so the CLI prints it as one line).
+(a :class:`~explainable_nav.errors.ModelError`, so the CLI prints it as one line).
 
 >>> m = NavMap.build([Location("a", 0, 0), Location("b", 3, 4, Area.PRIVATE)],
 ...                  [Corridor("a", "b", 5.0, Density.DENSE)])

@@ -13,7 +13,7 @@ from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedEx
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ExplainableNavError
 from explainable_nav.ros.recorder import McapRecorder
 
 # --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
@@ -49,8 +49,9 @@ def declare(node: Node, name: str, default: Any, description: str, read_only: bo
 
 
 def failure_reason(exc: Exception) -> str:
-    """What a refusal says: a :class:`ModelError`'s own words, anything else as an internal error."""
-    return str(exc) if isinstance(exc, ModelError) else f"internal error: {type(exc).__name__}: {exc}"
+    """What a refusal says: an :class:`~explainable_nav.errors.ExplainableNavError`'s own words
+    (bad input, or a service not there yet), anything else as an internal error."""
+    return str(exc) if isinstance(exc, ExplainableNavError) else f"internal error: {type(exc).__name__}: {exc}"
 
 
 class Recording:

@@ -22,6 +22,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.navigation.formats import load_map, load_mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import rasterize
@@ -135,7 +136,7 @@ def run_demo(mission_path: str | Path | None = None, source: str = "file", style
         if env.error:
             raise ModelError(f"the planner reported: {env.error}")
         if env.text is None:
-            raise ModelError(f"no explanation within {timeout:g} s; try a larger --timeout")
+            raise ServiceUnavailable(f"no explanation within {timeout:g} s; try a larger --timeout")
         return DemoResult(env.text, recording.path, time.perf_counter() - t0, mission.start, mission.goal)
     finally:
         for n in nodes:

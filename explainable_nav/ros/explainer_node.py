@@ -27,6 +27,7 @@ from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
@@ -117,7 +118,7 @@ class ExplainerNode(Node):
         with self._lock:
             ctx = self._context
         if ctx is None:
-            raise ModelError("no problem context from the planner yet; is the planner running?")
+            raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
         return convert.explanation_text(msg, ctx, style, thresholds)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
@@ -152,14 +153,14 @@ class ExplainerNode(Node):
         deadline = time.monotonic() + min(5.0, float(self._p("service_timeout")))
         while not client.service_is_ready():
             if time.monotonic() > deadline:
-                raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
+                raise ServiceUnavailable(f"{client.srv_name}: the planner does not answer; is it running?")
             time.sleep(0.02)
         done = threading.Event()
         future = client.call_async(request)
         future.add_done_callback(lambda _: done.set())
         if not done.wait(float(self._p("service_timeout"))):
             client.remove_pending_request(future)
-            raise ModelError(f"{client.srv_name}: no answer within service_timeout = {self._p('service_timeout')} s")
+            raise ServiceUnavailable(f"{client.srv_name}: no answer within service_timeout = {self._p('service_timeout')} s")
         return future.result()
 
     def _on_explain(self, request: Any, response: Any) -> Any:
@@ -171,7 +172,7 @@ class ExplainerNode(Node):
                 with self._lock:
                     latest = self._latest
                 if latest is None:
-                    raise ModelError("no explanation yet; send a goal on /goal_pose first")
+                    raise ServiceUnavailable("no explanation yet; send a goal on /goal_pose first")
                 out = copy.copy(latest)
                 if style != latest.style:
                     out.style, out.text = style, self._words(latest, style)

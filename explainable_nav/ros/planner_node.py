@@ -34,6 +34,7 @@ from std_msgs.msg import Header, String
 
 from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ExplainableNavError, ServiceUnavailable
 from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
@@ -171,7 +172,7 @@ class PlannerNode(Node):
                     False, ">=0")
         declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
                 "QA exploration order for alternatives, comma separated; empty: the profile's order")
-        declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative MILP", False, ">0")
+        declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative's constrained solve", False, ">0")
         declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
 
@@ -351,7 +352,7 @@ class PlannerNode(Node):
 
         try:
             if nav is None:
-                raise ModelError(f"no map yet: publish {self._p('map_topic')} (and the masks) or set map_file")
+                raise ServiceUnavailable(f"no map yet: publish {self._p('map_topic')} (and the masks) or set map_file")
             if req.patrol:
                 solved = self.planning.solve_patrol(nav, req.patrol, req.plan_id, progress, cancelled)
                 what = "patrol " + " -> ".join(req.patrol + req.patrol[:1])
@@ -360,7 +361,7 @@ class PlannerNode(Node):
                 what = f"{solved.mission.start} -> {solved.mission.goal}"
         except Superseded:
             return
-        except ModelError as exc:
+        except ExplainableNavError as exc:
             if self._current(req.plan_id):
                 self._error(str(exc), req.plan_id)
             return
@@ -411,7 +412,7 @@ class PlannerNode(Node):
         with self._lock:
             solved = self._solved
         if solved is None:
-            raise ModelError(f"no plan yet; send a goal on {self._p('goal_topic')} first")
+            raise ServiceUnavailable(f"no plan yet; send a goal on {self._p('goal_topic')} first")
         return solved
 
     def _on_why_not(self, request: Any, response: Any) -> Any:
@@ -472,7 +473,7 @@ class PlannerNode(Node):
             self._publish(self._status_pub, STATUS_TOPIC, msg, LATCHED)
 
     def _heartbeat(self) -> None:
-        """While a long MILP runs, say every second that the planner is still solving."""
+        """While a long constrained solve runs, say every second that the planner is still solving."""
         with self._status_lock:
             last = self._last_status
             if last is not None and last.state == PlannerStatus.SOLVING and self._current(last.plan_id):

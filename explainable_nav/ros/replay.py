@@ -29,6 +29,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from explainable_nav.errors import InputError
 from explainable_nav.ros import schemas
 
 EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
@@ -39,7 +40,7 @@ TEXT_TOPIC = "/explainable_nav/explanation_text"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
-class ReplayError(ValueError):
+class ReplayError(InputError):
     """The recording cannot be read or replayed; the message says which file and why."""
 
 

@@ -1,0 +1,95 @@
+"""The package's shape: every module imports alone, the layers import no ROS, one error family.
+
+A module that only imports after another one has been imported first hides an import circle
+(core/graph.py and core/model.py had one); each module here is imported by itself in a fresh
+interpreter, the way `python -c 'import explainable_nav.core.graph'` would.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import pkgutil
+import subprocess
+import sys
+
+import pytest
+
+import explainable_nav
+
+MODULES = sorted(m.name for m in pkgutil.walk_packages(explainable_nav.__path__, "explainable_nav."))
+HAS_RCLPY = importlib.util.find_spec("rclpy") is not None
+ROS_FREE = ("explainable_nav.core", "explainable_nav.navigation", "explainable_nav.explain",
+            "explainable_nav.errors")
+
+
+def _needs_ros(name: str) -> bool:
+    return name.startswith("explainable_nav.ros") or name in ("explainable_nav.cli.bringup",
+                                                              "explainable_nav.cli.demo")
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_every_module_imports_alone_in_a_fresh_interpreter(name: str) -> None:
+    if _needs_ros(name) and not HAS_RCLPY:
+        pytest.skip("rclpy is not installed (make install puts the ROS 2 wheels in .venv)")
+    # which ROS modules it pulled in, to check the layering in the same interpreter
+    code = (f"import sys, json; import {name}; "
+            "print(json.dumps(sorted(m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, f"python -c 'import {name}' failed:\n{out.stderr[-2000:]}"
+    if name.startswith(ROS_FREE):
+        assert json.loads(out.stdout.splitlines()[-1]) == [], f"{name} imports rclpy"
+
+
+def test_the_modules_list_is_the_package() -> None:
+    # the walk finds the split constrained solve and the error module (a rename would drop them)
+    for name in ("explainable_nav.errors", "explainable_nav.core.constrained", "explainable_nav.core.milp",
+                 "explainable_nav.core.penalties", "explainable_nav.core.starts",
+                 "explainable_nav.core.branch_search", "explainable_nav.core.graph"):
+        assert name in MODULES
+
+
+def test_graph_takes_the_mdp_type_for_annotations_only() -> None:
+    import explainable_nav.core.graph as graph
+
+    assert "MDP" not in vars(graph)
+
+
+def test_one_error_family_with_the_old_names_in_it() -> None:
+    from explainable_nav.cli import UserError
+    from explainable_nav.core.model import ModelError
+    from explainable_nav.core.policy import PolicyError
+    from explainable_nav.errors import ExplainableNavError, InputError, ServiceUnavailable
+    from explainable_nav.navigation.map import MapError
+
+    assert issubclass(InputError, ExplainableNavError) and issubclass(ServiceUnavailable, ExplainableNavError)
+    for kind in (ModelError, MapError, UserError):
+        assert issubclass(kind, InputError)
+    assert issubclass(PolicyError, ExplainableNavError)
+    # callers that caught ValueError before still do; "try again later" is no input error
+    assert issubclass(ModelError, ValueError) and issubclass(PolicyError, ValueError)
+    assert not issubclass(ServiceUnavailable, InputError)
+    if HAS_RCLPY:
+        from explainable_nav.ros.replay import ReplayError
+
+        assert issubclass(ReplayError, InputError)
+
+
+def test_every_solver_reports_the_one_status_enum() -> None:
+    import numpy as np
+    import scipy.sparse as sp
+
+    from explainable_nav.core import lp
+    from explainable_nav.core.branch import OccupationLP, branch_and_bound
+    from explainable_nav.core.results import SolveStatus
+
+    A = sp.csc_matrix([[1.0, 1.0]])
+    res = lp.solve(np.array([1.0, 2.0]), A, np.ones(1), np.ones(1), np.zeros(2), np.full(2, lp.INF))
+    assert res.status is SolveStatus.OPTIMAL
+    res = lp.solve(np.array([1.0, 2.0]), A, np.full(1, 3.0), np.full(1, 3.0), np.zeros(2), np.ones(2))
+    assert res.status is SolveStatus.INFEASIBLE
+    occ = OccupationLP(np.array([1.0, 3.0]), A, np.ones(1), np.ones(1), np.zeros(2), np.full(2, lp.INF),
+                       np.zeros(2, int))
+    found = branch_and_bound(occ, lambda z: [(1.0, 0)] if z[0] > 0.5 else [])
+    assert found.status is SolveStatus.OPTIMAL and found.best == 0
+    assert f"{SolveStatus.NODE_LIMIT}" == "node_limit"  # the value in messages, on every Python
