@@ -13,7 +13,7 @@ from typing import Any
 
 from explainable_nav.cli import UserError
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
-from explainable_nav.explain.render import FORMATS, drawn_plans, legs_from_steps, render, save
+from explainable_nav.navigation.pictures import FORMATS, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import parse_order

@@ -25,7 +25,7 @@ from typing import Any
 from explainable_nav.cli import UserError
 from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
-from explainable_nav.core.constrained import solve_constrained
+from explainable_nav.core.constrained import AVERAGE_NODE_BUDGET, solve_constrained
 from explainable_nav.core.model import MDP, QAKind
 from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason
 from explainable_nav.core.solve import optimal_plan
@@ -55,7 +55,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--method", choices=METHODS, help="how each constrained problem is solved: 'branch' "
                    "(branch-and-bound on the occupation LP), 'milp' (HiGHS on the paper's eq. 1/2) or 'auto' "
                    "(path search for deterministic moves, else branch-and-bound, handing average-cost problems "
-                   "it has not closed in 64 nodes to HiGHS; default: the file's 'alternatives.method', else auto)")
+                   f"it has not closed in {AVERAGE_NODE_BUDGET} nodes to HiGHS; default: the file's "
+                   "'alternatives.method', else auto)")
     return p
 
 

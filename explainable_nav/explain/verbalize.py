@@ -453,15 +453,6 @@ def plan_names(facts: ExplanationFacts) -> list[str]:
                            for i, a in enumerate(facts.alternatives, start=1)]
 
 
-# Words on pictures (explain.render): legend entries and end-point labels.
-PICTURE_WORDS: dict[str, str] = {
-    "public": "public area", "semi-private": "semi-private area", "private": "private area",
-    "sparse": "sparse obstacles", "dense": "dense obstacles",
-    "full": "full speed", "half": "half speed", "slower": "slower speed",
-    "start": "Start", "goal": "Goal",
-}
-
-
 # --- entry point --------------------------------------------------------------------------
 
 def verbalize(facts: ExplanationFacts, style: str = "paper", *,

@@ -1,5 +1,9 @@
 """Pictures of plans on the navigation map, with matplotlib (Agg: no display needed).
 
+Part of the navigation domain (areas, obstacle densities and speeds are its words); the
+panel names and captions come from the domain-free verbaliser
+(:func:`~explainable_nav.explain.verbalize.plan_caption`).
+
 Drawn like the original study's pictures: locations as circles / squares / pentagons for
 public / semi-private / private areas, bars beside a corridor for its obstacle density (two
 for sparse, four for dense), the plan in blue at full speed and light blue at slower speeds,
@@ -33,7 +37,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from explainable_nav.explain.verbalize import PICTURE_WORDS, plan_caption, plan_names  # noqa: E402
+from explainable_nav.explain.verbalize import plan_caption, plan_names  # noqa: E402
 
 AREA_STYLE = {  # area kind value -> (marker, face colour)
     "public": ("o", "#22dd22"),
@@ -45,6 +49,13 @@ BAR_COLOURS = ("#d4a017", "#8b6508")
 FULL_SPEED, SLOW_SPEED = "#0000ee", "#9fd3e6"
 OVERLAY_COLOURS = ("#0000ee", "#e66100", "#5e3c99", "#1b9e77", "#d01c8b", "#666666")
 FORMATS = (".png", ".svg")
+# Words on the pictures: legend entries (area kinds, obstacle densities, speeds) and end labels.
+PICTURE_WORDS: dict[str, str] = {
+    "public": "public area", "semi-private": "semi-private area", "private": "private area",
+    "sparse": "sparse obstacles", "dense": "dense obstacles",
+    "full": "full speed", "half": "half speed", "slower": "slower speed",
+    "start": "Start", "goal": "Goal",
+}
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from matplotlib.lines import Line2D
 
 from explainable_nav.core.model import QA
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
-from explainable_nav.explain.render import DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
+from explainable_nav.navigation.pictures import DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 
 
