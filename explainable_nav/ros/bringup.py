@@ -28,6 +28,11 @@ def make_nodes(recording: Recording | None = None, planner_overrides: Sequence =
 
 def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
     """Init, start both nodes, spin until Ctrl-C, close the recording, shut down."""
+    # The node modules (numpy, scipy, the engine: ~2 s) load before the recording file exists,
+    # so a Ctrl-C once it does finds the nodes up and stops them cleanly.
+    import explainable_nav.ros.explainer_node  # noqa: F401
+    import explainable_nav.ros.planner_node  # noqa: F401
+
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:
