@@ -1,6 +1,6 @@
 """`explainable-nav solve` as a user runs it: a subprocess on the README's worked examples.
 
-The expected numbers are the hand computation written in the README (section engine):
+The expected numbers are the hand computation written in docs/file-format.md (section engine):
 
 corridor.json: the corridor crossing gets through with probability 0.5, so it is made
 2 times on average (geometric). Routes:
@@ -225,13 +225,13 @@ def test_qa_improved_by_an_earlier_alternative_is_reported(tmp_path):
 
 def test_readme_shows_the_real_output_of_the_worked_example():
     root = EXAMPLES.parents[1]
-    section = (root / "README.md").read_text().split("<!-- section:engine -->")[1].split("<!-- /section:engine -->")[0]
+    section = (root / "docs" / "file-format.md").read_text().split("<!-- section:engine -->")[1].split("<!-- /section:engine -->")[0]
     assert (EXAMPLES / "corridor.json").read_text() in section
     for args in (["config/examples/corridor.json"], ["config/examples/corridor.json", "--json"],
                  ["config/examples/patrol_average.yaml"]):
         res = cli(*args, cwd=root)
         assert res.returncode == 0, res.stderr
-        assert res.stdout in section, f"README engine section is out of date for: solve {' '.join(args)}"
+        assert res.stdout in section, f"docs/file-format.md engine section is out of date for: solve {' '.join(args)}"
 
 
 def test_a_reader_that_leaves_early_gets_no_traceback():
