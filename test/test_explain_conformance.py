@@ -32,6 +32,7 @@ from explainable_nav.explain.verbalize import format_event, format_value, verbal
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.formats import load_mission_and_map
 from explainable_nav.navigation.policy_io import load_original_policy
+from explainable_nav.navigation.wording import NAV_WORDING
 from nav_helpers import TIE_MISSIONS, explanation_file, explanation_folders, folder_id, needs_shared
 
 
@@ -127,19 +128,19 @@ def test_xplanning_text_of_the_stored_policies(case: Path):
     for n, pf in plans.items():
         want = stored[n]
         for qa in problem.mdp.qas:
-            got = format_value(qa, pf.qa[qa.name])
+            got = format_value(qa, pf.qa[qa.name], NAV_WORDING)
             w = want[ORIGINAL_QA[qa.name]]
             assert got == (w["Value"] if isinstance(w, dict) else w), (n, qa.name)
         levels = want["intrusiveness"]["Event-based Values"]
         qa = problem.mdp.qa("intrusiveness")
-        assert {lv: format_event(qa, c) for lv, c in pf.events["intrusiveness"].items()} == levels, n
+        assert {lv: format_event(qa, c, NAV_WORDING) for lv, c in pf.events["intrusiveness"].items()} == levels, n
     sol = plans["solnPolicy.json"]
     alts = []
     for n in names[1:]:
         gains, losses = differences(sol.qa, plans[n].qa, problem.mdp.qa_names, 1e-6)
         alts.append(AlternativeFacts(min(gains, default=""), plans[n], gains, losses))
     facts = ExplanationFacts(problem.mdp.criterion, problem.mdp.qas, sol, tuple(alts))
-    assert canonical(verbalize(facts, "xplanning")) == canonical(stored["Explanation"])
+    assert canonical(verbalize(facts, "xplanning", wording=NAV_WORDING)) == canonical(stored["Explanation"])
 
 
 # --- end to end: the engine's own solution and alternatives --------------------------------
@@ -153,7 +154,7 @@ def _pipeline_text(mission_text: str, mission: Path, order: tuple[str, ...]) -> 
     problem = _problem(mission)
     contrast = contrast_for(problem, order)
     facts = ExplanationFacts.from_contrast(contrast, values=problem.values, per=problem.per)
-    return verbalize(facts, "xplanning")
+    return verbalize(facts, "xplanning", wording=NAV_WORDING)
 
 
 def _orders(problem) -> list[tuple[str, ...]]:

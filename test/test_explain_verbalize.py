@@ -16,6 +16,7 @@ from explainable_nav.core.results import (Alternative, AlternativeSettings, Cont
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
 from explainable_nav.explain.verbalize import (NumberFormat, format_value, objective, rounded, value,
                                                verbalize)
+from explainable_nav.navigation.wording import NAV_WORDING
 
 LEVELS = (("non-intrusive", 0.0), ("somewhat-intrusive", 1.0), ("very-intrusive", 3.0))
 QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count", event="collision"),
@@ -44,7 +45,7 @@ def _contrast(solution, alternatives=(), skipped=(), **settings) -> Contrast:
 
 
 def _text(contrast: Contrast, style: str = "paper", **kw) -> list[str]:
-    return verbalize(ExplanationFacts.from_contrast(contrast, **kw), style).split("\n\n")
+    return verbalize(ExplanationFacts.from_contrast(contrast, **kw), style, wording=NAV_WORDING).split("\n\n")
 
 
 SOLUTION = _plan(166.4, 0.0, 8, 1, 3)
@@ -176,8 +177,8 @@ def test_differences_are_rounded_after_subtracting():
 
 def test_half_up_rounding_not_bankers():
     t, c, i = QAS
-    assert [format_value(t, x) for x in (0.5, 1.5, 2.5, 165.5)] == ["1", "2", "3", "166"]
-    assert [format_value(c, x) for x in (0.25, 0.35, 1.0, 0.6000000000000001)] == ["0.3", "0.4", "1", "0.6"]
+    assert [format_value(t, x, NAV_WORDING) for x in (0.5, 1.5, 2.5, 165.5)] == ["1", "2", "3", "166"]
+    assert [format_value(c, x, NAV_WORDING) for x in (0.25, 0.35, 1.0, 0.6000000000000001)] == ["0.3", "0.4", "1", "0.6"]
     assert str(rounded(2.675, 2)) == "2.68"  # round(2.675, 2) gives 2.67
     generic = QA("energy", "standard", unit="joule")
     assert format_value(generic, 1.23456) == "1.23"  # a QA not in the table: up to 2 decimals
@@ -197,8 +198,8 @@ def test_table_one_objective_and_value_per_qa_kind():
                                            "minimize the expected intrusiveness penalty"]
     assert value(t, plan) == "the expected travel time is 600 seconds"
     assert value(c, plan) == "the expected number of collisions is 0.5"
-    assert value(i, plan) == ("the robot is expected to be non-intrusive at 5 locations and somewhat "
-                              "intrusive at 2 locations (an intrusiveness penalty of 2)")
+    assert value(i, plan, NAV_WORDING) == ("the robot is expected to be non-intrusive at 5 locations and somewhat "
+                                           "intrusive at 2 locations (an intrusiveness penalty of 2)")
     minutes = QA("travel_time", "standard", unit="minute")
     assert value(minutes, PlanFacts({"travel_time": 10.0})) == "the expected travel time is 10 minutes"
 

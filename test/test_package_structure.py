@@ -93,3 +93,21 @@ def test_every_solver_reports_the_one_status_enum() -> None:
     found = branch_and_bound(occ, lambda z: [(1.0, 0)] if z[0] > 0.5 else [])
     assert found.status is SolveStatus.OPTIMAL and found.best == 0
     assert f"{SolveStatus.NODE_LIMIT}" == "node_limit"  # the value in messages, on every Python
+
+
+def test_explain_says_no_navigation_word_of_its_own() -> None:
+    # the navigation's number formats, vocabulary and picture words are its data
+    # (navigation/wording.py, navigation/pictures.py); explain/ keeps only what any domain uses
+    import ast
+    from pathlib import Path
+
+    words = ("travel", "collision", "intrusiv", "obstacle", "speed", "location", "navigation")
+    found = []
+    for path in sorted((Path(explainable_nav.__file__).parent / "explain").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        docs = {id(node.body[0].value) for node in ast.walk(tree)
+                if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef)) and ast.get_docstring(node)}
+        found += [(path.name, node.lineno, node.value) for node in ast.walk(tree)
+                  if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docs
+                  and any(w in node.value.lower() for w in words)]
+    assert found == []

@@ -16,6 +16,7 @@ from explainable_nav.core.results import (Alternative, AlternativeSettings, Cont
 from explainable_nav.explain.facts import ExplanationFacts
 from explainable_nav.explain.verbalize import verbalize
 from explainable_nav.navigation.roadmap import Grid
+from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.ros import convert
 from explainable_nav_msgs.msg import Explanation, PolicyStep
 
@@ -83,8 +84,8 @@ def test_explanation_message_carries_the_contrast():
 def test_facts_from_message_give_the_same_words_as_from_the_contrast(style):
     c = small_contrast()
     msg = convert.explanation_msg(c, position=POS.get)
-    direct = verbalize(ExplanationFacts.from_contrast(c), style)
-    via_msg = verbalize(convert.facts_from_msg(msg, c.mdp.qas), style)
+    direct = verbalize(ExplanationFacts.from_contrast(c), style, wording=NAV_WORDING)
+    via_msg = verbalize(convert.facts_from_msg(msg, c.mdp.qas), style, wording=NAV_WORDING)
     assert via_msg == direct
     assert "travel time" in direct
 

@@ -10,7 +10,10 @@ Two styles:
   ("at 0 location", "have 0 expected collision"), so our texts can be compared with its
   stored ones.
 
-Numbers are rounded half-up per QA (:data:`NUMBER_FORMATS`, else :data:`DEFAULT_FORMAT`), and a
+No domain lives here: a domain passes its number formats and the words its QA definitions
+leave out as a :class:`Wording` (the navigation domain's: :mod:`explainable_nav.navigation.wording`).
+
+Numbers are rounded half-up per QA (the domain's :class:`Wording`, else :data:`DEFAULT_FORMAT`), and a
 difference is rounded after subtracting the unrounded values, like the original.
 
 >>> from explainable_nav.core.model import QA
@@ -18,14 +21,16 @@ difference is rounded after subtracting the unrounded values, like the original.
 >>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts, SkippedFacts
 >>> t = QA("travel_time", "standard", unit="second")
 >>> best = (SkippedFacts("travel_time", SkipReason.ALREADY_BEST),)
->>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}), skipped=best)))
+>>> whole_seconds = Wording({"travel_time": NumberFormat(decimals=0)})
+>>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}), skipped=best),
+...                 wording=whole_seconds))
 I'm planning to follow this policy. The expected travel time is 10 seconds. It already has the lowest possible expected travel time, so there is no tradeoff to explain.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from decimal import ROUND_FLOOR, ROUND_HALF_UP, Decimal
 from typing import Iterable, Mapping, Sequence
 
@@ -47,13 +52,30 @@ class NumberFormat:
     event_decimals: int = 2
 
 
-# The original's rounding for the navigation QAs; any other QA gets DEFAULT_FORMAT.
-NUMBER_FORMATS: dict[str, NumberFormat] = {
-    "travel_time": NumberFormat(decimals=0, event_decimals=0),
-    "collision": NumberFormat(decimals=1, event_decimals=1),
-    "intrusiveness": NumberFormat(decimals=0, event_decimals=0),
-}
 DEFAULT_FORMAT = NumberFormat()
+
+
+@dataclass(frozen=True)
+class Wording:
+    """What a domain tells the verbaliser about its QAs, by QA name (the navigation domain's is
+    :data:`explainable_nav.navigation.wording.NAV_WORDING`; without one, every word comes from
+    the QA definitions and every number has up to :data:`DEFAULT_FORMAT`'s 2 decimals).
+
+    ``formats``: how a QA's numbers are written. ``vocabulary``: words a QA definition may leave
+    out (QA fields win): ``unit``, ``unit_plural``, ``event``, ``occurrence`` (what a
+    nonstandard QA's level counts count, "location"), ``preposition`` ("at"), and ``verb`` for
+    the xplanning style's "take 166 seconds" (default: "have travel time of 166 seconds").
+    """
+
+    formats: Mapping[str, NumberFormat] = field(default_factory=dict)
+    vocabulary: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+
+    def with_formats(self, formats: Mapping[str, NumberFormat] | None) -> "Wording":
+        """This wording with ``formats`` overriding its own, per QA name."""
+        return Wording({**self.formats, **formats}, self.vocabulary) if formats else self
+
+
+PLAIN = Wording()
 
 
 def rounded(x: float, decimals: int, rounding: str = ROUND_HALF_UP) -> Decimal:
@@ -70,30 +92,21 @@ def number_text(d: Decimal) -> str:
     return "0" if s in ("-0", "") else s
 
 
-def format_of(qa: QA, formats: Mapping[str, NumberFormat] | None = None) -> NumberFormat:
-    for table in (formats or {}, NUMBER_FORMATS):
-        if qa.name in table:
-            return table[qa.name]
-    return DEFAULT_FORMAT
+def format_of(qa: QA, wording: Wording = PLAIN) -> NumberFormat:
+    return wording.formats.get(qa.name, DEFAULT_FORMAT)
 
 
-def format_value(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
-    """A QA value as the text states it: ``format_value(travel_time, 165.5) == "166"``."""
-    return number_text(rounded(x, format_of(qa, formats).decimals))
+def format_value(qa: QA, x: float, wording: Wording = PLAIN) -> str:
+    """A QA value as the text states it: ``format_value(travel_time, 165.5, NAV_WORDING) == "166"``."""
+    return number_text(rounded(x, format_of(qa, wording).decimals))
 
 
-def format_event(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
-    return number_text(rounded(x, format_of(qa, formats).event_decimals))
+def format_event(qa: QA, x: float, wording: Wording = PLAIN) -> str:
+    return number_text(rounded(x, format_of(qa, wording).event_decimals))
 
 
 # --- words per QA -------------------------------------------------------------------------
 
-# Words the navigation QAs need that a QA definition may leave out; QA fields win.
-VOCABULARY: dict[str, dict[str, str]] = {
-    "travel_time": {"unit": "second"},
-    "collision": {"event": "collision"},
-    "intrusiveness": {"occurrence": "location", "preposition": "at"},
-}
 # Adverbs that are written "somewhat intrusive" in prose but "somewhat-intrusive" as a level name.
 _ADVERBS = {"somewhat", "very", "slightly", "highly", "extremely", "moderately", "fairly", "quite", "rather"}
 
@@ -108,7 +121,7 @@ def plural(word: str) -> str:
 
 @dataclass(frozen=True)
 class Words:
-    """The words of one QA, from its definition, then :data:`VOCABULARY`, then its kind."""
+    """The words of one QA, from its definition, then the wording's vocabulary, then its kind."""
 
     noun: str  # "travel time", "intrusiveness"
     unit: str | None  # standard: "second"
@@ -118,8 +131,8 @@ class Words:
     preposition: str  # "at" (locations); "" for "5 times"
 
     @classmethod
-    def of(cls, qa: QA) -> "Words":
-        extra = VOCABULARY.get(qa.name, {})
+    def of(cls, qa: QA, wd: Wording = PLAIN) -> "Words":
+        extra = wd.vocabulary.get(qa.name, {})
         unit = qa.unit or extra.get("unit")
         occurrence = "time"
         if qa.kind is QAKind.NONSTANDARD:
@@ -145,13 +158,13 @@ def _at_most_one(text: str) -> bool:
     return Decimal(text) <= 1
 
 
-def objective(qa: QA) -> str:
+def objective(qa: QA, wording: Wording = PLAIN) -> str:
     """Table I, objective: "minimize the expected travel time" / "... number of collisions"."""
-    return f"minimize the {_paper_noun(qa)}"
+    return f"minimize the {_paper_noun(qa, wording)}"
 
 
-def _paper_noun(qa: QA) -> str:
-    w = Words.of(qa)
+def _paper_noun(qa: QA, wd: Wording = PLAIN) -> str:
+    w = Words.of(qa, wd)
     if qa.kind is QAKind.COUNT:
         return f"expected number of {plural(w.event)}"
     if qa.kind is QAKind.NONSTANDARD:
@@ -159,12 +172,12 @@ def _paper_noun(qa: QA) -> str:
     return f"expected {w.noun}"
 
 
-def _paper_amount(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None) -> str:
+def _paper_amount(qa: QA, x: float, wd: Wording) -> str:
     """"17 seconds", "0.2", "less than 0.5 seconds" (a nonzero difference that rounds to 0)."""
-    w = Words.of(qa)
-    text = format_value(qa, x, formats)
+    w = Words.of(qa, wd)
+    text = format_value(qa, x, wd)
     if Decimal(text) == 0 and x > 0:
-        half = number_text(Decimal(5).scaleb(-format_of(qa, formats).decimals - 1))
+        half = number_text(Decimal(5).scaleb(-format_of(qa, wd).decimals - 1))
         return f"less than {half}{w.unit_for(_is_one(half))}"
     return f"{text}{w.unit_for(_is_one(text))}"
 
@@ -174,15 +187,15 @@ def _level_prose(level: str) -> str:
     return f"{head} {tail}" if sep and head.lower() in _ADVERBS else level
 
 
-def _paper_levels(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None,
+def _paper_levels(qa: QA, plan: PlanFacts, wd: Wording,
                   verb: str, subject: str) -> str | None:
     """"the robot is expected to be non-intrusive at 5 locations and somewhat intrusive at 2
     locations"; levels that round to 0 are left out; None when every level does."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     counts = plan.events.get(qa.name, {})
     parts = []
     for level in qa.level_names:
-        n = format_event(qa, counts.get(level, 0.0), formats)
+        n = format_event(qa, counts.get(level, 0.0), wd)
         if Decimal(n) == 0:
             continue
         noun = w.occurrence if _is_one(n) else plural(w.occurrence)
@@ -193,19 +206,19 @@ def _paper_levels(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] |
     return f"{subject} {verb} {_join(parts)}"
 
 
-def value(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None,
+def value(qa: QA, plan: PlanFacts, wording: Wording = PLAIN,
           subject: str = "the robot") -> str:
     """Table I, value: "the expected travel time is 166 seconds", "the expected number of
     collisions is 0.2", "the robot is expected to be non-intrusive at 5 locations and somewhat
     intrusive at 2 locations (an intrusiveness penalty of 2)"."""
     x = plan.qa[qa.name]
     if qa.kind is QAKind.NONSTANDARD:
-        text = format_value(qa, x, formats)
-        levels = _paper_levels(qa, plan, formats, "is expected to be", subject)
+        text = format_value(qa, x, wording)
+        levels = _paper_levels(qa, plan, wording, "is expected to be", subject)
         if levels is None:
-            return f"the {_paper_noun(qa)} is {text}"
-        return f"{levels} ({_article(Words.of(qa).noun)} penalty of {text})"
-    return f"the {_paper_noun(qa)} is {_paper_amount(qa, x, formats)}"
+            return f"the {_paper_noun(qa, wording)} is {text}"
+        return f"{levels} ({_article(Words.of(qa, wording).noun)} penalty of {text})"
+    return f"the {_paper_noun(qa, wording)} is {_paper_amount(qa, x, wording)}"
 
 
 # --- lists --------------------------------------------------------------------------------
@@ -248,16 +261,16 @@ def _per(facts: ExplanationFacts) -> str | None:
 
 
 def _paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: PlanFacts,
-                   formats: Mapping[str, NumberFormat] | None, subject: str) -> str:
+                   wd: Wording, subject: str) -> str:
     """"the expected travel time by 17 seconds and the expected number of collisions by 0.2
     [per patrol round] (the robot would be ...)" for the QAs in ``amounts``, in QA order."""
     parts, notes = [], []
     for qa in facts.qas:
         if qa.name not in amounts:
             continue
-        parts.append(f"the {_paper_noun(qa)} by {_paper_amount(qa, amounts[qa.name], formats)}")
+        parts.append(f"the {_paper_noun(qa, wd)} by {_paper_amount(qa, amounts[qa.name], wd)}")
         if qa.kind is QAKind.NONSTANDARD:
-            levels = _paper_levels(qa, plan, formats, "would be", subject)
+            levels = _paper_levels(qa, plan, wd, "would be", subject)
             if levels:
                 notes.append(levels)
     text = _join(parts)
@@ -269,18 +282,18 @@ def _paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: 
     return text
 
 
-def _paper_nouns(facts: ExplanationFacts, names: Iterable[str]) -> list[str]:
+def _paper_nouns(facts: ExplanationFacts, names: Iterable[str], wd: Wording) -> list[str]:
     wanted = set(names)
-    return [_paper_noun(q) for q in facts.qas if q.name in wanted]
+    return [_paper_noun(q, wd) for q in facts.qas if q.name in wanted]
 
 
 def _paper_reference(plan: PlanFacts) -> str:
     return f" ({plan.policy})" if plan.policy else ""
 
 
-def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
+def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
     sentences = [f"I'm planning to follow this policy{_paper_reference(facts.solution)}."]
-    values = _join([value(q, facts.solution, formats, subject) for q in facts.qas])
+    values = _join([value(q, facts.solution, wd, subject) for q in facts.qas])
     per = _per(facts)
     sentences.append(_sentence(f"per {per}, {values}" if per else values))
     best, fallback, notes = [], [], []
@@ -291,10 +304,10 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
         if reason is SkipReason.ALREADY_BEST:
             best.append(name)
         elif reason is SkipReason.INFEASIBLE:
-            notes.append(_paper_infeasible(qa, skip.threshold, formats, per))
+            notes.append(_paper_infeasible(qa, skip.threshold, wd, per))
         elif reason is SkipReason.TIME_LIMIT:
             limit = f" of {_seconds(skip.time_limit)}" if skip.time_limit else ""
-            notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa)} "
+            notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa, wd)} "
                          f"within the time limit{limit}.")
         else:  # no record of why (hand-built facts), or improved only within the tolerance
             fallback.append(name)
@@ -304,9 +317,9 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
     no_tradeoff = not facts.alternatives and settled
     if best:
         tail = ", so there is no tradeoff to explain" if no_tradeoff and not notes else ""
-        sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best))}{tail}.")
+        sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best, wd))}{tail}.")
     if fallback:
-        sentences.append(f"I did not find a policy with a lower {_join(_paper_nouns(facts, fallback))}.")
+        sentences.append(f"I did not find a policy with a lower {_join(_paper_nouns(facts, fallback, wd))}.")
     sentences.extend(notes)
     if no_tradeoff and notes:
         sentences.append("So there is no tradeoff to explain.")
@@ -318,31 +331,31 @@ def _seconds(x: float) -> str:
     return f"{text} second" + ("" if _is_one(text) else "s")
 
 
-def _paper_infeasible(qa: QA, threshold: float | None, formats, per: str | None) -> str:
-    noun = _paper_noun(qa)
+def _paper_infeasible(qa: QA, threshold: float | None, wd, per: str | None) -> str:
+    noun = _paper_noun(qa, wd)
     if threshold is None:
         return f"No other policy could reduce the {noun} by enough to matter."
     # Rounded down, so that "no policy reaches this or less" stays true after rounding.
-    d = rounded(max(threshold, 0.0), format_of(qa, formats).decimals, ROUND_FLOOR)
+    d = rounded(max(threshold, 0.0), format_of(qa, wd).decimals, ROUND_FLOOR)
     text = number_text(d)
-    unit = Words.of(qa).unit_for(_is_one(text))
+    unit = Words.of(qa, wd).unit_for(_is_one(text))
     per_text = f" per {per}" if per else ""
     return f"No other policy could bring the {noun} down to {text}{unit}{per_text} or less."
 
 
-def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, formats, subject: str) -> str:
+def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, wd, subject: str) -> str:
     ref = _paper_reference(alt.plan)
     if not alt.gains:
-        return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves))}, "
+        return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves), wd)}, "
                 f"but it would not improve anything.")
-    gains = _paper_changes(facts, alt.gains, alt.plan, formats, subject)
+    gains = _paper_changes(facts, alt.gains, alt.plan, wd, subject)
     first = f"I could reduce {gains} by following another policy{ref} instead."
     if not alt.losses:
         return (f"{first} This would not make anything else worse, but I decided not to do that "
                 f"because it would not lower the overall cost of my plan.")
-    losses = _paper_changes(facts, alt.losses, alt.plan, formats, subject)
-    gain_nouns = _join([f"the decrease in the {n}" for n in _paper_nouns(facts, alt.gains)])
-    loss_nouns = _join([f"the increase in the {n}" for n in _paper_nouns(facts, alt.losses)])
+    losses = _paper_changes(facts, alt.losses, alt.plan, wd, subject)
+    gain_nouns = _join([f"the decrease in the {n}" for n in _paper_nouns(facts, alt.gains, wd)])
+    loss_nouns = _join([f"the increase in the {n}" for n in _paper_nouns(facts, alt.losses, wd)])
     verb = "is" if len(alt.gains) == 1 else "are"
     return (f"{first} However, this would increase {losses}. "
             f"I decided not to do that because {gain_nouns} {verb} not worth {loss_nouns}.")
@@ -350,45 +363,46 @@ def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, formats, 
 
 # --- the xplanning style ------------------------------------------------------------------
 
-def _x_noun(qa: QA) -> str:
-    return Words.of(qa).event if qa.kind is QAKind.COUNT else Words.of(qa).noun
+def _x_noun(qa: QA, wd: Wording = PLAIN) -> str:
+    return Words.of(qa, wd).event if qa.kind is QAKind.COUNT else Words.of(qa, wd).noun
 
 
-def _x_levels(qa: QA, plan: PlanFacts, formats, verb: str) -> str:
+def _x_levels(qa: QA, plan: PlanFacts, wd, verb: str) -> str:
     """"it will be non-intrusive at 8 locations (0-penalty), ..., and very-intrusive at 0 location (0-penalty)"."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     counts = plan.events.get(qa.name, {})
     parts = []
     for level, penalty in qa.levels:
         c = counts.get(level, 0.0)
-        n = format_event(qa, c, formats)
+        n = format_event(qa, c, wd)
         noun = w.occurrence if _at_most_one(n) else plural(w.occurrence)
         where = f"{w.preposition} " if w.preposition else ""
-        parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, formats)}-penalty)")
+        parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, wd)}-penalty)")
     return f"it {verb} be {_join_xplanning(parts)}"
 
 
-def _x_amount(qa: QA, text: str) -> str:
-    return f"{text}{Words.of(qa).unit_for(_at_most_one(text))}"
+def _x_amount(qa: QA, text: str, wd: Wording) -> str:
+    return f"{text}{Words.of(qa, wd).unit_for(_at_most_one(text))}"
 
 
-def _x_value_clause(qa: QA, plan: PlanFacts, formats) -> str:
-    text = format_value(qa, plan.qa[qa.name], formats)
+def _x_value_clause(qa: QA, plan: PlanFacts, wd) -> str:
+    text = format_value(qa, plan.qa[qa.name], wd)
     if qa.kind is QAKind.NONSTANDARD:
-        return f"have {Words.of(qa).noun}-penalty of {text}: {_x_levels(qa, plan, formats, 'will')}"
+        return f"have {Words.of(qa, wd).noun}-penalty of {text}: {_x_levels(qa, plan, wd, 'will')}"
     if qa.kind is QAKind.COUNT:
-        event = Words.of(qa).event
+        event = Words.of(qa, wd).event
         return f"have {text} expected {event if _at_most_one(text) else plural(event)}"
-    if qa.name == "travel_time":
-        return f"take {_x_amount(qa, text)}"
-    return f"have {Words.of(qa).noun} of {_x_amount(qa, text)}"
+    verb = wd.vocabulary.get(qa.name, {}).get("verb")
+    if verb:  # the original's travel time: "take 125 seconds"
+        return f"{verb} {_x_amount(qa, text, wd)}"
+    return f"have {Words.of(qa, wd).noun} of {_x_amount(qa, text, wd)}"
 
 
-def _x_change(qa: QA, verb: str, amount: float, plan: PlanFacts, formats) -> str:
-    text = format_value(qa, amount, formats)
-    clause = f"{verb} the expected {_x_noun(qa)} by {_x_amount(qa, text)}"
+def _x_change(qa: QA, verb: str, amount: float, plan: PlanFacts, wd) -> str:
+    text = format_value(qa, amount, wd)
+    clause = f"{verb} the expected {_x_noun(qa, wd)} by {_x_amount(qa, text, wd)}"
     if qa.kind is QAKind.NONSTANDARD:
-        clause += f": {_x_levels(qa, plan, formats, 'would')}"
+        clause += f": {_x_levels(qa, plan, wd, 'would')}"
     return clause
 
 
@@ -396,27 +410,27 @@ def _x_policy(plan: PlanFacts, fallback: str) -> str:
     return f"[{plan.policy or fallback}]"
 
 
-def _xplanning(facts: ExplanationFacts, formats) -> str:
+def _xplanning(facts: ExplanationFacts, wd) -> str:
     sol = facts.solution
     first = [f"I'm planning to follow this policy {_x_policy(sol, 'solnPolicy.json')}."]
-    clauses = [_x_value_clause(q, sol, formats) for q in facts.qas]
+    clauses = [_x_value_clause(q, sol, wd) for q in facts.qas]
     joined = clauses[0] if len(clauses) == 1 else "; ".join(clauses[:-1]) + "; and " + clauses[-1]
     per = _per(facts)
     first.append(f"Per {per}, it is expected to {joined}." if per else f"It is expected to {joined}.")
-    lowest = [_x_noun(facts.qa(n)) for n in facts.unimproved]
+    lowest = [_x_noun(facts.qa(n), wd) for n in facts.unimproved]
     if lowest:
         first.append(f"It has the lowest expected {_join_xplanning(lowest)}.")
     paragraphs = [" ".join(first)]
     for i, alt in enumerate(facts.alternatives, start=1):
-        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, formats)
+        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, wd)
                  for q in facts.qas if q.name in alt.gains]
-        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, formats)
+        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, wd)
                   for q in facts.qas if q.name in alt.losses]
         text = (f"Alternatively, following this policy {_x_policy(alt.plan, f'altPolicy{i}.json')} "
                 f"would {_join_xplanning(gains)}.")
         if losses:
-            dec = [f"the decrease in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.gains]
-            inc = [f"the increase in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.losses]
+            dec = [f"the decrease in expected {_x_noun(q, wd)}" for q in facts.qas if q.name in alt.gains]
+            inc = [f"the increase in expected {_x_noun(q, wd)}" for q in facts.qas if q.name in alt.losses]
             verb = "is" if len(dec) == 1 else "are"
             text += (f" However, I didn't choose that policy because it would {_join_xplanning(losses)}. "
                      f"{_sentence(f'{_join_xplanning(dec)} {verb} not worth {_join_xplanning(inc)}')}")
@@ -426,47 +440,49 @@ def _xplanning(facts: ExplanationFacts, formats) -> str:
 
 # --- captions -----------------------------------------------------------------------------
 
-def plan_caption(facts: ExplanationFacts, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None) -> str:
+def plan_caption(facts: ExplanationFacts, plan: PlanFacts, wording: Wording = PLAIN) -> str:
     """A plan's values in a few words, for a picture: "travel time 166 seconds, 0.2 collisions,
     intrusiveness 10 (non-intrusive 8, very intrusive 3)" (levels that round to 0 left out)."""
     parts = []
     for qa in facts.qas:
         x = plan.qa[qa.name]
         if qa.kind is QAKind.COUNT:
-            text = format_value(qa, x, formats)
-            parts.append(f"{text} {Words.of(qa).event if _is_one(text) else plural(Words.of(qa).event)}")
+            text = format_value(qa, x, wording)
+            parts.append(f"{text} {Words.of(qa, wording).event if _is_one(text) else plural(Words.of(qa, wording).event)}")
         elif qa.kind is QAKind.NONSTANDARD:
             counts = plan.events.get(qa.name, {})
-            shown = [(lv, format_event(qa, counts.get(lv, 0.0), formats)) for lv in qa.level_names]
+            shown = [(lv, format_event(qa, counts.get(lv, 0.0), wording)) for lv in qa.level_names]
             levels = [f"{_level_prose(lv)} {n}" for lv, n in shown if Decimal(n) != 0]
             detail = f" ({', '.join(levels)})" if levels else ""
-            parts.append(f"{Words.of(qa).noun} {format_value(qa, x, formats)}{detail}")
+            parts.append(f"{Words.of(qa, wording).noun} {format_value(qa, x, wording)}{detail}")
         else:
-            parts.append(f"{Words.of(qa).noun} {_paper_amount(qa, x, formats)}")
+            parts.append(f"{Words.of(qa, wording).noun} {_paper_amount(qa, x, wording)}")
     per = _per(facts)
     return ", ".join(parts) + (f" per {per}" if per else "")
 
 
-def plan_names(facts: ExplanationFacts) -> list[str]:
+def plan_names(facts: ExplanationFacts, wording: Wording = PLAIN) -> list[str]:
     """Panel names: "solution", then "alternative k: lower <QA>" per alternative."""
-    return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves))}"
+    return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves), wording)}"
                            for i, a in enumerate(facts.alternatives, start=1)]
 
 
 # --- entry point --------------------------------------------------------------------------
 
-def verbalize(facts: ExplanationFacts, style: str = "paper", *,
+def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording = PLAIN,
               formats: Mapping[str, NumberFormat] | None = None, subject: str = "the robot") -> str:
     """The explanation of ``facts`` in ``style`` ("paper" or "xplanning"); paragraphs are
     separated by a blank line: the plan first, then one per alternative.
 
-    ``formats`` overrides :data:`NUMBER_FORMATS` per QA name; ``subject`` is who the level
-    phrases talk about ("the robot is expected to be non-intrusive at ...").
+    ``wording``: the domain's number formats and words (:class:`Wording`); ``formats``
+    overrides its number formats per QA name; ``subject`` is who the level phrases talk about
+    ("the robot is expected to be non-intrusive at ...").
     """
+    wd = wording.with_formats(formats)
     if style == "xplanning":
-        return _xplanning(facts, formats)
+        return _xplanning(facts, wd)
     if style != "paper":
         raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
-    paragraphs = [_paper_solution(facts, formats, subject)]
-    paragraphs += [_paper_alternative(facts, a, formats, subject) for a in facts.alternatives]
+    paragraphs = [_paper_solution(facts, wd, subject)]
+    paragraphs += [_paper_alternative(facts, a, wd, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)

@@ -45,11 +45,12 @@ def explain(problem: NavProblem, order: tuple[str, ...] | None = None, style: st
     try:
         from explainable_nav.explain.facts import ExplanationFacts
         from explainable_nav.explain.verbalize import verbalize
+        from explainable_nav.navigation.wording import NAV_WORDING
     except ImportError:
         return NavExplanation(problem, contrast, None, None)
     facts = ExplanationFacts.from_contrast(contrast, values=problem.values, per=problem.per,
                                            describe=policy_references(contrast, style))
-    return NavExplanation(problem, contrast, facts, verbalize(facts, style=style))
+    return NavExplanation(problem, contrast, facts, verbalize(facts, style=style, wording=NAV_WORDING))
 
 
 def plan_json(problem: NavProblem, plan: Plan) -> dict:

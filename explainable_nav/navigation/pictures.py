@@ -38,6 +38,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from explainable_nav.explain.verbalize import plan_caption, plan_names  # noqa: E402
+from explainable_nav.navigation.wording import NAV_WORDING  # noqa: E402
 
 AREA_STYLE = {  # area kind value -> (marker, face colour)
     "public": ("o", "#22dd22"),
@@ -89,8 +90,8 @@ def drawn_plans(facts: Any, legs: Sequence[Sequence[Leg]]) -> list[DrawnPlan]:
     plans = [facts.solution] + [a.plan for a in facts.alternatives]
     if len(legs) != len(plans):
         raise ValueError(f"legs: {len(legs)} routes for {len(plans)} plans; give one per plan")
-    return [DrawnPlan(name, tuple(route), plan_caption(facts, pf))
-            for name, route, pf in zip(plan_names(facts), legs, plans)]
+    return [DrawnPlan(name, tuple(route), plan_caption(facts, pf, NAV_WORDING))
+            for name, route, pf in zip(plan_names(facts, NAV_WORDING), legs, plans)]
 
 
 def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str] | None = None,

@@ -289,6 +289,7 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
     route (``paper``) or by the original's file names (``xplanning``). ``theta``: the bound an
     infeasible QA missed (default: from the context's improvement rule)."""
     from explainable_nav.explain.verbalize import verbalize
+    from explainable_nav.navigation.wording import NAV_WORDING
 
     refs = {id(msg.solution): "solnPolicy.json"}
     refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
@@ -303,7 +304,7 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
         theta = thresholds(msg, context.get("improvement", {}))
     facts = facts_from_msg(msg, context["qas"], tolerance=context.get("tolerance", 1e-6), thresholds=theta,
                            time_limit=context.get("time_limit"), describe=describe, per=context.get("per"))
-    return verbalize(facts, style)
+    return verbalize(facts, style, wording=NAV_WORDING)
 
 
 def parse_context(text: str) -> dict[str, Any]:
