@@ -43,7 +43,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 
     Hard constraints must hold: E[qa] <= bound. Soft ones add their penalty on the
     violation. The returned plan is evaluated exactly under the MDP's own weights;
-    ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
+    ``objective`` is the solver's value (cost + penalties) under ``weights``. With zero weights, ties are broken
     towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
     relative optimality gap at which the search stops (default: HiGHS exact up to round-off;
     the branch-and-bound never finer than :data:`~explainable_nav.core.branch.MIN_GAP`, 1e-6);
