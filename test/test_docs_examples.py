@@ -122,3 +122,22 @@ def test_quoted_hurry_explanation_is_what_explain_says(page: str, style: str, an
     res = _run(tuple(HURRY.split()[1:]) + ("--style", style), tmp_path)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == _quote_after(REPO / page, anchor)
+
+
+def _anchors(page: Path) -> set[str]:
+    """GitHub's heading anchors: lower case, punctuation dropped, spaces as dashes."""
+    heads = re.findall(r"^#+ (.+)$", re.sub(r"```.*?```", "", page.read_text(), flags=re.S), re.M)
+    return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in heads}
+
+
+def test_links_between_the_pages_land() -> None:
+    broken = []
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)\s]+)\)", page.read_text()):
+            if re.match(r"[a-z]+:", target):
+                continue
+            path, _, anchor = target.partition("#")
+            dest = (page.parent / path).resolve() if path else page
+            if not dest.exists() or (anchor and anchor not in _anchors(dest)):
+                broken.append(f"{page.name}: {target}")
+    assert broken == []
