@@ -30,7 +30,7 @@ import numpy as np
 import yaml
 
 from explainable_nav.core.limits import limit, over_limit
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ModelError
 
 JSON_SUFFIXES = (".json",)
 YAML_SUFFIXES = (".yaml", ".yml")

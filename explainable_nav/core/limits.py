@@ -12,7 +12,7 @@ one, so the CLI and a node refuse the same values with the same words.
 >>> check_number("time_limit", 0, "--time-limit")
 Traceback (most recent call last):
 ...
-explainable_nav.core.model.ModelError: --time-limit: 0 must be > 0 and <= 1e+06 (seconds)
+explainable_nav.errors.ModelError: --time-limit: 0 must be > 0 and <= 1e+06 (seconds)
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ import os
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-from explainable_nav.core.model import MAX_MAGNITUDE, MIN_PROBABILITY, ModelError
+from explainable_nav.core.model import MAX_MAGNITUDE, MIN_PROBABILITY
+from explainable_nav.errors import ModelError
 
 #: The smallest positive scale: dividing by less makes costs of ordinary values exceed MAX_MAGNITUDE.
 MIN_POSITIVE = MIN_PROBABILITY

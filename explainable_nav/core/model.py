@@ -26,6 +26,9 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from explainable_nav.core.graph import proper_rows
+from explainable_nav.errors import ModelError
+
 PROB_TOL = 1e-9
 #: How far the probabilities of one distribution may sum from 1: the sum is taken exactly
 #: (math.fsum), and a slack of 1e-15 absorbs decimal-to-binary rounding, so 0.999999 and
@@ -51,10 +54,6 @@ def check_probability(p: float, place: str) -> None:
         raise ModelError(f"{place}: probability {p!r} is below {MIN_PROBABILITY:g}, too small to solve exactly "
                          "(1 - p rounds to 1); use 0 or a probability >= "
                          f"{MIN_PROBABILITY:g}")
-
-
-class ModelError(ValueError):
-    """An MDP that cannot be built; the message names the place and the problem."""
 
 
 class Criterion(str, Enum):
@@ -461,8 +460,6 @@ def _offsets(offset: float | Mapping[tuple[str, str], float], state_names: list,
 
 
 def _check_structure(mdp: MDP) -> None:
-    from explainable_nav.core.graph import proper_rows
-
     with np.errstate(over="ignore", invalid="ignore"):
         cost = mdp.cost()
     big = np.flatnonzero(~(np.abs(cost) <= MAX_MAGNITUDE))
