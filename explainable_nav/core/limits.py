@@ -12,7 +12,7 @@ one, so the CLI and a node refuse the same values with the same words.
 >>> check_number("time_limit", 0, "--time-limit")
 Traceback (most recent call last):
 ...
-explainable_nav.errors.ModelError: --time-limit: 0 must be > 0 and <= 1e+06 (seconds)
+explainable_nav.errors.ModelError: --time-limit: 0 must be a finite number > 0 and <= 1e+06 (seconds)
 """
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ def check_number(kind: str, value: Any, name: str) -> float:
         raise ModelError(f"{name}: {value!r} is not a finite number; give a number {r.describe()}")
     if ((r.low is not None and (v < r.low or (r.low_open and v == r.low)))
             or (r.high is not None and v > r.high)):
-        raise ModelError(f"{name}: {value!r} must be {r.describe()}")
+        raise ModelError(f"{name}: {value!r} must be a finite number {r.describe()}")
     if r.integer and v != int(v):
         raise ModelError(f"{name}: {value!r} must be a whole number {r.describe()}")
     return v
