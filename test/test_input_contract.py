@@ -242,6 +242,12 @@ def test_a_fifo_without_writer_is_refused_not_waited_for(tmp_path, capsys, argv)
     assert_one_line(capsys, [a.format(f=base) for a in argv], "FIFO", "not a regular file")
 
 
+def test_render_refuses_to_write_into_a_fifo(tmp_path, capsys):
+    out = tmp_path / "picture.png"
+    os.mkfifo(out)
+    assert_one_line(capsys, ["render", "--out", str(out)], "--out", "not a regular file")
+
+
 def test_a_directory_is_refused(tmp_path, capsys):
     d = tmp_path / "dir.json"
     d.mkdir()

@@ -39,6 +39,8 @@ def run(args: argparse.Namespace) -> int:
     check_number("dpi", args.dpi, "--dpi")
     if out.suffix.lower() not in FORMATS:
         raise UserError(f"--out: '{out}' must end in .png or .svg")
+    if out.exists() and not out.is_file():  # writing into a FIFO would wait for a reader forever
+        raise UserError(f"--out: '{out}' exists and is not a regular file; choose another path")
     if not out.parent.is_dir():
         raise UserError(f"--out: folder '{out.parent}' does not exist; create it or choose another path")
     problem = load_problem(args)
