@@ -68,7 +68,7 @@ class DomainConstants:
         for i, v in enumerate(self.speeds):
             _checked("speed", v, f"{where}.speeds[{i}]")
         _checked("speed", self.start_speed, f"{where}.start_speed")
-        _checked("speed", self.collision_above, f"{where}.collision_above")
+        _checked("qa_value", self.collision_above, f"{where}.collision_above")  # 0: every speed collides
         _checked("offset", self.step_offset, f"{where}.step_offset")
         _checked("qa_value", self.bump.seconds, f"{where}.bump.seconds")
         for name, (_, pen) in self.levels.items():
