@@ -12,6 +12,8 @@ import json
 import math
 import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any, Callable
 
@@ -350,3 +352,13 @@ def test_the_numeric_table_refuses_by_name(kind, bad):
         with pytest.raises(ModelError, match=r"^opt: "):
             check_number(kind, value, "opt")
     assert check_number(kind, 1, "opt") == 1.0
+
+
+def test_the_installed_command_refuses_a_fifo_in_a_real_process(tmp_path):
+    # one subprocess, to see the contract where a user meets it: exit status, stderr, no hang
+    fifo = tmp_path / "model.json"
+    os.mkfifo(fifo)
+    run = subprocess.run([sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())",
+                          "solve", str(fifo)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 2 and run.stdout == ""
+    assert run.stderr.count("\n") == 1 and "FIFO" in run.stderr and "Traceback" not in run.stderr
