@@ -1,0 +1,284 @@
+"""Why did the plan change? The announced plan evaluated exactly in the new model, against the new plan.
+
+When the planner re-plans for a reason other than a new goal (a new map or mask, a pose off the
+route, new prices), the person who heard the old plan wants to know why the robot now does
+something else. The answer in the paper's spirit: keep the *announced* policy, carry it over to
+the new MDP by state names (a state is ``location@speed``, an action ``moveTo(target)``), evaluate
+it exactly there (:func:`~explainable_nav.core.policy.evaluate`) and contrast it with the new plan.
+Where it cannot be carried over, say why: the corridor it takes is gone, a location it passes is no
+longer free, or it no longer reaches the goal.
+
+What changed in the world is a diff of the two maps restricted to the old route (corridors whose
+density changed or that vanished, locations whose area kind changed or that vanished) plus the
+QAs whose price per unit changed.
+
+>>> from explainable_nav.navigation.map import Corridor, Density, Location, NavMap
+>>> from explainable_nav.navigation.formats import Mission
+>>> from explainable_nav.navigation.profiles import Price, PriceProfile
+>>> prof = PriceProfile({"travel_time": Price(1), "collision": Price(100), "intrusiveness": Price(11)})
+>>> locs = [Location("a", 0, 0), Location("b", 7, 0), Location("c", 0, 7)]
+>>> old = NavMap.build(locs, [Corridor("a", "b", 7.0), Corridor("a", "c", 9.0), Corridor("c", "b", 9.0)])
+>>> new = NavMap.build(locs, [Corridor("a", "b", 7.0, Density.DENSE), Corridor("a", "c", 9.0),
+...                           Corridor("c", "b", 9.0)])
+>>> ch = explain_change(build(old, Mission("goal", prof, "a", "b")), build(new, Mission("goal", prof, "a", "b")))
+>>> ch.old_route, ch.new_route, [(c.element, c.before, c.after) for c in ch.changes]
+('a => b', 'a -> b', [('a-b', 'clear', 'dense')])
+>>> round(ch.old_after["collision"], 3), round(ch.new["travel_time"], 2), ch.same_plan
+(0.4, 20.0, False)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from explainable_nav.core.model import MDP
+from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.results import Plan
+from explainable_nav.core.solve import optimal_plan
+from explainable_nav.navigation.builder import NavProblem, build
+from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.policy_io import describe_route, plan_steps
+
+__all__ = ["ReplanReason", "ChangeKind", "MapChange", "PlanChange", "NotExecutable", "carry_over",
+           "diff_maps", "price_changes", "route_corridors", "explain_change", "reason_of"]
+
+
+class ReplanReason(str, Enum):
+    """Why the planner re-planned a mission it already had (a new goal is no such reason)."""
+
+    MAP = "map"  # a new floor map (the roadmap changed)
+    MASK = "mask"  # a new area or density mask on the same floor
+    POSE = "pose"  # the robot is somewhere else than the plan assumed
+    PRICES = "prices"  # prices or other planner parameters changed
+
+
+class ChangeKind(str, Enum):
+    DENSITY = "density"  # a corridor's obstacle density changed (before/after: density names)
+    CORRIDOR_REMOVED = "corridor_removed"  # a corridor is gone
+    LENGTH = "length"  # a corridor's length changed (metres)
+    AREA = "area"  # a location's area kind changed (before/after: area kinds)
+    LOCATION_REMOVED = "location_removed"  # a location is gone (no longer free space)
+    PRICE = "price"  # a QA's price per unit changed (before/after: numbers as text)
+    START = "start"  # the robot's start location changed (before/after: location ids)
+
+
+@dataclass(frozen=True)
+class MapChange:
+    """One change in the world: ``element`` is a corridor ``a-b`` (in travel order), a location id or a QA."""
+
+    kind: ChangeKind
+    element: str
+    before: str = ""
+    after: str = ""
+
+
+class NotExecutable(Exception):
+    """The old policy cannot be followed in the new model; ``change`` is what blocks it (may be None)."""
+
+    def __init__(self, reason: str, change: MapChange | None = None) -> None:
+        super().__init__(reason)
+        self.change = change
+
+
+@dataclass(frozen=True)
+class PlanChange:
+    """The contrast of a re-plan: the announced plan before and after the change, and the new plan.
+
+    Values are in the units an explanation states (totals; a patrol's per round). ``old_after`` is
+    None when the old plan is no longer executable; ``not_executable`` then says why. ``changes``:
+    what changed on the old route (and the prices, and the start); ``changes_elsewhere`` counts the
+    map changes off the old route, which the words leave out.
+    """
+
+    previous_plan_id: int
+    new_plan_id: int
+    reason: ReplanReason
+    changes: tuple[MapChange, ...]
+    old_before: Mapping[str, float]
+    old_after: Mapping[str, float] | None
+    new: Mapping[str, float]
+    old_route: str = ""
+    new_route: str = ""
+    not_executable: str = ""
+    same_plan: bool = False
+    changes_elsewhere: int = 0
+    old_legs: tuple[tuple[str, str, float], ...] = field(default=(), repr=False)  # (from, to, speed), for pictures
+    new_legs: tuple[tuple[str, str, float], ...] = field(default=(), repr=False)
+
+    @property
+    def changed_corridors(self) -> tuple[tuple[str, str], ...]:
+        """The changed corridors on the old route as (a, b) pairs, for highlighting."""
+        return tuple(tuple(c.element.split("-", 1)) for c in self.changes  # type: ignore[misc]
+                     if c.kind in (ChangeKind.DENSITY, ChangeKind.CORRIDOR_REMOVED, ChangeKind.LENGTH))
+
+
+# --- the world: maps, prices, start ------------------------------------------------------------
+
+def route_corridors(legs: Sequence[tuple[str, str, float]]) -> list[tuple[str, str]]:
+    """The corridors of a route in travel order, each once."""
+    seen: set[frozenset] = set()
+    out = []
+    for a, b, _ in legs:
+        key = frozenset((a, b))
+        if key not in seen:
+            seen.add(key)
+            out.append((a, b))
+    return out
+
+
+def diff_maps(old: NavMap, new: NavMap, legs: Sequence[tuple[str, str, float]]) -> tuple[list[MapChange], int]:
+    """What changed between ``old`` and ``new`` on the route ``legs`` (``(from, to, speed)``), in
+    travel order, and how many map elements changed elsewhere."""
+    on_route: list[MapChange] = []
+    corridors = route_corridors(legs)
+    places = list(dict.fromkeys([a for a, _ in corridors] + [b for _, b in corridors]))
+    for a, b in corridors:
+        on_route += _corridor_changes(old, new, a, b)
+    for loc in places:
+        on_route += _location_changes(old, new, loc)
+    route_keys = {frozenset(c) for c in corridors}
+    elsewhere = sum(len(_corridor_changes(old, new, c.a, c.b)) for c in old.corridors
+                    if frozenset((c.a, c.b)) not in route_keys)
+    elsewhere += sum(len(_location_changes(old, new, loc)) for loc in old.ids if loc not in places)
+    return on_route, elsewhere
+
+
+def _corridor_changes(old: NavMap, new: NavMap, a: str, b: str) -> list[MapChange]:
+    name = f"{a}-{b}"
+    was = old.graph.edges[a, b]["corridor"]
+    if not new.graph.has_edge(a, b):
+        return [MapChange(ChangeKind.CORRIDOR_REMOVED, name, was.density.value, "")]
+    now = new.graph.edges[a, b]["corridor"]
+    out = []
+    if now.density is not was.density:
+        out.append(MapChange(ChangeKind.DENSITY, name, was.density.value, now.density.value))
+    if abs(now.length - was.length) > 1e-9 * max(1.0, was.length):
+        out.append(MapChange(ChangeKind.LENGTH, name, f"{was.length:g}", f"{now.length:g}"))
+    return out
+
+
+def _location_changes(old: NavMap, new: NavMap, loc: str) -> list[MapChange]:
+    was = old.location(loc).area
+    if loc not in new.graph:
+        return [MapChange(ChangeKind.LOCATION_REMOVED, loc, was.value, "")]
+    now = new.location(loc).area
+    return [MapChange(ChangeKind.AREA, loc, was.value, now.value)] if now is not was else []
+
+
+def price_changes(old: MDP, new: MDP, rel_tol: float = 1e-9) -> list[MapChange]:
+    """QAs whose price per unit (weight / scale: the dollars one unit adds to the cost) changed."""
+    out = []
+    for q in old.qas:
+        if q.name not in new.qa_names:
+            continue
+        before, after = q.weight / q.scale, new.qa(q.name).weight / new.qa(q.name).scale
+        if abs(after - before) > rel_tol * max(abs(before), abs(after), 1e-12):
+            out.append(MapChange(ChangeKind.PRICE, q.name, f"{before:.6g}", f"{after:.6g}"))
+    return out
+
+
+def reason_of(changes: Sequence[MapChange], elsewhere: int = 0) -> ReplanReason:
+    """The reason a set of changes gives, when the caller does not know it (the CLI)."""
+    kinds = {c.kind for c in changes}
+    if kinds & {ChangeKind.CORRIDOR_REMOVED, ChangeKind.LOCATION_REMOVED, ChangeKind.LENGTH}:
+        return ReplanReason.MAP
+    if kinds & {ChangeKind.DENSITY, ChangeKind.AREA} or elsewhere:
+        return ReplanReason.MASK
+    if ChangeKind.START in kinds:
+        return ReplanReason.POSE
+    return ReplanReason.PRICES
+
+
+# --- the old policy in the new model -------------------------------------------------------------
+
+def carry_over(old: MDP, policy: Policy, new: MDP, old_nav: NavMap | None = None,
+               new_nav: NavMap | None = None) -> Policy:
+    """``policy`` (of ``old``) as a policy of ``new``: the same action name in each state of the same
+    name, over the states it reaches from ``new``'s initial distribution.
+
+    Raises :class:`NotExecutable` naming the first step that cannot be taken: its action does not
+    exist in the new model (a corridor removed, a location no longer free), the state is one the old
+    policy never planned for, or the result never reaches the goal. With the two maps the reason
+    names the corridor or location; without them, the state and action.
+    """
+    rows = np.full(new.n_states, -1, dtype=np.int64)
+    queue = [int(s) for s in np.flatnonzero(new.initial > 0)]
+    seen = set(queue)
+    while queue:
+        s = queue.pop(0)
+        if new.goal[s]:
+            continue
+        name = new.states[s].name
+        try:
+            r_old = int(policy.rows[old.state_index(name)])
+        except Exception:  # noqa: BLE001 - ModelError: a state the old model did not have
+            r_old = -1
+        if r_old < 0:
+            loc = new.states[s].attrs.get("location", name)
+            raise NotExecutable(f"my old plan has no step from {loc}", MapChange(ChangeKind.START, str(loc)))
+        action = old.actions[r_old]
+        r_new = next((r for r in new.rows(s) if new.actions[r].name == action.name), None)
+        if r_new is None:
+            raise _blocked(new.states[s].attrs.get("location", name), action, old_nav, new_nav, name)
+        rows[s] = r_new
+        for t in new.P[r_new].indices:
+            if int(t) not in seen:
+                seen.add(int(t))
+                queue.append(int(t))
+    return Policy(rows)
+
+
+def _blocked(here: str, action, old_nav: NavMap | None, new_nav: NavMap | None, state: str) -> NotExecutable:
+    target = action.attrs.get("target")
+    if target is not None and new_nav is not None:
+        if target not in new_nav.graph:
+            was = old_nav.location(target).area.value if old_nav is not None and target in old_nav.graph else ""
+            return NotExecutable(f"{target} is no longer free", MapChange(ChangeKind.LOCATION_REMOVED, target, was))
+        if not new_nav.graph.has_edge(here, target):
+            was = old_nav.corridor(here, target).density.value if old_nav is not None and \
+                old_nav.graph.has_edge(here, target) else ""
+            return NotExecutable(f"the corridor {here}-{target} is gone",
+                                 MapChange(ChangeKind.CORRIDOR_REMOVED, f"{here}-{target}", was))
+    return NotExecutable(f"my old plan's step '{action.name}' in state '{state}' does not exist any more")
+
+
+def _legs(problem: NavProblem, plan: Plan) -> tuple[tuple[str, str, float], ...]:
+    return tuple((str(st["location"]), str(st["target"]), float(st["speed"]))
+                 for st in plan_steps(problem.mdp, plan.policy) if st["action"] == "moveTo")
+
+
+def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = None, new_plan: Plan | None = None, *,
+                   reason: ReplanReason | None = None, previous_plan_id: int = 0, new_plan_id: int = 0) -> PlanChange:
+    """The :class:`PlanChange` from the announced ``old_plan`` on ``old`` to ``new_plan`` on ``new``
+    (either plan defaults to the problem's optimal plan). ``reason`` defaults to what the changes
+    suggest (:func:`reason_of`)."""
+    old_plan = old_plan or optimal_plan(old.mdp)
+    new_plan = new_plan or optimal_plan(new.mdp)
+    old_legs, new_legs = _legs(old, old_plan), _legs(new, new_plan)
+    changes, elsewhere = diff_maps(old.nav, new.nav, old_legs)
+    changes += price_changes(old.mdp, new.mdp)
+    if old.mission.start != new.mission.start:
+        changes.append(MapChange(ChangeKind.START, new.mission.start, old.mission.start, new.mission.start))
+    old_after: dict[str, float] | None = None
+    why, same = "", False
+    try:
+        carried = carry_over(old.mdp, old_plan.policy, new.mdp, old.nav, new.nav)
+        after = Plan(carried, evaluate(new.mdp, carried))
+        old_after = dict(new.values(after)[0])
+        same = carried.same_as(new.mdp, new_plan.policy)
+    except NotExecutable as exc:
+        why = str(exc)
+        if exc.change is not None and exc.change not in changes and exc.change.kind is not ChangeKind.START:
+            changes.insert(0, exc.change)
+    except PolicyError:
+        why = "my old plan would never reach the goal"
+    return PlanChange(previous_plan_id=previous_plan_id, new_plan_id=new_plan_id,
+                      reason=reason or reason_of(changes, elsewhere), changes=tuple(changes),
+                      old_before=dict(old.values(old_plan)[0]), old_after=old_after, new=dict(new.values(new_plan)[0]),
+                      old_route=describe_route(old.mdp, old_plan.policy),
+                      new_route=describe_route(new.mdp, new_plan.policy), not_executable=why, same_plan=same,
+                      changes_elsewhere=elsewhere, old_legs=old_legs, new_legs=new_legs)
