@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from decimal import ROUND_FLOOR, ROUND_HALF_UP, Decimal
-from typing import Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 from explainable_nav.core.model import QA, Criterion, QAKind
 from explainable_nav.core.results import SkipReason
@@ -479,3 +479,129 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *,
     paragraphs = [_paper_solution(facts, formats, subject)]
     paragraphs += [_paper_alternative(facts, a, formats, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)
+
+
+# === plan changes (issue 11): "why did you change your plan?" ================================
+# The re-plan contrast in the paper's style: what changed on the old route, what keeping the old
+# route would now do to each QA, and what the new route trades against that. The xplanning style
+# has no such sentence (the original never re-plans), so it says the same.
+
+# How a changed map element is told; {element}, {before}, {after} are filled in. Density and area
+# names are the map's (clear / sparse / dense, public / semi-private / private).
+CHANGE_WORDS: dict[str, str] = {
+    "density": "the corridor {element} is now {after_words}",
+    "corridor_removed": "the corridor {element} is gone",
+    "length": "the corridor {element} is now {after} m long instead of {before} m",
+    "area": "{element} is now {after_article} area",
+    "location_removed": "{element} is no longer free",
+    "start": "I am now at {after} instead of {before}",
+    "elsewhere": "the map changed away from my old route",
+}
+DENSITY_WORDS: dict[str, str] = {"clear": "clear", "sparse": "partly blocked by obstacles",
+                                 "dense": "dense with obstacles"}
+#: At most this many changes are listed; the rest are counted ("and 3 other changes").
+MAX_CHANGES_TOLD = 4
+
+
+def _price_unit(qa: QA) -> str:
+    """What one unit of a QA is called in a price: "a second of travel time", "a collision"."""
+    w = Words.of(qa)
+    if qa.kind is QAKind.COUNT:
+        return _article(w.event)
+    if qa.kind is QAKind.NONSTANDARD:
+        return f"a point of {w.noun} penalty"
+    return f"{_article(w.unit)} of {w.noun}" if w.unit else f"a unit of {w.noun}"
+
+
+def _price_number(text: str) -> str:
+    return number_text(rounded(float(text), 2))
+
+
+def change_phrase(change: Any, qas: Sequence[QA] = ()) -> str:
+    """One changed element in words: "the corridor h3-h4 is now dense with obstacles"."""
+    if change.kind == "price":
+        qa = next((q for q in qas if q.name == change.element), None)
+        unit = _price_unit(qa) if qa else f"a unit of {change.element.replace('_', ' ')}"
+        return (f"the price of {unit} went from {_price_number(change.before)} to "
+                f"{_price_number(change.after)}")
+    template = CHANGE_WORDS.get(change.kind, "{element} changed")
+    after = change.after
+    return template.format(element=change.element, before=change.before, after=after,
+                           after_words=DENSITY_WORDS.get(after, after),
+                           after_article=_article(after) if after else "another")
+
+
+def _told_changes(facts: Any) -> str:
+    phrases = [change_phrase(c, facts.qas) for c in facts.changes]
+    if not phrases:
+        return CHANGE_WORDS["elsewhere"] if facts.changes_elsewhere else ""
+    if len(phrases) > MAX_CHANGES_TOLD:
+        rest = len(phrases) - MAX_CHANGES_TOLD + 1
+        phrases = phrases[:MAX_CHANGES_TOLD - 1] + [f"{rest} other things changed on my old route"]
+    return _join(phrases)
+
+
+def _moves(facts: Any, amounts: Mapping[str, float], formats, per: str | None) -> list[str]:
+    """"raise the expected number of collisions from 0 to 0.4" per QA that moved, in QA order."""
+    out = []
+    for qa in facts.qas:
+        if qa.name not in amounts:
+            continue
+        verb = "raise" if amounts[qa.name] > 0 else "lower"
+        before, after = facts.old_before[qa.name], facts.old_after[qa.name]
+        b, a = _paper_amount(qa, before, formats), _paper_amount(qa, after, formats)
+        out.append(f"{verb} the {_paper_noun(qa)} from {b} to {a}")
+    text = _join(out)
+    return [text + (f" per {per}" if per and out else "")] if out else []
+
+
+def _amounts(facts: Any, amounts: Mapping[str, float], formats, per: str | None) -> str:
+    parts = [f"the {_paper_noun(q)} by {_paper_amount(q, amounts[q.name], formats)}"
+             for q in facts.qas if q.name in amounts]
+    return _join(parts) + (f" per {per}" if per and parts else "")
+
+
+def verbalize_change(facts: Any, style: str = "paper", *,
+                     formats: Mapping[str, NumberFormat] | None = None) -> str:
+    """The re-plan explanation of a :class:`~explainable_nav.explain.change.ChangeFacts`; empty
+    when the new plan is the old one (nothing to explain)."""
+    if style not in STYLES:
+        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+    if facts.same_plan:
+        return ""
+    per = (facts.per or "step") if facts.criterion is Criterion.AVERAGE else None
+    head = f"I changed my route from ({facts.old_route}) to ({facts.new_route})"
+    moved = any(c.kind == "start" for c in facts.changes)
+    told = _told_changes(facts)
+    gains, losses = facts.new_against_old
+    if facts.old_after is None:
+        reason = facts.not_executable
+        cannot = "so I can no longer follow my old route"
+        if reason and reason not in told:
+            cannot += f" ({reason})"
+        first = f"{head}: {told}, {cannot}." if told else f"{head}: {reason}, {cannot}."
+        against = "Compared with the route I announced"
+    elif moved:  # from another place, before and after are not comparable: only old-from-here vs new
+        first = f"{head}: {told}." if told else f"{head}."
+        against = "Compared with following my old plan from here"
+    else:
+        moves = _moves(facts, facts.keeping_costs, formats, per)
+        consequence = f"so keeping my old route would {moves[0]}" if moves else \
+            "and my old route's expected values stay the same"
+        first = f"{head}: {told}, {consequence}." if told else f"{head}: {consequence}."
+        against = "Compared with keeping it"
+    if facts.world_improved and not moved:
+        better, _ = facts.against_announced
+        second = (f"The world improved: the new route is better than the one I announced on every count, "
+                  f"it reduces {_amounts(facts, better, formats, per)}.")
+    elif gains and losses:
+        second = (f"{against}, the new route reduces {_amounts(facts, gains, formats, per)} but increases "
+                  f"{_amounts(facts, losses, formats, per)}.")
+    elif losses:
+        second = f"{against}, the new route increases {_amounts(facts, losses, formats, per)}."
+    elif gains:
+        second = f"{against}, the new route reduces {_amounts(facts, gains, formats, per)} and makes nothing worse."
+    else:
+        second = f"{against}, the new route is as good on every count."
+    return f"{first} {second}"
+
