@@ -16,6 +16,7 @@ from typing import Sequence
 COMMANDS = {
     "solve": "solve",
     "explain": "explain",
+    "explain-change": "explain_change",
     "check-preference": "check_preference",
     "render": "render",
     "replay": "replay",
