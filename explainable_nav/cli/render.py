@@ -3,6 +3,10 @@
 One panel per plan (``--overlay``: all on one map, a colour each), PNG or SVG by the
 suffix of ``--out``. Full-speed legs are blue, slower legs light blue; circles, squares and
 pentagons are public, semi-private and private areas; bars beside a corridor are obstacles.
+
+A change of plan (``--new-map``, ``--new-mission``, ``--new-profile`` or ``--start``, as
+``explain-change`` takes them): one panel on the new map, the old route grey and dashed, the
+corridors that changed on it in red, the new route in blue, and the explanation as its caption.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from typing import Any
 
 from explainable_nav.cli import UserError
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
-from explainable_nav.explain.render import FORMATS, drawn_plans, legs_from_steps, render, save
+from explainable_nav.explain.render import FORMATS, DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import parse_order
@@ -30,7 +34,33 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--overlay", action="store_true", help="draw every plan on one map, a colour per plan")
     p.add_argument("--solution-only", action="store_true", help="draw the solution alone")
     p.add_argument("--dpi", type=float, default=100.0, help="pixels per inch of a PNG (default 100)")
+    change = p.add_argument_group("a change of plan (as explain-change takes it)")
+    change.add_argument("--new-map", metavar="MAP", help="the changed map: draw the old route greyed beside the new")
+    change.add_argument("--new-mission", metavar="MISSION", help="the changed mission (same goal, other prices)")
+    change.add_argument("--new-profile", metavar="PROFILE", help="new prices: a profile file")
+    change.add_argument("--start", metavar="LOCATION", help="the robot's location when it re-plans")
     return p
+
+
+def _is_change(args: argparse.Namespace) -> bool:
+    return bool(args.new_map or args.new_mission or args.new_profile or args.start)
+
+
+def _change_figure(args: argparse.Namespace) -> Any:
+    from explainable_nav.cli.explain_change import problems, words
+    from explainable_nav.navigation.change import explain_change
+
+    if args.overlay or args.solution_only or args.order:
+        raise UserError("--overlay, --solution-only and --order do not apply to a change of plan (one panel)")
+    old, new = problems(args)
+    change = explain_change(old, new)
+    text = words(change, new, "paper") or f"My plan stays the same ({change.old_route})."
+    new_plan = DrawnPlan("new plan", tuple(Leg(*leg) for leg in change.new_legs), text)
+    old_plan = DrawnPlan("old plan", tuple(Leg(*leg) for leg in change.old_legs))
+    m = new.mission
+    ends = dict(waypoints=m.waypoints) if m.is_patrol else dict(start=m.start, goal=m.goal)
+    return render(new.nav, [new_plan], greyed=[old_plan], highlight=change.changed_corridors, gone=old.nav,
+                  title=f"{m.name or 'mission'}: why the plan changed", **ends)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -41,6 +71,16 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--out: '{out}' must end in .png or .svg")
     if not out.parent.is_dir():
         raise UserError(f"--out: folder '{out.parent}' does not exist; create it or choose another path")
+    fig = _change_figure(args) if _is_change(args) else _plans_figure(args)
+    try:
+        save(fig, out, dpi=args.dpi)
+    except OSError as exc:
+        raise UserError(f"--out: cannot write '{out}': {exc.strerror or exc}") from None
+    print(out)
+    return 0
+
+
+def _plans_figure(args: argparse.Namespace) -> Any:
     problem = load_problem(args)
     ex = explain(problem, parse_order(args.order) if args.order else None)
     contrast, mission = ex.contrast, problem.mission
@@ -56,9 +96,4 @@ def run(args: argparse.Namespace) -> int:
         title = f"{mission.name or 'mission'}: {mission.start} → {mission.goal}"
         fig = render(problem.nav, panels, start=mission.start, goal=mission.goal, overlay=args.overlay,
                      title=title)
-    try:
-        save(fig, out, dpi=args.dpi)
-    except OSError as exc:
-        raise UserError(f"--out: cannot write '{out}': {exc.strerror or exc}") from None
-    print(out)
-    return 0
+    return fig

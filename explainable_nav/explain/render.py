@@ -84,14 +84,24 @@ def drawn_plans(facts: Any, legs: Sequence[Sequence[Leg]]) -> list[DrawnPlan]:
 
 def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str] | None = None,
            goal: str | None = None, waypoints: Sequence[str] = (), overlay: bool = False,
-           title: str | None = None, labels: bool = True) -> Figure:
+           title: str | None = None, labels: bool = True, greyed: Sequence[DrawnPlan] = (),
+           highlight: Sequence[tuple[str, str]] = (), gone: Any = None) -> Figure:
     """A figure of ``plans`` on ``navmap``: a panel per plan, or one panel if ``overlay``.
 
     A patrol has no ``goal``: give its ``waypoints`` (ringed and numbered in visiting order).
+    A change of plan: ``greyed`` plans (the old route) are drawn grey under every panel's plans,
+    ``highlight`` corridors (changed on the old route) in red; ``gone`` is the old map, whose
+    locations the old route or a removed corridor may need where the new map lost them.
     """
     if not plans:
         raise ValueError("plans: nothing to draw; give at least one plan")
     locs = {loc.id: loc for loc in navmap.locations}
+    ghosts = {loc.id: loc for loc in (gone.locations if gone is not None else ()) if loc.id not in locs}
+    for p in greyed:
+        for leg in p.legs:
+            for end in (leg.a, leg.b):
+                if end not in locs and end not in ghosts:
+                    raise ValueError(f"old plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
     starts = [start] if isinstance(start, str) else list(start or [])
     for which, ids in (("start", starts), ("goal", [goal] if goal else []), ("waypoints", list(waypoints))):
         for i in ids:
@@ -102,14 +112,16 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
             for end in (leg.a, leg.b):
                 if end not in locs:
                     raise ValueError(f"plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
-    xs = [loc.x for loc in locs.values()]
-    ys = [loc.y for loc in locs.values()]
+    xs = [loc.x for loc in [*locs.values(), *ghosts.values()]]
+    ys = [loc.y for loc in [*locs.values(), *ghosts.values()]]
     span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
     pad = span * 0.07
     box = (min(xs) - pad, max(xs) + pad, min(ys) - pad, max(ys) + pad)
     n = 1 if overlay else len(plans)
     speeds = sorted({leg.speed for p in plans for leg in p.legs})
     groups = _legend_groups(navmap, plans, speeds, overlay)
+    if greyed or highlight:
+        groups.append(_change_legend(bool(greyed), bool(highlight)))
     w, h = _panel_size((box[1] - box[0]) / (box[3] - box[2]))
     titles = [] if overlay else [_panel_title(p, w) for p in plans]
     title_lines = max((t.count("\n") + 1 for t in titles), default=0)
@@ -118,6 +130,7 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     full = speeds[-1] if speeds else None
     for i, ax in enumerate(axes):
         _draw_map(ax, navmap, locs, labels)
+        _draw_change(ax, greyed, highlight, {**ghosts, **locs}, ghosts)
         shown = plans if overlay else [plans[i]]
         for j, p in enumerate(shown):
             colour = OVERLAY_COLOURS[j % len(OVERLAY_COLOURS)] if overlay else None
@@ -283,6 +296,36 @@ def _draw_ends(ax, locs, starts: list[str], goal: str | None, waypoints: list[st
                    zorder=4, gid=f"end-{kind}")
         ax.annotate(which, (loc.x, loc.y), xytext=(0, 15), textcoords="offset points", ha="center",
                     fontsize=9, fontweight="bold", zorder=5)
+
+
+GREYED, HIGHLIGHT = "#9a9a9a", "#e41a1c"
+
+
+def _draw_change(ax, greyed: Sequence[DrawnPlan], highlight: Sequence[tuple[str, str]], locs, ghosts) -> None:
+    """The old route grey and dashed under the plans, changed corridors red beneath everything,
+    locations the new map lost as grey crosses."""
+    for a_id, b_id in highlight:
+        if a_id in locs and b_id in locs:
+            a, b = locs[a_id], locs[b_id]
+            ax.plot([a.x, b.x], [a.y, b.y], color=HIGHLIGHT, lw=11, alpha=0.45, zorder=0.5,
+                    solid_capstyle="round", gid="changed-corridor")
+    for p in greyed:
+        for leg in p.legs:
+            a, b = locs[leg.a], locs[leg.b]
+            ax.plot([a.x, b.x], [a.y, b.y], color=GREYED, lw=6.5, ls=(0, (2.5, 1.5)), alpha=0.8, zorder=2.5,
+                    gid="old-route")
+    if ghosts:
+        ax.scatter([g.x for g in ghosts.values()], [g.y for g in ghosts.values()], s=MARKER_SIZE ** 2, marker="x",
+                   c=GREYED, linewidths=1.5, zorder=4, gid="gone-location")
+
+
+def _change_legend(greyed: bool, highlight: bool) -> list:
+    out = []
+    if greyed:
+        out.append(Line2D([], [], color=GREYED, lw=6.5, ls=(0, (2.5, 1.5)), label=PICTURE_WORDS["old_route"]))
+    if highlight:
+        out.append(Line2D([], [], color=HIGHLIGHT, lw=9, alpha=0.45, label=PICTURE_WORDS["changed"]))
+    return out
 
 
 class _Bars:

@@ -459,6 +459,7 @@ PICTURE_WORDS: dict[str, str] = {
     "sparse": "sparse obstacles", "dense": "dense obstacles",
     "full": "full speed", "half": "half speed", "slower": "slower speed",
     "start": "Start", "goal": "Goal",
+    "old_route": "old route (before the change)", "changed": "changed on the old route",
 }
 
 
