@@ -51,6 +51,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SkippedQA.msg"
   "msg/Explanation.msg"
   "msg/PlannerStatus.msg"
+  "msg/ChangedElement.msg"
+  "msg/PlanChange.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
   DEPENDENCIES std_msgs geometry_msgs

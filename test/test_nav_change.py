@@ -51,7 +51,7 @@ def test_a_corridor_turning_dense_raises_the_old_routes_collisions_exactly():
                         previous_plan_id=3, new_plan_id=4)
     assert (ch.previous_plan_id, ch.new_plan_id, ch.reason) == (3, 4, ReplanReason.MASK)
     assert ch.old_route == "h2 => h3 => h4"
-    assert ch.changes == (MapChange(ChangeKind.DENSITY, "h3-h4", "clear", "dense"),)
+    assert ch.changes == (MapChange(ChangeKind.DENSITY, "h3-h4", "clear", "dense", ("h3", "h4")),)
     assert ch.changes_elsewhere == 0 and not ch.not_executable and not ch.same_plan
     # announced: 10 m at full speed, nothing on the way
     assert ch.old_before["travel_time"] == pytest.approx(10 / FAST)
@@ -70,7 +70,7 @@ def test_a_removed_corridor_makes_the_old_plan_not_executable_and_says_which():
     ch = explain_change(problem(floor()), problem(floor(drop=("h3-h4",))))
     assert ch.old_after is None
     assert ch.not_executable == "the corridor h3-h4 is gone"
-    assert ch.changes[0] == MapChange(ChangeKind.CORRIDOR_REMOVED, "h3-h4", "clear", "")
+    assert ch.changes[0] == MapChange(ChangeKind.CORRIDOR_REMOVED, "h3-h4", "clear", "", ("h3", "h4"))
     assert ch.reason is ReplanReason.MAP
     assert ch.new_route == "h2 => s1 => s2 => h4"
     assert ch.new["travel_time"] == pytest.approx(18 / FAST)

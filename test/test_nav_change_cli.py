@@ -45,7 +45,8 @@ def test_json_gives_the_old_plan_before_and_after_and_the_new_plan(files, capsys
     assert code == 0
     d = json.loads(out)
     assert d["reason"] == "mask" and d["old_route"] == "h2 => h3 => h4"
-    assert d["changes"] == [{"kind": "density", "element": "h3-h4", "before": "clear", "after": "dense"}]
+    assert d["changes"] == [{"kind": "density", "element": "h3-h4", "before": "clear", "after": "dense",
+                             "ends": ["h3", "h4"]}]
     # $20 a collision: full speed through both corridors (0.2 collisions; after the change 0.2 + 0.4)
     assert d["old_before"]["collision"] == pytest.approx(0.2)
     assert d["old_after"]["collision"] == pytest.approx(0.6)
@@ -69,7 +70,7 @@ def test_new_prices_by_mission_or_profile_give_the_same_contrast(files, capsys):
     assert json.loads(by_mission) == json.loads(by_profile)
     d = json.loads(by_mission)
     assert d["reason"] == "prices" and d["changes"] == [{"kind": "price", "element": "collision", "before": "20",
-                                                           "after": "100"}]
+                                                           "after": "100", "ends": []}]
     assert d["old_after"] == pytest.approx(d["old_before"]) and d["new"]["collision"] == 0.0
     assert "the price of a collision went from 20 to 100" in d["explanation"]
 

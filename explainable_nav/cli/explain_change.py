@@ -65,7 +65,8 @@ def problems(args: argparse.Namespace) -> tuple[NavProblem, NavProblem]:
 
 def change_json(change: PlanChange, text: str) -> dict:
     return {"reason": change.reason.value,
-            "changes": [{"kind": c.kind.value, "element": c.element, "before": c.before, "after": c.after}
+            "changes": [{"kind": c.kind.value, "element": c.element, "before": c.before, "after": c.after,
+                         "ends": list(c.ends)}
                         for c in change.changes],
             "changes_elsewhere": change.changes_elsewhere, "old_route": change.old_route,
             "new_route": change.new_route, "old_before": dict(change.old_before),

@@ -74,6 +74,7 @@ class MapChange:
     element: str
     before: str = ""
     after: str = ""
+    ends: tuple[str, ...] = ()  # a corridor's two location ids (lattice ids may contain '-')
 
 
 class NotExecutable(Exception):
@@ -112,8 +113,7 @@ class PlanChange:
     @property
     def changed_corridors(self) -> tuple[tuple[str, str], ...]:
         """The changed corridors on the old route as (a, b) pairs, for highlighting."""
-        return tuple(tuple(c.element.split("-", 1)) for c in self.changes  # type: ignore[misc]
-                     if c.kind in (ChangeKind.DENSITY, ChangeKind.CORRIDOR_REMOVED, ChangeKind.LENGTH))
+        return tuple((c.ends[0], c.ends[1]) for c in self.changes if len(c.ends) == 2)
 
 
 # --- the world: maps, prices, start ------------------------------------------------------------
@@ -148,16 +148,16 @@ def diff_maps(old: NavMap, new: NavMap, legs: Sequence[tuple[str, str, float]]) 
 
 
 def _corridor_changes(old: NavMap, new: NavMap, a: str, b: str) -> list[MapChange]:
-    name = f"{a}-{b}"
+    name, ends = f"{a}-{b}", (a, b)
     was = old.graph.edges[a, b]["corridor"]
     if not new.graph.has_edge(a, b):
-        return [MapChange(ChangeKind.CORRIDOR_REMOVED, name, was.density.value, "")]
+        return [MapChange(ChangeKind.CORRIDOR_REMOVED, name, was.density.value, "", ends)]
     now = new.graph.edges[a, b]["corridor"]
     out = []
     if now.density is not was.density:
-        out.append(MapChange(ChangeKind.DENSITY, name, was.density.value, now.density.value))
+        out.append(MapChange(ChangeKind.DENSITY, name, was.density.value, now.density.value, ends))
     if abs(now.length - was.length) > 1e-9 * max(1.0, was.length):
-        out.append(MapChange(ChangeKind.LENGTH, name, f"{was.length:g}", f"{now.length:g}"))
+        out.append(MapChange(ChangeKind.LENGTH, name, f"{was.length:g}", f"{now.length:g}", ends))
     return out
 
 
@@ -242,7 +242,7 @@ def _blocked(here: str, action, old_nav: NavMap | None, new_nav: NavMap | None, 
             was = old_nav.corridor(here, target).density.value if old_nav is not None and \
                 old_nav.graph.has_edge(here, target) else ""
             return NotExecutable(f"the corridor {here}-{target} is gone",
-                                 MapChange(ChangeKind.CORRIDOR_REMOVED, f"{here}-{target}", was))
+                                 MapChange(ChangeKind.CORRIDOR_REMOVED, f"{here}-{target}", was, "", (here, target)))
     return NotExecutable(f"my old plan's step '{action.name}' in state '{state}' does not exist any more")
 
 
