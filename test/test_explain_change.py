@@ -111,3 +111,12 @@ def test_facts_refuse_missing_values():
         ChangeFacts("total", QAS, "", "", (), {q.name: 0.0 for q in QAS}, None, {q.name: 0.0 for q in QAS})
     with pytest.raises(ValueError, match="style"):
         verbalize_change(facts({}, {}, {"travel_time": 1.0}), style="haiku")
+
+
+def test_a_run_of_corridors_with_the_same_change_is_told_as_one():
+    run = [ChangedElement("density", f"({i}, 0)-({i + 1}, 0)", "clear", "dense", (f"({i}, 0)", f"({i + 1}, 0)"))
+           for i in (2, 3, 4)]
+    other = ChangedElement("density", "(7, 0)-(8, 0)", "clear", "sparse", ("(7, 0)", "(8, 0)"))
+    text = verbalize_change(facts({}, {"collision": 1.2}, {"travel_time": 4.0}, run + [other]))
+    assert ("the corridors from (2, 0) to (5, 0) are now dense with obstacles and the corridor (7, 0)-(8, 0) is now "
+            "partly blocked by obstacles, so") in text

@@ -31,6 +31,7 @@ class ChangedElement:
     element: str
     before: str = ""
     after: str = ""
+    ends: tuple[str, ...] = ()  # a corridor's two location ids, in travel order
 
 
 @dataclass(frozen=True)
@@ -97,8 +98,8 @@ class ChangeFacts:
            per: str | None = None, tolerance: float = 1e-6) -> "ChangeFacts":
         """The facts of a :class:`~explainable_nav.navigation.change.PlanChange` (or anything with
         its fields; a change's ``kind`` may be an enum or its value)."""
-        elements = tuple(ChangedElement(str(getattr(c.kind, "value", c.kind)), c.element, c.before, c.after)
-                         for c in change.changes)
+        elements = tuple(ChangedElement(str(getattr(c.kind, "value", c.kind)), c.element, c.before, c.after,
+                                        tuple(c.ends)) for c in change.changes)
         return cls(criterion=criterion, qas=qas, old_route=change.old_route, new_route=change.new_route,
                    changes=elements, old_before=dict(change.old_before),
                    old_after=None if change.old_after is None else dict(change.old_after), new=dict(change.new),

@@ -497,6 +497,9 @@ CHANGE_WORDS: dict[str, str] = {
     "location_removed": "{element} is no longer free",
     "start": "I am now at {after} instead of {before}",
     "elsewhere": "the map changed away from my old route",
+    # a run of corridors on the route with the same change, e.g. on a lattice roadmap
+    "density_run": "the corridors from {first} to {last} are now {after_words}",
+    "corridor_removed_run": "the corridors from {first} to {last} are gone",
 }
 DENSITY_WORDS: dict[str, str] = {"clear": "clear", "sparse": "partly blocked by obstacles",
                                  "dense": "dense with obstacles"}
@@ -532,8 +535,29 @@ def change_phrase(change: Any, qas: Sequence[QA] = ()) -> str:
                            after_article=_article(after) if after else "another")
 
 
+def _runs(changes: Sequence[Any]) -> list[tuple[Any, str]]:
+    """Consecutive corridor changes of one kind and outcome along the route, joined end to end, as
+    (change, last location) pairs; a single change has last location ""."""
+    out: list[list] = []
+    for c in changes:
+        prev = out[-1] if out else None
+        if (prev is not None and c.kind in ("density", "corridor_removed") and len(c.ends) == 2
+                and (prev[0].kind, prev[0].before, prev[0].after) == (c.kind, c.before, c.after)
+                and len(prev[0].ends) == 2 and (prev[1] or prev[0].ends[1]) == c.ends[0]):
+            prev[1] = c.ends[1]
+        else:
+            out.append([c, ""])
+    return [(c, last) for c, last in out]
+
+
 def _told_changes(facts: Any) -> str:
-    phrases = [change_phrase(c, facts.qas) for c in facts.changes]
+    phrases = []
+    for c, last in _runs(facts.changes):
+        if last:
+            phrases.append(CHANGE_WORDS[f"{c.kind}_run"].format(first=c.ends[0], last=last,
+                                                                after_words=DENSITY_WORDS.get(c.after, c.after)))
+        else:
+            phrases.append(change_phrase(c, facts.qas))
     if not phrases:
         return CHANGE_WORDS["elsewhere"] if facts.changes_elsewhere else ""
     if len(phrases) > MAX_CHANGES_TOLD:

@@ -41,10 +41,10 @@ from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.map import NavMap
-from explainable_nav.navigation.policy_io import describe_route, plan_steps
+from explainable_nav.navigation.policy_io import plan_steps, route_text
 
 __all__ = ["ReplanReason", "ChangeKind", "MapChange", "PlanChange", "NotExecutable", "carry_over",
-           "diff_maps", "price_changes", "route_corridors", "explain_change", "reason_of"]
+           "diff_maps", "price_changes", "same_map", "route_of", "route_corridors", "explain_change", "reason_of"]
 
 
 class ReplanReason(str, Enum):
@@ -169,6 +169,13 @@ def _location_changes(old: NavMap, new: NavMap, loc: str) -> list[MapChange]:
     return [MapChange(ChangeKind.AREA, loc, was.value, now.value)] if now is not was else []
 
 
+def same_map(a: NavMap, b: NavMap) -> bool:
+    """The same locations (ids, places, areas) and corridors (ends, lengths, densities)."""
+    def corridors(m: NavMap) -> set:
+        return {(frozenset((c.a, c.b)), c.length, c.density) for c in m.corridors}
+    return set(a.locations) == set(b.locations) and corridors(a) == corridors(b)
+
+
 def price_changes(old: MDP, new: MDP, rel_tol: float = 1e-9) -> list[MapChange]:
     """QAs whose price per unit (weight / scale: the dollars one unit adds to the cost) changed."""
     out = []
@@ -246,16 +253,27 @@ def _blocked(here: str, action, old_nav: NavMap | None, new_nav: NavMap | None, 
     return NotExecutable(f"my old plan's step '{action.name}' in state '{state}' does not exist any more")
 
 
+def route_of(problem: NavProblem, legs: Sequence[tuple[str, str, float]], straight_runs: bool = False) -> str:
+    """A route as the texts write it (``=>`` full speed, ``->`` slower); ``straight_runs`` (a lattice
+    roadmap, whose locations are many and unnamed): straight runs at one speed told as one leg."""
+    if not legs:
+        return ""
+    fastest = max(problem.domain.speeds)
+    positions = {loc.id: (loc.x, loc.y) for loc in problem.nav.locations} if straight_runs else None
+    return route_text(legs[0][0], [(a, b, v >= fastest) for a, b, v in legs], positions)
+
+
 def _legs(problem: NavProblem, plan: Plan) -> tuple[tuple[str, str, float], ...]:
     return tuple((str(st["location"]), str(st["target"]), float(st["speed"]))
                  for st in plan_steps(problem.mdp, plan.policy) if st["action"] == "moveTo")
 
 
 def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = None, new_plan: Plan | None = None, *,
-                   reason: ReplanReason | None = None, previous_plan_id: int = 0, new_plan_id: int = 0) -> PlanChange:
+                   reason: ReplanReason | None = None, previous_plan_id: int = 0, new_plan_id: int = 0,
+                   straight_runs: bool = False) -> PlanChange:
     """The :class:`PlanChange` from the announced ``old_plan`` on ``old`` to ``new_plan`` on ``new``
     (either plan defaults to the problem's optimal plan). ``reason`` defaults to what the changes
-    suggest (:func:`reason_of`)."""
+    suggest (:func:`reason_of`); ``straight_runs``: routes as on a lattice (:func:`route_of`)."""
     old_plan = old_plan or optimal_plan(old.mdp)
     new_plan = new_plan or optimal_plan(new.mdp)
     old_legs, new_legs = _legs(old, old_plan), _legs(new, new_plan)
@@ -279,6 +297,6 @@ def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = Non
     return PlanChange(previous_plan_id=previous_plan_id, new_plan_id=new_plan_id,
                       reason=reason or reason_of(changes, elsewhere), changes=tuple(changes),
                       old_before=dict(old.values(old_plan)[0]), old_after=old_after, new=dict(new.values(new_plan)[0]),
-                      old_route=describe_route(old.mdp, old_plan.policy),
-                      new_route=describe_route(new.mdp, new_plan.policy), not_executable=why, same_plan=same,
+                      old_route=route_of(old, old_legs, straight_runs),
+                      new_route=route_of(new, new_legs, straight_runs), not_executable=why, same_plan=same,
                       changes_elsewhere=elsewhere, old_legs=old_legs, new_legs=new_legs)

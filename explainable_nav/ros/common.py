@@ -18,6 +18,8 @@ from explainable_nav.ros.recorder import McapRecorder
 
 # --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
 PLAN_TOPIC = "/explainable_nav/plan"  # explainable_nav_msgs/Explanation without text: planner -> explainer
+PLAN_CHANGE_TOPIC = "/explainable_nav/plan_change"  # explainable_nav_msgs/PlanChange without text: planner -> explainer
+CHANGE_EXPLANATION_TOPIC = "/explainable_nav/change_explanation"  # explainable_nav_msgs/PlanChange with its words
 CONTEXT_TOPIC = "/explainable_nav/context"  # std_msgs/String JSON: QA vocabulary + roadmap, planner -> explainer
 STATUS_TOPIC = "/explainable_nav/status"  # explainable_nav_msgs/PlannerStatus
 EXPLANATION_TOPIC = "/explainable_nav/explanation"  # explainable_nav_msgs/Explanation

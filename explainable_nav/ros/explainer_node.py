@@ -1,6 +1,8 @@
 """The explainer node: the planner's typed result in, words and pictures out.
 
-Subscribes to the planner's result (:data:`~explainable_nav.ros.common.PLAN_TOPIC`) and
+Subscribes to the planner's result (:data:`~explainable_nav.ros.common.PLAN_TOPIC`), its re-plan
+contrasts (:data:`~explainable_nav.ros.common.PLAN_CHANGE_TOPIC`: why the plan changed, said after the
+new plan's explanation, on the text topic too, with the old route greyed in the markers) and the
 problem context; publishes the typed ``Explanation`` with its text, the text alone on a
 ``std_msgs/String``, the solution's ``nav_msgs/Path`` and a ``MarkerArray`` (one colour per
 plan, full-speed legs wide and solid, half-speed legs thin and translucent; area kinds as
@@ -29,11 +31,13 @@ from nav_msgs.msg import Path
 from explainable_nav.core.model import ModelError
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
-                                        EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
+from explainable_nav.ros.plan_change import change_markers, change_text
+from explainable_nav.ros.common import (ANSWERS_TOPIC, CHANGE_EXPLANATION_TOPIC, CHECK_PREFERENCE_SERVICE,
+                                        CONTEXT_TOPIC, EXPLAIN_SERVICE, EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC,
+                                        PATH_TOPIC, PLAN_CHANGE_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
-from explainable_nav_msgs.msg import Explanation
+from explainable_nav_msgs.msg import Explanation, PlanChange
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
 
@@ -56,18 +60,22 @@ class ExplainerNode(Node):
         self._context: dict[str, Any] | None = None
         self._pending: Explanation | None = None
         self._latest: Explanation | None = None
+        self._change: PlanChange | None = None  # the latest re-plan contrast, said once its plan is explained
+        self._said: tuple[int, int] | None = None  # (previous, new) plan ids of the change last said
 
         group = ReentrantCallbackGroup()
         self._explanation_pub = self.create_publisher(Explanation, EXPLANATION_TOPIC, LATCHED)
         self._text_pub = self.create_publisher(String, TEXT_TOPIC, LATCHED)
         self._path_pub = self.create_publisher(Path, PATH_TOPIC, LATCHED)
         self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
+        self._change_pub = self.create_publisher(PlanChange, CHANGE_EXPLANATION_TOPIC, LATCHED)
         # Service traffic goes out on topics too, so a recording (and any tool) sees it.
         self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
         self._preference_requests_pub = self.create_publisher(String, PREFERENCE_REQUESTS_TOPIC, 10)
         self._preference_answers_pub = self.create_publisher(String, PREFERENCE_ANSWERS_TOPIC, 10)
         self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
         self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
+        self.create_subscription(PlanChange, PLAN_CHANGE_TOPIC, self._on_change, LATCHED, callback_group=group)
         planner = self._p("planner").rstrip("/")
         self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
@@ -112,6 +120,15 @@ class ExplainerNode(Node):
                 return
         self._explain_and_publish(msg)
 
+    def _on_change(self, msg: PlanChange) -> None:
+        if self._record_inputs:
+            self.recording.record(PLAN_CHANGE_TOPIC, msg, LATCHED)
+        with self._lock:
+            self._change = msg
+            ready = self._latest is not None and self._latest.plan_id == msg.new_plan_id
+        if ready:  # else said right after its plan's explanation
+            self._say_change(msg)
+
     # --- words and pictures --------------------------------------------------------------------
     def _words(self, msg: Explanation, style: str, thresholds: dict[str, float] | None = None) -> str:
         with self._lock:
@@ -131,15 +148,58 @@ class ExplainerNode(Node):
         with self._lock:
             self._latest = out
             positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
-            locations = self._context.get("locations", ())
         self._publish(self._explanation_pub, EXPLANATION_TOPIC, out, LATCHED)
         self._publish(self._text_pub, TEXT_TOPIC, String(data=out.text), LATCHED)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
         self._publish(self._path_pub, PATH_TOPIC, convert.path_msg(out.solution, positions, header), LATCHED)
-        markers = convert.plan_markers(out, positions, float(self._p("markers.line_width")))
-        markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
-        self._publish(self._markers_pub, MARKERS_TOPIC, markers, LATCHED)
+        with self._lock:
+            change = self._change if self._change is not None and self._change.new_plan_id == out.plan_id else None
+        self._publish_markers(out, change)
         self.get_logger().info(f"plan {out.plan_id}: {out.text.splitlines()[0] if out.text else ''}")
+        if change is not None:
+            self._say_change(change, markers=False)
+
+    def _publish_markers(self, out: Explanation, change: PlanChange | None) -> None:
+        """The plans and area kinds; with a change of plan, the old route greyed and the corridors
+        that changed on it highlighted (one array: the plan markers start with DELETEALL)."""
+        with self._lock:
+            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
+            locations = self._context.get("locations", ())
+        header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
+        width = float(self._p("markers.line_width"))
+        markers = convert.plan_markers(out, positions, width)
+        markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
+        if change is not None and not change.same_plan:
+            markers.markers += change_markers(change, width, lambda: header).markers
+        self._publish(self._markers_pub, MARKERS_TOPIC, markers, LATCHED)
+
+    def _say_change(self, msg: PlanChange, markers: bool = True) -> None:
+        """Why the plan changed, after the new plan's own explanation; nothing when it stayed the same."""
+        style = self._p("style")
+        with self._lock:  # the plan and its change arrive on two topics: say it once, whichever is last
+            if self._said == (msg.previous_plan_id, msg.new_plan_id):
+                return
+            self._said = (msg.previous_plan_id, msg.new_plan_id)
+        try:
+            with self._lock:
+                ctx = self._context
+            if ctx is None:
+                raise ModelError("no problem context from the planner yet")
+            text = change_text(msg, ctx, style)
+        except Exception as exc:  # noqa: BLE001 - a bad message is one log line; the node keeps serving
+            self.get_logger().error(f"plan change {msg.previous_plan_id} -> {msg.new_plan_id}: cannot explain it: "
+                                    f"{type(exc).__name__}: {exc}")
+            return
+        out = copy.copy(msg)
+        out.style, out.text = style, text
+        self._publish(self._change_pub, CHANGE_EXPLANATION_TOPIC, out, LATCHED)
+        if text:
+            self._publish(self._text_pub, TEXT_TOPIC, String(data=text), LATCHED)
+            self.get_logger().info(f"plan {msg.new_plan_id} (was {msg.previous_plan_id}): {text}")
+        with self._lock:
+            latest = self._latest
+        if markers and latest is not None:
+            self._publish_markers(latest, msg)
 
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
         pub.publish(msg)

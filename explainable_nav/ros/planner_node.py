@@ -41,12 +41,15 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
-                                        STATUS_TOPIC,
+from explainable_nav.navigation.change import ReplanReason, same_map
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_CHANGE_TOPIC, PLAN_TOPIC,
+                                        REQUESTS_TOPIC, STATUS_TOPIC,
                                         Recording, declare, failure_reason, run_main)
+from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
-                                          roadmap_params, start_param, user_profile)
+                                          parameter_replan_reason, plan_change_of, roadmap_params, start_param,
+                                          user_profile)
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -63,6 +66,7 @@ class Request:
     start: str | tuple[float, float] | None
     reason: str
     patrol: tuple[str, ...] = ()
+    replan: str = ""  # a ReplanReason value when the same mission is re-planned; "" for a new one
 
 
 class PlannerNode(Node):
@@ -72,6 +76,7 @@ class PlannerNode(Node):
         self._lock = threading.Lock()
         self._grids: dict[str, Any] = {}
         self._roadmap_dirty = False
+        self._changed_grids: set[str] = set()  # grids received since the last rebuild
         self._navmap: NavMap | None = None
         self._snapper: Snapper | None = None
         self._start: str | tuple[float, float] | None = self._start_param(self._p("start"))
@@ -97,6 +102,7 @@ class PlannerNode(Node):
         self._solver = MutuallyExclusiveCallbackGroup()
         self._status_pub = self.create_publisher(PlannerStatus, STATUS_TOPIC, LATCHED)
         self._plan_pub = self.create_publisher(convert.xmsg.Explanation, PLAN_TOPIC, LATCHED)
+        self._change_pub = self.create_publisher(convert.xmsg.PlanChange, PLAN_CHANGE_TOPIC, LATCHED)
         self._context_pub = self.create_publisher(String, CONTEXT_TOPIC, LATCHED)
         if not self._p("map_file"):
             for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
@@ -229,7 +235,8 @@ class PlannerNode(Node):
             mission = self._patrol or self._goal is not None
             replan = mission and any(n.startswith(REPLAN_PREFIXES) or n in ("start", "patrol") for n in changes)
             if replan:
-                self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}")
+                self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}",
+                                  parameter_replan_reason(changes))
             elif "patrol" in changes:
                 self._plan_id += 1  # a patrol still being solved is not published any more
                 self._status(PlannerStatus.IDLE, f"patrol cleared: waiting for a goal on {self._p('goal_topic')}")
@@ -259,6 +266,7 @@ class PlannerNode(Node):
                 return
             with self._lock:
                 self._grids[key] = grid
+                self._changed_grids.add(key)
                 self._roadmap_dirty = "map" in self._grids
             self._wake.trigger()
         return callback
@@ -293,30 +301,45 @@ class PlannerNode(Node):
             self._start = xy
         self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
 
-    def _new_request(self, goal: tuple[float, float] | None, reason: str) -> Request:
+    def _new_request(self, goal: tuple[float, float] | None, reason: str, replan: str = "") -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
-        is set, the request is the patrol."""
+        is set, the request is the patrol. ``replan``: why the same mission is planned again."""
         self._plan_id += 1
-        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol)
+        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol,
+                                replan)
         r = self._request
         self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
             {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
-             "patrol": list(r.patrol), "reason": reason})), 10)
+             "patrol": list(r.patrol), "reason": reason, "replan": replan})), 10)
         return self._request
 
     # --- solving (the solver callback group) -----------------------------------------------
     def _work(self) -> None:
         with self._lock:
             rebuild, self._roadmap_dirty = self._roadmap_dirty, False
+            changed, self._changed_grids = self._changed_grids, set()
             grids = dict(self._grids)
             req, self._request = self._request, None
+            had_map = self._navmap
         if rebuild and self._rebuild(grids) and req is None:
             with self._lock:
-                if self._patrol and self._request is None:  # a patrol needs no goal: plan it on the new roadmap
-                    req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap")
+                if self._request is None:
+                    req = self._replan_on_new_roadmap(had_map, changed)
                     self._request = None
         if req is not None:
             self._solve(req)
+
+    def _replan_on_new_roadmap(self, before: NavMap | None, changed: set[str]) -> Request | None:
+        """Caller holds the lock. The mission planned again on a roadmap that really changed: a patrol
+        (it needs no goal, so also on the first roadmap) or the current goal (on a later one)."""
+        if before is not None and same_map(before, self._navmap):
+            return None
+        why = (ReplanReason.MAP if "map" in changed else ReplanReason.MASK).value if before is not None else ""
+        if self._patrol:
+            return self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap", why)
+        if self._goal is not None and before is not None:
+            return self._new_request(self._goal, f"re-plan on the new roadmap ({', '.join(sorted(changed))})", why)
+        return None
 
     def _rebuild(self, grids: dict[str, Any]) -> bool:
         try:
@@ -372,10 +395,12 @@ class PlannerNode(Node):
         if not self._current(req.plan_id):
             return
         with self._lock:
-            self._solved = solved
+            announced, self._solved = self._solved, solved
         self._publish_context(solved)
         msg = self._explanation(solved, solved.contrast)
         self._publish(self._plan_pub, PLAN_TOPIC, msg, LATCHED)
+        if req.replan and announced is not None:
+            self._publish_change(announced, solved, req.replan)
         c = solved.contrast
         self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
                      f"{solved.seconds * 1000:.0f} ms", 1.0, req.plan_id)
@@ -384,6 +409,21 @@ class PlannerNode(Node):
         start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
                                         self._p("initialpose_topic"))
         return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
+
+    def _publish_change(self, announced: Solved, solved: Solved, reason: str) -> None:
+        """Why the plan changed, when the same mission was re-planned (a new goal is explained anew)."""
+        try:
+            change = plan_change_of(announced, solved, ReplanReason(reason), lattice=not self._p("map_file"))
+        except Exception as exc:  # noqa: BLE001 - the new plan is out; a failed contrast is one log line
+            self.get_logger().error(f"plan {solved.plan_id}: cannot contrast it with plan {announced.plan_id}: "
+                                    f"{failure_reason(exc)}")
+            return
+        if change is None:
+            return
+        header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
+        msg = plan_change_msg(change, solved.mdp.qas, announced.navmap, solved.navmap,
+                              criterion=solved.mdp.criterion.value, per=solved.problem.per, header=header)
+        self._publish(self._change_pub, PLAN_CHANGE_TOPIC, msg, LATCHED)
 
     @staticmethod
     def _position(nav: NavMap):

@@ -307,3 +307,37 @@ class Planning:
     def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
         """The robot's current plan judged under a user's profile."""
         return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)
+
+
+# --- re-planning the same mission (issue 11) ------------------------------------------------------
+
+def parameter_replan_reason(changes: Mapping[str, Any]) -> str:
+    """Why setting these parameters re-plans the mission: the start moved (pose), the roadmap's
+    parameters changed (map), or prices and other settings (prices); "" for a new patrol."""
+    from explainable_nav.navigation.change import ReplanReason
+
+    if "patrol" in changes:
+        return ""
+    if "start" in changes:
+        return ReplanReason.POSE.value
+    if any(n.startswith("roadmap.") for n in changes):
+        return ReplanReason.MAP.value
+    return ReplanReason.PRICES.value
+
+
+def same_mission(a: Solved, b: Solved) -> bool:
+    """The same goal (or patrol): a re-plan of it, not a new mission."""
+    return (a.mission.kind, a.mission.goal, a.mission.waypoints) == (b.mission.kind, b.mission.goal, b.mission.waypoints)
+
+
+def plan_change_of(announced: Solved, solved: Solved, reason: Any, lattice: bool = False) -> Any:
+    """The :class:`~explainable_nav.navigation.change.PlanChange` from the announced plan to the new
+    one, or None when the new plan is for another mission (a new goal is explained anew).
+    ``lattice``: the map is a roadmap built from grids (routes told by their straight runs)."""
+    from explainable_nav.navigation.change import explain_change
+
+    if not same_mission(announced, solved):
+        return None
+    return explain_change(announced.problem, solved.problem, announced.contrast.solution, solved.contrast.solution,
+                          reason=reason, previous_plan_id=announced.plan_id, new_plan_id=solved.plan_id,
+                          straight_runs=lattice)
