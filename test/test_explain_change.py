@@ -118,5 +118,5 @@ def test_a_run_of_corridors_with_the_same_change_is_told_as_one():
            for i in (2, 3, 4)]
     other = ChangedElement("density", "(7, 0)-(8, 0)", "clear", "sparse", ("(7, 0)", "(8, 0)"))
     text = verbalize_change(facts({}, {"collision": 1.2}, {"travel_time": 4.0}, run + [other]))
-    assert ("the corridors from (2, 0) to (5, 0) are now dense with obstacles and the corridor (7, 0)-(8, 0) is now "
+    assert ("the corridors from (2, 0) to (5, 0) are now dense with obstacles, and the corridor (7, 0)-(8, 0) is now "
             "partly blocked by obstacles, so") in text
