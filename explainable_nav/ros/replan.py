@@ -6,7 +6,8 @@ grids it received, and each request it took on (``/planner/requests``: plan id, 
 This hook feeds them through the same :class:`~explainable_nav.ros.planning.Planning` and the
 same words (:func:`~explainable_nav.ros.convert.explanation_text`) as the nodes. A request
 the recording never finished (superseded by a newer goal, or stopped) is skipped: its status
-stream has no DONE or ERROR for that plan id.
+stream has no DONE or ERROR for that plan id. A request that re-planned the same mission (its
+``replan`` reason set) is followed by why the plan changed, as the explainer says it.
 """
 
 from __future__ import annotations
@@ -24,7 +25,10 @@ from explainable_nav.navigation.roadmap import build_roadmap
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC)
-from explainable_nav.ros.planning import ROADMAP_PARAMETERS, Planning, Snapper, check_settings, roadmap_params
+from explainable_nav.navigation.change import ReplanReason
+from explainable_nav.ros.plan_change import change_text, plan_change_msg
+from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Snapper, Solved, check_settings,
+                                          plan_change_of, roadmap_params)
 
 GRIDS = (("map_topic", "map"), ("area_mask_topic", "area_mask"), ("density_mask_topic", "density_mask"))
 
@@ -44,6 +48,7 @@ class _Replanner:
         self.dirty = False
         self.contexts = contexts
         self.constants = DomainConstants.load(self.p.get("domain_file") or None)
+        self.announced: Solved | None = None  # the last plan published, as the planner keeps it
 
     def planning(self) -> Planning:
         settings = check_settings({q: self.p[f"cost.{q}"] for q in QA_NAMES}, self.p["alternatives.order"],
@@ -69,7 +74,8 @@ class _Replanner:
             raise ModelError(f"map file '{self.p['map_file']}' is gone and the recording has no context")
         return self.contexts[0]
 
-    def solve(self, request: dict[str, Any], style: str) -> str:
+    def solve(self, request: dict[str, Any], style: str) -> list[str]:
+        """The explanation of the request's plan and, for a re-plan that changed it, why it changed."""
         nav = self.navmap()
         if request.get("patrol"):
             solved = self.planning().solve_patrol(nav, tuple(request["patrol"]), int(request["plan_id"]))
@@ -77,9 +83,17 @@ class _Replanner:
             start, goal = Snapper(nav).endpoints(request.get("start"), request["goal"], float(self.p["snap_tolerance"]),
                                                  self.p.get("initialpose_topic", "/initialpose"))
             solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
-        context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"),
-                                                           lattice=not self.p.get("map_file")))
-        return convert.explanation_text(convert.solved_msg(solved), context, style)
+        lattice = not self.p.get("map_file")
+        context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"), lattice=lattice))
+        texts = [convert.explanation_text(convert.solved_msg(solved), context, style)]
+        announced, self.announced = self.announced, solved
+        change = plan_change_of(announced, solved, ReplanReason(request["replan"]), lattice) \
+            if request.get("replan") and announced is not None else None
+        if change is not None:
+            msg = plan_change_msg(change, solved.mdp.qas, announced.navmap, solved.navmap,
+                                  criterion=solved.mdp.criterion.value, per=solved.problem.per)
+            texts += [t for t in [change_text(msg, context, style)] if t]
+        return texts
 
 
 def replan(inputs: Any) -> list[str]:
@@ -89,6 +103,7 @@ def replan(inputs: Any) -> list[str]:
     contexts = [json.loads(m.data) for _, m in inputs.decoded(CONTEXT_TOPIC)]
     r: _Replanner | None = None
     texts: list[str] = []
+    explained = 0  # plans explained so far: the index of the next one's recorded style
     for rec, msg in inputs.decoded():
         if rec.topic == PARAMETERS_TOPIC:
             data = json.loads(msg.data)
@@ -113,7 +128,8 @@ def replan(inputs: Any) -> list[str]:
             if request["plan_id"] not in finished:
                 continue
             try:
-                texts.append(r.solve(request, styles[len(texts)] if len(texts) < len(styles) else "paper"))
+                texts += r.solve(request, styles[explained] if explained < len(styles) else "paper")
+                explained += 1
             except ModelError:
                 continue  # an error then (recorded as an ERROR status), an error now: no explanation either way
     return texts

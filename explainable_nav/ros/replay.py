@@ -32,9 +32,11 @@ from mcap.stream_reader import StreamReader
 from explainable_nav.ros import schemas
 
 EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
+PLAN_CHANGE_TYPE = "explainable_nav_msgs/msg/PlanChange"  # why a re-plan changed the plan (with words: the explainer's)
 STRING_TYPE = "std_msgs/msg/String"
 #: The explainer's typed explanations and their text twin (see ``explainable_nav.ros.common``).
 EXPLANATION_TOPIC = "/explainable_nav/explanation"
+CHANGE_EXPLANATION_TOPIC = "/explainable_nav/change_explanation"
 TEXT_TOPIC = "/explainable_nav/explanation_text"
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -205,15 +207,17 @@ class RecordedExplanation:
 
 
 def explanations(recording: Recording, text_topic: str = TEXT_TOPIC) -> list[RecordedExplanation]:
-    """The recorded explanations in time order: every Explanation message with a text; the
-    String messages on ``text_topic`` only when the recording has no typed explanation (they
-    are the same words twice otherwise)."""
-    typed = [m for m in recording.messages if m.type_name == EXPLANATION_TYPE]
+    """The recorded explanations in time order: every Explanation message with a text, and every
+    PlanChange with a text (why a re-plan changed the plan, under its new plan's id); the String
+    messages on ``text_topic`` only when the recording has no typed explanation (they are the same
+    words twice otherwise)."""
+    typed = [m for m in recording.messages if m.type_name in (EXPLANATION_TYPE, PLAN_CHANGE_TYPE)]
     found: list[RecordedExplanation] = []
     for recorded in typed:
         msg = recorded.message()
         if msg.text:  # the planner's result for the explainer has no words yet
-            found.append(RecordedExplanation(recorded.stamp_ns, recorded.topic, msg.text, int(msg.plan_id)))
+            plan_id = msg.plan_id if recorded.type_name == EXPLANATION_TYPE else msg.new_plan_id
+            found.append(RecordedExplanation(recorded.stamp_ns, recorded.topic, msg.text, int(plan_id)))
     if found:
         return found
     return [RecordedExplanation(m.stamp_ns, m.topic, m.message().data, None)
@@ -344,9 +348,11 @@ def replan_differences(recording: Recording, replan: Replan | None = None) -> tu
     """Re-solve the recorded inputs; returns (explanations compared, differences).
 
     The recorded side is the explainer's output on :data:`EXPLANATION_TOPIC` (one per solved
-    goal, in order); the hook returns the texts it would have published, in the same order.
+    goal, in order) and on :data:`CHANGE_EXPLANATION_TOPIC` (why a re-plan changed the plan, right
+    after its new plan's); the hook returns the texts it would have published, in the same order.
     """
-    recorded = [e for e in explanations(recording) if e.topic == EXPLANATION_TOPIC or e.plan_id is None]
+    recorded = [e for e in explanations(recording)
+                if e.topic in (EXPLANATION_TOPIC, CHANGE_EXPLANATION_TOPIC) or e.plan_id is None]
     replanned = list((replan or load_replan_hook())(ReplanInputs(recording)))
     differences = []
     for i in range(max(len(recorded), len(replanned))):
