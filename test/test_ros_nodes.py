@@ -195,15 +195,26 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
         "/explainable_nav/answers": "explainable_nav_msgs/msg/Explanation",
         "/explainable_nav/preference_requests": "std_msgs/msg/String",
         "/explainable_nav/preference_answers": "std_msgs/msg/String",
+        # the two cost changes re-plan the goal: why the plan changed, the planner's and the explainer's (issue 11)
+        "/explainable_nav/plan_change": "explainable_nav_msgs/msg/PlanChange",
+        "/explainable_nav/change_explanation": "explainable_nav_msgs/msg/PlanChange",
     }
     assert types == expected_types
     c = graph["client"]
     # every explanation the client saw was recorded, text and all, in order
     recorded = [e.text for e in topics["/explainable_nav/explanation"]]
     assert recorded == [e.text for e in c.explanations]
-    assert [m.data for m in topics["/explainable_nav/explanation_text"]] == recorded
+    # each change of plan is said right after its new plan's explanation
+    said = {m.new_plan_id: m.text for m in topics["/explainable_nav/change_explanation"] if m.text}
+    changes = topics["/explainable_nav/plan_change"]  # planner's output + explainer's input
+    assert [m.reason for m in changes] == ["prices"] * 4 and len({m.new_plan_id for m in changes}) == 2
+    assert len(said) == 2
+    told = [t for e in topics["/explainable_nav/explanation"] for t in [e.text, said.get(e.plan_id)] if t]
+    assert [m.data for m in topics["/explainable_nav/explanation_text"]] == told
     assert len(topics["/explainable_nav/plan"]) == len(recorded) * 2  # planner's output + explainer's input
-    assert len(topics["/explainable_nav/path"]) == len(topics["/explainable_nav/markers"]) == len(recorded)
+    assert len(topics["/explainable_nav/path"]) == len(recorded)
+    # markers once per plan, and again when its change arrives after it (the old route greyed)
+    assert len(recorded) <= len(topics["/explainable_nav/markers"]) <= len(recorded) + len(said)
     path = topics["/explainable_nav/path"][0]
     assert [(p.pose.position.x, p.pose.position.y) for p in (path.poses[0], path.poses[-1])] == [START, GOAL]
     marker_ns = {m.ns for m in topics["/explainable_nav/markers"][0].markers}
@@ -247,7 +258,8 @@ def test_replay_replans_the_two_files_of_separately_started_nodes(graph, capsys)
     assert "(not in the recording)" in out and "give the explainer's file too" in out
     assert main(["replay", *map(str, files), "--replan", "--quiet"]) == 0
     n = len(graph["client"].explanations)
-    assert capsys.readouterr().out.strip() == f"re-plan: all {n} explanation(s) identical to the recording"
+    # and the two changes of plan the cost changes caused (issue 11), each after its plan's explanation
+    assert capsys.readouterr().out.strip() == f"re-plan: all {n + 2} explanation(s) identical to the recording"
     # Merged, each message once: the typed plan the planner sent and the explainer received is one message.
     merged = replay.merge([replay.read_recording(f) for f in files])
     assert len(merged.on("/explainable_nav/plan")) == n
