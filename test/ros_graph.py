@@ -69,6 +69,16 @@ def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
     return proc.returncode
 
 
+def tear_down(procs: dict[str, subprocess.Popen], client: "Client", context: Any) -> None:
+    """Kill the node processes still running and shut the client's rclpy context down."""
+    for p in procs.values():
+        if p.poll() is None:
+            p.kill()
+            p.wait(5)
+    client.node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
 class Client:
     """map_server + RViz + a service user, in the test process."""
 

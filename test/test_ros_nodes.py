@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 from explainable_nav.ros import convert
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node, tear_down
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -42,12 +42,7 @@ def graph(tmp_path_factory, ros_env):
         client.set_start(START)
         yield state
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
-        client.node.destroy_node()
-        rclpy.shutdown(context=context)
+        tear_down(procs, client, context)
 
 
 def test_goal_like_rviz_gives_typed_explanation_and_text(graph):

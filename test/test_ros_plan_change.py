@@ -25,7 +25,7 @@ from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlanChange
-from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node, tear_down
 
 FAST, SLOW = 0.7, 0.35
 DENSE_RUN = [("(2, 0)", "(3, 0)"), ("(3, 0)", "(4, 0)"), ("(4, 0)", "(5, 0)")]
@@ -146,12 +146,7 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
                                                     (5.0, 0.0)]
         assert all(stop_node(p) == 0 for p in procs.values())
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
-        client.node.destroy_node()
-        rclpy.shutdown(context=context)
+        tear_down(procs, client, context)
     files = sorted((tmp_path / "mcap").glob("*.mcap"))
     assert len(files) == 2
     rec = replay.merge([replay.read_recording(f) for f in files])
