@@ -192,3 +192,16 @@ def test_the_old_plans_new_values_are_a_fresh_walk_of_its_route_in_the_new_world
     cost = lambda v: sum(prices[q] * v[q] for q in PRICES)  # noqa: E731
     assert cost(ch.new) <= cost(ch.old_after) + 1e-6 * (1 + cost(ch.old_after)) + 1e-3  # offsets: <= 1e-4 a step
     assert math.isfinite(cost(ch.new))
+
+
+def test_a_patrol_round_is_carried_over_and_stated_per_round():
+    nav = floor({"h3-h4": Density.SPARSE})
+    mission = lambda collision: Mission("patrol", profile(collision=collision), "h2",  # noqa: E731
+                                        waypoints=("h2", "h4"))
+    old, new = build(nav, mission(1.0)), build(nav, mission(100.0))
+    ch = explain_change(old, new)
+    assert ch.reason is ReplanReason.PRICES and not ch.same_plan
+    assert ch.old_after == pytest.approx(ch.old_before)  # the same world, per round
+    # per round the old patrol crosses the sparse corridor at full speed there and back: 0.2 + 0.2
+    assert ch.old_before["collision"] == pytest.approx(walk(nav, ch.old_legs)["collision"])
+    assert ch.new["collision"] < ch.old_before["collision"]

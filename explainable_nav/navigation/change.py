@@ -35,7 +35,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from explainable_nav.core.model import MDP
+from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
@@ -222,7 +222,7 @@ def carry_over(old: MDP, policy: Policy, new: MDP, old_nav: NavMap | None = None
         name = new.states[s].name
         try:
             r_old = int(policy.rows[old.state_index(name)])
-        except Exception:  # noqa: BLE001 - ModelError: a state the old model did not have
+        except ModelError:  # a state the old model did not have
             r_old = -1
         if r_old < 0:
             loc = new.states[s].attrs.get("location", name)
