@@ -38,7 +38,6 @@ import numpy as np
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import Plan
-from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.policy_io import plan_steps, route_text
@@ -274,6 +273,8 @@ def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = Non
     """The :class:`PlanChange` from the announced ``old_plan`` on ``old`` to ``new_plan`` on ``new``
     (either plan defaults to the problem's optimal plan). ``reason`` defaults to what the changes
     suggest (:func:`reason_of`); ``straight_runs``: routes as on a lattice (:func:`route_of`)."""
+    from explainable_nav.core.solve import optimal_plan  # lazily: HiGHS is slow to import, the nodes start without it
+
     old_plan = old_plan or optimal_plan(old.mdp)
     new_plan = new_plan or optimal_plan(new.mdp)
     old_legs, new_legs = _legs(old, old_plan), _legs(new, new_plan)

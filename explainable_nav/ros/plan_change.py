@@ -8,7 +8,7 @@ changed corridors highlighted (:func:`change_markers`).
 
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
@@ -17,10 +17,12 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from explainable_nav.core.model import QA
 from explainable_nav.explain.change import ChangedElement, ChangeFacts
-from explainable_nav.navigation.change import PlanChange
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.ros.convert import qa_value_msg
 from explainable_nav_msgs import msg as xmsg
+
+if TYPE_CHECKING:
+    from explainable_nav.navigation.change import PlanChange
 
 #: Marker namespaces of a change: the old route, greyed, and the corridors that changed on it.
 OLD_ROUTE_NS, CHANGED_NS = "old_route", "changed_corridors"
@@ -44,7 +46,7 @@ def _values(qas: Sequence[QA], values: Mapping[str, float] | None) -> list["xmsg
     return [] if values is None else [qa_value_msg(q, values[q.name]) for q in qas]
 
 
-def plan_change_msg(change: PlanChange, qas: Sequence[QA], old_nav: NavMap, new_nav: NavMap, *,
+def plan_change_msg(change: "PlanChange", qas: Sequence[QA], old_nav: NavMap, new_nav: NavMap, *,
                     criterion: str = "total", per: str | None = None,
                     header: Header | None = None) -> "xmsg.PlanChange":
     """The message of a core :class:`PlanChange`; positions come from the new map, else the old
