@@ -77,8 +77,10 @@ def change_json(change: PlanChange, text: str) -> dict:
 def words(change: PlanChange, new: NavProblem, style: str) -> str:
     from explainable_nav.explain.change import ChangeFacts
     from explainable_nav.explain.verbalize import verbalize_change
+    from explainable_nav.navigation.wording import NAV_WORDING
 
-    return verbalize_change(ChangeFacts.of(change, new.mdp.qas, new.mdp.criterion, new.per), style)
+    return verbalize_change(ChangeFacts.of(change, new.mdp.qas, new.mdp.criterion, new.per), style,
+                            wording=NAV_WORDING)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -10,7 +10,10 @@ Two styles:
   ("at 0 location", "have 0 expected collision"), so our texts can be compared with its
   stored ones.
 
-Numbers are rounded half-up per QA (:data:`NUMBER_FORMATS`, else :data:`DEFAULT_FORMAT`), and a
+No domain lives here: a domain passes its number formats and the words its QA definitions
+leave out as a :class:`Wording` (the navigation domain's: :mod:`explainable_nav.navigation.wording`).
+
+Numbers are rounded half-up per QA (the domain's :class:`Wording`, else :data:`DEFAULT_FORMAT`), and a
 difference is rounded after subtracting the unrounded values, like the original.
 
 >>> from explainable_nav.core.model import QA
@@ -18,14 +21,17 @@ difference is rounded after subtracting the unrounded values, like the original.
 >>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts, SkippedFacts
 >>> t = QA("travel_time", "standard", unit="second")
 >>> best = (SkippedFacts("travel_time", SkipReason.ALREADY_BEST),)
->>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}), skipped=best)))
+>>> whole_seconds = Wording({"travel_time": NumberFormat(decimals=0)})
+>>> print(verbalize(ExplanationFacts("total", (t,), PlanFacts({"travel_time": 9.5}), skipped=best),
+...                 wording=whole_seconds))
 I'm planning to follow this policy. The expected travel time is 10 seconds. It already has the lowest possible expected travel time, so there is no tradeoff to explain.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from decimal import ROUND_FLOOR, ROUND_HALF_UP, Decimal
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -47,13 +53,34 @@ class NumberFormat:
     event_decimals: int = 2
 
 
-# The original's rounding for the navigation QAs; any other QA gets DEFAULT_FORMAT.
-NUMBER_FORMATS: dict[str, NumberFormat] = {
-    "travel_time": NumberFormat(decimals=0, event_decimals=0),
-    "collision": NumberFormat(decimals=1, event_decimals=1),
-    "intrusiveness": NumberFormat(decimals=0, event_decimals=0),
-}
 DEFAULT_FORMAT = NumberFormat()
+
+
+@dataclass(frozen=True)
+class Wording:
+    """What a domain tells the verbaliser about its QAs, by QA name (the navigation domain's is
+    :data:`explainable_nav.navigation.wording.NAV_WORDING`; without one, every word comes from
+    the QA definitions and every number has up to :data:`DEFAULT_FORMAT`'s 2 decimals).
+
+    ``formats``: how a QA's numbers are written. ``vocabulary``: words a QA definition may leave
+    out (QA fields win): ``unit``, ``unit_plural``, ``event``, ``occurrence`` (what a
+    nonstandard QA's level counts count, "location"), ``preposition`` ("at"), and ``verb`` for
+    the xplanning style's "take 166 seconds" (default: "have travel time of 166 seconds").
+    """
+
+    formats: Mapping[str, NumberFormat] = field(default_factory=dict)
+    vocabulary: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    # How a change in the world is told when a re-plan is explained (issue 11): a template per
+    # change kind (see :data:`CHANGE_TEMPLATES`), and the words for a changed element's values.
+    changes: Mapping[str, str] = field(default_factory=dict)
+    change_values: Mapping[str, str] = field(default_factory=dict)
+
+    def with_formats(self, formats: Mapping[str, NumberFormat] | None) -> "Wording":
+        """This wording with ``formats`` overriding its own, per QA name."""
+        return dataclasses.replace(self, formats={**self.formats, **formats}) if formats else self
+
+
+PLAIN = Wording()
 
 
 def rounded(x: float, decimals: int, rounding: str = ROUND_HALF_UP) -> Decimal:
@@ -70,30 +97,21 @@ def number_text(d: Decimal) -> str:
     return "0" if s in ("-0", "") else s
 
 
-def format_of(qa: QA, formats: Mapping[str, NumberFormat] | None = None) -> NumberFormat:
-    for table in (formats or {}, NUMBER_FORMATS):
-        if qa.name in table:
-            return table[qa.name]
-    return DEFAULT_FORMAT
+def format_of(qa: QA, wording: Wording = PLAIN) -> NumberFormat:
+    return wording.formats.get(qa.name, DEFAULT_FORMAT)
 
 
-def format_value(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
-    """A QA value as the text states it: ``format_value(travel_time, 165.5) == "166"``."""
-    return number_text(rounded(x, format_of(qa, formats).decimals))
+def format_value(qa: QA, x: float, wording: Wording = PLAIN) -> str:
+    """A QA value as the text states it: ``format_value(travel_time, 165.5, NAV_WORDING) == "166"``."""
+    return number_text(rounded(x, format_of(qa, wording).decimals))
 
 
-def format_event(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None = None) -> str:
-    return number_text(rounded(x, format_of(qa, formats).event_decimals))
+def format_event(qa: QA, x: float, wording: Wording = PLAIN) -> str:
+    return number_text(rounded(x, format_of(qa, wording).event_decimals))
 
 
 # --- words per QA -------------------------------------------------------------------------
 
-# Words the navigation QAs need that a QA definition may leave out; QA fields win.
-VOCABULARY: dict[str, dict[str, str]] = {
-    "travel_time": {"unit": "second"},
-    "collision": {"event": "collision"},
-    "intrusiveness": {"occurrence": "location", "preposition": "at"},
-}
 # Adverbs that are written "somewhat intrusive" in prose but "somewhat-intrusive" as a level name.
 _ADVERBS = {"somewhat", "very", "slightly", "highly", "extremely", "moderately", "fairly", "quite", "rather"}
 
@@ -108,7 +126,7 @@ def plural(word: str) -> str:
 
 @dataclass(frozen=True)
 class Words:
-    """The words of one QA, from its definition, then :data:`VOCABULARY`, then its kind."""
+    """The words of one QA, from its definition, then the wording's vocabulary, then its kind."""
 
     noun: str  # "travel time", "intrusiveness"
     unit: str | None  # standard: "second"
@@ -118,8 +136,8 @@ class Words:
     preposition: str  # "at" (locations); "" for "5 times"
 
     @classmethod
-    def of(cls, qa: QA) -> "Words":
-        extra = VOCABULARY.get(qa.name, {})
+    def of(cls, qa: QA, wd: Wording = PLAIN) -> "Words":
+        extra = wd.vocabulary.get(qa.name, {})
         unit = qa.unit or extra.get("unit")
         occurrence = "time"
         if qa.kind is QAKind.NONSTANDARD:
@@ -145,13 +163,13 @@ def _at_most_one(text: str) -> bool:
     return Decimal(text) <= 1
 
 
-def objective(qa: QA) -> str:
+def objective(qa: QA, wording: Wording = PLAIN) -> str:
     """Table I, objective: "minimize the expected travel time" / "... number of collisions"."""
-    return f"minimize the {_paper_noun(qa)}"
+    return f"minimize the {_paper_noun(qa, wording)}"
 
 
-def _paper_noun(qa: QA) -> str:
-    w = Words.of(qa)
+def _paper_noun(qa: QA, wd: Wording = PLAIN) -> str:
+    w = Words.of(qa, wd)
     if qa.kind is QAKind.COUNT:
         return f"expected number of {plural(w.event)}"
     if qa.kind is QAKind.NONSTANDARD:
@@ -159,12 +177,12 @@ def _paper_noun(qa: QA) -> str:
     return f"expected {w.noun}"
 
 
-def _paper_amount(qa: QA, x: float, formats: Mapping[str, NumberFormat] | None) -> str:
+def _paper_amount(qa: QA, x: float, wd: Wording) -> str:
     """"17 seconds", "0.2", "less than 0.5 seconds" (a nonzero difference that rounds to 0)."""
-    w = Words.of(qa)
-    text = format_value(qa, x, formats)
+    w = Words.of(qa, wd)
+    text = format_value(qa, x, wd)
     if Decimal(text) == 0 and x > 0:
-        half = number_text(Decimal(5).scaleb(-format_of(qa, formats).decimals - 1))
+        half = number_text(Decimal(5).scaleb(-format_of(qa, wd).decimals - 1))
         return f"less than {half}{w.unit_for(_is_one(half))}"
     return f"{text}{w.unit_for(_is_one(text))}"
 
@@ -174,15 +192,15 @@ def _level_prose(level: str) -> str:
     return f"{head} {tail}" if sep and head.lower() in _ADVERBS else level
 
 
-def _paper_levels(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None,
+def _paper_levels(qa: QA, plan: PlanFacts, wd: Wording,
                   verb: str, subject: str) -> str | None:
     """"the robot is expected to be non-intrusive at 5 locations and somewhat intrusive at 2
     locations"; levels that round to 0 are left out; None when every level does."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     counts = plan.events.get(qa.name, {})
     parts = []
     for level in qa.level_names:
-        n = format_event(qa, counts.get(level, 0.0), formats)
+        n = format_event(qa, counts.get(level, 0.0), wd)
         if Decimal(n) == 0:
             continue
         noun = w.occurrence if _is_one(n) else plural(w.occurrence)
@@ -193,19 +211,19 @@ def _paper_levels(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] |
     return f"{subject} {verb} {_join(parts)}"
 
 
-def value(qa: QA, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None,
+def value(qa: QA, plan: PlanFacts, wording: Wording = PLAIN,
           subject: str = "the robot") -> str:
     """Table I, value: "the expected travel time is 166 seconds", "the expected number of
     collisions is 0.2", "the robot is expected to be non-intrusive at 5 locations and somewhat
     intrusive at 2 locations (an intrusiveness penalty of 2)"."""
     x = plan.qa[qa.name]
     if qa.kind is QAKind.NONSTANDARD:
-        text = format_value(qa, x, formats)
-        levels = _paper_levels(qa, plan, formats, "is expected to be", subject)
+        text = format_value(qa, x, wording)
+        levels = _paper_levels(qa, plan, wording, "is expected to be", subject)
         if levels is None:
-            return f"the {_paper_noun(qa)} is {text}"
-        return f"{levels} ({_article(Words.of(qa).noun)} penalty of {text})"
-    return f"the {_paper_noun(qa)} is {_paper_amount(qa, x, formats)}"
+            return f"the {_paper_noun(qa, wording)} is {text}"
+        return f"{levels} ({_article(Words.of(qa, wording).noun)} penalty of {text})"
+    return f"the {_paper_noun(qa, wording)} is {_paper_amount(qa, x, wording)}"
 
 
 # --- lists --------------------------------------------------------------------------------
@@ -248,16 +266,16 @@ def _per(facts: ExplanationFacts) -> str | None:
 
 
 def _paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: PlanFacts,
-                   formats: Mapping[str, NumberFormat] | None, subject: str) -> str:
+                   wd: Wording, subject: str) -> str:
     """"the expected travel time by 17 seconds and the expected number of collisions by 0.2
     [per patrol round] (the robot would be ...)" for the QAs in ``amounts``, in QA order."""
     parts, notes = [], []
     for qa in facts.qas:
         if qa.name not in amounts:
             continue
-        parts.append(f"the {_paper_noun(qa)} by {_paper_amount(qa, amounts[qa.name], formats)}")
+        parts.append(f"the {_paper_noun(qa, wd)} by {_paper_amount(qa, amounts[qa.name], wd)}")
         if qa.kind is QAKind.NONSTANDARD:
-            levels = _paper_levels(qa, plan, formats, "would be", subject)
+            levels = _paper_levels(qa, plan, wd, "would be", subject)
             if levels:
                 notes.append(levels)
     text = _join(parts)
@@ -269,18 +287,18 @@ def _paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: 
     return text
 
 
-def _paper_nouns(facts: ExplanationFacts, names: Iterable[str]) -> list[str]:
+def _paper_nouns(facts: ExplanationFacts, names: Iterable[str], wd: Wording) -> list[str]:
     wanted = set(names)
-    return [_paper_noun(q) for q in facts.qas if q.name in wanted]
+    return [_paper_noun(q, wd) for q in facts.qas if q.name in wanted]
 
 
 def _paper_reference(plan: PlanFacts) -> str:
     return f" ({plan.policy})" if plan.policy else ""
 
 
-def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
+def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
     sentences = [f"I'm planning to follow this policy{_paper_reference(facts.solution)}."]
-    values = _join([value(q, facts.solution, formats, subject) for q in facts.qas])
+    values = _join([value(q, facts.solution, wd, subject) for q in facts.qas])
     per = _per(facts)
     sentences.append(_sentence(f"per {per}, {values}" if per else values))
     best, fallback, notes = [], [], []
@@ -291,10 +309,10 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
         if reason is SkipReason.ALREADY_BEST:
             best.append(name)
         elif reason is SkipReason.INFEASIBLE:
-            notes.append(_paper_infeasible(qa, skip.threshold, formats, per))
+            notes.append(_paper_infeasible(qa, skip.threshold, wd, per))
         elif reason is SkipReason.TIME_LIMIT:
             limit = f" of {_seconds(skip.time_limit)}" if skip.time_limit else ""
-            notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa)} "
+            notes.append(f"I could not finish my search for a policy with a lower {_paper_noun(qa, wd)} "
                          f"within the time limit{limit}.")
         else:  # no record of why (hand-built facts), or improved only within the tolerance
             fallback.append(name)
@@ -304,9 +322,9 @@ def _paper_solution(facts: ExplanationFacts, formats, subject: str) -> str:
     no_tradeoff = not facts.alternatives and settled
     if best:
         tail = ", so there is no tradeoff to explain" if no_tradeoff and not notes else ""
-        sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best))}{tail}.")
+        sentences.append(f"It already has the lowest possible {_join(_paper_nouns(facts, best, wd))}{tail}.")
     if fallback:
-        sentences.append(f"I did not find a policy with a lower {_join(_paper_nouns(facts, fallback))}.")
+        sentences.append(f"I did not find a policy with a lower {_join(_paper_nouns(facts, fallback, wd))}.")
     sentences.extend(notes)
     if no_tradeoff and notes:
         sentences.append("So there is no tradeoff to explain.")
@@ -318,31 +336,31 @@ def _seconds(x: float) -> str:
     return f"{text} second" + ("" if _is_one(text) else "s")
 
 
-def _paper_infeasible(qa: QA, threshold: float | None, formats, per: str | None) -> str:
-    noun = _paper_noun(qa)
+def _paper_infeasible(qa: QA, threshold: float | None, wd, per: str | None) -> str:
+    noun = _paper_noun(qa, wd)
     if threshold is None:
         return f"No other policy could reduce the {noun} by enough to matter."
     # Rounded down, so that "no policy reaches this or less" stays true after rounding.
-    d = rounded(max(threshold, 0.0), format_of(qa, formats).decimals, ROUND_FLOOR)
+    d = rounded(max(threshold, 0.0), format_of(qa, wd).decimals, ROUND_FLOOR)
     text = number_text(d)
-    unit = Words.of(qa).unit_for(_is_one(text))
+    unit = Words.of(qa, wd).unit_for(_is_one(text))
     per_text = f" per {per}" if per else ""
     return f"No other policy could bring the {noun} down to {text}{unit}{per_text} or less."
 
 
-def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, formats, subject: str) -> str:
+def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, wd, subject: str) -> str:
     ref = _paper_reference(alt.plan)
     if not alt.gains:
-        return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves))}, "
+        return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves), wd)}, "
                 f"but it would not improve anything.")
-    gains = _paper_changes(facts, alt.gains, alt.plan, formats, subject)
+    gains = _paper_changes(facts, alt.gains, alt.plan, wd, subject)
     first = f"I could reduce {gains} by following another policy{ref} instead."
     if not alt.losses:
         return (f"{first} This would not make anything else worse, but I decided not to do that "
                 f"because it would not lower the overall cost of my plan.")
-    losses = _paper_changes(facts, alt.losses, alt.plan, formats, subject)
-    gain_nouns = _join([f"the decrease in the {n}" for n in _paper_nouns(facts, alt.gains)])
-    loss_nouns = _join([f"the increase in the {n}" for n in _paper_nouns(facts, alt.losses)])
+    losses = _paper_changes(facts, alt.losses, alt.plan, wd, subject)
+    gain_nouns = _join([f"the decrease in the {n}" for n in _paper_nouns(facts, alt.gains, wd)])
+    loss_nouns = _join([f"the increase in the {n}" for n in _paper_nouns(facts, alt.losses, wd)])
     verb = "is" if len(alt.gains) == 1 else "are"
     return (f"{first} However, this would increase {losses}. "
             f"I decided not to do that because {gain_nouns} {verb} not worth {loss_nouns}.")
@@ -350,45 +368,46 @@ def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, formats, 
 
 # --- the xplanning style ------------------------------------------------------------------
 
-def _x_noun(qa: QA) -> str:
-    return Words.of(qa).event if qa.kind is QAKind.COUNT else Words.of(qa).noun
+def _x_noun(qa: QA, wd: Wording = PLAIN) -> str:
+    return Words.of(qa, wd).event if qa.kind is QAKind.COUNT else Words.of(qa, wd).noun
 
 
-def _x_levels(qa: QA, plan: PlanFacts, formats, verb: str) -> str:
+def _x_levels(qa: QA, plan: PlanFacts, wd, verb: str) -> str:
     """"it will be non-intrusive at 8 locations (0-penalty), ..., and very-intrusive at 0 location (0-penalty)"."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     counts = plan.events.get(qa.name, {})
     parts = []
     for level, penalty in qa.levels:
         c = counts.get(level, 0.0)
-        n = format_event(qa, c, formats)
+        n = format_event(qa, c, wd)
         noun = w.occurrence if _at_most_one(n) else plural(w.occurrence)
         where = f"{w.preposition} " if w.preposition else ""
-        parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, formats)}-penalty)")
+        parts.append(f"{level} {where}{n} {noun} ({format_value(qa, c * penalty, wd)}-penalty)")
     return f"it {verb} be {_join_xplanning(parts)}"
 
 
-def _x_amount(qa: QA, text: str) -> str:
-    return f"{text}{Words.of(qa).unit_for(_at_most_one(text))}"
+def _x_amount(qa: QA, text: str, wd: Wording) -> str:
+    return f"{text}{Words.of(qa, wd).unit_for(_at_most_one(text))}"
 
 
-def _x_value_clause(qa: QA, plan: PlanFacts, formats) -> str:
-    text = format_value(qa, plan.qa[qa.name], formats)
+def _x_value_clause(qa: QA, plan: PlanFacts, wd) -> str:
+    text = format_value(qa, plan.qa[qa.name], wd)
     if qa.kind is QAKind.NONSTANDARD:
-        return f"have {Words.of(qa).noun}-penalty of {text}: {_x_levels(qa, plan, formats, 'will')}"
+        return f"have {Words.of(qa, wd).noun}-penalty of {text}: {_x_levels(qa, plan, wd, 'will')}"
     if qa.kind is QAKind.COUNT:
-        event = Words.of(qa).event
+        event = Words.of(qa, wd).event
         return f"have {text} expected {event if _at_most_one(text) else plural(event)}"
-    if qa.name == "travel_time":
-        return f"take {_x_amount(qa, text)}"
-    return f"have {Words.of(qa).noun} of {_x_amount(qa, text)}"
+    verb = wd.vocabulary.get(qa.name, {}).get("verb")
+    if verb:  # the original's travel time: "take 125 seconds"
+        return f"{verb} {_x_amount(qa, text, wd)}"
+    return f"have {Words.of(qa, wd).noun} of {_x_amount(qa, text, wd)}"
 
 
-def _x_change(qa: QA, verb: str, amount: float, plan: PlanFacts, formats) -> str:
-    text = format_value(qa, amount, formats)
-    clause = f"{verb} the expected {_x_noun(qa)} by {_x_amount(qa, text)}"
+def _x_change(qa: QA, verb: str, amount: float, plan: PlanFacts, wd) -> str:
+    text = format_value(qa, amount, wd)
+    clause = f"{verb} the expected {_x_noun(qa, wd)} by {_x_amount(qa, text, wd)}"
     if qa.kind is QAKind.NONSTANDARD:
-        clause += f": {_x_levels(qa, plan, formats, 'would')}"
+        clause += f": {_x_levels(qa, plan, wd, 'would')}"
     return clause
 
 
@@ -396,27 +415,27 @@ def _x_policy(plan: PlanFacts, fallback: str) -> str:
     return f"[{plan.policy or fallback}]"
 
 
-def _xplanning(facts: ExplanationFacts, formats) -> str:
+def _xplanning(facts: ExplanationFacts, wd) -> str:
     sol = facts.solution
     first = [f"I'm planning to follow this policy {_x_policy(sol, 'solnPolicy.json')}."]
-    clauses = [_x_value_clause(q, sol, formats) for q in facts.qas]
+    clauses = [_x_value_clause(q, sol, wd) for q in facts.qas]
     joined = clauses[0] if len(clauses) == 1 else "; ".join(clauses[:-1]) + "; and " + clauses[-1]
     per = _per(facts)
     first.append(f"Per {per}, it is expected to {joined}." if per else f"It is expected to {joined}.")
-    lowest = [_x_noun(facts.qa(n)) for n in facts.unimproved]
+    lowest = [_x_noun(facts.qa(n), wd) for n in facts.unimproved]
     if lowest:
         first.append(f"It has the lowest expected {_join_xplanning(lowest)}.")
     paragraphs = [" ".join(first)]
     for i, alt in enumerate(facts.alternatives, start=1):
-        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, formats)
+        gains = [_x_change(q, "reduce", alt.gains[q.name], alt.plan, wd)
                  for q in facts.qas if q.name in alt.gains]
-        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, formats)
+        losses = [_x_change(q, "increase", alt.losses[q.name], alt.plan, wd)
                   for q in facts.qas if q.name in alt.losses]
         text = (f"Alternatively, following this policy {_x_policy(alt.plan, f'altPolicy{i}.json')} "
                 f"would {_join_xplanning(gains)}.")
         if losses:
-            dec = [f"the decrease in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.gains]
-            inc = [f"the increase in expected {_x_noun(q)}" for q in facts.qas if q.name in alt.losses]
+            dec = [f"the decrease in expected {_x_noun(q, wd)}" for q in facts.qas if q.name in alt.gains]
+            inc = [f"the increase in expected {_x_noun(q, wd)}" for q in facts.qas if q.name in alt.losses]
             verb = "is" if len(dec) == 1 else "are"
             text += (f" However, I didn't choose that policy because it would {_join_xplanning(losses)}. "
                      f"{_sentence(f'{_join_xplanning(dec)} {verb} not worth {_join_xplanning(inc)}')}")
@@ -426,90 +445,74 @@ def _xplanning(facts: ExplanationFacts, formats) -> str:
 
 # --- captions -----------------------------------------------------------------------------
 
-def plan_caption(facts: ExplanationFacts, plan: PlanFacts, formats: Mapping[str, NumberFormat] | None = None) -> str:
+def plan_caption(facts: ExplanationFacts, plan: PlanFacts, wording: Wording = PLAIN) -> str:
     """A plan's values in a few words, for a picture: "travel time 166 seconds, 0.2 collisions,
     intrusiveness 10 (non-intrusive 8, very intrusive 3)" (levels that round to 0 left out)."""
     parts = []
     for qa in facts.qas:
         x = plan.qa[qa.name]
         if qa.kind is QAKind.COUNT:
-            text = format_value(qa, x, formats)
-            parts.append(f"{text} {Words.of(qa).event if _is_one(text) else plural(Words.of(qa).event)}")
+            text = format_value(qa, x, wording)
+            parts.append(f"{text} {Words.of(qa, wording).event if _is_one(text) else plural(Words.of(qa, wording).event)}")
         elif qa.kind is QAKind.NONSTANDARD:
             counts = plan.events.get(qa.name, {})
-            shown = [(lv, format_event(qa, counts.get(lv, 0.0), formats)) for lv in qa.level_names]
+            shown = [(lv, format_event(qa, counts.get(lv, 0.0), wording)) for lv in qa.level_names]
             levels = [f"{_level_prose(lv)} {n}" for lv, n in shown if Decimal(n) != 0]
             detail = f" ({', '.join(levels)})" if levels else ""
-            parts.append(f"{Words.of(qa).noun} {format_value(qa, x, formats)}{detail}")
+            parts.append(f"{Words.of(qa, wording).noun} {format_value(qa, x, wording)}{detail}")
         else:
-            parts.append(f"{Words.of(qa).noun} {_paper_amount(qa, x, formats)}")
+            parts.append(f"{Words.of(qa, wording).noun} {_paper_amount(qa, x, wording)}")
     per = _per(facts)
     return ", ".join(parts) + (f" per {per}" if per else "")
 
 
-def plan_names(facts: ExplanationFacts) -> list[str]:
+def plan_names(facts: ExplanationFacts, wording: Wording = PLAIN) -> list[str]:
     """Panel names: "solution", then "alternative k: lower <QA>" per alternative."""
-    return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves))}"
+    return ["solution"] + [f"alternative {i}: lower {_paper_noun(facts.qa(a.improves), wording)}"
                            for i, a in enumerate(facts.alternatives, start=1)]
-
-
-# Words on pictures (explain.render): legend entries and end-point labels.
-PICTURE_WORDS: dict[str, str] = {
-    "public": "public area", "semi-private": "semi-private area", "private": "private area",
-    "sparse": "sparse obstacles", "dense": "dense obstacles",
-    "full": "full speed", "half": "half speed", "slower": "slower speed",
-    "start": "Start", "goal": "Goal",
-    "old_route": "old route (before the change)", "changed": "changed on the old route",
-}
 
 
 # --- entry point --------------------------------------------------------------------------
 
-def verbalize(facts: ExplanationFacts, style: str = "paper", *,
+def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording = PLAIN,
               formats: Mapping[str, NumberFormat] | None = None, subject: str = "the robot") -> str:
     """The explanation of ``facts`` in ``style`` ("paper" or "xplanning"); paragraphs are
     separated by a blank line: the plan first, then one per alternative.
 
-    ``formats`` overrides :data:`NUMBER_FORMATS` per QA name; ``subject`` is who the level
-    phrases talk about ("the robot is expected to be non-intrusive at ...").
+    ``wording``: the domain's number formats and words (:class:`Wording`); ``formats``
+    overrides its number formats per QA name; ``subject`` is who the level phrases talk about
+    ("the robot is expected to be non-intrusive at ...").
     """
+    wd = wording.with_formats(formats)
     if style == "xplanning":
-        return _xplanning(facts, formats)
+        return _xplanning(facts, wd)
     if style != "paper":
         raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
-    paragraphs = [_paper_solution(facts, formats, subject)]
-    paragraphs += [_paper_alternative(facts, a, formats, subject) for a in facts.alternatives]
+    paragraphs = [_paper_solution(facts, wd, subject)]
+    paragraphs += [_paper_alternative(facts, a, wd, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)
 
 
 # === plan changes (issue 11): "why did you change your plan?" ================================
 # The re-plan contrast in the paper's style: what changed on the old route, what keeping the old
 # route would now do to each QA, and what the new route trades against that. The xplanning style
-# has no such sentence (the original never re-plans), so it says the same.
+# has no such sentence (the original never re-plans), so it says the same. A domain's words for
+# its changes come in its Wording (``changes``, ``change_values``); these are the domain-free ones.
 
-# How a changed map element is told; {element}, {before}, {after} are filled in. Density and area
-# names are the map's (clear / sparse / dense, public / semi-private / private).
-CHANGE_WORDS: dict[str, str] = {
-    "density": "the corridor {element} is now {after_words}",
-    "corridor_removed": "the corridor {element} is gone",
-    "length": "the corridor {element} is now {after} m long instead of {before} m",
-    "area": "{element} is now {after_article} area",
-    "location_removed": "{element} is no longer free",
+# Fields: {element}, {before}, {after} (a value as ``change_values`` says it), {after_article}
+# ("a private"); a "<kind>_run" template tells consecutive elements with one change ({first}, {last}).
+CHANGE_TEMPLATES: dict[str, str] = {
     "start": "I am now at {after} instead of {before}",
-    "elsewhere": "the map changed away from my old route",
-    # a run of corridors on the route with the same change, e.g. on a lattice roadmap
-    "density_run": "the corridors from {first} to {last} are now {after_words}",
-    "corridor_removed_run": "the corridors from {first} to {last} are gone",
+    "elsewhere": "the world changed away from my old route",
+    "other": "{element} changed from {before} to {after}",
 }
-DENSITY_WORDS: dict[str, str] = {"clear": "clear", "sparse": "partly blocked by obstacles",
-                                 "dense": "dense with obstacles"}
-#: At most this many changes are listed; the rest are counted ("and 3 other changes").
+#: At most this many changes are listed; the rest are counted ("and 3 other things changed").
 MAX_CHANGES_TOLD = 4
 
 
-def _price_unit(qa: QA) -> str:
+def _price_unit(qa: QA, wd: Wording) -> str:
     """What one unit of a QA is called in a price: "a second of travel time", "a collision"."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     if qa.kind is QAKind.COUNT:
         return _article(w.event)
     if qa.kind is QAKind.NONSTANDARD:
@@ -517,87 +520,89 @@ def _price_unit(qa: QA) -> str:
     return f"{_article(w.unit)} of {w.noun}" if w.unit else f"a unit of {w.noun}"
 
 
-def _price_number(text: str) -> str:
-    return number_text(rounded(float(text), 2))
+def _template(kind: str, wd: Wording) -> str | None:
+    return wd.changes.get(kind, CHANGE_TEMPLATES.get(kind))
 
 
-def change_phrase(change: Any, qas: Sequence[QA] = ()) -> str:
-    """One changed element in words: "the corridor h3-h4 is now dense with obstacles"."""
+def change_phrase(change: Any, qas: Sequence[QA] = (), wording: Wording = PLAIN) -> str:
+    """One changed element in words, e.g. with the navigation's wording "the corridor h3-h4 is now
+    dense with obstacles"; a price: "the price of a collision went from 1 to 100"."""
     if change.kind == "price":
         qa = next((q for q in qas if q.name == change.element), None)
-        unit = _price_unit(qa) if qa else f"a unit of {change.element.replace('_', ' ')}"
-        return (f"the price of {unit} went from {_price_number(change.before)} to "
-                f"{_price_number(change.after)}")
-    template = CHANGE_WORDS.get(change.kind, "{element} changed")
-    after = change.after
-    return template.format(element=change.element, before=change.before, after=after,
-                           after_words=DENSITY_WORDS.get(after, after),
-                           after_article=_article(after) if after else "another")
+        unit = _price_unit(qa, wording) if qa else f"a unit of {change.element.replace('_', ' ')}"
+        before, after = (number_text(rounded(float(v), 2)) for v in (change.before, change.after))
+        return f"the price of {unit} went from {before} to {after}"
+    template = _template(change.kind, wording) or CHANGE_TEMPLATES["other"]
+    say = wording.change_values
+    after = say.get(change.after, change.after)
+    return template.format(element=change.element, before=say.get(change.before, change.before), after=after,
+                           after_article=_article(change.after) if change.after else "another")
 
 
 def _runs(changes: Sequence[Any]) -> list[tuple[Any, str]]:
-    """Consecutive corridor changes of one kind and outcome along the route, joined end to end, as
-    (change, last location) pairs; a single change has last location ""."""
+    """Consecutive changes of one kind and outcome whose ends join up (corridors along a route), as
+    (first change, last end) pairs; a change on its own has last end ""."""
     out: list[list] = []
     for c in changes:
         prev = out[-1] if out else None
-        if (prev is not None and c.kind in ("density", "corridor_removed") and len(c.ends) == 2
+        ends = tuple(getattr(c, "ends", ()))
+        if (prev is not None and len(ends) == 2 and len(prev[0].ends) == 2
                 and (prev[0].kind, prev[0].before, prev[0].after) == (c.kind, c.before, c.after)
-                and len(prev[0].ends) == 2 and (prev[1] or prev[0].ends[1]) == c.ends[0]):
-            prev[1] = c.ends[1]
+                and (prev[1] or prev[0].ends[1]) == ends[0]):
+            prev[1] = ends[1]
         else:
             out.append([c, ""])
     return [(c, last) for c, last in out]
 
 
-def _told_changes(facts: Any) -> str:
+def _told_changes(facts: Any, wd: Wording) -> str:
     phrases = []
     for c, last in _runs(facts.changes):
-        if last:
-            phrases.append(CHANGE_WORDS[f"{c.kind}_run"].format(first=c.ends[0], last=last,
-                                                                after_words=DENSITY_WORDS.get(c.after, c.after)))
+        run = _template(f"{c.kind}_run", wd) if last else None
+        if run:
+            phrases.append(run.format(first=c.ends[0], last=last, after=wd.change_values.get(c.after, c.after)))
         else:
-            phrases.append(change_phrase(c, facts.qas))
+            phrases.append(change_phrase(c, facts.qas, wd))
     if not phrases:
-        return CHANGE_WORDS["elsewhere"] if facts.changes_elsewhere else ""
+        return _template("elsewhere", wd) if facts.changes_elsewhere else ""
     if len(phrases) > MAX_CHANGES_TOLD:
         rest = len(phrases) - MAX_CHANGES_TOLD + 1
         phrases = phrases[:MAX_CHANGES_TOLD - 1] + [f"{rest} other things changed on my old route"]
     return _join(phrases)
 
 
-def _moves(facts: Any, amounts: Mapping[str, float], formats, per: str | None) -> list[str]:
+def _moves(facts: Any, amounts: Mapping[str, float], wd: Wording, per: str | None) -> str:
     """"raise the expected number of collisions from 0 to 0.4" per QA that moved, in QA order."""
     out = []
     for qa in facts.qas:
-        if qa.name not in amounts:
-            continue
-        verb = "raise" if amounts[qa.name] > 0 else "lower"
-        before, after = facts.old_before[qa.name], facts.old_after[qa.name]
-        b, a = _paper_amount(qa, before, formats), _paper_amount(qa, after, formats)
-        out.append(f"{verb} the {_paper_noun(qa)} from {b} to {a}")
-    text = _join(out)
-    return [text + (f" per {per}" if per and out else "")] if out else []
+        if qa.name in amounts:
+            verb = "raise" if amounts[qa.name] > 0 else "lower"
+            before = _paper_amount(qa, facts.old_before[qa.name], wd)
+            after = _paper_amount(qa, facts.old_after[qa.name], wd)
+            out.append(f"{verb} the {_paper_noun(qa, wd)} from {before} to {after}")
+    return _join(out) + (f" per {per}" if per and out else "")
 
 
-def _amounts(facts: Any, amounts: Mapping[str, float], formats, per: str | None) -> str:
-    parts = [f"the {_paper_noun(q)} by {_paper_amount(q, amounts[q.name], formats)}"
+def _amounts(facts: Any, amounts: Mapping[str, float], wd: Wording, per: str | None) -> str:
+    parts = [f"the {_paper_noun(q, wd)} by {_paper_amount(q, amounts[q.name], wd)}"
              for q in facts.qas if q.name in amounts]
     return _join(parts) + (f" per {per}" if per and parts else "")
 
 
-def verbalize_change(facts: Any, style: str = "paper", *,
+def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLAIN,
                      formats: Mapping[str, NumberFormat] | None = None) -> str:
     """The re-plan explanation of a :class:`~explainable_nav.explain.change.ChangeFacts`; empty
-    when the new plan is the old one (nothing to explain)."""
+    when the new plan is the old one (nothing to explain). ``wording``: the domain's numbers and
+    words, its changes' templates included; ``formats`` overrides its number formats."""
     if style not in STYLES:
         raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
     if facts.same_plan:
         return ""
+    wd = wording.with_formats(formats)
     per = (facts.per or "step") if facts.criterion is Criterion.AVERAGE else None
     head = f"I changed my route from ({facts.old_route}) to ({facts.new_route})"
     moved = any(c.kind == "start" for c in facts.changes)
-    told = _told_changes(facts)
+    told = _told_changes(facts, wd)
     gains, losses = facts.new_against_old
     if facts.old_after is None:
         reason = facts.not_executable
@@ -610,23 +615,22 @@ def verbalize_change(facts: Any, style: str = "paper", *,
         first = f"{head}: {told}." if told else f"{head}."
         against = "Compared with following my old plan from here"
     else:
-        moves = _moves(facts, facts.keeping_costs, formats, per)
-        consequence = f"so keeping my old route would {moves[0]}" if moves else \
+        moves = _moves(facts, facts.keeping_costs, wd, per)
+        consequence = f"so keeping my old route would {moves}" if moves else \
             "and my old route's expected values stay the same"
         first = f"{head}: {told}, {consequence}." if told else f"{head}: {consequence}."
         against = "Compared with keeping it"
     if facts.world_improved and not moved:
         better, _ = facts.against_announced
         second = (f"The world improved: the new route is better than the one I announced on every count, "
-                  f"it reduces {_amounts(facts, better, formats, per)}.")
+                  f"it reduces {_amounts(facts, better, wd, per)}.")
     elif gains and losses:
-        second = (f"{against}, the new route reduces {_amounts(facts, gains, formats, per)} but increases "
-                  f"{_amounts(facts, losses, formats, per)}.")
+        second = (f"{against}, the new route reduces {_amounts(facts, gains, wd, per)} but increases "
+                  f"{_amounts(facts, losses, wd, per)}.")
     elif losses:
-        second = f"{against}, the new route increases {_amounts(facts, losses, formats, per)}."
+        second = f"{against}, the new route increases {_amounts(facts, losses, wd, per)}."
     elif gains:
-        second = f"{against}, the new route reduces {_amounts(facts, gains, formats, per)} and makes nothing worse."
+        second = f"{against}, the new route reduces {_amounts(facts, gains, wd, per)} and makes nothing worse."
     else:
         second = f"{against}, the new route is as good on every count."
     return f"{first} {second}"
-

@@ -87,9 +87,10 @@ def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: 
 def change_text(msg: "xmsg.PlanChange", context: Mapping[str, Any], style: str = "paper") -> str:
     """The words of a re-plan; empty when the plan stayed the same."""
     from explainable_nav.explain.verbalize import verbalize_change
+    from explainable_nav.navigation.wording import NAV_WORDING
 
     facts = facts_from_change_msg(msg, context["qas"], context.get("tolerance", 1e-6))
-    return verbalize_change(facts, style)
+    return verbalize_change(facts, style, wording=NAV_WORDING)
 
 
 def change_markers(msg: "xmsg.PlanChange", width: float = 0.15,

@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 import pytest
 
 from explainable_nav.cli import main
-from explainable_nav.explain.render import DrawnPlan, Leg, render
+from explainable_nav.navigation.pictures import DrawnPlan, Leg, render
 from explainable_nav.navigation.formats import dump_yaml_map
 from explainable_nav.navigation.map import Density
 from test_nav_change import FAST, floor
