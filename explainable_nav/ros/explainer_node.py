@@ -116,8 +116,10 @@ class ExplainerNode(Node):
         if self._record_inputs:
             self.recording.record(PLAN_TOPIC, msg, LATCHED)
         with self._lock:
-            if self._context is None:
-                self._pending = msg  # the latched context is on its way
+            # No context yet, or the last one is of the other criterion (a patrol's plan overtook its
+            # new context, which comes on another topic): the fitting context is on its way.
+            if self._context is None or (msg.criterion == "average") != bool(self._context.get("per")):
+                self._pending = msg
                 return
         self._explain_and_publish(msg)
 
