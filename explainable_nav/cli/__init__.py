@@ -20,6 +20,7 @@ from explainable_nav.errors import ExplainableNavError, InputError
 COMMANDS = {
     "solve": "solve",
     "explain": "explain",
+    "explain-change": "explain_change",
     "check-preference": "check_preference",
     "render": "render",
     "replay": "replay",
