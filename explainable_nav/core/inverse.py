@@ -1,0 +1,310 @@
+"""Inverse planning: the weights closest to the current ones under which a chosen plan is optimal.
+
+The user points at a deterministic policy pi ("I would rather you took that one"); we look for
+new QA weights w >= 0 that make pi optimal among *all* policies, changing the current weights
+w0 as little as possible. Costs are linear in w, c_w(r) = sum_i w_i QA_i(r) / scale_i + offset(r),
+so optimality can be written as linear constraints in (w, value function) jointly:
+
+- ``total``: any v with v(s) <= c_w(r) + P_r v for every proper row r of s is a lower bound,
+  v <= J_mu for every proper policy mu (iterate the inequality along mu). So pi is optimal from
+  the initial distribution alpha iff some such v has alpha.v >= J_pi,w(alpha), which is linear in
+  w (J_pi,w(alpha) = sum_i w_i E_pi[QA_i] / scale_i + E_pi[offset]). Then v = J_pi on every
+  state pi reaches, and a margin on the other rows of those states (v(s) + eps <= c_w(r) + P_r v)
+  makes pi the *unique* optimum there, so the planner returns exactly pi, ties included. The
+  margin is exact (necessary as well as sufficient) when every cycle costs something under the
+  new weights, as in the navigation domain (1e-4 per action); a row on a cycle that costs
+  nothing whatever the weights can make the answer "impossible" although pi could be the
+  unique optimum (see :func:`_rivals`): conservative, never wrong about the plan it promises.
+- ``average``: Puterman's multichain conditions (1994, section 9.3): g(s) <= P_r g and
+  g(s) + h(s) <= c_w(r) + P_r h for every row give g <= g_mu for every policy mu; pi is optimal
+  from alpha iff some feasible (g, h) has alpha.g >= g_pi,w(alpha). No margin: under the
+  average criterion transient states do not change the gain, so ties are common and
+  :attr:`Correction.planner_agrees` says whether the planner would pick pi itself.
+
+Normalisation: multiplying every weight by the same factor does not change which plan is
+optimal (up to the offsets), so one weight, the *reference* QA's (default: the first QA with a
+positive weight, travel time in the navigation domain), is kept fixed; every other weight is a
+price in units of the reference. The distance minimised is the L1 norm of relative changes,
+
+    distance(w) = sum_i |w_i - w0_i| / d_i,   d_i = w0_i if w0_i > 0, else the smallest positive w0_j,
+
+an LP after splitting w - w0 into its positive and negative parts (HiGHS). L1 tends to change
+as few weights as possible, which is what can be said in one sentence.
+
+When no weights work (the LP is infeasible), :func:`infer_weights` says why: it finds the
+weights at which pi comes closest (the least *regret*, J_pi,w - J*_w, another LP) and the plan
+that is optimal there, the one that still beats pi; if that plan is no worse than pi in every
+QA, pi is *dominated* by it and no weighting can ever prefer pi.
+
+>>> from explainable_nav.core.model import QA, build_mdp
+>>> from explainable_nav.core.policy import Policy
+>>> m = build_mdp("total", {"s": 1.0}, [QA("time", "standard"), QA("noise", "count")],
+...     goals=["g"], transitions=[("s", "fast", {"g": 1.0}, {"time": 2.0, "noise": 1.0}),
+...                               ("s", "quiet", {"g": 1.0}, {"time": 5.0})])
+>>> c = infer_weights(m, Policy.from_actions(m, {"s": "quiet"}))
+>>> c.status, round(c.weights["noise"], 4), c.weights["time"], c.planner_agrees
+('changed', 3.0, 1.0, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from explainable_nav.core import lp
+from explainable_nav.core.milp import solve_constrained
+from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
+from explainable_nav.core.results import Constraint, Plan, SolveStatus
+from explainable_nav.core.solve import cached_proper_rows, optimal_plan
+
+# Absolute margin (cost units, times max(1, J_pi)) by which pi must beat every other action at the
+# states it reaches: far above the planner's switching tolerance (1e-9 relative, see
+# core.solve.IMPROVE_TOL) and HiGHS's feasibility tolerance (1e-7), far below any cost that matters.
+MARGIN = 1e-6
+# Regret LP: a tiny price on the distance picks, among equally close-to-optimal weights, the nearest.
+_REGRET_TIE = 1e-6
+
+
+@dataclass(frozen=True)
+class Correction:
+    """The outcome of :func:`infer_weights`.
+
+    ``status``: ``"unchanged"`` (pi is already the optimal plan under the current weights),
+    ``"changed"`` (``weights`` make it optimal) or ``"impossible"`` (no weights with the reference
+    kept do; ``blocker`` is the plan that still beats pi where it comes closest, at
+    ``closest`` weights, and ``dominated`` says whether it is no worse than pi in every QA).
+    ``distance`` is the L1 norm of relative changes (module docstring). ``plan`` is pi evaluated
+    under ``weights`` (the new ones, or the current ones if impossible). ``planner_agrees``: the
+    planner, run with ``weights``, returns pi itself (on the states pi reaches).
+    """
+
+    status: str
+    reference: str
+    previous: Mapping[str, float]
+    weights: Mapping[str, float]
+    distance: float
+    plan: Plan
+    planner_agrees: bool
+    blocker: Plan | None = None
+    dominated: bool = False
+    closest: Mapping[str, float] | None = None
+    detail: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status != "impossible"
+
+
+def _as_dict(mdp: MDP, w: np.ndarray) -> dict[str, float]:
+    return {q: float(x) for q, x in zip(mdp.qa_names, w)}
+
+
+def _denominators(w0: np.ndarray) -> np.ndarray:
+    pos = w0[w0 > 0]
+    return np.where(w0 > 0, w0, pos.min() if pos.size else 1.0)
+
+
+def relative_distance(w0: Sequence[float], w: Sequence[float]) -> float:
+    """The L1 norm of relative weight changes that :func:`infer_weights` minimises."""
+    w0 = np.asarray(w0, dtype=float)
+    return float(np.sum(np.abs(np.asarray(w, dtype=float) - w0) / _denominators(w0)))
+
+
+def _reference(mdp: MDP, w0: np.ndarray, reference: str | None) -> int:
+    if reference is None:
+        pos = np.flatnonzero(w0 > 0)
+        if not pos.size:
+            raise ModelError("weights: every weight is 0; give at least one QA a positive weight")
+        return int(pos[0])
+    i = mdp.qa_index(reference)
+    if w0[i] <= 0:
+        raise ModelError(f"reference: QA '{reference}' has weight 0, so it cannot fix the scale; "
+                         "choose a QA with a positive weight")
+    return i
+
+
+class _Model:
+    """Columns [p (k), q (k), value variables]; w = w0 + p - q, p, q >= 0."""
+
+    def __init__(self, mdp: MDP, w0: np.ndarray, ref: int) -> None:
+        self.mdp, self.w0, self.ref = mdp, w0, ref
+        self.k = len(w0)
+        self.n = mdp.n_states
+        self.avg = mdp.criterion is Criterion.AVERAGE
+        self.n_val = 2 * self.n if self.avg else self.n
+        self.rows = np.arange(mdp.n_rows) if self.avg else cached_proper_rows(mdp)
+        self.qs = mdp.qa_values / mdp.scales  # normalised QA per row
+        self.c0 = mdp.cost(w0)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        k = self.k
+        lo = np.r_[np.zeros(2 * k), np.full(self.n_val, -lp.INF)]
+        hi = np.r_[np.full(k, lp.INF), self.w0, np.full(self.n_val, lp.INF)]  # w = w0 + p - q >= 0
+        hi[self.ref] = hi[k + self.ref] = 0.0  # the reference weight is kept
+        if not self.avg:
+            lo[2 * k:][self.mdp.goal] = hi[2 * k:][self.mdp.goal] = 0.0  # v = 0 on goals
+        return lo, hi
+
+    def lower_bound_rows(self, margin: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
+        """v <= T_w v (total) or the multichain pair (average), as A x <= b."""
+        mdp, r = self.mdp, self.rows
+        m = r.size
+        E = sp.csr_matrix((np.ones(m), (np.arange(m), mdp.sa_state[r])), shape=(m, self.n))
+        D = (E - mdp.P[r]).tocsr()  # v(s) - P_r v
+        Q = sp.csr_matrix(self.qs[r])
+        if not self.avg:
+            A = sp.hstack([-Q, Q, D])
+            return A.tocsr(), np.full(m, -lp.INF), self.c0[r] - margin
+        Z = sp.csr_matrix((m, self.n))
+        Zk = sp.csr_matrix((m, self.k))
+        gain = sp.hstack([Zk, Zk, D, Z])  # g(s) - P_r g <= 0
+        bias = sp.hstack([-Q, Q, E, D])  # g(s) + h(s) - P_r h - dw.q_r <= c0_r
+        A = sp.vstack([gain, bias]).tocsr()
+        return A, np.full(2 * m, -lp.INF), np.r_[np.zeros(m), self.c0[r] - margin]
+
+    def pi_value_row(self, ev_qa: np.ndarray) -> np.ndarray:
+        """Coefficients of alpha.(value) - dw.E_pi[QA]/scale (>= J_pi,w0(alpha) for optimality)."""
+        val = np.zeros(self.n_val)
+        val[: self.n] = self.mdp.initial  # alpha.v, or alpha.g under average
+        e = ev_qa / self.mdp.scales
+        return np.r_[-e, e, val]
+
+
+def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Sequence[float] | None = None,
+                  reference: str | None = None) -> Correction:
+    """The weights closest to ``weights`` (default: the MDP's) under which ``policy`` is optimal.
+
+    See the module docstring for the conditions, the margin, the normalisation (``reference``
+    keeps its weight) and the distance (L1 of relative changes). Raises :class:`ModelError` on a
+    policy that does not fit the MDP or cannot be evaluated (improper under ``total``).
+    """
+    check_policy_covers(mdp, policy)
+    w0 = mdp.weight_vector(weights)
+    ref = _reference(mdp, w0, reference)
+    try:
+        ev0 = evaluate(mdp, policy, w0)
+    except ValueError as exc:
+        raise ModelError(f"policy: {exc}") from None
+    qa_pi = np.array([ev0.qa[q] for q in mdp.qa_names])
+    model = _Model(mdp, w0, ref)
+    margin = np.zeros(model.rows.size)
+    if not model.avg:
+        r = model.rows
+        margin = np.where(_rivals(mdp, policy, r), MARGIN * max(1.0, abs(ev0.cost)), 0.0)
+    A, lo_r, hi_r = model.lower_bound_rows(margin)
+    opt_row = model.pi_value_row(qa_pi)
+    A_all = sp.vstack([A, sp.csr_matrix(opt_row)]).tocsc()
+    lo_r = np.r_[lo_r, ev0.cost]
+    hi_r = np.r_[hi_r, lp.INF]
+    d = _denominators(w0)
+    c = np.r_[1.0 / d, 1.0 / d, np.zeros(model.n_val)]
+    col_lo, col_hi = model.bounds()
+    res = lp.solve(c, A_all, lo_r, hi_r, col_lo, col_hi, simplex=True)
+    names = mdp.qa_names
+    if res.status == "optimal":
+        w = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
+        dist = relative_distance(w0, w)
+        plan = Plan(policy, evaluate(mdp, policy, w))
+        agrees = optimal_plan(mdp, w).policy.same_as(mdp, policy)
+        status = "unchanged" if dist == 0.0 else "changed"
+        return Correction(status, names[ref], _as_dict(mdp, w0), _as_dict(mdp, w), dist, plan, agrees)
+    if res.status != "infeasible":
+        raise RuntimeError(f"inverse LP: HiGHS status {res.status} {res.message}")
+    return _impossible(mdp, policy, model, w0, qa_pi, ev0)
+
+
+def _rivals(mdp: MDP, policy: Policy, rows: np.ndarray) -> np.ndarray:
+    """Rows that must lose to pi by the margin: the other proper rows at states pi reaches,
+    except those that no proper policy can take. A row r of s is usable by a proper policy
+    iff some successor reaches a goal without passing through s (over proper rows); otherwise
+    every use of r comes back to s surely, and r is on a cycle that a proper policy never
+    closes (a zero-cost one would make the margin infeasible for no reason).
+
+    Why this gives uniqueness: a proper policy mu that differs from pi on the states pi reaches
+    first deviates at such a state s with a usable row r, so alpha.J_mu - alpha.v >= x_mu(s) *
+    margin > 0 (sum the lower-bound inequalities along mu's occupation x_mu)."""
+    reach = reachable_under(mdp, policy)
+    st = mdp.sa_state[rows]
+    rival = reach[st] & (policy.rows[st] != rows)
+    if not rival.any():
+        return rival
+    S = mdp.P[rows].tocoo()
+    back: dict[int, set[int]] = {}  # successor -> states with a proper row into it
+    for a, b in zip(st[S.row], S.col):
+        back.setdefault(int(b), set()).add(int(a))
+    goals = [int(g) for g in np.flatnonzero(mdp.goal)]
+    escapes: dict[int, np.ndarray] = {}
+    for s in np.unique(st[rival]):
+        seen = np.zeros(mdp.n_states, dtype=bool)  # states that can reach a goal avoiding s
+        stack = list(goals)
+        seen[goals] = True
+        while stack:
+            for a in back.get(stack.pop(), ()):
+                if a != s and not seen[a]:
+                    seen[a] = True
+                    stack.append(a)
+        escapes[int(s)] = seen
+    for i in np.flatnonzero(rival):
+        rival[i] = bool(escapes[int(st[i])][mdp.P[rows[i]].indices].any())
+    return rival
+
+
+def _clean(w: np.ndarray, w0: np.ndarray) -> np.ndarray:
+    """Snap LP round-off: unchanged weights exactly w0, none below 0."""
+    w = np.maximum(w, 0.0)
+    same = np.abs(w - w0) <= 1e-9 * np.maximum(1.0, np.abs(w0))
+    return np.where(same, w0, w)
+
+
+def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: np.ndarray,
+                ev0) -> Correction:
+    """Why no weights work: the least-regret weights and the plan that beats pi there."""
+    A, lo_r, hi_r = model.lower_bound_rows(np.zeros(model.rows.size))
+    # regret = J_pi,w(alpha) - alpha.v = -(opt_row . x) + J_pi,w0(alpha); minimise -(opt_row . x)
+    d = _denominators(w0)
+    c = -model.pi_value_row(qa_pi) + _REGRET_TIE * np.r_[1.0 / d, 1.0 / d, np.zeros(model.n_val)]
+    col_lo, col_hi = model.bounds()
+    res = lp.solve(c, A.tocsc(), lo_r, hi_r, col_lo, col_hi, simplex=True)
+    names = mdp.qa_names
+    plan0 = Plan(policy, ev0)
+    if res.status != "optimal":
+        raise RuntimeError(f"inverse regret LP: HiGHS status {res.status} {res.message}")
+    wc = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
+    blocker = _dominating(mdp, policy, qa_pi, w0)
+    dominated = blocker is not None
+    if blocker is None:
+        best = optimal_plan(mdp, wc)
+        if not best.policy.same_as(mdp, policy):
+            blocker = Plan(best.policy, evaluate(mdp, best.policy, w0))
+    detail = ("every weighting prefers another plan: it is no worse in any QA" if dominated else
+              "at every weighting some other plan is cheaper" if blocker is not None else
+              "at best it ties with another plan, which the planner would pick instead")
+    return Correction("impossible", names[model.ref], _as_dict(mdp, w0), _as_dict(mdp, w0), 0.0, plan0,
+                      False, blocker=blocker, dominated=dominated, closest=_as_dict(mdp, wc),
+                      detail=detail)
+
+
+def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray) -> Plan | None:
+    """A plan no worse than pi in every QA and better in one (the cheapest such under w0), if any."""
+    bounds = [Constraint(q, float(v) * (1 + 1e-9) + 1e-12) for q, v in zip(mdp.qa_names, qa_pi)]
+    res = solve_constrained(mdp, bounds, w0 + (w0 == 0))  # positive weights: no tie-break MILP
+    if res.status is not SolveStatus.OPTIMAL or res.plan.policy.same_as(mdp, policy):
+        return None
+    qa_b = np.array([res.plan.qa[q] for q in mdp.qa_names])
+    better = qa_b < qa_pi - 1e-9 * np.maximum(1.0, np.abs(qa_pi))
+    return Plan(res.plan.policy, evaluate(mdp, res.plan.policy, w0)) if better.any() else None
+
+
+def plans_that_change(mdp_plans: Sequence[tuple[MDP, Policy]], weights: Mapping[str, float]) -> list[int]:
+    """Indices of earlier plans (each with its MDP) that the planner would now choose differently
+    under ``weights`` (named by QA; QAs not named keep each MDP's own weight)."""
+    changed = []
+    for i, (m, pol) in enumerate(mdp_plans):
+        w = {q: v for q, v in weights.items() if q in m.qa_names}
+        if not optimal_plan(m, w).policy.same_as(m, pol):
+            changed.append(i)
+    return changed
