@@ -479,3 +479,96 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *,
     paragraphs = [_paper_solution(facts, formats, subject)]
     paragraphs += [_paper_alternative(facts, a, formats, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)
+
+
+# === issue 12: corrections ("I would rather you took that one") ================================
+# What the robot says after the user picks a plan and core.inverse.infer_weights changed its
+# priorities. Prices are in units of the reference QA (the one whose weight is kept), so each
+# changed weight is one "1 <unit> of <QA> is worth <price> of <reference>" phrase.
+
+def _quantity(qa: QA, amount: str) -> str:
+    """"4.2 seconds of travel time", "1 expected collision", "3 points of intrusiveness"."""
+    w = Words.of(qa)
+    one = _is_one(amount)
+    if qa.kind is QAKind.STANDARD and w.unit:
+        return f"{amount}{w.unit_for(one)} of {w.noun}"
+    if qa.kind is QAKind.COUNT:
+        return f"{amount} expected {w.event if one else plural(w.event)}"
+    return f"{amount} {'point' if one else 'points'} of {w.noun}"
+
+
+def price_text(x: float) -> str:
+    """A price with three significant digits and no exponent: 4.2, 0.0123, 1250."""
+    if x == 0:
+        return "0"
+    digits = max(0, 2 - int(math.floor(math.log10(abs(x)))))
+    return number_text(rounded(x, digits))
+
+
+def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> dict[str, float]:
+    """What one unit of each QA is worth in units of ``reference`` under ``weights``."""
+    by = {q.name: q for q in qas}
+    unit = weights[reference] / by[reference].scale
+    return {q.name: (weights[q.name] / q.scale) / unit for q in qas if q.name != reference}
+
+
+def correction_text(qas: Sequence[QA], correction, *, blocker: str = "another plan",
+                    changed: Sequence[str] | None = None, tolerance: float = 1e-9) -> str:
+    """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
+
+    ``blocker``: how to name the plan that still beats the chosen one (impossible case).
+    ``changed``: names of earlier plans that the new priorities would change (None: not asked).
+
+    >>> from explainable_nav.core.model import QA
+    >>> from types import SimpleNamespace as NS
+    >>> qas = (QA("travel_time", "standard", unit="second"), QA("intrusiveness", "nonstandard", levels={"a": 1}))
+    >>> c = NS(status="changed", reference="travel_time", planner_agrees=True,
+    ...        previous={"travel_time": 1.0, "intrusiveness": 1.0}, weights={"travel_time": 1.0, "intrusiveness": 4.2})
+    >>> print(correction_text(qas, c))
+    From now on I will treat 1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second); with these priorities the route you chose is my plan.
+    """
+    by = {q.name: q for q in qas}
+    ref = by[correction.reference]
+    if correction.status == "impossible":
+        return _impossible_text(correction, blocker)
+    if correction.status == "unchanged":
+        text = "The route you chose is already my plan, so I keep my priorities."
+    else:
+        old = prices(qas, correction.previous, ref.name)
+        new = prices(qas, correction.weights, ref.name)
+        parts = [f"{_quantity(by[q], '1')} as worth {_quantity(ref, price_text(new[q]))} "
+                 f"(it was {_short(ref, price_text(old[q]))})"
+                 for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
+        mine = "my plan" if correction.planner_agrees else "one of my best plans"
+        text = (f"From now on I will treat {_join(parts)}; with these priorities the route you chose "
+                f"is {mine}.")
+    if changed is not None:
+        text += " " + _changed_text(changed)
+    return text
+
+
+def _short(qa: QA, amount: str) -> str:
+    """The reference amount without "of <QA>" when it repeats: "1 second"."""
+    w = Words.of(qa)
+    if qa.kind is QAKind.STANDARD and w.unit:
+        return f"{amount}{w.unit_for(_is_one(amount))}"
+    return _quantity(qa, amount)
+
+
+def _impossible_text(correction, blocker: str) -> str:
+    if correction.dominated:
+        return (f"I cannot make the route you chose my plan by changing my priorities: {blocker} is no "
+                "worse in any respect and better in at least one, so I would always prefer it.")
+    if correction.blocker is not None:
+        return (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
+                "is cheaper.")
+    return ("No priorities make the route you chose my only plan: at best it ties with another plan, "
+            "which I might take instead.")
+
+
+def _changed_text(changed: Sequence[str]) -> str:
+    if not changed:
+        return "None of my earlier plans in this run would change."
+    which = "plan" if len(changed) == 1 else "plans"
+    return f"With these priorities my earlier {which} {_join(list(changed))} would change."
+# === end issue 12 ================================================================================
