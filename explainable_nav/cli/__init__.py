@@ -17,6 +17,7 @@ COMMANDS = {
     "solve": "solve",
     "explain": "explain",
     "check-preference": "check_preference",
+    "prefer": "prefer",
     "render": "render",
     "replay": "replay",
     "bringup": "bringup",

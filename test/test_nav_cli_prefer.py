@@ -1,0 +1,74 @@
+"""`explainable-nav prefer` offline: the new weights make the chosen alternative the robot's plan."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from explainable_nav.cli import main
+from explainable_nav.core.solve import optimal_plan
+from explainable_nav.navigation.builder import build
+from explainable_nav.navigation.correction import choose, route_policy
+from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.navigation.explanation import contrast_for
+from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.policy_io import plan_steps
+
+
+def run(capsys, *args: str) -> tuple[int, str, str]:
+    code = main(["prefer", *args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def default_problem():
+    mission, nav = load_mission_and_map(None)
+    return build(nav, mission, DomainConstants.load(None))
+
+
+def test_json_weights_make_the_chosen_alternative_the_plan(capsys):
+    code, out, _ = run(capsys, "--choose", "intrusiveness", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["status"] == "changed" and data["planner_agrees"]
+    assert data["weights"][data["reference"]] == data["previous"][data["reference"]]
+    problem = default_problem()
+    wanted = choose(contrast_for(problem), "intrusiveness")
+    assert data["chosen"]["policy"] == plan_steps(problem.mdp, wanted.policy)
+    new = optimal_plan(problem.mdp, data["weights"])
+    assert new.policy.same_as(problem.mdp, wanted.policy)
+    assert data["text"].startswith("From now on I will treat ")
+    for q, w in data["weights"].items():
+        assert data["prices"][q] == pytest.approx(w / problem.mdp.qa(q).scale)
+
+
+def test_by_number_and_text_output(capsys):
+    code, out, _ = run(capsys, "--choose", "1")
+    assert code in (0, 1)
+    lines = out.strip().splitlines()
+    assert lines[-1].startswith("weights: travel_time ") and "(travel_time kept; relative change" in lines[-1]
+
+
+def test_a_bad_choice_is_one_line_naming_the_valid_ones(capsys):
+    code, out, err = run(capsys, "--choose", "9")
+    assert code == 2 and out == ""
+    assert err.strip().count("\n") == 0
+    assert "--choose: alternative 9 does not exist; give 1.." in err
+    code, _, err = run(capsys, "--choose", "speed")
+    assert code == 2 and "no alternative improves 'speed'" in err
+
+
+def test_a_route_names_the_cheapest_plan_along_it():
+    problem = default_problem()
+    alt = choose(contrast_for(problem), 1)
+    steps = [s for s in plan_steps(problem.mdp, alt.policy) if s["action"] == "moveTo"]
+    route = [steps[0]["location"], *(s["target"] for s in steps)]
+    got = route_policy(problem.mdp, route)
+    got_steps = [s for s in plan_steps(problem.mdp, got) if s["action"] == "moveTo"]
+    assert [got_steps[0]["location"], *(s["target"] for s in got_steps)] == route
+    from explainable_nav.core.model import ModelError
+    with pytest.raises(ModelError, match="route: unknown location 'nowhere'"):
+        route_policy(problem.mdp, [route[0], "nowhere"])
+    with pytest.raises(ModelError, match="is not a way from the start to the goal"):
+        route_policy(problem.mdp, route[:-1])
