@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from brute_force import policies, weighted_cost
-from explainable_nav.core.inverse import MARGIN, infer_weights, plans_that_change, relative_distance
+from explainable_nav.core.inverse import infer_weights, margin_for, plans_that_change, relative_distance
 from explainable_nav.core.model import QA, ModelError, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan
@@ -180,7 +180,7 @@ def test_the_margin_breaks_ties_for_the_chosen_plan():
     m = _three_routes()
     corr = infer_weights(m, Policy.from_actions(m, {"s": "quiet"}))
     # quiet costs 5, fast 2 + noise: the tie is at noise = 3, the answer just beyond it
-    assert 3.0 < corr.weights["noise"] <= 3.0 + 10 * MARGIN * 5
+    assert 3.0 < corr.weights["noise"] <= 3.0 + 10 * margin_for(5.0)
     assert corr.planner_agrees
 
 

@@ -61,10 +61,13 @@ from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, r
 from explainable_nav.core.results import Constraint, Plan, SolveStatus
 from explainable_nav.core.solve import cached_proper_rows, optimal_plan
 
-# Absolute margin (cost units, times max(1, J_pi)) by which pi must beat every other action at the
-# states it reaches: far above the planner's switching tolerance (1e-9 relative, see
-# core.solve.IMPROVE_TOL) and HiGHS's feasibility tolerance (1e-7), far below any cost that matters.
+# The margin by which pi must beat every other action at the states it reaches, in cost units:
+# max(MARGIN, MARGIN_REL x |J_pi|). Above HiGHS's feasibility tolerance (1e-7) and 10x the
+# planner's switching tolerance (1e-9 x (1 + |J|), core.solve.IMPROVE_TOL), and below the
+# smallest cost difference that matters: the study's 1e-4 per action separates plans that differ
+# by one speed change, at costs |J| of a few hundred.
 MARGIN = 1e-6
+MARGIN_REL = 1e-8
 # Regret LP: a tiny price on the distance picks, among equally close-to-optimal weights, the nearest.
 _REGRET_TIE = 1e-6
 
@@ -194,7 +197,7 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
     margin = np.zeros(model.rows.size)
     if not model.avg:
         r = model.rows
-        margin = np.where(_rivals(mdp, policy, r), MARGIN * max(1.0, abs(ev0.cost)), 0.0)
+        margin = np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0)
     A, lo_r, hi_r = model.lower_bound_rows(margin)
     opt_row = model.pi_value_row(qa_pi)
     A_all = sp.vstack([A, sp.csr_matrix(opt_row)]).tocsc()
@@ -215,6 +218,11 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
     if res.status != "infeasible":
         raise RuntimeError(f"inverse LP: HiGHS status {res.status} {res.message}")
     return _impossible(mdp, policy, model, w0, qa_pi, ev0)
+
+
+def margin_for(cost: float) -> float:
+    """The margin (cost units) for a chosen plan of cost ``cost``; see :data:`MARGIN`."""
+    return max(MARGIN, MARGIN_REL * abs(cost))
 
 
 def _rivals(mdp: MDP, policy: Policy, rows: np.ndarray) -> np.ndarray:
