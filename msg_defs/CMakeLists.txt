@@ -53,6 +53,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlannerStatus.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
+  "srv/Prefer.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

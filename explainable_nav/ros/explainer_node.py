@@ -5,8 +5,9 @@ problem context; publishes the typed ``Explanation`` with its text, the text alo
 ``std_msgs/String``, the solution's ``nav_msgs/Path`` and a ``MarkerArray`` (one colour per
 plan, full-speed legs wide and solid, half-speed legs thin and translucent; area kinds as
 coloured shapes). Serves ``Explain`` (the current explanation, or a "why not improve QA q by
-d?" answer) and ``CheckPreference``; the solving behind both is the planner's (``~/why_not``,
-``~/check_preference`` of the planner node), so the problem lives in one place.
+d?" answer), ``CheckPreference`` and ``Prefer`` (make an alternative the plan, see
+:mod:`explainable_nav.ros.prefer`); the solving behind them is the planner's (``~/why_not``,
+``~/check_preference``, ``~/prefer`` of the planner node), so the problem lives in one place.
 
     ros2 run explainable_nav explainer --ros-args --params-file config/explainer.yaml
 """
@@ -29,6 +30,7 @@ from nav_msgs.msg import Path
 from explainable_nav.core.model import ModelError
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
+from explainable_nav.ros.prefer import PreferService
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
@@ -73,6 +75,7 @@ class ExplainerNode(Node):
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
         self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, callback_group=group)
         self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference, callback_group=group)
+        self._prefer = PreferService(self, planner, group, self._call)
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")

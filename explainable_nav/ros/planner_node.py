@@ -40,7 +40,7 @@ from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
-from explainable_nav.ros import convert
+from explainable_nav.ros import convert, prefer
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC,
                                         Recording, declare, failure_reason, run_main)
@@ -48,7 +48,7 @@ from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
 from explainable_nav_msgs.msg import PlannerStatus
-from explainable_nav_msgs.srv import CheckPreference, Explain
+from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
 
 REPLAN_PREFIXES = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
 
@@ -110,6 +110,7 @@ class PlannerNode(Node):
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
         self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
         self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
+        self.create_service(Prefer, "~/prefer", self._on_prefer, callback_group=self._io)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
         self.create_timer(1.0, self._heartbeat, callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -457,6 +458,11 @@ class PlannerNode(Node):
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         return response
+
+    def _on_prefer(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            solved = self._solved
+        return prefer.answer(solved, request, response)
 
     # --- outputs ----------------------------------------------------------------------------
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:

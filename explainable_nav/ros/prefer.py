@@ -1,0 +1,101 @@
+"""The ``Prefer`` service: the user picks an alternative (or a route), the robot adopts priorities.
+
+Two halves, like ``why_not`` and ``check_preference``: the planner answers ``~/prefer`` on its
+latest solved plan (:func:`answer`, the inference of :mod:`explainable_nav.core.inverse`), and the
+explainer serves :data:`PREFER_SERVICE` (:class:`PreferService`), forwards the request and, when
+asked to apply, sets the planner's ``cost.*`` parameters through its ``set_parameters_atomically``
+service: the change is then visible with ``ros2 param``, recorded by the planner as a parameter
+change, and triggers the planner's own re-plan, whose explanation the explainer publishes as usual.
+A refused request changes nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParametersAtomically
+
+from explainable_nav.core.model import ModelError
+from explainable_nav.navigation.correction import correct, prices_of, route_policy
+from explainable_nav.ros.common import failure_reason
+from explainable_nav_msgs.srv import Prefer
+
+PREFER_SERVICE = "/explainable_nav/prefer"
+
+
+def answer(solved: Any, request: Any, response: Any) -> Any:
+    """The planner's half: infer the new prices for ``request`` on ``solved`` (the latest plan, or
+    None). Never applies anything; a bad request gets ``success = False`` and the reason."""
+    try:
+        if solved is None:
+            raise ModelError("no plan yet; send a goal first")
+        if request.plan_id != solved.plan_id:
+            if request.plan_id < solved.plan_id:
+                raise ModelError(f"plan_id: plan {request.plan_id} is stale; the latest plan is {solved.plan_id}, "
+                                 "choose from its alternatives")
+            raise ModelError(f"plan_id: unknown plan {request.plan_id}; the latest plan is {solved.plan_id}")
+        alts = solved.contrast.alternatives
+        if request.alternative:
+            if request.alternative > len(alts):
+                have = f"1..{len(alts)}" if alts else "none"
+                raise ModelError(f"alternative: {request.alternative} is out of range; plan {solved.plan_id} has "
+                                 f"alternatives {have} (0 = give a route)")
+            policy = alts[request.alternative - 1].plan.policy
+        elif request.route:
+            policy = route_policy(solved.mdp, list(request.route))
+        else:
+            raise ModelError("alternative: 0 needs a route; give an alternative's number (1 = the first) or a route")
+        nc = correct(solved.problem, policy)
+        c = nc.correction
+        names = list(solved.mdp.qa_names)
+        new, old = prices_of(solved.problem, dict(c.weights)), prices_of(solved.problem, dict(c.previous))
+        response.status = c.status
+        response.qa_names = names
+        response.prices = [float(new[q]) for q in names]
+        response.previous_prices = [float(old[q]) for q in names]
+        response.distance = float(c.distance)
+        response.text = nc.text or c.detail
+        response.success = True
+        response.message = f"plan {solved.plan_id}: {c.status}" + (f" ({c.detail})" if c.detail else "")
+    except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+        response.success, response.message = False, failure_reason(exc)
+    return response
+
+
+def price_parameters(names: list[str], prices: list[float]) -> list[Parameter]:
+    """The planner's ``cost.<qa>`` parameters for new prices."""
+    return [Parameter(name=f"cost.{q}", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(p)))
+            for q, p in zip(names, prices)]
+
+
+class PreferService:
+    """The explainer's half: serves :data:`PREFER_SERVICE` on ``node``; ``call(client, request)``
+    calls a planner service from inside a callback (the explainer's own helper)."""
+
+    def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
+        self._node, self._call = node, call
+        self._prefer = node.create_client(Prefer, f"{planner}/prefer", callback_group=group)
+        self._set = node.create_client(SetParametersAtomically, f"{planner}/set_parameters_atomically",
+                                       callback_group=group)
+        node.create_service(Prefer, PREFER_SERVICE, self._on_prefer, callback_group=group)
+
+    def _on_prefer(self, request: Any, response: Any) -> Any:
+        try:
+            got = self._call(self._prefer, request)
+            for field in ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance",
+                          "text"):
+                setattr(response, field, getattr(got, field))
+            response.applied = False
+            if got.success and request.apply and got.status == "changed":
+                result = self._call(self._set, SetParametersAtomically.Request(
+                    parameters=price_parameters(list(got.qa_names), list(got.prices)))).result
+                if not result.successful:
+                    raise ModelError(f"the planner refused the new prices: {result.reason}")
+                response.applied = True
+                response.message += "; cost.* set on the planner, re-planning"
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
+            response.success, response.applied, response.message = False, False, failure_reason(exc)
+        if not response.success:
+            self._node.get_logger().warning(f"prefer: {response.message}")
+        return response

@@ -1,0 +1,122 @@
+"""The Prefer service on real DDS (planner and explainer as separate processes, the run's isolated
+domain): bad requests are refused and change nothing; a good one says what would change; applying
+sets the planner's cost.* parameters (read back with get_parameters), which re-plans to the chosen
+alternative and publishes its explanation; choosing the new plan's own route then changes nothing."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+import rclpy
+from rcl_interfaces.srv import GetParameters
+
+from explainable_nav.ros.prefer import PREFER_SERVICE
+from explainable_nav_msgs.srv import Prefer
+from ros_graph import START, Client, floor, qa, start_node, stop_node
+
+# The upper right corner: the plan creeps along the dense lower corridor at half speed; its one
+# alternative (full speed on the last dense leg) is optimal once collisions are cheap enough.
+# (To (8, 0) the alternative mixes speeds on identical legs: optimal for no weighting.)
+CORNER = (8.0, 4.0)
+
+pytestmark = pytest.mark.timeout(180)
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory, ros_env):
+    tmp = tmp_path_factory.mktemp("ros_prefer")
+    procs = [start_node("planner_node", tmp / "planner.log", ros_env, "snap_tolerance:=0.75",
+                        "alternatives.time_limit:=20.0"),
+             start_node("explainer_node", tmp / "explainer.log", ros_env)]
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    client = Client(context)
+    try:
+        client.wait_for_subscribers()
+        client.publish_floor(floor())
+        client.wait_roadmap()
+        client.set_start(START)
+        client.send_goal(CORNER)
+        client.next_explanation(0)
+        yield client
+        assert [stop_node(p) for p in procs] == [0, 0]
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait(5)
+        client.node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def prefer(c: Client, plan_id: int, alternative: int = 0, route=(), apply: bool = False):
+    cli = getattr(c, "_prefer", None) or c.node.create_client(Prefer, PREFER_SERVICE)
+    c._prefer = cli
+    return c.call(cli, Prefer.Request(plan_id=plan_id, alternative=alternative, route=list(route), apply=apply))
+
+
+def planner_prices(c: Client) -> dict[str, float]:
+    cli = getattr(c, "_get", None) or c.node.create_client(GetParameters, "/planner/get_parameters")
+    c._get = cli
+    names = ["cost.travel_time", "cost.collision", "cost.intrusiveness"]
+    values = c.call(cli, GetParameters.Request(names=names)).values
+    return {n.split(".", 1)[1]: v.double_value for n, v in zip(names, values)}
+
+
+def no_new_plan(c: Client, plan_id: int, seconds: float = 1.5) -> bool:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        c.executor.spin_once(timeout_sec=0.05)
+    return c.last_plan_id == plan_id
+
+
+def test_bad_requests_are_refused_with_the_reason_and_change_nothing(graph):
+    c = graph
+    ex = c.explanations[-1]
+    before = planner_prices(c)
+    cases = [
+        (dict(plan_id=ex.plan_id - 1, alternative=1, apply=True), f"plan {ex.plan_id - 1} is stale"),
+        (dict(plan_id=ex.plan_id + 5, alternative=1, apply=True), f"unknown plan {ex.plan_id + 5}"),
+        (dict(plan_id=ex.plan_id, alternative=len(ex.alternatives) + 1, apply=True), "is out of range"),
+        (dict(plan_id=ex.plan_id, alternative=0, apply=True), "needs a route"),
+        (dict(plan_id=ex.plan_id, route=["(0, 0)", "nowhere"], apply=True), "unknown location 'nowhere'"),
+    ]
+    for kwargs, reason in cases:
+        res = prefer(c, **kwargs)
+        assert not res.success and not res.applied, kwargs
+        assert reason in res.message, res.message
+    assert planner_prices(c) == before
+    assert no_new_plan(c, ex.plan_id)
+
+
+def test_asking_without_applying_says_what_would_change(graph):
+    c = graph
+    ex = c.explanations[-1]
+    assert [a.improves for a in ex.alternatives] == ["travel_time"]
+    before = planner_prices(c)
+    res = prefer(c, ex.plan_id, alternative=1)
+    assert res.success and res.status == "changed" and not res.applied, res.message
+    new = dict(zip(res.qa_names, res.prices))
+    assert dict(zip(res.qa_names, res.previous_prices)) == pytest.approx(before)
+    assert new["travel_time"] == before["travel_time"]  # the reference price is kept
+    assert new["collision"] < before["collision"]  # the faster, riskier plan needs cheaper collisions
+    assert res.distance > 0
+    assert res.text.startswith("From now on I will treat 1 expected collision as worth")
+    assert planner_prices(c) == before
+    assert no_new_plan(c, ex.plan_id)
+
+
+def test_applying_sets_the_planner_parameters_and_replans_to_the_chosen_plan(graph):
+    c = graph
+    ex = c.explanations[-1]
+    wanted = qa(ex.alternatives[0].plan)
+    res = prefer(c, ex.plan_id, alternative=1, apply=True)
+    assert res.success and res.applied, res.message
+    assert planner_prices(c) == pytest.approx(dict(zip(res.qa_names, res.prices)))
+    after = c.next_explanation(ex.plan_id)
+    assert qa(after.solution) == pytest.approx(wanted)
+    # and the same choice again is now the plan itself: nothing to change
+    moves = [s for s in after.solution.policy if s.action_type == "moveTo"]
+    again = prefer(c, after.plan_id, route=[moves[0].location] + [s.target for s in moves])
+    assert again.success and again.status == "unchanged", again.message
