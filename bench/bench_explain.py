@@ -11,13 +11,12 @@ Prints per-mission times and the median and p95 over missions. Target: median <=
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import sys
 import time
-from pathlib import Path
 
 from explainable_nav.navigation.builder import build
+from study import add_shared_arg, study_questions  # bench/study.py, beside this script
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.formats import load_map, load_mission
 
@@ -31,10 +30,9 @@ def percentile(xs: list[float], q: float) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3, help="runs per mission; the fastest counts (default 3)")
-    default = Path(os.environ.get("EXPLAINABLE_NAV_SHARED", Path(__file__).resolve().parents[2] / "shared"))
-    ap.add_argument("--shared", type=Path, default=default / "xplanning", help="the xplanning data directory")
+    add_shared_arg(ap)
     args = ap.parse_args()
-    questions = sorted((args.shared / "study").glob("question-mission*"), key=lambda p: int(p.name.split("mission")[1]))
+    questions = study_questions(args.shared)
     if not questions:
         print(f"no study questions under {args.shared}", file=sys.stderr)
         return 1

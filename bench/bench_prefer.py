@@ -24,11 +24,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -36,6 +34,7 @@ from explainable_nav.core.inverse import infer_weights
 from explainable_nav.core.policy import evaluate
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
+from study import add_shared_arg, study_questions  # bench/study.py, beside this script
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.formats import load_map, load_mission
 from explainable_nav.navigation.policy_io import load_original_policy
@@ -54,10 +53,9 @@ def price_gap(mdp, weights, participant: np.ndarray) -> float:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default = Path(os.environ.get("EXPLAINABLE_NAV_SHARED", Path(__file__).resolve().parents[2] / "shared"))
-    ap.add_argument("--shared", type=Path, default=default / "xplanning", help="the xplanning data directory")
+    add_shared_arg(ap)
     args = ap.parse_args()
-    questions = sorted((args.shared / "study").glob("question-mission*"), key=lambda p: int(p.name.split("mission")[1]))
+    questions = study_questions(args.shared)
     if not questions:
         print(f"no study questions under {args.shared}", file=sys.stderr)
         return 1
