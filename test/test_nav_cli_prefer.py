@@ -14,6 +14,7 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.formats import load_mission_and_map
 from explainable_nav.navigation.policy_io import plan_steps
+from nav_helpers import XPLANNING, needs_shared
 
 
 def run(capsys, *args: str) -> tuple[int, str, str]:
@@ -44,10 +45,27 @@ def test_json_weights_make_the_chosen_alternative_the_plan(capsys):
 
 
 def test_by_number_and_text_output(capsys):
-    code, out, _ = run(capsys, "--choose", "1")
-    assert code in (0, 1)
-    lines = out.strip().splitlines()
-    assert lines[-1].startswith("weights: travel_time ") and "(travel_time kept; relative change" in lines[-1]
+    code, out, _ = run(capsys, "--choose", "1")  # the default mission's first alternative: faster, riskier
+    assert code == 0
+    text, weights = out.strip().splitlines()
+    assert text.startswith("From now on I will treat 1 expected collision as worth ")
+    assert text.endswith("(it was 100 seconds); with these priorities the route you chose is my plan.")
+    assert weights.startswith("weights: travel_time 28.5714 -> 28.5714, collision 100 -> ")
+    assert weights.endswith(", intrusiveness 33 -> 33 (travel_time kept; relative change 0.6429)")
+
+
+@needs_shared
+def test_an_alternative_no_weighting_prefers_exits_1_and_names_the_plan_that_beats_it(capsys):
+    # study mission 9: its one alternative (4 s faster, 2 points more intrusive) is Pareto-optimal
+    # but optimal for no weighting (also checked on a grid of 2,304 weightings while writing this)
+    mission = XPLANNING / "study" / "question-mission9" / "mission9.json"
+    code, out, _ = run(capsys, "--mission", str(mission), "--choose", "1", "--json")
+    data = json.loads(out)
+    assert code == 1 and data["status"] == "impossible" and not data["dominated"]
+    assert data["weights"] == data["previous"] and data["blocker"] is not None
+    assert data["text"].startswith("No priorities make the route you chose my plan: even where it comes "
+                                   "closest, the route ")
+    assert data["blocker"]["qa"]["intrusiveness"] < data["chosen"]["qa"]["intrusiveness"]
 
 
 def test_a_bad_choice_is_one_line_naming_the_valid_ones(capsys):

@@ -10,6 +10,7 @@ would say. With ``--json``::
      "prices": {...}, "planner_agrees": bool, "chosen": plan, "blocker": plan | null,
      "dominated": bool, "detail": str, "text": str}
 
+Exit status 1 when no weights make the alternative the plan (the text says why).
 Weights are the profile's scaling constants k (the cost adds k x value / scale); prices are
 cost units per unit of a QA, what the planner node's ``cost.*`` parameters hold.
 """
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     nc = correct(problem, chosen.policy)
     if args.json:
         print(json.dumps(correction_json(problem, nc), indent=2, allow_nan=False))
-        return 0
+        return 0 if nc.correction.ok else 1
     c = nc.correction
     print(nc.text if nc.text is not None else c.detail or c.status)
     names = problem.mdp.qa_names

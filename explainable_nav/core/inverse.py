@@ -307,12 +307,15 @@ def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray) -> 
     return Plan(res.plan.policy, evaluate(mdp, res.plan.policy, w0)) if better.any() else None
 
 
-def plans_that_change(mdp_plans: Sequence[tuple[MDP, Policy]], weights: Mapping[str, float]) -> list[int]:
+def plans_that_change(mdp_plans: Sequence[tuple[MDP, Policy]], weights: Mapping[str, float],
+                      per_unit: bool = False) -> list[int]:
     """Indices of earlier plans (each with its MDP) that the planner would now choose differently
-    under ``weights`` (named by QA; QAs not named keep each MDP's own weight)."""
+    under ``weights`` (named by QA; QAs not named keep each MDP's own weight). ``per_unit``: the
+    values are weight / scale (prices per unit of a QA), converted with each MDP's own scales, for
+    plans whose models normalise differently (another map: another longest corridor)."""
     changed = []
     for i, (m, pol) in enumerate(mdp_plans):
-        w = {q: v for q, v in weights.items() if q in m.qa_names}
+        w = {q: v * (m.qa(q).scale if per_unit else 1.0) for q, v in weights.items() if q in m.qa_names}
         if not optimal_plan(m, w).policy.same_as(m, pol):
             changed.append(i)
     return changed

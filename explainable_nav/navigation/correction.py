@@ -79,7 +79,10 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     (earlier plans of this run), also which of them the new weights would change."""
     corr = infer_weights(problem.mdp, policy)
     chosen = corr.plan
-    changed = tuple(plans_that_change(history, corr.weights)) if history is not None and corr.ok else None
+    changed = None
+    if history is not None and corr.ok:
+        prices = prices_of(problem, dict(corr.weights))
+        changed = tuple(plans_that_change(history, prices, per_unit=True))
     try:
         from explainable_nav.explain.verbalize import correction_text
     except ImportError:
