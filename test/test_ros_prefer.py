@@ -50,10 +50,11 @@ def graph(tmp_path_factory, ros_env):
         rclpy.shutdown(context=context)
 
 
-def prefer(c: Client, plan_id: int, alternative: int = 0, route=(), apply: bool = False):
+def prefer(c: Client, plan_id: int, alternative: int = 0, route=(), apply: bool = False, earlier: bool = False):
     cli = getattr(c, "_prefer", None) or c.node.create_client(Prefer, PREFER_SERVICE)
     c._prefer = cli
-    return c.call(cli, Prefer.Request(plan_id=plan_id, alternative=alternative, route=list(route), apply=apply))
+    return c.call(cli, Prefer.Request(plan_id=plan_id, alternative=alternative, route=list(route), apply=apply,
+                                         earlier=earlier))
 
 
 def planner_prices(c: Client) -> dict[str, float]:
@@ -118,5 +119,8 @@ def test_applying_sets_the_planner_parameters_and_replans_to_the_chosen_plan(gra
     assert qa(after.solution) == pytest.approx(wanted)
     # and the same choice again is now the plan itself: nothing to change
     moves = [s for s in after.solution.policy if s.action_type == "moveTo"]
-    again = prefer(c, after.plan_id, route=[moves[0].location] + [s.target for s in moves])
+    again = prefer(c, after.plan_id, route=[moves[0].location] + [s.target for s in moves], earlier=True)
     assert again.success and again.status == "unchanged", again.message
+    # asked about earlier plans: the first plan of this run is not what these prices choose
+    assert list(again.changed_plans) == [ex.plan_id]
+    assert again.text.endswith(f"With these priorities my earlier plan {ex.plan_id} would change.")

@@ -16,6 +16,7 @@ The planner is the one source of truth for the problem: it also serves the expla
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import threading
@@ -80,6 +81,7 @@ class PlannerNode(Node):
         self._plan_id = 0
         self._request: Request | None = None
         self._solved: Solved | None = None
+        self._earlier: collections.deque[Solved] = collections.deque(maxlen=prefer.HISTORY)  # for Prefer.earlier
         self._context_key: Any = None
         self._closing = False
         self._last_status: PlannerStatus | None = None
@@ -373,6 +375,8 @@ class PlannerNode(Node):
         if not self._current(req.plan_id):
             return
         with self._lock:
+            if self._solved is not None:
+                self._earlier.append(self._solved)
             self._solved = solved
         self._publish_context(solved)
         msg = self._explanation(solved, solved.contrast)
@@ -461,8 +465,8 @@ class PlannerNode(Node):
 
     def _on_prefer(self, request: Any, response: Any) -> Any:
         with self._lock:
-            solved = self._solved
-        return prefer.answer(solved, request, response)
+            solved, earlier = self._solved, list(self._earlier)
+        return prefer.answer(solved, request, response, earlier)
 
     # --- outputs ----------------------------------------------------------------------------
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:

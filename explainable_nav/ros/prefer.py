@@ -11,7 +11,7 @@ A refused request changes nothing.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
@@ -24,9 +24,14 @@ from explainable_nav_msgs.srv import Prefer
 PREFER_SERVICE = "/explainable_nav/prefer"
 
 
-def answer(solved: Any, request: Any, response: Any) -> Any:
+#: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
+HISTORY = 20
+
+
+def answer(solved: Any, request: Any, response: Any, earlier: Sequence[Any] = ()) -> Any:
     """The planner's half: infer the new prices for ``request`` on ``solved`` (the latest plan, or
-    None). Never applies anything; a bad request gets ``success = False`` and the reason."""
+    None); ``earlier``: the plans solved before it, for ``request.earlier``. Never applies
+    anything; a bad request gets ``success = False`` and the reason."""
     try:
         if solved is None:
             raise ModelError("no plan yet; send a goal first")
@@ -46,7 +51,8 @@ def answer(solved: Any, request: Any, response: Any) -> Any:
             policy = route_policy(solved.mdp, list(request.route))
         else:
             raise ModelError("alternative: 0 needs a route; give an alternative's number (1 = the first) or a route")
-        nc = correct(solved.problem, policy)
+        history = [(e.mdp, e.contrast.solution.policy) for e in earlier] if request.earlier else None
+        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier])
         c = nc.correction
         names = list(solved.mdp.qa_names)
         new, old = prices_of(solved.problem, dict(c.weights)), prices_of(solved.problem, dict(c.previous))
@@ -56,6 +62,7 @@ def answer(solved: Any, request: Any, response: Any) -> Any:
         response.previous_prices = [float(old[q]) for q in names]
         response.distance = float(c.distance)
         response.text = nc.text or c.detail
+        response.changed_plans = [int(earlier[i].plan_id) for i in nc.changed or ()]
         response.success = True
         response.message = f"plan {solved.plan_id}: {c.status}" + (f" ({c.detail})" if c.detail else "")
     except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
@@ -84,7 +91,7 @@ class PreferService:
         try:
             got = self._call(self._prefer, request)
             for field in ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance",
-                          "text"):
+                          "text", "changed_plans"):
                 setattr(response, field, getattr(got, field))
             response.applied = False
             if got.success and request.apply and got.status == "changed":
