@@ -16,8 +16,9 @@ For each of the 48 study questions of ../shared/xplanning and each misaligned ro
   plan for them). Counted: how often the robot's plan after that one correction is optimal for the
   participant (the answer key's test: same policy or cost within 1e-5).
 
-Also prints the time of one inference (median over robots, this run only). Every figure is from
-one run: the inference is exact, so only the times vary between runs.
+Also prints the time of one inference beside one plain solve (optimal_plan) of the same model,
+measured in the same run, and their ratio. Every figure is from one run: the inference is exact,
+so only the times vary between runs.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def main() -> int:
     if not questions:
         print(f"no study questions under {args.shared}", file=sys.stderr)
         return 1
-    before_all, after_all, ms = [], [], []
+    before_all, after_all, ms, solve_ms = [], [], [], []
     n_robots = n_offered = n_reached = n_ok = 0
     print(f"{'question':22s} robots  price gap before -> after (mean)  ratio  offered: reached/picked")
     for q in questions:
@@ -82,6 +83,9 @@ def main() -> int:
             t0 = time.perf_counter()
             corr = infer_weights(robot.mdp, aligned)
             ms.append((time.perf_counter() - t0) * 1e3)
+            t0 = time.perf_counter()
+            optimal_plan(robot.mdp)  # the baseline: one plain solve of the same model
+            solve_ms.append((time.perf_counter() - t0) * 1e3)
             n_robots += 1
             n_ok += corr.status == "changed" and corr.planner_agrees
             before.append(price_gap(robot.mdp, None, part))
@@ -114,7 +118,10 @@ def main() -> int:
           f"after {statistics.median(after_all):.3f}")
     print(f"offered alternatives: for {n_offered} robots one was cheaper for the participant; choosing it "
           f"reached the participant's optimal plan for {n_reached} ({100 * n_reached / max(1, n_offered):.0f}%)")
-    print(f"one inference: median {statistics.median(ms):.1f} ms, max {max(ms):.1f} ms (this run)")
+    ratio = statistics.median(i / b for i, b in zip(ms, solve_ms))
+    print(f"one inference: median {statistics.median(ms):.1f} ms, max {max(ms):.1f} ms; one optimal_plan of the "
+          f"same model: median {statistics.median(solve_ms):.1f} ms; inference / solve, median ratio {ratio:.1f} "
+          "(times: this run only)")
     return 0
 
 
