@@ -33,9 +33,6 @@ def main() -> int:
     add_shared_arg(ap)
     args = ap.parse_args()
     questions = study_questions(args.shared)
-    if not questions:
-        print(f"no study questions under {args.shared}", file=sys.stderr)
-        return 1
     explain_ms, build_ms = [], []
     for q in questions:
         mission = load_mission(q / f"{q.name.replace('question-', '')}.json")

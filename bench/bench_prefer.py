@@ -57,9 +57,6 @@ def main() -> int:
     add_shared_arg(ap)
     args = ap.parse_args()
     questions = study_questions(args.shared)
-    if not questions:
-        print(f"no study questions under {args.shared}", file=sys.stderr)
-        return 1
     before_all, after_all, ms, solve_ms = [], [], [], []
     n_robots = n_offered = n_reached = n_ok = 0
     print(f"{'question':22s} robots  price gap before -> after (mean)  ratio  offered: reached/picked")

@@ -13,5 +13,8 @@ def add_shared_arg(ap: argparse.ArgumentParser) -> None:
 
 
 def study_questions(shared: Path) -> list[Path]:
-    """The study's question folders in numeric order (empty when the data is absent)."""
-    return sorted((shared / "study").glob("question-mission*"), key=lambda p: int(p.name.split("mission")[1]))
+    """The study's question folders in numeric order; exits with status 1 and the reason when absent."""
+    found = sorted((shared / "study").glob("question-mission*"), key=lambda p: int(p.name.split("mission")[1]))
+    if not found:
+        raise SystemExit(f"no study questions under {shared}")
+    return found
