@@ -5,13 +5,16 @@ alternative and publishes its explanation; choosing the new plan's own route the
 
 from __future__ import annotations
 
+import json
 import time
 
 import pytest
 import rclpy
 from rcl_interfaces.srv import GetParameters
 
-from explainable_nav.ros.prefer import PREFER_SERVICE
+from std_msgs.msg import String
+
+from explainable_nav.ros.prefer import PREFER_ANSWERS_TOPIC, PREFER_SERVICE
 from explainable_nav_msgs.srv import Prefer
 from ros_graph import START, Client, floor, qa, start_node, stop_node
 
@@ -74,6 +77,8 @@ def no_new_plan(c: Client, plan_id: int, seconds: float = 1.5) -> bool:
 
 def test_bad_requests_are_refused_with_the_reason_and_change_nothing(graph):
     c = graph
+    answers: list[dict] = []
+    c.node.create_subscription(String, PREFER_ANSWERS_TOPIC, lambda m: answers.append(json.loads(m.data)), 10)
     ex = c.explanations[-1]
     before = planner_prices(c)
     cases = [
@@ -83,12 +88,16 @@ def test_bad_requests_are_refused_with_the_reason_and_change_nothing(graph):
         (dict(plan_id=ex.plan_id, alternative=0, apply=True), "needs a route"),
         (dict(plan_id=ex.plan_id, route=["(0, 0)", "nowhere"], apply=True), "unknown location 'nowhere'"),
     ]
+    refusals = []
     for kwargs, reason in cases:
         res = prefer(c, **kwargs)
+        refusals.append(res.message)
         assert not res.success and not res.applied, kwargs
         assert reason in res.message, res.message
     assert planner_prices(c) == before
     assert no_new_plan(c, ex.plan_id)
+    # every answer, refusals too, went out on the answers topic (and so into a recording)
+    assert [a["message"] for a in answers][-len(cases):] == refusals
 
 
 def test_asking_without_applying_says_what_would_change(graph):

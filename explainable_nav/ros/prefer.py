@@ -11,17 +11,24 @@ A refused request changes nothing.
 
 from __future__ import annotations
 
+import json
 from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
+from std_msgs.msg import String
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.correction import correct, prices_of, route_policy
+from explainable_nav.ros import convert
 from explainable_nav.ros.common import failure_reason
 from explainable_nav_msgs.srv import Prefer
 
 PREFER_SERVICE = "/explainable_nav/prefer"
+# The service traffic goes out on topics too (std_msgs/String JSON), so a recording sees every request
+# and its answer, as for CheckPreference.
+PREFER_REQUESTS_TOPIC = "/explainable_nav/prefer_requests"
+PREFER_ANSWERS_TOPIC = "/explainable_nav/prefer_answers"
 
 
 #: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
@@ -78,16 +85,23 @@ def price_parameters(names: list[str], prices: list[float]) -> list[Parameter]:
 
 class PreferService:
     """The explainer's half: serves :data:`PREFER_SERVICE` on ``node``; ``call(client, request)``
-    calls a planner service from inside a callback (the explainer's own helper)."""
+    calls a planner service from inside a callback (the explainer's own helper). Requests and answers
+    are published (and recorded) with the node's ``_publish``."""
 
     def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
         self._node, self._call = node, call
         self._prefer = node.create_client(Prefer, f"{planner}/prefer", callback_group=group)
         self._set = node.create_client(SetParametersAtomically, f"{planner}/set_parameters_atomically",
                                        callback_group=group)
+        self._requests = node.create_publisher(String, PREFER_REQUESTS_TOPIC, 10)
+        self._answers = node.create_publisher(String, PREFER_ANSWERS_TOPIC, 10)
         node.create_service(Prefer, PREFER_SERVICE, self._on_prefer, callback_group=group)
 
+    def _record(self, pub: Any, topic: str, msg: Any) -> None:
+        self._node._publish(pub, topic, String(data=json.dumps(convert.message_dict(msg), sort_keys=True)), 10)
+
     def _on_prefer(self, request: Any, response: Any) -> Any:
+        self._record(self._requests, PREFER_REQUESTS_TOPIC, request)
         try:
             got = self._call(self._prefer, request)
             for field in ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance",
@@ -105,4 +119,5 @@ class PreferService:
             response.success, response.applied, response.message = False, False, failure_reason(exc)
         if not response.success:
             self._node.get_logger().warning(f"prefer: {response.message}")
+        self._record(self._answers, PREFER_ANSWERS_TOPIC, response)
         return response
