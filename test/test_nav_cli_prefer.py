@@ -65,7 +65,16 @@ def test_an_alternative_no_weighting_prefers_exits_1_and_names_the_plan_that_bea
     assert data["weights"] == data["previous"] and data["blocker"] is not None
     assert data["text"].startswith("No priorities make the route you chose my plan: even where it comes "
                                    "closest, the route ")
-    assert data["blocker"]["qa"]["intrusiveness"] < data["chosen"]["qa"]["intrusiveness"]
+    assert data["blocker"]["policy"] != data["chosen"]["policy"]
+    # the blocker is at least as cheap as the chosen plan where that one comes closest
+    from explainable_nav.core.inverse import infer_weights
+    from explainable_nav.core.policy import evaluate
+    from explainable_nav.navigation.formats import load_map, load_mission
+    m = load_mission(mission)
+    problem = build(load_map(m.map_path), m)
+    corr = infer_weights(problem.mdp, choose(contrast_for(problem), 1).policy)
+    at = problem.mdp.weight_vector(corr.closest)
+    assert evaluate(problem.mdp, corr.blocker.policy, at).cost <= evaluate(problem.mdp, corr.plan.policy, at).cost
 
 
 def test_a_bad_choice_is_one_line_naming_the_valid_ones(capsys):
@@ -90,3 +99,17 @@ def test_a_route_names_the_cheapest_plan_along_it():
         route_policy(problem.mdp, [route[0], "nowhere"])
     with pytest.raises(ModelError, match="is not a way from the start to the goal"):
         route_policy(problem.mdp, route[:-1])
+
+
+def test_a_route_instead_of_an_alternative(capsys):
+    problem = default_problem()
+    alt = choose(contrast_for(problem), "intrusiveness")
+    moves = [s for s in plan_steps(problem.mdp, alt.policy) if s["action"] == "moveTo"]
+    route = ",".join([moves[0]["location"], *(s["target"] for s in moves)])
+    code, out, _ = run(capsys, "--route", route, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["chosen"]["policy"] == plan_steps(problem.mdp, alt.policy)
+    assert data["status"] == "changed" and data["planner_agrees"]
+    code, out, err = run(capsys, "--route", moves[0]["location"] + ",nowhere")
+    assert code == 2 and "--route: unknown location 'nowhere'" in err

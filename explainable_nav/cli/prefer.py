@@ -1,7 +1,8 @@
 """`explainable-nav prefer`: the user picks one of the robot's alternatives; the new priorities.
 
 The robot plans the mission and finds its alternatives (as ``explain`` does); ``--choose`` names
-one, by the QA it improves or by its number (1 = the first). The command prints the weights
+one, by the QA it improves or by its number (1 = the first); ``--route`` names any plan by its
+locations instead (the cheapest plan along them). The command prints the weights
 closest to the mission's under which that alternative is the robot's plan, and what the robot
 would say. With ``--json``::
 
@@ -24,7 +25,7 @@ from typing import Any
 from explainable_nav.cli import UserError
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.correction import choose, correct, correction_json
+from explainable_nav.navigation.correction import choose, correct, correction_json, route_policy
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.profiles import parse_order
 
@@ -37,9 +38,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     "under which it is the robot's optimal plan; say what changed.")
     add_problem_args(p)
     add_order_arg(p)
-    p.add_argument("--choose", metavar="QA|N", required=True,
-                   help="the alternative: the QA it improves (travel_time, collision, intrusiveness) or "
-                        "its number, 1 = the first")
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument("--choose", metavar="QA|N",
+                       help="the alternative: the QA it improves (travel_time, collision, intrusiveness) or "
+                            "its number, 1 = the first")
+    which.add_argument("--route", metavar="LOC,LOC,...",
+                       help="instead of an alternative, the cheapest plan along these locations, start first")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     return p
 
@@ -47,12 +51,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     order = parse_order(args.order) if args.order else None
     problem = load_problem(args)
-    contrast = contrast_for(problem, order)
     try:
-        chosen = choose(contrast, args.choose)
+        if args.route:
+            policy = route_policy(problem.mdp, [r.strip() for r in args.route.split(",") if r.strip()])
+        else:
+            policy = choose(contrast_for(problem, order), args.choose).policy
     except ModelError as exc:
         raise UserError(f"--{exc}") from None
-    nc = correct(problem, chosen.policy)
+    nc = correct(problem, policy)
     if args.json:
         print(json.dumps(correction_json(problem, nc), indent=2, allow_nan=False))
         return 0 if nc.correction.ok else 1
