@@ -27,11 +27,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from decimal import ROUND_FLOOR, ROUND_HALF_UP, Decimal
-from typing import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Iterable, Mapping, Sequence
 
 from explainable_nav.core.model import QA, Criterion, QAKind
 from explainable_nav.core.results import SkipReason
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
+
+if TYPE_CHECKING:  # the words need only a correction's fields, not the solver behind it
+    from explainable_nav.core.inverse import Correction
 
 STYLES = ("paper", "xplanning")
 
@@ -512,7 +515,7 @@ def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> d
     return {q.name: (weights[q.name] / q.scale) / unit for q in qas if q.name != reference}
 
 
-def correction_text(qas: Sequence[QA], correction, *, blocker: str = "another plan",
+def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str = "another plan",
                     changed: Sequence[str] | None = None, tolerance: float = 1e-9) -> str:
     """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
 
@@ -555,7 +558,7 @@ def _short(qa: QA, amount: str) -> str:
     return _quantity(qa, amount)
 
 
-def _impossible_text(correction, blocker: str) -> str:
+def _impossible_text(correction: Correction, blocker: str) -> str:
     if correction.dominated:
         return (f"I cannot make the route you chose my plan by changing my priorities: {blocker} is no "
                 "worse in any respect and better in at least one, so I would always prefer it.")

@@ -22,6 +22,7 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.correction import correct, prices_of, route_policy
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import failure_reason
+from explainable_nav.ros.planning import Solved
 from explainable_nav_msgs.srv import Prefer
 
 PREFER_SERVICE = "/explainable_nav/prefer"
@@ -35,7 +36,7 @@ PREFER_ANSWERS_TOPIC = "/explainable_nav/prefer_answers"
 HISTORY = 20
 
 
-def answer(solved: Any, request: Any, response: Any, earlier: Sequence[Any] = ()) -> Any:
+def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence[Solved] = ()) -> Any:
     """The planner's half: infer the new prices for ``request`` on ``solved`` (the latest plan, or
     None); ``earlier``: the plans solved before it, for ``request.earlier``. Never applies
     anything; a bad request gets ``success = False`` and the reason."""
