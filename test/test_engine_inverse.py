@@ -207,3 +207,14 @@ def test_plans_that_change_lists_the_earlier_plans_the_new_weights_would_replace
     history = [(m, optimal_plan(m).policy), (other, optimal_plan(other).policy)]
     assert plans_that_change(history, {"noise": 4.0}) == [0]
     assert plans_that_change(history, {"noise": 1.0}) == [1]
+
+
+def test_average_cost_ties_are_broken_for_the_chosen_plan_when_possible():
+    # one recurrent state, two loops; time is free, so quiet (time 1) costs nothing and the planner
+    # takes it. Loud (noise 0.5 at weight 0.5) ties with it at time weight 0.25: the answer must be
+    # strictly beyond the tie, or the planner could keep the quiet loop (found by hypothesis)
+    m = build_mdp("average", {"s": 1.0}, [QA("time", "standard", weight=0.0), QA("noise", "count", weight=0.5)],
+                  transitions=[("s", "loud", {"s": 1.0}, {"noise": 0.5}), ("s", "quiet", {"s": 1.0}, {"time": 1.0})])
+    corr = infer_weights(m, Policy.from_actions(m, {"s": "loud"}))
+    assert corr.reference == "noise" and corr.status == "changed" and corr.planner_agrees
+    assert 0.25 < corr.weights["time"] <= 0.25 + 10 * margin_for(0.25)

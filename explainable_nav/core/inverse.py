@@ -17,9 +17,12 @@ so optimality can be written as linear constraints in (w, value function) jointl
   unique optimum (see :func:`_rivals`): conservative, never wrong about the plan it promises.
 - ``average``: Puterman's multichain conditions (1994, section 9.3): g(s) <= P_r g and
   g(s) + h(s) <= c_w(r) + P_r h for every row give g <= g_mu for every policy mu; pi is optimal
-  from alpha iff some feasible (g, h) has alpha.g >= g_pi,w(alpha). No margin: under the
-  average criterion transient states do not change the gain, so ties are common and
-  :attr:`Correction.planner_agrees` says whether the planner would pick pi itself.
+  from alpha iff some feasible (g, h) has alpha.g >= g_pi,w(alpha). Under the average criterion
+  ties are common (transient states do not change the gain), so the closest weights are found
+  without a margin first; if the planner would then pick another (tied) plan, the LP is solved
+  again with the margin on the bias inequalities of the other rows at the states pi reaches, and
+  that answer is taken when it exists. :attr:`Correction.planner_agrees` says whether the
+  planner picks pi itself.
 
 Normalisation: multiplying every weight by the same factor does not change which plan is
 optimal (up to the offsets), so one weight, the *reference* QA's (default: the first QA with a
@@ -133,8 +136,8 @@ def _reference(mdp: MDP, w0: np.ndarray, reference: str | None) -> int:
 class _Model:
     """Columns [p (k), q (k), value variables]; w = w0 + p - q, p, q >= 0."""
 
-    def __init__(self, mdp: MDP, w0: np.ndarray, ref: int) -> None:
-        self.mdp, self.w0, self.ref = mdp, w0, ref
+    def __init__(self, mdp: MDP, w0: np.ndarray, ref: int, policy: Policy) -> None:
+        self.mdp, self.w0, self.ref, self.policy = mdp, w0, ref, policy
         self.k = len(w0)
         self.n = mdp.n_states
         self.avg = mdp.criterion is Criterion.AVERAGE
@@ -193,31 +196,45 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
     except ValueError as exc:
         raise ModelError(f"policy: {exc}") from None
     qa_pi = np.array([ev0.qa[q] for q in mdp.qa_names])
-    model = _Model(mdp, w0, ref)
-    margin = np.zeros(model.rows.size)
-    if not model.avg:
-        r = model.rows
-        margin = np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0)
+    model = _Model(mdp, w0, ref, policy)
+    r = model.rows
+    if model.avg:
+        found = _closest(model, qa_pi, ev0.cost, np.zeros(r.size))
+        if found is not None and not found[1]:
+            # ties under the average criterion: try for a strict preference (on the bias
+            # inequalities of the other rows at the states pi reaches); keep the tie if impossible
+            reach = reachable_under(mdp, policy)
+            rival = reach[mdp.sa_state[r]] & (policy.rows[mdp.sa_state[r]] != r)
+            found = _closest(model, qa_pi, ev0.cost, np.where(rival, margin_for(ev0.cost), 0.0)) or found
+    else:
+        found = _closest(model, qa_pi, ev0.cost, np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0))
+    names = mdp.qa_names
+    if found is None:
+        return _impossible(mdp, policy, model, w0, qa_pi, ev0)
+    w, agrees = found
+    dist = relative_distance(w0, w)
+    plan = Plan(policy, evaluate(mdp, policy, w))
+    status = "unchanged" if dist == 0.0 else "changed"
+    return Correction(status, names[ref], _as_dict(mdp, w0), _as_dict(mdp, w), dist, plan, agrees)
+
+
+def _closest(model: "_Model", qa_pi: np.ndarray, cost_pi: float, margin: np.ndarray,
+             ) -> tuple[np.ndarray, bool] | None:
+    """The LP of :func:`infer_weights` with ``margin`` per row: the new weights and whether the
+    planner then returns pi, or None if no weights work."""
+    mdp, w0 = model.mdp, model.w0
     A, lo_r, hi_r = model.lower_bound_rows(margin)
-    opt_row = model.pi_value_row(qa_pi)
-    A_all = sp.vstack([A, sp.csr_matrix(opt_row)]).tocsc()
-    lo_r = np.r_[lo_r, ev0.cost]
-    hi_r = np.r_[hi_r, lp.INF]
+    A_all = sp.vstack([A, sp.csr_matrix(model.pi_value_row(qa_pi))]).tocsc()
     d = _denominators(w0)
     c = np.r_[1.0 / d, 1.0 / d, np.zeros(model.n_val)]
     col_lo, col_hi = model.bounds()
-    res = lp.solve(c, A_all, lo_r, hi_r, col_lo, col_hi, simplex=True)
-    names = mdp.qa_names
-    if res.status == "optimal":
-        w = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
-        dist = relative_distance(w0, w)
-        plan = Plan(policy, evaluate(mdp, policy, w))
-        agrees = optimal_plan(mdp, w).policy.same_as(mdp, policy)
-        status = "unchanged" if dist == 0.0 else "changed"
-        return Correction(status, names[ref], _as_dict(mdp, w0), _as_dict(mdp, w), dist, plan, agrees)
-    if res.status != "infeasible":
+    res = lp.solve(c, A_all, np.r_[lo_r, cost_pi], np.r_[hi_r, lp.INF], col_lo, col_hi, simplex=True)
+    if res.status == "infeasible":
+        return None
+    if res.status != "optimal":
         raise RuntimeError(f"inverse LP: HiGHS status {res.status} {res.message}")
-    return _impossible(mdp, policy, model, w0, qa_pi, ev0)
+    w = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
+    return w, optimal_plan(mdp, w).policy.same_as(mdp, model.policy)
 
 
 def margin_for(cost: float) -> float:
