@@ -55,6 +55,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlanChange.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
+  "srv/Prefer.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

@@ -22,6 +22,7 @@ COMMANDS = {
     "explain": "explain",
     "explain-change": "explain_change",
     "check-preference": "check_preference",
+    "prefer": "prefer",
     "render": "render",
     "replay": "replay",
     "bringup": "bringup",

@@ -16,6 +16,7 @@ The planner is the one source of truth for the problem: it also serves the expla
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import threading
@@ -41,7 +42,7 @@ from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
-from explainable_nav.ros import convert
+from explainable_nav.ros import convert, prefer
 from explainable_nav.navigation.change import ReplanReason, same_map
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_CHANGE_TOPIC, PLAN_TOPIC,
                                         REQUESTS_TOPIC, STATUS_TOPIC,
@@ -52,7 +53,7 @@ from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings
                                           parameter_replan_reason, plan_change_of, roadmap_params, start_param,
                                           user_profile)
 from explainable_nav_msgs.msg import PlannerStatus
-from explainable_nav_msgs.srv import CheckPreference, Explain
+from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
 
 REPLAN_PREFIXES = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
 
@@ -86,6 +87,7 @@ class PlannerNode(Node):
         self._plan_id = 0
         self._request: Request | None = None
         self._solved: Solved | None = None
+        self._earlier: collections.deque[Solved] = collections.deque(maxlen=prefer.HISTORY)  # for Prefer.earlier
         self._context_key: Any = None
         self._closing = False
         self._last_status: PlannerStatus | None = None
@@ -117,6 +119,7 @@ class PlannerNode(Node):
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
         self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
         self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
+        self.create_service(Prefer, "~/prefer", self._on_prefer, callback_group=self._io)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
         self.create_timer(1.0, self._heartbeat, callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -396,6 +399,8 @@ class PlannerNode(Node):
         if not self._current(req.plan_id):
             return
         with self._lock:
+            if self._solved is not None:
+                self._earlier.append(self._solved)
             announced, self._solved = self._solved, solved
         self._publish_context(solved)
         msg = self._explanation(solved, solved.contrast)
@@ -498,6 +503,11 @@ class PlannerNode(Node):
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         return response
+
+    def _on_prefer(self, request: Any, response: Any) -> Any:
+        with self._lock:
+            solved, earlier = self._solved, list(self._earlier)
+        return prefer.answer(solved, request, response, earlier)
 
     # --- outputs ----------------------------------------------------------------------------
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
