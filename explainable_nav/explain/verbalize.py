@@ -496,8 +496,7 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording
     return "\n\n".join(paragraphs)
 
 
-# === plan changes (issue 11): "why did you change your plan?" =========================
-
+# === plan changes (issue 11): "why did you change your plan?" ================================
 # The re-plan contrast in the paper's style: what changed on the old route, what keeping the old
 # route would now do to each QA, and what the new route trades against that. The xplanning style
 # has no such sentence (the original never re-plans), so it says the same. A domain's words for
@@ -638,15 +637,16 @@ def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLA
     else:
         second = f"{against}, the new route is as good on every count."
     return f"{first} {second}"
-=======
+
+
 # === issue 12: corrections ("I would rather you took that one") ================================
 # What the robot says after the user picks a plan and core.inverse.infer_weights changed its
 # priorities. Prices are in units of the reference QA (the one whose weight is kept), so each
 # changed weight is one "1 <unit> of <QA> is worth <price> of <reference>" phrase.
 
-def _quantity(qa: QA, amount: str) -> str:
+def _quantity(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
     """"4.2 seconds of travel time", "1 expected collision", "3 points of intrusiveness"."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     one = _is_one(amount)
     if qa.kind is QAKind.STANDARD and w.unit:
         return f"{amount}{w.unit_for(one)} of {w.noun}"
@@ -671,11 +671,13 @@ def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> d
 
 
 def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str = "another plan",
-                    changed: Sequence[str] | None = None, tolerance: float = 1e-9) -> str:
+                    changed: Sequence[str] | None = None, tolerance: float = 1e-9,
+                    wording: Wording = PLAIN) -> str:
     """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
 
     ``blocker``: how to name the plan that still beats the chosen one (impossible case).
     ``changed``: names of earlier plans that the new priorities would change (None: not asked).
+    ``wording``: the domain's words for its QAs (the navigation passes ``NAV_WORDING``).
 
     >>> from explainable_nav.core.model import QA
     >>> from types import SimpleNamespace as NS
@@ -694,8 +696,8 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
     else:
         old = prices(qas, correction.previous, ref.name)
         new = prices(qas, correction.weights, ref.name)
-        parts = [f"{_quantity(by[q], '1')} as worth {_quantity(ref, price_text(new[q]))} "
-                 f"(it was {_short(ref, price_text(old[q]))})"
+        parts = [f"{_quantity(by[q], '1', wording)} as worth {_quantity(ref, price_text(new[q]), wording)} "
+                 f"(it was {_short(ref, price_text(old[q]), wording)})"
                  for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
         mine = "my plan" if correction.planner_agrees else "one of my best plans"
         text = (f"From now on I will treat {_join(parts)}; with these priorities the route you chose "
@@ -705,12 +707,12 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
     return text
 
 
-def _short(qa: QA, amount: str) -> str:
+def _short(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
     """The reference amount without "of <QA>" when it repeats: "1 second"."""
-    w = Words.of(qa)
+    w = Words.of(qa, wd)
     if qa.kind is QAKind.STANDARD and w.unit:
         return f"{amount}{w.unit_for(_is_one(amount))}"
-    return _quantity(qa, amount)
+    return _quantity(qa, amount, wd)
 
 
 def _impossible_text(correction: Correction, blocker: str) -> str:

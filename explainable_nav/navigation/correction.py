@@ -17,7 +17,9 @@ from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan
 from explainable_nav.core.solve import optimal_policy
+from explainable_nav.explain.verbalize import correction_text
 from explainable_nav.navigation.builder import NavProblem
+from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.navigation.policy_io import describe_route, plan_steps
 
 
@@ -83,15 +85,11 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     if history is not None and corr.ok:
         prices = prices_of(problem, dict(corr.weights))
         changed = tuple(plans_that_change(history, prices, per_unit=True))
-    try:
-        from explainable_nav.explain.verbalize import correction_text
-    except ImportError:
-        return NavCorrection(corr, chosen, None, changed)
     blocker = f"the route {describe_route(problem.mdp, corr.blocker.policy)}" if corr.blocker else "another plan"
     names = None
     if changed is not None:
         names = [history_names[i] if history_names else str(i + 1) for i in changed]
-    return NavCorrection(corr, chosen, correction_text(problem.mdp.qas, corr, blocker=blocker, changed=names),
+    return NavCorrection(corr, chosen, correction_text(problem.mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING),
                          changed)
 
 
