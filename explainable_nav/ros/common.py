@@ -13,8 +13,9 @@ from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedEx
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
 from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.services import EXECUTOR_THREADS
 
 # --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
 PLAN_TOPIC = "/explainable_nav/plan"  # explainable_nav_msgs/Explanation without text: planner -> explainer
@@ -48,11 +49,6 @@ def declare(node: Node, name: str, default: Any, description: str, read_only: bo
     return node.declare_parameter(name, default, desc).value
 
 
-def failure_reason(exc: Exception) -> str:
-    """What a refusal says: a :class:`ModelError`'s own words, anything else as an internal error."""
-    return str(exc) if isinstance(exc, ModelError) else f"internal error: {type(exc).__name__}: {exc}"
-
-
 class Recording:
     """A node's view of the recorder: record() is a no-op when recording is off."""
 
@@ -78,7 +74,7 @@ class Recording:
             self.recorder.close()
 
 
-def spin(nodes: Sequence[Node], threads: int = 4, on_exit: Callable[[], None] | None = None) -> None:
+def spin(nodes: Sequence[Node], threads: int = EXECUTOR_THREADS, on_exit: Callable[[], None] | None = None) -> None:
     """Spin until Ctrl-C / SIGTERM. ``spin_once`` in a loop, because ``rclpy.spin()`` can lose
     the signal after serving another process's client (see the project's ROS notes)."""
     executor = MultiThreadedExecutor(num_threads=threads)

@@ -16,7 +16,6 @@ from __future__ import annotations
 import copy
 import json
 import threading
-import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -28,11 +27,12 @@ from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.explain.verbalize import STYLES
-from explainable_nav.ros import convert
+from explainable_nav.ros import convert, services
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
+from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -69,10 +69,15 @@ class ExplainerNode(Node):
         self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
         self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
         planner = self._p("planner").rstrip("/")
-        self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
-        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
-        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, callback_group=group)
-        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference, callback_group=group)
+        # The clients' answers come in on the reentrant group while a query waits in its own group.
+        self._why_not = self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
+                                           callback_group=group)
+        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", qos_profile=SERVICE_QOS,
+                                         callback_group=group)
+        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, qos_profile=SERVICE_QOS,
+                            callback_group=query_group())
+        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference,
+                            qos_profile=SERVICE_QOS, callback_group=query_group())
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")
@@ -147,20 +152,7 @@ class ExplainerNode(Node):
 
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
-        """Call a planner service from inside a service callback (another thread answers it)."""
-        # Poll: Client.wait_for_service() of the Jazzy wheels fails inside a callback (its context is None).
-        deadline = time.monotonic() + min(5.0, float(self._p("service_timeout")))
-        while not client.service_is_ready():
-            if time.monotonic() > deadline:
-                raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
-            time.sleep(0.02)
-        done = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(float(self._p("service_timeout"))):
-            client.remove_pending_request(future)
-            raise ModelError(f"{client.srv_name}: no answer within service_timeout = {self._p('service_timeout')} s")
-        return future.result()
+        return services.call(client, request, float(self._p("service_timeout")))
 
     def _on_explain(self, request: Any, response: Any) -> Any:
         style = request.style or self._p("style")

@@ -47,6 +47,7 @@ from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETE
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
+from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -108,8 +109,10 @@ class PlannerNode(Node):
                                  callback_group=self._io)
         self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
-        self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
-        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
+        queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
+        self.create_service(Explain, "~/why_not", self._on_why_not, qos_profile=SERVICE_QOS, callback_group=queries)
+        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, qos_profile=SERVICE_QOS,
+                            callback_group=queries)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
         self.create_timer(1.0, self._heartbeat, callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)

@@ -1,0 +1,69 @@
+"""One guard for every callback of both nodes: no message, parameter or request kills a node.
+
+rclpy lets an exception from a callback escape the executor's ``spin_once`` and end the
+process, so each subscription, timer, guard condition and service callback is wrapped here: a
+failure becomes one line (the caller's ``report``, e.g. an ERROR status) and the node keeps
+serving. ``MemoryError`` and ``RecursionError`` are caught too: an absurd input (a grid of
+resolution 1e30, a deep structure) must cost one answer, not the robot's planner.
+
+>>> seen = []
+>>> cb = guarded(seen.append, "map", lambda msg: 1 / msg)
+>>> cb(0), seen
+(None, ['map: internal error: ZeroDivisionError: division by zero'])
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import traceback
+from typing import Any, Callable, TypeVar
+
+from explainable_nav.core.model import ModelError
+
+T = TypeVar("T")
+_log = logging.getLogger(__name__)
+
+
+def failure_reason(exc: BaseException) -> str:
+    """What a refusal says: a :class:`ModelError`'s own words, anything else as an internal error."""
+    if isinstance(exc, ModelError):
+        return str(exc)
+    detail = str(exc)
+    if len(detail) > 300:  # a repr of a huge value must not flood the status topic
+        detail = detail[:300] + "..."
+    return f"internal error: {type(exc).__name__}: {detail}"
+
+
+def guarded(report: Callable[[str], Any], what: str, callback: Callable[..., T]) -> Callable[..., T | None]:
+    """``callback`` that reports any exception as ``"<what>: <reason>"`` and returns None."""
+    @functools.wraps(callback)
+    def run(*args: Any) -> T | None:
+        try:
+            return callback(*args)
+        except Exception as exc:  # noqa: BLE001 - the guard's whole point
+            _log.debug("%s failed:\n%s", what, traceback.format_exc())
+            try:
+                report(f"{what}: {failure_reason(exc)}")
+            except Exception:  # noqa: BLE001 - reporting must never be what kills the node
+                _log.error("%s: %s (and reporting it failed)", what, failure_reason(exc))
+            return None
+    return run
+
+
+def guarded_service(log: Callable[[str], Any], what: str,
+                    callback: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+    """A service callback that always answers: an exception becomes ``success = False`` with its
+    reason in ``message`` (both fields every service of this package has)."""
+    @functools.wraps(callback)
+    def serve(request: Any, response: Any) -> Any:
+        try:
+            return callback(request, response)
+        except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back
+            response.success, response.message = False, failure_reason(exc)
+            try:
+                log(f"{what}: {response.message}")
+            except Exception:  # noqa: BLE001
+                pass
+            return response
+    return serve
