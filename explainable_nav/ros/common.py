@@ -65,6 +65,12 @@ class Recording:
     def path(self) -> str:
         return str(self.recorder.path) if self.recorder else ""
 
+    def report_errors_to(self, callback: Callable[[str], Any]) -> None:
+        """Where a write error goes (once): the first node to ask, the planner in bringup, whose
+        status topic says it."""
+        if self.recorder is not None and self.recorder.on_error is None:
+            self.recorder.on_error = callback
+
     def record(self, topic: str, msg: Any, qos: Any) -> None:
         if self.recorder is not None:
             self.recorder.record(topic, msg, qos)

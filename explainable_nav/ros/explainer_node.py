@@ -32,6 +32,7 @@ from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
+from explainable_nav.ros.guard import guarded, guarded_service
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -51,6 +52,7 @@ class ExplainerNode(Node):
         if self._p("style") not in STYLES:
             raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
+        self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
         self._lock = threading.Lock()
         self._context: dict[str, Any] | None = None
@@ -66,17 +68,22 @@ class ExplainerNode(Node):
         self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
         self._preference_requests_pub = self.create_publisher(String, PREFERENCE_REQUESTS_TOPIC, 10)
         self._preference_answers_pub = self.create_publisher(String, PREFERENCE_ANSWERS_TOPIC, 10)
-        self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
-        self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
+        log_error = self.get_logger().error  # the explainer has no status topic: one log line per failure
+        self.create_subscription(Explanation, PLAN_TOPIC, guarded(log_error, "plan", self._on_plan), LATCHED,
+                                 callback_group=group)
+        self.create_subscription(String, CONTEXT_TOPIC, guarded(log_error, "context", self._on_context), LATCHED,
+                                 callback_group=group)
         planner = self._p("planner").rstrip("/")
         # The clients' answers come in on the reentrant group while a query waits in its own group.
         self._why_not = self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
                                            callback_group=group)
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", qos_profile=SERVICE_QOS,
                                          callback_group=group)
-        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, qos_profile=SERVICE_QOS,
-                            callback_group=query_group())
-        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference,
+        warn = self.get_logger().warning
+        self.create_service(Explain, EXPLAIN_SERVICE, guarded_service(warn, "explain", self._on_explain),
+                            qos_profile=SERVICE_QOS, callback_group=query_group())
+        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE,
+                            guarded_service(warn, "check_preference", self._on_check_preference),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:

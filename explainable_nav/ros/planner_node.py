@@ -47,6 +47,7 @@ from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETE
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
+from explainable_nav.ros.guard import guarded, guarded_service
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -93,6 +94,7 @@ class PlannerNode(Node):
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
+        self.recording.report_errors_to(self._error)  # a full disk: one ERROR status, planning goes on
 
         self._io = ReentrantCallbackGroup()
         self._solver = MutuallyExclusiveCallbackGroup()
@@ -110,13 +112,16 @@ class PlannerNode(Node):
         self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
         queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
-        self.create_service(Explain, "~/why_not", self._on_why_not, qos_profile=SERVICE_QOS, callback_group=queries)
-        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, qos_profile=SERVICE_QOS,
-                            callback_group=queries)
-        self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
-        self.create_timer(1.0, self._heartbeat, callback_group=self._io)
+        warn = self.get_logger().warning
+        self.create_service(Explain, "~/why_not", guarded_service(warn, "why_not", self._on_why_not),
+                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self.create_service(CheckPreference, "~/check_preference",
+                            guarded_service(warn, "check_preference", self._on_check_preference),
+                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
+        self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._parameters_set)
+        self.add_post_set_parameters_callback(self._guard(self._parameters_set, "parameters"))
         self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
             {"initial": True, "parameters": {n: p.value for n, p in self.get_parameters_by_prefix("").items()}},
             sort_keys=True, default=list)), 10)
@@ -242,12 +247,7 @@ class PlannerNode(Node):
     # --- inputs ---------------------------------------------------------------------------
     def _guard(self, callback, what: str):
         """A callback that turns any unexpected exception into an error status: the node keeps serving."""
-        def guarded(msg: Any) -> None:
-            try:
-                callback(msg)
-            except Exception as exc:  # noqa: BLE001
-                self._error(f"{what}: {failure_reason(exc)}")
-        return guarded
+        return guarded(self._error, what, callback)
 
     def _grid_callback(self, key: str, topic: str):
         def callback(msg: OccupancyGrid) -> None:
@@ -325,8 +325,8 @@ class PlannerNode(Node):
         try:
             nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
                                 name="roadmap")
-        except ModelError as exc:
-            self._error(str(exc))
+        except Exception as exc:  # noqa: BLE001 - an absurd grid (resolution 1e30) is an ERROR status, not an exit
+            self._error(f"roadmap: {failure_reason(exc)}" if not isinstance(exc, ModelError) else str(exc))
             return False
         self._set_navmap(nav)
         masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"

@@ -16,6 +16,12 @@ Nothing recorded is lost when the process is stopped with Ctrl-C or SIGTERM: the
 Under ``rclpy.init()`` (which owns SIGINT/SIGTERM and lets the process exit normally) the recorder
 closes from ``atexit``; without rclpy's handlers it installs its own, chained to the previous ones.
 Create the recorder after ``rclpy.init()`` in a node.
+
+A failing disk (full, removed, read-only) never raises into the caller: the first ``OSError``
+stops the recording, keeps what was written, and is handed once to ``on_error`` (the nodes put
+it on their status topic); ``record()`` then returns False. A file cut off by SIGKILL or a
+crash lacks its summary; ``explainable-nav recover`` (:mod:`explainable_nav.ros.recover`)
+rewrites it whole.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ import threading
 import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, BinaryIO, Callable, Iterator
 
 from mcap.writer import CompressionType, Writer
 
@@ -79,19 +85,31 @@ class McapRecorder:
     ``path_or_dir``: a ``.mcap`` file to create, or a directory in which a new file named
     ``<prefix>_<UTC time>.mcap`` is created. ``flush_interval``: seconds between writes of buffered
     messages to disk (0 = after every message). ``handle_signals``: close cleanly on SIGINT/SIGTERM.
+    ``on_error``: called once with a one-line reason when writing fails and the recording stops.
+    ``stream``: an open binary file to write instead of creating one (tests use it to fail writes).
     """
 
     def __init__(self, path_or_dir: str | os.PathLike[str], *, prefix: str = "explainable_nav",
-                 flush_interval: float = 1.0, compression: str = "zstd", handle_signals: bool = True) -> None:
+                 flush_interval: float = 1.0, compression: str = "zstd", handle_signals: bool = True,
+                 on_error: Callable[[str], Any] | None = None, stream: BinaryIO | None = None) -> None:
         try:
             kind = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}[compression]
         except KeyError:
             raise RecorderError(f"compression {compression!r}: use zstd, lz4 or none") from None
         if flush_interval < 0:
             raise RecorderError(f"flush_interval {flush_interval}: must be >= 0 seconds")
-        self.path, self._stream = _open_new_file(Path(path_or_dir), prefix)
+        if stream is None:
+            self.path, self._stream = _open_new_file(Path(path_or_dir), prefix)
+        else:
+            self.path, self._stream = Path(path_or_dir), stream
+        self.on_error = on_error
+        self.error: str | None = None  # why the recording stopped early, once it has
         self._writer = Writer(self._stream, compression=kind)
-        self._writer.start(profile=schemas.PROFILE, library=LIBRARY)
+        try:
+            self._writer.start(profile=schemas.PROFILE, library=LIBRARY)
+        except OSError as exc:
+            self._stream.close()
+            raise RecorderError(_disk_reason(self.path, exc)) from None
         self._lock = threading.Lock()
         self._holder: int | None = None  # thread id holding _lock, for the signal handler
         self._pending_signal: tuple[int, Any] | None = None
@@ -100,6 +118,7 @@ class McapRecorder:
         self._sequence: dict[int, int] = {}
         self._dirty = False
         self._closed = False
+        self._reported = False
         self.message_count = 0
         self._previous_handlers: dict[int, Any] = {}
         self._flush_interval = flush_interval
@@ -130,19 +149,25 @@ class McapRecorder:
                           stamp_ns: int | None = None) -> bool:
         """Record already-serialised CDR bytes (e.g. from a ``raw=True`` subscription)."""
         stamp = time.time_ns() if stamp_ns is None else int(stamp_ns)
+        written = False
         with self._locked():
             if self._closed:
                 return False
-            channel = self._channel(topic, type_name, _as_qos(qos_profile))
-            sequence = self._sequence[channel] = self._sequence[channel] + 1
-            self._writer.add_message(channel_id=channel, log_time=stamp, data=data, publish_time=stamp,
-                                     sequence=sequence)
-            self.message_count += 1
-            self._dirty = True
-            if self._flush_interval == 0:
-                self._writer.flush()
-                self._dirty = False
-        return True
+            try:
+                channel = self._channel(topic, type_name, _as_qos(qos_profile))
+                sequence = self._sequence[channel] = self._sequence[channel] + 1
+                self._writer.add_message(channel_id=channel, log_time=stamp, data=data, publish_time=stamp,
+                                         sequence=sequence)
+                self.message_count += 1
+                self._dirty = True
+                if self._flush_interval == 0:
+                    self._writer.flush()
+                    self._dirty = False
+                written = True
+            except OSError as exc:
+                self._fail(exc)
+        self._report()
+        return written
 
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:
@@ -183,8 +208,30 @@ class McapRecorder:
                 if self._closed:
                     return
                 if self._dirty:
-                    self._writer.flush()
+                    try:
+                        self._writer.flush()
+                    except OSError as exc:
+                        self._fail(exc)
                     self._dirty = False
+            self._report()
+
+    def _fail(self, exc: OSError) -> None:
+        """Caller holds the lock: stop recording after a write error, keeping what is on disk."""
+        self._closed = True
+        self.error = _disk_reason(self.path, exc)
+        self._stop_flusher.set()
+        with contextlib.suppress(OSError):
+            self._stream.close()  # what the kernel has is kept; `recover` makes it readable
+
+    def _report(self) -> None:
+        """Hand a write error to ``on_error`` once, outside the lock (it may record a status)."""
+        with self._lock:
+            error, callback = self.error, self.on_error
+            if error is None or self._reported:
+                return
+            self._reported = True
+        if callback is not None:
+            callback(error)
 
     def close(self) -> None:
         """Write the summary (statistics, indexes) and close the file. Idempotent."""
@@ -194,8 +241,12 @@ class McapRecorder:
             self._closed = True
             try:
                 self._writer.finish()
+            except OSError as exc:
+                self._fail(exc)
             finally:
-                self._stream.close()
+                with contextlib.suppress(OSError):
+                    self._stream.close()
+        self._report()
         self._stop_flusher.set()
         atexit.unregister(self.close)
         self._restore_signal_handlers()
@@ -249,6 +300,12 @@ class McapRecorder:
             # Die of the signal as the process would have without us (exit status -signum).
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
+
+
+def _disk_reason(path: Path, exc: OSError) -> str:
+    what = exc.strerror or type(exc).__name__
+    return (f"recording {path}: {what}; recording stopped (planning goes on), the file keeps what was written "
+            f"before; free space and restart the node to record again")
 
 
 def _rclpy_owns_signals() -> bool:
