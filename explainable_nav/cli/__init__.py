@@ -19,6 +19,7 @@ COMMANDS = {
     "check-preference": "check_preference",
     "render": "render",
     "replay": "replay",
+    "recover": "recover",
     "bringup": "bringup",
     "demo": "demo",
 }

@@ -27,16 +27,15 @@ from typing import Any, Callable, Iterable, Sequence
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
 
 from explainable_nav.ros import schemas
+from explainable_nav.ros.recover import MCAP_MAGIC, complete_records
 
 EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
 STRING_TYPE = "std_msgs/msg/String"
 #: The explainer's typed explanations and their text twin (see ``explainable_nav.ros.common``).
 EXPLANATION_TOPIC = "/explainable_nav/explanation"
 TEXT_TOPIC = "/explainable_nav/explanation_text"
-MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 class ReplayError(ValueError):
@@ -179,20 +178,14 @@ def _salvage(path: Path) -> list[Recorded]:
     found: list[Recorded] = []
     schemas_by_id: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    try:
-        with open(path, "rb") as stream:
-            for record in StreamReader(stream).records:
-                if isinstance(record, Schema):
-                    schemas_by_id[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message) and record.channel_id in channels:
-                    channel = channels[record.channel_id]
-                    found.append(_recorded(path, schemas_by_id.get(channel.schema_id), channel, record))
-    except ReplayError:
-        raise
-    except Exception:  # noqa: BLE001 - the cut: keep what was complete before it
-        pass
+    for record in complete_records(path):
+        if isinstance(record, Schema):
+            schemas_by_id[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message) and record.channel_id in channels:
+            channel = channels[record.channel_id]
+            found.append(_recorded(path, schemas_by_id.get(channel.schema_id), channel, record))
     return sorted(found, key=lambda m: m.stamp_ns)
 
 
