@@ -8,12 +8,12 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
+from explainable_nav.ros.params import descriptor
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav.ros.services import EXECUTOR_THREADS
 
@@ -44,9 +44,9 @@ EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=Relia
 
 def declare(node: Node, name: str, default: Any, description: str, read_only: bool = False,
             constraints: str = "") -> Any:
-    """Declare one parameter with its description; returns its (possibly overridden) value."""
-    desc = ParameterDescriptor(description=description, read_only=read_only, additional_constraints=constraints)
-    return node.declare_parameter(name, default, desc).value
+    """Declare one parameter with its description (and its range, from :mod:`explainable_nav.ros.params`);
+    returns its (possibly overridden) value."""
+    return node.declare_parameter(name, default, descriptor(name, description, read_only, constraints)).value
 
 
 class Recording:

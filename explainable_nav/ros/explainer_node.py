@@ -33,6 +33,7 @@ from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
 from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.params import report_out_of_range
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -85,6 +86,7 @@ class ExplainerNode(Node):
         self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE,
                             guarded_service(warn, "check_preference", self._on_check_preference),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
+        self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")

@@ -48,6 +48,8 @@ from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
 from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
+from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -88,6 +90,7 @@ class PlannerNode(Node):
         self._status_lock = threading.RLock()
 
         constants = DomainConstants.load(self._p("domain_file") or None)
+        self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
@@ -120,6 +123,7 @@ class PlannerNode(Node):
                             qos_profile=SERVICE_QOS, callback_group=queries)
         self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
         self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io)
+        self.add_pre_set_parameters_callback(report_out_of_range(self._error))
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._guard(self._parameters_set, "parameters"))
         self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
@@ -180,6 +184,11 @@ class PlannerNode(Node):
         declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
                 "QA exploration order for alternatives, comma separated; empty: the profile's order")
         declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative MILP", False, ">0")
+        self._profile_dirs = declare_read_only_strings(
+            self, "profile_dirs", "Directories (besides the package's config/profiles) from which a "
+            "CheckPreference request may name a profile_file")
+        declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
+                "name, in bytes", ro)
         declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
 
@@ -444,7 +453,9 @@ class PlannerNode(Node):
     def _on_check_preference(self, request: Any, response: Any) -> Any:
         try:
             solved = self._latest()
-            profile = user_profile(list(request.qa_names), list(request.weights), request.profile_file)
+            # a caller names a file: only a regular, small one in an allowed directory is read
+            profile_file = str(self._profiles.resolve(request.profile_file)) if request.profile_file else ""
+            profile = user_profile(list(request.qa_names), list(request.weights), profile_file)
             check = self.planning.check_preference(solved, profile)
             position = self._position(solved.navmap)
             user = check.user  # costs and values in stated units: totals, or per round for a patrol

@@ -145,6 +145,9 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
         if not (math.isfinite(k) and k >= 0):
             raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
         objectives.append(Objective(q, float(k)))
+    if not any(o.k for o in objectives):
+        raise ModelError("check_preference.weights: every weight is 0, so every plan is equally good; "
+                         "give at least one QA a weight > 0")
     return CostProfile(tuple(objectives), name="user")
 
 
