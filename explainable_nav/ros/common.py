@@ -40,6 +40,12 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
 #: RViz's tools publish goal_pose / initialpose reliable, volatile, depth 10 (the rclcpp default).
 EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
+#: The planner's goal subscription: EVENTS, with room for a burst. A goal overwritten in this queue
+#: never reaches the node and DDS reports no event for it (measured: 260 of 300 overwritten at
+#: depth 10, no message_lost event), so the queue is deep; a goal the planner does see and replaces
+#: before its plan is published is named in the status ("supersedes plan N").
+GOALS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
 
 
 def declare(node: Node, name: str, default: Any, description: str, read_only: bool = False,

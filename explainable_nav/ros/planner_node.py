@@ -41,7 +41,7 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, GOALS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC,
                                         Recording, declare, failure_reason, run_main)
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
@@ -67,6 +67,7 @@ class Request:
     start: str | tuple[float, float] | None
     reason: str
     patrol: tuple[str, ...] = ()
+    supersedes: int | None = None  # the plan id this request replaced before its plan was published
 
 
 class PlannerNode(Node):
@@ -82,6 +83,7 @@ class PlannerNode(Node):
         self._goal: tuple[float, float] | None = None
         self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
         self._plan_id = 0
+        self._unfinished: int | None = None  # the latest request's plan id until its solve ends
         self._request: Request | None = None
         self._solved: Solved | None = None
         self._context_key: Any = None
@@ -110,7 +112,7 @@ class PlannerNode(Node):
                 self.create_subscription(OccupancyGrid, self._p(topic),
                                          self._guard(self._grid_callback(key, self._p(topic)), key),
                                          LATCHED, callback_group=self._io)
-        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), EVENTS,
+        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), GOALS,
                                  callback_group=self._io)
         self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
@@ -226,6 +228,9 @@ class PlannerNode(Node):
                 start = self._start_param(changes["start"])
                 if isinstance(start, str) and self._navmap is not None:
                     self._navmap.require(start, "start")
+                elif isinstance(start, tuple) and self._snapper is not None:
+                    tolerance = float(changes.get("snap_tolerance", self._p("snap_tolerance")))
+                    self._snapper.snap(*start, tolerance, "start")
         except Exception as exc:  # noqa: BLE001 - any bad value is a rejection with its reason, never a crash
             self._error(failure_reason(exc))
             return SetParametersResult(successful=False, reason=failure_reason(exc))
@@ -291,13 +296,19 @@ class PlannerNode(Node):
             self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
                         "to [] to send goals")
             return
-        self._status(PlannerStatus.SOLVING, f"received {req.reason}", 0.0, req.plan_id)
+        # A burst of goals: say which plan this one replaces before it was published.
+        note = f"; supersedes plan {req.supersedes} (not published)" if req.supersedes else ""
+        self._status(PlannerStatus.SOLVING, f"received {req.reason}{note}", 0.0, req.plan_id)
         self._wake.trigger()
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
         self.recording.record(self._p("initialpose_topic"), msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
+            with self._lock:
+                snapper = self._snapper
+            if snapper is not None:  # refuse a start off the roadmap now, not at the next goal
+                snapper.snap(*xy, float(self._p("snap_tolerance")), "initialpose")
         except ModelError as exc:
             self._error(str(exc))
             return
@@ -308,8 +319,10 @@ class PlannerNode(Node):
     def _new_request(self, goal: tuple[float, float] | None, reason: str) -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
         is set, the request is the patrol."""
-        self._plan_id += 1
-        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol)
+        superseded, self._plan_id = self._unfinished, self._plan_id + 1
+        self._unfinished = self._plan_id
+        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol,
+                                superseded)
         r = self._request
         self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
             {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
@@ -328,7 +341,12 @@ class PlannerNode(Node):
                     req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap")
                     self._request = None
         if req is not None:
-            self._solve(req)
+            try:
+                self._solve(req)
+            finally:
+                with self._lock:
+                    if self._unfinished == req.plan_id:
+                        self._unfinished = None
 
     def _rebuild(self, grids: dict[str, Any]) -> bool:
         try:

@@ -194,7 +194,8 @@ class Snapper:
     def snap(self, x: float, y: float, tolerance: float, name: str = "goal_pose") -> str:
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ModelError(f"{name}: position ({x}, {y}) is not finite; send a real position")
-        d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
+        with np.errstate(over="ignore"):  # a pose at 1e308 is inf metres away: refused below
+            d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
         i = int(np.argmin(d))
         if d[i] > tolerance:
             raise ModelError(f"{name}: ({x:.2f}, {y:.2f}) is {d[i]:.2f} m from the nearest location "
