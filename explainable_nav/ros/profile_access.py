@@ -54,12 +54,13 @@ class ProfileAccess:
             raise ModelError(f"{FIELD}: the name contains a NUL byte; give a file name")
         given = Path(name)
         candidates = [given] if given.is_absolute() else [d / given for d in self.directories]
-        inside = [(c, Path(os.path.realpath(c))) for c in candidates]
-        inside = [(c, real) for c, real in inside if any(real.is_relative_to(d) for d in self.directories)]
-        if not inside:
-            raise ModelError(f"{FIELD}: '{name}' is not in a profile directory ({self._where()}); put the file "
-                             "there or add its directory to the planner's profile_dirs parameter")
-        for _, real in inside:
+        for candidate in candidates:
+            real = Path(os.path.realpath(candidate))
+            if not any(real.is_relative_to(d) for d in self.directories):
+                if given.is_absolute() or ".." in given.parts or os.path.lexists(candidate):
+                    raise ModelError(f"{FIELD}: '{name}' is not in a profile directory ({self._where()}); put the "
+                                     "file there or add its directory to the planner's profile_dirs parameter")
+                continue  # not in this directory; maybe in the next
             try:
                 info = os.stat(real)
             except OSError:
