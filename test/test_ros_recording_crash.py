@@ -141,7 +141,7 @@ def test_recover_refuses_with_one_line_and_exit_2(tmp_path, capsys, case):
 
 
 def _bringup(record_dir: Path, log: Path, env: dict) -> subprocess.Popen:
-    return subprocess.Popen(CLI + ["bringup", "--record-dir", str(record_dir), "--", "--ros-args",
+    return subprocess.Popen(CLI + ["bringup", "--record-dir", str(record_dir), "--ros-args",
                                    "-p", "snap_tolerance:=0.75"],
                             env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
 

@@ -253,3 +253,18 @@ def test_a_goal_replacing_an_unpublished_plan_says_so(rclpy_context):
     finally:
         node.close()
         node.destroy_node()
+
+
+@pytest.mark.parametrize("param", ["cost.collision:=1e308", "snap_tolerance:=.inf", "service_timeout:=0.0",
+                                   "roadmap.occupied_threshold:=500"])
+def test_bringup_with_a_start_up_value_out_of_range_is_one_line_and_exit_2(ros_env, param):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())",
+                          "bringup", "--ros-args", "-p", param], env=ros_env, capture_output=True, text=True,
+                         timeout=60)
+    lines = run.stderr.strip().splitlines()
+    name = param.split(":=")[0]
+    assert run.returncode == 2 and len(lines) == 1, run.stderr
+    assert lines[0].startswith(f"explainable-nav bringup: error: {name}: ") and "give a number in" in lines[0]

@@ -34,7 +34,7 @@ def _start(how: str, tmp, env):
                 start_node("explainer_node", tmp / "explainer.log", env)]
     import subprocess
     args = [sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())",
-            "bringup", "--", "--ros-args"]  # argparse refuses a bare --ros-args after bringup
+            "bringup", "--ros-args"]
     for p in params:
         args += ["-p", p]
     return [subprocess.Popen(args, env=env, stdout=(tmp / "bringup.log").open("w"), stderr=subprocess.STDOUT)]

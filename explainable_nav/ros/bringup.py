@@ -10,6 +10,7 @@ from typing import Sequence
 
 import rclpy
 
+from explainable_nav.core.model import ModelError
 from explainable_nav.ros.common import Recording, spin
 
 
@@ -32,11 +33,16 @@ def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:
         nodes = make_nodes(recording)
-    except Exception:
+    except BaseException as exc:
         if recording:
             recording.close()
-        rclpy.shutdown()
-        raise
+        if rclpy.ok():
+            rclpy.shutdown()
+        if isinstance(exc, KeyboardInterrupt):
+            return 0  # Ctrl-C while starting: as clean a stop as after it
+        if isinstance(exc, ModelError) or not isinstance(exc, Exception):
+            raise
+        raise ModelError(f"{type(exc).__name__}: {exc}") from None  # the CLI prints one line, exit 2
     if recording:
         nodes[0].get_logger().info(f"recording both nodes to {recording.path}")
 

@@ -8,12 +8,14 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from explainable_nav.core.model import ModelError
 from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
-from explainable_nav.ros.params import descriptor
+from explainable_nav.ros.params import descriptor, range_text
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav.ros.services import EXECUTOR_THREADS
 
@@ -52,7 +54,12 @@ def declare(node: Node, name: str, default: Any, description: str, read_only: bo
             constraints: str = "") -> Any:
     """Declare one parameter with its description (and its range, from :mod:`explainable_nav.ros.params`);
     returns its (possibly overridden) value."""
-    return node.declare_parameter(name, default, descriptor(name, description, read_only, constraints)).value
+    try:
+        return node.declare_parameter(name, default, descriptor(name, description, read_only, constraints)).value
+    except InvalidParameterValueException as exc:  # a start-up value out of range: one line, no traceback
+        where = range_text(name)
+        raise ModelError(f"{name}: the value given is refused ({exc})" + (f"; give a number in {where}" if where
+                                                                            else "")) from None
 
 
 class Recording:
