@@ -41,8 +41,8 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, GOALS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
-                                        STATUS_TOPIC,
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, GOALS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC,
+                                        REQUESTS_TOPIC, STATUS_TOPIC,
                                         Recording, declare, failure_reason, run_main)
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,

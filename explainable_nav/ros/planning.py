@@ -182,6 +182,11 @@ def start_param(text: Any) -> str | tuple[float, float] | None:
     return text
 
 
+def _metres(v: float) -> str:
+    """Centimetres as usual; an absurd coordinate (1e308) in a few digits, not 309."""
+    return f"{v:.2f}" if abs(v) < 1e9 else f"{v:.3g}"
+
+
 class Snapper:
     """Nearest location of a map to a point, with a tolerance."""
 
@@ -198,7 +203,7 @@ class Snapper:
             d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
         i = int(np.argmin(d))
         if d[i] > tolerance:
-            raise ModelError(f"{name}: ({x:.2f}, {y:.2f}) is {d[i]:.2f} m from the nearest location "
+            raise ModelError(f"{name}: ({_metres(x)}, {_metres(y)}) is {_metres(d[i])} m from the nearest location "
                              f"'{self._ids[i]}', more than snap_tolerance = {tolerance:g} m; send a pose on the "
                              "roadmap (inside the map's free space) or raise snap_tolerance")
         return self._ids[i]
