@@ -14,7 +14,6 @@ import time
 
 import pytest
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 
 from explainable_nav.ros.common import CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE
 from explainable_nav_msgs.srv import CheckPreference, Explain
