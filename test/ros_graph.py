@@ -69,6 +69,14 @@ def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
     return proc.returncode
 
 
+def kill(procs) -> None:
+    """SIGKILL the node processes still running (after a test that failed before stopping them)."""
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+            p.wait(5)
+
+
 class Client:
     """map_server + RViz + a service user, in the test process."""
 
@@ -92,6 +100,12 @@ class Client:
         self.explain = n.create_client(Explain, EXPLAIN_SERVICE)
         self.check = n.create_client(CheckPreference, CHECK_PREFERENCE_SERVICE)
         self.set_parameters = n.create_client(SetParameters, "/planner/set_parameters")
+
+    def close(self) -> None:
+        """Destroy the client node and shut its context down."""
+        context = self.node.context
+        self.node.destroy_node()
+        rclpy.shutdown(context=context)
 
     def spin_until(self, done: Callable[[], Any], timeout: float, what: str) -> Any:
         deadline = time.monotonic() + timeout

@@ -25,7 +25,7 @@ from explainable_nav.cli import main
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav.ros.recover import complete_records, has_summary, recover
 from explainable_nav_msgs.msg import PlannerStatus
-from ros_graph import GOAL, START, Client, floor
+from ros_graph import GOAL, START, Client, floor, kill
 
 pytestmark = pytest.mark.timeout(180)
 CLI = [sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())"]
@@ -154,8 +154,7 @@ def client():
     try:
         yield c
     finally:
-        c.node.destroy_node()
-        rclpy.shutdown(context=context)
+        c.close()
 
 
 def _plan_first_goal(c: Client) -> None:
@@ -178,9 +177,7 @@ def test_bringup_killed_with_sigkill_loses_nothing_older_than_a_second_and_recov
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(5)
+        kill([proc])
     [cut] = list((tmp_path / "rec").glob("*.mcap"))
     assert not has_summary(cut)
     assert main(["recover", str(cut), str(tmp_path / "whole.mcap")]) == 0
@@ -228,7 +225,5 @@ def test_bringup_on_a_full_disk_keeps_planning_and_reports_the_error_once(tmp_pa
         assert proc.wait(20) == 0, (tmp_path / "bringup.log").read_text()[-2000:]
         assert "Traceback" not in (tmp_path / "bringup.log").read_text()
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(5)
+        kill([proc])
         subprocess.run(["umount", str(disk)], capture_output=True)

@@ -30,7 +30,7 @@ from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, START, Client, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(180)
 QAS = ["travel_time", "collision", "intrusiveness"]
@@ -61,12 +61,8 @@ def graph(tmp_path_factory, ros_env):
         state["first"] = client.next_explanation(0)
         yield state
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
-        client.node.destroy_node()
-        rclpy.shutdown(context=context)
+        kill(procs.values())
+        client.close()
 
 
 def _double(client, service, name: str, value: float):

@@ -17,7 +17,7 @@ import rclpy
 
 from explainable_nav.ros.common import CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, START, Client, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -105,11 +105,7 @@ def test_fifty_concurrent_calls_of_each_kind_from_five_clients_while_goals_arriv
         for p in procs:
             assert stop_node(p) == 0
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
+        kill(procs)
         for u in users:
             u.destroy_node()
-        c.node.destroy_node()
-        rclpy.shutdown(context=context)
+        c.close()
