@@ -16,12 +16,16 @@ import pytest
 import rclpy
 
 from explainable_nav.ros.common import CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE
+from explainable_nav.ros.services import SERVICE_QOS
 from explainable_nav_msgs.srv import CheckPreference, Explain
 from ros_graph import GOAL, START, Client, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(240)
 
 CALLS = 50  # per kind
+# The callers keep every answer too: with rclpy's default client QoS (the last 10 answers) and 10
+# calls in flight per client, 8 to 13 of the 100 Explain answers were lost in 2 of 3 runs under load.
+CLIENT_QOS = SERVICE_QOS
 CLIENTS = 5
 QAS = ["travel_time", "collision", "intrusiveness"]
 
@@ -63,7 +67,7 @@ def test_fifty_concurrent_calls_of_each_kind_from_five_clients_while_goals_arriv
             "check": (CheckPreference, CHECK_PREFERENCE_SERVICE,
                       lambda: CheckPreference.Request(qa_names=QAS, weights=[10.0, 0.0, 0.0])),
         }
-        clients = {(kind, i): users[i].create_client(srv, name)
+        clients = {(kind, i): users[i].create_client(srv, name, qos_profile=CLIENT_QOS)
                    for kind, (srv, name, _) in kinds.items() for i in range(CLIENTS)}
         c.spin_until(lambda: all(cl.service_is_ready() for cl in clients.values()), 20, "the services")
         futures = []
@@ -76,7 +80,11 @@ def test_fifty_concurrent_calls_of_each_kind_from_five_clients_while_goals_arriv
                 c.send_goal(GOAL)
                 goals_sent += 1
             c.executor.spin_once(timeout_sec=0)
-        c.spin_until(lambda: all(f.done() for _, f in futures), 120, "every service answer")
+        try:
+            c.spin_until(lambda: all(f.done() for _, f in futures), 120, "every service answer")
+        except AssertionError:
+            done = {kind: sum(f.done() for k, f in futures if k == kind) for kind in kinds}
+            raise AssertionError(f"answered after 120 s, of {CALLS} each: {done}") from None
 
         answers = {kind: [f.result() for k, f in futures if k == kind] for kind in kinds}
         assert {kind: len(a) for kind, a in answers.items()} == {kind: CALLS for kind in kinds}
