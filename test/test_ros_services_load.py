@@ -25,7 +25,7 @@ pytestmark = pytest.mark.timeout(240)
 CALLS = 50  # per kind
 # The callers keep every answer too: with rclpy's default client QoS (the last 10 answers) and 10
 # calls in flight per client, the explainer sent all 100 Explain answers but the clients' futures
-# got 76-95 of them (3 loaded runs): lost in the clients' readers, not by the services.
+# got 76-97 of them (3 loaded runs): lost in the clients' readers, not by the services.
 CLIENT_QOS = SERVICE_QOS
 CLIENTS = 5
 QAS = ["travel_time", "collision", "intrusiveness"]
