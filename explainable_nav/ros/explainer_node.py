@@ -27,14 +27,14 @@ from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.explain.verbalize import STYLES
-from explainable_nav.ros import convert, services
+from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
                                         EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
 from explainable_nav.ros.guard import guarded, guarded_service
 from explainable_nav.ros.params import report_out_of_range
-from explainable_nav.ros.services import SERVICE_QOS, query_group
+from explainable_nav.ros.services import SERVICE_QOS, call, query_group
 from explainable_nav_msgs.msg import Explanation
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -161,7 +161,7 @@ class ExplainerNode(Node):
 
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
-        return services.call(client, request, float(self._p("service_timeout")))
+        return call(client, request, float(self._p("service_timeout")))
 
     def _on_explain(self, request: Any, response: Any) -> Any:
         style = request.style or self._p("style")
