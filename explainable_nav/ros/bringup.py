@@ -10,7 +10,7 @@ from typing import Sequence
 
 import rclpy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ExplainableNavError, InputError
 from explainable_nav.ros.common import Recording, spin
 
 
@@ -29,6 +29,11 @@ def make_nodes(recording: Recording | None = None, planner_overrides: Sequence =
 
 def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
     """Init, start both nodes, spin until Ctrl-C, close the recording, shut down."""
+    # The node modules (numpy, scipy, the engine: ~2 s) load before the recording file exists,
+    # so a Ctrl-C once it does finds the nodes up and stops them cleanly.
+    import explainable_nav.ros.explainer_node  # noqa: F401
+    import explainable_nav.ros.planner_node  # noqa: F401
+
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:
@@ -40,9 +45,9 @@ def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
             rclpy.shutdown()
         if isinstance(exc, KeyboardInterrupt):
             return 0  # Ctrl-C while starting: as clean a stop as after it
-        if isinstance(exc, ModelError) or not isinstance(exc, Exception):
+        if isinstance(exc, ExplainableNavError) or not isinstance(exc, Exception):
             raise
-        raise ModelError(f"{type(exc).__name__}: {exc}") from None  # the CLI prints one line, exit 2
+        raise InputError(f"{type(exc).__name__}: {exc}") from None  # the CLI prints one line, exit 2
     if recording:
         nodes[0].get_logger().info(f"recording both nodes to {recording.path}")
 

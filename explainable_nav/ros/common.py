@@ -13,7 +13,7 @@ from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedEx
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import InputError
 from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
 from explainable_nav.ros.params import descriptor, range_text
 from explainable_nav.ros.recorder import McapRecorder
@@ -58,7 +58,7 @@ def declare(node: Node, name: str, default: Any, description: str, read_only: bo
         return node.declare_parameter(name, default, descriptor(name, description, read_only, constraints)).value
     except InvalidParameterValueException as exc:  # a start-up value out of range: one line, no traceback
         where = range_text(name)
-        raise ModelError(f"{name}: the value given is refused ({exc})" + (f"; give a number in {where}" if where
+        raise InputError(f"{name}: the value given is refused ({exc})" + (f"; give a number in {where}" if where
                                                                             else "")) from None
 
 

@@ -26,6 +26,7 @@ from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
@@ -131,7 +132,7 @@ class ExplainerNode(Node):
         with self._lock:
             ctx = self._context
         if ctx is None:
-            raise ModelError("no problem context from the planner yet; is the planner running?")
+            raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
         return convert.explanation_text(msg, ctx, style, thresholds)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
@@ -172,7 +173,7 @@ class ExplainerNode(Node):
                 with self._lock:
                     latest = self._latest
                 if latest is None:
-                    raise ModelError("no explanation yet; send a goal on /goal_pose first")
+                    raise ServiceUnavailable("no explanation yet; send a goal on /goal_pose first")
                 out = copy.copy(latest)
                 if style != latest.style:
                     out.style, out.text = style, self._words(latest, style)

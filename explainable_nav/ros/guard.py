@@ -19,15 +19,16 @@ import logging
 import traceback
 from typing import Any, Callable, TypeVar
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ExplainableNavError
 
 T = TypeVar("T")
 _log = logging.getLogger(__name__)
 
 
 def failure_reason(exc: BaseException) -> str:
-    """What a refusal says: a :class:`ModelError`'s own words, anything else as an internal error."""
-    if isinstance(exc, ModelError):
+    """What a refusal says: an :class:`~explainable_nav.errors.ExplainableNavError`'s own words
+    (bad input, or a service not there yet), anything else as an internal error."""
+    if isinstance(exc, ExplainableNavError):
         return str(exc)
     detail = str(exc)
     if len(detail) > 300:  # a repr of a huge value must not flood the status topic

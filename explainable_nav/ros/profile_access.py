@@ -14,7 +14,7 @@ True
 >>> access.resolve("/etc/passwd")
 Traceback (most recent call last):
 ...
-explainable_nav.core.model.ModelError: check_preference.profile_file: '/etc/passwd' is not in a profile directory ...
+explainable_nav.errors.InputError: check_preference.profile_file: '/etc/passwd' is not in a profile directory ...
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import stat
 from pathlib import Path
 from typing import Iterable
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import InputError
 from explainable_nav.navigation.domain import config_dirs
 
 #: Default size limit of a profile file (a profile is a few hundred bytes).
@@ -49,16 +49,16 @@ class ProfileAccess:
 
     def resolve(self, name: str) -> Path:
         """The real path of an allowed profile file: ``name`` relative to an allowed directory (the
-        first that has it) or an absolute path inside one; else a :class:`ModelError` saying why."""
+        first that has it) or an absolute path inside one; else a :class:`~explainable_nav.errors.InputError` saying why."""
         if "\0" in name:
-            raise ModelError(f"{FIELD}: the name contains a NUL byte; give a file name")
+            raise InputError(f"{FIELD}: the name contains a NUL byte; give a file name")
         given = Path(name)
         candidates = [given] if given.is_absolute() else [d / given for d in self.directories]
         for candidate in candidates:
             real = Path(os.path.realpath(candidate))
             if not any(real.is_relative_to(d) for d in self.directories):
                 if given.is_absolute() or ".." in given.parts or os.path.lexists(candidate):
-                    raise ModelError(f"{FIELD}: '{name}' is not in a profile directory ({self._where()}); put the "
+                    raise InputError(f"{FIELD}: '{name}' is not in a profile directory ({self._where()}); put the "
                                      "file there or add its directory to the planner's profile_dirs parameter")
                 continue  # not in this directory; maybe in the next
             try:
@@ -66,10 +66,10 @@ class ProfileAccess:
             except OSError:
                 continue
             if not stat.S_ISREG(info.st_mode):
-                raise ModelError(f"{FIELD}: '{name}' is not a regular file (a FIFO, device or directory is never "
+                raise InputError(f"{FIELD}: '{name}' is not a regular file (a FIFO, device or directory is never "
                                  "read); give a profile file")
             if info.st_size > self.max_bytes:
-                raise ModelError(f"{FIELD}: '{name}' has {info.st_size} bytes, more than the limit "
+                raise InputError(f"{FIELD}: '{name}' has {info.st_size} bytes, more than the limit "
                                  f"profile_max_bytes = {self.max_bytes}; give a smaller profile file")
             return real
-        raise ModelError(f"{FIELD}: '{name}' does not exist in a profile directory ({self._where()})")
+        raise InputError(f"{FIELD}: '{name}' does not exist in a profile directory ({self._where()})")

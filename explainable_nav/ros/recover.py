@@ -20,12 +20,13 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from explainable_nav.errors import InputError
 from explainable_nav.ros import schemas
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
-class RecoverError(ValueError):
+class RecoverError(InputError):
     """The input cannot be recovered, or the output cannot be written; the message says why."""
 
 

@@ -28,6 +28,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 
+from explainable_nav.errors import InputError
 from explainable_nav.ros import schemas
 from explainable_nav.ros.recover import MCAP_MAGIC, complete_records
 
@@ -38,7 +39,7 @@ EXPLANATION_TOPIC = "/explainable_nav/explanation"
 TEXT_TOPIC = "/explainable_nav/explanation_text"
 
 
-class ReplayError(ValueError):
+class ReplayError(InputError):
     """The recording cannot be read or replayed; the message says which file and why."""
 
 

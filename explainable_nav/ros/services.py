@@ -26,7 +26,7 @@ from typing import Any
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import ServiceUnavailable
 
 #: Requests (service side) and answers (client side) are queued, never overwritten.
 SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
@@ -50,18 +50,18 @@ def call(client: Any, request: Any, timeout: float) -> Any:
     """Call another node's service from inside a callback and wait for its answer in this thread.
 
     The answer is taken by another executor thread (the client must be in a reentrant group);
-    no answer within ``timeout`` seconds is a :class:`ModelError` naming the service.
+    no answer within ``timeout`` seconds is a :class:`ServiceUnavailable` naming the service.
     """
     # Poll: Client.wait_for_service() of the Jazzy wheels fails inside a callback (its context is None).
     deadline = time.monotonic() + min(READY_TIMEOUT, timeout)
     while not client.service_is_ready():
         if time.monotonic() > deadline:
-            raise ModelError(f"{client.srv_name}: the planner does not answer; is it running?")
+            raise ServiceUnavailable(f"{client.srv_name}: the planner does not answer; is it running?")
         time.sleep(0.02)
     done = threading.Event()
     future = client.call_async(request)
     future.add_done_callback(lambda _: done.set())
     if not done.wait(timeout):
         client.remove_pending_request(future)
-        raise ModelError(f"{client.srv_name}: no answer within service_timeout = {timeout} s")
+        raise ServiceUnavailable(f"{client.srv_name}: no answer within service_timeout = {timeout} s")
     return future.result()
