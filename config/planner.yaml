@@ -27,6 +27,9 @@ planner:
       density_values: [0, 50, 100]         # -1 = no information = clear
     domain_file: ""                        # empty: the embedded config/domain.yaml
     profile_file: ""                       # empty: the embedded default mission's profile
+    profile_dirs: []                       # folders (besides config/profiles) a CheckPreference request
+                                           # may name a profile_file in; read-only
+    profile_max_bytes: 1048576             # largest profile file a CheckPreference request may name
     cost:                                  # dollars per unit; setting one at run time re-plans;
                                            # these override profile_file's prices (delete them to use its)
       travel_time: 1.0                     # per second
