@@ -25,6 +25,7 @@ COMMANDS = {
     "prefer": "prefer",
     "render": "render",
     "replay": "replay",
+    "recover": "recover",
     "bringup": "bringup",
     "demo": "demo",
 }

@@ -8,13 +8,16 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.errors import ExplainableNavError
+from explainable_nav.errors import InputError
+from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
+from explainable_nav.ros.params import descriptor, range_text
 from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.services import EXECUTOR_THREADS
 
 # --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
 PLAN_TOPIC = "/explainable_nav/plan"  # explainable_nav_msgs/Explanation without text: planner -> explainer
@@ -41,19 +44,24 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
 #: RViz's tools publish goal_pose / initialpose reliable, volatile, depth 10 (the rclcpp default).
 EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
+#: The planner's goal subscription: EVENTS, with room for a burst. A goal overwritten in this queue
+#: never reaches the node and DDS reports no event for it (measured: 260 of 300 overwritten at
+#: depth 10, no message_lost event), so the queue is deep; a goal the planner does see and replaces
+#: before its plan is published is named in the status ("supersedes plan N").
+GOALS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
 
 
 def declare(node: Node, name: str, default: Any, description: str, read_only: bool = False,
             constraints: str = "") -> Any:
-    """Declare one parameter with its description; returns its (possibly overridden) value."""
-    desc = ParameterDescriptor(description=description, read_only=read_only, additional_constraints=constraints)
-    return node.declare_parameter(name, default, desc).value
-
-
-def failure_reason(exc: Exception) -> str:
-    """What a refusal says: an :class:`~explainable_nav.errors.ExplainableNavError`'s own words
-    (bad input, or a service not there yet), anything else as an internal error."""
-    return str(exc) if isinstance(exc, ExplainableNavError) else f"internal error: {type(exc).__name__}: {exc}"
+    """Declare one parameter with its description (and its range, from :mod:`explainable_nav.ros.params`);
+    returns its (possibly overridden) value."""
+    try:
+        return node.declare_parameter(name, default, descriptor(name, description, read_only, constraints)).value
+    except InvalidParameterValueException as exc:  # a start-up value out of range: one line, no traceback
+        where = range_text(name)
+        raise InputError(f"{name}: the value given is refused ({exc})" + (f"; give a number in {where}" if where
+                                                                            else "")) from None
 
 
 class Recording:
@@ -72,6 +80,12 @@ class Recording:
     def path(self) -> str:
         return str(self.recorder.path) if self.recorder else ""
 
+    def report_errors_to(self, callback: Callable[[str], Any]) -> None:
+        """Where a write error goes (once): the first node to ask, the planner in bringup, whose
+        status topic says it."""
+        if self.recorder is not None and self.recorder.on_error is None:
+            self.recorder.on_error = callback
+
     def record(self, topic: str, msg: Any, qos: Any) -> None:
         if self.recorder is not None:
             self.recorder.record(topic, msg, qos)
@@ -81,7 +95,7 @@ class Recording:
             self.recorder.close()
 
 
-def spin(nodes: Sequence[Node], threads: int = 4, on_exit: Callable[[], None] | None = None) -> None:
+def spin(nodes: Sequence[Node], threads: int = EXECUTOR_THREADS, on_exit: Callable[[], None] | None = None) -> None:
     """Spin until Ctrl-C / SIGTERM. ``spin_once`` in a loop, because ``rclpy.spin()`` can lose
     the signal after serving another process's client (see the project's ROS notes)."""
     executor = MultiThreadedExecutor(num_threads=threads)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import copy
 import json
 import threading
-import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -40,6 +39,9 @@ from explainable_nav.ros.common import (ANSWERS_TOPIC, CHANGE_EXPLANATION_TOPIC,
                                         PATH_TOPIC, PLAN_CHANGE_TOPIC, PLAN_TOPIC,
                                         PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
                                         declare, failure_reason, run_main)
+from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.params import report_out_of_range
+from explainable_nav.ros.services import SERVICE_QOS, call, query_group
 from explainable_nav_msgs.msg import Explanation, PlanChange
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -58,6 +60,7 @@ class ExplainerNode(Node):
         if self._p("style") not in STYLES:
             raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
+        self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
         self._lock = threading.Lock()
         self._context: dict[str, Any] | None = None
@@ -76,15 +79,27 @@ class ExplainerNode(Node):
         self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
         self._preference_requests_pub = self.create_publisher(String, PREFERENCE_REQUESTS_TOPIC, 10)
         self._preference_answers_pub = self.create_publisher(String, PREFERENCE_ANSWERS_TOPIC, 10)
-        self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
-        self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
-        self.create_subscription(PlanChange, PLAN_CHANGE_TOPIC, self._on_change, LATCHED, callback_group=group)
+        log_error = self.get_logger().error  # the explainer has no status topic: one log line per failure
+        self.create_subscription(Explanation, PLAN_TOPIC, guarded(log_error, "plan", self._on_plan), LATCHED,
+                                 callback_group=group)
+        self.create_subscription(String, CONTEXT_TOPIC, guarded(log_error, "context", self._on_context), LATCHED,
+                                 callback_group=group)
+        self.create_subscription(PlanChange, PLAN_CHANGE_TOPIC, guarded(log_error, "plan change", self._on_change),
+                                 LATCHED, callback_group=group)
         planner = self._p("planner").rstrip("/")
-        self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
-        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
-        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, callback_group=group)
-        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference, callback_group=group)
+        # The clients' answers come in on the reentrant group while a query waits in its own group.
+        self._why_not = self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
+                                           callback_group=group)
+        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", qos_profile=SERVICE_QOS,
+                                         callback_group=group)
+        warn = self.get_logger().warning
+        self.create_service(Explain, EXPLAIN_SERVICE, guarded_service(warn, "explain", self._on_explain),
+                            qos_profile=SERVICE_QOS, callback_group=query_group())
+        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE,
+                            guarded_service(warn, "check_preference", self._on_check_preference),
+                            qos_profile=SERVICE_QOS, callback_group=query_group())
         self._prefer = PreferService(self, planner, group, self._call)
+        self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")
@@ -213,20 +228,7 @@ class ExplainerNode(Node):
 
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
-        """Call a planner service from inside a service callback (another thread answers it)."""
-        # Poll: Client.wait_for_service() of the Jazzy wheels fails inside a callback (its context is None).
-        deadline = time.monotonic() + min(5.0, float(self._p("service_timeout")))
-        while not client.service_is_ready():
-            if time.monotonic() > deadline:
-                raise ServiceUnavailable(f"{client.srv_name}: the planner does not answer; is it running?")
-            time.sleep(0.02)
-        done = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(float(self._p("service_timeout"))):
-            client.remove_pending_request(future)
-            raise ServiceUnavailable(f"{client.srv_name}: no answer within service_timeout = {self._p('service_timeout')} s")
-        return future.result()
+        return call(client, request, float(self._p("service_timeout")))
 
     def _on_explain(self, request: Any, response: Any) -> Any:
         style = request.style or self._p("style")

@@ -42,16 +42,20 @@ from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
-from explainable_nav.ros import convert, prefer
 from explainable_nav.navigation.change import ReplanReason, same_map
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_CHANGE_TOPIC, PLAN_TOPIC,
-                                        REQUESTS_TOPIC, STATUS_TOPIC,
+from explainable_nav.ros import convert, prefer
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, GOALS, LATCHED, PARAMETERS_TOPIC, PLAN_CHANGE_TOPIC,
+                                        PLAN_TOPIC, REQUESTS_TOPIC, STATUS_TOPIC,
                                         Recording, declare, failure_reason, run_main)
 from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           parameter_replan_reason, plan_change_of, roadmap_params, start_param,
                                           user_profile)
+from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
+from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
+from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
 
@@ -69,6 +73,7 @@ class Request:
     reason: str
     patrol: tuple[str, ...] = ()
     replan: str = ""  # a ReplanReason value when the same mission is re-planned; "" for a new one
+    supersedes: int | None = None  # the plan id this request replaced before its plan was published
 
 
 class PlannerNode(Node):
@@ -85,6 +90,7 @@ class PlannerNode(Node):
         self._goal: tuple[float, float] | None = None
         self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
         self._plan_id = 0
+        self._unfinished: int | None = None  # the latest request's plan id until its solve ends
         self._request: Request | None = None
         self._solved: Solved | None = None
         self._earlier: collections.deque[Solved] = collections.deque(maxlen=prefer.HISTORY)  # for Prefer.earlier
@@ -94,12 +100,14 @@ class PlannerNode(Node):
         self._status_lock = threading.RLock()
 
         constants = DomainConstants.load(self._p("domain_file") or None)
+        self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
+        self.recording.report_errors_to(self._error)  # a full disk: one ERROR status, planning goes on
 
         self._io = ReentrantCallbackGroup()
         self._solver = MutuallyExclusiveCallbackGroup()
@@ -113,17 +121,24 @@ class PlannerNode(Node):
                 self.create_subscription(OccupancyGrid, self._p(topic),
                                          self._guard(self._grid_callback(key, self._p(topic)), key),
                                          LATCHED, callback_group=self._io)
-        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), EVENTS,
+        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), GOALS,
                                  callback_group=self._io)
         self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
-        self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
-        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
-        self.create_service(Prefer, "~/prefer", self._on_prefer, callback_group=self._io)
-        self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
-        self.create_timer(1.0, self._heartbeat, callback_group=self._io)
+        queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
+        warn = self.get_logger().warning
+        self.create_service(Explain, "~/why_not", guarded_service(warn, "why_not", self._on_why_not),
+                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self.create_service(CheckPreference, "~/check_preference",
+                            guarded_service(warn, "check_preference", self._on_check_preference),
+                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self.create_service(Prefer, "~/prefer", guarded_service(warn, "prefer", self._on_prefer),
+                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
+        self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io)
+        self.add_pre_set_parameters_callback(report_out_of_range(self._error))
         self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._parameters_set)
+        self.add_post_set_parameters_callback(self._guard(self._parameters_set, "parameters"))
         self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
             {"initial": True, "parameters": {n: p.value for n, p in self.get_parameters_by_prefix("").items()}},
             sort_keys=True, default=list)), 10)
@@ -182,6 +197,11 @@ class PlannerNode(Node):
         declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
                 "QA exploration order for alternatives, comma separated; empty: the profile's order")
         declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative's constrained solve", False, ">0")
+        self._profile_dirs = declare_read_only_strings(
+            self, "profile_dirs", "Directories (besides the package's config/profiles) from which a "
+            "CheckPreference request may name a profile_file")
+        declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
+                "name, in bytes", ro)
         declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
 
@@ -219,6 +239,9 @@ class PlannerNode(Node):
                 start = self._start_param(changes["start"])
                 if isinstance(start, str) and self._navmap is not None:
                     self._navmap.require(start, "start")
+                elif isinstance(start, tuple) and self._snapper is not None:
+                    tolerance = float(changes.get("snap_tolerance", self._p("snap_tolerance")))
+                    self._snapper.snap(*start, tolerance, "start")
         except Exception as exc:  # noqa: BLE001 - any bad value is a rejection with its reason, never a crash
             self._error(failure_reason(exc))
             return SetParametersResult(successful=False, reason=failure_reason(exc))
@@ -250,12 +273,7 @@ class PlannerNode(Node):
     # --- inputs ---------------------------------------------------------------------------
     def _guard(self, callback, what: str):
         """A callback that turns any unexpected exception into an error status: the node keeps serving."""
-        def guarded(msg: Any) -> None:
-            try:
-                callback(msg)
-            except Exception as exc:  # noqa: BLE001
-                self._error(f"{what}: {failure_reason(exc)}")
-        return guarded
+        return guarded(self._error, what, callback)
 
     def _grid_callback(self, key: str, topic: str):
         def callback(msg: OccupancyGrid) -> None:
@@ -291,13 +309,19 @@ class PlannerNode(Node):
             self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
                         "to [] to send goals")
             return
-        self._status(PlannerStatus.SOLVING, f"received {req.reason}", 0.0, req.plan_id)
+        # A burst of goals: say which plan this one replaces before it was published.
+        note = f"; supersedes plan {req.supersedes} (not published)" if req.supersedes else ""
+        self._status(PlannerStatus.SOLVING, f"received {req.reason}{note}", 0.0, req.plan_id)
         self._wake.trigger()
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
         self.recording.record(self._p("initialpose_topic"), msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
+            with self._lock:
+                snapper = self._snapper
+            if snapper is not None:  # refuse a start off the roadmap now, not at the next goal
+                snapper.snap(*xy, float(self._p("snap_tolerance")), "initialpose")
         except ModelError as exc:
             self._error(str(exc))
             return
@@ -308,9 +332,10 @@ class PlannerNode(Node):
     def _new_request(self, goal: tuple[float, float] | None, reason: str, replan: str = "") -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
         is set, the request is the patrol. ``replan``: why the same mission is planned again."""
-        self._plan_id += 1
+        superseded, self._plan_id = self._unfinished, self._plan_id + 1
+        self._unfinished = self._plan_id
         self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol,
-                                replan)
+                                replan=replan, supersedes=superseded)
         r = self._request
         self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
             {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
@@ -331,7 +356,12 @@ class PlannerNode(Node):
                     req = self._replan_on_new_roadmap(had_map, changed)
                     self._request = None
         if req is not None:
-            self._solve(req)
+            try:
+                self._solve(req)
+            finally:
+                with self._lock:
+                    if self._unfinished == req.plan_id:
+                        self._unfinished = None
 
     def _replan_on_new_roadmap(self, before: NavMap | None, changed: set[str]) -> Request | None:
         """Caller holds the lock. The mission planned again on a roadmap that really changed: a patrol
@@ -349,8 +379,8 @@ class PlannerNode(Node):
         try:
             nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
                                 name="roadmap")
-        except ModelError as exc:
-            self._error(str(exc))
+        except Exception as exc:  # noqa: BLE001 - an absurd grid (resolution 1e30) is an ERROR status, not an exit
+            self._error(failure_reason(exc) if isinstance(exc, ExplainableNavError) else f"roadmap: {failure_reason(exc)}")
             return False
         self._set_navmap(nav)
         masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"
@@ -487,7 +517,9 @@ class PlannerNode(Node):
     def _on_check_preference(self, request: Any, response: Any) -> Any:
         try:
             solved = self._latest()
-            profile = user_profile(list(request.qa_names), list(request.weights), request.profile_file)
+            # a caller names a file: only a regular, small one in an allowed directory is read
+            profile_file = str(self._profiles.resolve(request.profile_file)) if request.profile_file else ""
+            profile = user_profile(list(request.qa_names), list(request.weights), profile_file)
             check = self.planning.check_preference(solved, profile)
             position = self._position(solved.navmap)
             user = check.user  # costs and values in stated units: totals, or per round for a patrol

@@ -143,6 +143,9 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
         if not (math.isfinite(k) and k >= 0):
             raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
         objectives.append(Objective(q, float(k)))
+    if not any(o.k for o in objectives):
+        raise ModelError("check_preference.weights: every weight is 0, so every plan is equally good; "
+                         "give at least one QA a weight > 0")
     return CostProfile(tuple(objectives), name="user")
 
 
@@ -177,6 +180,11 @@ def start_param(text: Any) -> str | tuple[float, float] | None:
     return text
 
 
+def _metres(v: float) -> str:
+    """Centimetres as usual; an absurd coordinate (1e308) in a few digits, not 309."""
+    return f"{v:.2f}" if abs(v) < 1e9 else f"{v:.3g}"
+
+
 class Snapper:
     """Nearest location of a map to a point, with a tolerance."""
 
@@ -189,10 +197,11 @@ class Snapper:
     def snap(self, x: float, y: float, tolerance: float, name: str = "goal_pose") -> str:
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ModelError(f"{name}: position ({x}, {y}) is not finite; send a real position")
-        d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
+        with np.errstate(over="ignore"):  # a pose at 1e308 is inf metres away: refused below
+            d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
         i = int(np.argmin(d))
         if d[i] > tolerance:
-            raise ModelError(f"{name}: ({x:.2f}, {y:.2f}) is {d[i]:.2f} m from the nearest location "
+            raise ModelError(f"{name}: ({_metres(x)}, {_metres(y)}) is {_metres(d[i])} m from the nearest location "
                              f"'{self._ids[i]}', more than snap_tolerance = {tolerance:g} m; send a pose on the "
                              "roadmap (inside the map's free space) or raise snap_tolerance")
         return self._ids[i]

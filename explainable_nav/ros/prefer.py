@@ -23,6 +23,8 @@ from explainable_nav.navigation.correction import correct, prices_of, route_poli
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import failure_reason
 from explainable_nav.ros.planning import Solved
+from explainable_nav.ros.guard import guarded_service
+from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.srv import Prefer
 
 PREFER_SERVICE = "/explainable_nav/prefer"
@@ -91,12 +93,16 @@ class PreferService:
 
     def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
         self._node, self._call = node, call
-        self._prefer = node.create_client(Prefer, f"{planner}/prefer", callback_group=group)
+        # Like the explainer's other queries: every request kept, one computed at a time in its own
+        # group, the planner's answers taken on the caller's reentrant group (see ros/services.py).
+        self._prefer = node.create_client(Prefer, f"{planner}/prefer", qos_profile=SERVICE_QOS, callback_group=group)
         self._set = node.create_client(SetParametersAtomically, f"{planner}/set_parameters_atomically",
-                                       callback_group=group)
+                                       qos_profile=SERVICE_QOS, callback_group=group)
         self._requests = node.create_publisher(String, PREFER_REQUESTS_TOPIC, 10)
         self._answers = node.create_publisher(String, PREFER_ANSWERS_TOPIC, 10)
-        node.create_service(Prefer, PREFER_SERVICE, self._on_prefer, callback_group=group)
+        node.create_service(Prefer, PREFER_SERVICE,
+                            guarded_service(node.get_logger().warning, "prefer", self._on_prefer),
+                            qos_profile=SERVICE_QOS, callback_group=query_group())
 
     def _record(self, pub: Any, topic: str, msg: Any) -> None:
         self._node._publish(pub, topic, String(data=json.dumps(convert.message_dict(msg), sort_keys=True)), 10)
