@@ -5,13 +5,16 @@ With ``--json`` it prints::
     {"file", "criterion", "weights",
      "solution": {"cost", "qa": {qa: value}, "events": {qa: {level: count}}, "policy": {state: action}},
      "alternatives": [{"improves", "threshold", "cost", "qa", "events", "policy", "gains", "losses",
-                       "proven_optimal"}],
+                       "proven_optimal", "gap", "optimality"}],   # the last two only when not proven optimal
      "skipped": [{"qa", "reason", "detail"}],
      "constrained": {...}            # only when the file has "constraints"
     }
 
 ``cost`` is always the scalarised cost under the file's (original) weights, and each
-policy lists only the states it reaches. Without ``--json``: a table.
+policy lists only the states it reaches. An alternative that is not proven optimal also has
+``gap``, how far its constrained objective may be above the best possible, relative (null
+when no bound was proven), and ``optimality``, that in words ("within 3 % of the best
+possible"); so has ``constrained`` when its plan is not proven optimal. Without ``--json``: a table.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
 from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
-from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason
+from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason, SolveStatus
 from explainable_nav.core.solve import optimal_plan
 
 REASONS = {
@@ -111,7 +114,8 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
         "solution": _plan(mdp, contrast.solution),
         "alternatives": [
             {"improves": a.improves, "threshold": a.threshold, **_plan(mdp, a.plan),
-             "gains": dict(a.gains), "losses": dict(a.losses), "proven_optimal": a.proven_optimal}
+             "gains": dict(a.gains), "losses": dict(a.losses), "proven_optimal": a.proven_optimal,
+             **({} if a.proven_optimal else {"gap": a.gap, "optimality": a.optimality})}
             for a in contrast.alternatives],
         "skipped": [{"qa": s.qa, "reason": s.reason.value, "detail": s.detail} for s in contrast.skipped],
     }
@@ -125,6 +129,8 @@ def _constrained(mf: MdpFile, settings: AlternativeSettings) -> dict[str, Any]:
     plan = _plan(mf.mdp, res.plan) if res.plan is not None else None
     out = {"constraints": [dump_constraint(k) for k in mf.constraints],
            "status": res.status.value, "plan": plan, "violation": dict(res.violation), "message": res.message}
+    if res.plan is not None and not (res.status is SolveStatus.OPTIMAL and res.proven):
+        out["gap"] = res.gap
     if plan is not None:
         # The exact penalty of the exact violations (the solvers only see a piecewise-linear one).
         out["penalty"] = sum(k.soft.scale * (v if k.soft.kind == "linear" else v * v)
@@ -169,6 +175,9 @@ def format_table(mdp: MDP, report: dict[str, Any]) -> str:
         items = [f"{s}->{a}" for s, a in c["policy"].items()]
         more = f" ... ({len(items) - POLICY_SHOWN} more)" if len(items) > POLICY_SHOWN else ""
         out.append(f"  {h}: {', '.join(items[:POLICY_SHOWN])}{more}")
+    unproven = [a for a in report["alternatives"] if not a["proven_optimal"]]
+    if unproven:
+        out += ["", "not proven optimal:"] + [f"  better {a['improves']}: {a['optimality']}" for a in unproven]
     if report["skipped"]:
         out += ["", "no alternative for:"]
         for s in report["skipped"]:

@@ -102,8 +102,9 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
             skipped.append(Skipped(qa, SkipReason.INFEASIBLE,
                                    f"no policy improves {qa} by more than the tolerance {tol:g}"))
             continue
-        alternatives.append(Alternative(qa, res.plan, theta, gains, losses,
-                                        proven_optimal=res.status is SolveStatus.OPTIMAL and res.proven))
+        proven = res.status is SolveStatus.OPTIMAL and res.proven
+        alternatives.append(Alternative(qa, res.plan, theta, gains, losses, proven_optimal=proven,
+                                        gap=0.0 if proven else res.gap))
     return Contrast(mdp, solution, tuple(alternatives), tuple(skipped), settings)
 
 

@@ -157,9 +157,14 @@ def branch_and_bound(model: OccupationLP, candidates: Candidates, *,
             lowest = min(lowest, obj)
             continue
         s = _branch_state(z, state, m, model.has_y)
-        if s is None:  # deterministic, yet no candidate attained the bound: LP round-off
-            lowest = min(lowest, obj)
-            continue
+        if s is None:
+            # deterministic, yet no candidate attained the bound: the policy meets a hard bound
+            # only within the LP's tolerance (a badly scaled row), or the bound is round-off.
+            # Branch on its busiest state that still has a choice; none left: the node is done.
+            s = _choice_state(z, state, hi, m, model.has_y)
+            if s is None:
+                lowest = min(lowest, obj)
+                continue
         g = group(s)
         g = g[hi[g] > 0]
         flow = z[g] + (z[m + g] if model.has_y else 0.0)
@@ -184,6 +189,18 @@ def _branch_state(z: np.ndarray, state: np.ndarray, m: int, has_y: bool) -> int 
     """The state to branch on, or None when the LP optimum is deterministic."""
     ranked = mixed_states(z, state, m, has_y)
     return int(ranked[0]) if ranked.size else None
+
+
+def _choice_state(z: np.ndarray, state: np.ndarray, hi: np.ndarray, m: int, has_y: bool) -> int | None:
+    """The state with the most flow in ``z`` among those with two allowed rows (upper bound
+    ``hi`` > 0), or None."""
+    flow = z[:m] + (z[m:2 * m] if has_y else 0.0)
+    n = int(state.max(initial=-1)) + 1
+    allowed = np.bincount(state[hi[:m] > 0], minlength=n)
+    total = np.bincount(state, weights=flow, minlength=n)
+    total[allowed < 2] = -1.0
+    s = int(np.argmax(total)) if n else -1
+    return s if n and total[s] > 0 else None
 
 
 def mixed_states(z: np.ndarray, state: np.ndarray, m: int, has_y: bool) -> np.ndarray:

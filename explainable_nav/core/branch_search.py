@@ -29,38 +29,44 @@ from explainable_nav.core.starts import lp_roundings
 
 def branch_search(model: MILPModel, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
                   t0: float, time_limit: float, mip_start: Policy | None, mip_gap: float,
-                  node_limit: int | None = None) -> tuple[ConstrainedResult | None, Policy | None]:
+                  node_limit: int | None = None, starts: Sequence[Policy] = ()
+                  ) -> tuple[ConstrainedResult | None, Policy | None, float | None]:
     """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
     LP, for at most ``node_limit`` node LPs (None: to the end). A None result means "use the
     MILP" (the search used up its node budget, or the LP failed numerically), with the
-    search's best policy if any."""
+    search's best policy if any. ``starts``: more candidate incumbents beside ``mip_start``
+    (e.g. a Lagrangian heuristic's policy). The third value is the search's lower bound on every
+    deterministic policy's objective (None if it proved none)."""
     mdp = model.mdp
     w = mdp.weight_vector(weights)
     if model.rows.size == 0:
-        return None, None
+        return None, None, None
     cols, lp_rows, A = pure_parts(model)
     occ = OccupationLP(model.c[cols], A, model.row_lo[lp_rows], model.row_hi[lp_rows],
                        model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
     valued = _valuer(mdp, model, constraints, c_obj)
-    start = next(((v, p) for _, v, p in valued([mip_start])), None) if mip_start is not None else None
+    start = min(((v, p) for _, v, p in valued([p for p in (mip_start, *starts) if p is not None])),
+                key=lambda vp: vp[0], default=None)
     # An LP vertex mixes at most one state per constraint; rounding more states only multiplies
     # the candidates (under eq. 2, y mixes at many states: 3x the time on the patrols).
     mixed = min(3, max(1, len(constraints)))
     found = branch_and_bound(occ, lambda z: ((v, p) for _, v, p in valued(lp_roundings(model, z, cols, mixed))),
                              incumbent=start, gap=mip_gap, node_limit=node_limit,
                              time_limit=max(time_limit - (time.perf_counter() - t0), 0.0))
+    # the primary objective's bound (the tie-break's search bounds its secondary objective)
+    bound = float(found.bound) if np.isfinite(found.bound) else None
     if found.status is SolveStatus.OPTIMAL and np.any(w == 0):
         found = _branch_tie_break(model, occ, cols, c_obj, constraints, found,
                                   max(time_limit - (time.perf_counter() - t0), 0.0)) or found
     seconds = time.perf_counter() - t0
     if found.status in (SolveStatus.ERROR, SolveStatus.NODE_LIMIT):
-        return None, found.best
+        return None, found.best, bound
     if found.status is SolveStatus.INFEASIBLE:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=seconds,
-                                 message="no deterministic policy meets the constraints"), None
+                                 message="no deterministic policy meets the constraints"), None, None
     if found.best is None:
-        return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds,
-                                 message=f"no feasible policy found ({found.message})"), None
+        return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds, bound=bound,
+                                 message=f"no feasible policy found ({found.message})"), None, bound
     policy = found.best
     if mip_start is not None:  # states the plan never reaches keep the given policy's rows
         idle = ~reachable_under(mdp, policy) & (mip_start.rows >= 0)
@@ -71,7 +77,7 @@ def branch_search(model: MILPModel, constraints: Sequence[Constraint], weights: 
         f"{found.message}; best bound {found.bound:.10g}" if np.isfinite(found.bound) else found.message)
     return ConstrainedResult(status, Plan(policy, ev), objective_of(mdp, model.vmax, constraints, policy, c_obj, ev),
                              soft_violations(mdp, constraints, ev.qa), time.perf_counter() - t0, msg,
-                             proven=status is SolveStatus.OPTIMAL), None
+                             proven=status is SolveStatus.OPTIMAL, bound=bound), None, bound
 
 
 def _valuer(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], c_obj: np.ndarray):

@@ -9,23 +9,25 @@ HiGHS on eq. (1)/(2) (:mod:`~explainable_nav.core.milp`). Its docstring says whi
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
 from explainable_nav.core import lp
+from explainable_nav.core.branch import MIN_GAP
 from explainable_nav.core.branch_search import branch_search
 from explainable_nav.core.milp import base_model, is_binary_x, pure_lp, skeleton, solve_milp
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import constrained_path
-from explainable_nav.core.penalties import constraint_bounds
-from explainable_nav.core.policy import Policy, evaluate
-from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus
+from explainable_nav.core.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
+from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
-from explainable_nav.core.starts import prepare_milp
+from explainable_nav.core.starts import HEURISTIC_MAX_ROWS, heuristic_start, prepare_milp
 
-__all__ = ["AVERAGE_NODE_BUDGET", "METHODS", "solve_constrained", "solve_relaxation"]
+__all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "METHODS", "solve_constrained", "solve_relaxation"]
 
 # Under ``average``, ``auto`` gives the search this many node LPs before handing the problem
 # (and the search's incumbent, as a MIP start) to HiGHS. Measured on the benchmark's patrols
@@ -77,21 +79,106 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
         if fast is not None:
             return fast
     base, c_obj = base_model(mdp, constraints, weights)
+    runs: list[ConstrainedResult] = []  # every method's answer; the best exact one is returned
+    bounds: list[float] = []  # every proven lower bound on the deterministic optimum
+    starts: list[Policy] = []  # feasible policies found on the way (heuristics, MIP starts)
     found_start = None
     # auto leaves zero weights to HiGHS (its tie-break is a second MILP) and gives the search a
     # node budget under average cost (see AVERAGE_NODE_BUDGET)
     zero_weight = bool(np.any(mdp.weight_vector(weights) == 0))
     if method == "branch" or (method == "auto" and not zero_weight):
         budget = AVERAGE_NODE_BUDGET if method == "auto" and mdp.criterion is Criterion.AVERAGE else None
-        found, found_start = branch_search(base, constraints, weights, c_obj, t0, time_limit, mip_start,
-                                           mip_gap, node_limit=budget)
+        share = time_limit if method == "branch" else AUTO_BRANCH_SHARE * time_limit
+        if method == "auto":
+            starts += _lagrangian_start(mdp, constraints, c_obj, mip_start)
+        found, found_start, bound = branch_search(base, constraints, weights, c_obj, t0, share, mip_start,
+                                                  mip_gap, node_limit=budget, starts=starts)
+        if bound is not None:
+            bounds.append(bound)
+        if found is not None and (method == "branch" or found.status is not SolveStatus.TIME_LIMIT):
+            return _best(mdp, constraints, base.vmax, c_obj, [found], bounds, starts, mip_gap, t0)
         if found is not None:
-            return found
-    model, start, infeasible = prepare_milp(base, constraints, c_obj, mip_start, time_limit, found_start)
+            runs.append(found)
+            if found.plan is not None:
+                found_start = found.plan.policy
+    model, start, infeasible, lp_bound = prepare_milp(base, constraints, c_obj, mip_start, time_limit, found_start)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
-                                 message="no policy, even randomised, meets the constraints")
-    return solve_milp(model, constraints, weights, c_obj, start, mip_start or start, t0, time_limit, mip_gap)
+                                 message="no deterministic policy meets the constraints: not even a randomised one does")
+    if lp_bound is not None:
+        bounds.append(lp_bound)
+    if start is not None:
+        starts.append(start)
+    runs.append(solve_milp(model, constraints, weights, c_obj, start, mip_start or start, t0, time_limit, mip_gap))
+    return _best(mdp, constraints, base.vmax, c_obj, runs, bounds, starts, mip_gap, t0)
+
+
+# Under ``auto`` (no zero weight) the branch-and-bound has this share of the time limit; if it
+# has not finished, HiGHS gets the rest, starting from the search's incumbent, and the better
+# answer of the two (with the better bound) is returned. Why: on stochastic models the search
+# proves most problems in a few node LPs, but where its roundings find poor incumbents HiGHS's
+# heuristics and cuts often find far better policies (the issue-14 `pow` model: 640 against
+# 1971 after 30 s of search alone).
+AUTO_BRANCH_SHARE = 0.5
+
+
+def _lagrangian_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                      mip_start: Policy | None) -> list[Policy]:
+    """The Lagrangian heuristic's feasible policy (:func:`~explainable_nav.core.starts.heuristic_start`)
+    as an early incumbent, on models small enough for its dozen MDP solves."""
+    if mdp.n_rows > HEURISTIC_MAX_ROWS or not any(k.soft is None for k in constraints):
+        return []
+    try:
+        p = heuristic_start(mdp, constraints, c_obj, first=mip_start)
+    except (RuntimeError, PolicyError):  # an MDP solve of the search failed: go without it
+        return []
+    return [p] if p is not None else []
+
+
+def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float], c_obj: np.ndarray,
+          runs: Sequence[ConstrainedResult], bounds: Sequence[float], starts: Sequence[Policy],
+          mip_gap: float, t0: float) -> ConstrainedResult:
+    """The answer of a constrained solve: the cheapest policy that any method returned or met
+    on the way and that meets every hard bound by exact evaluation (never one that only a
+    solver's tolerance lets through), with the best proven bound and its gap.
+
+    OPTIMAL when a method proved it (and the policy is that method's) or the gap is below
+    ``mip_gap`` (at least :data:`~explainable_nav.core.branch.MIN_GAP`). Without any such
+    policy: the proof of infeasibility if a method has one, else the first method's failure."""
+    best: tuple[float, int, ConstrainedResult] | None = None
+    for i, r in enumerate(runs):
+        if r.plan is not None and meets_hard(mdp, constraints, r.plan.qa):
+            v = objective_of(mdp, vmax, constraints, r.plan.policy, c_obj, r.plan.evaluation)
+            if v is not None and (best is None or v < best[0] - 1e-12 * abs(v)):
+                best = (v, i, r)
+    for p in starts:
+        try:
+            ev = evaluate(mdp, p)
+        except PolicyError:
+            continue
+        v = objective_of(mdp, vmax, constraints, p, c_obj, ev) if meets_hard(mdp, constraints, ev.qa) else None
+        if v is not None and (best is None or v < best[0] - 1e-9 * max(1.0, abs(v))):
+            best = (v, -1, ConstrainedResult(SolveStatus.TIME_LIMIT, Plan(p, ev), v,
+                                             soft_violations(mdp, constraints, ev.qa), proven=False,
+                                             message="the best policy found by the heuristics"))
+    seconds = time.perf_counter() - t0
+    if best is None:
+        failed = next((r for r in runs if r.status is SolveStatus.INFEASIBLE), runs[0] if runs else None)
+        if failed is None:
+            return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds, message="no method found a policy")
+        return dataclasses.replace(failed, plan=None, objective=None, violation={}, seconds=seconds,
+                                   bound=max(bounds, default=None))
+    value, _, r = best
+    bound = min(max(bounds), value) if bounds else None
+    gap = relative_gap(value, bound)
+    proven = r.status is SolveStatus.OPTIMAL and r.proven
+    if not proven and gap is not None and gap <= max(mip_gap, MIN_GAP):
+        proven = True
+    if proven:  # optimal to the method's gap: the best possible is the value itself
+        return dataclasses.replace(r, status=SolveStatus.OPTIMAL, objective=value, seconds=seconds, proven=True,
+                                   bound=value, gap=0.0, message="")
+    status = SolveStatus.OPTIMAL if r.status is SolveStatus.OPTIMAL else SolveStatus.TIME_LIMIT
+    return dataclasses.replace(r, status=status, objective=value, seconds=seconds, proven=False, bound=bound, gap=gap)
 
 
 def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
@@ -125,7 +212,7 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
     policy[mdp.sa_state[found]] = found
     ev = evaluate(mdp, Policy(policy))
     return ConstrainedResult(SolveStatus.OPTIMAL, Plan(Policy(policy), ev), float(c_obj[found].sum()),
-                             {}, time.perf_counter() - t0)
+                             {}, time.perf_counter() - t0, gap=0.0)
 
 
 def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
@@ -137,6 +224,6 @@ def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weigh
     base, c_obj = base_model(mdp, constraints, weights)
     if method == "branch":
         return pure_lp(base, time_limit)[0]
-    model, _, _ = prepare_milp(base, constraints, c_obj, None, time_limit)
+    model, _, _, _ = prepare_milp(base, constraints, c_obj, None, time_limit)
     return lp.solve(model.c, model.A, model.row_lo, model.row_hi, model.col_lo, model.col_hi,
                     None, time_limit=time_limit)

@@ -6,6 +6,7 @@ variable by variable, so a 10,000-state model costs one copy of its arrays.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -67,6 +68,9 @@ class LPResult:
     mip_gap: float | None = None
     message: str = ""
     reduced_costs: np.ndarray | None = None  # LPs only: HiGHS's column duals
+    # MILPs only: HiGHS's dual bound, a lower bound on every integer solution's objective
+    # (-inf when none is proven yet); the gap of an answer is measured against it
+    bound: float | None = None
 
 
 def _highs_lp(c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
@@ -157,16 +161,19 @@ def solve(
     obj = float(info.objective_function_value) if has_x else None
     seconds = time.perf_counter() - t0
     gap = float(info.mip_gap) if is_mip else None
+    bound = float(info.mip_dual_bound) if is_mip else None
+    if bound is not None and not math.isfinite(bound):
+        bound = -math.inf
     if status == S.kOptimal:
         rc = np.asarray(solution.col_dual, dtype=float) if not is_mip and solution.dual_valid else None
-        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, has_x, gap, reduced_costs=rc)
+        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, has_x, gap, reduced_costs=rc, bound=bound)
     if status == S.kInfeasible:
         return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
     if status in (S.kUnbounded, S.kUnboundedOrInfeasible):
         return LPResult(SolveStatus.UNBOUNDED, None, None, seconds, message=h.modelStatusToString(status))
     if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt, S.kSolutionLimit):
-        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, has_x, gap, h.modelStatusToString(status))
-    return LPResult(SolveStatus.ERROR, x, obj, seconds, has_x, gap, h.modelStatusToString(status))
+        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
+    return LPResult(SolveStatus.ERROR, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
 
 
 class WarmLP:

@@ -47,6 +47,7 @@ chooses between HiGHS, the branch-and-bound and the path search is
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import time
@@ -60,8 +61,8 @@ from scipy.sparse.csgraph import shortest_path
 from explainable_nav.core import lp
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion
-from explainable_nav.core.penalties import (chord_ranges, constraint_bounds, meets_hard, objective_of, penalty_pieces,
-                                            soft_violations)
+from explainable_nav.core.penalties import (chord_ranges, constraint_bounds, hard_excess, meets_hard, objective_of,
+                                            penalty_pieces, soft_violations)
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import ConstrainedResult, Constraint, Plan, SolveStatus
 from explainable_nav.core.solve import LP_IPM_ROWS, Weights, cached_proper_rows, memo
@@ -546,6 +547,8 @@ def _tie_break(model: MILPModel, res: lp.LPResult, time_limit: float) -> lp.LPRe
 def _result(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], res: lp.LPResult,
             t0: float, fallback: Policy | None = None) -> ConstrainedResult:
     note = "big-M clipped at %g (optimality not proven)" % M_CAP if model.capped else ""
+    # HiGHS's dual bound holds only for the model it was given: not with clipped big-Ms
+    bound = res.bound if res.bound is not None and not model.capped else None
     if res.status is SolveStatus.INFEASIBLE:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no deterministic policy meets the constraints" + ("; " + note if note else ""),
@@ -553,20 +556,23 @@ def _result(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], res: 
     if res.x is None:
         status = SolveStatus.TIME_LIMIT if res.status is SolveStatus.TIME_LIMIT else SolveStatus.ERROR
         return ConstrainedResult(status, seconds=time.perf_counter() - t0,
-                                 message=(res.message or res.status) + ("; " + note if note else ""))
+                                 message=(res.message or res.status) + ("; " + note if note else ""), bound=bound)
     policy = recover_policy(model, res.x, fallback)
     try:
         ev = evaluate(mdp, policy)
     except PolicyError as exc:
         return ConstrainedResult(SolveStatus.ERROR, seconds=time.perf_counter() - t0,
-                                 message=f"recovered policy is not valid: {exc}")
+                                 message=f"recovered policy is not valid: {exc}", bound=bound)
     status = SolveStatus.OPTIMAL if res.status is SolveStatus.OPTIMAL else SolveStatus.TIME_LIMIT
-    if status is SolveStatus.OPTIMAL and not meets_hard(mdp, constraints, ev.qa, tol=1e-6):
+    excess = hard_excess(mdp, constraints, ev.qa)
+    if excess:  # every status: a time-limited answer is no more exempt than an optimal one
         status = SolveStatus.ERROR
-        note = "recovered policy violates a hard constraint (numerical trouble)"
+        note = "HiGHS's answer breaks " + ", ".join(f"E[{q}] <= theta by {v:.3g}" for q, v in excess.items()) + (
+            " (its feasibility tolerance)")
     msg = "; ".join(s for s in (res.message if status is not SolveStatus.OPTIMAL else "", note) if s)
     return ConstrainedResult(status, Plan(policy, ev), res.objective, soft_violations(mdp, constraints, ev.qa),
-                             time.perf_counter() - t0, msg, proven=status is SolveStatus.OPTIMAL and not model.capped)
+                             time.perf_counter() - t0, msg, proven=status is SolveStatus.OPTIMAL and not model.capped,
+                             bound=bound)
 
 
 def _gap(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], out: ConstrainedResult,
@@ -578,28 +584,61 @@ def _gap(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], out: Con
     return true is None or abs(true - out.objective) > 1e-6 * (1.0 + abs(true))
 
 
+def _tightened(model: MILPModel, constraints: Sequence[Constraint], qa: Mapping[str, float]) -> MILPModel:
+    """``model`` with each hard QA row that ``qa`` breaks lowered by twice the excess (a row
+    of tiny coefficients: HiGHS's absolute tolerance is a large relative one there)."""
+    mdp = model.mdp
+    hi = model.row_hi.copy()
+    r0 = model.A.shape[0] - model.n_qa_rows
+    for j, k in enumerate(constraints):
+        excess = qa[mdp.qa(k.qa).name] - float(k.bound)
+        if k.soft is None and excess > 0:
+            hi[r0 + j] -= 2.0 * excess + 1e-9 * abs(float(k.bound))
+    return dataclasses.replace(model, row_hi=hi)
+
+
+# How many times a HiGHS answer that breaks a hard bound is re-solved with the row tightened.
+TIGHTEN_ROUNDS = 3
+
+
 def solve_milp(model: MILPModel, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
                start: Policy | None, fallback: Policy | None, t0: float, time_limit: float,
                mip_gap: float) -> ConstrainedResult:
     """HiGHS on ``model`` (from :func:`~explainable_nav.core.starts.prepare_milp`) with the MIP
     start ``start``, the tie-break where a weight is zero, and every answer verified; states
     without flow take ``fallback``'s rows. ``t0``: when the constrained solve began (the time
-    limit counts from there)."""
+    limit counts from there). An answer that breaks a hard bound by exact evaluation is never
+    returned as a plan: the model is solved again with the row tightened (up to
+    :data:`TIGHTEN_ROUNDS` times), else the result is an ERROR without a plan."""
     mdp = model.mdp
-    res = _run(model, start, time_limit - (time.perf_counter() - t0), mip_gap)
     w = mdp.weight_vector(weights)
-    if res.status is SolveStatus.OPTIMAL and np.any(w == 0) and res.x is not None:
-        res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
-    out = _result(mdp, model, constraints, res, t0, fallback)
+
+    def run(m: MILPModel, begin: Policy | None, strict: bool = False) -> ConstrainedResult:
+        res = _run(m, begin, time_limit - (time.perf_counter() - t0), mip_gap, strict)
+        if res.status is SolveStatus.OPTIMAL and np.any(w == 0) and res.x is not None:
+            res = _tie_break(m, res, time_limit - (time.perf_counter() - t0)) or res
+        return _result(mdp, m, constraints, res, t0, fallback)
+
+    out = run(model, start)
     if out.status is SolveStatus.ERROR or _gap(mdp, model, constraints, out, c_obj):
         # A binary within HiGHS's tolerance of 0 times a big M let flow leak through a row
         # the policy does not take (the recovered policy then misses a bound or its value
         # differs from the objective), or HiGHS failed: once more, integrality to 1e-9 and
         # no MIP start (HiGHS is fragile with both).
-        res = _run(model, None, time_limit - (time.perf_counter() - t0), mip_gap, strict=True)
-        if res.status is SolveStatus.OPTIMAL and np.any(w == 0) and res.x is not None:
-            res = _tie_break(model, res, time_limit - (time.perf_counter() - t0)) or res
-        out = _result(mdp, model, constraints, res, t0, fallback)
+        out = run(model, None, strict=True)
+    bound = out.bound
+    for _ in range(TIGHTEN_ROUNDS):
+        if out.plan is None or meets_hard(mdp, constraints, out.plan.qa) or time.perf_counter() - t0 >= time_limit:
+            break
+        # the tightened model may cut off the optimum: its answer is no longer a proof, but the
+        # original model's bound still bounds it
+        model = _tightened(model, constraints, out.plan.qa)
+        out = dataclasses.replace(run(model, start, strict=True), proven=False, bound=bound)
+        if out.status is SolveStatus.OPTIMAL:
+            out = dataclasses.replace(out, status=SolveStatus.TIME_LIMIT,
+                                      message="solved with the bound tightened below theta (HiGHS's tolerance)")
+    if out.plan is not None and not meets_hard(mdp, constraints, out.plan.qa):
+        out = dataclasses.replace(out, status=SolveStatus.ERROR, plan=None, objective=None, violation={}, proven=False)
     return out
 
 

@@ -107,10 +107,27 @@ def constraint_bounds(constraints: Sequence[Constraint]) -> np.ndarray:
     return theta
 
 
-def meets_hard(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float], tol: float = 1e-9) -> bool:
-    """Whether the exact QA values ``qa`` meet every hard constraint (to ``tol``, relative)."""
-    return all(qa[mdp.qa(k.qa).name] <= float(k.bound) + tol * (1 + abs(float(k.bound)))
-               for k in constraints if k.soft is None)
+# A hard bound holds when E[QA] <= theta (1 + THETA_RTOL): purely relative, so a QA whose values
+# are tiny (a badly scaled row: E[lost] ~ 1e-3) gets no absolute slack; the tolerance is
+# above the round-off of two exact evaluations of one policy (~1e-15), far below any printed digit.
+THETA_RTOL = 1e-12
+
+
+def hard_excess(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float]) -> dict[str, float]:
+    """Per hard constraint that the exact QA values ``qa`` break (beyond :data:`THETA_RTOL`),
+    E[QA] - theta > 0."""
+    out = {}
+    for k in constraints:
+        name = mdp.qa(k.qa).name
+        b = float(k.bound)
+        if k.soft is None and qa[name] > b + THETA_RTOL * abs(b):
+            out[name] = qa[name] - b
+    return out
+
+
+def meets_hard(mdp: MDP, constraints: Sequence[Constraint], qa: Mapping[str, float]) -> bool:
+    """Whether the exact QA values ``qa`` meet every hard constraint (see :data:`THETA_RTOL`)."""
+    return not hard_excess(mdp, constraints, qa)
 
 
 def cost_under(ev: Evaluation, policy: Policy, c_obj: np.ndarray) -> float:

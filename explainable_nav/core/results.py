@@ -5,6 +5,7 @@ No solving happens here; these types are the contract between the layers.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Mapping
@@ -101,6 +102,10 @@ class ConstrainedResult:
     # False when the status rests on a big-M that had to be clipped (see core.milp.M_CAP): the
     # answer is then the best found under the clipped bounds, not a proof.
     proven: bool = True
+    # A lower bound on every deterministic policy's objective that a method proved (None: none),
+    # and the plan's relative gap to it, (objective - bound) / |objective| (see relative_gap).
+    bound: float | None = None
+    gap: float | None = None
 
 
 class SkipReason(str, Enum):
@@ -132,6 +137,40 @@ class Alternative:
     gains: Mapping[str, float]
     losses: Mapping[str, float]
     proven_optimal: bool = True
+    # how far the alternative's objective may be above the best possible, relative (0 when
+    # proven optimal; None when no bound was proven); see ConstrainedResult.gap
+    gap: float | None = 0.0
+
+    @property
+    def optimality(self) -> str:
+        """The words for how good the alternative is: "proven optimal", "within 3 % of the best
+        possible", or "not proven optimal" (no bound)."""
+        return optimality_phrase(self.proven_optimal, self.gap)
+
+
+def relative_gap(objective: float, bound: float | None) -> float | None:
+    """(objective - bound) / |objective|, at least 0; None without a finite bound.
+
+    >>> relative_gap(103.0, 100.0), relative_gap(5.0, None), relative_gap(0.0, 0.0)
+    (0.02912621359223301, None, 0.0)
+    """
+    if bound is None or not math.isfinite(bound):
+        return None
+    return max(0.0, (objective - bound) / max(abs(objective), 1e-12))
+
+
+def optimality_phrase(proven: bool, gap: float | None) -> str:
+    """>>> optimality_phrase(True, 0.0), optimality_phrase(False, 0.0291), optimality_phrase(False, None)
+    ('proven optimal', 'within 3 % of the best possible', 'not proven optimal')
+    """
+    if proven:
+        return "proven optimal"
+    if gap is None:
+        return "not proven optimal"
+    # rounded up (the gap is itself an upper bound): 2.91 % -> 3 %, 0.0123 % -> 0.02 %
+    pct = max(100.0 * gap, 1e-4)
+    step = 1.0 if pct >= 1.0 else 10.0 ** math.floor(math.log10(pct))
+    return f"within {math.ceil(pct / step - 1e-9) * step:.4g} % of the best possible"
 
 
 # How a constrained problem is solved (core.constrained.solve_constrained): "milp", HiGHS on eq. 1/2;

@@ -124,26 +124,28 @@ def best_start(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], c_
 
 def prepare_milp(model: MILPModel, constraints: Sequence[Constraint], c_obj: np.ndarray,
                  mip_start: Policy | None, time_limit: float | None = None, other_start: Policy | None = None
-                 ) -> tuple[MILPModel, Policy | None, bool]:
-    """From the base model: the model to hand to HiGHS, a MIP start, and whether the
-    relaxation already proved infeasibility (``other_start``: one more candidate start)."""
+                 ) -> tuple[MILPModel, Policy | None, bool, float | None]:
+    """From the base model: the model to hand to HiGHS, a MIP start, whether the
+    relaxation already proved infeasibility (``other_start``: one more candidate start), and
+    the relaxation's optimum (the randomised LP bound; None when it was not solved)."""
     mdp = model.mdp
     if model.binary_x:
         # No big-M to tighten, and HiGHS's own heuristics find feasible paths at once; the
         # usual start (the solution) violates theta, so offering it only costs time.
-        return model, None, False
+        return model, None, False, None
     # at most half the time limit on the relaxation that tightens the model
     res, cols, _ = pure_lp(model, None if time_limit is None else 0.5 * time_limit)
     if res.status is SolveStatus.INFEASIBLE:
-        return model, None, True  # no randomised policy, so no deterministic one
+        return model, None, True, None  # no randomised policy, so no deterministic one
     if res.status is not SolveStatus.OPTIMAL:  # out of time: solve the untightened model with the given start
-        return model, mip_start, False
+        return model, mip_start, False, None
+    lp_bound = float(res.objective)
     cands = [p for p in (mip_start, other_start) if p is not None] + lp_roundings(model, res.x, cols)
     start, inc = best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
-        return model, start, False
+        return model, start, False, lp_bound
     inc = inc * (1 + 1e-7) + 1e-9  # keeps the start itself inside the bounds despite round-off
     extra = reduced_cost_bounds(model, res, cols, inc) if res.reduced_costs is not None else None
     model = build_model(mdp, constraints, c_obj, incumbent=inc if mdp.criterion is Criterion.TOTAL else None,
                         extra_bounds=extra, vmax_given=model.vmax)
-    return model, start, False
+    return model, start, False, lp_bound

@@ -137,7 +137,8 @@ def explanation_msg(contrast: Contrast, *, start: str = "", goal: str = "", plan
         gains, losses = gains_losses(a)
         alternatives.append(xmsg.Alternative(plan=plan_msg(mdp, a.plan, position, values, cost), improves=a.improves,
                                              gains=_qa_dict(mdp, gains), losses=_qa_dict(mdp, losses),
-                                             proven_optimal=bool(a.proven_optimal)))
+                                             proven_optimal=bool(a.proven_optimal),
+                                             gap=float("inf") if a.gap is None else float(a.gap)))
     return xmsg.Explanation(
         header=header or Header(frame_id="map"), plan_id=int(plan_id), criterion=mdp.criterion.value,
         start=start, goal=goal, solution=plan_msg(mdp, contrast.solution, position, values, cost),

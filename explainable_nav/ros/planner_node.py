@@ -424,8 +424,9 @@ class PlannerNode(Node):
             stated = solved.problem.values(c.solution)[0][request.why_not_qa] - float(request.why_not_amount)
             if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
                 gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
-                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses,
-                                  proven_optimal=result.status is SolveStatus.OPTIMAL)
+                proven = result.status is SolveStatus.OPTIMAL and result.proven
+                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses, proven_optimal=proven,
+                                  gap=0.0 if proven else result.gap)
                 contrast = dataclasses.replace(c, alternatives=(alt,), skipped=())
             else:
                 reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
