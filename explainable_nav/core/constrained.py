@@ -89,10 +89,8 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     if method == "branch" or (method == "auto" and not zero_weight):
         budget = AVERAGE_NODE_BUDGET if method == "auto" and mdp.criterion is Criterion.AVERAGE else None
         share = time_limit if method == "branch" else AUTO_BRANCH_SHARE * time_limit
-        if method == "auto":
-            starts += _lagrangian_start(mdp, constraints, c_obj, mip_start)
         found, found_start, bound = branch_search(base, constraints, weights, c_obj, t0, share, mip_start,
-                                                  mip_gap, node_limit=budget, starts=starts)
+                                                  mip_gap, node_limit=budget)
         if bound is not None:
             bounds.append(bound)
         if found is not None and (method == "branch" or found.status is not SolveStatus.TIME_LIMIT):
@@ -101,7 +99,10 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
             runs.append(found)
             if found.plan is not None:
                 found_start = found.plan.policy
-    model, start, infeasible, lp_bound = prepare_milp(base, constraints, c_obj, mip_start, time_limit, found_start)
+        # the search did not finish: HiGHS starts from the best of its incumbent and a Lagrangian one
+        starts += _lagrangian_start(mdp, constraints, c_obj, mip_start)
+    others = [p for p in (found_start, *starts) if p is not None]
+    model, start, infeasible, lp_bound = prepare_milp(base, constraints, c_obj, mip_start, time_limit, others)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no deterministic policy meets the constraints: not even a randomised one does")

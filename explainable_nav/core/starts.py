@@ -123,10 +123,10 @@ def best_start(mdp: MDP, model: MILPModel, constraints: Sequence[Constraint], c_
 
 
 def prepare_milp(model: MILPModel, constraints: Sequence[Constraint], c_obj: np.ndarray,
-                 mip_start: Policy | None, time_limit: float | None = None, other_start: Policy | None = None
+                 mip_start: Policy | None, time_limit: float | None = None, others: Sequence[Policy] = ()
                  ) -> tuple[MILPModel, Policy | None, bool, float | None]:
     """From the base model: the model to hand to HiGHS, a MIP start, whether the
-    relaxation already proved infeasibility (``other_start``: one more candidate start), and
+    relaxation already proved infeasibility (``others``: more candidate starts), and
     the relaxation's optimum (the randomised LP bound; None when it was not solved)."""
     mdp = model.mdp
     if model.binary_x:
@@ -140,7 +140,7 @@ def prepare_milp(model: MILPModel, constraints: Sequence[Constraint], c_obj: np.
     if res.status is not SolveStatus.OPTIMAL:  # out of time: solve the untightened model with the given start
         return model, mip_start, False, None
     lp_bound = float(res.objective)
-    cands = [p for p in (mip_start, other_start) if p is not None] + lp_roundings(model, res.x, cols)
+    cands = [p for p in (mip_start, *others) if p is not None] + lp_roundings(model, res.x, cols)
     start, inc = best_start(mdp, model, constraints, c_obj, cands, mip_start)
     if start is None or inc is None:
         return model, start, False, lp_bound

@@ -1,0 +1,155 @@
+"""Our constrained solve against SCIP on the same eq. (1)/(2) model (prints figures, asserts nothing).
+
+For each model (the shared public benchmarks in ../shared/benchmarks, skipped when absent, and
+the generated families of bench_engine.py) and each QA: theta = 0.99 x the solution's value,
+the QA's weight demoted as for an alternative. Each method runs once per time limit
+(``--limits``, default 10 and 30 s), on the same machine one after the other:
+
+- ours: ``solve_constrained`` with ``auto``, ``branch`` and ``milp`` (HiGHS);
+- scip: SCIP (pyscipopt, a bench-only dependency: ``pip install -r requirements-bench.txt``)
+  on exactly the model HiGHS is given (``prepare_milp``: pruned, tightened big-M), with the same
+  MIP start.
+
+Per run: the objective of the returned policy by EXACT evaluation (SCIP's answer is recovered to a
+deterministic policy and evaluated like ours; "breaks theta" when it does not meet the bound),
+proven or not, seconds, and the gap to the method's own bound. Every figure is one run.
+
+    python bench/bench_scip.py --models grid100 patrol100 --limits 10 30
+    python bench/bench_scip.py --models pow rov wlan --limits 30
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_engine import patrol_ring, slippery_grid  # noqa: E402
+
+from explainable_nav.core.alternatives import demoted_weights  # noqa: E402
+from explainable_nav.core.constrained import solve_constrained  # noqa: E402
+from explainable_nav.core.mdp_file import load_mdp  # noqa: E402
+from explainable_nav.core.milp import MILPModel, base_model, recover_policy  # noqa: E402
+from explainable_nav.core.penalties import meets_hard, objective_of  # noqa: E402
+from explainable_nav.core.policy import PolicyError, evaluate  # noqa: E402
+from explainable_nav.core.results import Constraint, relative_gap  # noqa: E402
+from explainable_nav.core.solve import optimal_plan  # noqa: E402
+from explainable_nav.core.starts import prepare_milp  # noqa: E402
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
+FILES = {"pow": "pow_q50_k1_average.json", "rov": "rov_b500_total.json", "wlan": "wlan2_total.json"}
+GENERATED = {"grid100": lambda: slippery_grid(100), "grid300": lambda: slippery_grid(300),
+             "grid1000": lambda: slippery_grid(1000), "patrol100": lambda: patrol_ring(100),
+             "patrol300": lambda: patrol_ring(300)}
+
+
+def scip_solve(model: MILPModel, start, time_limit: float) -> tuple[np.ndarray | None, str, float, float]:
+    """SCIP on the model's matrix: (x, status, primal objective, dual bound)."""
+    from pyscipopt import Model, quicksum  # bench-only dependency
+
+    s = Model()
+    s.hideOutput()
+    s.setParam("limits/time", float(time_limit))
+    s.setParam("limits/gap", 1e-6)
+    n = model.A.shape[1]
+    v = [s.addVar(lb=float(model.col_lo[j]), ub=None if model.col_hi[j] >= 1e30 else float(model.col_hi[j]),
+                  vtype="B" if model.integer[j] and model.col_hi[j] <= 1 else ("I" if model.integer[j] else "C"),
+                  obj=float(model.c[j])) for j in range(n)]
+    A = model.A.tocsr()
+    for i in range(A.shape[0]):
+        lo, hi = model.row_lo[i], model.row_hi[i]
+        row = A.indptr[i], A.indptr[i + 1]
+        expr = quicksum(float(a) * v[j] for j, a in zip(A.indices[row[0]:row[1]], A.data[row[0]:row[1]]))
+        if lo > -1e30 and hi < 1e30 and lo == hi:
+            s.addCons(expr == float(lo))
+        else:
+            if lo > -1e30:
+                s.addCons(expr >= float(lo))
+            if hi < 1e30:
+                s.addCons(expr <= float(hi))
+    if start is not None:
+        sol = s.createPartialSol()
+        chosen = start.rows[model.mdp.sa_state[model.rows]] == model.rows
+        for k, p in enumerate(model.d_pos):
+            s.setSolVal(sol, v[model.d0 + k], float(chosen[p]))
+        s.addSol(sol)
+    s.optimize()
+    status = s.getStatus()
+    if s.getNSols() == 0:
+        return None, status, float("nan"), s.getDualbound()
+    best = s.getBestSol()
+    return np.array([s.getSolVal(best, x) for x in v]), status, s.getObjVal(), s.getDualbound()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models", nargs="+", default=["grid100", "patrol100", "grid300", "pow", "rov", "wlan"],
+                    choices=[*GENERATED, *FILES])
+    ap.add_argument("--limits", type=float, nargs="+", default=[10.0, 30.0], help="time limits, seconds")
+    ap.add_argument("--methods", nargs="+", default=["auto", "branch", "milp", "scip"])
+    args = ap.parse_args(argv)
+    try:
+        import pyscipopt  # noqa: F401
+    except ImportError:
+        print("pyscipopt is not installed: pip install -r requirements-bench.txt (the scip rows are left out)")
+        args.methods = [m for m in args.methods if m != "scip"]
+    for name in args.models:
+        if name in FILES:
+            path = SHARED / FILES[name]
+            if not path.exists():
+                print(f"{name}: skipped, {path} is absent")
+                continue
+            mdp = load_mdp(path).mdp
+        else:
+            mdp = GENERATED[name]()
+        sol = optimal_plan(mdp)
+        print(f"{name}: {mdp.n_states} states, {mdp.n_rows} rows, {mdp.criterion.value}", flush=True)
+        for qa in mdp.qa_names:
+            theta = 0.99 * sol.qa[qa]
+            if theta <= 0:
+                continue
+            k = [Constraint(qa, theta)]
+            w = demoted_weights(mdp, qa)
+            for limit in args.limits:
+                line = f"  {qa:14s} theta {theta:<11.6g} {limit:4.0f} s:"
+                for method in args.methods:
+                    t0 = time.perf_counter()
+                    if method == "scip":
+                        base, c_obj = base_model(mdp, k, w)
+                        model, start, infeasible, _ = prepare_milp(base, k, c_obj, sol.policy, limit)
+                        x, status, _, dual = (None, "infeasible", 0, np.inf) if infeasible else scip_solve(
+                            model, start, max(limit - (time.perf_counter() - t0), 0.1))
+                        secs = time.perf_counter() - t0
+                        if x is None:
+                            line += f" | scip {status} {secs:.1f}s"
+                            continue
+                        pol = recover_policy(model, x, sol.policy)
+                        try:
+                            ev = evaluate(mdp, pol)
+                        except PolicyError:
+                            line += f" | scip invalid policy {secs:.1f}s"
+                            continue
+                        val = objective_of(mdp, model.vmax, k, pol, c_obj, ev)
+                        ok = "" if meets_hard(mdp, k, ev.qa) else " BREAKS theta"
+                        # SCIP's bound holds for the model it was given; with a clipped big-M
+                        # (core.milp.M_CAP) that is no bound for the MDP: marked "clipped"
+                        gap = relative_gap(val, dual)
+                        g = "?" if gap is None else f"{100 * gap:.2g}%" + (" clipped" if model.capped else "")
+                        line += f" | scip {val:.6g} [{status}{ok}] {secs:.1f}s gap {g}"
+                        continue
+                    res = solve_constrained(mdp, k, w, time_limit=limit, mip_start=sol.policy, method=method)
+                    secs = time.perf_counter() - t0
+                    g = "?" if res.gap is None else f"{100 * res.gap:.2g}%"
+                    val = "none" if res.objective is None or res.plan is None else f"{res.objective:.6g}"
+                    proof = ("proven" if res.proven else "optimal, unproven") if res.status.value == "optimal" else res.status.value
+                    line += f" | {method} {val} [{proof}] {secs:.1f}s gap {g}"
+                print(line, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
