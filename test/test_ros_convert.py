@@ -161,3 +161,15 @@ def test_context_round_trip():
     msg = convert.explanation_msg(small_contrast())  # solution: 20 s, 0 collisions
     assert convert.thresholds(msg, ctx["improvement"]) == pytest.approx({"collision": 0.0, "travel_time": 18.0})
     assert ctx["locations"][0]["id"] == "A"
+
+
+@pytest.mark.parametrize("proven, gap, wire", [(True, 0.0, 0.0), (False, 0.031, 0.031), (False, None, math.inf)])
+def test_alternative_message_carries_its_gap(proven, gap, wire):
+    import dataclasses
+
+    c = small_contrast()
+    alt = dataclasses.replace(c.alternatives[0], proven_optimal=proven, gap=gap)
+    msg = convert.explanation_msg(dataclasses.replace(c, alternatives=(alt,)))
+    back = deserialize_message(serialize_message(msg), Explanation)
+    assert back.alternatives[0].proven_optimal is proven
+    assert back.alternatives[0].gap == wire
