@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_engine import patrol_ring, slippery_grid  # noqa: E402
 
 from explainable_nav.core.alternatives import demoted_weights  # noqa: E402
-from explainable_nav.core.constrained import solve_constrained  # noqa: E402
+from explainable_nav.core.constrained import solve_constrained, solve_relaxation  # noqa: E402
 from explainable_nav.core.mdp_file import load_mdp  # noqa: E402
 from explainable_nav.core.milp import MILPModel, base_model, recover_policy  # noqa: E402
 from explainable_nav.core.penalties import meets_hard, objective_of  # noqa: E402
@@ -85,6 +85,11 @@ def scip_solve(model: MILPModel, start, time_limit: float) -> tuple[np.ndarray |
     return np.array([s.getSolVal(best, x) for x in v]), status, s.getObjVal(), s.getDualbound()
 
 
+def _lp_gap(value: float, lp_val: float | None) -> str:
+    gap = relative_gap(value, lp_val)
+    return "" if gap is None else f" (LP gap {100 * gap:.2g}%)"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", nargs="+", default=["grid100", "patrol100", "grid300", "pow", "rov", "wlan"],
@@ -114,8 +119,11 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             k = [Constraint(qa, theta)]
             w = demoted_weights(mdp, qa)
+            # the randomised occupation LP: the bound every method starts from; each method's gap
+            # below is to its own (stronger or equal) bound, "LP gap" that of its answer to this one
+            lp_val = solve_relaxation(mdp, k, w, time_limit=60.0).objective
             for limit in args.limits:
-                line = f"  {qa:14s} theta {theta:<11.6g} {limit:4.0f} s:"
+                line = f"  {qa:14s} theta {theta:<11.6g} LP {lp_val if lp_val is not None else float('nan'):<10.6g} {limit:4.0f} s:"
                 for method in args.methods:
                     t0 = time.perf_counter()
                     if method == "scip":
@@ -139,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
                         # (core.milp.M_CAP) that is no bound for the MDP: marked "clipped"
                         gap = relative_gap(val, dual)
                         g = "?" if gap is None else f"{100 * gap:.2g}%" + (" clipped" if model.capped else "")
-                        line += f" | scip {val:.6g} [{status}{ok}] {secs:.1f}s gap {g}"
+                        line += f" | scip {val:.6g} [{status}{ok}] {secs:.1f}s gap {g}{_lp_gap(val, lp_val)}"
                         continue
                     res = solve_constrained(mdp, k, w, time_limit=limit, mip_start=sol.policy, method=method)
                     secs = time.perf_counter() - t0
@@ -147,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
                     val = "none" if res.objective is None or res.plan is None else f"{res.objective:.6g}"
                     proof = ("proven" if res.proven else "optimal, unproven") if res.status.value == "optimal" else res.status.value
                     line += f" | {method} {val} [{proof}] {secs:.1f}s gap {g}"
+                    if res.objective is not None and res.plan is not None:
+                        line += _lp_gap(res.objective, lp_val)
                 print(line, flush=True)
     return 0
 
