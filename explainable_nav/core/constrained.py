@@ -105,7 +105,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     model, start, infeasible, lp_bound = prepare_milp(base, constraints, c_obj, mip_start, time_limit, others)
     if infeasible:
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
-                                 message="no deterministic policy meets the constraints: not even a randomised one does")
+                                 message="no policy, even randomised, meets the constraints")
     if lp_bound is not None:
         bounds.append(lp_bound)
     if start is not None:

@@ -620,7 +620,8 @@ def solve_milp(model: MILPModel, constraints: Sequence[Constraint], weights: Wei
         return _result(mdp, m, constraints, res, t0, fallback)
 
     out = run(model, start)
-    if out.status is SolveStatus.ERROR or _gap(mdp, model, constraints, out, c_obj):
+    left = lambda: time_limit - (time.perf_counter() - t0)  # noqa: E731
+    if left() > 0 and (out.status is SolveStatus.ERROR or _gap(mdp, model, constraints, out, c_obj)):
         # A binary within HiGHS's tolerance of 0 times a big M let flow leak through a row
         # the policy does not take (the recovered policy then misses a bound or its value
         # differs from the objective), or HiGHS failed: once more, integrality to 1e-9 and
@@ -628,7 +629,7 @@ def solve_milp(model: MILPModel, constraints: Sequence[Constraint], weights: Wei
         out = run(model, None, strict=True)
     bound = out.bound
     for _ in range(TIGHTEN_ROUNDS):
-        if out.plan is None or meets_hard(mdp, constraints, out.plan.qa) or time.perf_counter() - t0 >= time_limit:
+        if out.plan is None or meets_hard(mdp, constraints, out.plan.qa) or left() <= 0:
             break
         # the tightened model may cut off the optimum: its answer is no longer a proof, but the
         # original model's bound still bounds it
