@@ -62,17 +62,22 @@ def test_every_method_reports_a_zero_gap_when_proven():
         assert res.bound is not None and res.bound <= res.objective + 1e-9
 
 
-def test_out_of_time_answer_keeps_its_gap_to_the_bound():
-    # no time for HiGHS nor the search: the answer (if any) is a heuristic's, never past theta,
-    # and its gap is measured against a bound that is really below it
+@pytest.mark.parametrize("method", METHODS)
+def test_out_of_time_answer_is_never_past_theta(method):
+    # no time for HiGHS nor the search to repair anything: HiGHS's first answer breaks theta
+    # (dropped, the message says by how much); auto still has the Lagrangian heuristic's policy
     m = lossy_pair(1e-3)
     theta = 2e-3 * (1 - 3e-5)
-    res = solve_constrained(m, [Constraint("lost", theta)], method="auto", time_limit=1e-6)
-    if res.plan is not None:
+    res = solve_constrained(m, [Constraint("lost", theta)], method=method, time_limit=1e-6)
+    assert res.plan is None or res.plan.qa["lost"] <= theta
+    if method == "auto":
+        assert res.status is SolveStatus.TIME_LIMIT and not res.proven
         assert res.plan.qa["lost"] <= theta
-        if res.bound is not None:
-            assert res.bound <= res.objective
-            assert res.gap == pytest.approx(relative_gap(res.objective, res.bound))
+    if method == "milp" and res.plan is None:
+        assert "breaks E[lost] <= theta" in res.message or res.status is SolveStatus.TIME_LIMIT
+    if res.plan is not None and res.bound is not None:
+        assert res.bound <= res.objective
+        assert res.gap == pytest.approx(relative_gap(res.objective, res.bound))
 
 
 def test_gap_words():

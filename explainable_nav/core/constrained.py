@@ -212,8 +212,9 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
         policy[has] = mdp.sa_start[:-1][has]
     policy[mdp.sa_state[found]] = found
     ev = evaluate(mdp, Policy(policy))
-    return ConstrainedResult(SolveStatus.OPTIMAL, Plan(Policy(policy), ev), float(c_obj[found].sum()),
-                             {}, time.perf_counter() - t0, gap=0.0)
+    value = float(c_obj[found].sum())
+    return ConstrainedResult(SolveStatus.OPTIMAL, Plan(Policy(policy), ev), value, {}, time.perf_counter() - t0,
+                             bound=value, gap=0.0)
 
 
 def solve_relaxation(mdp: MDP, constraints: Sequence[Constraint], weights: Weights = None, *,
