@@ -407,14 +407,20 @@ def test_best_value_survives_a_degenerate_lp_that_presolve_rejects():
 
 
 def test_a_clipped_big_m_is_reported_as_not_proven():
+    # HiGHS alone (auto used to stop here too; since issue 14 it hands the rest of its time to
+    # the search, which proves it: see the last lines)
     m = _stochastic_ring()
     sol = optimal_plan(m)
-    res = solve_constrained(m, [Constraint("risk", 0.99 * sol.qa["risk"])], weights={"risk": 0.1})
+    k = [Constraint("risk", 0.99 * sol.qa["risk"])]
+    res = solve_constrained(m, k, weights={"risk": 0.1}, method="milp")
     assert res.status is SolveStatus.OPTIMAL and res.plan is not None
     assert res.plan.qa["risk"] <= 0.99 * sol.qa["risk"] + 1e-9
     assert not res.proven and "clipped" in res.message
-    contrast = find_alternatives(m)
+    contrast = find_alternatives(m, AlternativeSettings(method="milp"))
     assert contrast.alternatives and all(not a.proven_optimal for a in contrast.alternatives)
+    auto = solve_constrained(m, k, weights={"risk": 0.1})
+    assert auto.status is SolveStatus.OPTIMAL and auto.proven and auto.gap == 0.0
+    assert auto.objective == pytest.approx(res.objective, rel=1e-7)
 
 
 def test_branch_and_bound_proves_what_a_clipped_big_m_cannot():

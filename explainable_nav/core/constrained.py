@@ -111,7 +111,22 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     if start is not None:
         starts.append(start)
     runs.append(solve_milp(model, constraints, weights, c_obj, start, mip_start or start, t0, time_limit, mip_gap))
-    return _best(mdp, constraints, base.vmax, c_obj, runs, bounds, starts, mip_gap, t0)
+    out = _best(mdp, constraints, base.vmax, c_obj, runs, bounds, starts, mip_gap, t0)
+    if method == "auto" and not out.proven and out.status is not SolveStatus.INFEASIBLE and (
+            time.perf_counter() - t0 < time_limit):
+        # HiGHS stopped without a proof (a clipped big-M, or the budget handed over): the rest of
+        # the time goes to the search, which needs no big-M, pruning with the best answer so far
+        # (measured: the patrol's energy problem, 100 states, proven in 5 s by the search alone)
+        incumbent = out.plan.policy if out.plan is not None else mip_start
+        found, _, bound = branch_search(base, constraints, weights, c_obj, t0, time_limit, incumbent, mip_gap)
+        if bound is not None:
+            bounds.append(bound)
+        if found is not None:
+            if found.status is SolveStatus.INFEASIBLE and out.plan is None:
+                return found
+            runs.append(found)
+        out = _best(mdp, constraints, base.vmax, c_obj, runs, bounds, starts, mip_gap, t0)
+    return out
 
 
 # Under ``auto`` (no zero weight) the branch-and-bound has this share of the time limit; if it
@@ -150,7 +165,12 @@ def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float]
     for i, r in enumerate(runs):
         if r.plan is not None and meets_hard(mdp, constraints, r.plan.qa):
             v = objective_of(mdp, vmax, constraints, r.plan.policy, c_obj, r.plan.evaluation)
-            if v is not None and (best is None or v < best[0] - 1e-12 * abs(v)):
+            if v is None:
+                continue
+            # ties (to round-off) go to a proven answer: the search re-proving HiGHS's policy
+            better = best is None or v < best[0] - 1e-12 * abs(v) or (
+                v <= best[0] + 1e-12 * abs(v) and r.proven and r.status is SolveStatus.OPTIMAL and not best[2].proven)
+            if better:
                 best = (v, i, r)
     for p in starts:
         try:
@@ -173,7 +193,7 @@ def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float]
     bound = min(max(bounds), value) if bounds else None
     gap = relative_gap(value, bound)
     proven = r.status is SolveStatus.OPTIMAL and r.proven
-    if not proven and gap is not None and gap <= max(mip_gap, MIN_GAP):
+    if not proven and gap is not None and gap <= max(mip_gap, MIN_GAP) * (1 + 1e-6):  # (round-off of the gap)
         proven = True
     if proven:  # optimal to the method's gap: the best possible is the value itself
         return dataclasses.replace(r, status=SolveStatus.OPTIMAL, objective=value, seconds=seconds, proven=True,
