@@ -1,8 +1,8 @@
 """Engine benchmark (prints figures, asserts nothing): generated MDPs from 100 to 10,000
 states; the time of the optimal solve, of one constrained problem per QA (theta = 0.99 x the
 solution's value, the QA's weight demoted as for an alternative) by each ``--methods``
-(auto: branch-and-bound, under average handing over to HiGHS after 64 nodes; branch: the
-search alone; milp: HiGHS on eq. 1/2), of the
+(auto: the portfolio of solve_constrained: branch-and-bound, then HiGHS, then the search
+again if HiGHS has no proof; branch: the search alone; milp: HiGHS on eq. 1/2), of the
 occupation LP they both relax to (solved cold), and the ratio to that LP ("x12.3"), the
 gap between the answer and the LP bound, and "unproven" where a clipped big-M leaves
 HiGHS's "optimal" without proof.

@@ -122,8 +122,9 @@ def main(argv: list[str] | None = None) -> int:
             # the randomised occupation LP: the bound every method starts from; each method's gap
             # below is to its own (stronger or equal) bound, "LP gap" that of its answer to this one
             lp_val = solve_relaxation(mdp, k, w, time_limit=60.0).objective
+            lp_txt = f"{lp_val:<10.6g}" if lp_val is not None else "none      "
             for limit in args.limits:
-                line = f"  {qa:14s} theta {theta:<11.6g} LP {lp_val if lp_val is not None else float('nan'):<10.6g} {limit:4.0f} s:"
+                line = f"  {qa:14s} theta {theta:<11.6g} LP {lp_txt} {limit:4.0f} s:"
                 for method in args.methods:
                     t0 = time.perf_counter()
                     if method == "scip":
@@ -153,7 +154,9 @@ def main(argv: list[str] | None = None) -> int:
                     secs = time.perf_counter() - t0
                     g = "?" if res.gap is None else f"{100 * res.gap:.2g}%"
                     val = "none" if res.objective is None or res.plan is None else f"{res.objective:.6g}"
-                    proof = ("proven" if res.proven else "optimal, unproven") if res.status.value == "optimal" else res.status.value
+                    proof = res.status.value
+                    if proof == "optimal":
+                        proof = "proven" if res.proven else "optimal, unproven"
                     line += f" | {method} {val} [{proof}] {secs:.1f}s gap {g}"
                     if res.objective is not None and res.plan is not None:
                         line += _lp_gap(res.objective, lp_val)

@@ -57,8 +57,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    f"'alternatives.time_limit', else {AlternativeSettings().time_limit:g})")
     p.add_argument("--method", choices=METHODS, help="how each constrained problem is solved: 'branch' "
                    "(branch-and-bound on the occupation LP), 'milp' (HiGHS on the paper's eq. 1/2) or 'auto' "
-                   "(path search for deterministic moves, else branch-and-bound, handing average-cost problems "
-                   "it has not closed in 64 nodes to HiGHS; default: the file's 'alternatives.method', else auto)")
+                   "(path search for deterministic moves, else a portfolio within the time limit: branch-and-bound for "
+                   "half of it, then HiGHS from its incumbent, then the search again if HiGHS has no proof; "
+                   "default: the file's 'alternatives.method', else auto)")
     return p
 
 

@@ -45,8 +45,8 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 
     Hard constraints must hold: E[qa] <= bound. Soft ones add their penalty on the
     violation. The returned plan is evaluated exactly under the MDP's own weights;
-    ``objective`` is the MILP's value under ``weights``. With zero weights, ties are broken
-    towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
+    ``objective`` is its exact value under ``weights`` (plus soft penalties). With zero
+    weights, ties are broken towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
     relative optimality gap at which the search stops (default: HiGHS exact up to round-off;
     the branch-and-bound never finer than :data:`~explainable_nav.core.branch.MIN_GAP`, 1e-6);
     OPTIMAL then means "within that gap".
@@ -54,13 +54,20 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     ``method``: ``"milp"`` hands eq. (1)/(2) to HiGHS; ``"branch"`` runs
     :func:`~explainable_nav.core.branch.branch_and_bound` on the occupation LP (no big-M,
     so always a proof); ``"auto"`` takes the exact path search where it applies (deterministic
-    moves), HiGHS where a weight is zero (its tie-break is a second MILP), else the
-    branch-and-bound: to the end under ``total``, for :data:`AVERAGE_NODE_BUDGET` nodes under
-    ``average`` before HiGHS takes over from its incumbent. Why: on the benchmark's stochastic
-    grids (100-1,000 states) the branch-and-bound takes a few times its LP where HiGHS
-    spends seconds at the root or does not finish; on average-cost models its trees are
-    small or grow to thousands of nodes, where HiGHS's cuts do better (though a clipped
-    big-M leaves HiGHS's answer unproven: ask for ``"branch"`` for a proof).
+    moves), else runs a portfolio within the time limit: the branch-and-bound (unless a weight
+    is zero: HiGHS's tie-break is a second MILP) for :data:`AUTO_BRANCH_SHARE` of the time (under
+    ``average`` at most :data:`AVERAGE_NODE_BUDGET` nodes), then HiGHS from the best incumbent
+    (the search's, a Lagrangian heuristic's, the LP roundings), then, if HiGHS has no proof, the
+    search again for the rest of the time with the best answer as incumbent. Why: on the
+    benchmark's stochastic grids (100-1,000 states) the search takes a few times its LP where
+    HiGHS spends seconds at the root or does not finish; on average-cost models its trees are
+    small or grow to thousands of nodes, where HiGHS's cuts and heuristics do better, though a
+    clipped big-M leaves HiGHS's answer unproven.
+
+    Whatever the method, the answer is the cheapest policy found by any method run that meets
+    every hard bound by exact evaluation (:data:`~explainable_nav.core.penalties.THETA_RTOL`),
+    never one only a solver's tolerance lets through; ``objective`` is its exact objective,
+    ``bound`` the best proven lower bound and ``gap`` the relative gap between them.
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
