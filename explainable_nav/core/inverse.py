@@ -58,7 +58,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from explainable_nav.core import lp
-from explainable_nav.core.milp import solve_constrained
+from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
 from explainable_nav.core.results import Constraint, Plan, SolveStatus
