@@ -61,7 +61,7 @@ from explainable_nav.core import lp
 from explainable_nav.core.branch import OccupationLP, branch_and_bound, mixed_states
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
-from explainable_nav.core.paths import constrained_path
+from explainable_nav.core.paths import Cut, constrained_path
 from explainable_nav.core.policy import Policy, PolicyError, evaluate, reachable_under
 from explainable_nav.core.results import (METHODS, ConstrainedResult, Constraint, Plan, SoftPenalty,
                                           SolveStatus)
@@ -745,7 +745,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
         raise ModelError(f"method '{method}': use one of {', '.join(METHODS)}")
     constraints = list(constraints)
     if method == "auto":
-        fast = _path_search(mdp, constraints, weights, t0, mip_start)
+        fast = _path_search(mdp, constraints, weights, t0, mip_start, time_limit)
         if fast is not None:
             return fast
     base, c_obj = _base_model(mdp, constraints, weights)
@@ -928,7 +928,7 @@ def _penalised(model: _Model, constraints: Sequence[Constraint], qa: Mapping[str
 
 
 def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
-                 fallback: Policy | None) -> ConstrainedResult | None:
+                 fallback: Policy | None, time_limit: float | None = None) -> ConstrainedResult | None:
     """The exact label-setting search of :mod:`~explainable_nav.core.paths` where the MILP
     would be its 0/1-path form (deterministic moves, one start), the constraints are hard
     and no weight is zero (no tie-break needed); None means "use the MILP"."""
@@ -943,13 +943,21 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
     c_obj = mdp.cost(weights)
     idx = [mdp.qa_index(k.qa) for k in constraints]
     theta = _bounds(constraints)
+    left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.0)
     found = constrained_path(mdp, rows, c_obj[rows], mdp.qa_values[rows][:, idx].T.reshape(len(idx), -1),
-                             theta)
+                             theta, time_limit=left)
     if found is None:
         return None
     if isinstance(found, str):
         return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=time.perf_counter() - t0,
                                  message="no deterministic policy meets the constraints")
+    cut = found if isinstance(found, Cut) else None
+    if cut is not None:
+        if cut.rows is None:
+            return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=time.perf_counter() - t0, proven=False,
+                                     message=f"path search stopped at the time limit with no feasible path; "
+                                             f"lower bound {cut.bound:.10g}")
+        found = cut.rows
     policy = (fallback.rows.copy() if fallback is not None
               else np.full(mdp.n_states, -1, dtype=np.int64))
     if fallback is None:  # states off the path are never reached: any row of theirs will do
@@ -957,6 +965,10 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
         policy[has] = mdp.sa_start[:-1][has]
     policy[mdp.sa_state[found]] = found
     ev = evaluate(mdp, Policy(policy))
+    if cut is not None:
+        return ConstrainedResult(SolveStatus.TIME_LIMIT, Plan(Policy(policy), ev), float(c_obj[found].sum()), {},
+                                 time.perf_counter() - t0, f"path search stopped at the time limit; lower bound "
+                                 f"{cut.bound:.10g}", proven=False)
     return ConstrainedResult(SolveStatus.OPTIMAL, Plan(Policy(policy), ev), float(c_obj[found].sum()),
                              {}, time.perf_counter() - t0)
 

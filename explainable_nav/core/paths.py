@@ -3,18 +3,35 @@
 With deterministic transitions and one start state, a deterministic proper policy is a
 simple path to a goal and its expected totals are the path's sums, so the constrained
 problem "min cost s.t. sum of QA_i <= theta_i" is a resource-constrained shortest path.
-A label-setting search (A* on cost with Dijkstra lower bounds, Pareto dominance on
-(cost, resources), pruning by the resource lower bounds) solves it exactly in a few
-milliseconds on navigation-sized models, where a HiGHS MILP costs ~15 ms of fixed
-overhead. Cycles never help (costs and resources are >= 0; an equal label is dominated),
-so the path found is simple. :func:`~explainable_nav.core.milp.solve_constrained` uses it
-for hard constraints with positive weights and falls back to the MILP otherwise or when
-the label count exceeds a cap.
+Cycles never help (costs and resources are >= 0; an equal label is dominated), so the path
+found is simple. :func:`~explainable_nav.core.milp.solve_constrained` uses it for hard
+constraints with positive weights and falls back to the MILP otherwise or when the label
+count exceeds a cap.
+
+How (each step one C-speed ``scipy.sparse.csgraph.dijkstra`` on the reversed graph):
+
+1. Reverse-Dijkstra bounds per QA and for the cost: a state whose least resource to a
+   goal already breaks a bound is never entered; the cheapest path is the answer when it
+   is feasible; the least-resource path proves infeasibility or is a first incumbent.
+2. With one constraint, the Lagrangian dual max_l min_p cost(p) + l (res(p) - theta) by the
+   hull search (Handler & Zang 1980): l is where the lines of the best feasible and the best
+   infeasible path so far cross; a Dijkstra on cost + l res either finds a path below both
+   lines (it replaces one of them) or proves l optimal. A few Dijkstras give a lower bound
+   and usually the optimum itself (no duality gap left).
+3. What gap remains is closed exactly by label setting (Pareto labels (cost, resources) per
+   state), ordered and pruned by the bound  c + l r + d_l(v) - l theta  (any feasible
+   completion of a label costs at least that) and by the resource bounds; every label also
+   tries the l-optimal completion from its state (its sums are known per state), which
+   tightens the incumbent as the search goes.
+
+A time limit stops step 3 with the incumbent and the proven bound (:class:`Cut`).
 """
 
 from __future__ import annotations
 
 import heapq
+import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -24,6 +41,16 @@ from explainable_nav.core.model import MDP
 
 INFEASIBLE = "infeasible"
 LABEL_CAP = 200_000
+HULL_STEPS = 60  # the hull search ends in a handful of steps; this only bounds pathological round-off
+
+
+@dataclass(frozen=True)
+class Cut:
+    """The search stopped at its time limit: the best feasible path so far (rows in order, None
+    if none) and a proven lower bound on the optimal cost."""
+
+    rows: np.ndarray | None
+    bound: float
 
 
 def to_goal(mdp: MDP, src: np.ndarray, dst: np.ndarray, w: np.ndarray, return_predecessors: bool = False):
@@ -31,84 +58,304 @@ def to_goal(mdp: MDP, src: np.ndarray, dst: np.ndarray, w: np.ndarray, return_pr
     graph from a super-goal; zero weights are kept as explicit zero edges. With
     ``return_predecessors``, also each state's next state on a cheapest path (the
     super-goal, index n, for goals; negative where none)."""
-    n = mdp.n_states
-    goals = np.flatnonzero(mdp.goal)
-    ri = np.r_[dst, np.full(goals.size, n)]
-    rj = np.r_[src, goals]
-    rw = np.r_[w, np.zeros(goals.size)]
-    order = np.lexsort((rw, rj, ri))
-    ri, rj, rw = ri[order], rj[order], rw[order]
-    keep = np.r_[True, (ri[1:] != ri[:-1]) | (rj[1:] != rj[:-1])]  # cheapest parallel edge
-    ri, rj, rw = ri[keep], rj[keep], rw[keep]
-    indptr = np.r_[0, np.cumsum(np.bincount(ri, minlength=n + 1))]
-    G = sp.csr_matrix((rw, rj, indptr), shape=(n + 1, n + 1))
-    if return_predecessors:
-        dist, pred = dijkstra(G, directed=True, indices=n, return_predecessors=True)
-        return dist[:n], pred[:n]
-    return dijkstra(G, directed=True, indices=n)[:n]
+    g = ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst)
+    dist, pred = g.dijkstra(np.asarray(w, dtype=float))
+    return (dist, pred) if return_predecessors else dist
+
+
+class ReverseGraph:
+    """Edges ``src -> dst`` (parallel ones allowed) reversed, with a super-goal (index n) pointing
+    at the goals, laid out once so that each weight vector costs one ``reduceat`` and one Dijkstra."""
+
+    def __init__(self, n: int, goals: np.ndarray, src: np.ndarray, dst: np.ndarray) -> None:
+        self.n = n
+        src = np.asarray(src, dtype=np.int64)
+        dst = np.asarray(dst, dtype=np.int64)
+        # group parallel edges, groups sorted by (dst, src): the reversed graph's CSR order
+        key = dst * (n + 1) + src
+        self.order = np.argsort(key, kind="stable")
+        k = key[self.order]
+        self.gstart = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
+        gk = k[self.gstart]
+        g_dst, g_src = gk // (n + 1), gk % (n + 1)
+        self.group_key = g_src * (n + 1) + g_dst  # forward key (src, dst) per group, for look-ups
+        self.by_forward = np.argsort(self.group_key)
+        counts = np.bincount(g_dst, minlength=n + 1)
+        counts[n] += goals.size
+        self.indptr = np.r_[0, np.cumsum(counts)]
+        # the super-goal's row is the last one in CSR order, so its edges go at the end
+        self.indices = np.r_[g_src, goals].astype(np.int32)
+        self.n_goal = goals.size
+
+    def dijkstra(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(distance to a goal per state, next state on a cheapest path: n for goals, < 0 if none)."""
+        gw = np.minimum.reduceat(w[self.order], self.gstart) if self.gstart.size else np.zeros(0)
+        G = sp.csr_matrix((np.r_[gw, np.zeros(self.n_goal)], self.indices, self.indptr),
+                          shape=(self.n + 1, self.n + 1))
+        dist, pred = dijkstra(G, directed=True, indices=self.n, return_predecessors=True)
+        return dist[:self.n], pred[:self.n]
+
+    def next_edges(self, w: np.ndarray, states: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+        """The cheapest edge (index into ``src``/``dst``) under ``w`` from each state to its next state."""
+        n = self.n
+        g = self.by_forward[np.searchsorted(self.group_key[self.by_forward], states * (n + 1) + nxt)]
+        ws = w[self.order]
+        gmin = np.minimum.reduceat(ws, self.gstart)
+        sizes = np.diff(np.r_[self.gstart, ws.size])
+        is_min = np.flatnonzero(ws <= np.repeat(gmin, sizes))
+        return self.order[is_min[np.searchsorted(is_min, self.gstart[g])]]
+
+
+@dataclass
+class _Tree:
+    """A cheapest-path tree to the goals under some weights: per state the distance, the first
+    edge (-1 at goals and dead ends) and the cost and resource sums along the tree path."""
+
+    dist: np.ndarray
+    edge: np.ndarray
+    cost: np.ndarray
+    res: np.ndarray  # (k, n)
+
+
+def _tree(g: ReverseGraph, w: np.ndarray, cost: np.ndarray, res: np.ndarray) -> _Tree:
+    n = g.n
+    dist, pred = g.dijkstra(w)
+    edge = np.full(n, -1, dtype=np.int64)
+    live = np.flatnonzero((pred >= 0) & (pred < n))
+    if live.size:
+        edge[live] = g.next_edges(w, live, pred[live])
+    # sums along the tree by pointer doubling: log2(depth) vector steps instead of a walk per state
+    ptr = np.full(n + 1, n, dtype=np.int64)
+    ptr[live] = pred[live]
+    acc = np.zeros((1 + res.shape[0], n + 1))
+    acc[0, live] = cost[edge[live]]
+    acc[1:, live] = res[:, edge[live]]
+    while np.any(ptr[:n] != n):
+        acc = acc + acc[:, ptr]
+        ptr = ptr[ptr]
+    return _Tree(dist, edge, acc[0, :n], acc[1:, :n])
+
+
+def _tree_path(tree: _Tree, dst: np.ndarray, v: int) -> list[int]:
+    out = []
+    while tree.edge[v] >= 0:
+        out.append(int(tree.edge[v]))
+        v = int(dst[tree.edge[v]])
+    return out
 
 
 def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarray,
-                     theta: np.ndarray) -> np.ndarray | str | None:
+                     theta: np.ndarray, time_limit: float | None = None) -> np.ndarray | str | Cut | None:
     """Rows of a cheapest start-to-goal path with ``res`` sums <= ``theta``.
 
     ``rows``: the usable MDP rows (each with exactly one successor); ``cost`` (len(rows),)
     and ``res`` (k, len(rows)) per usable row, all >= 0. Returns the path's rows (in order),
-    :data:`INFEASIBLE`, or None when the search exceeds :data:`LABEL_CAP` labels.
+    :data:`INFEASIBLE`, None when the search exceeds :data:`LABEL_CAP` labels, or a
+    :class:`Cut` when ``time_limit`` (seconds) ran out before the gap was closed.
     """
+    t0 = time.perf_counter()
     start = int(np.flatnonzero(mdp.initial > 0)[0])
-    src = mdp.sa_state[rows]
-    dst = mdp.P[rows].indices
-    k = res.shape[0]
-    h = to_goal(mdp, src, dst, cost)
-    h_res = np.array([to_goal(mdp, src, dst, res[i]) for i in range(k)]).reshape(k, mdp.n_states)
-    tol = 1e-9 * (1.0 + np.abs(theta))
     if mdp.goal[start]:
         return np.zeros(0, dtype=np.int64)
-    if not np.isfinite(h[start]) or np.any(h_res[:, start] > theta + tol):
+    src = mdp.sa_state[rows]
+    dst = mdp.P[rows].indices.astype(np.int64)
+    cost = np.asarray(cost, dtype=float)
+    res = np.asarray(res, dtype=float).reshape(-1, rows.size)
+    theta = np.asarray(theta, dtype=float)
+    k = res.shape[0]
+    tol = 1e-9 * (1.0 + np.abs(theta))
+    g = ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst)
+    cheapest = _tree(g, cost, cost, res)
+    if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
-    order = np.argsort(src, kind="stable")
-    seg = np.searchsorted(src[order], np.arange(mdp.n_states + 1))
-    # label = (cost, resources, state, predecessor label, row index into `rows`)
-    lab_cost: list[float] = [0.0]
-    lab_res: list[np.ndarray] = [np.zeros(k)]
-    lab_state: list[int] = [start]
-    lab_pred: list[int] = [-1]
-    lab_row: list[int] = [-1]
-    dead: list[bool] = [False]
+    lowest = [_tree(g, res[i], cost, res) for i in range(k)]
+    h_res = np.array([t.dist for t in lowest]).reshape(k, mdp.n_states)
+    if np.any(h_res[:, start] > theta + tol):
+        return INFEASIBLE
+
+    def path(tree: _Tree) -> tuple[float, np.ndarray, list[int]]:
+        return float(tree.cost[start]), tree.res[:, start], _tree_path(tree, dst, start)
+
+    def feasible(r: np.ndarray) -> bool:
+        return bool(np.all(r <= theta + tol))
+
+    best_cost, best_path = np.inf, None
+    for tree in [cheapest] + lowest:
+        c, r, p = path(tree)
+        if feasible(r) and c < best_cost:
+            best_cost, best_path = c, p
+    if feasible(cheapest.res[:, start]):
+        return rows[np.array(best_path, dtype=np.int64)]
+    lam, guide = np.zeros(k), cheapest
+    if k == 1:
+        lam, guide, hull_best = _hull(g, dst, cost, res, theta, tol, start, cheapest, lowest[0])
+        if hull_best is not None and hull_best[0] < best_cost:
+            best_cost, best_path = hull_best
+    lower = max(float(cheapest.dist[start]), float(guide.dist[start] - lam @ theta))
+    if best_cost <= lower + 1e-12 * (1.0 + abs(lower)):
+        return rows[np.array(best_path, dtype=np.int64)]
+    deadline = None if time_limit is None else t0 + float(time_limit)
+    found = _labels(mdp, start, src, dst, cost, res, theta, tol, cheapest.dist, h_res, lam, guide,
+                    best_cost, best_path, deadline)
+    if found is None or isinstance(found, str):
+        return found
+    p, bound = found
+    if bound is not None:
+        return Cut(None if p is None else rows[np.array(p, dtype=np.int64)], bound)
+    return rows[np.array(p, dtype=np.int64)]
+
+
+def _hull(g: ReverseGraph, dst: np.ndarray, cost: np.ndarray, res: np.ndarray, theta: np.ndarray,
+          tol: np.ndarray, start: int, cheapest: _Tree, lowest: _Tree):
+    """One constraint: the optimal Lagrange multiplier, its tree, and the best feasible path met
+    (cost, edges) or None. ``cheapest`` is infeasible and ``lowest`` feasible at the start."""
+    th = float(theta[0])
+    fc, fr = float(lowest.cost[start]), float(lowest.res[0, start])  # feasible line
+    ic, ir = float(cheapest.cost[start]), float(cheapest.res[0, start])  # infeasible line
+    best = None
+    lam, tree = 0.0, cheapest
+    for _ in range(HULL_STEPS):
+        if ir - fr <= 0:
+            break
+        lam = max((fc - ic) / (ir - fr), 0.0)
+        tree = _tree(g, cost + lam * res[0], cost, res)
+        pc, pr = float(tree.cost[start]), float(tree.res[0, start])
+        line = fc + lam * fr
+        if pc + lam * pr >= line - 1e-12 * (1.0 + abs(line)):
+            break  # no path below both lines: lam maximises the dual
+        if pr <= th + tol[0]:
+            fc, fr = pc, pr
+            if best is None or pc < best[0]:
+                best = (pc, _tree_path(tree, dst, start))
+        else:
+            ic, ir = pc, pr
+    return np.array([lam]), tree, best
+
+
+def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.ndarray, res: np.ndarray,
+            theta: np.ndarray, tol: np.ndarray, h: np.ndarray, h_res: np.ndarray, lam: np.ndarray,
+            guide: _Tree, best_cost: float, best_path: list[int] | None, deadline: float | None):
+    """Label setting from the start, closing the gap left by the bounds. Returns (edges of the
+    best path, None) when proven, (edges or None, lower bound) at the deadline, INFEASIBLE, or
+    None past :data:`LABEL_CAP`."""
+    n = mdp.n_states
+    k = res.shape[0]
+    lam_theta = float(lam @ theta)
+    # Edges usable at all: into a state from which the goal is reachable within every bound.
+    ok = np.isfinite(h[dst]) & np.all(h_res[:, dst] <= (theta + tol)[:, None], axis=0)
+    order = np.flatnonzero(ok)[np.argsort(src[ok], kind="stable")]
+    seg = np.searchsorted(src[order], np.arange(n + 1)).tolist()
+    e_dst = dst[order].tolist()
+    e_cost = cost[order].tolist()
+    e_id = order.tolist()
+    lim = (theta + tol).tolist()
+    if k == 1:
+        e_res = res[0, order].tolist()
+        s_hres = h_res[0].tolist()
+        s_tres = guide.res[0].tolist()
+        lim1 = lim[0]
+        lam1 = float(lam[0])
+    else:
+        e_res = [tuple(c) for c in res[:, order].T.tolist()]
+        s_hres = [tuple(c) for c in h_res.T.tolist()]
+        s_tres = [tuple(c) for c in guide.res.T.tolist()]
+    s_h = h.tolist()
+    s_d = guide.dist.tolist()
+    s_tcost = guide.cost.tolist()
+    s_goal = mdp.goal.tolist()
+    # label i: cost, resources, state, predecessor label, edge taken
+    L_c: list[float] = [0.0]
+    L_r: list = [0.0 if k == 1 else (0.0,) * k]
+    L_v: list[int] = [start]
+    L_p: list[int] = [-1]
+    L_e: list[int] = [-1]
+    dead = [False]
     at: dict[int, list[int]] = {start: [0]}
-    heap = [(h[start], 0.0, 0)]
+    heap = [(max(s_h[start], s_d[start] - lam_theta), 0)]
+    best_label, best_tail = -1, None  # the incumbent as (label, completes along the guide tree)
+    eps = 1e-12 * (1.0 + abs(best_cost))
+    pops = 0
     while heap:
-        _, c, li = heapq.heappop(heap)
+        key, li = heapq.heappop(heap)
+        if key >= best_cost - eps:
+            heapq.heappush(heap, (key, li))
+            break
         if dead[li]:
             continue
-        v = lab_state[li]
-        if mdp.goal[v]:
-            path = []
-            while lab_pred[li] >= 0:
-                path.append(rows[lab_row[li]])
-                li = lab_pred[li]
-            return np.array(path[::-1], dtype=np.int64)
-        for j in order[seg[v]:seg[v + 1]]:
-            t = int(dst[j])
-            nc = c + cost[j]
-            nr = lab_res[li] + res[:, j]
-            if not np.isfinite(h[t]) or np.any(nr + h_res[:, t] > theta + tol):
+        pops += 1
+        if deadline is not None and not pops & 255 and time.perf_counter() > deadline:
+            heapq.heappush(heap, (key, li))
+            return _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst), \
+                min(best_cost, key)
+        c, r, v = L_c[li], L_r[li], L_v[li]
+        for j in range(seg[v], seg[v + 1]):
+            t = e_dst[j]
+            nc = c + e_cost[j]
+            if k == 1:
+                nr = r + e_res[j]
+                if nr + s_hres[t] > lim1:
+                    continue
+                lb = nc + lam1 * nr + s_d[t] - lam_theta
+            else:
+                nr = tuple(a + b for a, b in zip(r, e_res[j]))
+                if any(a + b > m for a, b, m in zip(nr, s_hres[t], lim)):
+                    continue
+                lb = nc + s_d[t]
+            lb = max(lb, nc + s_h[t])
+            if lb >= best_cost - eps:
                 continue
             others = at.setdefault(t, [])
-            if any(lab_cost[o] <= nc and np.all(lab_res[o] <= nr) for o in others if not dead[o]):
-                continue
-            for o in others:  # the new label may dominate older ones
-                if not dead[o] and nc <= lab_cost[o] and np.all(nr <= lab_res[o]):
-                    dead[o] = True
-            lab_cost.append(nc)
-            lab_res.append(nr)
-            lab_state.append(t)
-            lab_pred.append(li)
-            lab_row.append(int(j))
+            if k == 1:
+                if any(L_c[o] <= nc and L_r[o] <= nr for o in others if not dead[o]):
+                    continue
+                for o in others:
+                    if not dead[o] and nc <= L_c[o] and nr <= L_r[o]:
+                        dead[o] = True
+            else:
+                if any(L_c[o] <= nc and all(a <= b for a, b in zip(L_r[o], nr)) for o in others if not dead[o]):
+                    continue
+                for o in others:
+                    if not dead[o] and nc <= L_c[o] and all(a <= b for a, b in zip(nr, L_r[o])):
+                        dead[o] = True
+            new = len(L_c)
+            L_c.append(nc)
+            L_r.append(nr)
+            L_v.append(t)
+            L_p.append(li)
+            L_e.append(e_id[j])
             dead.append(False)
-            others.append(len(lab_cost) - 1)
-            heapq.heappush(heap, (nc + h[t], nc, len(lab_cost) - 1))
-            if len(lab_cost) > LABEL_CAP:
+            others.append(new)
+            if s_goal[t]:
+                best_cost, best_label, best_tail, best_path = nc, new, False, None
+                eps = 1e-12 * (1.0 + abs(best_cost))
+                continue
+            # the guide tree's completion from t: feasible -> a new incumbent
+            tr = s_tres[t]
+            fits = nr + tr <= lim1 if k == 1 else all(a + b <= m for a, b, m in zip(nr, tr, lim))
+            if fits and nc + s_tcost[t] < best_cost:
+                best_cost, best_label, best_tail, best_path = nc + s_tcost[t], new, True, None
+                eps = 1e-12 * (1.0 + abs(best_cost))
+            heapq.heappush(heap, (lb, new))
+            if new > LABEL_CAP:
                 return None
-    return INFEASIBLE
+    p = _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst)
+    if p is None:
+        return INFEASIBLE
+    return p, None
+
+
+def _incumbent(best_path: list[int] | None, label: int, tail: bool | None, L_p: list[int], L_e: list[int],
+               guide: _Tree, dst: np.ndarray) -> list[int] | None:
+    """The incumbent's edges: a path found before the search, or a label's edges (plus the guide
+    tree's completion when the label was one)."""
+    if label < 0:
+        return best_path
+    out = []
+    li = label
+    while L_p[li] >= 0:
+        out.append(L_e[li])
+        li = L_p[li]
+    out.reverse()
+    if tail:
+        out += _tree_path(guide, dst, int(dst[out[-1]]) if out else -1)
+    return out

@@ -32,7 +32,7 @@ import scipy.sparse.linalg as spla
 from explainable_nav.core import lp
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
-from explainable_nav.core.paths import to_goal
+from explainable_nav.core.paths import ReverseGraph
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
 
@@ -145,19 +145,15 @@ def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
     (Dijkstra from a super-goal on the reversed graph; zero-cost edges are kept as explicit
     zeros, and the tree cannot close a zero-cost cycle, unlike picking any greedy row)."""
     rows = cached_proper_rows(mdp)
-    n = mdp.n_states
     src = mdp.sa_state[rows]
-    dst = mdp.P[rows].indices
+    dst = mdp.P[rows].indices.astype(np.int64)
+    g = memo(mdp, "reverse_graph", lambda: ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst))
     w = cost[rows]
-    # cheapest row per (state, next) pair
-    o = np.lexsort((w, dst, src))
-    keep = np.r_[True, (src[o][1:] != src[o][:-1]) | (dst[o][1:] != dst[o][:-1])]
-    o = o[keep]
-    _, pred = to_goal(mdp, src[o], dst[o], w[o], return_predecessors=True)
-    policy = np.full(n, -1, dtype=np.int64)
-    best_row = {(int(a), int(b)): int(r) for a, b, r in zip(src[o], dst[o], rows[o])}
-    for s_ in np.flatnonzero((pred >= 0) & ~mdp.goal):
-        policy[s_] = best_row[(int(s_), int(pred[s_]))]
+    _, pred = g.dijkstra(w)
+    policy = np.full(mdp.n_states, -1, dtype=np.int64)
+    live = np.flatnonzero((pred >= 0) & (pred < mdp.n_states) & ~mdp.goal)
+    if live.size:
+        policy[live] = rows[g.next_edges(w, live, pred[live])]
     return Policy(policy)
 
 
