@@ -43,12 +43,14 @@ from collections import deque
 from dataclasses import dataclass
 import networkx as nx
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
-from explainable_nav.core.model import MDP, QA, Criterion, QAKind, build_mdp
+from explainable_nav.core.model import MDP, QA, Action, Criterion, QAKind, State, build_mdp
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
-from explainable_nav.navigation.map import MapError, NavMap
+from explainable_nav.navigation.map import Area, Density, MapError, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile
 
 PER_ROUND = "patrol round"
@@ -159,47 +161,130 @@ def _move_values(nav: NavMap, a: str, b: str, speed: float, domain: DomainConsta
 
 
 def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants) -> MDP:
+    """The goal mission's MDP, built from arrays (one numpy pass per field, no per-corridor
+    Python beyond reading the map): the same states, rows and order as
+    :func:`~explainable_nav.core.model.build_mdp` gives for the transitions listed per location
+    and speed (moves to each neighbour, then speed changes; bumped states' ``recover`` last)."""
     goal = mission.goal
-    step, move_extra = domain.step_offset, profile.moveto_offset()
-    start = state_name(mission.start, domain.start_speed)
-    goals = [state_name(goal, v) for v in domain.speeds]
-    reachable = nx.node_connected_component(nav.graph, mission.start)
-    attrs: dict[str, dict] = {state_name(loc, v): {"location": loc, "speed": v}
-                              for loc in reachable for v in domain.speeds}
-    transitions, offset = [], {}
+    speeds = np.array(domain.speeds, dtype=float)
+    S = speeds.size
+    arr = nav.arrays()
+    n_all = len(arr.ids)
+    G = sp.csr_matrix((np.ones(arr.dst.size), arr.dst, arr.ptr), shape=(n_all, n_all))
+    where_all = {v: i for i, v in enumerate(arr.ids)}
+    comp = np.sort(breadth_first_order(G, where_all[mission.start], directed=False, return_predecessors=False))
+    # the reachable locations in map order, renumbered 0..L-1
+    L = comp.size
+    new_of = np.full(n_all, -1, dtype=np.int64)
+    new_of[comp] = np.arange(L)
+    locs = [arr.ids[i] for i in comp.tolist()]
+    g = int(new_of[where_all[goal]])
+    deg = np.diff(arr.ptr)[comp]
+    deg[g] = 0  # the goal is absorbing
+    entry_src = np.repeat(np.arange(n_all), np.diff(arr.ptr))
+    take = np.flatnonzero((new_of[entry_src] >= 0) & (entry_src != comp[g]))
+    nbr_a = new_of[arr.dst[take]]
+    length_a = arr.length[take]
+    dens = arr.density[take]
+    levels = tuple(domain.level_penalties())
+    area_level = np.array([levels.index(domain.levels[a][0]) for a in Area])[arr.area[comp]]
+    p_coll = np.array([domain.collision_probability[d] for d in Density], dtype=float)[dens]
     bump = domain.bump
-    for loc in reachable:
-        if loc == goal:
-            continue
-        for v in domain.speeds:
-            s = state_name(loc, v)
-            for nb in nav.neighbours(loc):
-                a = move_name(nb)
-                nxt = {state_name(nb, v): 1.0}
-                if bump.active and nav.corridor(loc, nb).density is bump.density:
-                    bumped = _bumped(nb, v, attrs)
-                    nxt = {state_name(nb, v): 1.0 - bump.probability, bumped: bump.probability}
-                transitions.append((s, a, nxt, _move_values(nav, loc, nb, v, domain),
-                                    {"type": "moveTo", "target": nb}))
-                offset[(s, a)] = step + move_extra
-            for w in domain.speeds:
-                if w != v:
-                    transitions.append((s, speed_name(w), {state_name(loc, w): 1.0}, {},
-                                        {"type": "setSpeed", "speed": w}))
-                    offset[(s, speed_name(w))] = step
-    for name, at in attrs.items():
-        if at.get("bumped"):
-            transitions.append((name, "recover", {state_name(at["location"], at["speed"]): 1.0},
-                                {"travel_time": bump.seconds}, {"type": "recover"}))
-            offset[(name, "recover")] = step
-    return build_mdp(Criterion.TOTAL, {start: 1.0}, make_qas(profile, domain), transitions, goals=goals,
-                     state_attrs=attrs, offset=offset)
+    bumped_edge = (dens == list(Density).index(bump.density)) if bump.active else np.zeros(dens.size, dtype=bool)
+    adj_ptr = np.r_[0, np.cumsum(deg)]
 
+    # one block of rows per (location, speed), locations in order, speeds inside
+    blk_loc = np.repeat(np.flatnonzero(np.arange(L) != g), S)
+    blk_v = np.tile(np.arange(S), L - 1)
+    sizes = deg[blk_loc] + S - 1
+    n_tr = int(sizes.sum())
+    src_loc = np.repeat(blk_loc, sizes)
+    src_v = np.repeat(blk_v, sizes)
+    at = np.arange(n_tr) - np.repeat(np.r_[0, np.cumsum(sizes)[:-1]], sizes)
+    d_src = deg[src_loc]
+    move = at < d_src
+    edge = np.where(move, adj_ptr[src_loc] + at, 0)
+    w_idx = at - d_src
+    dst_loc = np.where(move, nbr_a[edge] if nbr_a.size else 0, src_loc)
+    dst_v = np.where(move, src_v, w_idx + (w_idx >= src_v))
+    bumped = move & bumped_edge[edge] if bumped_edge.size else np.zeros(n_tr, dtype=bool)
 
-def _bumped(loc: str, speed: float, attrs: dict) -> str:
-    name = state_name(loc, speed) + "!bumped"
-    attrs.setdefault(name, {"location": loc, "speed": speed, "bumped": True})
-    return name
+    # states as keys (location, speed, bumped); recover rows for bumped states at the end
+    def key(loc, v, b):
+        return (loc * S + v) * 2 + b
+
+    k_src = key(src_loc, src_v, 0)
+    k_dst = key(dst_loc, dst_v, 0)
+    k_bmp = key(dst_loc, dst_v, 1)
+    # first appearance, as build_mdp numbers states: goals, the start, then per transition
+    # its state and its successors (a bumped move: the normal one, then the bumped one)
+    seq = np.full((n_tr, 3), -1, dtype=np.int64)
+    seq[:, 0], seq[:, 1] = k_src, k_dst
+    seq[bumped, 2] = k_bmp[bumped]
+    s0 = domain.speeds.index(domain.start_speed)
+    head = np.r_[key(np.full(S, g), np.arange(S), 0), key(int(new_of[where_all[mission.start]]), s0, 0)]
+    flat = np.r_[head, seq.ravel()]
+    flat = flat[flat >= 0]
+    uniq, first = np.unique(flat, return_index=True)
+    keys = uniq[np.argsort(first)]
+    index_of = np.empty(uniq.size, dtype=np.int64)
+    index_of[np.argsort(first)] = np.arange(uniq.size)
+
+    def state(k):
+        return index_of[np.searchsorted(uniq, k)]
+
+    bkeys = keys[keys % 2 == 1]  # bumped states in creation order: their recover rows
+    n_rec = bkeys.size
+    m = n_tr + n_rec
+    row_src = np.r_[state(k_src), state(bkeys)]
+    order = np.argsort(row_src, kind="stable")  # rows grouped by state, listing order kept
+    where = np.empty(m, dtype=np.int64)
+    where[order] = np.arange(m)
+
+    p_b = bump.probability if bump.active else 0.0
+    tr_rows = where[:n_tr]
+    rec_rows = where[n_tr:]
+    normal_p = np.where(bumped, 1.0 - p_b, 1.0)
+    pi = np.r_[tr_rows, tr_rows[bumped], rec_rows]
+    pj = np.r_[state(k_dst), state(k_bmp[bumped]), state(bkeys - 1)]
+    pp = np.r_[normal_p, np.full(int(bumped.sum()), p_b), np.ones(n_rec)]
+    keep = pp > 0
+    P = sp.csr_matrix((pp[keep], (pi[keep], pj[keep])), shape=(m, uniq.size))
+
+    qa = np.zeros((m, 3))
+    ev = np.zeros((m, len(levels)))
+    mv = np.flatnonzero(move)
+    v_mv = speeds[src_v[mv]]
+    qa[tr_rows[mv], 0] = length_a[edge[mv]] / v_mv
+    qa[tr_rows[mv], 1] = np.where(v_mv > domain.collision_above, p_coll[edge[mv]], 0.0)
+    ev[tr_rows[mv], area_level[dst_loc[mv]]] = 1.0
+    qa[:, 2] = ev @ np.array(list(domain.level_penalties().values()), dtype=float)
+    qa[rec_rows, 0] = bump.seconds
+    offset = np.full(m, domain.step_offset)
+    offset[tr_rows[mv]] += profile.moveto_offset()
+
+    moves = [Action(move_name(loc), {"type": "moveTo", "target": loc}) for loc in locs]
+    changes = [Action(speed_name(w), {"type": "setSpeed", "speed": w}) for w in domain.speeds]
+    recover = Action("recover", {"type": "recover"})
+    kind = np.r_[np.where(move, dst_loc, L + dst_v), np.full(n_rec, L + S)]
+    pool = moves + changes + [recover]
+    actions = tuple(pool[i] for i in kind[order].tolist())
+
+    k_loc, k_v, k_b = keys // 2 // S, keys // 2 % S, keys % 2
+    vkey = [speed_key(v) for v in domain.speeds]
+    states = tuple(State(f"{locs[a]}@{vkey[b]}" + ("!bumped" if c else ""),
+                         {"location": locs[a], "speed": domain.speeds[b], **({"bumped": True} if c else {})})
+                   for a, b, c in zip(k_loc.tolist(), k_v.tolist(), k_b.tolist()))
+    n = len(states)
+    initial = np.zeros(n)
+    initial[state(key(int(new_of[where_all[mission.start]]), s0, 0))] = 1.0
+    goal_mask = np.zeros(n, dtype=bool)
+    goal_mask[state(key(np.full(S, g), np.arange(S), 0))] = True
+    sa_state = row_src[order]
+    return MDP(criterion=Criterion.TOTAL, states=states, qas=make_qas(profile, domain), initial=initial,
+               goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
+               actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
+               _index={st.name: i for i, st in enumerate(states)})
 
 
 # --- patrol -----------------------------------------------------------------------

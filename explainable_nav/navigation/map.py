@@ -17,9 +17,10 @@ import difflib
 import math
 from dataclasses import dataclass
 from enum import Enum
-from typing import Iterable
+from typing import Iterable, Sequence
 
 import networkx as nx
+import numpy as np
 
 from explainable_nav.core.model import ModelError
 
@@ -86,12 +87,90 @@ class Corridor:
     density: Density = Density.CLEAR
 
 
-class NavMap:
-    """A validated building floor. Build with :meth:`build`; read through the methods."""
+@dataclass(frozen=True, eq=False)
+class MapArrays:
+    """The map as arrays, for builders that work on thousands of locations at once.
 
-    def __init__(self, graph: nx.Graph, name: str = "map") -> None:
+    Locations in the graph's order (``ids``; ``area``: index into ``list(Area)``). Directed
+    corridor entries grouped by source in the graph's neighbour order: the neighbours of
+    location ``i`` are ``dst[ptr[i]:ptr[i+1]]``, with ``length`` and ``density`` (index into
+    ``list(Density)``) per entry.
+    """
+
+    ids: list[str]
+    area: np.ndarray
+    ptr: np.ndarray
+    dst: np.ndarray
+    length: np.ndarray
+    density: np.ndarray
+
+
+_AREAS, _DENSITIES = list(Area), list(Density)
+
+
+class NavMap:
+    """A validated building floor. Build with :meth:`build` or :meth:`from_arrays`; read through
+    the methods."""
+
+    def __init__(self, graph: nx.Graph, name: str = "map", arrays: MapArrays | None = None) -> None:
         self.graph = graph
         self.name = name
+        self._arrays = arrays
+
+    def arrays(self) -> MapArrays:
+        """The :class:`MapArrays` view (computed once; the map is not changed after building)."""
+        if self._arrays is None:
+            ids = list(self.graph.nodes)
+            pos = {v: i for i, v in enumerate(ids)}
+            dst, length, dens, deg = [], [], [], []
+            for v in ids:
+                row = self.graph.adj[v]
+                deg.append(len(row))
+                for nb, d in row.items():
+                    c = d["corridor"]
+                    dst.append(pos[nb])
+                    length.append(c.length)
+                    dens.append(_DENSITIES.index(c.density))
+            area = np.array([_AREAS.index(self.graph.nodes[v]["location"].area) for v in ids], dtype=np.int64)
+            self._arrays = MapArrays(ids, area, np.r_[0, np.cumsum(deg)].astype(np.int64),
+                                     np.array(dst, dtype=np.int64), np.array(length, dtype=float),
+                                     np.array(dens, dtype=np.int64))
+        return self._arrays
+
+    @classmethod
+    def from_arrays(cls, ids: Sequence[str], x: np.ndarray, y: np.ndarray, area: np.ndarray, a: np.ndarray,
+                    b: np.ndarray, length: np.ndarray, density: np.ndarray, name: str = "map") -> "NavMap":
+        """A map from arrays made by a program (the roadmap): locations ``ids`` at (``x``, ``y``) with
+        ``area`` codes, corridors ``a``-``b`` (indices into ``ids``, each pair once) with ``length``
+        and ``density`` codes; the same graph as :meth:`build` would make from them, without the
+        per-item checks a hand-written file needs (only the ones an array can fail)."""
+        n = len(ids)
+        a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+        length = np.asarray(length, dtype=float)
+        if n == 0:
+            raise MapError(f"{name}: no locations; add at least two")
+        if length.size and not (np.all(np.isfinite(length)) and length.min() > 0):
+            raise MapError(f"{name}: every corridor length must be a number > 0 (metres)")
+        if np.any(a == b):
+            raise MapError(f"{name}: a corridor connects a location to itself; remove it")
+        locs = [Location(i, float(xx), float(yy), _AREAS[k])
+                for i, xx, yy, k in zip(ids, np.asarray(x).tolist(), np.asarray(y).tolist(), np.asarray(area).tolist())]
+        g = nx.Graph()
+        g.add_nodes_from((loc.id, {"location": loc}) for loc in locs)
+        if len(g) != n:
+            raise MapError(f"{name}: duplicate location ids; give every location its own id")
+        al, bl = a.tolist(), b.tolist()
+        g.add_edges_from((ids[i], ids[j], {"corridor": Corridor(ids[i], ids[j], ln, _DENSITIES[d])})
+                         for i, j, ln, d in zip(al, bl, length.tolist(), np.asarray(density).tolist()))
+        if g.number_of_edges() != a.size:
+            raise MapError(f"{name}: a corridor is given twice; list each corridor once")
+        # networkx lists a node's neighbours in the order its edges were added: the same here
+        src, dst = np.r_[a, b], np.r_[b, a]
+        order = np.lexsort((np.r_[np.arange(a.size), np.arange(a.size)], src))
+        arrays = MapArrays(list(ids), np.asarray(area, dtype=np.int64),
+                           np.searchsorted(src[order], np.arange(n + 1)).astype(np.int64), dst[order],
+                           np.r_[length, length][order], np.r_[density, density][order].astype(np.int64))
+        return cls(g, name, arrays)
 
     @classmethod
     def build(cls, locations: Iterable[Location], corridors: Iterable[Corridor], name: str = "map",
@@ -149,7 +228,8 @@ class NavMap:
         return [d["location"] for _, d in self.graph.nodes(data=True)]
 
     def longest_corridor(self) -> float:
-        return max((c.length for c in self.corridors), default=0.0)
+        ln = self.arrays().length
+        return float(ln.max()) if ln.size else 0.0
 
     def require(self, loc_id: str, field: str = "location") -> None:
         if loc_id not in self.graph:

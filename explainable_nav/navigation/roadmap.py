@@ -38,7 +38,7 @@ import networkx as nx
 import numpy as np
 
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.map import Corridor, Density, Location, NavMap, parse_area, parse_density
+from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
 DEFAULT_AREA_VALUES: Mapping[str, int] = {"public": 0, "semi-private": 50, "private": 100}
@@ -159,15 +159,104 @@ def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, 
     return rows, ys, cols, xs
 
 
-def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
-    n = max(abs(r2 - r1), abs(c2 - c1)) + 1
-    return (np.rint(np.linspace(r1, r2, n)).astype(np.int64), np.rint(np.linspace(c1, c2, n)).astype(np.int64))
-
-
 def location_id(x: float, y: float) -> str:
     """A lattice location's id: its map-frame position in metres, e.g. ``(4, 10.5)``, so that a
     route in an explanation says where the robot goes."""
     return f"({round(x, 2):g}, {round(y, 2):g})"
+
+
+#: Default memory budget of a roadmap and its MDP (bytes); see :func:`check_budget`.
+DEFAULT_MEMORY_BUDGET = 2 * 1024 ** 3
+# Bytes per lattice location, measured with tracemalloc on the 100,000-location bench floor
+# (roadmap + NavMap + goal MDP + the solver's arrays, two speeds, diagonals): ~13 kB. Rounded up.
+BYTES_PER_LOCATION = 16_000
+
+
+def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY_BUDGET, name: str = "roadmap") -> int:
+    """The lattice's location count (an upper bound: every lattice point free) if a roadmap and MDP of
+    it fit ``budget`` bytes; otherwise a :class:`ModelError` naming ``roadmap.spacing`` and the budget,
+    raised before anything is built."""
+    rows, _, cols, _ = _lattice_cells(grid, params.spacing)
+    n = int(rows.size) * int(cols.size)
+    need = n * BYTES_PER_LOCATION
+    if need > budget:
+        coarser = params.spacing * math.sqrt(need / budget) * 1.01
+        raise ModelError(f"{name}: a {params.spacing:g} m lattice on the {grid.width} x {grid.height} grid has up to "
+                         f"{n:,} locations, ~{need / 1024 ** 2:,.0f} MiB against the memory budget of "
+                         f"{budget / 1024 ** 2:,.0f} MiB; raise roadmap.spacing to >= {coarser:.3g} m or the "
+                         f"budget (roadmap.memory_budget_mb)")
+    return n
+
+
+def check_mask_values(mask: Grid, what: str) -> None:
+    """A mask must hold Nav2 costmap-filter values -1..100; anything else is refused, naming it."""
+    lo, hi = int(mask.data.min()), int(mask.data.max())
+    if lo < -1 or hi > 100:
+        bad = lo if lo < -1 else hi
+        raise ModelError(f"{what}: cell value {bad} is outside -1..100 (-1 no information, 0..100 the "
+                         f"class value); publish the mask as an OccupancyGrid of -1..100")
+
+
+def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
+                   density_mask: Grid | None = None) -> dict:
+    """The roadmap as arrays: ``ids``, ``x``, ``y``, ``area`` (index into ``list(Area)``),
+    ``cell`` (row, col) per location; ``a``, ``b``, ``length``, ``density`` (index into
+    ``list(Density)``) per corridor. Every segment is checked at once: the cells a straight
+    segment crosses (``rint`` of evenly spaced points, one per cell step) sampled as one array."""
+    for mask, what in ((area_mask, "area_mask"), (density_mask, "density_mask")):
+        if mask is not None:
+            check_mask_values(mask, what)
+    free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
+    rows, ys, cols, xs = _lattice_cells(grid, params.spacing)
+    area_codes = np.array([list(Area).index(parse_area(k)) for k in params.area_values], dtype=np.int64)
+    dens_codes = np.array([list(Density).index(parse_density(k)) for k in params.density_values], dtype=np.int64)
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    ok = free[rr, cc] if rr.size else np.zeros(rr.shape, dtype=bool)
+    node = np.full(ok.shape, -1, dtype=np.int64)
+    ii, jj = np.nonzero(ok)
+    node[ii, jj] = np.arange(ii.size)
+    if area_mask is None:
+        area = np.full(ii.size, area_codes[0])
+    else:
+        area = area_codes[classify(area_mask.values_at(*grid.position(rr[ii, jj], cc[ii, jj])), params.area_values)]
+    offsets = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
+    a_all, b_all, len_all, den_all = [], [], [], []
+    for di, dj in offsets:
+        i1, j1 = ii, jj
+        i2, j2 = i1 + di, j1 + dj
+        inside = (i2 >= 0) & (i2 < ok.shape[0]) & (j2 >= 0) & (j2 < ok.shape[1])
+        i1, j1, i2, j2 = i1[inside], j1[inside], i2[inside], j2[inside]
+        both = ok[i2, j2]
+        i1, j1, i2, j2 = i1[both], j1[both], i2[both], j2[both]
+        r1, c1, r2, c2 = rr[i1, j1], cc[i1, j1], rr[i2, j2], cc[i2, j2]
+        steps = np.maximum(np.abs(r2 - r1), np.abs(c2 - c1))
+        smax = int(steps.max()) if steps.size else 0
+        k = np.arange(smax + 1)
+        kk = np.minimum(k[None, :], steps[:, None])  # past its end a segment repeats its last cell
+        div = np.maximum(steps, 1)[:, None]
+        # as np.linspace(r1, r2, steps + 1): start + k * (delta / steps), the end exact
+        sr = np.where(kk == steps[:, None], r2[:, None], r1[:, None] + kk * ((r2 - r1)[:, None] / div))
+        sc = np.where(kk == steps[:, None], c2[:, None], c1[:, None] + kk * ((c2 - c1)[:, None] / div))
+        sr, sc = np.rint(sr).astype(np.int64), np.rint(sc).astype(np.int64)
+        clear = free[sr, sc].all(axis=1)
+        a_all.append(node[i1[clear], j1[clear]])
+        b_all.append(node[i2[clear], j2[clear]])
+        len_all.append(np.hypot(xs[j2[clear]] - xs[j1[clear]], ys[i2[clear]] - ys[i1[clear]]))
+        if density_mask is None:
+            den_all.append(np.full(int(clear.sum()), dens_codes[0]))
+        else:  # the densest class met (codes rank clear < sparse < dense)
+            cls = classify(density_mask.values_at(*grid.position(sr[clear], sc[clear])), params.density_values)
+            den_all.append(dens_codes[cls].max(axis=1))
+    # one corridor list in the order the per-location loop added them: by first endpoint, then offset
+    a = np.concatenate(a_all) if a_all else np.zeros(0, dtype=np.int64)
+    b = np.concatenate(b_all) if b_all else np.zeros(0, dtype=np.int64)
+    off = np.concatenate([np.full(x.size, t) for t, x in enumerate(a_all)]) if a_all else np.zeros(0, dtype=np.int64)
+    order = np.lexsort((off, a))
+    x, y = xs[jj], ys[ii]
+    ids = [location_id(u, v) for u, v in zip(x.tolist(), y.tolist())]
+    return {"ids": ids, "x": x, "y": y, "area": area, "cell": (rr[ii, jj], cc[ii, jj]),
+            "a": a[order], "b": b[order], "length": np.concatenate(len_all)[order] if len_all else np.zeros(0),
+            "density": np.concatenate(den_all)[order].astype(np.int64) if den_all else np.zeros(0, dtype=np.int64)}
 
 
 def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
@@ -178,57 +267,30 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     edges with ``length`` (metres) and ``density`` (:class:`Area` / :class:`Density` members). No location is dropped for being in a
     small component: reachability is the mission's concern.
     """
-    free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
-    rows, ys, cols, xs = _lattice_cells(grid, params.spacing)
-    areas = [parse_area(k) for k in params.area_values]
-    # Rank densities clear < sparse < dense whatever order the parameters list them in.
-    densities = [parse_density(k) for k in params.density_values]
-    rank = np.array([list(Density).index(d) for d in densities])
-
-    def kinds(mask: Grid | None, rr: np.ndarray, cc: np.ndarray, classes: Mapping[str, int]) -> np.ndarray:
-        if mask is None:
-            return np.zeros(rr.shape, dtype=np.int64)
-        return classify(mask.values_at(*grid.position(rr, cc)), classes)
-
+    d = lattice_arrays(grid, params, area_mask, density_mask)
+    areas, dens = list(Area), list(Density)
     g = nx.Graph()
-    rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    ok = free[rr, cc]
-    node_area = kinds(area_mask, rr, cc, params.area_values)
-
-    def name(i: int, j: int) -> str:
-        return location_id(float(xs[j]), float(ys[i]))
-
-    for (i, j) in zip(*np.nonzero(ok)):
-        g.add_node(name(i, j), x=float(xs[j]), y=float(ys[i]), area=areas[int(node_area[i, j])],
-                   cell=(int(rr[i, j]), int(cc[i, j])))
-    offsets = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
-    for (i, j) in zip(*np.nonzero(ok)):
-        r1, c1 = int(rr[i, j]), int(cc[i, j])
-        for di, dj in offsets:
-            i2, j2 = i + di, j + dj
-            if not (0 <= i2 < ok.shape[0] and 0 <= j2 < ok.shape[1]) or not ok[i2, j2]:
-                continue
-            r2, c2 = int(rr[i2, j2]), int(cc[i2, j2])
-            sr, sc = _segment_cells(r1, c1, r2, c2)
-            if not free[sr, sc].all():
-                continue
-            dens = kinds(density_mask, sr, sc, params.density_values)
-            length = math.hypot(float(xs[j2] - xs[j]), float(ys[i2] - ys[i]))
-            g.add_edge(name(i, j), name(i2, j2), length=length, density=densities[int(dens[np.argmax(rank[dens])])])
+    ids = d["ids"]
+    g.add_nodes_from((n, {"x": float(x), "y": float(y), "area": areas[int(a)], "cell": (int(r), int(c))})
+                     for n, x, y, a, r, c in zip(ids, d["x"], d["y"], d["area"], *d["cell"]))
+    g.add_edges_from((ids[i], ids[j], {"length": float(ln), "density": dens[int(k)]})
+                     for i, j, ln, k in zip(d["a"], d["b"], d["length"], d["density"]))
     return g
 
 
 def build_roadmap(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
-                  density_mask: Grid | None = None, name: str = "roadmap") -> NavMap:
-    """The :class:`NavMap` of a grid and its masks (see the module docstring for the rules)."""
-    g = lattice_graph(grid, params, area_mask, density_mask)
-    if g.number_of_nodes() == 0:
+                  density_mask: Grid | None = None, name: str = "roadmap",
+                  memory_budget: int = DEFAULT_MEMORY_BUDGET) -> NavMap:
+    """The :class:`NavMap` of a grid and its masks (see the module docstring for the rules); a
+    lattice over ``memory_budget`` bytes is refused before it is built (:func:`check_budget`)."""
+    check_budget(grid, params, memory_budget, name)
+    d = lattice_arrays(grid, params, area_mask, density_mask)
+    if not d["ids"]:
         raise ModelError(f"{name}: no free cell on the {params.spacing:g} m lattice of the "
                          f"{grid.width} x {grid.height} grid; send a map with free space (values 0..."
                          f"{int(params.occupied_threshold) - 1}) or lower roadmap.spacing")
-    locations = [Location(n, d["x"], d["y"], d["area"]) for n, d in g.nodes(data=True)]
-    corridors = [Corridor(a, b, d["length"], d["density"]) for a, b, d in g.edges(data=True)]
-    return NavMap.build(locations, corridors, name=name, where=name)
+    return NavMap.from_arrays(d["ids"], d["x"], d["y"], d["area"], d["a"], d["b"], d["length"], d["density"],
+                              name=name)
 
 
 def rasterize(navmap: NavMap, resolution: float = 0.1, width: float = 0.6, margin: float = 1.0,
