@@ -78,8 +78,7 @@ class ReverseGraph:
         self.gstart = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
         gk = k[self.gstart]
         g_dst, g_src = gk // (n + 1), gk % (n + 1)
-        self.group_key = g_src * (n + 1) + g_dst  # forward key (src, dst) per group, for look-ups
-        self.by_forward = np.argsort(self.group_key)
+        self.rev_key = gk  # sorted: a group's position from its (dst, src)
         counts = np.bincount(g_dst, minlength=n + 1)
         counts[n] += goals.size
         self.indptr = np.r_[0, np.cumsum(counts)]
@@ -98,7 +97,9 @@ class ReverseGraph:
     def next_edges(self, w: np.ndarray, states: np.ndarray, nxt: np.ndarray) -> np.ndarray:
         """The cheapest edge (index into ``src``/``dst``) under ``w`` from each state to its next state."""
         n = self.n
-        g = self.by_forward[np.searchsorted(self.group_key[self.by_forward], states * (n + 1) + nxt)]
+        g = np.searchsorted(self.rev_key, nxt * (n + 1) + states)
+        if self.gstart.size == self.order.size:  # no parallel edges: a group is its edge
+            return self.order[g]
         ws = w[self.order]
         gmin = np.minimum.reduceat(ws, self.gstart)
         sizes = np.diff(np.r_[self.gstart, ws.size])
@@ -108,40 +109,42 @@ class ReverseGraph:
 
 @dataclass
 class _Tree:
-    """A cheapest-path tree to the goals under some weights: per state the distance, the first
-    edge (-1 at goals and dead ends) and the cost and resource sums along the tree path."""
+    """A cheapest-path tree to the goals under weights ``w``: per state the distance and the next
+    state (n at goals, < 0 at dead ends); :meth:`path` walks it, :meth:`sums` totals it everywhere."""
 
+    g: ReverseGraph
+    w: np.ndarray
     dist: np.ndarray
-    edge: np.ndarray
-    cost: np.ndarray
-    res: np.ndarray  # (k, n)
+    pred: np.ndarray
+
+    def path(self, v: int) -> list[int]:
+        """Edges of the tree path from ``v`` to a goal."""
+        n, nodes = self.g.n, []
+        while 0 <= self.pred[v] < n:
+            nodes.append(v)
+            v = int(self.pred[v])
+        a = np.array(nodes, dtype=np.int64)
+        return self.g.next_edges(self.w, a, self.pred[a]).tolist() if nodes else []
+
+    def sums(self, cost: np.ndarray, res: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cost and (k, n) resource sums along every state's tree path, by pointer doubling:
+        log2(depth) vector steps instead of a walk per state."""
+        n = self.g.n
+        live = np.flatnonzero((self.pred >= 0) & (self.pred < n))
+        edge = self.g.next_edges(self.w, live, self.pred[live]) if live.size else np.zeros(0, dtype=np.int64)
+        ptr = np.full(n + 1, n, dtype=np.int64)
+        ptr[live] = self.pred[live]
+        acc = np.zeros((1 + res.shape[0], n + 1))
+        acc[0, live] = cost[edge]
+        acc[1:, live] = res[:, edge]
+        while np.any(ptr[:n] != n):
+            acc = acc + acc[:, ptr]
+            ptr = ptr[ptr]
+        return acc[0, :n], acc[1:, :n]
 
 
-def _tree(g: ReverseGraph, w: np.ndarray, cost: np.ndarray, res: np.ndarray) -> _Tree:
-    n = g.n
-    dist, pred = g.dijkstra(w)
-    edge = np.full(n, -1, dtype=np.int64)
-    live = np.flatnonzero((pred >= 0) & (pred < n))
-    if live.size:
-        edge[live] = g.next_edges(w, live, pred[live])
-    # sums along the tree by pointer doubling: log2(depth) vector steps instead of a walk per state
-    ptr = np.full(n + 1, n, dtype=np.int64)
-    ptr[live] = pred[live]
-    acc = np.zeros((1 + res.shape[0], n + 1))
-    acc[0, live] = cost[edge[live]]
-    acc[1:, live] = res[:, edge[live]]
-    while np.any(ptr[:n] != n):
-        acc = acc + acc[:, ptr]
-        ptr = ptr[ptr]
-    return _Tree(dist, edge, acc[0, :n], acc[1:, :n])
-
-
-def _tree_path(tree: _Tree, dst: np.ndarray, v: int) -> list[int]:
-    out = []
-    while tree.edge[v] >= 0:
-        out.append(int(tree.edge[v]))
-        v = int(dst[tree.edge[v]])
-    return out
+def _tree(g: ReverseGraph, w: np.ndarray) -> _Tree:
+    return _Tree(g, w, *g.dijkstra(w))
 
 
 def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarray,
@@ -165,30 +168,29 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     k = res.shape[0]
     tol = 1e-9 * (1.0 + np.abs(theta))
     g = ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst)
-    cheapest = _tree(g, cost, cost, res)
+    cheapest = _tree(g, cost)
     if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
-    lowest = [_tree(g, res[i], cost, res) for i in range(k)]
+    lowest = [_tree(g, res[i]) for i in range(k)]
     h_res = np.array([t.dist for t in lowest]).reshape(k, mdp.n_states)
     if np.any(h_res[:, start] > theta + tol):
         return INFEASIBLE
 
-    def path(tree: _Tree) -> tuple[float, np.ndarray, list[int]]:
-        return float(tree.cost[start]), tree.res[:, start], _tree_path(tree, dst, start)
+    def walk(tree: _Tree) -> tuple[float, np.ndarray, list[int]]:
+        p = tree.path(start)
+        return float(cost[p].sum()), res[:, p].sum(axis=1), p
 
-    def feasible(r: np.ndarray) -> bool:
-        return bool(np.all(r <= theta + tol))
-
-    best_cost, best_path = np.inf, None
+    best_cost, best_path, lines = np.inf, None, []
     for tree in [cheapest] + lowest:
-        c, r, p = path(tree)
-        if feasible(r) and c < best_cost:
+        c, r, p = walk(tree)
+        lines.append((c, r))
+        if np.all(r <= theta + tol) and c < best_cost:
             best_cost, best_path = c, p
-    if feasible(cheapest.res[:, start]):
+    if np.all(lines[0][1] <= theta + tol):
         return rows[np.array(best_path, dtype=np.int64)]
     lam, guide = np.zeros(k), cheapest
     if k == 1:
-        lam, guide, hull_best = _hull(g, dst, cost, res, theta, tol, start, cheapest, lowest[0])
+        lam, guide, hull_best = _hull(g, cost, res, theta, tol, start, lines[0], lines[1])
         if hull_best is not None and hull_best[0] < best_cost:
             best_cost, best_path = hull_best
     lower = max(float(cheapest.dist[start]), float(guide.dist[start] - lam @ theta))
@@ -205,30 +207,34 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     return rows[np.array(p, dtype=np.int64)]
 
 
-def _hull(g: ReverseGraph, dst: np.ndarray, cost: np.ndarray, res: np.ndarray, theta: np.ndarray,
-          tol: np.ndarray, start: int, cheapest: _Tree, lowest: _Tree):
+def _hull(g: ReverseGraph, cost: np.ndarray, res: np.ndarray, theta: np.ndarray, tol: np.ndarray,
+          start: int, infeasible: tuple, feasible: tuple):
     """One constraint: the optimal Lagrange multiplier, its tree, and the best feasible path met
-    (cost, edges) or None. ``cheapest`` is infeasible and ``lowest`` feasible at the start."""
+    (cost, edges) or None. ``infeasible`` and ``feasible``: (cost, resources) of the cheapest and
+    the least-resource path."""
     th = float(theta[0])
-    fc, fr = float(lowest.cost[start]), float(lowest.res[0, start])  # feasible line
-    ic, ir = float(cheapest.cost[start]), float(cheapest.res[0, start])  # infeasible line
+    ic, ir = infeasible[0], float(infeasible[1][0])
+    fc, fr = feasible[0], float(feasible[1][0])
     best = None
-    lam, tree = 0.0, cheapest
+    lam, tree = 0.0, None
     for _ in range(HULL_STEPS):
         if ir - fr <= 0:
             break
         lam = max((fc - ic) / (ir - fr), 0.0)
-        tree = _tree(g, cost + lam * res[0], cost, res)
-        pc, pr = float(tree.cost[start]), float(tree.res[0, start])
+        tree = _tree(g, cost + lam * res[0])
+        p = tree.path(start)
+        pc, pr = float(cost[p].sum()), float(res[0, p].sum())
         line = fc + lam * fr
         if pc + lam * pr >= line - 1e-12 * (1.0 + abs(line)):
             break  # no path below both lines: lam maximises the dual
         if pr <= th + tol[0]:
             fc, fr = pc, pr
             if best is None or pc < best[0]:
-                best = (pc, _tree_path(tree, dst, start))
+                best = (pc, p)
         else:
             ic, ir = pc, pr
+    if tree is None:
+        tree = _tree(g, cost + lam * res[0])
     return np.array([lam]), tree, best
 
 
@@ -240,28 +246,34 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
     None past :data:`LABEL_CAP`."""
     n = mdp.n_states
     k = res.shape[0]
-    lam_theta = float(lam @ theta)
-    # Edges usable at all: into a state from which the goal is reachable within every bound.
+    # Edges usable at all: into a state from which the goal is reachable within every bound, and
+    # (one forward Dijkstra under the guide's weights) on some start-goal path whose Lagrangian
+    # bound is below the incumbent; usually a thin band around the optimum.
     ok = np.isfinite(h[dst]) & np.all(h_res[:, dst] <= (theta + tol)[:, None], axis=0)
+    lam_theta = float(lam @ theta)
+    if np.isfinite(best_cost):
+        fwd, _ = ReverseGraph(n, np.array([start]), dst, src).dijkstra(guide.w)
+        ok &= fwd[src] + guide.w + guide.dist[dst] - lam_theta < best_cost - 1e-12 * (1.0 + abs(best_cost))
     order = np.flatnonzero(ok)[np.argsort(src[ok], kind="stable")]
     seg = np.searchsorted(src[order], np.arange(n + 1)).tolist()
     e_dst = dst[order].tolist()
     e_cost = cost[order].tolist()
     e_id = order.tolist()
     lim = (theta + tol).tolist()
+    t_cost, t_res = guide.sums(cost, res)
     if k == 1:
         e_res = res[0, order].tolist()
         s_hres = h_res[0].tolist()
-        s_tres = guide.res[0].tolist()
+        s_tres = t_res[0].tolist()
         lim1 = lim[0]
         lam1 = float(lam[0])
     else:
         e_res = [tuple(c) for c in res[:, order].T.tolist()]
         s_hres = [tuple(c) for c in h_res.T.tolist()]
-        s_tres = [tuple(c) for c in guide.res.T.tolist()]
+        s_tres = [tuple(c) for c in t_res.T.tolist()]
     s_h = h.tolist()
     s_d = guide.dist.tolist()
-    s_tcost = guide.cost.tolist()
+    s_tcost = t_cost.tolist()
     s_goal = mdp.goal.tolist()
     # label i: cost, resources, state, predecessor label, edge taken
     L_c: list[float] = [0.0]
@@ -357,5 +369,5 @@ def _incumbent(best_path: list[int] | None, label: int, tail: bool | None, L_p: 
         li = L_p[li]
     out.reverse()
     if tail:
-        out += _tree_path(guide, dst, int(dst[out[-1]]) if out else -1)
+        out += guide.path(int(dst[out[-1]]))
     return out
