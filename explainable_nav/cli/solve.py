@@ -103,7 +103,7 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
     """Solve the file's model and return the JSON-able report (see the module docstring)."""
     mdp = mf.mdp
     settings = mf.alternatives if settings is None else settings
-    solution = optimal_plan(mdp)
+    solution = optimal_plan(mdp, time_limit=settings.time_limit)
     contrast: Contrast = find_alternatives(mdp, settings, solution=solution)
     out: dict[str, Any] = {
         "criterion": mdp.criterion.value,

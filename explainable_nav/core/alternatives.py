@@ -23,6 +23,7 @@ For each QA q in ``settings.order`` (default: the MDP's order):
 
 from __future__ import annotations
 
+import time
 from typing import Iterable, Mapping
 
 import numpy as np
@@ -31,7 +32,7 @@ from explainable_nav.core.milp import solve_constrained
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Constraint,
                                           Contrast, Plan, SkipReason, Skipped, SolveStatus)
-from explainable_nav.core.solve import best_value, optimal_plan
+from explainable_nav.core.solve import TimeLimitReached, best_value, optimal_plan
 
 
 def demoted_weights(mdp: MDP, qa: str, demote: float = 0.1) -> np.ndarray:
@@ -73,9 +74,15 @@ def _order(mdp: MDP, settings: AlternativeSettings) -> tuple[str, ...]:
 
 def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSettings(),
                       solution: Plan | None = None) -> Contrast:
-    """The solution, one alternative per QA that can be improved, and why the others got none."""
+    """The solution, one alternative per QA that can be improved, and why the others got none.
+
+    Time: the solution's average-cost LP gets ``settings.time_limit`` (past it
+    :class:`~explainable_nav.core.solve.TimeLimitReached`: there is nothing to explain), and each
+    QA one ``settings.time_limit`` for its best-value LP (at most half of it; when that is cut
+    short the constrained solve decides) and its constrained solve together. So the whole call
+    ends within (1 + number of QAs) x time_limit plus round-off."""
     if solution is None:
-        solution = optimal_plan(mdp)
+        solution = optimal_plan(mdp, time_limit=settings.time_limit)
     alternatives: list[Alternative] = []
     skipped: list[Skipped] = []
     tol = settings.tolerance
@@ -85,13 +92,17 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
             skipped.append(Skipped(qa, SkipReason.IMPROVED_BY_EARLIER, earlier.improves))
             continue
         value = solution.qa[qa]
-        if value <= best_value(mdp, qa) + tol:
-            skipped.append(Skipped(qa, SkipReason.ALREADY_BEST))
-            continue
+        t0 = time.perf_counter()
+        try:
+            if value <= best_value(mdp, qa, time_limit=0.5 * settings.time_limit) + tol:
+                skipped.append(Skipped(qa, SkipReason.ALREADY_BEST))
+                continue
+        except TimeLimitReached:
+            pass  # the best value is unknown: the constrained solve finds out whether q can improve
         theta = settings.improvement_for(qa).threshold(value)
         res = solve_constrained(mdp, [Constraint(qa, theta)], demoted_weights(mdp, qa, settings.demote),
-                                time_limit=settings.time_limit, mip_start=solution.policy,
-                                method=settings.method)
+                                time_limit=max(settings.time_limit - (time.perf_counter() - t0), 0.01),
+                                mip_start=solution.policy, method=settings.method)
         if res.plan is None or res.status is SolveStatus.ERROR:
             reason = {SolveStatus.INFEASIBLE: SkipReason.INFEASIBLE,
                       SolveStatus.TIME_LIMIT: SkipReason.TIME_LIMIT}.get(res.status, SkipReason.ERROR)

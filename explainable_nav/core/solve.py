@@ -22,6 +22,7 @@ Reported values always come from :func:`~explainable_nav.core.policy.evaluate`.
 
 from __future__ import annotations
 
+import time
 import weakref
 from typing import Any, Callable, Mapping, Sequence
 
@@ -59,32 +60,41 @@ IMPROVE_TOL = 1e-9
 LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM + crossover
 
 
-def optimal_plan(mdp: MDP, weights: Weights = None) -> Plan:
+class TimeLimitReached(ModelError):
+    """An unconstrained solve (the average-cost LP) did not finish within its time limit (a
+    ModelError so that the CLI and the nodes report it in one line)."""
+
+
+def optimal_plan(mdp: MDP, weights: Weights = None, time_limit: float | None = None) -> Plan:
     """The optimal deterministic stationary policy for the cost under ``weights``
-    (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights)."""
+    (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights).
+    ``time_limit`` (seconds) bounds the average-cost LP: :class:`TimeLimitReached` past it."""
     w = mdp.weight_vector(weights)
     # With a zero weight, policies that differ only in that QA tie; among the optimal ones
     # take one minimising the sum of all normalised QAs, so no dominated policy is returned.
     secondary = (mdp.qa_values / mdp.scales).sum(axis=1) if np.any(w == 0) else None
-    policy = optimal_policy(mdp, mdp.cost(weights), secondary)
+    policy = optimal_policy(mdp, mdp.cost(weights), secondary, time_limit=time_limit)
     return Plan(policy, evaluate(mdp, policy, weights))
 
 
-def best_value(mdp: MDP, qa: str) -> float:
+def best_value(mdp: MDP, qa: str, time_limit: float | None = None) -> float:
     """The minimum achievable E[qa] over deterministic policies (proper ones for ``total``),
-    offsets and other QAs ignored."""
+    offsets and other QAs ignored; :class:`TimeLimitReached` past ``time_limit`` seconds (not
+    cached: a later call with more time tries again)."""
     i = mdp.qa_index(qa)
 
     def compute() -> float:
-        policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float))
+        policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float), time_limit=time_limit)
         return evaluate(mdp, policy).qa[mdp.qas[i].name]
 
     return memo(mdp, f"best_value_{i}", compute)  # weight-independent
 
 
-def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
+def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None,
+                   time_limit: float | None = None) -> Policy:
     """The optimal deterministic policy for an arbitrary per-row cost vector (>= 0);
-    with ``secondary``, the one among the optimal policies that minimises that cost."""
+    with ``secondary``, the one among the optimal policies that minimises that cost.
+    ``time_limit`` bounds the average-cost LP (policy iteration for ``total`` always ends)."""
     cost = np.asarray(cost, dtype=float)
     if cost.shape != (mdp.n_rows,):
         raise ModelError(f"cost: expected {mdp.n_rows} values, got {cost.shape}")
@@ -99,7 +109,7 @@ def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
         q = cost[rows] + mdp.P[rows] @ J
         tight = q <= J[mdp.sa_state[rows]] + IMPROVE_TOL * (1.0 + np.abs(J[mdp.sa_state[rows]]))
         return _policy_iteration_total(mdp, np.asarray(secondary, dtype=float), rows[tight])[0]
-    return _multichain_lp(mdp, cost, secondary)
+    return _multichain_lp(mdp, cost, secondary, time_limit)
 
 
 # --- total cost (SSP) -------------------------------------------------------------
@@ -214,7 +224,8 @@ def multichain_matrices(mdp: MDP) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     return E, (E - mdp.P.T).tocsr()
 
 
-def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
+def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None,
+                   time_limit: float | None = None) -> Policy:
     """Puterman's multichain dual LP, with a strictly positive start weight.
 
     min c.x  s.t.  (E - P^T) x = 0,  E x + (E - P^T) y = alpha',  x, y >= 0.
@@ -235,10 +246,18 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     c = np.r_[cost, np.zeros(m)]
     lo, hi = np.zeros(2 * m), np.full(2 * m, lp.INF)
     big = m > LP_IPM_ROWS  # crossover still returns a basic solution, as recovery needs
-    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big)
-    if res.status != "optimal" and big:  # IPM trouble (badly scaled costs): simplex then
+    t0 = time.perf_counter()
+
+    def left() -> float | None:
+        return None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.01)
+
+    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big, time_limit=left())
+    if res.status not in ("optimal", "time_limit") and big:  # IPM trouble (badly scaled costs): simplex then
         big = False
-        res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
+        res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True, time_limit=left())
+    if res.status == "time_limit" or (time_limit is not None and time.perf_counter() - t0 > time_limit):
+        raise TimeLimitReached(f"the average-cost LP ({n} states, {m} rows) did not finish within "
+                               f"{time_limit:g} s; raise the time limit (--time-limit, alternatives.time_limit)")
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
     if secondary is not None and res.reduced_costs is not None:
@@ -249,7 +268,7 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
         hi2 = hi.copy()
         hi2[res.reduced_costs > IMPROVE_TOL * (1.0 + np.abs(c))] = 0.0
         res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A, rhs, rhs, lo, hi2,
-                        simplex=not big, ipm=big)
+                        simplex=not big, ipm=big, time_limit=left())
         if res2.status == "optimal":
             res = res2
     x, y = res.x[:m], res.x[m:]
