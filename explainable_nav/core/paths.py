@@ -37,6 +37,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from explainable_nav.core.cache import memo
 from explainable_nav.core.model import MDP
 
 INFEASIBLE = "infeasible"
@@ -167,7 +168,10 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     theta = np.asarray(theta, dtype=float)
     k = res.shape[0]
     tol = 1e-9 * (1.0 + np.abs(theta))
-    g = ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst)
+    # the layouts depend on the usable rows only, the same for every QA's alternative
+    key = ("paths_graphs", rows.size, hash(rows.tobytes()))
+    g, fwd = memo(mdp, key, lambda: (ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst),
+                                     ReverseGraph(mdp.n_states, np.array([start]), dst, src)))
     cheapest = _tree(g, cost)
     if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
@@ -198,7 +202,7 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
         return rows[np.array(best_path, dtype=np.int64)]
     deadline = None if time_limit is None else t0 + float(time_limit)
     found = _labels(mdp, start, src, dst, cost, res, theta, tol, cheapest.dist, h_res, lam, guide,
-                    best_cost, best_path, deadline)
+                    best_cost, best_path, deadline, fwd)
     if found is None or isinstance(found, str):
         return found
     p, bound = found
@@ -240,8 +244,10 @@ def _hull(g: ReverseGraph, cost: np.ndarray, res: np.ndarray, theta: np.ndarray,
 
 def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.ndarray, res: np.ndarray,
             theta: np.ndarray, tol: np.ndarray, h: np.ndarray, h_res: np.ndarray, lam: np.ndarray,
-            guide: _Tree, best_cost: float, best_path: list[int] | None, deadline: float | None):
-    """Label setting from the start, closing the gap left by the bounds. Returns (edges of the
+            guide: _Tree, best_cost: float, best_path: list[int] | None, deadline: float | None,
+            forward: ReverseGraph):
+    """Label setting from the start, closing the gap left by the bounds (``forward``: the graph
+    from the start, for the edge filter). Returns (edges of the
     best path, None) when proven, (edges or None, lower bound) at the deadline, INFEASIBLE, or
     None past :data:`LABEL_CAP`."""
     n = mdp.n_states
@@ -252,7 +258,7 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
     ok = np.isfinite(h[dst]) & np.all(h_res[:, dst] <= (theta + tol)[:, None], axis=0)
     lam_theta = float(lam @ theta)
     if np.isfinite(best_cost):
-        fwd, _ = ReverseGraph(n, np.array([start]), dst, src).dijkstra(guide.w)
+        fwd, _ = forward.dijkstra(guide.w)
         ok &= fwd[src] + guide.w + guide.dist[dst] - lam_theta < best_cost - 1e-12 * (1.0 + abs(best_cost))
     order = np.flatnonzero(ok)[np.argsort(src[ok], kind="stable")]
     seg = np.searchsorted(src[order], np.arange(n + 1)).tolist()

@@ -23,14 +23,14 @@ Reported values always come from :func:`~explainable_nav.core.policy.evaluate`.
 from __future__ import annotations
 
 import time
-import weakref
-from typing import Any, Callable, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from explainable_nav.core import lp
+from explainable_nav.core.cache import memo
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import ReverseGraph
@@ -38,17 +38,6 @@ from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
 
 Weights = Mapping[str, float] | Sequence[float] | None
-
-_memo: "weakref.WeakKeyDictionary[MDP, dict]" = weakref.WeakKeyDictionary()
-
-
-def memo(mdp: MDP, key: str, fn: Callable[[], Any]) -> Any:
-    """Per-MDP cache of weight-independent analyses (an MDP is immutable)."""
-    store = _memo.setdefault(mdp, {})
-    if key not in store:
-        store[key] = fn()
-    return store[key]
-
 
 def cached_proper_rows(mdp: MDP) -> np.ndarray:
     return memo(mdp, "proper_rows", lambda: proper_rows(mdp))

@@ -1,0 +1,265 @@
+"""Building-scale maps and the public benchmark models: time per stage, in-process.
+
+Usage: python bench/bench_scale.py [--sizes 1k,10k,100k] [--repeat 3] [--time-limit 30]
+                                   [--no-milp] [--no-benchmarks] [--shared DIR]
+
+Maps: a synthetic building floor as nav2's map_server publishes it (an OccupancyGrid of
+0.05 m cells; 10 m x 10 m rooms with 0.1 m walls and a 2 m door in each wall; an area mask and
+a density mask with one random class per room), 1 m lattice spacing with diagonals; start
+and goal in opposite corners; prices travel time 1, collision 1 (scale 0.1), intrusiveness 1,
+so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 x 2,000,
+100k: 6,400 x 6,400), in a fresh process each (so the peak memory is that size's):
+
+- grid:  roadmap (grid + masks -> NavMap), MDP build, solution, each alternative, text, total;
+- yaml:  the same roadmap written as our YAML map, then parse (the readers' loader) and build
+         (data -> NavMap) separately, and parse with libyaml's CSafeLoader for comparison;
+- per alternative: its time, one csgraph dijkstra from the start on the same graph (the floor a
+  constrained path cannot beat) and the ratio; with --milp (default on up to 10k), HiGHS on
+  eq. (1) (method milp) for the same problem, its time and objective beside the default's.
+
+Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
+value beside Storm's (read from that folder's README at run time), relative difference.
+
+Every figure is the median of --repeat runs (one run for 100k and for the benchmark models);
+the machine is shared, so compare ratios measured in the same run rather than absolute times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+SIZES = {"1k": 600, "10k": 2000, "100k": 6400}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def building(n_cells: int, res: float = 0.05, seed: int = 0):
+    """An n x n OccupancyGrid floor of 10 m rooms, with its area and density masks."""
+    from explainable_nav.navigation.roadmap import Grid
+
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((n_cells, n_cells), np.int8)
+    room, wall, door = int(round(10 / res)), max(1, int(round(0.1 / res))), int(round(2 / res))
+    for k in range(0, n_cells, room):
+        occ[k:k + wall, :] = 100
+        occ[:, k:k + wall] = 100
+    nr = (n_cells + room - 1) // room
+    for i in range(nr):
+        for j in range(nr):
+            r0, c0 = i * room, j * room
+            d = rng.integers(wall + 1, room - door - 1)
+            occ[r0:r0 + wall, c0 + d:c0 + d + door] = 0
+            d = rng.integers(wall + 1, room - door - 1)
+            occ[r0 + d:r0 + d + door, c0:c0 + wall] = 0
+    occ[-wall:, :] = occ[:, -wall:] = occ[:wall, :] = occ[:, :wall] = 100
+    area = np.full((n_cells, n_cells), -1, np.int8)
+    dens = np.full((n_cells, n_cells), -1, np.int8)
+    for i in range(nr):
+        for j in range(nr):
+            sl = np.s_[i * room:(i + 1) * room, j * room:(j + 1) * room]
+            area[sl] = rng.choice([0, 0, 50, 100])
+            dens[sl] = rng.choice([0, 0, 50, 100])
+    return Grid(occ, res), Grid(area, res), Grid(dens, res)
+
+
+def timed(fn, repeat: int):
+    """(median seconds, last result) over ``repeat`` calls."""
+    ts, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts), out
+
+
+def one_size(label: str, repeat: int, time_limit: float, milp: bool) -> dict:
+    import yaml
+    from scipy.sparse.csgraph import dijkstra
+
+    from explainable_nav.core.alternatives import demoted_weights
+    from explainable_nav.core.milp import solve_constrained
+    from explainable_nav.core.paths import ReverseGraph
+    from explainable_nav.core.results import Constraint
+    from explainable_nav.core.solve import optimal_plan
+    from explainable_nav.navigation.builder import build
+    from explainable_nav.navigation.domain import _read
+    from explainable_nav.navigation.explanation import explain
+    from explainable_nav.navigation.formats import Mission, dump_yaml_map, yaml_map
+    from explainable_nav.navigation.profiles import Price, PriceProfile
+    from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
+    from explainable_nav.core.alternatives import find_alternatives
+    import dataclasses
+
+    occ, area, dens = building(SIZES[label])
+    out: dict = {"size": label, "cells": f"{occ.width} x {occ.height}"}
+    out["roadmap"], nav = timed(lambda: build_roadmap(occ, RoadmapParams(), area, dens), repeat)
+    arr = nav.arrays()
+    start, goal = arr.ids[0], arr.ids[-1]
+    prof = PriceProfile({"travel_time": Price(1), "collision": Price(1, 0.1), "intrusiveness": Price(1)})
+    mission = Mission("goal", prof, start, goal)
+    out["locations"], out["corridors"] = len(arr.ids), int(arr.dst.size // 2)
+    out["build"], problem = timed(lambda: build(nav, mission), repeat)
+    mdp = problem.mdp
+    out["states"], out["rows"] = mdp.n_states, mdp.n_rows
+    settings = dataclasses.replace(problem.settings(), time_limit=time_limit)
+
+    def solve_all():
+        # a fresh MDP each time: the per-MDP caches (proper rows, graph layouts) count too
+        m = build(nav, mission).mdp
+        t0 = time.perf_counter()
+        sol = optimal_plan(m, time_limit=time_limit)
+        t1 = time.perf_counter()
+        c = find_alternatives(m, settings, solution=sol)
+        t2 = time.perf_counter()
+        p2 = dataclasses.replace(problem, mdp=m)
+        explain(p2, contrast=c)
+        t3 = time.perf_counter()
+        return (t1 - t0, t2 - t1, t3 - t2), c
+
+    runs = []
+    for _ in range(repeat):
+        runs.append(solve_all())
+    out["solution"] = statistics.median(r[0][0] for r in runs)
+    out["alternatives"] = statistics.median(r[0][1] for r in runs)
+    out["text"] = statistics.median(r[0][2] for r in runs)
+    out["total"] = out["roadmap"] + out["build"] + out["solution"] + out["alternatives"] + out["text"]
+    contrast = runs[-1][1]
+    out["skipped"] = [(s.qa, s.reason.value) for s in contrast.skipped]
+    # per alternative: the default method again on its own, one dijkstra, HiGHS
+    rows = np.flatnonzero(np.diff(mdp.P.indptr) == 1)
+    g = ReverseGraph(mdp.n_states, np.array([int(np.flatnonzero(mdp.initial)[0])]),
+                     mdp.P[rows].indices.astype(np.int64), mdp.sa_state[rows])  # forward, from the start
+    w = mdp.cost()[rows]
+    out["dijkstra"], _ = timed(lambda: g.dijkstra(w), max(repeat, 3))
+    alts = []
+    for a in contrast.alternatives:
+        wts = demoted_weights(mdp, a.improves, settings.demote)
+        cons = [Constraint(a.improves, a.threshold)]
+        t_auto, r_auto = timed(lambda: solve_constrained(mdp, cons, wts, time_limit=time_limit, method="auto",
+                                                         mip_start=contrast.solution.policy), repeat)
+        item = {"qa": a.improves, "seconds": t_auto, "ratio_dijkstra": t_auto / out["dijkstra"],
+                "objective": r_auto.objective, "status": r_auto.status.value, "proven": r_auto.proven}
+        if milp:
+            t_m, r_m = timed(lambda: solve_constrained(mdp, cons, wts, time_limit=time_limit, method="milp",
+                                                       mip_start=contrast.solution.policy), 1)
+            item.update(milp_seconds=t_m, milp_objective=r_m.objective, milp_status=r_m.status.value)
+        alts.append(item)
+    out["per_alternative"] = alts
+    # YAML: our map format, parse and build separately
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "floor.yaml"
+        path.write_text(dump_yaml_map(nav))
+        out["yaml_mb"] = path.stat().st_size / 1e6
+        t_parse, (_, data) = timed(lambda: _read(path), 1 if label == "100k" else repeat)
+        out["yaml_parse"] = t_parse
+        out["yaml_parse_csafe"], _ = timed(lambda: yaml.load(path.read_text(), Loader=yaml.CSafeLoader),
+                                           1 if label == "100k" else repeat)
+        out["yaml_build"], _ = timed(lambda: yaml_map(data, str(path), "floor"), repeat)
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
+
+
+def storm_table(shared: Path) -> dict[str, tuple[float, float]]:
+    """{file: (weighted optimum, Storm seconds)} from the benchmarks README's table."""
+    out = {}
+    for line in (shared / "README.md").read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) >= 6 and cells[0].endswith(".json"):
+            out[cells[0]] = (float(cells[4].replace(",", "")), float(cells[5]))
+    return out
+
+
+def benchmarks(shared: Path, time_limit: float) -> list[dict]:
+    from explainable_nav.core.mdp_file import load_mdp
+    from explainable_nav.core.model import ModelError
+    from explainable_nav.core.solve import optimal_plan
+
+    rows = []
+    for name, (value, storm_s) in storm_table(shared).items():
+        t0 = time.perf_counter()
+        mf = load_mdp(shared / name)
+        t_load = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        try:
+            plan = optimal_plan(mf.mdp, time_limit=time_limit)
+            ours, note = plan.cost, ""
+        except ModelError as exc:
+            ours, note = float("nan"), str(exc)
+        t = time.perf_counter() - t0
+        rows.append({"file": name, "states": mf.mdp.n_states, "rows": mf.mdp.n_rows, "load": t_load,
+                     "seconds": t, "storm_seconds": storm_s, "ratio_storm": t / storm_s, "value": ours,
+                     "storm_value": value, "rel_diff": abs(ours - value) / abs(value), "note": note})
+    return rows
+
+
+def print_size(r: dict) -> None:
+    print(f"\n== {r['size']}: {r['cells']} cells -> {r['locations']:,} locations, {r['corridors']:,} corridors; "
+          f"MDP {r['states']:,} states, {r['rows']:,} rows; peak RSS {r['peak_rss_mb']:,.0f} MB")
+    print(f"  grid:  roadmap {r['roadmap']:.3f}s  build {r['build']:.3f}s  solution {r['solution']:.3f}s  "
+          f"alternatives {r['alternatives']:.3f}s  text {r['text']:.3f}s  = total {r['total']:.3f}s")
+    print(f"  yaml ({r['yaml_mb']:.1f} MB): parse {r['yaml_parse']:.3f}s (CSafeLoader {r['yaml_parse_csafe']:.3f}s)  "
+          f"build {r['yaml_build']:.3f}s")
+    print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms")
+    for a in r["per_alternative"]:
+        line = (f"  alternative {a['qa']:14s} {a['seconds'] * 1e3:8.1f} ms = {a['ratio_dijkstra']:5.1f}x dijkstra, "
+                f"{a['status']}, objective {a['objective']:.10g}")
+        if "milp_seconds" in a:
+            mo = a["milp_objective"]
+            line += (f" | milp {a['milp_seconds'] * 1e3:8.1f} ms ({a['milp_seconds'] / a['seconds']:.0f}x), "
+                     f"{a['milp_status']}, objective {mo:.10g}" if mo is not None else
+                     f" | milp {a['milp_seconds'] * 1e3:8.1f} ms, {a['milp_status']}")
+        print(line)
+    if r["skipped"]:
+        print(f"  skipped: {r['skipped']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="1k,10k,100k")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--time-limit", type=float, default=30.0)
+    ap.add_argument("--no-milp", action="store_true", help="skip HiGHS per alternative")
+    ap.add_argument("--no-benchmarks", action="store_true")
+    ap.add_argument("--shared", type=Path, default=Path(os.environ.get("EXPLAINABLE_NAV_SHARED", ROOT.parent / "shared")))
+    ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: run one size, print JSON
+    args = ap.parse_args(argv)
+    if args.one:
+        r = one_size(args.one, 1 if args.one == "100k" else args.repeat, args.time_limit,
+                     milp=not args.no_milp and args.one != "100k")
+        print(json.dumps(r))
+        return 0
+    for label in args.sizes.split(","):
+        cmd = [sys.executable, __file__, "--one", label, "--repeat", str(args.repeat),
+               "--time-limit", str(args.time_limit)] + (["--no-milp"] if args.no_milp else [])
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            print(f"\n== {label}: failed\n{done.stderr[-2000:]}")
+            continue
+        print_size(json.loads(done.stdout.strip().splitlines()[-1]))
+    bench_dir = args.shared / "benchmarks"
+    if args.no_benchmarks:
+        return 0
+    if not (bench_dir / "README.md").exists():
+        print(f"\nbenchmark models: skipped ({bench_dir} is absent)")
+        return 0
+    print(f"\n== benchmark models (one run each, time limit {args.time_limit:g} s), Storm 2.0 from {bench_dir}/README.md")
+    for b in benchmarks(bench_dir, args.time_limit):
+        print(f"  {b['file']:26s} {b['states']:6,} states {b['rows']:6,} rows  load {b['load']:.2f}s  "
+              f"optimum {b['seconds']:.3f}s vs Storm {b['storm_seconds']:.3f}s ({b['ratio_storm']:.1f}x)  "
+              f"value {b['value']:.10g} vs {b['storm_value']:.10g} (rel. diff {b['rel_diff']:.1e}) {b['note']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
