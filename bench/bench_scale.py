@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import resource
 import statistics
 import subprocess
@@ -85,7 +84,6 @@ def timed(fn, repeat: int):
 
 def one_size(label: str, repeat: int, time_limit: float, milp: bool) -> dict:
     import yaml
-    from scipy.sparse.csgraph import dijkstra
 
     from explainable_nav.core.alternatives import demoted_weights
     from explainable_nav.core.milp import solve_constrained
