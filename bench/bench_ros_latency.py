@@ -3,10 +3,13 @@ a client that publishes a goal on /goal_pose (as RViz does) and waits for the ty
 /explainable_nav/explanation. Prints median / p95 / max per case.
 
 Cases: the embedded default floor read from its map file (target: median <= 150 ms), the same floor
-published as /map + masks (lattice roadmap), and large roadmaps built from a 200 x 200 grid
-(0.1 m cells, 20 m x 20 m; spacing 1 m and 0.5 m).
+published as /map + masks (lattice roadmap), large roadmaps built from a 200 x 200 grid
+(0.1 m cells, 20 m x 20 m; spacing 1 m and 0.5 m), and a building: bench_scale.py's 2,000 x 2,000
+floor (0.05 m cells, 100 m x 100 m, both masks) at a 1 m lattice, ~8,500 locations (target:
+median <= 1.5 s), start and goals in the corners.
 
     python bench/bench_ros_latency.py [--repeats 20] [--large-repeats 3] [--skip-large]
+                                      [--building-repeats 3] [--skip-building] [--only-building]
 
 Runs on a random ROS_DOMAIN_ID on localhost unless ROS_DOMAIN_ID is set.
 """
@@ -93,6 +96,9 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=20)
     ap.add_argument("--large-repeats", type=int, default=3)
     ap.add_argument("--skip-large", action="store_true")
+    ap.add_argument("--building-repeats", type=int, default=3)
+    ap.add_argument("--skip-building", action="store_true")
+    ap.add_argument("--only-building", action="store_true", help="only the 2,000 x 2,000 building floor")
     args = ap.parse_args()
     from explainable_nav.navigation.domain import find_config
     from explainable_nav.navigation.formats import load_map
@@ -100,6 +106,14 @@ def main() -> int:
     from explainable_nav.ros.demo import isolate_ros_environment
 
     print(isolate_ros_environment())
+    if not args.skip_building:
+        sys.path.insert(0, str(ROOT / "bench"))
+        from bench_scale import building
+
+        measure("building, 2,000 x 2,000 grid + both masks, 1 m lattice", ["roadmap.spacing:=1.0", "snap_tolerance:=1.0"],
+                building(2000), (1.0, 1.0), [(99.0, 99.0), (99.0, 1.0), (1.0, 99.0)], args.building_repeats)
+    if args.only_building:
+        return 0
     floor_file = find_config("maps/default_floor.yaml")
     nav = load_map(floor_file)
     xy = {n: (nav.location(n).x, nav.location(n).y) for n in ("lobby", "server_room", "office_6", "lab")}

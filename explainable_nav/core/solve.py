@@ -30,6 +30,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from explainable_nav.core import lp
+from explainable_nav.core.average import optimal_average
 from explainable_nav.core.cache import memo
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
@@ -47,6 +48,12 @@ def cached_proper_rows(mdp: MDP) -> np.ndarray:
 # breaking offset is 1e-4 per action), far above the round-off of a sparse solve.
 IMPROVE_TOL = 1e-9
 LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM + crossover
+# Rows above which the average criterion is first tried by iteration with an exact optimality
+# check (core/average.py; the LP when it cannot certify within half the time). Below, the LP as
+# always: its second stage searches the whole optimal face for the tie-break, the iteration only
+# the rows conserving for one (g*, h*). Measured on the pow benchmark (31,620 rows): HiGHS did not
+# finish in 9 minutes, the iteration certifies the optimum in ~1-2 s.
+ITERATE_ROWS = 10_000
 
 
 class TimeLimitReached(ModelError):
@@ -227,6 +234,13 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     theorem's premise unmet.
     """
     n, m = mdp.n_states, mdp.n_rows
+    t0 = time.perf_counter()
+    if m > ITERATE_ROWS:
+        rows = optimal_average(mdp, cost, None if time_limit is None else 0.5 * time_limit, secondary)
+        if rows is not None:
+            return Policy(rows)
+        if time_limit is not None:
+            time_limit = max(time_limit - (time.perf_counter() - t0), 0.01)
     E, D = multichain_matrices(mdp)
     alpha = 0.5 * mdp.initial + 0.5 / n
     Z = sp.csr_matrix((n, m))
