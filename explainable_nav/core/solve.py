@@ -28,6 +28,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
 from explainable_nav.core.average import optimal_average
@@ -120,24 +121,28 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     reached with probability 1.
     """
     n = mdp.n_states
-    S = mdp.P[rows]
-    reached = mdp.goal.copy()
-    policy = np.full(n, -1, dtype=np.int64)
+    S = mdp.P[rows].tocsr()
     row_state = mdp.sa_state[rows]
     order_key = cost[rows] if cost is not None else np.zeros(rows.size)
-    while True:
-        hits = (S @ reached.astype(float)) > 0
-        cand = np.flatnonzero(hits & ~reached[row_state])
-        if not cand.size:
-            break
-        # cheapest candidate row per state: sort by (state, cost) and take the first
-        o = np.lexsort((order_key[cand], row_state[cand]))
-        cand = cand[o]
-        first = np.ones(cand.size, dtype=bool)
-        first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
-        chosen = cand[first]
-        policy[row_state[chosen]] = rows[chosen]
-        reached[row_state[chosen]] = True
+    # A state's layer is its hop distance to the goal over (state -> successor) edges of ``rows``:
+    # one breadth-first Dijkstra on the reversed graph instead of one matrix product per layer.
+    succ_state = np.repeat(row_state, np.diff(S.indptr))
+    ri = np.r_[S.indices, np.full(int(mdp.goal.sum()), n)]
+    rj = np.r_[succ_state, np.flatnonzero(mdp.goal)]
+    G = sp.csr_matrix((np.ones(ri.size), (ri, rj)), shape=(n + 1, n + 1))
+    layer = dijkstra(G, directed=True, indices=n, unweighted=True)[:n] - 1
+    policy = np.full(n, -1, dtype=np.int64)
+    # candidate rows: a successor one layer down (the earlier layers are reached by then)
+    hit = np.zeros(rows.size, dtype=bool)
+    step = layer[S.indices] <= layer[succ_state] - 1
+    np.logical_or.at(hit, np.repeat(np.arange(rows.size), np.diff(S.indptr))[step], True)
+    cand = np.flatnonzero(hit & np.isfinite(layer[row_state]) & ~mdp.goal[row_state])
+    o = np.lexsort((order_key[cand], row_state[cand]))  # cheapest per state, ties: the first row
+    cand = cand[o]
+    first = np.ones(cand.size, dtype=bool)
+    first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
+    chosen = cand[first]
+    policy[row_state[chosen]] = rows[chosen]
     return policy
 
 
