@@ -167,8 +167,9 @@ def location_id(x: float, y: float) -> str:
 
 #: Default memory budget of a roadmap and its MDP (bytes); see :func:`check_budget`.
 DEFAULT_MEMORY_BUDGET = 2 * 1024 ** 3
-# Bytes per lattice location, measured with tracemalloc on the 100,000-location bench floor
-# (roadmap + NavMap + goal MDP + the solver's arrays, two speeds, diagonals): ~13 kB. Rounded up.
+# Bytes per lattice location for roadmap + NavMap + goal MDP + explanation (two speeds, diagonals):
+# the peak-RSS growth measured on bench_scale's 2,000 x 2,000 floor (8,460 locations) is ~10 kB;
+# rounded up for the solver's temporaries. Over-estimates a lattice with many blocked points.
 BYTES_PER_LOCATION = 16_000
 
 
@@ -184,7 +185,7 @@ def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY
         raise ModelError(f"{name}: a {params.spacing:g} m lattice on the {grid.width} x {grid.height} grid has up to "
                          f"{n:,} locations, ~{need / 1024 ** 2:,.0f} MiB against the memory budget of "
                          f"{budget / 1024 ** 2:,.0f} MiB; raise roadmap.spacing to >= {coarser:.3g} m or the "
-                         f"budget (roadmap.memory_budget_mb)")
+                         f"memory budget")
     return n
 
 
