@@ -12,7 +12,8 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
 
 - grid:  roadmap (grid + masks -> NavMap), MDP build, solution, each alternative, text, total;
 - yaml:  the same roadmap written as our YAML map, then parse (the readers' loader) and build
-         (data -> NavMap) separately, and parse with libyaml's CSafeLoader for comparison;
+         (data -> NavMap) separately, and parse with libyaml's CSafeLoader for comparison
+         (--yaml-sizes, default 1k and 10k);
 - per alternative: its time, one csgraph dijkstra from the start on the same graph (the floor a
   constrained path cannot beat) and the ratio; with --milp (default on up to 10k), HiGHS on
   eq. (1) (method milp) for the same problem, its time and objective beside the default's.
@@ -82,7 +83,7 @@ def timed(fn, repeat: int):
     return statistics.median(ts), out
 
 
-def one_size(label: str, repeat: int, time_limit: float, milp: bool) -> dict:
+def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage: bool = True) -> dict:
     import yaml
 
     from explainable_nav.core.alternatives import demoted_weights
@@ -154,6 +155,9 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool) -> dict:
             item.update(milp_seconds=t_m, milp_objective=r_m.objective, milp_status=r_m.status.value)
         alts.append(item)
     out["per_alternative"] = alts
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # before the YAML stage
+    if not yaml_stage:
+        return out
     # YAML: our map format, parse and build separately
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "floor.yaml"
@@ -164,7 +168,6 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool) -> dict:
         out["yaml_parse_csafe"], _ = timed(lambda: yaml.load(path.read_text(), Loader=yaml.CSafeLoader),
                                            1 if label == "100k" else repeat)
         out["yaml_build"], _ = timed(lambda: yaml_map(data, str(path), "floor"), repeat)
-    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 
 
@@ -206,8 +209,11 @@ def print_size(r: dict) -> None:
           f"MDP {r['states']:,} states, {r['rows']:,} rows; peak RSS {r['peak_rss_mb']:,.0f} MB")
     print(f"  grid:  roadmap {r['roadmap']:.3f}s  build {r['build']:.3f}s  solution {r['solution']:.3f}s  "
           f"alternatives {r['alternatives']:.3f}s  text {r['text']:.3f}s  = total {r['total']:.3f}s")
-    print(f"  yaml ({r['yaml_mb']:.1f} MB): parse {r['yaml_parse']:.3f}s (CSafeLoader {r['yaml_parse_csafe']:.3f}s)  "
-          f"build {r['yaml_build']:.3f}s")
+    if "yaml_mb" in r:
+        print(f"  yaml ({r['yaml_mb']:.1f} MB): parse {r['yaml_parse']:.3f}s (CSafeLoader {r['yaml_parse_csafe']:.3f}s)  "
+              f"build {r['yaml_build']:.3f}s")
+    else:
+        print("  yaml: skipped (--yaml-sizes)")
     print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms")
     for a in r["per_alternative"]:
         line = (f"  alternative {a['qa']:14s} {a['seconds'] * 1e3:8.1f} ms = {a['ratio_dijkstra']:5.1f}x dijkstra, "
@@ -229,17 +235,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--time-limit", type=float, default=30.0)
     ap.add_argument("--no-milp", action="store_true", help="skip HiGHS per alternative")
     ap.add_argument("--no-benchmarks", action="store_true")
+    ap.add_argument("--yaml-sizes", default="1k,10k",
+                    help="sizes that also get the YAML stage (default 1k,10k: 100k's 30 MB YAML takes minutes to parse)")
     ap.add_argument("--shared", type=Path, default=Path(os.environ.get("EXPLAINABLE_NAV_SHARED", ROOT.parent / "shared")))
     ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: run one size, print JSON
     args = ap.parse_args(argv)
     if args.one:
         r = one_size(args.one, 1 if args.one == "100k" else args.repeat, args.time_limit,
-                     milp=not args.no_milp and args.one != "100k")
+                     milp=not args.no_milp and args.one != "100k", yaml_stage=args.one in args.yaml_sizes.split(","))
         print(json.dumps(r))
         return 0
     for label in args.sizes.split(","):
-        cmd = [sys.executable, __file__, "--one", label, "--repeat", str(args.repeat),
-               "--time-limit", str(args.time_limit)] + (["--no-milp"] if args.no_milp else [])
+        cmd = [sys.executable, __file__, "--one", label, "--repeat", str(args.repeat), "--time-limit",
+               str(args.time_limit), "--yaml-sizes", args.yaml_sizes] + (["--no-milp"] if args.no_milp else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
         if done.returncode != 0:
             print(f"\n== {label}: failed\n{done.stderr[-2000:]}")
