@@ -87,7 +87,7 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     import yaml
 
     from explainable_nav.core.alternatives import demoted_weights
-    from explainable_nav.core.milp import solve_constrained
+    from explainable_nav.core.constrained import solve_constrained
     from explainable_nav.core.paths import ReverseGraph
     from explainable_nav.core.results import Constraint
     from explainable_nav.core.solve import optimal_plan

@@ -35,6 +35,7 @@ from explainable_nav.core.average import optimal_average
 from explainable_nav.core.cache import memo
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.errors import ExplainableNavError
 from explainable_nav.core.paths import ReverseGraph
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
@@ -57,9 +58,10 @@ LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM +
 ITERATE_ROWS = 10_000
 
 
-class TimeLimitReached(ModelError):
-    """An unconstrained solve (the average-cost LP) did not finish within its time limit (a
-    ModelError so that the CLI and the nodes report it in one line)."""
+class TimeLimitReached(ExplainableNavError, RuntimeError):
+    """An unconstrained solve (the average-cost LP) did not finish within its time limit: the
+    input may be fine, the time was not (the CLI reports it in one line, as every
+    :class:`~explainable_nav.errors.ExplainableNavError`)."""
 
 
 def optimal_plan(mdp: MDP, weights: Weights = None, time_limit: float | None = None) -> Plan:
