@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
 if TYPE_CHECKING:  # annotations only: model.py imports this module to check a model's structure
     from explainable_nav.core.model import MDP
@@ -21,6 +22,25 @@ def _support(mdp: MDP) -> sp.csr_matrix:
     S = mdp.P.copy()
     S.data = np.ones_like(S.data)
     return S
+
+
+def _search(n: int, heads: np.ndarray, tails: np.ndarray, seeds: np.ndarray) -> np.ndarray:
+    """States reached from ``seeds`` (a mask) along edges heads[i] -> tails[i]: one breadth-first
+    search from a super-node in csgraph (a layer-by-layer matrix product costs one product per
+    layer: hundreds on a building-scale map)."""
+    src = np.flatnonzero(seeds)
+    ri = np.r_[heads, np.full(src.size, n)]
+    rj = np.r_[tails, src]
+    G = sp.csr_matrix((np.ones(ri.size), (ri, rj)), shape=(n + 1, n + 1))
+    seen = np.zeros(n + 1, dtype=bool)
+    seen[breadth_first_order(G, n, directed=True, return_predecessors=False)] = True
+    return seen[:n]
+
+
+def _edges(mdp: MDP, S: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(state, successor) of every possible transition of ``rows``."""
+    sub = S[rows]
+    return np.repeat(mdp.sa_state[rows], np.diff(sub.indptr)), sub.indices.astype(np.int64)
 
 
 def almost_sure_states(mdp: MDP) -> np.ndarray:
@@ -34,21 +54,14 @@ def almost_sure_states(mdp: MDP) -> np.ndarray:
     ['g', 'a']
     """
     S = _support(mdp)
-    n, m = mdp.n_states, mdp.n_rows
-    owner = sp.csr_matrix((np.ones(m), (mdp.sa_state, np.arange(m))), shape=(n, m))
-    out_deg = np.asarray(S.sum(axis=1)).ravel()
+    n = mdp.n_states
     U = np.ones(n, dtype=bool)
     while True:
-        # rows that stay inside U
-        stay = np.asarray(S @ (~U).astype(float)).ravel() == 0
-        R = mdp.goal.copy()
-        while True:
-            hits = np.asarray(S @ R.astype(float)).ravel() > 0
-            ok_rows = stay & hits & (out_deg > 0)
-            new = R | (np.asarray(owner @ ok_rows.astype(float)).ravel() > 0)
-            if np.array_equal(new, R):
-                break
-            R = new
+        # rows that stay inside U; R: the states that reach a goal with positive probability
+        # along them (backward search from the goals)
+        stay = np.flatnonzero(np.asarray(S @ (~U).astype(float)).ravel() == 0)
+        state, succ = _edges(mdp, S, stay)
+        R = _search(n, succ, state, mdp.goal) | mdp.goal
         if np.array_equal(R, U):
             return U
         U = R
@@ -68,14 +81,5 @@ def proper_rows(mdp: MDP) -> np.ndarray:
 def reachable_states(mdp: MDP, rows: np.ndarray | None = None) -> np.ndarray:
     """Boolean mask of states reachable from the initial distribution using ``rows`` (default: all)."""
     S = _support(mdp)
-    n = mdp.n_states
-    use = np.zeros(mdp.n_rows, dtype=bool)
-    use[np.arange(mdp.n_rows) if rows is None else rows] = True
-    seen = mdp.initial > 0
-    frontier = seen.copy()
-    while frontier.any():
-        row_mask = use & frontier[mdp.sa_state]
-        nxt = np.asarray(S.T @ row_mask.astype(float)).ravel() > 0
-        frontier = nxt & ~seen
-        seen |= nxt
-    return seen if n else seen
+    state, succ = _edges(mdp, S, np.arange(mdp.n_rows) if rows is None else np.asarray(rows))
+    return _search(mdp.n_states, state, succ, mdp.initial > 0) | (mdp.initial > 0)
