@@ -20,6 +20,7 @@ from explainable_nav.errors import ExplainableNavError, InputError
 COMMANDS = {
     "solve": "solve",
     "explain": "explain",
+    "explain-change": "explain_change",
     "check-preference": "check_preference",
     "render": "render",
     "replay": "replay",
@@ -30,6 +31,14 @@ COMMANDS = {
 
 class UserError(InputError):
     """An error the user can fix; printed as one line, no traceback."""
+
+
+def one_line(text: str) -> str:
+    """``text`` with every character that could break the line or hide in a terminal (newlines,
+    controls, separators: a file's names are echoed in errors) written as an escape."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 def _load(name: str):
@@ -55,7 +64,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(_load(args.command).run(args) or 0)
     except (ExplainableNavError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"explainable-nav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"explainable-nav {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(f"explainable-nav {args.command}: error: out of memory; the model is too large for this machine, "
+              "use a smaller model or map", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130
@@ -64,6 +77,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         # goes to /dev/null so the interpreter's own flush at exit cannot fail again
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except Exception as exc:  # a bug, not the input: still one line; the traceback on request
+        if os.environ.get("EXPLAINABLE_NAV_DEBUG"):
+            raise
+        print(f"explainable-nav {args.command}: internal error: {type(exc).__name__}: {one_line(str(exc))}; "
+              "please report it (EXPLAINABLE_NAV_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 70
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order
+from scipy.sparse import csgraph
 
 if TYPE_CHECKING:  # annotations only: model.py imports this module to check a model's structure
     from explainable_nav.core.model import MDP
@@ -24,25 +24,6 @@ def _support(mdp: MDP) -> sp.csr_matrix:
     return S
 
 
-def _search(n: int, heads: np.ndarray, tails: np.ndarray, seeds: np.ndarray) -> np.ndarray:
-    """States reached from ``seeds`` (a mask) along edges heads[i] -> tails[i]: one breadth-first
-    search from a super-node in csgraph (a layer-by-layer matrix product costs one product per
-    layer: hundreds on a building-scale map)."""
-    src = np.flatnonzero(seeds)
-    ri = np.r_[heads, np.full(src.size, n)]
-    rj = np.r_[tails, src]
-    G = sp.csr_matrix((np.ones(ri.size), (ri, rj)), shape=(n + 1, n + 1))
-    seen = np.zeros(n + 1, dtype=bool)
-    seen[breadth_first_order(G, n, directed=True, return_predecessors=False)] = True
-    return seen[:n]
-
-
-def _edges(mdp: MDP, S: sp.csr_matrix, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(state, successor) of every possible transition of ``rows``."""
-    sub = S[rows]
-    return np.repeat(mdp.sa_state[rows], np.diff(sub.indptr)), sub.indices.astype(np.int64)
-
-
 def almost_sure_states(mdp: MDP) -> np.ndarray:
     """States from which some policy reaches a goal with probability 1 (Prob1E, de Alfaro 1997).
 
@@ -53,18 +34,35 @@ def almost_sure_states(mdp: MDP) -> np.ndarray:
     >>> [m.states[i].name for i in np.flatnonzero(almost_sure_states(m))]
     ['g', 'a']
     """
-    S = _support(mdp)
+    S = _support(mdp).tocsr()
     n = mdp.n_states
+    out_deg = np.diff(S.indptr)
     U = np.ones(n, dtype=bool)
     while True:
-        # rows that stay inside U; R: the states that reach a goal with positive probability
-        # along them (backward search from the goals)
-        stay = np.flatnonzero(np.asarray(S @ (~U).astype(float)).ravel() == 0)
-        state, succ = _edges(mdp, S, stay)
-        R = _search(n, succ, state, mdp.goal) | mdp.goal
+        # rows that stay inside U; R = the states that reach a goal through such rows (a
+        # backward search from the goals, in linear time: a chain of 60,000 states is one pass)
+        stay = (np.asarray(S @ (~U).astype(float)).ravel() == 0) & (out_deg > 0)
+        R = _reach(S[stay], mdp.sa_state[stay], mdp.goal, backward=True)
         if np.array_equal(R, U):
             return U
         U = R
+
+
+def _reach(S: sp.csr_matrix, owners: np.ndarray, sources: np.ndarray, backward: bool) -> np.ndarray:
+    """States reachable from ``sources`` over rows ``S`` (owner state -> successors); ``backward``
+    follows them from successor to owner."""
+    n = sources.size
+    coo = S.tocoo()
+    a, b = owners[coo.row], coo.col
+    src, dst = (b, a) if backward else (a, b)
+    # one extra node, n, linked to every source, so one breadth-first search covers them all
+    start = np.flatnonzero(sources)
+    G = sp.csr_matrix((np.ones(src.size + start.size), (np.concatenate([src, np.full(start.size, n)]),
+                                                          np.concatenate([dst, start]))), shape=(n + 1, n + 1))
+    order = csgraph.breadth_first_order(G, n, directed=True, return_predecessors=False)
+    seen = np.zeros(n + 1, dtype=bool)
+    seen[order] = True
+    return seen[:n]
 
 
 def proper_rows(mdp: MDP) -> np.ndarray:
@@ -80,6 +78,8 @@ def proper_rows(mdp: MDP) -> np.ndarray:
 
 def reachable_states(mdp: MDP, rows: np.ndarray | None = None) -> np.ndarray:
     """Boolean mask of states reachable from the initial distribution using ``rows`` (default: all)."""
-    S = _support(mdp)
-    state, succ = _edges(mdp, S, np.arange(mdp.n_rows) if rows is None else np.asarray(rows))
-    return _search(mdp.n_states, state, succ, mdp.initial > 0) | (mdp.initial > 0)
+    S = _support(mdp).tocsr()
+    mask = np.zeros(mdp.n_rows, dtype=bool)
+    mask[np.arange(mdp.n_rows) if rows is None else rows] = True
+    use = np.flatnonzero(mask)
+    return _reach(S[use], mdp.sa_state[use], mdp.initial > 0, backward=False)

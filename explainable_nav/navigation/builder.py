@@ -46,7 +46,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
-from explainable_nav.core.model import MDP, QA, Action, Criterion, QAKind, State, build_mdp
+from explainable_nav.core.limits import limit, over_limit
+from explainable_nav.core.model import (MDP, QA, Action, Criterion, QAKind, State, _check_structure, build_mdp,
+                                        check_probability)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
@@ -242,6 +244,8 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     where[order] = np.arange(m)
 
     p_b = bump.probability if bump.active else 0.0
+    for p in (p_b, 1.0 - p_b):
+        check_probability(p, "domain.bump.probability")  # as build_mdp checks every probability
     tr_rows = where[:n_tr]
     rec_rows = where[n_tr:]
     normal_p = np.where(bumped, 1.0 - p_b, 1.0)
@@ -281,10 +285,12 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     goal_mask = np.zeros(n, dtype=bool)
     goal_mask[state(key(np.full(S, g), np.arange(S), 0))] = True
     sa_state = row_src[order]
-    return MDP(criterion=Criterion.TOTAL, states=states, qas=make_qas(profile, domain), initial=initial,
-               goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
-               actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
-               _index={st.name: i for i, st in enumerate(states)})
+    mdp = MDP(criterion=Criterion.TOTAL, states=states, qas=make_qas(profile, domain), initial=initial,
+              goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
+              actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
+              _index={st.name: i for i, st in enumerate(states)})
+    _check_structure(mdp)  # the checks build_mdp makes on a finished model (proper start, cost magnitudes)
+    return mdp
 
 
 # --- patrol -----------------------------------------------------------------------
@@ -299,6 +305,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     wps = mission.waypoints
     n = len(wps)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
+    if L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
+        raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
     dist = {w: nx.single_source_shortest_path_length(nav.graph, w) for w in set(wps)}
     # rest[t]: moves from waypoint t through the remaining legs back to waypoint 0.
     rest = [0] * n

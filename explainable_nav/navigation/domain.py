@@ -11,15 +11,15 @@ them. Unknown keys are errors, so a typo cannot silently leave a default in plac
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
+from explainable_nav.core.documents import read_document
+from explainable_nav.core.limits import check_number
+from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.map import Area, Density, MapError, parse_area, parse_density, suggest
 
 PACKAGE = "explainable_nav"
@@ -63,27 +63,34 @@ class DomainConstants:
 
     def __post_init__(self) -> None:
         where = "domain"
-        if len(self.speeds) < 1 or any(not (isinstance(v, (int, float)) and v > 0) for v in self.speeds):
-            raise MapError(f"{where}.speeds: {list(self.speeds)} must be numbers > 0 (m/s)")
+        if len(self.speeds) < 1:
+            raise MapError(f"{where}.speeds: give at least one speed (m/s)")
+        for i, v in enumerate(self.speeds):
+            _checked("speed", v, f"{where}.speeds[{i}]")
+        _checked("speed", self.start_speed, f"{where}.start_speed")
+        _checked("qa_value", self.collision_above, f"{where}.collision_above")  # 0: every speed collides
+        _checked("offset", self.step_offset, f"{where}.step_offset")
+        _checked("qa_value", self.bump.seconds, f"{where}.bump.seconds")
+        for name, (_, pen) in self.levels.items():
+            _checked("weight", pen, f"{where}.intrusiveness.{name.value}.penalty")
+        for qa, hi in self.max_step.items():
+            if _checked("qa_value", hi, f"{where}.max_step.{qa}") <= 0:
+                raise MapError(f"{where}.max_step.{qa}: {hi!r} must be > 0")
         if len(set(self.speeds)) != len(self.speeds):
             raise MapError(f"{where}.speeds: {list(self.speeds)} repeat a speed; list each once")
         if self.start_speed not in self.speeds:
             raise MapError(f"{where}.start_speed: {self.start_speed} is not one of speeds {list(self.speeds)}")
         for d, p in self.collision_probability.items():
-            if not 0 <= p:
-                raise MapError(f"{where}.collision_probability.{d.value}: {p} must be >= 0")
+            if not 0 <= _checked("qa_value", p, f"{where}.collision_probability.{d.value}") <= 1:
+                raise MapError(f"{where}.collision_probability.{d.value}: {p} must be in [0, 1]")
         if set(self.collision_probability) != set(Density):
             missing = [d.value for d in Density if d not in self.collision_probability]
             raise MapError(f"{where}.collision_probability: give a value for {', '.join(missing)}")
         if set(self.levels) != set(Area):
             missing = [a.value for a in Area if a not in self.levels]
             raise MapError(f"{where}.intrusiveness: give a level for {', '.join(missing)}")
-        if self.step_offset < 0:
-            raise MapError(f"{where}.step_offset: {self.step_offset} must be >= 0")
         if not 0 <= self.bump.probability <= 1:
             raise MapError(f"{where}.bump.probability: {self.bump.probability} must be in [0, 1]")
-        if self.bump.seconds < 0:
-            raise MapError(f"{where}.bump.seconds: {self.bump.seconds} must be >= 0")
 
     @property
     def slowest(self) -> float:
@@ -138,7 +145,10 @@ class DomainConstants:
             if isinstance(exc, MapError):
                 raise
             raise MapError(f"{where}: bad value ({exc}); see config/domain.yaml for the expected shape") from None
-        return cls(**kw)
+        try:
+            return cls(**kw)
+        except MapError as exc:
+            raise MapError(f"{where}: {exc}") from None
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> "DomainConstants":
@@ -155,35 +165,26 @@ class DomainConstants:
         return dataclasses.replace(self, **changes)
 
 
-def _read(path: str | Path) -> tuple[Path, Any]:
-    """A JSON or YAML file's data; a missing file, a folder or bad syntax is a one-line MapError."""
-    p = Path(path)
-    if not p.exists():
-        raise MapError(f"{p}: no such file; check the path")
-    if p.is_dir():
-        raise MapError(f"{p}: is a directory; give a .json or .yaml file")
-    text = p.read_text()
-    if p.suffix.lower() == ".json":
-        try:
-            return p, json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise MapError(f"{p}: not valid JSON (line {exc.lineno} column {exc.colno}: {exc.msg}); fix the syntax") from None
+def _checked(kind: str, value: Any, where: str) -> float:
+    """A domain number checked by the shared table (limits.RANGES), as a MapError."""
     try:
-        return p, yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise MapError(f"{p}: not valid YAML ({_yaml_line(exc)}); fix the syntax") from None
+        return check_number(kind, value, where)
+    except MapError:
+        raise
+    except ModelError as exc:
+        raise MapError(str(exc)) from None
+
+
+def _read(path: str | Path) -> tuple[Path, Any]:
+    """A JSON (``.json``) or YAML (any other suffix) file's plain data; every problem is one MapError line."""
+    p = Path(path)
+    return p, read_document(p, error=MapError, other_suffix="yaml")
 
 
 def _mapping(value: Any, where: str) -> Mapping:
     if not isinstance(value, Mapping):
         raise MapError(f"{where}: expected a mapping, got {type(value).__name__}")
     return value
-
-
-def _yaml_line(exc: yaml.YAMLError) -> str:
-    mark = getattr(exc, "problem_mark", None)
-    problem = getattr(exc, "problem", None) or "syntax error"
-    return f"line {mark.line + 1}: {problem}" if mark is not None else str(problem)
 
 
 def config_dirs() -> list[Path]:

@@ -27,4 +27,19 @@ VOCABULARY: dict[str, dict[str, str]] = {
     "collision": {"event": "collision"},
     "intrusiveness": {"occurrence": "location", "preposition": "at"},
 }
-NAV_WORDING = Wording(NUMBER_FORMATS, VOCABULARY)
+# How a change on the robot's route is told when a re-plan is explained (issue 11); the kinds are
+# navigation.change.ChangeKind's values, a "<kind>_run" tells consecutive corridors with one change.
+CHANGE_WORDS: dict[str, str] = {
+    "density": "the corridor {element} is now {after}",
+    "density_run": "the corridors from {first} to {last} are now {after}",
+    "corridor_removed": "the corridor {element} is gone",
+    "corridor_removed_run": "the corridors from {first} to {last} are gone",
+    "length": "the corridor {element} is now {after} m long instead of {before} m",
+    "area": "{element} is now {after_article} area",
+    "location_removed": "{element} is no longer free",
+    "elsewhere": "the map changed away from my old route",
+}
+# How a density reads after "is now" (area kinds read as they are: "a private area").
+CHANGE_VALUES: dict[str, str] = {"clear": "clear", "sparse": "partly blocked by obstacles",
+                                 "dense": "dense with obstacles"}
+NAV_WORDING = Wording(NUMBER_FORMATS, VOCABULARY, CHANGE_WORDS, CHANGE_VALUES)

@@ -23,6 +23,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from explainable_nav.core.limits import check_number, check_prices
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
 from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
@@ -88,21 +89,18 @@ def finite(value: object) -> bool:
 
 
 def check_price(qa: str, value: object) -> float:
-    """A price parameter's value, or a :class:`ModelError` naming it."""
-    if not finite(value) or value < 0:
-        raise ModelError(f"cost.{qa}: {value!r} must be a finite number >= 0 (dollars per unit)")
-    return float(value)
+    """A price parameter's value, or a :class:`ModelError` naming it (the rule of limits.RANGES)."""
+    return check_number("price", value, f"cost.{qa}")
 
 
 def check_settings(prices: Mapping[str, object], order: str, time_limit: object) -> Settings:
     """Validate parameter values into :class:`Settings`; errors name the parameter."""
-    checked = {q: check_price(q, prices[q]) for q in QA_NAMES if q in prices}
-    if not any(checked.values()):
-        raise ModelError("cost: every price is 0; give at least one QA a price > 0")
+    checked = check_prices({q: prices[q] for q in QA_NAMES if q in prices}, "cost")
+    if not checked:
+        raise ModelError("cost: no price given; give at least one QA a price > 0")
     names = parse_order(order, "alternatives.order") if str(order).strip() else ()
-    if not (finite(time_limit) and time_limit > 0):
-        raise ModelError(f"alternatives.time_limit: {time_limit!r} must be a number of seconds > 0")
-    return Settings(prices=checked, order=tuple(names), time_limit=float(time_limit))
+    return Settings(prices=checked, order=tuple(names),
+                    time_limit=check_number("time_limit", time_limit, "alternatives.time_limit"))
 
 
 #: Used when neither a profile file nor the embedded default mission is there: the study's prices.
@@ -307,3 +305,37 @@ class Planning:
     def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
         """The robot's current plan judged under a user's profile."""
         return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)
+
+
+# --- re-planning the same mission (issue 11) ------------------------------------------------------
+
+def parameter_replan_reason(changes: Mapping[str, Any]) -> str:
+    """Why setting these parameters re-plans the mission: the start moved (pose), the roadmap's
+    parameters changed (map), or prices and other settings (prices); "" for a new patrol."""
+    from explainable_nav.navigation.change import ReplanReason
+
+    if "patrol" in changes:
+        return ""
+    if "start" in changes:
+        return ReplanReason.POSE.value
+    if any(n.startswith("roadmap.") for n in changes):
+        return ReplanReason.MAP.value
+    return ReplanReason.PRICES.value
+
+
+def same_mission(a: Solved, b: Solved) -> bool:
+    """The same goal (or patrol): a re-plan of it, not a new mission."""
+    return (a.mission.kind, a.mission.goal, a.mission.waypoints) == (b.mission.kind, b.mission.goal, b.mission.waypoints)
+
+
+def plan_change_of(announced: Solved, solved: Solved, reason: Any, lattice: bool = False) -> Any:
+    """The :class:`~explainable_nav.navigation.change.PlanChange` from the announced plan to the new
+    one, or None when the new plan is for another mission (a new goal is explained anew).
+    ``lattice``: the map is a roadmap built from grids (routes told by their straight runs)."""
+    from explainable_nav.navigation.change import explain_change
+
+    if not same_mission(announced, solved):
+        return None
+    return explain_change(announced.problem, solved.problem, announced.contrast.solution, solved.contrast.solution,
+                          reason=reason, previous_plan_id=announced.plan_id, new_plan_id=solved.plan_id,
+                          straight_runs=lattice)
