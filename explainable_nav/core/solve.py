@@ -22,32 +22,25 @@ Reported values always come from :func:`~explainable_nav.core.policy.evaluate`.
 
 from __future__ import annotations
 
-import weakref
-from typing import Any, Callable, Mapping, Sequence
+import time
+from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
+from explainable_nav.core.average import optimal_average
+from explainable_nav.core.cache import memo
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
-from explainable_nav.core.paths import to_goal
+from explainable_nav.errors import ExplainableNavError
+from explainable_nav.core.paths import ReverseGraph
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import Plan
 
 Weights = Mapping[str, float] | Sequence[float] | None
-
-_memo: "weakref.WeakKeyDictionary[MDP, dict]" = weakref.WeakKeyDictionary()
-
-
-def memo(mdp: MDP, key: str, fn: Callable[[], Any]) -> Any:
-    """Per-MDP cache of weight-independent analyses (an MDP is immutable)."""
-    store = _memo.setdefault(mdp, {})
-    if key not in store:
-        store[key] = fn()
-    return store[key]
-
 
 def cached_proper_rows(mdp: MDP) -> np.ndarray:
     return memo(mdp, "proper_rows", lambda: proper_rows(mdp))
@@ -57,34 +50,50 @@ def cached_proper_rows(mdp: MDP) -> np.ndarray:
 # breaking offset is 1e-4 per action), far above the round-off of a sparse solve.
 IMPROVE_TOL = 1e-9
 LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM + crossover
+# Rows above which the average criterion is first tried by iteration with an exact optimality
+# check (core/average.py; the LP when it cannot certify within half the time). Below, the LP as
+# always: its second stage searches the whole optimal face for the tie-break, the iteration only
+# the rows conserving for one (g*, h*). Measured on the pow benchmark (31,620 rows): HiGHS did not
+# finish in 9 minutes, the iteration certifies the optimum in ~1-2 s.
+ITERATE_ROWS = 10_000
 
 
-def optimal_plan(mdp: MDP, weights: Weights = None) -> Plan:
+class TimeLimitReached(ExplainableNavError, RuntimeError):
+    """An unconstrained solve (the average-cost LP) did not finish within its time limit: the
+    input may be fine, the time was not (the CLI reports it in one line, as every
+    :class:`~explainable_nav.errors.ExplainableNavError`)."""
+
+
+def optimal_plan(mdp: MDP, weights: Weights = None, time_limit: float | None = None) -> Plan:
     """The optimal deterministic stationary policy for the cost under ``weights``
-    (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights)."""
+    (default: the MDP's), evaluated exactly (its ``cost`` is under the same weights).
+    ``time_limit`` (seconds) bounds the average-cost LP: :class:`TimeLimitReached` past it."""
     w = mdp.weight_vector(weights)
     # With a zero weight, policies that differ only in that QA tie; among the optimal ones
     # take one minimising the sum of all normalised QAs, so no dominated policy is returned.
     secondary = (mdp.qa_values / mdp.scales).sum(axis=1) if np.any(w == 0) else None
-    policy = optimal_policy(mdp, mdp.cost(weights), secondary)
+    policy = optimal_policy(mdp, mdp.cost(weights), secondary, time_limit=time_limit)
     return Plan(policy, evaluate(mdp, policy, weights))
 
 
-def best_value(mdp: MDP, qa: str) -> float:
+def best_value(mdp: MDP, qa: str, time_limit: float | None = None) -> float:
     """The minimum achievable E[qa] over deterministic policies (proper ones for ``total``),
-    offsets and other QAs ignored."""
+    offsets and other QAs ignored; :class:`TimeLimitReached` past ``time_limit`` seconds (not
+    cached: a later call with more time tries again)."""
     i = mdp.qa_index(qa)
 
     def compute() -> float:
-        policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float))
+        policy = optimal_policy(mdp, mdp.qa_values[:, i].astype(float), time_limit=time_limit)
         return evaluate(mdp, policy).qa[mdp.qas[i].name]
 
     return memo(mdp, f"best_value_{i}", compute)  # weight-independent
 
 
-def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
+def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None,
+                   time_limit: float | None = None) -> Policy:
     """The optimal deterministic policy for an arbitrary per-row cost vector (>= 0);
-    with ``secondary``, the one among the optimal policies that minimises that cost."""
+    with ``secondary``, the one among the optimal policies that minimises that cost.
+    ``time_limit`` bounds the average-cost LP (policy iteration for ``total`` always ends)."""
     cost = np.asarray(cost, dtype=float)
     if cost.shape != (mdp.n_rows,):
         raise ModelError(f"cost: expected {mdp.n_rows} values, got {cost.shape}")
@@ -99,7 +108,7 @@ def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
         q = cost[rows] + mdp.P[rows] @ J
         tight = q <= J[mdp.sa_state[rows]] + IMPROVE_TOL * (1.0 + np.abs(J[mdp.sa_state[rows]]))
         return _policy_iteration_total(mdp, np.asarray(secondary, dtype=float), rows[tight])[0]
-    return _multichain_lp(mdp, cost, secondary)
+    return _multichain_lp(mdp, cost, secondary, time_limit)
 
 
 # --- total cost (SSP) -------------------------------------------------------------
@@ -114,24 +123,28 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     reached with probability 1.
     """
     n = mdp.n_states
-    S = mdp.P[rows]
-    reached = mdp.goal.copy()
-    policy = np.full(n, -1, dtype=np.int64)
+    S = mdp.P[rows].tocsr()
     row_state = mdp.sa_state[rows]
     order_key = cost[rows] if cost is not None else np.zeros(rows.size)
-    while True:
-        hits = (S @ reached.astype(float)) > 0
-        cand = np.flatnonzero(hits & ~reached[row_state])
-        if not cand.size:
-            break
-        # cheapest candidate row per state: sort by (state, cost) and take the first
-        o = np.lexsort((order_key[cand], row_state[cand]))
-        cand = cand[o]
-        first = np.ones(cand.size, dtype=bool)
-        first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
-        chosen = cand[first]
-        policy[row_state[chosen]] = rows[chosen]
-        reached[row_state[chosen]] = True
+    # A state's layer is its hop distance to the goal over (state -> successor) edges of ``rows``:
+    # one breadth-first Dijkstra on the reversed graph instead of one matrix product per layer.
+    succ_state = np.repeat(row_state, np.diff(S.indptr))
+    ri = np.r_[S.indices, np.full(int(mdp.goal.sum()), n)]
+    rj = np.r_[succ_state, np.flatnonzero(mdp.goal)]
+    G = sp.csr_matrix((np.ones(ri.size), (ri, rj)), shape=(n + 1, n + 1))
+    layer = dijkstra(G, directed=True, indices=n, unweighted=True)[:n] - 1
+    policy = np.full(n, -1, dtype=np.int64)
+    # candidate rows: a successor one layer down (the earlier layers are reached by then)
+    hit = np.zeros(rows.size, dtype=bool)
+    step = layer[S.indices] <= layer[succ_state] - 1
+    np.logical_or.at(hit, np.repeat(np.arange(rows.size), np.diff(S.indptr))[step], True)
+    cand = np.flatnonzero(hit & np.isfinite(layer[row_state]) & ~mdp.goal[row_state])
+    o = np.lexsort((order_key[cand], row_state[cand]))  # cheapest per state, ties: the first row
+    cand = cand[o]
+    first = np.ones(cand.size, dtype=bool)
+    first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
+    chosen = cand[first]
+    policy[row_state[chosen]] = rows[chosen]
     return policy
 
 
@@ -145,19 +158,15 @@ def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
     (Dijkstra from a super-goal on the reversed graph; zero-cost edges are kept as explicit
     zeros, and the tree cannot close a zero-cost cycle, unlike picking any greedy row)."""
     rows = cached_proper_rows(mdp)
-    n = mdp.n_states
     src = mdp.sa_state[rows]
-    dst = mdp.P[rows].indices
+    dst = mdp.P[rows].indices.astype(np.int64)
+    g = memo(mdp, "reverse_graph", lambda: ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst))
     w = cost[rows]
-    # cheapest row per (state, next) pair
-    o = np.lexsort((w, dst, src))
-    keep = np.r_[True, (src[o][1:] != src[o][:-1]) | (dst[o][1:] != dst[o][:-1])]
-    o = o[keep]
-    _, pred = to_goal(mdp, src[o], dst[o], w[o], return_predecessors=True)
-    policy = np.full(n, -1, dtype=np.int64)
-    best_row = {(int(a), int(b)): int(r) for a, b, r in zip(src[o], dst[o], rows[o])}
-    for s_ in np.flatnonzero((pred >= 0) & ~mdp.goal):
-        policy[s_] = best_row[(int(s_), int(pred[s_]))]
+    _, pred = g.dijkstra(w)
+    policy = np.full(mdp.n_states, -1, dtype=np.int64)
+    live = np.flatnonzero((pred >= 0) & (pred < mdp.n_states) & ~mdp.goal)
+    if live.size:
+        policy[live] = rows[g.next_edges(w, live, pred[live])]
     return Policy(policy)
 
 
@@ -218,7 +227,8 @@ def multichain_matrices(mdp: MDP) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     return E, (E - mdp.P.T).tocsr()
 
 
-def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None) -> Policy:
+def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = None,
+                   time_limit: float | None = None) -> Policy:
     """Puterman's multichain dual LP, with a strictly positive start weight.
 
     min c.x  s.t.  (E - P^T) x = 0,  E x + (E - P^T) y = alpha',  x, y >= 0.
@@ -231,6 +241,13 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     theorem's premise unmet.
     """
     n, m = mdp.n_states, mdp.n_rows
+    t0 = time.perf_counter()
+    if m > ITERATE_ROWS:
+        rows = optimal_average(mdp, cost, None if time_limit is None else 0.5 * time_limit, secondary)
+        if rows is not None:
+            return Policy(rows)
+        if time_limit is not None:
+            time_limit = max(time_limit - (time.perf_counter() - t0), 0.01)
     E, D = multichain_matrices(mdp)
     alpha = 0.5 * mdp.initial + 0.5 / n
     Z = sp.csr_matrix((n, m))
@@ -239,10 +256,18 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
     c = np.r_[cost, np.zeros(m)]
     lo, hi = np.zeros(2 * m), np.full(2 * m, lp.INF)
     big = m > LP_IPM_ROWS  # crossover still returns a basic solution, as recovery needs
-    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big)
-    if res.status != "optimal" and big:  # IPM trouble (badly scaled costs): simplex then
+    t0 = time.perf_counter()
+
+    def left() -> float | None:
+        return None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.01)
+
+    res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=not big, ipm=big, time_limit=left())
+    if res.status not in ("optimal", "time_limit") and big:  # IPM trouble (badly scaled costs): simplex then
         big = False
-        res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True)
+        res = lp.solve(c, A, rhs, rhs, lo, hi, simplex=True, time_limit=left())
+    if res.status == "time_limit" or (time_limit is not None and time.perf_counter() - t0 > time_limit):
+        raise TimeLimitReached(f"the average-cost LP ({n} states, {m} rows) did not finish within "
+                               f"{time_limit:g} s; raise the time limit (--time-limit, alternatives.time_limit)")
     if res.status != "optimal":
         raise RuntimeError(f"multichain LP: HiGHS status {res.status} {res.message}")
     if secondary is not None and res.reduced_costs is not None:
@@ -253,7 +278,7 @@ def _multichain_lp(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
         hi2 = hi.copy()
         hi2[res.reduced_costs > IMPROVE_TOL * (1.0 + np.abs(c))] = 0.0
         res2 = lp.solve(np.r_[np.asarray(secondary, dtype=float), np.zeros(m)], A, rhs, rhs, lo, hi2,
-                        simplex=not big, ipm=big)
+                        simplex=not big, ipm=big, time_limit=left())
         if res2.status == "optimal":
             res = res2
     x, y = res.x[:m], res.x[m:]
