@@ -94,7 +94,7 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.domain import _read
     from explainable_nav.navigation.explanation import explain
-    from explainable_nav.navigation.formats import Mission, dump_yaml_map, yaml_map
+    from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map, yaml_map
     from explainable_nav.navigation.profiles import Price, PriceProfile
     from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
     from explainable_nav.core.alternatives import find_alternatives
@@ -168,6 +168,13 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
         out["yaml_parse_csafe"], _ = timed(lambda: yaml.load(path.read_text(), Loader=yaml.CSafeLoader),
                                            1 if label == "100k" else repeat)
         out["yaml_build"], _ = timed(lambda: yaml_map(data, str(path), "floor"), repeat)
+        # The same map in JSON (load_map reads our schema from a .json file too): libyaml builds
+        # Python objects at ~1 MB/s, json at tens of MB/s, so a building-sized map loads fast as JSON.
+        jpath = Path(d) / "floor.json"
+        jpath.write_text(json.dumps(data))
+        out["json_mb"] = jpath.stat().st_size / 1e6
+        out["json_load"], loaded = timed(lambda: load_map(jpath), 1 if label == "100k" else repeat)
+        assert loaded.graph.number_of_nodes() == nav.graph.number_of_nodes()
     return out
 
 
@@ -212,6 +219,8 @@ def print_size(r: dict) -> None:
     if "yaml_mb" in r:
         print(f"  yaml ({r['yaml_mb']:.1f} MB): parse {r['yaml_parse']:.3f}s (CSafeLoader {r['yaml_parse_csafe']:.3f}s)  "
               f"build {r['yaml_build']:.3f}s")
+        print(f"  json ({r['json_mb']:.1f} MB, same map): load_map {r['json_load']:.3f}s "
+              f"= {r['json_load'] / (r['yaml_parse'] + r['yaml_build']):.2f}x the YAML's parse + build")
     else:
         print("  yaml: skipped (--yaml-sizes)")
     print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms")
