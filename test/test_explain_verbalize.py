@@ -6,6 +6,8 @@ test states the numbers it feeds in and the words it expects back.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -261,3 +263,22 @@ def test_unknown_style_is_a_clear_error():
 def test_facts_need_a_value_for_every_qa():
     with pytest.raises(ValueError, match=r"solution.qa: no value for collision, intrusiveness"):
         ExplanationFacts("total", QAS, PlanFacts({"travel_time": 1.0}))
+
+
+
+@pytest.mark.parametrize("style", ["paper", "xplanning"])
+def test_an_alternative_cut_short_by_its_time_limit_says_how_far_from_the_best_it_may_be(style):
+    # Issue 14: an unproven alternative must not read as the best possible; a proven one reads as before.
+    sol, alt = _plan(125.0, 0.6, 7, 5, 0), _plan(133.0, 0.4, 7, 5, 0)
+
+    def text(**proof) -> str:
+        a = dataclasses.replace(_alt("collision", alt), **proof)
+        return "\n\n".join(_text(_contrast(sol, [a]), style))
+
+    proven = text()
+    assert "time limit" not in proven
+    within = text(proven_optimal=False, gap=0.0291)
+    note = " (I stopped searching at my time limit: this alternative is within 3 % of the best possible.)"
+    assert within == proven + note
+    assert text(proven_optimal=False, gap=None) == proven + note.replace("within 3 % of the best possible",
+                                                                         "not proven optimal")

@@ -174,3 +174,16 @@ def test_alternative_message_carries_its_gap(proven, gap, wire):
     back = deserialize_message(serialize_message(msg), Explanation)
     assert back.alternatives[0].proven_optimal is proven
     assert back.alternatives[0].gap == wire
+
+
+@pytest.mark.parametrize("gap", [0.031, None])
+def test_an_unproven_alternative_reads_the_same_through_the_message(gap):
+    # The explainer words what the planner sent: the time-limit note must survive the wire (gap inf = no bound).
+    import dataclasses
+
+    c = small_contrast()
+    c = dataclasses.replace(c, alternatives=(dataclasses.replace(c.alternatives[0], proven_optimal=False, gap=gap),))
+    msg = deserialize_message(serialize_message(convert.explanation_msg(c, position=POS.get)), Explanation)
+    direct = verbalize(ExplanationFacts.from_contrast(c), "paper", wording=NAV_WORDING)
+    assert "I stopped searching at my time limit" in direct
+    assert verbalize(convert.facts_from_msg(msg, c.mdp.qas), "paper", wording=NAV_WORDING) == direct

@@ -46,6 +46,9 @@ class AlternativeFacts:
     plan: PlanFacts
     gains: Mapping[str, float]
     losses: Mapping[str, float]
+    # How good the search proved it (core.results.optimality_phrase): an alternative cut short by
+    # its time limit is said to be so, with its gap, so that no one reads it as the best possible.
+    optimality: str = "proven optimal"
 
 
 @dataclass(frozen=True)
@@ -130,7 +133,8 @@ class ExplanationFacts:
         alts = []
         for a in contrast.alternatives:
             pf = facts(a.plan)
-            alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, contrast.mdp.qa_names, tol)))
+            alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, contrast.mdp.qa_names, tol),
+                                         optimality=a.optimality))
         skipped = tuple(_skipped_facts(s, contrast, sol) for s in contrast.skipped)
         return cls(criterion=contrast.mdp.criterion, qas=contrast.mdp.qas, solution=sol,
                    alternatives=tuple(alts), skipped=skipped, per=per, tolerance=tol)

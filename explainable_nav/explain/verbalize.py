@@ -352,6 +352,17 @@ def _paper_infeasible(qa: QA, threshold: float | None, wd, per: str | None) -> s
 
 
 def _paper_alternative(facts: ExplanationFacts, alt: AlternativeFacts, wd, subject: str) -> str:
+    return _paper_alternative_words(facts, alt, wd, subject) + _optimality_note(alt)
+
+
+def _optimality_note(alt: AlternativeFacts) -> str:
+    """Nothing for a proven alternative; else what the time limit left open, in both styles."""
+    if alt.optimality == "proven optimal":
+        return ""
+    return f" (I stopped searching at my time limit: this alternative is {alt.optimality}.)"
+
+
+def _paper_alternative_words(facts: ExplanationFacts, alt: AlternativeFacts, wd, subject: str) -> str:
     ref = _paper_reference(alt.plan)
     if not alt.gains:
         return (f"I also considered another policy{ref} for a lower {_paper_noun(facts.qa(alt.improves), wd)}, "
@@ -442,7 +453,7 @@ def _xplanning(facts: ExplanationFacts, wd) -> str:
             verb = "is" if len(dec) == 1 else "are"
             text += (f" However, I didn't choose that policy because it would {_join_xplanning(losses)}. "
                      f"{_sentence(f'{_join_xplanning(dec)} {verb} not worth {_join_xplanning(inc)}')}")
-        paragraphs.append(text)
+        paragraphs.append(text + _optimality_note(alt))
     return "\n\n".join(paragraphs)
 
 

@@ -27,7 +27,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import MDP, QA, ModelError, QAKind
 from explainable_nav.core.policy import Policy
-from explainable_nav.core.results import Contrast, Plan, SkipReason
+from explainable_nav.core.results import Contrast, Plan, SkipReason, optimality_phrase
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts
 from explainable_nav.navigation.policy_io import route_text
 from explainable_nav.navigation.roadmap import Grid
@@ -173,7 +173,8 @@ def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: flo
     alts = []
     for a in msg.alternatives:
         pf = _plan_facts(a.plan, describe)
-        alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, names, tolerance)))
+        alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, names, tolerance),
+                                     optimality=optimality_phrase(a.proven_optimal, a.gap if math.isfinite(a.gap) else None)))
     skipped = []
     for s in msg.skipped:
         try:
