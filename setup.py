@@ -1,11 +1,30 @@
 """ament_python package: builds with colcon on a full Jazzy install and with pip in a venv."""
 
 import os
-from glob import glob
+import sys
 
 from setuptools import find_packages, setup
 
 PACKAGE = "explainable_nav"
+
+def requirements(path: str, ros: bool = False) -> list[str]:
+    """The requirement lines of ``path``, the one list of dependencies (package.xml is tested
+    against it). The ROS 2 wheels (``ros-jazzy-*``) are left out unless ``ros``: under colcon they
+    come from the ROS install, which pip cannot see."""
+    with open(path, encoding="utf-8") as f:
+        lines = [line.split("#")[0].strip() for line in f]
+    return [r for r in lines if r and (ros or not r.startswith("ros-jazzy-"))]
+
+
+def _ros_executables() -> list[str]:
+    """``ros2 run explainable_nav planner|explainer`` finds executables by these plain names in
+    lib/explainable_nav (setup.cfg puts scripts there): only for colcon's ``setup.py install`` /
+    ``develop``. A pip install (a wheel) would put them on a venv's PATH, where they must say
+    whose they are (``explainable-nav-planner``)."""
+    if not {"install", "develop"} & set(sys.argv[1:]):
+        return []
+    return ["planner = explainable_nav.ros.planner_node:main", "explainer = explainable_nav.ros.explainer_node:main"]
+
 
 def _config_tree() -> list[tuple[str, list[str]]]:
     """config/ and its sub-folders (maps, missions, examples) under share/explainable_nav."""
@@ -21,24 +40,16 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*", "bench"]),
-    package_data={PACKAGE: ["data/*", "data/**/*"]},
     include_package_data=True,
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/launch", ["launch/explainable_nav.launch.py"]),
         *_config_tree(),
     ],
     python_requires=">=3.10",
-    install_requires=[
-        "numpy>=1.24",
-        "scipy>=1.10",
-        "networkx>=3.0",
-        "highspy>=1.7",
-        "mcap>=1.1",
-        "PyYAML>=6.0",
-        "matplotlib>=3.6",
-    ],
-    extras_require={"test": ["pytest>=7", "hypothesis>=6", "pytest-timeout", "rosbags>=0.10", "mcap-ros2-support>=0.5"]},
+    install_requires=requirements("requirements.txt"),
+    extras_require={"test": requirements("requirements-test.txt")},
     zip_safe=True,
     maintainer="explainable_nav developers",
     maintainer_email="dev@explainable-nav.invalid",
@@ -47,8 +58,9 @@ setup(
     entry_points={
         "console_scripts": [
             "explainable-nav = explainable_nav.cli:main",
-            "planner = explainable_nav.ros.planner_node:main",
-            "explainer = explainable_nav.ros.explainer_node:main",
+            "explainable-nav-planner = explainable_nav.ros.planner_node:main",
+            "explainable-nav-explainer = explainable_nav.ros.explainer_node:main",
+            *_ros_executables(),
         ],
     },
 )

@@ -1,9 +1,11 @@
 # Parameters of the explainer node (explainable_nav.ros.explainer_node), every one with its default.
 #   ros2 run explainable_nav explainer --ros-args --params-file config/explainer.yaml
-explainer:
+# /**/ matches the node in any namespace (a robot's, e.g. /robot1/explainer, or none).
+/**/explainer:
   ros__parameters:
     style: paper                 # paper | xplanning
-    planner: /planner            # the node whose ~/why_not and ~/check_preference solve queries
+    planner: planner             # the node whose ~/why_not and ~/check_preference solve queries
+                                 # (relative: the planner in the explainer's namespace)
     service_timeout: 60.0        # seconds to wait for the planner's answer
     markers:
       line_width: 0.15           # metres, a full-speed leg; slower legs are thinner

@@ -2,18 +2,21 @@
 #   ros2 run explainable_nav planner --ros-args --params-file config/planner.yaml
 #   explainable-nav bringup --params-file config/planner.yaml --params-file config/explainer.yaml
 # `ros2 param describe /planner <name>` (or the node's source) gives each one's description.
-planner:
+# /**/ matches the node in any namespace (a robot's, e.g. /robot1/planner, or none).
+/**/planner:
   ros__parameters:
     # Map source: a map file (our YAML or the original's JSON), or empty to build a roadmap
     # from the occupancy grid on map_topic and the two Nav2-style semantic masks.
     map_file: ""
-    map_topic: /map
-    area_mask_topic: /explainable_nav/area_mask        # cell values: roadmap.area_values
-    density_mask_topic: /explainable_nav/density_mask  # cell values: roadmap.density_values
-    goal_topic: /goal_pose                 # RViz "2D Goal Pose"
-    initialpose_topic: /initialpose        # RViz "2D Pose Estimate"
+    map_topic: map                         # relative (Nav2's manner): a namespace moves every topic
+    area_mask_topic: explainable_nav/area_mask         # cell values: roadmap.area_values
+    density_mask_topic: explainable_nav/density_mask   # cell values: roadmap.density_values
+    goal_topic: goal_pose                  # RViz "2D Goal Pose"
+    initialpose_topic: initialpose         # RViz "2D Pose Estimate"
+    pose_topic: amcl_pose                  # the robot's localisation; each new goal starts at its latest pose
+    pose_type: PoseWithCovarianceStamped   # or Odometry (nav_msgs) for an odometry topic; pose_topic "" = none
     frame_id: map
-    start: ""                              # a location id or "x,y"; empty: the last /initialpose
+    start: ""                              # a location id or "x,y"; empty: the latest pose or initialpose
     patrol: []                             # e.g. [h2, copy_room, lab]: patrol them in order forever (long-run
                                            # average cost, explained per round); [] = goals from goal_topic
     snap_tolerance: 1.5                    # metres from a pose to its nearest location

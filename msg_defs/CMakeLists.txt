@@ -51,36 +51,42 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SkippedQA.msg"
   "msg/Explanation.msg"
   "msg/PlannerStatus.msg"
+  "msg/QADefinition.msg"
+  "msg/Location.msg"
+  "msg/Corridor.msg"
+  "msg/Context.msg"
+  "msg/PreferenceQuery.msg"
+  "msg/PreferenceAnswer.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
   DEPENDENCIES std_msgs geometry_msgs
 )
 
-if(DEFINED SKBUILD)
-  # Wheel bug: the exported *__rosidl_generator_pyExport.cmake files of the ROS wheels name
-  # include dirs of the wheels' build machine (e.g. /opt/python/cp311-cp311/include/python3.11),
-  # and CMake's generate step rejects imported targets with non-existent include dirs.
-  # Drop the missing entries from every imported target that this directory can see.
-  function(_drop_missing_include_dirs)
-    get_property(_targets DIRECTORY PROPERTY IMPORTED_TARGETS)
-    foreach(_target IN LISTS _targets)
-      get_target_property(_type ${_target} TYPE)
-      if(_type STREQUAL "INTERFACE_LIBRARY" OR _type MATCHES "LIBRARY$")
-        get_target_property(_dirs ${_target} INTERFACE_INCLUDE_DIRECTORIES)
-        if(_dirs)
-          set(_kept "")
-          foreach(_dir IN LISTS _dirs)
-            if(_dir MATCHES "^\\$<" OR EXISTS "${_dir}")
-              list(APPEND _kept "${_dir}")
-            endif()
-          endforeach()
-          set_target_properties(${_target} PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_kept}")
-        endif()
+# Wheel bug: the exported *__rosidl_generator_pyExport.cmake files of the ROS wheels name
+# include dirs of the wheels' build machine (e.g. /opt/python/cp311-cp311/include/python3.11),
+# and CMake's generate step rejects imported targets with non-existent include dirs. This hits
+# every build against the wheels (pip's and colcon's alike), so it runs for every build; on a
+# full ROS install every folder exists and nothing is dropped.
+# Drop the missing entries from every imported target that this directory can see.
+function(_drop_missing_include_dirs)
+  get_property(_targets DIRECTORY PROPERTY IMPORTED_TARGETS)
+  foreach(_target IN LISTS _targets)
+    get_target_property(_type ${_target} TYPE)
+    if(_type STREQUAL "INTERFACE_LIBRARY" OR _type MATCHES "LIBRARY$")
+      get_target_property(_dirs ${_target} INTERFACE_INCLUDE_DIRECTORIES)
+      if(_dirs)
+        set(_kept "")
+        foreach(_dir IN LISTS _dirs)
+          if(_dir MATCHES "^\\$<" OR EXISTS "${_dir}")
+            list(APPEND _kept "${_dir}")
+          endif()
+        endforeach()
+        set_target_properties(${_target} PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_kept}")
       endif()
-    endforeach()
-  endfunction()
-  _drop_missing_include_dirs()
-endif()
+    endif()
+  endforeach()
+endfunction()
+_drop_missing_include_dirs()
 
 ament_export_dependencies(rosidl_default_runtime)
 ament_package()

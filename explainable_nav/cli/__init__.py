@@ -47,7 +47,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 sub.add_parser(name, help="(not available in this build)")
         else:
             sub.add_parser(name, add_help=False)
-    args = parser.parse_args(argv)
+    if wanted == "bringup":  # ROS arguments follow --ros-args, as for any ROS 2 executable
+        from explainable_nav.cli.bringup import split_ros_args
+
+        ours, ros = split_ros_args(argv)
+        args = parser.parse_args(ours)
+        args.ros_args = ros
+    else:
+        args = parser.parse_args(argv)
     from explainable_nav.core.model import ModelError
 
     try:

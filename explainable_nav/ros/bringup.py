@@ -6,9 +6,10 @@ otherwise each node follows its own ``record`` parameter.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import rclpy
+from rclpy.parameter import Parameter
 
 from explainable_nav.ros.common import Recording, spin
 
@@ -26,12 +27,14 @@ def make_nodes(recording: Recording | None = None, planner_overrides: Sequence =
     return [planner, explainer]
 
 
-def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
-    """Init, start both nodes, spin until Ctrl-C, close the recording, shut down."""
+def run(ros_args: Sequence[str] = (), record_dir: str | None = None,
+        planner_parameters: Mapping[str, Any] | None = None) -> int:
+    """Init, start both nodes, spin until Ctrl-C, close the recording, shut down.
+    ``planner_parameters`` override the planner's (over parameter files and ``--ros-args``)."""
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:
-        nodes = make_nodes(recording)
+        nodes = make_nodes(recording, [Parameter(n, value=v) for n, v in (planner_parameters or {}).items()])
     except Exception:
         if recording:
             recording.close()

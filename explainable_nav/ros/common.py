@@ -14,24 +14,28 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from explainable_nav.core.model import ModelError
+from explainable_nav.ros import names
+from explainable_nav.ros.names import absolute
 from explainable_nav.ros.recorder import McapRecorder
 
-# --- topics (absolute, so that a namespace or a renamed node does not split the graph) ---
-PLAN_TOPIC = "/explainable_nav/plan"  # explainable_nav_msgs/Explanation without text: planner -> explainer
-CONTEXT_TOPIC = "/explainable_nav/context"  # std_msgs/String JSON: QA vocabulary + roadmap, planner -> explainer
-STATUS_TOPIC = "/explainable_nav/status"  # explainable_nav_msgs/PlannerStatus
-EXPLANATION_TOPIC = "/explainable_nav/explanation"  # explainable_nav_msgs/Explanation
-TEXT_TOPIC = "/explainable_nav/explanation_text"  # std_msgs/String
-PATH_TOPIC = "/explainable_nav/path"  # nav_msgs/Path
-MARKERS_TOPIC = "/explainable_nav/markers"  # visualization_msgs/MarkerArray
-ANSWERS_TOPIC = "/explainable_nav/answers"  # explainable_nav_msgs/Explanation: Explain service answers (recorded)
-PREFERENCE_REQUESTS_TOPIC = "/explainable_nav/preference_requests"  # std_msgs/String JSON: CheckPreference
-#   requests as received (recorded); the answers, each field of the response (the plans too):
-PREFERENCE_ANSWERS_TOPIC = "/explainable_nav/preference_answers"
-PARAMETERS_TOPIC = "/planner/parameter_changes"  # std_msgs/String JSON: all at start-up, then each change (recorded)
-REQUESTS_TOPIC = "/planner/requests"  # std_msgs/String JSON: each goal / re-plan the planner took on (recorded)
-EXPLAIN_SERVICE = "/explainable_nav/explain"
-CHECK_PREFERENCE_SERVICE = "/explainable_nav/check_preference"
+# --- the names as they resolve without a namespace: what a recording of one robot holds, what
+# replay looks for. The nodes use the relative names of explainable_nav.ros.names. ---
+PLAN_TOPIC = absolute(names.PLAN)  # explainable_nav_msgs/Explanation without text: planner -> explainer
+CONTEXT_TOPIC = absolute(names.CONTEXT)  # explainable_nav_msgs/Context (old recordings: std_msgs/String JSON)
+STATUS_TOPIC = absolute(names.STATUS)  # explainable_nav_msgs/PlannerStatus
+EXPLANATION_TOPIC = absolute(names.EXPLANATION)  # explainable_nav_msgs/Explanation
+TEXT_TOPIC = absolute(names.TEXT)  # std_msgs/String
+PATH_TOPIC = absolute(names.PATH)  # nav_msgs/Path
+MARKERS_TOPIC = absolute(names.MARKERS)  # visualization_msgs/MarkerArray
+ANSWERS_TOPIC = absolute(names.ANSWERS)  # explainable_nav_msgs/Explanation: Explain service answers (recorded)
+#: CheckPreference requests as received and their answers (recorded); explainable_nav_msgs/PreferenceQuery
+#: and PreferenceAnswer (old recordings: std_msgs/String JSON)
+PREFERENCE_REQUESTS_TOPIC = absolute(names.PREFERENCE_REQUESTS)
+PREFERENCE_ANSWERS_TOPIC = absolute(names.PREFERENCE_ANSWERS)
+PARAMETERS_TOPIC = absolute(names.PARAMETERS)  # std_msgs/String JSON: all at start-up, then each change (recorded)
+REQUESTS_TOPIC = absolute(names.REQUESTS)  # std_msgs/String JSON: each goal / re-plan the planner took on (recorded)
+EXPLAIN_SERVICE = absolute(names.EXPLAIN_SERVICE)
+CHECK_PREFERENCE_SERVICE = absolute(names.CHECK_PREFERENCE_SERVICE)
 
 #: nav2 map_server's QoS for /map and the costmap-filter masks; also used for our latched outputs.
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,

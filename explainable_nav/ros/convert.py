@@ -8,7 +8,7 @@ unit-tested without DDS:
 - ``nav_msgs/OccupancyGrid`` <-> :class:`~explainable_nav.navigation.roadmap.Grid`;
 - poses -> map-frame coordinates, with the errors a user can act on;
 - a plan -> ``nav_msgs/Path``; plans and area kinds -> ``visualization_msgs/MarkerArray``;
-- the problem context (QA vocabulary + roadmap) <-> JSON for a ``std_msgs/String``.
+- the problem context (QA vocabulary + roadmap) as JSON data (on the wire: :mod:`~explainable_nav.ros.context`).
 """
 
 from __future__ import annotations
@@ -306,9 +306,11 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
     return verbalize(facts, style)
 
 
-def parse_context(text: str) -> dict[str, Any]:
-    """The inverse of :func:`context_json`; ``qas`` become :class:`QA` objects."""
-    d = json.loads(text)
+def parse_context(text: str | Mapping[str, Any]) -> dict[str, Any]:
+    """The inverse of :func:`context_json` (its JSON text, or that data as
+    :func:`~explainable_nav.ros.context.context_data` reads it off the wire); ``qas`` become
+    :class:`QA` objects."""
+    d = json.loads(text) if isinstance(text, str) else dict(text)
     d["qas"] = tuple(qa_from_dict(q) for q in d.get("qas", ()))
     return d
 
@@ -419,7 +421,7 @@ def plan_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[float
     plans = [("solution", msg.solution)] + [(f"alternative_{a.improves}", a.plan) for a in msg.alternatives]
     segs = [_segments(p, positions) for _, p in plans]
     top = max([sp for ss in segs for *_, sp in ss] or [1.0]) or 1.0
-    arr = MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])
+    arr = clear_markers(header)
     mid = 0
     for k, ((ns, _), ss) in enumerate(zip(plans, segs)):
         r, g, b = PLAN_COLOURS[k % len(PLAN_COLOURS)]
@@ -455,3 +457,8 @@ def area_markers(locations: Iterable[Mapping[str, Any]], header: Header, size: f
         m.color = ColorRGBA(r=r, g=g, b=b, a=0.8)
         out.append(m)
     return out
+
+
+def clear_markers(header: Header) -> MarkerArray:
+    """A MarkerArray that deletes every marker shown (RViz's DELETEALL): the plan is stale."""
+    return MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])

@@ -1,12 +1,15 @@
 """The explainer node: the planner's typed result in, words and pictures out.
 
-Subscribes to the planner's result (:data:`~explainable_nav.ros.common.PLAN_TOPIC`) and
-problem context; publishes the typed ``Explanation`` with its text, the text alone on a
+Subscribes to the planner's result (``explainable_nav/plan``), its typed problem context and
+its status (an ERROR for a newer plan than the one shown clears the stale path and markers);
+publishes the typed ``Explanation`` with its text, the text alone on a
 ``std_msgs/String``, the solution's ``nav_msgs/Path`` and a ``MarkerArray`` (one colour per
 plan, full-speed legs wide and solid, half-speed legs thin and translucent; area kinds as
 coloured shapes). Serves ``Explain`` (the current explanation, or a "why not improve QA q by
 d?" answer) and ``CheckPreference``; the solving behind both is the planner's (``~/why_not``,
-``~/check_preference`` of the planner node), so the problem lives in one place.
+``~/check_preference`` of the planner node), so the problem lives in one place. All names are
+relative (:mod:`~explainable_nav.ros.names`): the ``planner`` parameter, ``planner`` by default,
+finds the planner of the explainer's own namespace.
 
     ros2 run explainable_nav explainer --ros-args --params-file config/explainer.yaml
 """
@@ -14,7 +17,6 @@ d?" answer) and ``CheckPreference``; the solving behind both is the planner's (`
 from __future__ import annotations
 
 import copy
-import json
 import threading
 import time
 from typing import Any
@@ -28,12 +30,10 @@ from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.explain.verbalize import STYLES
-from explainable_nav.ros import convert
-from explainable_nav.ros.common import (ANSWERS_TOPIC, CHECK_PREFERENCE_SERVICE, CONTEXT_TOPIC, EXPLAIN_SERVICE,
-                                        EXPLANATION_TOPIC, LATCHED, MARKERS_TOPIC, PATH_TOPIC, PLAN_TOPIC,
-                                        PREFERENCE_ANSWERS_TOPIC, PREFERENCE_REQUESTS_TOPIC, TEXT_TOPIC, Recording,
-                                        declare, failure_reason, run_main)
-from explainable_nav_msgs.msg import Explanation
+from explainable_nav.ros import convert, names
+from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.context import context_data
+from explainable_nav_msgs.msg import Context, Explanation, PlannerStatus, PreferenceAnswer, PreferenceQuery
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
 
@@ -41,8 +41,8 @@ class ExplainerNode(Node):
     def __init__(self, recording: Recording | None = None, record_inputs: bool = True, **kwargs: Any) -> None:
         super().__init__("explainer", **kwargs)
         declare(self, "style", "paper", f"Wording of the explanations: {' | '.join(STYLES)}")
-        declare(self, "planner", "/planner", "Name of the planner node whose ~/why_not and ~/check_preference "
-                "services solve the queries", True)
+        declare(self, "planner", names.PLANNER_NODE, "Name of the planner node whose ~/why_not and "
+                "~/check_preference services solve the queries; relative: the planner in this node's namespace", True)
         declare(self, "service_timeout", 60.0, "Seconds to wait for the planner's answer to a query")
         declare(self, "markers.line_width", 0.15, "Width in metres of a full-speed leg in the plan markers")
         declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
@@ -56,23 +56,27 @@ class ExplainerNode(Node):
         self._context: dict[str, Any] | None = None
         self._pending: Explanation | None = None
         self._latest: Explanation | None = None
+        self._query_id = 0
 
         group = ReentrantCallbackGroup()
-        self._explanation_pub = self.create_publisher(Explanation, EXPLANATION_TOPIC, LATCHED)
-        self._text_pub = self.create_publisher(String, TEXT_TOPIC, LATCHED)
-        self._path_pub = self.create_publisher(Path, PATH_TOPIC, LATCHED)
-        self._markers_pub = self.create_publisher(MarkerArray, MARKERS_TOPIC, LATCHED)
+        self._explanation_pub = self.create_publisher(Explanation, names.EXPLANATION, LATCHED)
+        self._text_pub = self.create_publisher(String, names.TEXT, LATCHED)
+        self._path_pub = self.create_publisher(Path, names.PATH, LATCHED)
+        self._markers_pub = self.create_publisher(MarkerArray, names.MARKERS, LATCHED)
         # Service traffic goes out on topics too, so a recording (and any tool) sees it.
-        self._answers_pub = self.create_publisher(Explanation, ANSWERS_TOPIC, 10)
-        self._preference_requests_pub = self.create_publisher(String, PREFERENCE_REQUESTS_TOPIC, 10)
-        self._preference_answers_pub = self.create_publisher(String, PREFERENCE_ANSWERS_TOPIC, 10)
-        self.create_subscription(Explanation, PLAN_TOPIC, self._on_plan, LATCHED, callback_group=group)
-        self.create_subscription(String, CONTEXT_TOPIC, self._on_context, LATCHED, callback_group=group)
+        self._answers_pub = self.create_publisher(Explanation, names.ANSWERS, 10)
+        self._preference_requests_pub = self.create_publisher(PreferenceQuery, names.PREFERENCE_REQUESTS, 10)
+        self._preference_answers_pub = self.create_publisher(PreferenceAnswer, names.PREFERENCE_ANSWERS, 10)
+        self._plan_sub = self.create_subscription(Explanation, names.PLAN, self._on_plan, LATCHED, callback_group=group)
+        self._context_sub = self.create_subscription(Context, names.CONTEXT, self._on_context, LATCHED,
+                                                     callback_group=group)
+        self.create_subscription(PlannerStatus, names.STATUS, self._on_status, LATCHED, callback_group=group)
         planner = self._p("planner").rstrip("/")
         self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
-        self.create_service(Explain, EXPLAIN_SERVICE, self._on_explain, callback_group=group)
-        self.create_service(CheckPreference, CHECK_PREFERENCE_SERVICE, self._on_check_preference, callback_group=group)
+        self.create_service(Explain, names.EXPLAIN_SERVICE, self._on_explain, callback_group=group)
+        self.create_service(CheckPreference, names.CHECK_PREFERENCE_SERVICE, self._on_check_preference,
+                            callback_group=group)
         self.add_on_set_parameters_callback(self._validate)
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")
@@ -89,11 +93,11 @@ class ExplainerNode(Node):
         return SetParametersResult(successful=True)
 
     # --- inputs -----------------------------------------------------------------------------
-    def _on_context(self, msg: String) -> None:
+    def _on_context(self, msg: Context) -> None:
         if self._record_inputs:
-            self.recording.record(CONTEXT_TOPIC, msg, LATCHED)
+            self.recording.record(self._context_sub.topic_name, msg, LATCHED)
         try:
-            context = convert.parse_context(msg.data)
+            context = convert.parse_context(context_data(msg))
         except Exception as exc:  # noqa: BLE001 - a bad message is one log line; the node keeps serving
             self.get_logger().error(f"context: not a planner context ({type(exc).__name__}: {exc}); ignored")
             return
@@ -103,9 +107,22 @@ class ExplainerNode(Node):
         if pending is not None:
             self._explain_and_publish(pending)
 
+    def _on_status(self, msg: PlannerStatus) -> None:
+        """The planner failed a request newer than the plan shown: that plan is stale; clear it."""
+        with self._lock:
+            shown = self._latest
+            stale = msg.state == PlannerStatus.ERROR and shown is not None and msg.plan_id > shown.plan_id
+            if stale:
+                self._latest = None
+        if stale:
+            header = Header(frame_id=shown.header.frame_id or "map", stamp=msg.header.stamp)
+            self._publish(self._path_pub, names.PATH, Path(header=header), LATCHED)
+            self._publish(self._markers_pub, names.MARKERS, convert.clear_markers(header), LATCHED)
+            self.get_logger().info(f"plan {shown.plan_id} cleared: plan {msg.plan_id} failed: {msg.message}")
+
     def _on_plan(self, msg: Explanation) -> None:
         if self._record_inputs:
-            self.recording.record(PLAN_TOPIC, msg, LATCHED)
+            self.recording.record(self._plan_sub.topic_name, msg, LATCHED)
         with self._lock:
             if self._context is None:
                 self._pending = msg  # the latched context is on its way
@@ -132,18 +149,18 @@ class ExplainerNode(Node):
             self._latest = out
             positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
             locations = self._context.get("locations", ())
-        self._publish(self._explanation_pub, EXPLANATION_TOPIC, out, LATCHED)
-        self._publish(self._text_pub, TEXT_TOPIC, String(data=out.text), LATCHED)
+        self._publish(self._explanation_pub, names.EXPLANATION, out, LATCHED)
+        self._publish(self._text_pub, names.TEXT, String(data=out.text), LATCHED)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
-        self._publish(self._path_pub, PATH_TOPIC, convert.path_msg(out.solution, positions, header), LATCHED)
+        self._publish(self._path_pub, names.PATH, convert.path_msg(out.solution, positions, header), LATCHED)
         markers = convert.plan_markers(out, positions, float(self._p("markers.line_width")))
         markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
-        self._publish(self._markers_pub, MARKERS_TOPIC, markers, LATCHED)
+        self._publish(self._markers_pub, names.MARKERS, markers, LATCHED)
         self.get_logger().info(f"plan {out.plan_id}: {out.text.splitlines()[0] if out.text else ''}")
 
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
         pub.publish(msg)
-        self.recording.record(topic, msg, qos)
+        self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
@@ -171,7 +188,7 @@ class ExplainerNode(Node):
                 with self._lock:
                     latest = self._latest
                 if latest is None:
-                    raise ModelError("no explanation yet; send a goal on /goal_pose first")
+                    raise ModelError(f"no explanation yet; send a goal on {self.resolve_topic_name(names.GOAL)} first")
                 out = copy.copy(latest)
                 if style != latest.style:
                     out.style, out.text = style, self._words(latest, style)
@@ -186,14 +203,19 @@ class ExplainerNode(Node):
                 out.style, out.text = style, self._words(out, style, thresholds=theta)
                 response.message = answer.message
             response.explanation, response.success = out, True
-            self._publish(self._answers_pub, ANSWERS_TOPIC, out, 10)
+            self._publish(self._answers_pub, names.ANSWERS, out, 10)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"explain: {response.message}")
         return response
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
-        self._publish(self._preference_requests_pub, PREFERENCE_REQUESTS_TOPIC, _as_json(request), 10)
+        with self._lock:
+            self._query_id += 1
+            query_id = self._query_id
+        self._publish(self._preference_requests_pub, names.PREFERENCE_REQUESTS, PreferenceQuery(
+            header=self._stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
+            profile_file=request.profile_file), 10)
         try:
             answer = self._call(self._check, request)
             for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
@@ -202,15 +224,17 @@ class ExplainerNode(Node):
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
-        self._publish(self._preference_answers_pub, PREFERENCE_ANSWERS_TOPIC, _as_json(response), 10)
+        record = PreferenceAnswer(header=self._stamp(), query_id=query_id)
+        for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
+            setattr(record, field, getattr(response, field))
+        self._publish(self._preference_answers_pub, names.PREFERENCE_ANSWERS, record, 10)
         return response
+
+    def _stamp(self) -> Header:
+        return Header(stamp=self.get_clock().now().to_msg())
 
     def close(self) -> None:
         self.recording.close()
-
-
-def _as_json(msg: Any) -> String:
-    return String(data=json.dumps(convert.message_dict(msg), sort_keys=True))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,10 +1,13 @@
 """The planner node: map (+ semantic masks) and goals in, the typed plan with its alternatives out.
 
-Inputs: ``/map`` and two Nav2-style mask grids (area kinds, obstacle density) as map_server
-publishes them, or a map file (``map_file``); ``/goal_pose`` as RViz's "2D Goal Pose" sends it;
-``/initialpose`` ("2D Pose Estimate") or the ``start`` parameter. Outputs: the typed result
-:data:`~explainable_nav.ros.common.PLAN_TOPIC` (an ``Explanation`` without text), the problem
-context for the explainer (:data:`~explainable_nav.ros.common.CONTEXT_TOPIC`) and the status.
+Inputs (relative names, see :mod:`~explainable_nav.ros.names`): ``map`` and two Nav2-style mask
+grids (area kinds, obstacle density) as map_server publishes them, or a map file (``map_file``);
+``goal_pose`` as RViz's "2D Goal Pose" sends it; the start of each new goal from the robot's
+latest pose (``amcl_pose``, or an Odometry topic), ``initialpose`` ("2D Pose Estimate") or the
+``start`` parameter, whichever came last (:mod:`~explainable_nav.ros.localisation`). Outputs:
+the typed result ``explainable_nav/plan`` (an ``Explanation`` without text), the typed problem
+context for the explainer (``explainable_nav/context``) and the status. A new map or mask while
+a goal or patrol is active re-plans it (:class:`~explainable_nav.ros.reasons.ReplanReason`).
 
 The solve runs in its own callback group, off the threads that serve subscriptions and
 services; a newer goal supersedes an older one (only the latest result is published).
@@ -40,10 +43,11 @@ from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
-from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EVENTS, LATCHED, PARAMETERS_TOPIC, PLAN_TOPIC, REQUESTS_TOPIC,
-                                        STATUS_TOPIC,
-                                        Recording, declare, failure_reason, run_main)
+from explainable_nav.ros import convert, localisation, names
+from explainable_nav.ros.common import EVENTS, LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.context import context_msg
+from explainable_nav.ros.localisation import START_PARAMETER, Start
+from explainable_nav.ros.reasons import ReplanReason
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
@@ -63,6 +67,8 @@ class Request:
     start: str | tuple[float, float] | None
     reason: str
     patrol: tuple[str, ...] = ()
+    why: ReplanReason = ReplanReason.GOAL
+    start_source: str = START_PARAMETER
 
 
 class PlannerNode(Node):
@@ -74,7 +80,8 @@ class PlannerNode(Node):
         self._roadmap_dirty = False
         self._navmap: NavMap | None = None
         self._snapper: Snapper | None = None
-        self._start: str | tuple[float, float] | None = self._start_param(self._p("start"))
+        self._start = Start(self._start_param(self._p("start")))
+        self._pose_errors = localisation.ErrorOnce()
         self._goal: tuple[float, float] | None = None
         self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
         self._plan_id = 0
@@ -95,33 +102,38 @@ class PlannerNode(Node):
 
         self._io = ReentrantCallbackGroup()
         self._solver = MutuallyExclusiveCallbackGroup()
-        self._status_pub = self.create_publisher(PlannerStatus, STATUS_TOPIC, LATCHED)
-        self._plan_pub = self.create_publisher(convert.xmsg.Explanation, PLAN_TOPIC, LATCHED)
-        self._context_pub = self.create_publisher(String, CONTEXT_TOPIC, LATCHED)
+        self._status_pub = self.create_publisher(PlannerStatus, names.STATUS, LATCHED)
+        self._plan_pub = self.create_publisher(convert.xmsg.Explanation, names.PLAN, LATCHED)
+        self._context_pub = self.create_publisher(convert.xmsg.Context, names.CONTEXT, LATCHED)
         if not self._p("map_file"):
             for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
                                ("density_mask", "density_mask_topic")):
                 self.create_subscription(OccupancyGrid, self._p(topic),
-                                         self._guard(self._grid_callback(key, self._p(topic)), key),
+                                         self._guard(self._grid_callback(key, self._topic(topic)), key),
                                          LATCHED, callback_group=self._io)
         self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), EVENTS,
                                  callback_group=self._io)
         self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
                                  self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
-        self.create_service(Explain, "~/why_not", self._on_why_not, callback_group=self._io)
-        self.create_service(CheckPreference, "~/check_preference", self._on_check_preference, callback_group=self._io)
+        if self._p("pose_topic"):
+            pose_class, pose_qos = localisation.pose_type(self._p("pose_type"))
+            self.create_subscription(pose_class, self._p("pose_topic"), self._guard(self._on_pose, "pose"), pose_qos,
+                                     callback_group=self._io)
+        self.create_service(Explain, names.WHY_NOT, self._on_why_not, callback_group=self._io)
+        self.create_service(CheckPreference, names.PLANNER_CHECK_PREFERENCE, self._on_check_preference,
+                            callback_group=self._io)
         self._wake = self.create_guard_condition(self._work, callback_group=self._solver)
         self.create_timer(1.0, self._heartbeat, callback_group=self._io)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)
-        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
+        self.recording.record(self._topic(names.PARAMETERS), String(data=json.dumps(
             {"initial": True, "parameters": {n: p.value for n, p in self.get_parameters_by_prefix("").items()}},
             sort_keys=True, default=list)), 10)
-        source = self._p("map_file") or f"{self._p('map_topic')} + masks"
-        self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._p('goal_topic')} (map: {source})")
+        source = self._p("map_file") or f"{self._topic('map_topic')} + masks"
+        self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._topic('goal_topic')} (map: {source})")
         if self._patrol and self._navmap is not None:
             with self._lock:
-                self._new_request(None, f"patrol {', '.join(self._patrol)}")
+                self._new_request(None, f"patrol {', '.join(self._patrol)}", ReplanReason.PATROL)
             self._wake.trigger()
         if self.recording.path:
             self.get_logger().info(f"recording to {self.recording.path}")
@@ -131,16 +143,23 @@ class PlannerNode(Node):
         ro = True
         declare(self, "map_file", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
                 "map_topic + the two mask topics", ro)
-        declare(self, "map_topic", "/map", "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
-        declare(self, "area_mask_topic", "/explainable_nav/area_mask",
+        # Topic names are relative (Nav2's manner): a namespace moves them, -r remaps any one.
+        declare(self, "map_topic", names.MAP, "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
+        declare(self, "area_mask_topic", names.AREA_MASK,
                 "Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)", ro)
-        declare(self, "density_mask_topic", "/explainable_nav/density_mask",
+        declare(self, "density_mask_topic", names.DENSITY_MASK,
                 "Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)", ro)
-        declare(self, "goal_topic", "/goal_pose", "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)", ro)
-        declare(self, "initialpose_topic", "/initialpose",
+        declare(self, "goal_topic", names.GOAL, "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)", ro)
+        declare(self, "initialpose_topic", names.INITIALPOSE,
                 "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", ro)
+        declare(self, "pose_topic", names.POSE, "The robot's pose from its localisation, followed so that each "
+                "new goal starts where the robot is (AMCL's amcl_pose; or an odometry topic with pose_type "
+                "Odometry); empty: follow none", ro)
+        declare(self, "pose_type", "PoseWithCovarianceStamped", "Message type on pose_topic: "
+                f"{' | '.join(localisation.POSE_TYPES)}", ro)
         declare(self, "frame_id", "map", "Frame every pose must be in", ro)
-        declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the last /initialpose")
+        declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
+                "(pose_topic) or initialpose, whichever came last (setting it overrides them until the next pose)")
         # rclpy types an empty list default as a byte array: declare the type, then the empty default.
         self.declare_parameter("patrol", Parameter.Type.STRING_ARRAY, ParameterDescriptor(description=(
             "Patrol: location ids visited in order forever, planned under the long-run average cost and "
@@ -216,12 +235,14 @@ class PlannerNode(Node):
 
     def _parameters_set(self, params: list) -> None:
         changes = {p.name: p.value for p in params}
-        self.recording.record(PARAMETERS_TOPIC, String(data=json.dumps(
+        self.recording.record(self._topic(names.PARAMETERS), String(data=json.dumps(
             {"initial": False, "parameters": changes}, sort_keys=True, default=list)), 10)
         self.planning.settings = self._settings_from_params()
         with self._lock:
             if "start" in changes:
-                self._start = self._start_param(changes["start"])
+                start = Start(self._start_param(changes["start"]))
+                if start.where is not None or self._start.source == START_PARAMETER:
+                    self._start = start  # an emptied start keeps the pose that came after it
             if "patrol" in changes:
                 self._patrol = tuple(changes["patrol"])
             if any(n.startswith("roadmap.") for n in changes) and self._grids:
@@ -229,10 +250,11 @@ class PlannerNode(Node):
             mission = self._patrol or self._goal is not None
             replan = mission and any(n.startswith(REPLAN_PREFIXES) or n in ("start", "patrol") for n in changes)
             if replan:
-                self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}")
+                why = ReplanReason.PATROL if "patrol" in changes and self._patrol else ReplanReason.PARAMETERS
+                self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}", why)
             elif "patrol" in changes:
                 self._plan_id += 1  # a patrol still being solved is not published any more
-                self._status(PlannerStatus.IDLE, f"patrol cleared: waiting for a goal on {self._p('goal_topic')}")
+                self._status(PlannerStatus.IDLE, f"patrol cleared: waiting for a goal on {self._topic('goal_topic')}")
         if replan or self._roadmap_dirty:
             self._wake.trigger()
 
@@ -263,8 +285,12 @@ class PlannerNode(Node):
             self._wake.trigger()
         return callback
 
+    def _topic(self, name: str) -> str:
+        """The resolved name of a topic parameter (or of a name) in this node's namespace."""
+        return self.resolve_topic_name(self._p(name) if name.endswith("_topic") else name)
+
     def _on_goal(self, msg: PoseStamped) -> None:
-        self.recording.record(self._p("goal_topic"), msg, EVENTS)
+        self.recording.record(self._topic("goal_topic"), msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
         except ModelError as exc:
@@ -274,34 +300,55 @@ class PlannerNode(Node):
             patrol = self._patrol
             if not patrol:
                 self._goal = xy
-                req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})")
+                req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})", ReplanReason.GOAL)
         if patrol:
             self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
                         "to [] to send goals")
             return
-        self._status(PlannerStatus.SOLVING, f"received {req.reason}", 0.0, req.plan_id)
+        self._status(PlannerStatus.SOLVING, f"received {req.reason}; start: {self._start_of(req).describe()}", 0.0,
+                     req.plan_id)
         self._wake.trigger()
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
-        self.recording.record(self._p("initialpose_topic"), msg, EVENTS)
+        topic = self._topic("initialpose_topic")
+        self.recording.record(topic, msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
         except ModelError as exc:
             self._error(str(exc))
             return
         with self._lock:
-            self._start = xy
-        self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f})")
+            self._start = Start(xy, topic)
+        self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f}) from {topic}")
 
-    def _new_request(self, goal: tuple[float, float] | None, reason: str) -> Request:
+    def _on_pose(self, msg: Any) -> None:
+        """The robot's pose: the start of the next goal. Not recorded (it may come at 50 Hz): each
+        request's record holds the start it was planned from."""
+        topic = self._topic("pose_topic")
+        try:
+            xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
+        except ModelError as exc:
+            if self._pose_errors.first(str(exc)):
+                self._error(str(exc))
+            return
+        self._pose_errors.first(None)
+        with self._lock:
+            self._start = Start(xy, topic)
+
+    @staticmethod
+    def _start_of(req: Request) -> Start:
+        return Start(req.start, req.start_source)
+
+    def _new_request(self, goal: tuple[float, float] | None, reason: str, why: ReplanReason) -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
-        is set, the request is the patrol."""
+        is set, the request is the patrol. Each request starts from the latest start."""
         self._plan_id += 1
-        self._request = Request(self._plan_id, None if self._patrol else goal, self._start, reason, self._patrol)
+        self._request = Request(self._plan_id, None if self._patrol else goal, self._start.where, reason,
+                                self._patrol, why, self._start.source)
         r = self._request
-        self.recording.record(REQUESTS_TOPIC, String(data=json.dumps(
+        self.recording.record(self._topic(names.REQUESTS), String(data=json.dumps(
             {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
-             "patrol": list(r.patrol), "reason": reason})), 10)
+             "start_source": r.start_source, "patrol": list(r.patrol), "reason": reason, "why": why.value})), 10)
         return self._request
 
     # --- solving (the solver callback group) -----------------------------------------------
@@ -311,10 +358,16 @@ class PlannerNode(Node):
             grids = dict(self._grids)
             req, self._request = self._request, None
         if rebuild and self._rebuild(grids) and req is None:
-            with self._lock:
-                if self._patrol and self._request is None:  # a patrol needs no goal: plan it on the new roadmap
-                    req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap")
-                    self._request = None
+            with self._lock:  # the active mission, re-planned on the new roadmap
+                if self._request is None and self._patrol:
+                    req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap",
+                                            ReplanReason.MAP)
+                elif self._request is None and self._goal is not None:
+                    req = self._new_request(self._goal, f"goal ({self._goal[0]:.2f}, {self._goal[1]:.2f}) "
+                                            "on the new roadmap", ReplanReason.MAP)
+                self._request = None
+            if req is not None:
+                self._status(PlannerStatus.SOLVING, f"re-planning {req.reason}", 0.0, req.plan_id)
         if req is not None:
             self._solve(req)
 
@@ -351,7 +404,7 @@ class PlannerNode(Node):
 
         try:
             if nav is None:
-                raise ModelError(f"no map yet: publish {self._p('map_topic')} (and the masks) or set map_file")
+                raise ModelError(f"no map yet: publish {self._topic('map_topic')} (and the masks) or set map_file")
             if req.patrol:
                 solved = self.planning.solve_patrol(nav, req.patrol, req.plan_id, progress, cancelled)
                 what = "patrol " + " -> ".join(req.patrol + req.patrol[:1])
@@ -361,28 +414,40 @@ class PlannerNode(Node):
         except Superseded:
             return
         except ModelError as exc:
-            if self._current(req.plan_id):
-                self._error(str(exc), req.plan_id)
+            self._failed(req, str(exc))
             return
         except Exception as exc:  # noqa: BLE001 - the node must keep serving; one line says what broke
             self.get_logger().debug(traceback.format_exc())
-            if self._current(req.plan_id):
-                self._error(f"internal error while planning: {type(exc).__name__}: {exc}", req.plan_id)
+            self._failed(req, f"internal error while planning: {type(exc).__name__}: {exc}")
             return
         if not self._current(req.plan_id):
             return
         with self._lock:
             self._solved = solved
+        self._publish_plan(solved, req, what)
+
+    def _failed(self, req: Request, message: str) -> None:
+        """The current request has no plan: the last one is stale (the explainer clears its path on
+        this ERROR, whose plan id is newer than the plan it shows)."""
+        if not self._current(req.plan_id):
+            return
+        with self._lock:
+            self._solved = None
+        self._error(f"{req.reason}: {message}" if req.why is ReplanReason.MAP else message, req.plan_id)
+
+    def _publish_plan(self, solved: Solved, req: Request, what: str) -> None:
+        """Publish a solved request; ``req.why`` says whether it is a new goal or a re-plan, and why."""
         self._publish_context(solved)
-        msg = self._explanation(solved, solved.contrast)
-        self._publish(self._plan_pub, PLAN_TOPIC, msg, LATCHED)
+        self._publish(self._plan_pub, names.PLAN, self._explanation(solved, solved.contrast), LATCHED)
         c = solved.contrast
+        replanned = f" (re-planned: {req.why.says})" if req.why.is_replan else ""
         self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
-                     f"{solved.seconds * 1000:.0f} ms", 1.0, req.plan_id)
+                     f"{solved.seconds * 1000:.0f} ms; start: {self._start_of(req).describe()}{replanned}", 1.0,
+                     req.plan_id)
 
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
         start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
-                                        self._p("initialpose_topic"))
+                                        self._topic("initialpose_topic"))
         return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
 
     @staticmethod
@@ -398,12 +463,12 @@ class PlannerNode(Node):
 
     def _publish_context(self, solved: Solved) -> None:
         """Publish the context when it differs from the last one (it changes with the map or settings)."""
-        text = convert.context_of(solved, self._p("frame_id"), lattice=not self._p("map_file"))
-        key = json.loads(text)
-        key.pop("plan_id")
+        data = json.loads(convert.context_of(solved, self._p("frame_id"), lattice=not self._p("map_file")))
+        key = {k: v for k, v in data.items() if k != "plan_id"}
         if key == self._context_key:
             return
-        self._publish(self._context_pub, CONTEXT_TOPIC, String(data=text), LATCHED)
+        header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
+        self._publish(self._context_pub, names.CONTEXT, context_msg(data, header), LATCHED)
         self._context_key = key
 
     # --- queries (served on the io group, beside a running solve) -----------------------------
@@ -411,7 +476,7 @@ class PlannerNode(Node):
         with self._lock:
             solved = self._solved
         if solved is None:
-            raise ModelError(f"no plan yet; send a goal on {self._p('goal_topic')} first")
+            raise ModelError(f"no plan yet; send a goal on {self._topic('goal_topic')} first")
         return solved
 
     def _on_why_not(self, request: Any, response: Any) -> Any:
@@ -461,7 +526,7 @@ class PlannerNode(Node):
     # --- outputs ----------------------------------------------------------------------------
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
         pub.publish(msg)
-        self.recording.record(topic, msg, qos)
+        self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
     def _status(self, state: int, message: str, progress: float = 0.0, plan_id: int | None = None) -> None:
         msg = PlannerStatus(header=Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg()),
@@ -469,7 +534,7 @@ class PlannerNode(Node):
                             plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
         with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
             self._last_status = msg
-            self._publish(self._status_pub, STATUS_TOPIC, msg, LATCHED)
+            self._publish(self._status_pub, names.STATUS, msg, LATCHED)
 
     def _heartbeat(self) -> None:
         """While a long MILP runs, say every second that the planner is still solving."""

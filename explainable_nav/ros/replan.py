@@ -24,6 +24,8 @@ from explainable_nav.navigation.roadmap import build_roadmap
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, REQUESTS_TOPIC,
                                         STATUS_TOPIC)
+from explainable_nav.ros.context import context_data
+from explainable_nav.ros.names import absolute
 from explainable_nav.ros.planning import ROADMAP_PARAMETERS, Planning, Snapper, check_settings, roadmap_params
 
 GRIDS = (("map_topic", "map"), ("area_mask_topic", "area_mask"), ("density_mask_topic", "density_mask"))
@@ -75,7 +77,7 @@ class _Replanner:
             solved = self.planning().solve_patrol(nav, tuple(request["patrol"]), int(request["plan_id"]))
         else:
             start, goal = Snapper(nav).endpoints(request.get("start"), request["goal"], float(self.p["snap_tolerance"]),
-                                                 self.p.get("initialpose_topic", "/initialpose"))
+                                                 absolute(self.p.get("initialpose_topic", "initialpose")))
             solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
         context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"),
                                                            lattice=not self.p.get("map_file")))
@@ -86,7 +88,7 @@ def replan(inputs: Any) -> list[str]:
     """Re-solve the recorded inputs; the explanation texts the explainer would publish, in order."""
     finished = {m.plan_id for _, m in inputs.decoded(STATUS_TOPIC) if m.state in (2, 3)}  # DONE, ERROR
     styles = [m.style or "paper" for _, m in inputs.decoded(EXPLANATION_TOPIC) if m.text]
-    contexts = [json.loads(m.data) for _, m in inputs.decoded(CONTEXT_TOPIC)]
+    contexts = [context_data(m) for _, m in inputs.decoded(CONTEXT_TOPIC)]  # typed, or an old recording's JSON
     r: _Replanner | None = None
     texts: list[str] = []
     for rec, msg in inputs.decoded():
@@ -102,7 +104,7 @@ def replan(inputs: Any) -> list[str]:
             continue
         elif rec.type_name == "nav_msgs/msg/OccupancyGrid":
             for param, key in GRIDS:
-                if rec.topic == r.p.get(param):
+                if param in r.p and rec.topic == absolute(r.p[param]):
                     try:
                         r.grids[key] = convert.grid_from_msg(msg, key)
                         r.dirty = True
