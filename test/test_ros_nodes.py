@@ -188,13 +188,13 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
         "/planner/parameter_changes": "std_msgs/msg/String", "/planner/requests": "std_msgs/msg/String",
         "/explainable_nav/status": "explainable_nav_msgs/msg/PlannerStatus",
         "/explainable_nav/plan": "explainable_nav_msgs/msg/Explanation",
-        "/explainable_nav/context": "std_msgs/msg/String",
+        "/explainable_nav/context": "explainable_nav_msgs/msg/Context",
         "/explainable_nav/explanation": "explainable_nav_msgs/msg/Explanation",
         "/explainable_nav/explanation_text": "std_msgs/msg/String", "/explainable_nav/path": "nav_msgs/msg/Path",
         "/explainable_nav/markers": "visualization_msgs/msg/MarkerArray",
         "/explainable_nav/answers": "explainable_nav_msgs/msg/Explanation",
-        "/explainable_nav/preference_requests": "std_msgs/msg/String",
-        "/explainable_nav/preference_answers": "std_msgs/msg/String",
+        "/explainable_nav/preference_requests": "explainable_nav_msgs/msg/PreferenceQuery",
+        "/explainable_nav/preference_answers": "explainable_nav_msgs/msg/PreferenceAnswer",
     }
     assert types == expected_types
     c = graph["client"]
@@ -203,8 +203,14 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     assert recorded == [e.text for e in c.explanations]
     assert [m.data for m in topics["/explainable_nav/explanation_text"]] == recorded
     assert len(topics["/explainable_nav/plan"]) == len(recorded) * 2  # planner's output + explainer's input
-    assert len(topics["/explainable_nav/path"]) == len(topics["/explainable_nav/markers"]) == len(recorded)
-    path = topics["/explainable_nav/path"][0]
+    # a path per explanation, and an empty one (markers deleted) for each goal that failed after
+    # a plan: "goal outside the map" and "unreachable goal" leave no stale path behind
+    paths = topics["/explainable_nav/path"]
+    assert len(paths) == len(topics["/explainable_nav/markers"]) == len(recorded) + 2
+    assert len([p for p in paths if p.poses]) == len(recorded)
+    cleared = [m for m, p in zip(topics["/explainable_nav/markers"], paths) if not p.poses]
+    assert all([k.action for k in m.markers] == [3] for m in cleared)  # visualization_msgs DELETEALL
+    path = paths[0]
     assert [(p.pose.position.x, p.pose.position.y) for p in (path.poses[0], path.poses[-1])] == [START, GOAL]
     marker_ns = {m.ns for m in topics["/explainable_nav/markers"][0].markers}
     assert {"solution", "alternative_travel_time", "areas"} <= marker_ns
@@ -220,15 +226,20 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     assert {s.message for s in statuses if s.state == PlannerStatus.ERROR} >= set(graph["errors"])
     assert len(topics["/explainable_nav/answers"]) == 4  # plain, restyled, two "why not"
     # each CheckPreference request and its answer (the refused one too), in the order they were asked
-    asked = [convert.json.loads(m.data) for m in topics["/explainable_nav/preference_requests"]]
-    assert [(r["qa_names"], r["weights"]) for r in asked] == graph["preferences"]
-    answered = [convert.json.loads(m.data) for m in topics["/explainable_nav/preference_answers"]]
-    assert [(a["success"], a["aligned"]) for a in answered] == [(True, False), (True, True), (False, False)]
+    asked = topics["/explainable_nav/preference_requests"]
+    assert [(list(r.qa_names), list(r.weights)) for r in asked] == graph["preferences"]
+    answered = topics["/explainable_nav/preference_answers"]
+    assert [a.query_id for a in answered] == [r.query_id for r in asked] == [1, 2, 3]
+    assert [(a.success, a.aligned) for a in answered] == [(True, False), (True, True), (False, False)]
     hurry = answered[0]
-    assert hurry["gain"] > 0 and hurry["score"] == pytest.approx(hurry["best"]["cost"] + hurry["gain"])
-    travel = [{v["name"]: v["value"] for v in hurry[p]["qa"]}["travel_time"] for p in ("best", "robot")]
-    assert travel[0] < travel[1] and hurry["robot"]["policy"][0]["location"] == "(0, 0)"
-    assert "weights" in answered[2]["message"]
+    assert hurry.gain > 0 and hurry.score == pytest.approx(hurry.best.cost + hurry.gain)
+    travel = [{v.name: v.value for v in getattr(hurry, p).qa}["travel_time"] for p in ("best", "robot")]
+    assert travel[0] < travel[1] and hurry.robot.policy[0].location == "(0, 0)"
+    assert "weights" in answered[2].message
+    # the typed context: the QA vocabulary and the roadmap the words and markers were drawn from
+    [context] = topics["/explainable_nav/context"][:1]
+    assert [q.name for q in context.qas] == ["travel_time", "collision", "intrusiveness"]
+    assert context.header.frame_id == "map" and context.lattice and len(context.locations) > 10
     # one clear log line per error
     log = graph["logs"]["planner"].read_text()
     for message in graph["errors"]:

@@ -24,6 +24,7 @@ from typing import Any
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
@@ -34,6 +35,9 @@ from explainable_nav.ros import convert, names
 from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_data
 from explainable_nav_msgs.msg import Context, Explanation, PlannerStatus, PreferenceAnswer, PreferenceQuery
+
+STATUS_QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
 
@@ -70,7 +74,8 @@ class ExplainerNode(Node):
         self._plan_sub = self.create_subscription(Explanation, names.PLAN, self._on_plan, LATCHED, callback_group=group)
         self._context_sub = self.create_subscription(Context, names.CONTEXT, self._on_context, LATCHED,
                                                      callback_group=group)
-        self.create_subscription(PlannerStatus, names.STATUS, self._on_status, LATCHED, callback_group=group)
+        # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
+        self.create_subscription(PlannerStatus, names.STATUS, self._on_status, STATUS_QUEUE, callback_group=group)
         planner = self._p("planner").rstrip("/")
         self._why_not = self.create_client(Explain, f"{planner}/why_not", callback_group=group)
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", callback_group=group)
