@@ -31,6 +31,9 @@ def run(ros_args: Sequence[str] = (), record_dir: str | None = None,
         planner_parameters: Mapping[str, Any] | None = None) -> int:
     """Init, start both nodes, spin until Ctrl-C, close the recording, shut down.
     ``planner_parameters`` override the planner's (over parameter files and ``--ros-args``)."""
+    import explainable_nav.ros.explainer_node  # noqa: F401 - the slow imports before the recording file
+    import explainable_nav.ros.planner_node  # noqa: F401   appears, so a Ctrl-C then finds the nodes spinning
+
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:

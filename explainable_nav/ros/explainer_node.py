@@ -22,7 +22,7 @@ import time
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
@@ -71,9 +71,13 @@ class ExplainerNode(Node):
         self._answers_pub = self.create_publisher(Explanation, names.ANSWERS, 10)
         self._preference_requests_pub = self.create_publisher(PreferenceQuery, names.PREFERENCE_REQUESTS, 10)
         self._preference_answers_pub = self.create_publisher(PreferenceAnswer, names.PREFERENCE_ANSWERS, 10)
-        self._plan_sub = self.create_subscription(Explanation, names.PLAN, self._on_plan, LATCHED, callback_group=group)
+        # A plan's words need the context published before it (the planner waits for its delivery):
+        # the context subscription first and one exclusive group make them be handled in that order.
+        inputs = MutuallyExclusiveCallbackGroup()
         self._context_sub = self.create_subscription(Context, names.CONTEXT, self._on_context, LATCHED,
-                                                     callback_group=group)
+                                                     callback_group=inputs)
+        self._plan_sub = self.create_subscription(Explanation, names.PLAN, self._on_plan, LATCHED,
+                                                  callback_group=inputs)
         # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
         self.create_subscription(PlannerStatus, names.STATUS, self._on_status, STATUS_QUEUE, callback_group=group)
         planner = self._p("planner").rstrip("/")

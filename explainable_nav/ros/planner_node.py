@@ -30,6 +30,7 @@ from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.duration import Duration
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -470,6 +471,8 @@ class PlannerNode(Node):
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
         self._publish(self._context_pub, names.CONTEXT, context_msg(data, header), LATCHED)
         self._context_key = key
+        # The plan that follows needs this context: let it reach the subscribers first.
+        self._context_pub.wait_for_all_acked(Duration(seconds=2.0))
 
     # --- queries (served on the io group, beside a running solve) -----------------------------
     def _latest(self) -> Solved:
