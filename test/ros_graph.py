@@ -22,8 +22,9 @@ from std_msgs.msg import String
 
 from explainable_nav.navigation.roadmap import Grid
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE, EXPLANATION_TOPIC, LATCHED,
-                                        STATUS_TOPIC, TEXT_TOPIC)
+from explainable_nav.ros import names
+from explainable_nav.ros.common import LATCHED
+from explainable_nav.ros.names import absolute
 from explainable_nav_msgs.msg import Explanation, PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -49,8 +50,10 @@ def floor() -> tuple[Grid, Grid, Grid]:
     return Grid(occ, RES), Grid(area, RES), Grid(dens, RES)
 
 
-def start_node(module: str, log: Path, env: dict, *params: str) -> subprocess.Popen:
+def start_node(module: str, log: Path, env: dict, *params: str, namespace: str = "") -> subprocess.Popen:
     args = [sys.executable, "-m", f"explainable_nav.ros.{module}", "--ros-args"]
+    if namespace:
+        args += ["-r", f"__ns:={namespace}"]
     for p in params:
         args += ["-p", p]
     return subprocess.Popen(args, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
@@ -70,10 +73,12 @@ def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
 
 
 class Client:
-    """map_server + RViz + a service user, in the test process."""
+    """map_server + RViz + a service user, in the test process; ``namespace``: the robot's."""
 
-    def __init__(self, context: Any) -> None:
-        self.node = rclpy.create_node("test_client", context=context)
+    def __init__(self, context: Any, namespace: str = "/") -> None:
+        self.namespace = namespace
+        ns = lambda name: absolute(name, namespace)  # noqa: E731
+        self.node = rclpy.create_node(f"test_client{namespace.replace('/', '_').rstrip('_')}", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.statuses: list[PlannerStatus] = []
@@ -82,16 +87,16 @@ class Client:
         deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
         n = self.node
-        n.create_subscription(PlannerStatus, STATUS_TOPIC, self.statuses.append, deep)
-        n.create_subscription(Explanation, EXPLANATION_TOPIC, self.explanations.append, deep)
-        n.create_subscription(String, TEXT_TOPIC, lambda m: self.texts.append(m.data), deep)
-        self.grid_pubs = {t: n.create_publisher(OccupancyGrid, t, LATCHED)
-                          for t in ("/map", "/explainable_nav/area_mask", "/explainable_nav/density_mask")}
-        self.goal_pub = n.create_publisher(PoseStamped, "/goal_pose", 10)
-        self.initial_pub = n.create_publisher(PoseWithCovarianceStamped, "/initialpose", 10)
-        self.explain = n.create_client(Explain, EXPLAIN_SERVICE)
-        self.check = n.create_client(CheckPreference, CHECK_PREFERENCE_SERVICE)
-        self.set_parameters = n.create_client(SetParameters, "/planner/set_parameters")
+        n.create_subscription(PlannerStatus, ns(names.STATUS), self.statuses.append, deep)
+        n.create_subscription(Explanation, ns(names.EXPLANATION), self.explanations.append, deep)
+        n.create_subscription(String, ns(names.TEXT), lambda m: self.texts.append(m.data), deep)
+        self.grid_pubs = {t: n.create_publisher(OccupancyGrid, ns(t), LATCHED)
+                          for t in (names.MAP, names.AREA_MASK, names.DENSITY_MASK)}
+        self.goal_pub = n.create_publisher(PoseStamped, ns(names.GOAL), 10)
+        self.initial_pub = n.create_publisher(PoseWithCovarianceStamped, ns(names.INITIALPOSE), 10)
+        self.explain = n.create_client(Explain, ns(names.EXPLAIN_SERVICE))
+        self.check = n.create_client(CheckPreference, ns(names.CHECK_PREFERENCE_SERVICE))
+        self.set_parameters = n.create_client(SetParameters, ns("planner/set_parameters"))
 
     def spin_until(self, done: Callable[[], Any], timeout: float, what: str) -> Any:
         deadline = time.monotonic() + timeout
@@ -115,7 +120,7 @@ class Client:
                                "the roadmap from the map and both masks")
 
     def publish_map(self, msg: OccupancyGrid) -> None:
-        self.grid_pubs["/map"].publish(msg)
+        self.grid_pubs[names.MAP].publish(msg)
 
     def wait_for_subscribers(self, timeout: float = 20.0, grids: bool = True) -> None:
         self.spin_until(lambda: self.goal_pub.get_subscription_count() and self.initial_pub.get_subscription_count()
