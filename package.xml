@@ -7,7 +7,10 @@
   <maintainer email="dev@explainable-nav.invalid">explainable_nav developers</maintainer>
   <license>BSD-3-Clause</license>
 
+  <!-- The one list of dependencies is requirements.txt (+ requirements-test.txt); setup.py reads
+       it, test/test_packaging.py checks this file against it and against the imports. -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -20,10 +23,13 @@
   <exec_depend>python3-networkx</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <!-- highspy and mcap come from PyPI (no rosdep key yet): pip install -r requirements.txt -->
+  <!-- These have no rosdep key: `pip install -r requirements.txt -r requirements-test.txt`. -->
+  <!-- pip-exec: highspy mcap -->
+  <!-- pip-test: rosbags mcap-ros2-support -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-pytest-timeout</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
