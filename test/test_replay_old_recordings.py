@@ -1,0 +1,72 @@
+"""Recordings made before the context and the preference records were typed: the context as JSON
+in a std_msgs/String, preference requests and answers as JSON, absolute topic names in the
+parameters. `replay` still prints them and `replay --replan` still re-plans them (here with the
+map file gone, so the roadmap comes from the old JSON context itself)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from std_msgs.msg import Header, String
+
+from explainable_nav.cli import main
+from explainable_nav.navigation.domain import DomainConstants, find_config
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.ros import convert, replay
+from explainable_nav.ros.common import LATCHED
+from explainable_nav.ros.context import context_data, context_msg
+from explainable_nav.ros.planning import Planning, check_settings
+from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav_msgs.msg import PlannerStatus
+
+SECOND = 1_000_000_000
+T0 = 1_765_000_000 * SECOND
+PARAMETERS = {"map_file": "/gone/default_floor.yaml", "map_topic": "/map", "goal_topic": "/goal_pose",
+              "initialpose_topic": "/initialpose", "frame_id": "map", "domain_file": "", "snap_tolerance": 1.5,
+              "cost.travel_time": 1.0, "cost.collision": 100.0, "cost.intrusiveness": 11.0,
+              "alternatives.order": "travel_time,collision,intrusiveness", "alternatives.time_limit": 30.0}
+
+
+def _old_recording(path: Path) -> tuple[Path, str]:
+    nav = load_map(find_config("maps/default_floor.yaml"))
+    settings = check_settings({q: PARAMETERS[f"cost.{q}"] for q in ("travel_time", "collision", "intrusiveness")},
+                              PARAMETERS["alternatives.order"], PARAMETERS["alternatives.time_limit"])
+    solved = Planning(DomainConstants.load(None), settings).solve(nav, "lobby", "lab", plan_id=1)
+    context_json = convert.context_of(solved)
+    explanation = convert.solved_msg(solved, header=Header(frame_id="map"))
+    explanation.style = "paper"
+    explanation.text = convert.explanation_text(explanation, convert.parse_context(context_json), "paper")
+    lab = nav.location("lab")
+    request = {"plan_id": 1, "goal": [lab.x, lab.y], "start": "lobby", "patrol": [], "reason": "goal"}
+    with McapRecorder(path) as rec:
+        rec.record("/planner/parameter_changes", String(data=json.dumps({"initial": True, "parameters": PARAMETERS})),
+                   10, stamp_ns=T0)
+        rec.record("/planner/requests", String(data=json.dumps(request)), 10, stamp_ns=T0 + 1)
+        rec.record("/explainable_nav/context", String(data=context_json), LATCHED, stamp_ns=T0 + 2)
+        rec.record("/explainable_nav/plan", convert.solved_msg(solved), LATCHED, stamp_ns=T0 + 3)
+        rec.record("/explainable_nav/status", PlannerStatus(state=PlannerStatus.DONE, plan_id=1), LATCHED,
+                   stamp_ns=T0 + 4)
+        rec.record(replay.EXPLANATION_TOPIC, explanation, LATCHED, stamp_ns=T0 + SECOND)
+        rec.record("/explainable_nav/preference_requests",
+                   String(data=json.dumps({"qa_names": ["travel_time"], "weights": [1.0], "profile_file": ""})), 10,
+                   stamp_ns=T0 + 2 * SECOND)
+    return rec.path, explanation.text
+
+
+def test_an_old_json_recording_is_printed_and_replanned_identically(tmp_path, capsys):
+    log, text = _old_recording(tmp_path / "old.mcap")
+    assert main(["replay", str(log)]) == 0
+    out, _ = capsys.readouterr()
+    assert text.splitlines()[0] in out
+    assert main(["replay", str(log), "--replan", "--quiet"]) == 0
+    out, _ = capsys.readouterr()
+    assert out.strip() == "re-plan: all 1 explanation(s) identical to the recording"
+
+
+def test_the_typed_context_carries_what_the_old_json_did(tmp_path):
+    log, _ = _old_recording(tmp_path / "old.mcap")
+    [(_, old)] = replay.ReplanInputs(replay.read_recording(log)).decoded("/explainable_nav/context")
+    data = context_data(old)  # the old String
+    assert context_data(context_msg(data)) == data  # ... and the typed message hold the same
+    assert len(data["locations"]) == len(load_map(find_config("maps/default_floor.yaml")).locations)
