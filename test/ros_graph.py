@@ -72,6 +72,14 @@ def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
     return proc.returncode
 
 
+def kill_left(procs: dict[str, subprocess.Popen]) -> None:
+    """A test's clean-up: kill whatever a failed test left running."""
+    for p in procs.values():
+        if p.poll() is None:
+            p.kill()
+            p.wait(5)
+
+
 class Client:
     """map_server + RViz + a service user, in the test process; ``namespace``: the robot's."""
 
@@ -126,6 +134,13 @@ class Client:
         self.spin_until(lambda: self.goal_pub.get_subscription_count() and self.initial_pub.get_subscription_count()
                         and (not grids or all(p.get_subscription_count() for p in self.grid_pubs.values())), timeout,
                         "the planner's subscriptions")
+
+    def ready_on_the_floor(self) -> None:
+        """The planner subscribed, the small floor published and built into a roadmap, START set."""
+        self.wait_for_subscribers()
+        self.publish_floor(floor())
+        self.wait_roadmap()
+        self.set_start(START)
 
     def set_start(self, xy: tuple[float, float]) -> None:
         m = PoseWithCovarianceStamped()

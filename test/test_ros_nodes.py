@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 from explainable_nav.ros import convert
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, ISLAND, START, Client, floor, kill_left, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -36,16 +36,10 @@ def graph(tmp_path_factory, ros_env):
     client = Client(context)
     state = {"tmp": tmp, "logs": logs, "procs": procs, "client": client, "errors": []}
     try:
-        client.wait_for_subscribers()
-        client.publish_floor(floor())
-        client.wait_roadmap()
-        client.set_start(START)
+        client.ready_on_the_floor()
         yield state
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
+        kill_left(procs)
         client.node.destroy_node()
         rclpy.shutdown(context=context)
 

@@ -27,7 +27,7 @@ from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node
+from ros_graph import GOAL, START, Client, floor, kill_left, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(180)
 FLOOR = find_config("maps/default_floor.yaml")
@@ -51,32 +51,22 @@ def robots(tmp_path_factory, ros_env):
     context = rclpy.context.Context()
     rclpy.init(context=context)
     clients = {ns: Client(context, ns) for ns in ROBOTS}
-    seen: dict[tuple[str, str], list] = {}
-    for c in clients.values():  # each client listens to BOTH robots' paths and markers
-        for ns in ROBOTS:
-            seen[(ns, "path")] = seen.get((ns, "path"), [])
-            seen[(ns, "markers")] = seen.get((ns, "markers"), [])
+    for c in clients.values():  # plays AMCL
         c.pose_pub = c.node.create_publisher(PoseWithCovarianceStamped, absolute(names.POSE, c.namespace),
                                              AMCL_POSE_QOS)
-    listener = clients["/robot1"].node
+    seen: dict[tuple[str, str], list] = {(ns, kind): [] for ns in ROBOTS for kind in ("path", "markers")}
+    listener = clients["/robot1"].node  # listens to BOTH robots' paths and markers
     for ns in ROBOTS:
         listener.create_subscription(Path, absolute(names.PATH, ns), seen[(ns, "path")].append, LATCHED)
         listener.create_subscription(MarkerArray, absolute(names.MARKERS, ns), seen[(ns, "markers")].append,
                                      LATCHED)
     state = {"procs": procs, "logs": logs, "clients": clients, "seen": seen, "nav": load_map(FLOOR)}
     try:
-        r1 = clients["/robot1"]
-        r1.wait_for_subscribers()
         clients["/robot2"].wait_for_subscribers(grids=False)
-        r1.publish_floor(floor())
-        r1.wait_roadmap()
-        r1.set_start(START)
+        clients["/robot1"].ready_on_the_floor()
         yield state
     finally:
-        for p in procs.values():
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
+        kill_left(procs)
         for c in clients.values():
             c.node.destroy_node()
         rclpy.shutdown(context=context)
