@@ -7,13 +7,14 @@ here, and against what the code really imports, so the three cannot drift apart 
 from __future__ import annotations
 
 import ast
+import functools
 import importlib.metadata as md
+import os
 import re
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
-
-import pytest
+from typing import Mapping
 
 REPO = Path(__file__).resolve().parents[1]
 #: PyPI distribution -> its rosdep key (what a package.xml names); the rest are pip-only.
@@ -66,12 +67,17 @@ def _imports(folder: Path) -> set[str]:
     return out - set(sys.stdlib_module_names) - {"__future__"}
 
 
+@functools.lru_cache(maxsize=1)
+def _distributions() -> Mapping[str, list[str]]:
+    return md.packages_distributions()
+
+
 def _provider(module: str) -> str:
     """The PyPI distribution (lower case) that installs ``module``, or the ROS package name."""
     for wheel, packages in ROS_WHEELS.items():
         if module in packages:
             return wheel
-    dists = md.packages_distributions().get(module)
+    dists = _distributions().get(module)
     if not dists:
         raise AssertionError(f"no installed distribution provides '{module}'")
     return _name(dists[0])
@@ -116,12 +122,20 @@ def test_every_import_is_a_declared_dependency():
     assert (runtime | test) - used == {"ros-jazzy-rmw-fastrtps-cpp"}
 
 
-def test_the_venv_path_gets_only_names_that_say_whose_they_are():
-    scripts = {ep.name for ep in md.distribution("explainable_nav").entry_points if ep.group == "console_scripts"}
-    assert scripts == {"explainable-nav", "explainable-nav-planner", "explainable-nav-explainer"}
-    bindir = Path(sys.executable).parent
-    assert not (bindir / "planner").exists() and not (bindir / "explainer").exists()
-    assert (bindir / "explainable-nav-planner").exists() or pytest.skip("not installed as console scripts")
+def test_the_path_gets_only_names_that_say_whose_they_are():
+    dist = md.distribution("explainable_nav")
+    scripts = {ep.name for ep in dist.entry_points if ep.group == "console_scripts"}
+    ours = {"explainable-nav", "explainable-nav-planner", "explainable-nav-explainer"}
+    prefixes = [Path(p) for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    colcon = [p for p in prefixes if (p / "lib" / "explainable_nav" / "planner").exists()]
+    if colcon:  # a colcon install space: ros2 run's names too, in lib/explainable_nav only
+        assert scripts == ours | {"planner", "explainer"}
+        assert not (colcon[0] / "bin" / "planner").exists()
+    else:  # pip: a venv's bin/ is on its PATH
+        assert scripts == ours
+        bindir = Path(sys.executable).parent
+        assert not (bindir / "planner").exists() and not (bindir / "explainer").exists()
+        assert (bindir / "explainable-nav-planner").exists()
 
 
 def test_colcon_install_gets_the_ros2_run_executables():
