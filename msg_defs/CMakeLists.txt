@@ -1,8 +1,10 @@
 cmake_minimum_required(VERSION 3.16)
 project(explainable_nav_msgs)
 
-# Two ways to build this package:
+# Three ways to build this package:
 #  - colcon on a full ROS 2 Jazzy install: the standard ament_cmake path below, nothing special;
+#  - colcon in a venv with the PyPI wheels (requirements-colcon.txt, AMENT_PREFIX_PATH and
+#    CMAKE_PREFIX_PATH set to the venv, the venv activated): the same path, no CMake arguments;
 #  - `pip install ./msg_defs` (scikit-build-core, see pyproject.toml): the ROS build tools come
 #    as wheels into pip's isolated build environment, whose prefix is not on any search path.
 if(DEFINED SKBUILD)
