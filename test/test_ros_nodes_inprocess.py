@@ -105,3 +105,37 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
         assert len(texts) == 1 and node._latest.plan_id == 1
         node._on_plan(convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=3))
         assert len(texts) == 2 and node._latest.plan_id == 3
+
+
+def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclpy_context):
+    from ros_graph import GOAL, START, floor
+
+    from explainable_nav.ros.reasons import ReplanReason
+
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
+            Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)])) as node:
+        done: list[PlannerStatus] = []
+        node._status_pub.publish = lambda m: done.append(m) if m.state == PlannerStatus.DONE else None
+        occ, area, dens = floor()
+        node._grids.update(map=occ, area_mask=area, density_mask=dens)
+        node._roadmap_dirty = True
+        node._work()  # the first roadmap: no goal yet, nothing to re-plan
+        node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
+        node._work()
+        assert node._request is None and done[-1].plan_id == 1
+        node._roadmap_dirty = True  # a new map while the goal is active: re-planned
+        node._work()
+        assert done[-1].plan_id == 2 and done[-1].message.endswith("(re-planned: the map changed)")
+
+        rebuild = node._rebuild
+
+        def goal_meanwhile(grids):  # a goal arrives while the roadmap is being rebuilt
+            node._on_goal(convert.goal_pose(4.0, 4.0, frame_id="map"))
+            return rebuild(grids)
+        node._rebuild = goal_meanwhile
+        node._roadmap_dirty = True
+        node._work()
+        assert node._request is not None and node._request.why is ReplanReason.GOAL  # kept for the next _work
+        node._rebuild = rebuild
+        node._work()
+        assert done[-1].plan_id == node._plan_id and done[-1].message.startswith("(0, 0) -> (4, 4)")

@@ -359,14 +359,12 @@ class PlannerNode(Node):
             grids = dict(self._grids)
             req, self._request = self._request, None
         if rebuild and self._rebuild(grids) and req is None:
-            with self._lock:  # the active mission, re-planned on the new roadmap
-                if self._request is None and self._patrol:
-                    req = self._new_request(None, f"patrol {', '.join(self._patrol)} on the new roadmap",
-                                            ReplanReason.MAP)
-                elif self._request is None and self._goal is not None:
-                    req = self._new_request(self._goal, f"goal ({self._goal[0]:.2f}, {self._goal[1]:.2f}) "
-                                            "on the new roadmap", ReplanReason.MAP)
-                self._request = None
+            with self._lock:  # the active mission, re-planned on the new roadmap (unless a newer request came)
+                if self._request is None and (self._patrol or self._goal is not None):
+                    what = f"patrol {', '.join(self._patrol)}" if self._patrol else \
+                        f"goal ({self._goal[0]:.2f}, {self._goal[1]:.2f})"
+                    req = self._new_request(self._goal, f"{what} on the new roadmap", ReplanReason.MAP)
+                    self._request = None  # taken here, not by the next _work
             if req is not None:
                 self._status(PlannerStatus.SOLVING, f"re-planning {req.reason}", 0.0, req.plan_id)
         if req is not None:
