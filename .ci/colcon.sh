@@ -33,6 +33,10 @@ cd "$ws"
 PKGS=(--paths src/explainable_nav src/explainable_nav/msg_defs)
 colcon build "${PKGS[@]}" --event-handlers console_direct- 2>&1 | tail -n 30
 echo "ci: colcon build done in $(( $(date +%s) - start )) s"
+for f in lib/explainable_nav/planner lib/explainable_nav/explainer share/explainable_nav/launch/explainable_nav.launch.py \
+         share/explainable_nav/config/planner.yaml share/explainable_nav/config/explainer.yaml; do
+  [ -e "install/explainable_nav/$f" ] || { echo "ci: FAILED: install/explainable_nav/$f is missing" >&2; exit 1; }
+done
 
 # colcon test: the ROS-facing subset of the suite (the whole suite runs in .ci/run's pytest step;
 # twice would overrun CI's budget): messages, conversions, packaging, launch file, nodes over DDS.
