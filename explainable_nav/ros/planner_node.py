@@ -48,10 +48,10 @@ from explainable_nav.ros import convert, localisation, names
 from explainable_nav.ros.common import EVENTS, LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.localisation import START_PARAMETER, Start
-from explainable_nav.ros.reasons import ReplanReason
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           roadmap_params, start_param, user_profile)
+from explainable_nav.ros.reasons import ReplanReason
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
