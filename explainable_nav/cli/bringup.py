@@ -34,8 +34,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                               description="Run the planner and explainer nodes in one process until Ctrl-C, "
                               "with the arguments of launch/explainable_nav.launch.py. Parameters come from ROS "
                               "parameter files (config/planner.yaml, config/explainer.yaml) or --ros-args.",
-                              epilog="example: explainable-nav bringup --namespace robot1 --ros-args "
-                              "-p planner:map_file:=config/maps/default_floor.yaml")
+                              epilog="example: explainable-nav bringup --namespace robot1 --map-file "
+                              "config/maps/default_floor.yaml --ros-args -p snap_tolerance:=1.0 --log-level debug")
     p.add_argument(ARGUMENTS["params_file"][0], action="append", default=[], metavar="FILE",
                    help=ARGUMENTS["params_file"][1])
     p.add_argument(ARGUMENTS["namespace"][0], default="", metavar="NS", help=ARGUMENTS["namespace"][1])
@@ -46,7 +46,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
                    help=ARGUMENTS["record"][1])
     p.add_argument(ARGUMENTS["record_dir"][0], metavar="DIR", help=ARGUMENTS["record_dir"][1])
     p.add_argument("ros_args", nargs=argparse.REMAINDER,
-                   help="--ros-args and what follows go to ROS, e.g. --ros-args -p planner:snap_tolerance:=1.0")
+                   help="--ros-args and what follows go to ROS, e.g. --ros-args -p snap_tolerance:=1.0 "
+                   "(a -p applies to both nodes; a parameters file can name one: /**/planner)")
 
 
 def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
