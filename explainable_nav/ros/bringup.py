@@ -31,8 +31,10 @@ def run(ros_args: Sequence[str] = (), record_dir: str | None = None,
         planner_parameters: Mapping[str, Any] | None = None) -> int:
     """Init, start both nodes, spin until Ctrl-C, close the recording, shut down.
     ``planner_parameters`` override the planner's (over parameter files and ``--ros-args``)."""
-    import explainable_nav.ros.explainer_node  # noqa: F401 - the slow imports before the recording file
-    import explainable_nav.ros.planner_node  # noqa: F401   appears, so a Ctrl-C then finds the nodes spinning
+    # The node modules (numpy, scipy, the engine: ~2 s) load before the recording file exists,
+    # so a Ctrl-C once it does finds the nodes up and stops them cleanly.
+    import explainable_nav.ros.explainer_node  # noqa: F401
+    import explainable_nav.ros.planner_node  # noqa: F401
 
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
