@@ -18,7 +18,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
 from explainable_nav.navigation.roadmap import Grid
-from explainable_nav.ros import convert, replay
+from explainable_nav.ros import convert, names, replay
 from explainable_nav.ros.common import (CHANGE_EXPLANATION_TOPIC, MARKERS_TOPIC, PLAN_CHANGE_TOPIC, Recording)
 from explainable_nav.ros.explainer_node import ExplainerNode
 from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
@@ -128,7 +128,7 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
         first = client.next_explanation(0)
         assert qa(first.solution)["travel_time"] == pytest.approx(8 / FAST)  # full speed on the clear corridor
         mark = len(client.statuses)
-        client.grid_pubs["/explainable_nav/density_mask"].publish(convert.grid_msg(dense))
+        client.grid_pubs[names.DENSITY_MASK].publish(convert.grid_msg(dense))
         client.wait_roadmap(mark)
         change = client.spin_until(lambda: next((c for c in changes if c.text), None), 60, "the change explanation")
         check_change(change)

@@ -6,9 +6,10 @@ otherwise each node follows its own ``record`` parameter.
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import rclpy
+from rclpy.parameter import Parameter
 
 from explainable_nav.errors import ExplainableNavError, InputError
 from explainable_nav.ros.common import Recording, spin
@@ -27,8 +28,10 @@ def make_nodes(recording: Recording | None = None, planner_overrides: Sequence =
     return [planner, explainer]
 
 
-def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
-    """Init, start both nodes, spin until Ctrl-C, close the recording, shut down."""
+def run(ros_args: Sequence[str] = (), record_dir: str | None = None,
+        planner_parameters: Mapping[str, Any] | None = None) -> int:
+    """Init, start both nodes, spin until Ctrl-C, close the recording, shut down.
+    ``planner_parameters`` override the planner's (over parameter files and ``--ros-args``)."""
     # The node modules (numpy, scipy, the engine: ~2 s) load before the recording file exists,
     # so a Ctrl-C once it does finds the nodes up and stops them cleanly.
     import explainable_nav.ros.explainer_node  # noqa: F401
@@ -37,7 +40,7 @@ def run(ros_args: Sequence[str] = (), record_dir: str | None = None) -> int:
     rclpy.init(args=["explainable-nav", "--ros-args", *ros_args] if ros_args else None)
     recording = Recording.open(True, record_dir, "bringup") if record_dir else None
     try:
-        nodes = make_nodes(recording)
+        nodes = make_nodes(recording, [Parameter(n, value=v) for n, v in (planner_parameters or {}).items()])
     except BaseException as exc:
         if recording:
             recording.close()

@@ -21,17 +21,20 @@ from std_msgs.msg import String
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.correction import correct, prices_of, route_policy
 from explainable_nav.ros import convert
+from explainable_nav.ros import names as ros_names
 from explainable_nav.ros.common import failure_reason
+from explainable_nav.ros.names import absolute
 from explainable_nav.ros.planning import Solved
 from explainable_nav.ros.guard import guarded_service
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.srv import Prefer
 
-PREFER_SERVICE = "/explainable_nav/prefer"
-# The service traffic goes out on topics too (std_msgs/String JSON), so a recording sees every request
-# and its answer, as for CheckPreference.
-PREFER_REQUESTS_TOPIC = "/explainable_nav/prefer_requests"
-PREFER_ANSWERS_TOPIC = "/explainable_nav/prefer_answers"
+# The nodes use the relative names (explainable_nav.ros.names); these are what they resolve to without
+# a namespace. The service traffic goes out on topics too (std_msgs/String JSON), so a recording sees
+# every request and its answer, as for CheckPreference.
+PREFER_SERVICE = absolute(ros_names.PREFER_SERVICE)
+PREFER_REQUESTS_TOPIC = absolute(ros_names.PREFER_REQUESTS)
+PREFER_ANSWERS_TOPIC = absolute(ros_names.PREFER_ANSWERS)
 
 
 #: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
@@ -98,9 +101,9 @@ class PreferService:
         self._prefer = node.create_client(Prefer, f"{planner}/prefer", qos_profile=SERVICE_QOS, callback_group=group)
         self._set = node.create_client(SetParametersAtomically, f"{planner}/set_parameters_atomically",
                                        qos_profile=SERVICE_QOS, callback_group=group)
-        self._requests = node.create_publisher(String, PREFER_REQUESTS_TOPIC, 10)
-        self._answers = node.create_publisher(String, PREFER_ANSWERS_TOPIC, 10)
-        node.create_service(Prefer, PREFER_SERVICE,
+        self._requests = node.create_publisher(String, ros_names.PREFER_REQUESTS, 10)
+        self._answers = node.create_publisher(String, ros_names.PREFER_ANSWERS, 10)
+        node.create_service(Prefer, ros_names.PREFER_SERVICE,
                             guarded_service(node.get_logger().warning, "prefer", self._on_prefer),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
 
