@@ -23,8 +23,8 @@ from explainable_nav.navigation.map import Corridor, Location, NavMap, parse_are
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import build_roadmap
 from explainable_nav.ros import convert
-from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, REQUESTS_TOPIC,
-                                        STATUS_TOPIC)
+from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, PLAN_TOPIC,
+                                        REQUESTS_TOPIC, STATUS_TOPIC)
 from explainable_nav.navigation.change import ReplanReason
 from explainable_nav.ros.context import context_data
 from explainable_nav.ros.names import absolute
@@ -101,6 +101,9 @@ class _Replanner:
 def replan(inputs: Any) -> list[str]:
     """Re-solve the recorded inputs; the explanation texts the explainer would publish, in order."""
     finished = {m.plan_id for _, m in inputs.decoded(STATUS_TOPIC) if m.state in (2, 3)}  # DONE, ERROR
+    # A published plan is finished too: a node stopped right after publishing it may not have
+    # recorded its DONE status yet (seen under load: the explainer's explanation, no DONE).
+    finished |= {m.plan_id for _, m in inputs.decoded(PLAN_TOPIC)}
     styles = [m.style or "paper" for _, m in inputs.decoded(EXPLANATION_TOPIC) if m.text]
     contexts = [context_data(m) for _, m in inputs.decoded(CONTEXT_TOPIC)]  # typed, or an old recording's JSON
     r: _Replanner | None = None
