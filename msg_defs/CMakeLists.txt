@@ -61,6 +61,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Context.msg"
   "msg/PreferenceQuery.msg"
   "msg/PreferenceAnswer.msg"
+  "msg/PreferQuery.msg"
+  "msg/PreferAnswer.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
   "srv/Prefer.srv"

@@ -5,16 +5,14 @@ alternative and publishes its explanation; choosing the new plan's own route the
 
 from __future__ import annotations
 
-import json
 import time
 
 import pytest
 import rclpy
 from rcl_interfaces.srv import GetParameters
 
-from std_msgs.msg import String
-
 from explainable_nav.ros.prefer import PREFER_ANSWERS_TOPIC, PREFER_SERVICE
+from explainable_nav_msgs.msg import PreferAnswer
 from explainable_nav_msgs.srv import Prefer
 from ros_graph import START, Client, floor, qa, start_node, stop_node
 
@@ -77,8 +75,8 @@ def no_new_plan(c: Client, plan_id: int, seconds: float = 1.5) -> bool:
 
 def test_bad_requests_are_refused_with_the_reason_and_change_nothing(graph):
     c = graph
-    answers: list[dict] = []
-    c.node.create_subscription(String, PREFER_ANSWERS_TOPIC, lambda m: answers.append(json.loads(m.data)), 10)
+    answers: list[PreferAnswer] = []
+    c.node.create_subscription(PreferAnswer, PREFER_ANSWERS_TOPIC, answers.append, 10)
     ex = c.explanations[-1]
     before = planner_prices(c)
     cases = [
@@ -97,7 +95,8 @@ def test_bad_requests_are_refused_with_the_reason_and_change_nothing(graph):
     assert planner_prices(c) == before
     assert no_new_plan(c, ex.plan_id)
     # every answer, refusals too, went out on the answers topic (and so into a recording)
-    assert [a["message"] for a in answers][-len(cases):] == refusals
+    assert [a.message for a in answers][-len(cases):] == refusals
+    assert len({a.query_id for a in answers}) == len(answers)  # each pairs with its recorded request
 
 
 def test_asking_without_applying_says_what_would_change(graph):

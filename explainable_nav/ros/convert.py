@@ -317,23 +317,6 @@ def parse_context(text: str | Mapping[str, Any]) -> dict[str, Any]:
     return d
 
 
-def message_dict(msg: Any) -> Any:
-    """A ROS message as plain JSON-able data, field by field (nested messages and arrays included).
-
-    For records of service traffic: a ``pkg/srv/X_Request`` type on a topic is a type rosbags
-    cannot read back (it only knows ``msg`` and ``action`` types), a ``std_msgs/String`` is.
-
-    >>> from explainable_nav_msgs.srv import CheckPreference
-    >>> message_dict(CheckPreference.Request(qa_names=["collision"], weights=[2.0]))
-    {'qa_names': ['collision'], 'weights': [2.0], 'profile_file': ''}
-    """
-    if hasattr(msg, "get_fields_and_field_types"):
-        return {name: message_dict(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
-    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
-        return [message_dict(v) for v in (msg.tolist() if hasattr(msg, "tolist") else msg)]
-    return msg
-
-
 # ---------------------------------------------------------------------------- grids and poses
 
 

@@ -289,10 +289,14 @@ class ExplainerNode(Node):
             self.get_logger().warning(f"explain: {response.message}")
         return response
 
-    def _on_check_preference(self, request: Any, response: Any) -> Any:
+    def _next_query_id(self) -> int:
+        """The id that pairs a recorded request with its answer (CheckPreference and Prefer)."""
         with self._lock:
             self._query_id += 1
-            query_id = self._query_id
+            return self._query_id
+
+    def _on_check_preference(self, request: Any, response: Any) -> Any:
+        query_id = self._next_query_id()
         self._publish(self._preference_requests_pub, names.PREFERENCE_REQUESTS, PreferenceQuery(
             header=self._stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
             profile_file=request.profile_file), 10)

@@ -36,8 +36,8 @@ PREFERENCE_ANSWERS = "explainable_nav/preference_answers"  # explainable_nav_msg
 EXPLAIN_SERVICE = "explainable_nav/explain"  # explainable_nav_msgs/srv/Explain, the explainer's
 CHECK_PREFERENCE_SERVICE = "explainable_nav/check_preference"  # explainable_nav_msgs/srv/CheckPreference
 PREFER_SERVICE = "explainable_nav/prefer"  # explainable_nav_msgs/srv/Prefer, the explainer's
-PREFER_REQUESTS = "explainable_nav/prefer_requests"  # std_msgs/String JSON: Prefer requests as received
-PREFER_ANSWERS = "explainable_nav/prefer_answers"  # std_msgs/String JSON: each Prefer answer
+PREFER_REQUESTS = "explainable_nav/prefer_requests"  # explainable_nav_msgs/PreferQuery: Prefer requests as received
+PREFER_ANSWERS = "explainable_nav/prefer_answers"  # explainable_nav_msgs/PreferAnswer: each Prefer answer
 
 # --- the planner node's own (recorded only, or its services for the explainer) ----------------
 PARAMETERS = "~/parameter_changes"  # std_msgs/String JSON: all at start-up, then each change (recorded)

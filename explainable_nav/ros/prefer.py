@@ -11,30 +11,34 @@ A refused request changes nothing.
 
 from __future__ import annotations
 
-import json
 from typing import Any, Callable, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
-from std_msgs.msg import String
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.correction import correct, prices_of, route_policy
-from explainable_nav.ros import convert
 from explainable_nav.ros import names as ros_names
 from explainable_nav.ros.common import failure_reason
 from explainable_nav.ros.names import absolute
 from explainable_nav.ros.planning import Solved
 from explainable_nav.ros.guard import guarded_service
 from explainable_nav.ros.services import SERVICE_QOS, query_group
+from explainable_nav_msgs.msg import PreferAnswer, PreferQuery
 from explainable_nav_msgs.srv import Prefer
 
 # The nodes use the relative names (explainable_nav.ros.names); these are what they resolve to without
-# a namespace. The service traffic goes out on topics too (std_msgs/String JSON), so a recording sees
-# every request and its answer, as for CheckPreference.
+# a namespace. The service traffic goes out on topics too (PreferQuery / PreferAnswer, paired by
+# query_id), so a recording sees every request and its answer, as for CheckPreference.
 PREFER_SERVICE = absolute(ros_names.PREFER_SERVICE)
 PREFER_REQUESTS_TOPIC = absolute(ros_names.PREFER_REQUESTS)
 PREFER_ANSWERS_TOPIC = absolute(ros_names.PREFER_ANSWERS)
+
+
+#: The fields of a Prefer request and of its answer, as PreferQuery and PreferAnswer record them.
+REQUEST_FIELDS = ("plan_id", "alternative", "route", "apply", "earlier")
+ANSWER_FIELDS = ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance", "applied",
+                 "changed_plans", "text")
 
 
 #: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
@@ -101,22 +105,25 @@ class PreferService:
         self._prefer = node.create_client(Prefer, f"{planner}/prefer", qos_profile=SERVICE_QOS, callback_group=group)
         self._set = node.create_client(SetParametersAtomically, f"{planner}/set_parameters_atomically",
                                        qos_profile=SERVICE_QOS, callback_group=group)
-        self._requests = node.create_publisher(String, ros_names.PREFER_REQUESTS, 10)
-        self._answers = node.create_publisher(String, ros_names.PREFER_ANSWERS, 10)
+        self._requests = node.create_publisher(PreferQuery, ros_names.PREFER_REQUESTS, 10)
+        self._answers = node.create_publisher(PreferAnswer, ros_names.PREFER_ANSWERS, 10)
         node.create_service(Prefer, ros_names.PREFER_SERVICE,
                             guarded_service(node.get_logger().warning, "prefer", self._on_prefer),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
 
-    def _record(self, pub: Any, topic: str, msg: Any) -> None:
-        self._node._publish(pub, topic, String(data=json.dumps(convert.message_dict(msg), sort_keys=True)), 10)
+    @staticmethod
+    def _copy(into: Any, source: Any, fields: Sequence[str]) -> Any:
+        for field in fields:
+            setattr(into, field, getattr(source, field))
+        return into
 
     def _on_prefer(self, request: Any, response: Any) -> Any:
-        self._record(self._requests, PREFER_REQUESTS_TOPIC, request)
+        query_id = self._node._next_query_id()
+        self._node._publish(self._requests, ros_names.PREFER_REQUESTS, self._copy(
+            PreferQuery(header=self._node._stamp(), query_id=query_id), request, REQUEST_FIELDS), 10)
         try:
             got = self._call(self._prefer, request)
-            for field in ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance",
-                          "text", "changed_plans"):
-                setattr(response, field, getattr(got, field))
+            self._copy(response, got, [f for f in ANSWER_FIELDS if f != "applied"])
             response.applied = False
             if got.success and request.apply and got.status == "changed":
                 result = self._call(self._set, SetParametersAtomically.Request(
@@ -129,5 +136,7 @@ class PreferService:
             response.success, response.applied, response.message = False, False, failure_reason(exc)
         if not response.success:
             self._node.get_logger().warning(f"prefer: {response.message}")
-        self._record(self._answers, PREFER_ANSWERS_TOPIC, response)
+        # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
+        self._node._publish(self._answers, ros_names.PREFER_ANSWERS, self._copy(
+            PreferAnswer(header=self._node._stamp(), query_id=query_id), response, ANSWER_FIELDS), 10)
         return response
