@@ -47,12 +47,33 @@ __all__ = ["ReplanReason", "ChangeKind", "MapChange", "PlanChange", "NotExecutab
 
 
 class ReplanReason(str, Enum):
-    """Why the planner re-planned a mission it already had (a new goal is no such reason)."""
+    """Why the planner solves: a new mission (GOAL, PATROL) or a re-plan of the mission it already
+    had (the others, the values of PlanChange's REASON_* constants). The ROS planner carries one per
+    request to where the plan is published; only a re-plan is contrasted with the plan before.
 
-    MAP = "map"  # a new floor map (the roadmap changed)
+    >>> ReplanReason.MASK.is_replan, ReplanReason.GOAL.is_replan
+    (True, False)
+    >>> ReplanReason.MAP.says
+    'the map changed'
+    """
+
+    GOAL = "goal"  # a new goal: planned anew, not a re-plan
+    PATROL = "patrol"  # a patrol set (at start-up or by the patrol parameter): planned anew
+    MAP = "map"  # a new floor map, or a roadmap.* parameter (the roadmap changed)
     MASK = "mask"  # a new area or density mask on the same floor
-    POSE = "pose"  # the robot is somewhere else than the plan assumed
-    PRICES = "prices"  # prices or other planner parameters changed
+    POSE = "pose"  # the robot is somewhere else than the plan assumed (the start parameter)
+    PRICES = "prices"  # prices or other planner parameters changed (cost.*, alternatives.*, snap_tolerance)
+
+    @property
+    def is_replan(self) -> bool:
+        return self not in (ReplanReason.GOAL, ReplanReason.PATROL)
+
+    @property
+    def says(self) -> str:
+        """The words of a DONE status: ``(re-planned: <says>)``."""
+        return {ReplanReason.GOAL: "a new goal", ReplanReason.PATROL: "a new patrol",
+                ReplanReason.MAP: "the map changed", ReplanReason.MASK: "a mask changed",
+                ReplanReason.POSE: "the start changed", ReplanReason.PRICES: "a parameter changed"}[self]
 
 
 class ChangeKind(str, Enum):

@@ -318,18 +318,20 @@ class Planning:
 
 # --- re-planning the same mission (issue 11) ------------------------------------------------------
 
-def parameter_replan_reason(changes: Mapping[str, Any]) -> str:
-    """Why setting these parameters re-plans the mission: the start moved (pose), the roadmap's
-    parameters changed (map), or prices and other settings (prices); "" for a new patrol."""
+def parameter_replan_reason(changes: Mapping[str, Any], patrol: bool = False) -> Any:
+    """The :class:`~explainable_nav.navigation.change.ReplanReason` of setting these parameters: a
+    patrol set (``patrol``: one is set now) or cleared (the last goal planned anew) is a new mission;
+    else the start moved (pose), the roadmap's parameters changed (map), or prices and other
+    settings (prices)."""
     from explainable_nav.navigation.change import ReplanReason
 
     if "patrol" in changes:
-        return ""
+        return ReplanReason.PATROL if patrol else ReplanReason.GOAL
     if "start" in changes:
-        return ReplanReason.POSE.value
+        return ReplanReason.POSE
     if any(n.startswith("roadmap.") for n in changes):
-        return ReplanReason.MAP.value
-    return ReplanReason.PRICES.value
+        return ReplanReason.MAP
+    return ReplanReason.PRICES
 
 
 def same_mission(a: Solved, b: Solved) -> bool:
