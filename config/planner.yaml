@@ -24,6 +24,7 @@
       spacing: 1.0                         # metres between roadmap locations
       occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)
       diagonal: true
+      memory_budget_mb: 2048                 # MiB for a roadmap + MDP; a finer lattice is refused first
       area_kinds: [public, semi-private, private]
       area_values: [0, 50, 100]            # mask value of each kind; -1 = no information = public
       density_kinds: [clear, sparse, dense]

@@ -144,3 +144,25 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
         node._rebuild = rebuild
         node._work()
         assert done[-1].plan_id == node._plan_id and done[-1].message.startswith("(0, 0) -> (4, 4)")
+
+
+def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_the_parameter(rclpy_context):
+    # Issue 13: the budget is the planner's parameter; the refusal names it and a spacing that fits,
+    # and the node keeps serving (a later roadmap within the budget is built).
+    from ros_graph import floor
+
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
+            Parameter("roadmap.spacing", value=0.5), Parameter("roadmap.memory_budget_mb", value=1)])) as node:
+        statuses: list[PlannerStatus] = []
+        node._status_pub.publish = statuses.append
+        occ, area, dens = floor()
+        node._grids.update(map=occ, area_mask=area, density_mask=dens)
+        node._roadmap_dirty = True
+        node._work()
+        [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
+        assert "roadmap.memory_budget_mb" in err.message and "raise roadmap.spacing to >=" in err.message
+        assert node._navmap is None  # the 9 m x 5 m floor at 0.5 m: 180 lattice points > 1 MiB's ~65
+        node.set_parameters([Parameter("roadmap.spacing", value=1.0)])  # 45 points fit
+        node._roadmap_dirty = True
+        node._work()
+        assert node._navmap is not None and node._navmap.graph.number_of_nodes() > 0

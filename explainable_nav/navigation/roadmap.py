@@ -173,10 +173,12 @@ DEFAULT_MEMORY_BUDGET = 2 * 1024 ** 3
 BYTES_PER_LOCATION = 16_000
 
 
-def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY_BUDGET, name: str = "roadmap") -> int:
+def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY_BUDGET, name: str = "roadmap",
+                 budget_name: str = "the memory budget") -> int:
     """The lattice's location count (an upper bound: every lattice point free) if a roadmap and MDP of
     it fit ``budget`` bytes; otherwise a :class:`ModelError` naming ``roadmap.spacing`` and the budget,
-    raised before anything is built."""
+    raised before anything is built. ``budget_name``: how the user raises the budget (the planner
+    node says its parameter, ``roadmap.memory_budget_mb``)."""
     rows, _, cols, _ = _lattice_cells(grid, params.spacing)
     n = int(rows.size) * int(cols.size)
     need = n * BYTES_PER_LOCATION
@@ -184,8 +186,8 @@ def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY
         coarser = params.spacing * math.sqrt(need / budget) * 1.01
         raise ModelError(f"{name}: a {params.spacing:g} m lattice on the {grid.width} x {grid.height} grid has up to "
                          f"{n:,} locations, ~{need / 1024 ** 2:,.0f} MiB against the memory budget of "
-                         f"{budget / 1024 ** 2:,.0f} MiB; raise roadmap.spacing to >= {coarser:.3g} m or the "
-                         f"memory budget")
+                         f"{budget / 1024 ** 2:,.0f} MiB; raise roadmap.spacing to >= {coarser:.3g} m or "
+                         f"{budget_name}")
     return n
 
 
@@ -281,10 +283,10 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
 
 def build_roadmap(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
                   density_mask: Grid | None = None, name: str = "roadmap",
-                  memory_budget: int = DEFAULT_MEMORY_BUDGET) -> NavMap:
+                  memory_budget: int = DEFAULT_MEMORY_BUDGET, budget_name: str = "the memory budget") -> NavMap:
     """The :class:`NavMap` of a grid and its masks (see the module docstring for the rules); a
     lattice over ``memory_budget`` bytes is refused before it is built (:func:`check_budget`)."""
-    check_budget(grid, params, memory_budget, name)
+    check_budget(grid, params, memory_budget, name, budget_name)
     d = lattice_arrays(grid, params, area_mask, density_mask)
     if not d["ids"]:
         raise ModelError(f"{name}: no free cell on the {params.spacing:g} m lattice of the "

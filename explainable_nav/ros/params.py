@@ -34,6 +34,7 @@ FLOAT_RANGES: dict[str, tuple[float, float]] = {
 }
 INTEGER_RANGES: dict[str, tuple[int, int]] = {
     "roadmap.occupied_threshold": (0, 100),  # occupancy values
+    "roadmap.memory_budget_mb": (1, 1024 * 1024),  # MiB: ~65 lattice locations up to 1 TiB
     "profile_max_bytes": (1, 64 * 1024 * 1024),
 }
 

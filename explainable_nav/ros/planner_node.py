@@ -47,7 +47,8 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
-from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, RoadmapParams, build_roadmap
+from explainable_nav.navigation.roadmap import (DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET,
+                                               RoadmapParams, build_roadmap)
 from explainable_nav.navigation.change import ReplanReason, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
@@ -197,6 +198,8 @@ class PlannerNode(Node):
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
         declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (0..100) are obstacles; -1 is unknown")
         declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
+        declare(self, "roadmap.memory_budget_mb", DEFAULT_MEMORY_BUDGET // 2 ** 20,
+                "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built")
         declare(self, "roadmap.area_kinds", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of area_values")
         declare(self, "roadmap.area_values", list(DEFAULT_AREA_VALUES.values()),
                 "Area mask value (0..100) of each area kind; a cell takes the nearest; -1: the first kind")
@@ -432,7 +435,8 @@ class PlannerNode(Node):
     def _rebuild(self, grids: dict[str, Any]) -> bool:
         try:
             nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
-                                name="roadmap")
+                                name="roadmap", memory_budget=int(self._p("roadmap.memory_budget_mb")) * 2 ** 20,
+                                budget_name="roadmap.memory_budget_mb")
         except Exception as exc:  # noqa: BLE001 - an absurd grid (resolution 1e30) is an ERROR status, not an exit
             self._error(failure_reason(exc) if isinstance(exc, ExplainableNavError) else f"roadmap: {failure_reason(exc)}")
             return False
