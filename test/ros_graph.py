@@ -87,11 +87,10 @@ def kill(procs) -> None:
             p.wait(5)
 
 
-def tear_down(procs: dict[str, subprocess.Popen], client: "Client", context: Any) -> None:
+def tear_down(procs: dict[str, subprocess.Popen], client: "Client") -> None:
     """Kill the node processes still running and shut the client's rclpy context down."""
     kill(procs.values())
-    client.node.destroy_node()
-    rclpy.shutdown(context=context)
+    client.close()
 
 
 class Client:

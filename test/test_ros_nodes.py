@@ -39,7 +39,7 @@ def graph(tmp_path_factory, ros_env):
         client.ready_on_the_floor()
         yield state
     finally:
-        tear_down(procs, client, context)
+        tear_down(procs, client)
 
 
 def test_goal_like_rviz_gives_typed_explanation_and_text(graph):

@@ -146,7 +146,7 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
                                                     (5.0, 0.0)]
         assert all(stop_node(p) == 0 for p in procs.values())
     finally:
-        tear_down(procs, client, context)
+        tear_down(procs, client)
     files = sorted((tmp_path / "mcap").glob("*.mcap"))
     assert len(files) == 2
     rec = replay.merge([replay.read_recording(f) for f in files])

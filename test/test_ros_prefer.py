@@ -14,7 +14,7 @@ from rcl_interfaces.srv import GetParameters
 from explainable_nav.ros.prefer import PREFER_ANSWERS_TOPIC, PREFER_SERVICE
 from explainable_nav_msgs.msg import PreferAnswer
 from explainable_nav_msgs.srv import Prefer
-from ros_graph import START, Client, floor, qa, start_node, stop_node
+from ros_graph import START, Client, floor, kill, qa, start_node, stop_node
 
 # The upper right corner: the plan creeps along the dense lower corridor at half speed; its one
 # alternative (full speed on the last dense leg) is optimal once collisions are cheap enough.
@@ -43,12 +43,8 @@ def graph(tmp_path_factory, ros_env):
         yield client
         assert [stop_node(p) for p in procs] == [0, 0]
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.kill()
-                p.wait(5)
-        client.node.destroy_node()
-        rclpy.shutdown(context=context)
+        kill(procs)
+        client.close()
 
 
 def prefer(c: Client, plan_id: int, alternative: int = 0, route=(), apply: bool = False, earlier: bool = False):
