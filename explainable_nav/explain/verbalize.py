@@ -73,7 +73,7 @@ class Wording:
 
     formats: Mapping[str, NumberFormat] = field(default_factory=dict)
     vocabulary: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
-    # How a change in the world is told when a re-plan is explained (issue 11): a template per
+    # How a change in the world is told when a re-plan is explained: a template per
     # change kind (see :data:`CHANGE_TEMPLATES`), and the words for a changed element's values.
     changes: Mapping[str, str] = field(default_factory=dict)
     change_values: Mapping[str, str] = field(default_factory=dict)
@@ -507,7 +507,7 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording
     return "\n\n".join(paragraphs)
 
 
-# === plan changes (issue 11): "why did you change your plan?" ================================
+# --- plan changes: "why did you change your plan?" -------------------------------------------
 # The re-plan contrast in the paper's style: what changed on the old route, what keeping the old
 # route would now do to each QA, and what the new route trades against that. The xplanning style
 # has no such sentence (the original never re-plans), so it says the same. A domain's words for
@@ -650,7 +650,7 @@ def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLA
     return f"{first} {second}"
 
 
-# === issue 12: corrections ("I would rather you took that one") ================================
+# --- corrections: "I would rather you took that one" ------------------------------------------
 # What the robot says after the user picks a plan and core.inverse.infer_weights changed its
 # priorities. Prices are in units of the reference QA (the one whose weight is kept), so each
 # changed weight is one "1 <unit> of <QA> is worth <price> of <reference>" phrase.
@@ -742,4 +742,3 @@ def _changed_text(changed: Sequence[str]) -> str:
         return "None of my earlier plans in this run would change."
     which = "plan" if len(changed) == 1 else "plans"
     return f"With these priorities my earlier {which} {_join(list(changed))} would change."
-# === end issue 12 ================================================================================

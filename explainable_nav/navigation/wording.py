@@ -27,7 +27,7 @@ VOCABULARY: dict[str, dict[str, str]] = {
     "collision": {"event": "collision"},
     "intrusiveness": {"occurrence": "location", "preposition": "at"},
 }
-# How a change on the robot's route is told when a re-plan is explained (issue 11); the kinds are
+# How a change on the robot's route is told when a re-plan is explained; the kinds are
 # navigation.change.ChangeKind's values, a "<kind>_run" tells consecutive corridors with one change.
 CHANGE_WORDS: dict[str, str] = {
     "density": "the corridor {element} is now {after}",

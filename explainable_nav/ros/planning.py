@@ -316,7 +316,7 @@ class Planning:
         return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)
 
 
-# --- re-planning the same mission (issue 11) ------------------------------------------------------
+# --- re-planning the same mission ---------------------------------------------------------------
 
 def parameter_replan_reason(changes: Mapping[str, Any], patrol: bool = False) -> Any:
     """The :class:`~explainable_nav.navigation.change.ReplanReason` of setting these parameters: a

@@ -1,6 +1,6 @@
 """How both nodes serve queries so that none starves and none blocks planning.
 
-Two faults made concurrent calls fail (issue 13), both seen in rclpy/rmw, not guessed:
+Two faults made concurrent calls fail, both seen in rclpy/rmw, not guessed:
 
 * **Dropped requests.** A service created with rclpy's default QoS keeps the last 10
   requests (``rmw_qos_profile_services_default``: KEEP_LAST, depth 10). A burst of 20 arrives
