@@ -182,6 +182,17 @@ class Client:
         return self.spin_until(lambda: next((s for s in self.statuses[mark:] if s.state == PlannerStatus.ERROR), None),
                                timeout, "an error status")
 
+    def first_plan(self, goal: tuple[float, float], grids: tuple[Grid, Grid, Grid] | None = None,
+                   start: tuple[float, float] = START) -> Explanation:
+        """The usual start of a DDS test: the nodes found, the floor (default :func:`floor`) published
+        and turned into a roadmap, the start set and a goal sent; its explanation."""
+        self.wait_for_subscribers()
+        self.publish_floor(floor() if grids is None else grids)
+        self.wait_roadmap()
+        self.set_start(start)
+        self.send_goal(goal)
+        return self.next_explanation(0)
+
     def next_explanation(self, after_plan_id: int, timeout: float = 60.0) -> Explanation:
         return self.spin_until(lambda: next((e for e in self.explanations if e.plan_id > after_plan_id), None),
                                timeout, f"an explanation of a plan after {after_plan_id}")

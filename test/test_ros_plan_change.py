@@ -25,7 +25,7 @@ from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlanChange
-from ros_graph import GOAL, START, Client, floor, qa, start_node, stop_node, tear_down
+from ros_graph import GOAL, Client, floor, qa, start_node, stop_node, tear_down
 
 FAST, SLOW = 0.7, 0.35
 DENSE_RUN = [("(2, 0)", "(3, 0)"), ("(3, 0)", "(4, 0)"), ("(4, 0)", "(5, 0)")]
@@ -120,12 +120,7 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
     client.node.create_subscription(MarkerArray, MARKERS_TOPIC, markers.append, deep)
     try:
         occ, area, clear, dense = grids()
-        client.wait_for_subscribers()
-        client.publish_floor((occ, area, clear))
-        client.wait_roadmap()
-        client.set_start(START)
-        client.send_goal(GOAL)
-        first = client.next_explanation(0)
+        first = client.first_plan(GOAL, (occ, area, clear))
         assert qa(first.solution)["travel_time"] == pytest.approx(8 / FAST)  # full speed on the clear corridor
         mark = len(client.statuses)
         client.grid_pubs[names.DENSITY_MASK].publish(convert.grid_msg(dense))

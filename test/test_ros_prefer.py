@@ -14,7 +14,7 @@ from rcl_interfaces.srv import GetParameters
 from explainable_nav.ros.prefer import PREFER_ANSWERS_TOPIC, PREFER_SERVICE
 from explainable_nav_msgs.msg import PreferAnswer
 from explainable_nav_msgs.srv import Prefer
-from ros_graph import START, Client, floor, kill, qa, start_node, stop_node
+from ros_graph import Client, kill, qa, start_node, stop_node
 
 # The upper right corner: the plan creeps along the dense lower corridor at half speed; its one
 # alternative (full speed on the last dense leg) is optimal once collisions are cheap enough.
@@ -34,12 +34,7 @@ def graph(tmp_path_factory, ros_env):
     rclpy.init(context=context)
     client = Client(context)
     try:
-        client.wait_for_subscribers()
-        client.publish_floor(floor())
-        client.wait_roadmap()
-        client.set_start(START)
-        client.send_goal(CORNER)
-        client.next_explanation(0)
+        client.first_plan(CORNER)
         yield client
         assert [stop_node(p) for p in procs] == [0, 0]
     finally:

@@ -30,7 +30,7 @@ from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, floor, kill, qa, start_node, stop_node
+from ros_graph import GOAL, Client, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(180)
 QAS = ["travel_time", "collision", "intrusiveness"]
@@ -53,12 +53,7 @@ def graph(tmp_path_factory, ros_env):
     client.set_explainer = client.node.create_client(SetParameters, "/explainer/set_parameters")
     state = {"tmp": tmp, "profiles": profiles, "logs": logs, "procs": procs, "client": client}
     try:
-        client.wait_for_subscribers()
-        client.publish_floor(floor())
-        client.wait_roadmap()
-        client.set_start(START)
-        client.send_goal(GOAL)
-        state["first"] = client.next_explanation(0)
+        state["first"] = client.first_plan(GOAL)
         yield state
     finally:
         kill(procs.values())

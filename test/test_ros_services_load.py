@@ -18,7 +18,7 @@ import rclpy
 from explainable_nav.ros.common import CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE
 from explainable_nav.ros.services import SERVICE_QOS
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, floor, kill, qa, start_node, stop_node
+from ros_graph import GOAL, Client, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -54,12 +54,7 @@ def test_fifty_concurrent_calls_of_each_kind_from_five_clients_while_goals_arriv
     try:
         for u in users:
             c.executor.add_node(u)
-        c.wait_for_subscribers()
-        c.publish_floor(floor())
-        c.wait_roadmap()
-        c.set_start(START)
-        c.send_goal(GOAL)
-        first = c.next_explanation(0)
+        first = c.first_plan(GOAL)
 
         kinds = {
             "explain": (Explain, EXPLAIN_SERVICE, lambda: Explain.Request()),
