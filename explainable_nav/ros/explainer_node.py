@@ -100,11 +100,8 @@ class ExplainerNode(Node):
                                                     guarded(log_error, "plan change", self._on_change), DEEP_QUEUE,
                                                     callback_group=inputs)
         # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
-        # In the same exclusive group, after the plan: an ERROR for a newer request is handled after the
-        # plan published before it, so it clears that plan's path (in a reentrant group it could overtake
-        # a plan still queued behind the previous one's words, and the stale path stayed).
         self.create_subscription(PlannerStatus, names.STATUS, guarded(log_error, "status", self._on_status),
-                                 DEEP_QUEUE, callback_group=inputs)
+                                 DEEP_QUEUE, callback_group=group)
         planner = self._p("planner").rstrip("/")
         # The clients' answers come in on the reentrant group while a query waits in its own group.
         self._why_not = self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
