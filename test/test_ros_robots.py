@@ -195,9 +195,11 @@ def test_a_new_map_replans_the_active_goal_and_an_unreachable_goal_clears_the_pa
     cleared = _spin_all(robots, lambda: len(seen[("/robot1", "path")]) > n_paths and seen[("/robot1", "path")][-1],
                         10, "the stale path cleared")
     assert cleared.poses == []
-    markers = _spin_all(robots, lambda: len(seen[("/robot1", "markers")]) > n_markers
-                        and seen[("/robot1", "markers")][-1], 10, "the stale markers deleted")
-    assert [m.action for m in markers.markers] == [Marker.DELETEALL]
+    # the markers are sent again when a change of plan is said after its plan: wait for the clear itself
+    markers = _spin_all(robots, lambda: next((m for m in seen[("/robot1", "markers")][n_markers:]
+                                              if [k.action for k in m.markers] == [Marker.DELETEALL]), None),
+                        10, "the stale markers deleted")
+    assert seen[("/robot1", "markers")][-1] is markers  # and nothing drawn after it
     stale = r1.call(r1.explain, Explain.Request(why_not_qa="travel_time", why_not_amount=1.0))
     assert not stale.success and "no plan yet" in stale.message
     # the map opens again: the goal is re-planned

@@ -72,8 +72,9 @@ class ExplainerNode(Node):
         self._context: dict[str, Any] | None = None
         self._pending: Explanation | None = None
         self._latest: Explanation | None = None
-        self._change: PlanChange | None = None  # the latest re-plan contrast, said once its plan is explained
+        self._changes: dict[int, PlanChange] = {}  # re-plan contrasts by new plan id, said after that plan's words
         self._said: tuple[int, int] | None = None  # (previous, new) plan ids of the change last said
+        self._failed_id = 0  # the newest failed request whose ERROR cleared the path
         self._query_id = 0
 
         group = ReentrantCallbackGroup()
@@ -87,18 +88,18 @@ class ExplainerNode(Node):
         self._preference_requests_pub = self.create_publisher(PreferenceQuery, names.PREFERENCE_REQUESTS, 10)
         self._preference_answers_pub = self.create_publisher(PreferenceAnswer, names.PREFERENCE_ANSWERS, 10)
         log_error = self.get_logger().error  # the explainer has no status topic: one log line per failure
-        # A plan's words need the context published before it (the planner waits for its delivery),
-        # and its change of plan is said after it: the context subscription first and one exclusive
-        # group make the three be handled in the order they were published.
+        # A plan's words need the context, and its change of plan is said after them: the planner
+        # publishes both before the plan and waits for their delivery, and one exclusive group
+        # handles the three one at a time. Plan ids, not arrival order, pair a change with its plan.
         inputs = MutuallyExclusiveCallbackGroup()
         self._context_sub = self.create_subscription(Context, names.CONTEXT,
                                                      guarded(log_error, "context", self._on_context), LATCHED,
                                                      callback_group=inputs)
-        self._plan_sub = self.create_subscription(Explanation, names.PLAN, guarded(log_error, "plan", self._on_plan),
-                                                  LATCHED, callback_group=inputs)
         self._change_sub = self.create_subscription(PlanChange, names.PLAN_CHANGE,
                                                     guarded(log_error, "plan change", self._on_change), DEEP_QUEUE,
                                                     callback_group=inputs)
+        self._plan_sub = self.create_subscription(Explanation, names.PLAN, guarded(log_error, "plan", self._on_plan),
+                                                  LATCHED, callback_group=inputs)
         # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
         self.create_subscription(PlannerStatus, names.STATUS, guarded(log_error, "status", self._on_status),
                                  DEEP_QUEUE, callback_group=group)
@@ -152,7 +153,7 @@ class ExplainerNode(Node):
             shown = self._latest
             stale = msg.state == PlannerStatus.ERROR and shown is not None and msg.plan_id > shown.plan_id
             if stale:
-                self._latest = None
+                self._latest, self._failed_id = None, max(self._failed_id, msg.plan_id)
         if stale:
             header = Header(frame_id=shown.header.frame_id or "map", stamp=msg.header.stamp)
             self._publish(self._path_pub, names.PATH, Path(header=header), LATCHED)
@@ -174,9 +175,10 @@ class ExplainerNode(Node):
         if self._record_inputs:
             self.recording.record(self._change_sub.topic_name, msg, LATCHED)
         with self._lock:
-            self._change = msg
             ready = self._latest is not None and self._latest.plan_id == msg.new_plan_id
-        if ready:  # else said right after its plan's explanation
+            if not ready:  # said right after its plan's explanation
+                self._changes[msg.new_plan_id] = msg
+        if ready:  # its plan overtook it
             self._say_change(msg)
 
     # --- words and pictures --------------------------------------------------------------------
@@ -188,6 +190,11 @@ class ExplainerNode(Node):
         return convert.explanation_text(msg, ctx, style, thresholds)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
+        with self._lock:
+            failed = self._failed_id
+        if msg.plan_id < failed:  # it waited in the queue while a newer request failed: not the plan now
+            self.get_logger().info(f"plan {msg.plan_id}: not shown: plan {failed} failed after it")
+            return
         style = self._p("style")
         try:
             out = copy.copy(msg)
@@ -203,7 +210,9 @@ class ExplainerNode(Node):
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
         self._publish(self._path_pub, names.PATH, convert.path_msg(out.solution, positions, header), LATCHED)
         with self._lock:
-            change = self._change if self._change is not None and self._change.new_plan_id == out.plan_id else None
+            change = self._changes.pop(out.plan_id, None)
+            # a change whose plan was superseded before it came (latched depth 1) is never said
+            self._changes = {k: v for k, v in self._changes.items() if k > out.plan_id}
         self._publish_markers(out, change)
         self.get_logger().info(f"plan {out.plan_id}: {out.text.splitlines()[0] if out.text else ''}")
         if change is not None:

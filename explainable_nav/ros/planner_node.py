@@ -488,9 +488,9 @@ class PlannerNode(Node):
             if self._solved is not None:
                 self._earlier.append(self._solved)
             announced, self._solved = self._solved, solved
-        self._publish_plan(solved, req, what)
         if req.why.is_replan and announced is not None:
             self._publish_change(announced, solved, req.why)
+        self._publish_plan(solved, req, what)
 
     def _failed(self, req: Request, message: str) -> None:
         """The current request has no plan: the last one is stale (the explainer clears its path on
@@ -518,7 +518,9 @@ class PlannerNode(Node):
         return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
 
     def _publish_change(self, announced: Solved, solved: Solved, reason: ReplanReason) -> None:
-        """Why the plan changed, when the same mission was re-planned (a new goal is explained anew)."""
+        """Why the plan changed, when the same mission was re-planned (a new goal is explained anew).
+        Published before the new plan and delivered first: the two come on separate topics, whose
+        order DDS does not keep, and a change that came after a newer plan would be said late."""
         try:
             change = plan_change_of(announced, solved, reason, lattice=not self._p("map_file"))
         except Exception as exc:  # noqa: BLE001 - the new plan is out; a failed contrast is one log line
@@ -531,6 +533,7 @@ class PlannerNode(Node):
         msg = plan_change_msg(change, solved.mdp.qas, announced.navmap, solved.navmap,
                               criterion=solved.mdp.criterion.value, per=solved.problem.per, header=header)
         self._publish(self._change_pub, names.PLAN_CHANGE, msg, LATCHED)
+        self._change_pub.wait_for_all_acked(Duration(seconds=2.0))
 
     @staticmethod
     def _position(nav: NavMap):
@@ -627,6 +630,10 @@ class PlannerNode(Node):
         with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
             self._last_status = msg
             self._publish(self._status_pub, names.STATUS, msg, LATCHED)
+        if state in (PlannerStatus.DONE, PlannerStatus.ERROR):
+            # The latched writer keeps one sample: a client that reacts at once (the next goal's
+            # SOLVING) would replace an outcome a slower reader, the explainer, has not taken yet.
+            self._status_pub.wait_for_all_acked(Duration(seconds=1.0))
 
     def _heartbeat(self) -> None:
         """While a long constrained solve runs, say every second that the planner is still solving."""
