@@ -9,6 +9,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import rclpy
 from rclpy.exceptions import InvalidParameterValueException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -20,6 +21,8 @@ from explainable_nav.ros.names import absolute
 from explainable_nav.ros.params import descriptor, range_text
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav.ros.services import EXECUTOR_THREADS
+
+RCLError = _rclpy.RCLError
 
 # --- the names as they resolve without a namespace: what a recording of one robot holds, what
 # replay looks for. The nodes use the relative names of explainable_nav.ros.names. ---
@@ -110,6 +113,10 @@ def spin(nodes: Sequence[Node], threads: int = EXECUTOR_THREADS, on_exit: Callab
             executor.spin_once(timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        # Ctrl-C between ok() and the next wait set: rclpy's handler has shut the context down
+        if rclpy.ok():
+            raise
     finally:
         if on_exit:
             on_exit()
