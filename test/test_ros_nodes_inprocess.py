@@ -166,3 +166,47 @@ def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_t
         node._roadmap_dirty = True
         node._work()
         assert node._navmap is not None and node._navmap.graph.number_of_nodes() > 0
+
+
+def test_a_robot_pushed_off_its_route_replans_from_where_it_is_and_says_why(rclpy_context):
+    # Issue 11: a followed pose at a location off the announced route re-plans the goal from there
+    # (reason pose), and the change says where the robot now is instead of the announced start.
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+    from ros_graph import GOAL, START, floor
+
+    from explainable_nav.navigation.change import ReplanReason, route_locations
+    from explainable_nav_msgs.msg import PlanChange
+
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
+            Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)])) as node:
+        published: list = []
+        node._publish = lambda pub, topic, msg, qos: published.append(msg)
+        occ, area, dens = floor()
+        node._grids.update(map=occ, area_mask=area, density_mask=dens)
+        node._roadmap_dirty = True
+        node._work()
+        node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
+        node._work()
+        announced = node._solved
+        on_route = route_locations(announced.problem, announced.contrast.solution)
+
+        def pose_at(loc: str) -> PoseWithCovarianceStamped:
+            msg = PoseWithCovarianceStamped()
+            msg.header.frame_id = "map"
+            p = node._navmap.location(loc)
+            msg.pose.pose.position.x, msg.pose.pose.position.y = p.x + 0.1, p.y
+            return msg
+
+        node._on_pose(pose_at(sorted(on_route)[0]))  # on the route: nothing to re-plan
+        assert node._request is None
+        off = next(loc for loc in node._navmap.graph if loc not in on_route and node._navmap.graph.degree(loc) > 0)
+        node._on_pose(pose_at(off))
+        assert node._request is not None and node._request.why is ReplanReason.POSE
+        node._work()
+        assert node._solved.problem.mission.start == off
+        [change] = [m for m in published if isinstance(m, PlanChange)]
+        assert change.reason == PlanChange.REASON_POSE and change.previous_plan_id == announced.plan_id
+        assert [(c.before, c.after) for c in change.changes if c.kind == "start"] == [
+            (announced.problem.mission.start, off)]
+        node._on_pose(pose_at(off))  # now on the new route: no second re-plan
+        assert node._request is None

@@ -283,6 +283,12 @@ def route_of(problem: NavProblem, legs: Sequence[tuple[str, str, float]], straig
     return route_text(legs[0][0], [(a, b, v >= fastest) for a, b, v in legs], positions)
 
 
+def route_locations(problem: NavProblem, plan: Plan) -> set[str]:
+    """Every location the plan's route passes, its start and end included (where the robot may be
+    while following it; anywhere else it has been pushed off its route)."""
+    return {loc for leg in _legs(problem, plan) for loc in leg[:2]} | {problem.mission.start}
+
+
 def _legs(problem: NavProblem, plan: Plan) -> tuple[tuple[str, str, float], ...]:
     return tuple((str(st["location"]), str(st["target"]), float(st["speed"]))
                  for st in plan_steps(problem.mdp, plan.policy) if st["action"] == "moveTo")

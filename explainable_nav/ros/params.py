@@ -26,6 +26,7 @@ FLOAT_RANGES: dict[str, tuple[float, float]] = {
     "markers.location_size": (0.001, 100.0),  # metres
     # planner
     "snap_tolerance": (0.001, 1000.0),  # metres
+    "off_route_tolerance": (0.0, 1000.0),  # metres; 0 = never re-plan on the pose
     "cost.travel_time": (0.0, 1e6),  # dollars per second
     "cost.collision": (0.0, 1e6),  # dollars per expected collision
     "cost.intrusiveness": (0.0, 1e6),  # dollars per penalty point

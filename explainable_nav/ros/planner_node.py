@@ -49,7 +49,7 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import (DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET,
                                                RoadmapParams, build_roadmap)
-from explainable_nav.navigation.change import ReplanReason, same_map
+from explainable_nav.navigation.change import ReplanReason, route_locations, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
@@ -183,6 +183,9 @@ class PlannerNode(Node):
                 "Odometry); empty: follow none", ro)
         declare(self, "pose_type", "PoseWithCovarianceStamped", "Message type on pose_topic: "
                 f"{' | '.join(localisation.POSE_TYPES)}", ro)
+        declare(self, "off_route_tolerance", 0.25, "Metres: a followed pose this close to a location that is not "
+                "on the announced route re-plans the goal from there (the robot was pushed off its route); "
+                "0: never", False, ">=0")
         declare(self, "frame_id", "map", "Frame every pose must be in", ro)
         declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
                 "(pose_topic) or initialpose, whichever came last (setting it overrides them until the next pose)")
@@ -372,6 +375,27 @@ class PlannerNode(Node):
         self._pose_errors.first(None)
         with self._lock:
             self._start = Start(xy, topic)
+            off = self._off_route(xy)
+            req = None if off is None else self._new_request(
+                self._goal, f"re-plan from {off}, off the announced route", ReplanReason.POSE)
+        if req is not None:
+            self._status(PlannerStatus.SOLVING, f"received {req.reason}; start: {self._start_of(req).describe()}",
+                         0.0, req.plan_id)
+            self._wake.trigger()
+
+    def _off_route(self, xy: tuple[float, float]) -> str | None:
+        """Caller holds the lock. The location the robot is at if it is not on the announced goal
+        route (it was pushed off), else None. In transit between locations, while a plan is being
+        solved, or on a patrol, nothing re-plans: only a robot at a location off its route."""
+        tolerance, solved = float(self._p("off_route_tolerance")), self._solved
+        if (tolerance <= 0 or solved is None or self._patrol or self._goal is None or self._snapper is None
+                or self._request is not None or self._unfinished is not None):
+            return None
+        try:
+            here = self._snapper.snap(*xy, tolerance, "pose")
+        except ModelError:
+            return None
+        return None if here in route_locations(solved.problem, solved.contrast.solution) else here
 
     @staticmethod
     def _start_of(req: Request) -> Start:
