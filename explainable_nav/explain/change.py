@@ -51,6 +51,7 @@ class ChangeFacts:
     changes_elsewhere: int = 0
     per: str | None = None
     tolerance: float = 1e-6
+    off_route: bool = False  # the new route starts where the announced one does not pass (a start change)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "criterion", Criterion(self.criterion))
@@ -104,4 +105,5 @@ class ChangeFacts:
                    changes=elements, old_before=dict(change.old_before),
                    old_after=None if change.old_after is None else dict(change.old_after), new=dict(change.new),
                    not_executable=change.not_executable, same_plan=bool(change.same_plan),
-                   changes_elsewhere=int(change.changes_elsewhere), per=per, tolerance=tolerance)
+                   changes_elsewhere=int(change.changes_elsewhere), per=per, tolerance=tolerance,
+                   off_route=bool(getattr(change, "off_route", False)))

@@ -517,6 +517,7 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording
 # ("a private"); a "<kind>_run" template tells consecutive elements with one change ({first}, {last}).
 CHANGE_TEMPLATES: dict[str, str] = {
     "start": "I am now at {after} instead of {before}",
+    "start_off_route": "I am now at {after}, off the route I announced",
     "elsewhere": "the world changed away from my old route",
     "other": "{element} changed from {before} to {after}",
 }
@@ -573,7 +574,9 @@ def _told_changes(facts: Any, wd: Wording) -> str:
     phrases = []
     for c, last in _runs(facts.changes):
         run = _template(f"{c.kind}_run", wd) if last else None
-        if run:
+        if c.kind == "start" and getattr(facts, "off_route", False):  # not further along it: "instead of" misleads
+            phrases.append(change_phrase(dataclasses.replace(c, kind="start_off_route"), facts.qas, wd))
+        elif run:
             phrases.append(run.format(first=c.ends[0], last=last, after=wd.change_values.get(c.after, c.after)))
         else:
             phrases.append(change_phrase(c, facts.qas, wd))

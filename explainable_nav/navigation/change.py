@@ -29,6 +29,7 @@ QAs whose price per unit changed.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Mapping, Sequence
@@ -36,14 +37,15 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from explainable_nav.core.model import MDP, ModelError
-from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.policy import Policy, PolicyError, evaluate, reachable_under
 from explainable_nav.core.results import Plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.policy_io import plan_steps, route_text
 
 __all__ = ["ReplanReason", "ChangeKind", "MapChange", "PlanChange", "NotExecutable", "carry_over",
-           "diff_maps", "price_changes", "same_map", "route_of", "route_corridors", "explain_change", "reason_of"]
+           "diff_maps", "price_changes", "same_map", "route_of", "route_corridors", "route_locations", "starts_off",
+           "AnnouncedRoute", "Whereabouts", "explain_change", "reason_of"]
 
 
 class ReplanReason(str, Enum):
@@ -131,12 +133,26 @@ class PlanChange:
     new_legs: tuple[tuple[str, str, float], ...] = field(default=(), repr=False)
 
     @property
+    def off_route(self) -> bool:
+        """The new route starts at a location the announced route does not pass: the robot is off
+        the route it announced (pushed, or told it is elsewhere), not further along it."""
+        return starts_off(self.old_legs, self.new_legs)
+
+    @property
     def changed_corridors(self) -> tuple[tuple[str, str], ...]:
         """The changed corridors on the old route as (a, b) pairs, for highlighting."""
         return tuple((c.ends[0], c.ends[1]) for c in self.changes if len(c.ends) == 2)
 
 
 # --- the world: maps, prices, start ------------------------------------------------------------
+
+def starts_off(old_legs: Sequence[tuple[str, ...]], new_legs: Sequence[tuple[str, ...]]) -> bool:
+    """Does the route ``new_legs`` start at a location the route ``old_legs`` (as told: its most
+    likely walk, ``(from, to, ...)`` legs) does not pass?"""
+    if not old_legs or not new_legs:
+        return False
+    return new_legs[0][0] not in {loc for leg in old_legs for loc in leg[:2]}
+
 
 def route_corridors(legs: Sequence[tuple[str, str, float]]) -> list[tuple[str, str]]:
     """The corridors of a route in travel order, each once."""
@@ -283,10 +299,94 @@ def route_of(problem: NavProblem, legs: Sequence[tuple[str, str, float]], straig
     return route_text(legs[0][0], [(a, b, v >= fastest) for a, b, v in legs], positions)
 
 
-def route_locations(problem: NavProblem, plan: Plan) -> set[str]:
-    """Every location the plan's route passes, its start and end included (where the robot may be
-    while following it; anywhere else it has been pushed off its route)."""
-    return {loc for leg in _legs(problem, plan) for loc in leg[:2]} | {problem.mission.start}
+def route_locations(problem: NavProblem, plan: Plan) -> frozenset[str]:
+    """Every location the robot may be at while it follows the plan: those of the states reachable
+    under its policy from its start, every outcome of a step included (not only the most likely
+    one the route text tells), its start and goal too. Anywhere else, it has left its route."""
+    mdp = problem.mdp
+    reach = np.flatnonzero(reachable_under(mdp, plan.policy))
+    return frozenset(str(mdp.states[s].attrs.get("location", mdp.states[s].name)) for s in reach) | \
+        {problem.mission.start}
+
+
+class Whereabouts(str, Enum):
+    """Where a followed pose is against an announced route (:meth:`AnnouncedRoute.locate`)."""
+
+    ON_ROUTE = "on_route"  # at a location the route may pass, or on one of its corridors
+    AT_GOAL = "at_goal"  # at the goal location: the mission is done
+    IN_TRANSIT = "in_transit"  # farther than the tolerance from every location: between two
+    OFF_ROUTE = "off_route"  # at a location the route never passes, away from its corridors
+
+
+@dataclass(frozen=True)
+class AnnouncedRoute:
+    """Where a robot that follows an announced goal plan may be: the locations the plan may pass
+    (:func:`route_locations`) and the corridors it may drive (as segments). A pose at a roadmap
+    location off both means the robot was pushed or driven off the route it announced.
+
+    >>> from explainable_nav.navigation.map import Corridor, Location, NavMap
+    >>> from explainable_nav.navigation.formats import Mission
+    >>> from explainable_nav.navigation.profiles import Price, PriceProfile
+    >>> prof = PriceProfile({"travel_time": Price(1), "collision": Price(100), "intrusiveness": Price(11)})
+    >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 4, 0), Location("c", 0, 3)],
+    ...                    [Corridor("a", "b", 4.0), Corridor("a", "c", 3.0), Corridor("c", "b", 5.0)])
+    >>> route = AnnouncedRoute.of(build(nav, Mission("goal", prof, "a", "b")))
+    >>> sorted(route.locations), route.locate(0.1, 3.0, 0.25), route.locate(2.0, 0.1, 0.25)
+    (['a', 'b'], (<Whereabouts.OFF_ROUTE: 'off_route'>, 'c'), (<Whereabouts.ON_ROUTE: 'on_route'>, None))
+    """
+
+    goal: str
+    locations: frozenset[str]
+    ids: tuple[str, ...] = field(repr=False)  # every location of the map, in the order of ``xy``
+    xy: np.ndarray = field(repr=False)  # (n, 2) their positions
+    segments: np.ndarray = field(repr=False)  # (k, 2, 2) the corridors the plan may drive, end to end
+
+    @classmethod
+    def of(cls, problem: NavProblem, plan: Plan | None = None) -> "AnnouncedRoute":
+        """The route of ``plan`` (default: the problem's optimal plan) on a goal mission."""
+        if problem.mission.goal is None:
+            raise ValueError("AnnouncedRoute: a patrol has no route to leave; give a goal mission")
+        if plan is None:
+            from explainable_nav.core.solve import optimal_plan  # lazily: HiGHS is slow to import
+
+            plan = optimal_plan(problem.mdp)
+        nav, mdp = problem.nav, problem.mdp
+        reach = reachable_under(mdp, plan.policy) & ~mdp.goal
+        moves = {(str(mdp.states[s].attrs["location"]), str(mdp.actions[plan.policy.rows[s]].attrs["target"]))
+                 for s in np.flatnonzero(reach) if mdp.actions[plan.policy.rows[s]].attrs.get("type") == "moveTo"}
+        at = {loc.id: (loc.x, loc.y) for loc in nav.locations}
+        segments = np.array([(at[a], at[b]) for a, b in sorted(moves)], dtype=float).reshape(-1, 2, 2)
+        ids = tuple(at)
+        return cls(problem.mission.goal, route_locations(problem, plan), ids,
+                   np.array([at[i] for i in ids], dtype=float).reshape(-1, 2), segments)
+
+    def locate(self, x: float, y: float, tolerance: float) -> tuple[Whereabouts, str | None]:
+        """Where the pose ``(x, y)`` is, and the location it snaps to (None in transit and between
+        the ends of a route corridor): within ``tolerance`` metres of the nearest location, or of a
+        corridor the route drives (a corridor may pass close by a location the route does not visit)."""
+        if not (math.isfinite(x) and math.isfinite(y)) or not len(self.ids):
+            return Whereabouts.IN_TRANSIT, None
+        d = np.hypot(self.xy[:, 0] - x, self.xy[:, 1] - y)
+        i = int(np.argmin(d))
+        here = self.ids[i] if d[i] <= tolerance else None
+        if here == self.goal:
+            return Whereabouts.AT_GOAL, here
+        if here in self.locations:
+            return Whereabouts.ON_ROUTE, here
+        if _distance_to_segments(np.array([x, y]), self.segments) <= tolerance:
+            return Whereabouts.ON_ROUTE, here
+        return (Whereabouts.IN_TRANSIT, None) if here is None else (Whereabouts.OFF_ROUTE, here)
+
+
+def _distance_to_segments(p: np.ndarray, segments: np.ndarray) -> float:
+    """The distance from point ``p`` to the nearest of ``segments`` ((k, 2, 2)); inf without any."""
+    if not len(segments):
+        return math.inf
+    a, b = segments[:, 0], segments[:, 1]
+    ab = b - a
+    length2 = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+    return float(np.min(np.hypot(*(a + t[:, None] * ab - p).T)))
 
 
 def _legs(problem: NavProblem, plan: Plan) -> tuple[tuple[str, str, float], ...]:
@@ -315,7 +415,8 @@ def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = Non
         carried = carry_over(old.mdp, old_plan.policy, new.mdp, old.nav, new.nav)
         after = Plan(carried, evaluate(new.mdp, carried))
         old_after = dict(new.values(after)[0])
-        same = carried.same_as(new.mdp, new_plan.policy)
+        # From a start off the announced route the same policy drives another route: say it.
+        same = carried.same_as(new.mdp, new_plan.policy) and not starts_off(old_legs, new_legs)
     except NotExecutable as exc:
         why = str(exc)
         if exc.change is not None and exc.change not in changes and exc.change.kind is not ChangeKind.START:

@@ -8,6 +8,7 @@ changed corridors highlighted (:func:`change_markers`).
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from builtin_interfaces.msg import Duration
@@ -81,7 +82,16 @@ def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: 
                        old_before=values(msg.old_before),
                        old_after=values(msg.old_after) if msg.old_executable else None,
                        new=values(msg.new_values), not_executable=msg.not_executable, same_plan=bool(msg.same_plan),
-                       changes_elsewhere=int(msg.changes_elsewhere), per=msg.per or None, tolerance=tolerance)
+                       changes_elsewhere=int(msg.changes_elsewhere), per=msg.per or None, tolerance=tolerance,
+                       off_route=_starts_off(msg.old_route_points, msg.new_route_points))
+
+
+def _starts_off(old: Sequence[Point], new: Sequence[Point], tolerance: float = 1e-6) -> bool:
+    """The new route starts at none of the old route's points: the message's form of
+    :func:`~explainable_nav.navigation.change.starts_off` (its polylines are the routes' locations)."""
+    if not old or not new:
+        return False
+    return all(math.hypot(p.x - new[0].x, p.y - new[0].y) > tolerance for p in old)
 
 
 def change_text(msg: "xmsg.PlanChange", context: Mapping[str, Any], style: str = "paper") -> str:

@@ -49,7 +49,7 @@ from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import (DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET,
                                                RoadmapParams, build_roadmap)
-from explainable_nav.navigation.change import ReplanReason, route_locations, same_map
+from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Whereabouts, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
@@ -91,6 +91,7 @@ class PlannerNode(Node):
         self._lock = threading.Lock()
         self._grids: dict[str, Any] = {}
         self._roadmap_dirty = False
+        self._rebuilding = False  # a new roadmap is built and not yet compared: its re-plan may follow
         self._changed_grids: set[str] = set()  # grids received since the last rebuild
         self._navmap: NavMap | None = None
         self._snapper: Snapper | None = None
@@ -102,6 +103,8 @@ class PlannerNode(Node):
         self._unfinished: int | None = None  # the latest request's plan id until its solve ends
         self._request: Request | None = None
         self._solved: Solved | None = None
+        self._route: AnnouncedRoute | None = None  # where the announced goal plan may take the robot
+        self._arrived = False  # a followed pose reached the goal: the mission is done, poses re-plan nothing
         self._earlier: collections.deque[Solved] = collections.deque(maxlen=prefer.HISTORY)  # for Prefer.earlier
         self._context_key: Any = None
         self._closing = False
@@ -183,9 +186,9 @@ class PlannerNode(Node):
                 "Odometry); empty: follow none", ro)
         declare(self, "pose_type", "PoseWithCovarianceStamped", "Message type on pose_topic: "
                 f"{' | '.join(localisation.POSE_TYPES)}", ro)
-        declare(self, "off_route_tolerance", 0.25, "Metres: a followed pose this close to a location that is not "
-                "on the announced route re-plans the goal from there (the robot was pushed off its route); "
-                "0: never", False, ">=0")
+        declare(self, "off_route_tolerance", 0.25, "Metres: a followed pose this close to a location the announced "
+                "goal route does not pass (and this far from its corridors) re-plans the goal from there: the robot "
+                "was pushed off its route; at most snap_tolerance counts; 0: never", False, ">=0")
         declare(self, "frame_id", "map", "Frame every pose must be in", ro)
         declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
                 "(pose_topic) or initialpose, whichever came last (setting it overrides them until the next pose)")
@@ -334,7 +337,7 @@ class PlannerNode(Node):
         with self._lock:
             patrol = self._patrol
             if not patrol:
-                self._goal = xy
+                self._goal, self._arrived = xy, False
                 req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})", ReplanReason.GOAL)
         if patrol:
             self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
@@ -384,18 +387,21 @@ class PlannerNode(Node):
             self._wake.trigger()
 
     def _off_route(self, xy: tuple[float, float]) -> str | None:
-        """Caller holds the lock. The location the robot is at if it is not on the announced goal
-        route (it was pushed off), else None. In transit between locations, while a plan is being
-        solved, or on a patrol, nothing re-plans: only a robot at a location off its route."""
-        tolerance, solved = float(self._p("off_route_tolerance")), self._solved
-        if (tolerance <= 0 or solved is None or self._patrol or self._goal is None or self._snapper is None
-                or self._request is not None or self._unfinished is not None):
+        """Caller holds the lock. The location the robot is at when it left the announced goal route
+        (pushed off it), else None. Only the route announced for the current goal and roadmap
+        counts: nothing re-plans on a patrol, while a request waits or is solved (the route being
+        planned is not announced yet: one re-plan per excursion), before a pending rebuild, or once
+        the robot reached the goal. The re-plan's own route starts here, so the poses after it are on it."""
+        tolerance = min(float(self._p("off_route_tolerance")), float(self._p("snap_tolerance")))
+        route, solved = self._route, self._solved
+        if (tolerance <= 0 or route is None or solved is None or self._patrol or self._goal is None
+                or self._arrived or self._request is not None or self._unfinished is not None
+                or self._roadmap_dirty or self._rebuilding):
             return None
-        try:
-            here = self._snapper.snap(*xy, tolerance, "pose")
-        except ModelError:
-            return None
-        return None if here in route_locations(solved.problem, solved.contrast.solution) else here
+        where, here = route.locate(*xy, tolerance)
+        if where is Whereabouts.AT_GOAL:
+            self._arrived = True
+        return here if where is Whereabouts.OFF_ROUTE else None
 
     @staticmethod
     def _start_of(req: Request) -> Start:
@@ -420,17 +426,22 @@ class PlannerNode(Node):
     def _work(self) -> None:
         with self._lock:
             rebuild, self._roadmap_dirty = self._roadmap_dirty, False
+            self._rebuilding = rebuild
             changed, self._changed_grids = self._changed_grids, set()
             grids = dict(self._grids)
             req, self._request = self._request, None
             had_map = self._navmap
+        replan = None
         if rebuild and self._rebuild(grids) and req is None:
             with self._lock:
                 if self._request is None:
-                    req = self._replan_on_new_roadmap(had_map, changed)
+                    req = replan = self._replan_on_new_roadmap(had_map, changed)
                     self._request = None  # taken here, not by the next _work
-            if req is not None:
-                self._status(PlannerStatus.SOLVING, f"re-planning {req.reason}", 0.0, req.plan_id)
+        if rebuild:
+            with self._lock:
+                self._rebuilding = False
+        if replan is not None:
+            self._status(PlannerStatus.SOLVING, f"re-planning {req.reason}", 0.0, req.plan_id)
         if req is not None:
             try:
                 self._solve(req)
@@ -497,6 +508,7 @@ class PlannerNode(Node):
             else:
                 solved = self._solve_goal(nav, snapper, req, progress, cancelled)
                 what = f"{solved.mission.start} -> {solved.mission.goal}"
+            route = None if req.patrol else AnnouncedRoute.of(solved.problem, solved.contrast.solution)
         except Superseded:
             return
         except ExplainableNavError as exc:
@@ -511,7 +523,7 @@ class PlannerNode(Node):
         with self._lock:
             if self._solved is not None:
                 self._earlier.append(self._solved)
-            announced, self._solved = self._solved, solved
+            announced, self._solved, self._route = self._solved, solved, route
         if req.why.is_replan and announced is not None:
             self._publish_change(announced, solved, req.why)
         self._publish_plan(solved, req, what)
@@ -522,7 +534,7 @@ class PlannerNode(Node):
         if not self._current(req.plan_id):
             return
         with self._lock:
-            self._solved = None
+            self._solved, self._route = None, None
         self._error(f"{req.reason}: {message}" if req.why in (ReplanReason.MAP, ReplanReason.MASK) else message,
                     req.plan_id)
 
