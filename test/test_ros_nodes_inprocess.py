@@ -6,6 +6,7 @@ solver's first progress report)."""
 from __future__ import annotations
 
 import contextlib
+import json
 from typing import Iterator, TypeVar
 
 from rclpy.parameter import Parameter
@@ -168,45 +169,153 @@ def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_t
         assert node._navmap is not None and node._navmap.graph.number_of_nodes() > 0
 
 
-def test_a_robot_pushed_off_its_route_replans_from_where_it_is_and_says_why(rclpy_context):
-    # Issue 11: a followed pose at a location off the announced route re-plans the goal from there
-    # (reason pose), and the change says where the robot now is instead of the announced start.
+# --- issue 11: a robot pushed off its announced route -------------------------------------------
+# The floor of ros_graph on its 1 m lattice: the goal (8, 0) from (0, 0) along the dense lower
+# corridor; the upper corridor (y = 4) is off that route, (4, 2) an island nothing reaches.
+
+def _amcl(x: float, y: float, frame: str = "map"):
     from geometry_msgs.msg import PoseWithCovarianceStamped
-    from ros_graph import GOAL, START, floor
+
+    msg = PoseWithCovarianceStamped()
+    msg.header.frame_id = frame
+    msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+    msg.pose.pose.orientation.w = 1.0
+    return msg
+
+
+def _on_the_floor(node: PlannerNode) -> None:
+    from ros_graph import floor
+
+    occ, area, dens = floor()
+    for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
+                          ("density_mask", "/explainable_nav/density_mask", dens)):
+        node._grid_callback(key, topic)(convert.grid_msg(g))
+    node._work()
+
+
+def _lattice_planner(rclpy_context, recording=None, **params) -> PlannerNode:
+    from ros_graph import START
+
+    overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return PlannerNode(recording, context=rclpy_context, parameter_overrides=overrides)
+
+
+def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_recorded_and_replayed(
+        rclpy_context, tmp_path):
+    from ros_graph import GOAL
 
     from explainable_nav.navigation.change import ReplanReason, route_locations
+    from explainable_nav.ros import replay
+    from explainable_nav.ros.common import CHANGE_EXPLANATION_TOPIC, REQUESTS_TOPIC, Recording
+    from explainable_nav.ros.explainer_node import ExplainerNode
+    from explainable_nav.ros.plan_change import change_text
+    from explainable_nav.ros.recorder import McapRecorder
     from explainable_nav_msgs.msg import PlanChange
 
-    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
-            Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)])) as node:
-        published: list = []
-        node._publish = lambda pub, topic, msg, qos: published.append(msg)
-        occ, area, dens = floor()
-        node._grids.update(map=occ, area_mask=area, density_mask=dens)
-        node._roadmap_dirty = True
-        node._work()
-        node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
-        node._work()
-        announced = node._solved
-        on_route = route_locations(announced.problem, announced.contrast.solution)
+    recording = Recording(McapRecorder(tmp_path / "pushed.mcap"))
+    planner = _lattice_planner(rclpy_context, recording)
+    explainer = ExplainerNode(recording, record_inputs=False, context=rclpy_context)
+    with closing(planner), closing(explainer):
+        changes, texts, statuses = [], [], []
+        planner._plan_pub.publish = explainer._on_plan
+        planner._change_pub.publish = lambda m: (changes.append(m), explainer._on_change(m))
+        planner._context_pub.publish = explainer._on_context
+        planner._status_pub.publish = statuses.append
+        explainer._text_pub.publish = lambda m: texts.append(m.data)
+        _on_the_floor(planner)
+        planner._on_goal(convert.goal_pose(*GOAL))
+        planner._work()
+        announced = planner._solved
+        assert announced.contrast.solution and "(4, 4)" not in route_locations(announced.problem,
+                                                                               announced.contrast.solution)
+        planner._on_pose(_amcl(3.0, 0.1))  # on its route
+        planner._on_pose(_amcl(3.5, 0.0))  # between two route locations
+        assert planner._request is None and not changes
+        for _ in range(20):  # AMCL at 20 Hz while the re-plan waits for the solver: one request
+            planner._on_pose(_amcl(4.1, 3.9))
+        request = planner._request
+        assert request is not None and request.why is ReplanReason.POSE and request.start == (4.1, 3.9)
+        assert request.plan_id == announced.plan_id + 1
+        planner._work()
+        assert planner._solved.problem.mission.start == "(4, 4)" and planner._solved.mission.goal == "(8, 0)"
+        for _ in range(20):  # the re-plan's route starts here: the stream goes on, nothing re-plans
+            planner._on_pose(_amcl(4.1, 3.9))
+        planner._on_pose(_amcl(5.0, 4.0))  # and on along the new route
+        assert planner._request is None
+        [change] = changes
+        assert change.reason == PlanChange.REASON_POSE and not change.same_plan
+        assert (change.previous_plan_id, change.new_plan_id) == (announced.plan_id, announced.plan_id + 1)
+        assert [(c.kind, c.before, c.after) for c in change.changes] == [("start", "(0, 0)", "(4, 4)")]
+        done = [s.message for s in statuses if s.state == PlannerStatus.DONE]
+        assert done[-1].endswith("start: (4.10, 3.90) from /amcl_pose (re-planned: the start changed)")
+        said = ("I changed my route from ((0, 0) -> (8, 0)) to ((4, 4) => (8, 4) => (8, 0)): I am now at (4, 4), "
+                "off the route I announced. Compared with following my old plan from here, the new route is as good "
+                "on every count.")  # not "instead of (0, 0)": the robot had driven on from there
+        assert texts[-1] == said
+        assert change_text(change, explainer._context, "xplanning") == said  # xplanning has no such sentence
+    rec = replay.read_recording(tmp_path / "pushed.mcap")
+    requests = [json.loads(m.message().data) for m in rec.on(REQUESTS_TOPIC)]
+    assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 3.9])]
+    told = replay.explanations(rec)
+    assert [e.topic for e in told][-1] == CHANGE_EXPLANATION_TOPIC and told[-1].text == said
+    compared, differences = replay.replan_differences(rec)
+    assert compared == 3 and differences == []
 
-        def pose_at(loc: str) -> PoseWithCovarianceStamped:
-            msg = PoseWithCovarianceStamped()
-            msg.header.frame_id = "map"
-            p = node._navmap.location(loc)
-            msg.pose.pose.position.x, msg.pose.pose.position.y = p.x + 0.1, p.y
-            return msg
 
-        node._on_pose(pose_at(sorted(on_route)[0]))  # on the route: nothing to re-plan
+def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_after_the_goal(rclpy_context):
+    from ros_graph import GOAL
+
+    from explainable_nav.navigation.change import ReplanReason
+
+    with closing(_lattice_planner(rclpy_context)) as node:
+        node._publish = lambda pub, topic, msg, qos: None
+        _on_the_floor(node)
+        node._on_pose(_amcl(4.0, 4.0))  # no goal yet: only the next start
+        assert node._request is None and node._start.where == (4.0, 4.0)
+        node.set_parameters([Parameter("start", value="0,0")])
+        node._work()
+        node._on_goal(convert.goal_pose(*GOAL))
+        node._on_pose(_amcl(4.0, 4.0))  # the goal is not solved yet: its route is not announced
+        assert node._request.why is ReplanReason.GOAL
+        node._work()
+        node._on_pose(_amcl(4.5, 4.0))  # off the route but between two locations: in transit
+        node._on_pose(_amcl(4.0, 4.3))  # 0.3 m from (4, 4): more than off_route_tolerance = 0.25
         assert node._request is None
-        off = next(loc for loc in node._navmap.graph if loc not in on_route and node._navmap.graph.degree(loc) > 0)
-        node._on_pose(pose_at(off))
+        node.set_parameters([Parameter("off_route_tolerance", value=0.0)])  # 0 = never
+        node._on_pose(_amcl(4.0, 4.0))
+        assert node._request is None
+        node.set_parameters([Parameter("off_route_tolerance", value=0.5)])
+        node._on_pose(_amcl(4.0, 4.3))  # now within it
         assert node._request is not None and node._request.why is ReplanReason.POSE
         node._work()
-        assert node._solved.problem.mission.start == off
-        [change] = [m for m in published if isinstance(m, PlanChange)]
-        assert change.reason == PlanChange.REASON_POSE and change.previous_plan_id == announced.plan_id
-        assert [(c.before, c.after) for c in change.changes if c.kind == "start"] == [
-            (announced.problem.mission.start, off)]
-        node._on_pose(pose_at(off))  # now on the new route: no second re-plan
+        node._on_pose(_amcl(8.0, 0.1))  # arrived at the goal: the mission is done
+        node._on_pose(_amcl(0.0, 0.0))  # then driven away by hand: not a reason to go back
         assert node._request is None
+        node._on_goal(convert.goal_pose(8.0, 4.0))  # a new goal: its route counts again
+        node._work()
+        node._on_pose(_amcl(0.0, 4.0))  # its route: from (0, 0) along the lower corridor and up
+        assert node._request is not None and node._request.why is ReplanReason.POSE
+        node._work()
+        node.set_parameters([Parameter("patrol", value=["(0, 0)", "(8, 0)"])])
+        node._work()
+        assert node._solved.is_patrol
+        node._on_pose(_amcl(4.0, 4.0))  # a patrol is not re-planned on a pose
+        assert node._request is None
+
+
+def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rclpy_context):
+    from ros_graph import GOAL, ISLAND
+
+    with closing(_lattice_planner(rclpy_context)) as node:
+        statuses = []
+        node._publish = lambda pub, topic, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
+        _on_the_floor(node)
+        node._on_goal(convert.goal_pose(*GOAL))
+        node._work()
+        for _ in range(3):
+            node._on_pose(_amcl(*ISLAND))
+            node._work()
+        errors = [s.message for s in statuses if s.state == PlannerStatus.ERROR]
+        assert len(errors) == 1 and "not reachable" in errors[0], errors
+        assert node._solved is None  # the stale plan is gone; the explainer clears its path on the ERROR
