@@ -134,3 +134,16 @@ def test_without_a_domain_wording_the_words_are_plain():
     assert verbalize_change(f, wording=PLAIN).startswith(
         "I changed my route from (h2 => h3 => h4) to (h2 => s1 => s2): h3-h4 changed from clear to dense, so keeping "
         "my old route would raise the expected number of collisions from 0 to 0.4.")
+
+
+def test_a_robot_off_its_announced_route_says_where_it_is_not_instead_of_its_old_start():
+    old = problem(floor())  # h2 => h3 => h4
+    off = explain_change(old, problem(floor(), start="s1"))
+    for style in ("paper", "xplanning"):  # the xplanning style has no change sentence of its own
+        assert say(ChangeFacts.of(off, QAS), style=style) == (
+            "I changed my route from (h2 => h3 => h4) to (s1 => s2 => h4): I am now at s1, off the route I "
+            "announced. Compared with following my old plan from here, the new route is as good on every count.")
+    # a start further along the announced route keeps the old words
+    moved = explain_change(old, problem(floor({"h3-h4": Density.DENSE}), start="h3"))
+    assert not ChangeFacts.of(moved, QAS).off_route
+    assert "I am now at h3 instead of h2" in say(ChangeFacts.of(moved, QAS))

@@ -205,3 +205,93 @@ def test_a_patrol_round_is_carried_over_and_stated_per_round():
     # per round the old patrol crosses the sparse corridor at full speed there and back: 0.2 + 0.2
     assert ch.old_before["collision"] == pytest.approx(walk(nav, ch.old_legs)["collision"])
     assert ch.new["collision"] < ch.old_before["collision"]
+
+
+# --- a robot pushed off its announced route (the planner's pose re-plan) ----------------------------
+
+def _reachable_locations_by_hand(mdp, policy) -> set[str]:
+    """Every location the policy can lead to, following every outcome of every step: a plain search."""
+    todo = [int(s) for s in (mdp.initial > 0).nonzero()[0]]
+    seen = set(todo)
+    while todo:
+        s = todo.pop()
+        if mdp.goal[s]:
+            continue
+        for t in mdp.P[int(policy.rows[s])].indices:
+            if int(t) not in seen:
+                seen.add(int(t))
+                todo.append(int(t))
+    return {mdp.states[s].attrs["location"] for s in seen}
+
+
+def test_the_route_is_every_location_reachable_under_the_policy_every_outcome_included():
+    from explainable_nav.core.solve import optimal_plan
+    from explainable_nav.navigation.change import route_locations
+    from explainable_nav.navigation.domain import Bump
+
+    bumpy = DomainConstants(bump=Bump(probability=0.3, seconds=5.0, density=Density.CLEAR))
+    for domain in (DOMAIN, bumpy):
+        p = build(floor(), Mission("goal", profile(), "h2", "h4"), domain)
+        plan = optimal_plan(p.mdp)
+        assert route_locations(p, plan) == _reachable_locations_by_hand(p.mdp, plan.policy) == {"h2", "h3", "h4"}
+
+
+def _route(nav: NavMap | None = None, start: str = "h2", goal: str = "h4"):
+    from explainable_nav.navigation.change import AnnouncedRoute
+
+    return AnnouncedRoute.of(problem(nav or floor(), start, goal))
+
+
+def test_a_pose_at_a_location_the_route_never_passes_is_off_it_anywhere_else_it_is_not():
+    from explainable_nav.navigation.change import Whereabouts as W
+
+    route = _route()  # h2 => h3 => h4
+    assert route.locations == {"h2", "h3", "h4"} and route.goal == "h4"
+    assert route.locate(0.1, -4.1, 0.25) == (W.OFF_ROUTE, "s1")
+    assert route.locate(10.0, -3.8, 0.25) == (W.OFF_ROUTE, "s2")
+    assert route.locate(5.1, 0.1, 0.25) == (W.ON_ROUTE, "h3")
+    assert route.locate(0.0, 0.0, 0.25) == (W.ON_ROUTE, "h2")  # the start
+    assert route.locate(9.9, 0.0, 0.25) == (W.AT_GOAL, "h4")
+    assert route.locate(2.5, 0.2, 0.25) == (W.ON_ROUTE, None)  # driving h2-h3
+    assert route.locate(5.0, -2.0, 0.25) == (W.IN_TRANSIT, None)  # between locations, off the corridors
+    assert route.locate(0.0, -2.0, 0.25) == (W.IN_TRANSIT, None)  # on the corridor h2-s1 it does not drive
+    assert route.locate(0.0, -3.7, 0.25) == (W.IN_TRANSIT, None)  # 0.3 m from s1: beyond the tolerance
+    assert route.locate(0.0, -3.7, 0.5) == (W.OFF_ROUTE, "s1")
+    assert route.locate(float("nan"), 0.0, 0.25) == (W.IN_TRANSIT, None)
+    # from s1 the route is another one: s1 is on it, h3 is not
+    assert _route(start="s1").locate(5.0, 0.0, 0.25) == (W.OFF_ROUTE, "h3")
+
+
+def test_a_location_beside_a_corridor_the_route_drives_is_on_the_route():
+    from explainable_nav.navigation.change import Whereabouts as W
+
+    base = floor()
+    nook = NavMap.build(list(base.locations) + [Location("nook", 7.5, 0.2)],
+                        list(base.corridors) + [Corridor("nook", "s2", 5.0)])
+    route = _route(nook)
+    assert "nook" not in route.locations
+    assert route.locate(7.5, 0.2, 0.25) == (W.ON_ROUTE, "nook")  # 0.2 m from h3-h4: the robot is on it
+    assert route.locate(7.5, 0.2, 0.1) == (W.OFF_ROUTE, "nook")
+
+
+def test_a_patrol_has_no_route_to_leave():
+    from explainable_nav.navigation.change import AnnouncedRoute
+
+    patrol = build(floor(), Mission("patrol", profile(), "h2", waypoints=("h2", "h4")))
+    with pytest.raises(ValueError, match="a patrol has no route to leave; give a goal mission"):
+        AnnouncedRoute.of(patrol)
+
+
+def test_a_start_off_the_old_route_is_a_change_even_with_the_same_policy():
+    from explainable_nav.navigation.change import starts_off
+
+    old = problem(floor())
+    off = explain_change(old, problem(floor(), start="s1"), reason=ReplanReason.POSE)
+    assert off.off_route and not off.same_plan  # the old policy from s1 is the new one, but not the route told
+    assert off.old_after == pytest.approx(off.new)
+    assert MapChange(ChangeKind.START, "s1", "h2", "s1") in off.changes
+    along = explain_change(old, problem(floor(), start="h3"), reason=ReplanReason.POSE)
+    assert not along.off_route and along.same_plan  # further along the announced route: nothing to say
+    assert starts_off([("h2", "h3", FAST)], [("s1", "s2", FAST)]) and not starts_off([("h2", "h3", FAST)],
+                                                                                      [("h3", "h4", FAST)])
+    assert not starts_off([], [("s1", "s2", FAST)])
