@@ -20,8 +20,9 @@
     patrol: []                             # e.g. [h2, copy_room, lab]: patrol them in order forever (long-run
                                            # average cost, explained per round); [] = goals from goal_topic
     snap_tolerance: 1.5                    # metres from a pose to its nearest location
-    off_route_tolerance: 0.25              # metres: a followed pose this close to a location off the
-                                           # announced route re-plans the goal from there; 0 = never
+    off_route_tolerance: 0.25              # metres: a followed pose this close to a location the announced
+                                           # goal route never passes re-plans the goal from there, once per
+                                           # excursion (capped by snap_tolerance); 0 = never
     roadmap:
       spacing: 1.0                         # metres between roadmap locations
       occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)

@@ -63,7 +63,7 @@ class ReplanReason(str, Enum):
     PATROL = "patrol"  # a patrol set (at start-up or by the patrol parameter): planned anew
     MAP = "map"  # a new floor map, or a roadmap.* parameter (the roadmap changed)
     MASK = "mask"  # a new area or density mask on the same floor
-    POSE = "pose"  # the robot is somewhere else than the plan assumed (the start parameter)
+    POSE = "pose"  # the robot is somewhere else than the plan assumed (the start parameter, or off its route)
     PRICES = "prices"  # prices or other planner parameters changed (cost.*, alternatives.*, snap_tolerance)
 
     @property

@@ -7,7 +7,8 @@ latest pose (``amcl_pose``, or an Odometry topic), ``initialpose`` ("2D Pose Est
 ``start`` parameter, whichever came last (:mod:`~explainable_nav.ros.localisation`). Outputs:
 the typed result ``explainable_nav/plan`` (an ``Explanation`` without text), the typed problem
 context for the explainer (``explainable_nav/context``) and the status. A new map or mask while
-a goal or patrol is active re-plans it when the roadmap really changed; each request carries its
+a goal or patrol is active re-plans it when the roadmap really changed, and so does a followed
+pose at a location off the announced goal route (the robot was pushed off it); each request carries its
 :class:`~explainable_nav.navigation.change.ReplanReason` to where its plan is published, and a
 re-plan of the same mission also publishes why the plan changed (``explainable_nav/plan_change``).
 
@@ -366,8 +367,9 @@ class PlannerNode(Node):
         self._status(PlannerStatus.IDLE, f"start set to ({xy[0]:.2f}, {xy[1]:.2f}) from {topic}")
 
     def _on_pose(self, msg: Any) -> None:
-        """The robot's pose: the start of the next goal. Not recorded (it may come at 50 Hz): each
-        request's record holds the start it was planned from."""
+        """The robot's pose: the start of the next goal, and a re-plan of the current one from here
+        when the robot left its announced route (:meth:`_off_route`). Not recorded (it may come at
+        50 Hz): each request's record holds the start it was planned from."""
         topic = self._topic("pose_topic")
         try:
             xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
