@@ -32,6 +32,8 @@ RES = 0.5
 START = (0.0, 0.0)
 GOAL = (8.0, 0.0)
 ISLAND = (4.0, 2.0)
+#: A test's subscriptions: every sample kept, latched ones included.
+DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def floor() -> tuple[Grid, Grid, Grid]:
@@ -64,6 +66,38 @@ def start_node(module: str, log: Path, env: dict, *params: str, namespace: str =
     for p in params:
         args += ["-p", p]
     return subprocess.Popen(args, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
+
+
+def start_recording_nodes(tmp_path: Path, env: dict) -> dict[str, subprocess.Popen]:
+    """A planner (``snap_tolerance`` 0.75 for the lattice of :func:`floor`) and an explainer, each
+    recording to ``tmp_path/mcap``; their logs ``planner.log`` and ``explainer.log`` beside it."""
+    record = ("record:=true", f"record_dir:={tmp_path / 'mcap'}")
+    return {"planner": start_node("planner_node", tmp_path / "planner.log", env, *record, "snap_tolerance:=0.75"),
+            "explainer": start_node("explainer_node", tmp_path / "explainer.log", env, *record)}
+
+
+def recorded(tmp_path: Path) -> Any:
+    """The two recordings of :func:`start_recording_nodes` (after the nodes stopped), merged."""
+    from explainable_nav.ros import replay
+
+    files = sorted((tmp_path / "mcap").glob("*.mcap"))
+    assert len(files) == 2, files
+    return replay.merge([replay.read_recording(f) for f in files])
+
+
+def assert_replan_reproduces(rec: Any, explanations: int) -> None:
+    """``replay --replan`` re-solves the recording into the same ``explanations`` texts."""
+    from explainable_nav.ros import replay
+
+    compared, differences = replay.replan_differences(rec)
+    assert compared == explanations and differences == [], replay.format_differences(rec, compared, differences)
+
+
+def hear_all(node: Any, msg_type: Any, topic: str) -> list:
+    """Every message on ``topic`` from now on (and the latched one), in a list that fills as the node spins."""
+    out: list = []
+    node.create_subscription(msg_type, topic, out.append, DEEP)
+    return out
 
 
 def stop_node(proc: subprocess.Popen, timeout: float = 15.0) -> int:
@@ -105,12 +139,10 @@ class Client:
         self.statuses: list[PlannerStatus] = []
         self.explanations: list[Explanation] = []
         self.texts: list[str] = []
-        deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
         n = self.node
-        n.create_subscription(PlannerStatus, ns(names.STATUS), self.statuses.append, deep)
-        n.create_subscription(Explanation, ns(names.EXPLANATION), self.explanations.append, deep)
-        n.create_subscription(String, ns(names.TEXT), lambda m: self.texts.append(m.data), deep)
+        n.create_subscription(PlannerStatus, ns(names.STATUS), self.statuses.append, DEEP)
+        n.create_subscription(Explanation, ns(names.EXPLANATION), self.explanations.append, DEEP)
+        n.create_subscription(String, ns(names.TEXT), lambda m: self.texts.append(m.data), DEEP)
         self.grid_pubs = {t: n.create_publisher(OccupancyGrid, ns(t), LATCHED)
                           for t in (names.MAP, names.AREA_MASK, names.DENSITY_MASK)}
         self.goal_pub = n.create_publisher(PoseStamped, ns(names.GOAL), 10)

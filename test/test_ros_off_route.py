@@ -16,14 +16,14 @@ import time
 import pytest
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from explainable_nav.ros import names, replay
 from explainable_nav.ros.common import CHANGE_EXPLANATION_TOPIC, REQUESTS_TOPIC
 from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute
 from explainable_nav_msgs.msg import PlanChange, PlannerStatus
-from ros_graph import GOAL, Client, start_node, stop_node, tear_down
+from ros_graph import (GOAL, Client, assert_replan_reproduces, hear_all, recorded, start_recording_nodes,
+                       stop_node, tear_down)
 
 pytestmark = pytest.mark.timeout(150)
 
@@ -46,18 +46,12 @@ def _stream(client: Client, pub, xy: tuple[float, float], n: int, frame: str = "
 
 
 def test_over_dds_a_robot_pushed_off_its_route_replans_once_and_says_why(tmp_path, ros_env):
-    logs = {n: tmp_path / f"{n}.log" for n in ("planner", "explainer")}
-    procs = {"planner": start_node("planner_node", logs["planner"], ros_env, "record:=true",
-                                   f"record_dir:={tmp_path / 'mcap'}", "snap_tolerance:=0.75"),
-             "explainer": start_node("explainer_node", logs["explainer"], ros_env, "record:=true",
-                                     f"record_dir:={tmp_path / 'mcap'}")}
+    procs = start_recording_nodes(tmp_path, ros_env)
     context = rclpy.context.Context()
     rclpy.init(context=context)
     client = Client(context)
     amcl = client.node.create_publisher(PoseWithCovarianceStamped, absolute(names.POSE), AMCL_POSE_QOS)
-    changes: list[PlanChange] = []
-    deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    client.node.create_subscription(PlanChange, CHANGE_EXPLANATION_TOPIC, changes.append, deep)
+    changes: list[PlanChange] = hear_all(client.node, PlanChange, CHANGE_EXPLANATION_TOPIC)
     try:
         first = client.first_plan(GOAL)
         assert (first.start, first.goal) == ("(0, 0)", "(8, 0)")
@@ -84,11 +78,8 @@ def test_over_dds_a_robot_pushed_off_its_route_replans_once_and_says_why(tmp_pat
         assert all(stop_node(p) == 0 for p in procs.values())
     finally:
         tear_down(procs, client)
-    files = sorted((tmp_path / "mcap").glob("*.mcap"))
-    assert len(files) == 2
-    rec = replay.merge([replay.read_recording(f) for f in files])
+    rec = recorded(tmp_path)
     requests = [json.loads(m.message().data) for m in rec.on(REQUESTS_TOPIC)]
     assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 3.9])]
     assert SAID in [e.text for e in replay.explanations(rec)]
-    compared, differences = replay.replan_differences(rec)
-    assert compared == 3 and differences == [], replay.format_differences(rec, compared, differences)
+    assert_replan_reproduces(rec, 3)

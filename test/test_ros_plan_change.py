@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import MarkerArray
 
 from explainable_nav.navigation.roadmap import Grid
@@ -25,7 +24,8 @@ from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlanChange
-from ros_graph import GOAL, Client, floor, qa, start_node, stop_node, tear_down
+from ros_graph import (GOAL, Client, assert_replan_reproduces, floor, hear_all, qa, recorded,
+                       start_recording_nodes, stop_node, tear_down)
 
 FAST, SLOW = 0.7, 0.35
 DENSE_RUN = [("(2, 0)", "(3, 0)"), ("(3, 0)", "(4, 0)"), ("(4, 0)", "(5, 0)")]
@@ -105,19 +105,12 @@ def test_in_process_a_mask_change_is_explained_recorded_and_replanned(rclpy_cont
 
 @pytest.mark.timeout(120)
 def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation(tmp_path, ros_env):
-    logs = {n: tmp_path / f"{n}.log" for n in ("planner", "explainer")}
-    procs = {"planner": start_node("planner_node", logs["planner"], ros_env, "record:=true",
-                                   f"record_dir:={tmp_path / 'mcap'}", "snap_tolerance:=0.75"),
-             "explainer": start_node("explainer_node", logs["explainer"], ros_env, "record:=true",
-                                     f"record_dir:={tmp_path / 'mcap'}")}
+    procs = start_recording_nodes(tmp_path, ros_env)
     context = rclpy.context.Context()
     rclpy.init(context=context)
     client = Client(context)
-    deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    changes: list[PlanChange] = []
-    markers: list[MarkerArray] = []
-    client.node.create_subscription(PlanChange, CHANGE_EXPLANATION_TOPIC, changes.append, deep)
-    client.node.create_subscription(MarkerArray, MARKERS_TOPIC, markers.append, deep)
+    changes: list[PlanChange] = hear_all(client.node, PlanChange, CHANGE_EXPLANATION_TOPIC)
+    markers: list[MarkerArray] = hear_all(client.node, MarkerArray, MARKERS_TOPIC)
     try:
         occ, area, clear, dense = grids()
         first = client.first_plan(GOAL, (occ, area, clear))
@@ -142,9 +135,6 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
         assert all(stop_node(p) == 0 for p in procs.values())
     finally:
         tear_down(procs, client)
-    files = sorted((tmp_path / "mcap").glob("*.mcap"))
-    assert len(files) == 2
-    rec = replay.merge([replay.read_recording(f) for f in files])
+    rec = recorded(tmp_path)
     assert WORDS in [e.text for e in replay.explanations(rec)]
-    compared, differences = replay.replan_differences(rec)
-    assert compared == 3 and differences == [], replay.format_differences(rec, compared, differences)
+    assert_replan_reproduces(rec, 3)
