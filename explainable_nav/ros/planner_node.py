@@ -510,7 +510,6 @@ class PlannerNode(Node):
             else:
                 solved = self._solve_goal(nav, snapper, req, progress, cancelled)
                 what = f"{solved.mission.start} -> {solved.mission.goal}"
-            route = None if req.patrol else AnnouncedRoute.of(solved.problem, solved.contrast.solution)
         except Superseded:
             return
         except ExplainableNavError as exc:
@@ -522,6 +521,7 @@ class PlannerNode(Node):
             return
         if not self._current(req.plan_id):
             return
+        route = None if req.patrol else self._announced_route(solved)
         with self._lock:
             if self._solved is not None:
                 self._earlier.append(self._solved)
@@ -529,6 +529,16 @@ class PlannerNode(Node):
         if req.why.is_replan and announced is not None:
             self._publish_change(announced, solved, req.why)
         self._publish_plan(solved, req, what)
+
+    def _announced_route(self, solved: Solved) -> AnnouncedRoute | None:
+        """Where the plan may take the robot, for :meth:`_off_route`; None (no pose re-plans) if it
+        cannot be told: the plan is published all the same."""
+        try:
+            return AnnouncedRoute.of(solved.problem, solved.contrast.solution)
+        except Exception as exc:  # noqa: BLE001 - a plan without this check still is a plan
+            self.get_logger().error(f"plan {solved.plan_id}: its route cannot be followed for poses off it, "
+                                    f"so none re-plans: {failure_reason(exc)}")
+            return None
 
     def _failed(self, req: Request, message: str) -> None:
         """The current request has no plan: the last one is stale (the explainer clears its path on
