@@ -136,7 +136,7 @@ def test_without_a_domain_wording_the_words_are_plain():
         "my old route would raise the expected number of collisions from 0 to 0.4.")
 
 
-def test_a_robot_off_its_announced_route_says_where_it_is_not_instead_of_its_old_start():
+def test_a_robot_off_its_announced_route_says_so_not_instead_of_its_old_start():
     old = problem(floor())  # h2 => h3 => h4
     off = explain_change(old, problem(floor(), start="s1"))
     for style in ("paper", "xplanning"):  # the xplanning style has no change sentence of its own
