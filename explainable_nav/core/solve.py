@@ -27,12 +27,12 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
 from explainable_nav.core.average import optimal_average
 from explainable_nav.core.cache import memo
+from explainable_nav.core.chain import solve_transient
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
@@ -105,7 +105,7 @@ def optimal_policy(mdp: MDP, cost: np.ndarray, secondary: np.ndarray | None = No
             return policy
         # The optimal proper policies are the proper ones using only rows greedy for J*.
         rows = cached_proper_rows(mdp)
-        q = cost[rows] + mdp.P[rows] @ J
+        q = cost[rows] + row_matrix(mdp, rows) @ J
         tight = q <= J[mdp.sa_state[rows]] + IMPROVE_TOL * (1.0 + np.abs(J[mdp.sa_state[rows]]))
         return _policy_iteration_total(mdp, np.asarray(secondary, dtype=float), rows[tight])[0]
     return _multichain_lp(mdp, cost, secondary, time_limit)
@@ -123,7 +123,7 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     reached with probability 1.
     """
     n = mdp.n_states
-    S = mdp.P[rows].tocsr()
+    S = row_matrix(mdp, rows)
     row_state = mdp.sa_state[rows]
     order_key = cost[rows] if cost is not None else np.zeros(rows.size)
     # A state's layer is its hop distance to the goal over (state -> successor) edges of ``rows``:
@@ -137,20 +137,34 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     # candidate rows: a successor one layer down (the earlier layers are reached by then)
     hit = np.zeros(rows.size, dtype=bool)
     step = layer[S.indices] <= layer[succ_state] - 1
-    np.logical_or.at(hit, np.repeat(np.arange(rows.size), np.diff(S.indptr))[step], True)
+    hit[np.repeat(np.arange(rows.size), np.diff(S.indptr))[step]] = True
     cand = np.flatnonzero(hit & np.isfinite(layer[row_state]) & ~mdp.goal[row_state])
-    o = np.lexsort((order_key[cand], row_state[cand]))  # cheapest per state, ties: the first row
-    cand = cand[o]
-    first = np.ones(cand.size, dtype=bool)
-    first[1:] = row_state[cand[1:]] != row_state[cand[:-1]]
-    chosen = cand[first]
-    policy[row_state[chosen]] = rows[chosen]
+    if cand.size:  # cheapest per state, ties: the first row (candidates are grouped by state)
+        chosen = cand[first_minima(row_state[cand], order_key[cand])]
+        policy[row_state[chosen]] = rows[chosen]
     return policy
+
+
+def first_minima(group: np.ndarray, key: np.ndarray) -> np.ndarray:
+    """Per run of equal ``group`` values (grouped, nonempty), the index of its first smallest
+    ``key``; one index per run, in order."""
+    seg = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    best = np.minimum.reduceat(key, seg)
+    idx = np.flatnonzero(key <= np.repeat(best, np.diff(np.r_[seg, key.size])))
+    return idx[np.r_[True, group[idx[1:]] != group[idx[:-1]]]]
+
+
+def row_matrix(mdp: MDP, rows: np.ndarray) -> sp.csr_matrix:
+    """``mdp.P[rows]``, without the copy when ``rows`` are all rows in order (often: every row
+    of a model can be part of a proper policy)."""
+    if rows.size == mdp.n_rows and np.array_equal(rows, np.arange(rows.size)):
+        return mdp.P
+    return mdp.P[rows]
 
 
 def _is_deterministic(mdp: MDP) -> bool:
     rows = cached_proper_rows(mdp)
-    return bool(rows.size) and bool(np.all(np.diff(mdp.P[rows].indptr) == 1))
+    return bool(rows.size) and bool(np.all(np.diff(row_matrix(mdp, rows).indptr) == 1))
 
 
 def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
@@ -168,6 +182,20 @@ def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
     if live.size:
         policy[live] = rows[g.next_edges(w, live, pred[live])]
     return Policy(policy)
+
+
+def policy_values(mdp: MDP, policy: np.ndarray, cost: np.ndarray) -> np.ndarray:
+    """Exact expected total ``cost`` per state under a proper ``policy`` (rows per state, -1 on
+    goals and on states it does not cover, whose successors it never reaches): 0 off the policy."""
+    has = policy >= 0
+    # all n states, an empty row where the policy has none (its value is then 0): no column slice
+    Q = memo(mdp, "P_empty_row", lambda: _with_empty_row(mdp.P))[np.where(has, policy, mdp.n_rows)]
+    return solve_transient(Q, np.where(has, cost[policy], 0.0))
+
+
+def _with_empty_row(P: sp.csr_matrix) -> sp.csr_matrix:
+    """``P`` with one more row, empty (shares P's arrays)."""
+    return sp.csr_matrix((P.data, P.indices, np.r_[P.indptr, P.indptr[-1]]), shape=(P.shape[0] + 1, P.shape[1]))
 
 
 def _policy_iteration_total(mdp: MDP, cost: np.ndarray, rows: np.ndarray | None = None
@@ -194,27 +222,18 @@ def _policy_iteration_total(mdp: MDP, cost: np.ndarray, rows: np.ndarray | None 
     # rows grouped by state (proper_rows keeps the MDP's order): segment starts
     seg = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]])
     seg_state = row_state[seg]
-    P_rows = mdp.P[rows]
+    P_rows = row_matrix(mdp, rows)
     c_rows = cost[rows]
     J = np.zeros(n)
     for _ in range(10 * n + 10):
-        Q = mdp.P[policy[live]][:, live]
-        A = (sp.identity(live.size, format="csc") - Q.tocsc())
-        J[:] = 0.0
-        J[live] = spla.spsolve(A, cost[policy[live]]) if live.size > 1 else \
-            cost[policy[live]] / A.toarray()[0, 0]
+        J = policy_values(mdp, policy, cost)
         q = c_rows + P_rows @ J
         best = np.minimum.reduceat(q, seg)
         better = best < J[seg_state] - IMPROVE_TOL * (1.0 + np.abs(J[seg_state]))
         if not better.any():
             return Policy(policy), J
         # the best row of each improving state: first row reaching the segment minimum
-        is_best = q <= np.repeat(best, np.diff(np.r_[seg, rows.size]))
-        idx = np.flatnonzero(is_best)
-        first = idx[np.r_[True, row_state[idx[1:]] != row_state[idx[:-1]]]]
-        pick = dict(zip(row_state[first], rows[first]))
-        for s in seg_state[better]:
-            policy[s] = pick[s]
+        policy[seg_state[better]] = rows[first_minima(row_state, q)[better]]
     raise RuntimeError("policy iteration did not converge")  # pragma: no cover
 
 
