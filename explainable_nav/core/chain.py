@@ -65,8 +65,7 @@ def solve_transient(Q: sp.spmatrix, b: np.ndarray, transpose: bool = False) -> n
         return np.zeros(0)
     found = topological_order(Q)
     if found is None or found[1].max() > BLOCK_LIMIT:
-        A = sp.identity(k, format="csc") - (Q.T if transpose else Q).tocsc()
-        return np.atleast_1d(spla.spsolve(A.tocsc(), b))
+        return solve_transient_lu(Q, b, transpose)
     order, sizes = found
     inv = np.empty(k, dtype=np.int64)
     inv[order] = np.arange(k)
@@ -87,3 +86,14 @@ def solve_transient(Q: sp.spmatrix, b: np.ndarray, transpose: bool = False) -> n
     out = np.empty(k)
     out[order] = x
     return out
+
+
+def solve_transient_lu(Q: sp.spmatrix, b: np.ndarray, transpose: bool = False) -> np.ndarray:
+    """The same system by SuperLU with its fill-reducing column order (COLAMD), whatever the
+    chain's shape: the fallback for large cycles, and the reference the tests compare with."""
+    Q = sp.csr_matrix(Q)
+    k = Q.shape[0]
+    if k == 0:
+        return np.zeros(0)
+    A = sp.identity(k, format="csc") - (Q.T if transpose else Q).tocsc()
+    return np.atleast_1d(spla.spsolve(A.tocsc(), np.asarray(b, dtype=float)))

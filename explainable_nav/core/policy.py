@@ -18,9 +18,9 @@ from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from explainable_nav.core.chain import solve_transient
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
 
@@ -127,8 +127,7 @@ def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
     if not can.all():
         s = T[np.flatnonzero(~can)[0]]
         raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")
-    A = (sp.identity(T.size, format="csc") - Q.T.tocsc())
-    x[T] = spla.spsolve(A, mdp.initial[T]) if T.size > 1 else mdp.initial[T] / A.toarray()[0]
+    x[T] = solve_transient(Q, mdp.initial[T], transpose=True)
     return np.maximum(x, 0.0)
 
 
@@ -149,9 +148,7 @@ def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndar
     Ti = np.flatnonzero(trans)
     if Ti.size:
         Q = Pr[Ti][:, Ti]
-        y = spla.spsolve((sp.identity(Ti.size, format="csc") - Q.T.tocsc()), init[Ti]) if Ti.size > 1 \
-            else init[Ti] / (1.0 - Q.toarray()[0, 0])
-        y = np.atleast_1d(y)
+        y = solve_transient(Q, init[Ti], transpose=True)
         flow = sp.csr_matrix(y.reshape(1, -1)) @ Pr[Ti]
         flow = np.asarray(flow.todense()).ravel()
         mass += np.bincount(label, weights=flow * ~trans, minlength=n_comp)
@@ -178,9 +175,8 @@ def _stationary(P: sp.csr_matrix) -> np.ndarray:
     P = sp.csr_matrix(P)
     Q = P[1:][:, 1:]
     b = np.asarray(P[0, 1:].todense()).ravel()
-    rest = spla.spsolve((sp.identity(k - 1, format="csc") - Q.T.tocsc()), b) if k > 2 \
-        else b / (1.0 - Q.toarray()[0, 0])
-    pi = np.maximum(np.r_[1.0, np.atleast_1d(rest)], 0.0)
+    rest = solve_transient(Q, b, transpose=True)
+    pi = np.maximum(np.r_[1.0, rest], 0.0)
     return pi / pi.sum()
 
 
