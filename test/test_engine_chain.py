@@ -12,6 +12,7 @@ from hypothesis import HealthCheck
 
 from brute_force import policies
 from explainable_nav.core import chain, solve
+from explainable_nav.core.policy import chain_matrix
 from explainable_nav.core.chain import BLOCK_LIMIT, solve_transient, solve_transient_lu, topological_order
 from test_engine_properties import mdps
 
@@ -107,9 +108,7 @@ def test_empty_chain():
 
 def _lu_policy_values(mdp, policy, cost):
     """policy_values on SuperLU's general solve: the engine before the SCC order."""
-    has = policy >= 0
-    Q = solve._with_empty_row(mdp.P)[np.where(has, policy, mdp.n_rows)]
-    return solve_transient_lu(Q, np.where(has, cost[policy], 0.0))
+    return solve_transient_lu(chain_matrix(mdp, policy), np.where(policy >= 0, cost[policy], 0.0))
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])

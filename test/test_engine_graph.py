@@ -69,3 +69,17 @@ def test_a_long_chain_with_a_trap():
     assert U.sum() == n + 1 and not U[m.state_index("trap")]
     assert reachable_states(m).all()
     assert len(proper_rows(m)) == n
+
+
+def test_hop_distances_equal_unweighted_dijkstra():
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    from explainable_nav.core.graph import hop_distances
+
+    rng = np.random.default_rng(0)
+    for n, m in [(1, 0), (5, 3), (60, 90), (400, 900), (400, 300)]:  # sparse ones leave nodes unreached
+        G = sp.csr_matrix((np.ones(m), (rng.integers(0, n, m), rng.integers(0, n, m))), shape=(n, n))
+        for source in {0, n - 1}:
+            want = dijkstra(G, directed=True, indices=source, unweighted=True)
+            assert np.array_equal(hop_distances(G, source), want)

@@ -20,7 +20,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from explainable_nav.core.cache import memo
 from explainable_nav.core.chain import solve_transient
+from explainable_nav.core.graph import reach as reach_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
 
@@ -78,6 +80,14 @@ def _policy_matrix(mdp: MDP, policy: Policy, states: np.ndarray) -> sp.csr_matri
     return mdp.P[policy.rows[states]][:, states]
 
 
+def chain_matrix(mdp: MDP, rows: np.ndarray) -> sp.csr_matrix:
+    """The n x n transition matrix of a policy given as ``rows`` per state, an empty row where
+    it is -1: one row gather of P, no column slice."""
+    P_ext = memo(mdp, "P_empty_row", lambda: sp.csr_matrix(
+        (mdp.P.data, mdp.P.indices, np.r_[mdp.P.indptr, mdp.P.indptr[-1]]), shape=(mdp.n_rows + 1, mdp.n_states)))
+    return P_ext[np.where(rows >= 0, rows, mdp.n_rows)]
+
+
 def reachable_under(mdp: MDP, policy: Policy) -> np.ndarray:
     """States reachable from the initial distribution when following ``policy``."""
     n = mdp.n_states
@@ -109,25 +119,18 @@ def occupation(mdp: MDP, policy: Policy) -> np.ndarray:
 
 
 def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
-    T = np.flatnonzero(reach & ~mdp.goal)
+    inside = reach & ~mdp.goal
     x = np.zeros(mdp.n_states)
-    if not T.size:
+    if not inside.any():
         return x
-    Q = _policy_matrix(mdp, policy, T)
+    Q = chain_matrix(mdp, np.where(inside, policy.rows, -1))
     # A finite chain reaches the goal w.p.1 iff every reachable state can reach it.
-    to_goal = mdp.P[policy.rows[T]][:, np.flatnonzero(mdp.goal)].sum(axis=1).A.ravel() > 0
-    # states that can reach a goal-entering state: search the reversed chain from a super-node
-    k = T.size
-    R = sp.vstack([Q.T.tocsr(), sp.csr_matrix((np.ones(int(to_goal.sum())),
-                   (np.zeros(int(to_goal.sum()), dtype=np.int64), np.flatnonzero(to_goal))), shape=(1, k))])
-    R = sp.hstack([R, sp.csr_matrix((k + 1, 1))]).tocsr()
-    can = np.zeros(k + 1, dtype=bool)
-    can[breadth_first_order(R, k, directed=True, return_predecessors=False)] = True
-    can = can[:k]
-    if not can.all():
-        s = T[np.flatnonzero(~can)[0]]
+    can = reach_states(Q, np.arange(mdp.n_states), mdp.goal, backward=True)
+    if not can[inside].all():
+        s = int(np.flatnonzero(inside & ~can)[0])
         raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")
-    x[T] = solve_transient(Q, mdp.initial[T], transpose=True)
+    # on all n states (the goals' rows are empty): the visits of the others are those of T alone
+    x[inside] = solve_transient(Q, np.where(inside, mdp.initial, 0.0), transpose=True)[inside]
     return np.maximum(x, 0.0)
 
 

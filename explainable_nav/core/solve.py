@@ -27,17 +27,16 @@ from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.core import lp
 from explainable_nav.core.average import optimal_average
 from explainable_nav.core.cache import memo
 from explainable_nav.core.chain import solve_transient
-from explainable_nav.core.graph import proper_rows
+from explainable_nav.core.graph import hop_distances, proper_rows
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
 from explainable_nav.core.paths import ReverseGraph
-from explainable_nav.core.policy import Policy, evaluate
+from explainable_nav.core.policy import Policy, chain_matrix, evaluate
 from explainable_nav.core.results import Plan
 
 Weights = Mapping[str, float] | Sequence[float] | None
@@ -132,7 +131,7 @@ def proper_start(mdp: MDP, rows: np.ndarray, cost: np.ndarray | None = None) -> 
     ri = np.r_[S.indices, np.full(int(mdp.goal.sum()), n)]
     rj = np.r_[succ_state, np.flatnonzero(mdp.goal)]
     G = sp.csr_matrix((np.ones(ri.size), (ri, rj)), shape=(n + 1, n + 1))
-    layer = dijkstra(G, directed=True, indices=n, unweighted=True)[:n] - 1
+    layer = hop_distances(G, n)[:n] - 1
     policy = np.full(n, -1, dtype=np.int64)
     # candidate rows: a successor one layer down (the earlier layers are reached by then)
     hit = np.zeros(rows.size, dtype=bool)
@@ -187,15 +186,8 @@ def _shortest_paths_total(mdp: MDP, cost: np.ndarray) -> Policy:
 def policy_values(mdp: MDP, policy: np.ndarray, cost: np.ndarray) -> np.ndarray:
     """Exact expected total ``cost`` per state under a proper ``policy`` (rows per state, -1 on
     goals and on states it does not cover, whose successors it never reaches): 0 off the policy."""
-    has = policy >= 0
-    # all n states, an empty row where the policy has none (its value is then 0): no column slice
-    Q = memo(mdp, "P_empty_row", lambda: _with_empty_row(mdp.P))[np.where(has, policy, mdp.n_rows)]
-    return solve_transient(Q, np.where(has, cost[policy], 0.0))
-
-
-def _with_empty_row(P: sp.csr_matrix) -> sp.csr_matrix:
-    """``P`` with one more row, empty (shares P's arrays)."""
-    return sp.csr_matrix((P.data, P.indices, np.r_[P.indptr, P.indptr[-1]]), shape=(P.shape[0] + 1, P.shape[1]))
+    # all n states, the value 0 where the policy has no row
+    return solve_transient(chain_matrix(mdp, policy), np.where(policy >= 0, cost[policy], 0.0))
 
 
 def _policy_iteration_total(mdp: MDP, cost: np.ndarray, rows: np.ndarray | None = None
