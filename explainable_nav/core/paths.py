@@ -29,6 +29,7 @@ A time limit stops step 3 with the incumbent and the proven bound (:class:`Cut`)
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import time
 from dataclasses import dataclass
@@ -89,7 +90,9 @@ class ReverseGraph:
 
     def dijkstra(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(distance to a goal per state, next state on a cheapest path: n for goals, < 0 if none)."""
-        gw = np.minimum.reduceat(w[self.order], self.gstart) if self.gstart.size else np.zeros(0)
+        gw = w[self.order]
+        if self.gstart.size < self.order.size:  # parallel edges: the cheapest of each group
+            gw = np.minimum.reduceat(gw, self.gstart)
         G = sp.csr_matrix((np.r_[gw, np.zeros(self.n_goal)], self.indices, self.indptr),
                           shape=(self.n + 1, self.n + 1))
         dist, pred = dijkstra(G, directed=True, indices=self.n, return_predecessors=True)
@@ -161,17 +164,20 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     start = int(np.flatnonzero(mdp.initial > 0)[0])
     if mdp.goal[start]:
         return np.zeros(0, dtype=np.int64)
-    src = mdp.sa_state[rows]
-    dst = mdp.P[rows].indices.astype(np.int64)
     cost = np.asarray(cost, dtype=float)
     res = np.asarray(res, dtype=float).reshape(-1, rows.size)
     theta = np.asarray(theta, dtype=float)
     k = res.shape[0]
     tol = 1e-9 * (1.0 + np.abs(theta))
     # the layouts depend on the usable rows only, the same for every QA's alternative
-    key = ("paths_graphs", rows.size, hash(rows.tobytes()))
-    g, fwd = memo(mdp, key, lambda: (ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst),
-                                     ReverseGraph(mdp.n_states, np.array([start]), dst, src)))
+
+    def layouts():
+        src = mdp.sa_state[rows]
+        dst = mdp.P[rows].indices.astype(np.int64)
+        return (src, dst, ReverseGraph(mdp.n_states, np.flatnonzero(mdp.goal), src, dst),
+                ReverseGraph(mdp.n_states, np.array([start]), dst, src))
+
+    src, dst, g, fwd = memo(mdp, ("paths_graphs", start, rows.size, hash(rows.tobytes())), layouts)
     cheapest = _tree(g, cost)
     if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
@@ -262,28 +268,25 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
         ok &= fwd[src] + guide.w + guide.dist[dst] - lam_theta < best_cost - 1e-12 * (1.0 + abs(best_cost))
     order = np.flatnonzero(ok)[np.argsort(src[ok], kind="stable")]
     seg = np.searchsorted(src[order], np.arange(n + 1)).tolist()
+    t_cost, t_res = guide.sums(cost, res)
+    if k == 1:
+        return _labels_one(start, order, seg, dst, cost, res[0], float(theta[0] + tol[0]), h, h_res[0],
+                           float(lam[0]), lam_theta, guide, t_cost, t_res[0], mdp.goal, best_cost, best_path,
+                           deadline)
     e_dst = dst[order].tolist()
     e_cost = cost[order].tolist()
     e_id = order.tolist()
     lim = (theta + tol).tolist()
-    t_cost, t_res = guide.sums(cost, res)
-    if k == 1:
-        e_res = res[0, order].tolist()
-        s_hres = h_res[0].tolist()
-        s_tres = t_res[0].tolist()
-        lim1 = lim[0]
-        lam1 = float(lam[0])
-    else:
-        e_res = [tuple(c) for c in res[:, order].T.tolist()]
-        s_hres = [tuple(c) for c in h_res.T.tolist()]
-        s_tres = [tuple(c) for c in t_res.T.tolist()]
+    e_res = [tuple(c) for c in res[:, order].T.tolist()]
+    s_hres = [tuple(c) for c in h_res.T.tolist()]
+    s_tres = [tuple(c) for c in t_res.T.tolist()]
     s_h = h.tolist()
     s_d = guide.dist.tolist()
     s_tcost = t_cost.tolist()
     s_goal = mdp.goal.tolist()
     # label i: cost, resources, state, predecessor label, edge taken
     L_c: list[float] = [0.0]
-    L_r: list = [0.0 if k == 1 else (0.0,) * k]
+    L_r: list = [(0.0,) * k]
     L_v: list[int] = [start]
     L_p: list[int] = [-1]
     L_e: list[int] = [-1]
@@ -309,32 +312,18 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
         for j in range(seg[v], seg[v + 1]):
             t = e_dst[j]
             nc = c + e_cost[j]
-            if k == 1:
-                nr = r + e_res[j]
-                if nr + s_hres[t] > lim1:
-                    continue
-                lb = nc + lam1 * nr + s_d[t] - lam_theta
-            else:
-                nr = tuple(a + b for a, b in zip(r, e_res[j]))
-                if any(a + b > m for a, b, m in zip(nr, s_hres[t], lim)):
-                    continue
-                lb = nc + s_d[t]
-            lb = max(lb, nc + s_h[t])
+            nr = tuple(a + b for a, b in zip(r, e_res[j]))
+            if any(a + b > m for a, b, m in zip(nr, s_hres[t], lim)):
+                continue
+            lb = max(nc + s_d[t], nc + s_h[t])
             if lb >= best_cost - eps:
                 continue
             others = at.setdefault(t, [])
-            if k == 1:
-                if any(L_c[o] <= nc and L_r[o] <= nr for o in others if not dead[o]):
-                    continue
-                for o in others:
-                    if not dead[o] and nc <= L_c[o] and nr <= L_r[o]:
-                        dead[o] = True
-            else:
-                if any(L_c[o] <= nc and all(a <= b for a, b in zip(L_r[o], nr)) for o in others if not dead[o]):
-                    continue
-                for o in others:
-                    if not dead[o] and nc <= L_c[o] and all(a <= b for a, b in zip(nr, L_r[o])):
-                        dead[o] = True
+            if any(L_c[o] <= nc and all(a <= b for a, b in zip(L_r[o], nr)) for o in others if not dead[o]):
+                continue
+            for o in others:
+                if not dead[o] and nc <= L_c[o] and all(a <= b for a, b in zip(nr, L_r[o])):
+                    dead[o] = True
             new = len(L_c)
             L_c.append(nc)
             L_r.append(nr)
@@ -349,8 +338,113 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
                 continue
             # the guide tree's completion from t: feasible -> a new incumbent
             tr = s_tres[t]
-            fits = nr + tr <= lim1 if k == 1 else all(a + b <= m for a, b, m in zip(nr, tr, lim))
-            if fits and nc + s_tcost[t] < best_cost:
+            if all(a + b <= m for a, b, m in zip(nr, tr, lim)) and nc + s_tcost[t] < best_cost:
+                best_cost, best_label, best_tail, best_path = nc + s_tcost[t], new, True, None
+                eps = 1e-12 * (1.0 + abs(best_cost))
+            heapq.heappush(heap, (lb, new))
+            if new > LABEL_CAP:
+                return None
+    p = _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst)
+    if p is None:
+        return INFEASIBLE
+    return p, None
+
+
+def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, cost: np.ndarray,
+                res: np.ndarray, lim: float, h: np.ndarray, h_res: np.ndarray, lam: float, lam_theta: float,
+                guide: _Tree, t_cost: np.ndarray, t_res: np.ndarray, goal: np.ndarray, best_cost: float,
+                best_path: list[int] | None, deadline: float | None):
+    """:func:`_labels` for one constraint, the common case, the same search in fewer steps: what
+    a label's edge adds to its bounds is one number per edge, computed for all edges at once,
+    and each state's labels are a Pareto front sorted by cost (resources then strictly
+    decrease), so a dominance test is one bisection instead of a scan of the state's labels."""
+    d_dst = dst[order]
+    e_dst = d_dst.tolist()
+    e_cost = cost[order].tolist()
+    e_res = res[order].tolist()
+    e_id = order.tolist()
+    # a label (c, r) may take edge j only if r <= e_rmax[j] (the goal stays within the bound) and
+    # then its bound is max(c + lam r + e_lag[j], c + e_h[j])
+    e_rmax = (lim - res[order] - h_res[d_dst]).tolist()
+    e_lag = (cost[order] + lam * res[order] + guide.dist[d_dst] - lam_theta).tolist()
+    e_h = (cost[order] + h[d_dst]).tolist()
+    # a label reaching state t completes along the guide tree within the bound iff r <= s_tmax[t]
+    s_tmax = (lim - t_res).tolist()
+    s_tcost = t_cost.tolist()
+    s_goal = goal.tolist()
+    L_c: list[float] = [0.0]
+    L_r: list[float] = [0.0]
+    L_v: list[int] = [start]
+    L_p: list[int] = [-1]
+    L_e: list[int] = [-1]
+    dead = [False]
+    # per state: costs ascending, resources strictly descending, label ids (the live labels)
+    front_c: dict[int, list[float]] = {start: [0.0]}
+    front_r: dict[int, list[float]] = {start: [0.0]}
+    front_id: dict[int, list[int]] = {start: [0]}
+    heap = [(max(float(h[start]), float(guide.dist[start]) - lam_theta), 0)]
+    best_label, best_tail = -1, None
+    eps = 1e-12 * (1.0 + abs(best_cost))
+    pops = 0
+    bisect_right, bisect_left = bisect.bisect_right, bisect.bisect_left
+    while heap:
+        key, li = heapq.heappop(heap)
+        if key >= best_cost - eps:
+            heapq.heappush(heap, (key, li))
+            break
+        if dead[li]:
+            continue
+        pops += 1
+        if deadline is not None and not pops & 255 and time.perf_counter() > deadline:
+            heapq.heappush(heap, (key, li))
+            return _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst), min(best_cost, key)
+        c, r = L_c[li], L_r[li]
+        base = c + lam * r
+        v = L_v[li]
+        for j in range(seg[v], seg[v + 1]):
+            if r > e_rmax[j]:
+                continue
+            lb = base + e_lag[j]
+            lb2 = c + e_h[j]
+            if lb2 > lb:
+                lb = lb2
+            if lb >= best_cost - eps:
+                continue
+            t = e_dst[j]
+            nc = c + e_cost[j]
+            nr = r + e_res[j]
+            fc = front_c.get(t)
+            if fc is None:
+                fc, fr, fi = front_c[t], front_r[t], front_id[t] = [], [], []
+                i0 = 0
+            else:
+                fr, fi = front_r[t], front_id[t]
+                i = bisect_right(fc, nc)
+                if i and fr[i - 1] <= nr:  # the cheapest-resource label costing <= nc dominates
+                    continue
+                # the labels costing >= nc with resources >= nr are dominated: a run from i0
+                i0 = bisect_left(fc, nc)
+                i1 = i0
+                while i1 < len(fc) and fr[i1] >= nr:
+                    dead[fi[i1]] = True
+                    i1 += 1
+                if i1 > i0:
+                    del fc[i0:i1], fr[i0:i1], fi[i0:i1]
+            new = len(L_c)
+            fc.insert(i0, nc)
+            fr.insert(i0, nr)
+            fi.insert(i0, new)
+            L_c.append(nc)
+            L_r.append(nr)
+            L_v.append(t)
+            L_p.append(li)
+            L_e.append(e_id[j])
+            dead.append(False)
+            if s_goal[t]:
+                best_cost, best_label, best_tail, best_path = nc, new, False, None
+                eps = 1e-12 * (1.0 + abs(best_cost))
+                continue
+            if nr <= s_tmax[t] and nc + s_tcost[t] < best_cost:  # the guide tree's completion
                 best_cost, best_label, best_tail, best_path = nc + s_tcost[t], new, True, None
                 eps = 1e-12 * (1.0 + abs(best_cost))
             heapq.heappush(heap, (lb, new))

@@ -119,19 +119,35 @@ def occupation(mdp: MDP, policy: Policy) -> np.ndarray:
 
 
 def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
-    inside = reach & ~mdp.goal
+    T = np.flatnonzero(reach & ~mdp.goal)
     x = np.zeros(mdp.n_states)
-    if not inside.any():
+    if not T.size:
         return x
-    Q = chain_matrix(mdp, np.where(inside, policy.rows, -1))
+    Q, to_goal = _sub_chain(mdp, policy.rows[T], T)
     # A finite chain reaches the goal w.p.1 iff every reachable state can reach it.
-    can = reach_states(Q, np.arange(mdp.n_states), mdp.goal, backward=True)
-    if not can[inside].all():
-        s = int(np.flatnonzero(inside & ~can)[0])
+    can = reach_states(Q, np.arange(T.size), to_goal, backward=True)
+    if not can.all():
+        s = T[np.flatnonzero(~can)[0]]
         raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")
-    # on all n states (the goals' rows are empty): the visits of the others are those of T alone
-    x[inside] = solve_transient(Q, np.where(inside, mdp.initial, 0.0), transpose=True)[inside]
+    x[T] = solve_transient(Q, mdp.initial[T], transpose=True)
     return np.maximum(x, 0.0)
+
+
+def _sub_chain(mdp: MDP, rows: np.ndarray, T: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The chain of ``rows`` (one per state of ``T``) restricted to ``T``, and which of them can
+    step into a goal; every successor must be in ``T`` or a goal. One row gather and a column
+    map (a column slice of P costs O(n) per call, a lot when T is a 100-state path)."""
+    R = mdp.P[rows]
+    k = T.size
+    col = np.full(mdp.n_states, -1, dtype=np.int64)
+    col[T] = np.arange(k)
+    c = col[R.indices]
+    keep = c >= 0
+    owner = np.repeat(np.arange(k), np.diff(R.indptr))
+    to_goal = np.zeros(k, dtype=bool)
+    to_goal[owner[mdp.goal[R.indices]]] = True
+    indptr = np.r_[0, np.cumsum(np.bincount(owner[keep], minlength=k))]
+    return sp.csr_matrix((R.data[keep], c[keep], indptr), shape=(k, k)), to_goal
 
 
 def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
