@@ -11,6 +11,21 @@ Our YAML map::
       - {from: lobby, to: office, density: sparse}      # density: clear | sparse | dense
       - {from: office, to: lab, length: 7.5}            # length in metres; default: distance x scale
 
+The compact layout of the same map, which :func:`dump_yaml_map` writes: each list a block of
+text, one location or corridor per line, comma-separated (csv quoting: ``"a, b"``; a ``#`` line
+is a comment). A building of 10,000 locations is then a handful of YAML values instead of
+~400,000, which libyaml turns into Python objects at ~150,000 a second::
+
+    name: my floor
+    locations: |
+      # id, x, y, area                  (area optional: public)
+      lobby, 0.0, 0.0, public
+      office, 4.0, 3.0, private
+    corridors: |
+      # from, to, length, density       (length optional or '-': distance x scale; density: clear)
+      lobby, office, -, sparse
+      office, lab, 7.5
+
 Our YAML mission (``map`` is relative to the mission file)::
 
     mission: goal                   # or: patrol
@@ -29,16 +44,19 @@ file, the field and the fix.
 
 from __future__ import annotations
 
+import csv
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
 import yaml
 
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
-from explainable_nav.navigation.map import (Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
+from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
 
@@ -177,9 +195,11 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     if unknown:
         raise MapError(f"{where}: unknown key '{sorted(unknown)[0]}'; known: {', '.join(sorted(known))}")
     scale = _num(data.get("scale", 1.0), f"{where}: scale")
+    if isinstance(data.get("locations"), str) or isinstance(data.get("corridors"), str):
+        return table_map(data, where, name, scale)
     locs = []
     for i, nd in enumerate(_list(_require(data, "locations", where, "a list of locations") or [],
-                                 f"{where}: locations", "locations {id, x, y, area}")):
+                                 f"{where}: locations", "locations {id, x, y, area} (or a table of 'id x y area' lines)")):
         w = f"{where}: locations[{i}]"
         if not isinstance(nd, Mapping):
             raise MapError(f"{w}: expected {{id, x, y, area}}")
@@ -190,7 +210,8 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
                              _num(_require(nd, "y", w, "y"), f"{w}.y"), parse_area(nd.get("area", "public"), f"{w}.area")))
     pos = {loc.id: loc for loc in locs}
     cors = []
-    for i, c in enumerate(_list(data.get("corridors") or [], f"{where}: corridors", "corridors {from, to, density}")):
+    for i, c in enumerate(_list(data.get("corridors") or [], f"{where}: corridors",
+                                "corridors {from, to, density} (or a table of 'from to length density' lines)")):
         w = f"{where}: corridors[{i}]"
         if not isinstance(c, Mapping):
             raise MapError(f"{w}: expected {{from, to, density, length}}")
@@ -210,13 +231,152 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     return NavMap.build(locs, cors, name=name, where=where)
 
 
+LOCATION_COLUMNS = "id, x, y, area"
+CORRIDOR_COLUMNS = "from, to, length, density"
+_COMMENT_LINE = re.compile(r"^[ \t]*#.*$", re.M)
+_LEADING_SPACE = re.compile(r"^[ \t]+", re.M)
+
+
+def _table(value: Any, where: str, columns: str, least: int) -> list[tuple[int, list[str]]]:
+    """(row index, fields) per data line of a compact table: comma-separated values (csv's
+    quoting, so an id may hold a comma or a space), blank and '#' lines skipped, fields stripped."""
+    most = len(columns.split(","))
+    if not isinstance(value, str):
+        raise MapError(f"{where}: expected a list or a table of '{columns}' lines, got {type(value).__name__} "
+                       f"{value!r:.40}")
+    # comment lines go (a quoted "#id" starts with a quote, not '#'), and indentation
+    text = _LEADING_SPACE.sub("", _COMMENT_LINE.sub("", value))
+    try:
+        rows = [r for r in csv.reader(text.splitlines(), skipinitialspace=True, strict=True) if r]
+    except csv.Error as exc:
+        raise MapError(f"{where}: not a table of '{columns}' lines ({exc}); quote a field with a comma "
+                       "as \"a, b\" (its comma right after the closing quote) and a quote in it as \"\"") from None
+    if re.search(r"[ \t],|[ \t]$", text, re.M):  # spaces before a comma or at a line's end
+        rows = [[f.strip() for f in r] for r in rows]
+    sizes = np.fromiter(map(len, rows), dtype=np.int64, count=len(rows))
+    bad = np.flatnonzero((sizes < least) | (sizes > most))
+    if bad.size:
+        i = int(bad[0])
+        raise MapError(f"{where}[{i}]: {', '.join(rows[i])!r:.60} has {len(rows[i])} fields; write '{columns}' "
+                       f"(at least {least})")
+    return list(enumerate(rows))
+
+
+def _numbers(texts: list[str], where: str, field: str, rows: list[int]) -> np.ndarray:
+    """Finite numbers of magnitude <= MAX_MAGNITUDE, converted at once; an error names the row."""
+    try:
+        v = np.array(texts, dtype=float)
+        ok = np.isfinite(v) & (np.abs(v) <= MAX_MAGNITUDE)
+    except ValueError:
+        v, ok = None, np.array([_is_number(t) for t in texts], dtype=bool)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise MapError(f"{where}[{rows[i]}].{field}: {texts[i]!r} must be a finite number between "
+                       f"-{MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g}")
+    return v
+
+
+def _is_number(text: str) -> bool:
+    try:
+        v = float(text)
+    except ValueError:
+        return False
+    return math.isfinite(v) and abs(v) <= MAX_MAGNITUDE
+
+
+def _codes(texts: list[str], parse: Any, where: str, field: str, rows: list[int], members: list) -> np.ndarray:
+    """Enum codes (index into ``members``) of area/density names: each distinct name parsed once."""
+    code: dict[str, int] = {}
+    for t in dict.fromkeys(texts):
+        try:
+            code[t] = members.index(parse(t, field))
+        except MapError as exc:
+            i = texts.index(t)
+            raise MapError(f"{where}[{rows[i]}].{exc}") from None
+    return np.array([code[t] for t in texts], dtype=np.int64)
+
+
+def table_map(data: Mapping, where: str, name: str, scale: float) -> NavMap:
+    """A map in the compact layout (see the module docstring), built from arrays: the same NavMap
+    as the list layout gives, with the same checks, each naming its table row."""
+    lw, cw = f"{where}: locations", f"{where}: corridors"
+    locs = _table(_require(data, "locations", where, "the locations"), lw, LOCATION_COLUMNS, 3)
+    cors = _table(data.get("corridors") or "", cw, CORRIDOR_COLUMNS, 2)
+    if not locs:
+        raise MapError(f"{where}: no locations; add at least two")
+    ids = [f[0] for _, f in locs]
+    pos = {v: i for i, v in enumerate(ids)}
+    if len(pos) < len(ids):
+        seen: set[str] = set()
+        i = next(i for i, v in enumerate(ids) if v in seen or seen.add(v))
+        raise MapError(f"{lw}[{i}]: duplicate location id '{ids[i]}'; give every location its own id")
+    rows = list(range(len(locs)))
+    x = _numbers([f[1] for _, f in locs], lw, "x", rows)
+    y = _numbers([f[2] for _, f in locs], lw, "y", rows)
+    area = _codes([f[3] if len(f) > 3 else "public" for _, f in locs], parse_area, lw, "area", rows, list(Area))
+    crow = [i for i, _ in cors]
+    ends = []
+    for end in (0, 1):
+        idx = np.array([pos.get(f[end], -1) for _, f in cors], dtype=np.int64)
+        if np.any(idx < 0):
+            i = int(np.flatnonzero(idx < 0)[0])
+            f = cors[i][1]
+            raise MapError(f"{cw}[{i}]: corridor {f[0]}-{f[1]} names unknown location '{f[end]}'"
+                           f"{suggest(f[end], ids)}; add it to the locations or fix the id")
+        ends.append(idx)
+    a, b = ends
+    same = np.flatnonzero(a == b)
+    if same.size:
+        f = cors[int(same[0])][1]
+        raise MapError(f"{cw}[{int(same[0])}]: corridor {f[0]}-{f[1]} connects a location to itself; remove it")
+    pair = np.minimum(a, b) * len(ids) + np.maximum(a, b)
+    _, first, count = np.unique(pair, return_index=True, return_counts=True)
+    if np.any(count > 1):
+        twice = pair == pair[first[np.flatnonzero(count > 1)[0]]]
+        i = int(np.flatnonzero(twice)[1])
+        f = cors[i][1]
+        raise MapError(f"{cw}[{i}]: corridor {f[0]}-{f[1]} is given twice; list each corridor once")
+    given = np.array([len(f) > 2 and f[2] != "-" for _, f in cors], dtype=bool)
+    length = np.hypot(x[a] - x[b], y[a] - y[b]) * scale
+    if given.any():
+        at = np.flatnonzero(given)
+        length[at] = _numbers([cors[i][1][2] for i in at], cw, "length", [crow[i] for i in at])
+    bad = np.flatnonzero(~(length > 0))
+    if bad.size:
+        i = int(bad[0])
+        f = cors[i][1]
+        raise MapError(f"{cw}[{i}]: corridor {f[0]}-{f[1]} length {float(length[i])!r} must be a number > 0 (metres)")
+    density = _codes([f[3] if len(f) > 3 else "clear" for _, f in cors], parse_density, cw, "density", crow,
+                     list(Density))
+    return NavMap.from_arrays(ids, x, y, area, a, b, length, density, name=name)
+
+
+def _field(text: str) -> str:
+    """A table field as csv would write it, quoted when it holds a comma, a quote or starts '#'."""
+    if "," in text or '"' in text or text.startswith("#"):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
 def dump_yaml_map(nav: NavMap) -> str:
-    """Our YAML for a map (lengths written out, so any scale round-trips)."""
-    data = {"name": nav.name,
-            "locations": [{"id": loc.id, "x": loc.x, "y": loc.y, "area": loc.area.value} for loc in nav.locations],
-            "corridors": [{"from": c.a, "to": c.b, "length": round(c.length, 6), "density": c.density.value}
-                          for c in nav.corridors]}
-    return yaml.safe_dump(data, sort_keys=False)
+    """Our YAML for a map (lengths written out exactly, so any scale round-trips): the compact layout,
+    or the list layout when an id cannot be a table field (empty, padded with spaces, or with a
+    character a YAML text block cannot hold, such as a line break)."""
+    locs, cors = nav.locations, nav.corridors
+    if not all(loc.id and loc.id.isprintable() and loc.id == loc.id.strip() for loc in locs):
+        data = {"name": nav.name,
+                "locations": [{"id": loc.id, "x": loc.x, "y": loc.y, "area": loc.area.value} for loc in locs],
+                "corridors": [{"from": c.a, "to": c.b, "length": float(c.length), "density": c.density.value}
+                              for c in cors]}
+        return yaml.safe_dump(data, sort_keys=False)
+    ids = {loc.id: _field(loc.id) for loc in locs}
+    # repr(float) round-trips exactly; a literal block keeps the lines as they are
+    out = [yaml.safe_dump({"name": nav.name}, sort_keys=False, width=10**9).rstrip("\n"),
+           "locations: |", f"  # {LOCATION_COLUMNS}"]
+    out += [f"  {ids[loc.id]}, {float(loc.x)!r}, {float(loc.y)!r}, {loc.area.value}" for loc in locs]
+    out += ["corridors: |", f"  # {CORRIDOR_COLUMNS}"]
+    out += [f"  {ids[c.a]}, {ids[c.b]}, {float(c.length)!r}, {c.density.value}" for c in cors]
+    return "\n".join(out) + "\n"
 
 
 # --- missions and profiles --------------------------------------------------------
