@@ -11,17 +11,20 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
 100k: 6,400 x 6,400), in a fresh process each (so the peak memory is that size's):
 
 - grid:  roadmap (grid + masks -> NavMap), MDP build, solution, each alternative, text, total;
-- yaml:  the same roadmap written as our YAML map, then parse (the readers' loader) and build
-         (data -> NavMap) separately, and parse with libyaml's CSafeLoader for comparison
+- yaml:  the same roadmap written by dump_yaml_map (the compact layout), then parse (the readers'
+         loader), build (data -> NavMap) and the whole first load_map; beside it the same map in
+         the list layout (load_map, and libyaml's CSafeLoader alone) and as JSON
          (--yaml-sizes, default 1k and 10k);
 - per alternative: its time, one csgraph dijkstra from the start on the same graph (the floor a
   constrained path cannot beat) and the ratio; with --milp (default on up to 10k), HiGHS on
   eq. (1) (method milp) for the same problem, its time and objective beside the default's.
 
 Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
-value beside Storm's (read from that folder's README at run time), relative difference.
+value beside Storm's (read from that folder's README at run time), relative difference, and for
+the total-cost models the same policy iteration with every solve by the general LU (the engine
+before the SCC-order solve), in the same run.
 
-Every figure is the median of --repeat runs (one run for 100k and for the benchmark models);
+Every figure is the median of --repeat runs (one run for 100k);
 the machine is shared, so compare ratios measured in the same run rather than absolute times.
 """
 
@@ -158,22 +161,33 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # before the YAML stage
     if not yaml_stage:
         return out
-    # YAML: our map format, parse and build separately
+    # YAML: our map format as dump_yaml_map writes it (the compact layout), parse and build
+    # separately and the whole first load_map; then the list layout of the same map (older files)
+    # and the same map as JSON, each loaded in the same run.
+    reps = 1 if label == "100k" else repeat
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "floor.yaml"
         path.write_text(dump_yaml_map(nav))
         out["yaml_mb"] = path.stat().st_size / 1e6
-        t_parse, (_, data) = timed(lambda: _read(path), 1 if label == "100k" else repeat)
+        t_parse, (_, data) = timed(lambda: _read(path), reps)
         out["yaml_parse"] = t_parse
-        out["yaml_parse_csafe"], _ = timed(lambda: yaml.load(path.read_text(), Loader=yaml.CSafeLoader),
-                                           1 if label == "100k" else repeat)
         out["yaml_build"], _ = timed(lambda: yaml_map(data, str(path), "floor"), repeat)
-        # The same map in JSON (load_map reads our schema from a .json file too): libyaml builds
-        # Python objects at ~1 MB/s, json at tens of MB/s, so a building-sized map loads fast as JSON.
+        out["yaml_load"], compact = timed(lambda: load_map(path), reps)
+        listed = {"name": nav.name,
+                  "locations": [{"id": v.id, "x": v.x, "y": v.y, "area": v.area.value} for v in nav.locations],
+                  "corridors": [{"from": c.a, "to": c.b, "length": c.length, "density": c.density.value}
+                                for c in nav.corridors]}
+        lpath = Path(d) / "floor_list.yaml"
+        lpath.write_text(yaml.safe_dump(listed, sort_keys=False))
+        out["list_mb"] = lpath.stat().st_size / 1e6
+        out["list_parse_csafe"], _ = timed(lambda: yaml.load(lpath.read_text(), Loader=yaml.CSafeLoader), reps)
+        out["list_load"], loaded = timed(lambda: load_map(lpath), reps)
+        assert loaded.graph.number_of_nodes() == compact.graph.number_of_nodes() == nav.graph.number_of_nodes()
+        # the same map in JSON (load_map reads our schema from a .json file too)
         jpath = Path(d) / "floor.json"
-        jpath.write_text(json.dumps(data))
+        jpath.write_text(json.dumps(listed))
         out["json_mb"] = jpath.stat().st_size / 1e6
-        out["json_load"], loaded = timed(lambda: load_map(jpath), 1 if label == "100k" else repeat)
+        out["json_load"], loaded = timed(lambda: load_map(jpath), reps)
         assert loaded.graph.number_of_nodes() == nav.graph.number_of_nodes()
     return out
 
@@ -188,7 +202,29 @@ def storm_table(shared: Path) -> dict[str, tuple[float, float]]:
     return out
 
 
-def benchmarks(shared: Path, time_limit: float) -> list[dict]:
+def _general_lu_solves():
+    """A context in which every chain solve of the engine uses SuperLU's general (COLAMD) LU, as
+    policy iteration did before the SCC-order solve: the baseline measured in the same run."""
+    import contextlib
+
+    from explainable_nav.core import chain, policy, solve
+
+    @contextlib.contextmanager
+    def ctx():
+        saved = solve.solve_transient, policy.solve_transient
+        solve.solve_transient = policy.solve_transient = chain.solve_transient_lu
+        try:
+            yield
+        finally:
+            solve.solve_transient, policy.solve_transient = saved
+
+    return ctx()
+
+
+def benchmarks(shared: Path, time_limit: float, repeat: int = 3) -> list[dict]:
+    """Per model: the optimum's time (median of ``repeat``, each on a freshly loaded model, so no
+    per-model cache helps) and, for the total-cost ones, the same with every solve by the
+    general LU."""
     from explainable_nav.core.mdp_file import load_mdp
     from explainable_nav.core.model import ModelError
     from explainable_nav.core.solve import optimal_plan
@@ -198,16 +234,27 @@ def benchmarks(shared: Path, time_limit: float) -> list[dict]:
         t0 = time.perf_counter()
         mf = load_mdp(shared / name)
         t_load = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        try:
-            plan = optimal_plan(mf.mdp, time_limit=time_limit)
-            ours, note = plan.cost, ""
-        except ModelError as exc:
-            ours, note = float("nan"), str(exc)
-        t = time.perf_counter() - t0
-        rows.append({"file": name, "states": mf.mdp.n_states, "rows": mf.mdp.n_rows, "load": t_load,
-                     "seconds": t, "storm_seconds": storm_s, "ratio_storm": t / storm_s, "value": ours,
-                     "storm_value": value, "rel_diff": abs(ours - value) / abs(value), "note": note})
+        models = [mf.mdp] + [load_mdp(shared / name).mdp for _ in range(repeat - 1)]
+
+        def run(m):
+            t0 = time.perf_counter()
+            try:
+                return optimal_plan(m, time_limit=time_limit).cost, "", time.perf_counter() - t0
+            except ModelError as exc:
+                return float("nan"), str(exc), time.perf_counter() - t0
+
+        runs = [run(m) for m in models]
+        ours, note, _ = runs[-1]
+        t = statistics.median(r[2] for r in runs)
+        row = {"file": name, "states": mf.mdp.n_states, "rows": mf.mdp.n_rows, "load": t_load,
+               "seconds": t, "storm_seconds": storm_s, "ratio_storm": t / storm_s, "value": ours,
+               "storm_value": value, "rel_diff": abs(ours - value) / abs(value), "note": note}
+        if mf.mdp.criterion.value == "total":
+            with _general_lu_solves():
+                lu = [run(load_mdp(shared / name).mdp) for _ in range(repeat)]
+            row["lu_seconds"] = statistics.median(r[2] for r in lu)
+            row["lu_value"] = lu[-1][0]
+        rows.append(row)
     return rows
 
 
@@ -217,10 +264,12 @@ def print_size(r: dict) -> None:
     print(f"  grid:  roadmap {r['roadmap']:.3f}s  build {r['build']:.3f}s  solution {r['solution']:.3f}s  "
           f"alternatives {r['alternatives']:.3f}s  text {r['text']:.3f}s  = total {r['total']:.3f}s")
     if "yaml_mb" in r:
-        print(f"  yaml ({r['yaml_mb']:.1f} MB): parse {r['yaml_parse']:.3f}s (CSafeLoader {r['yaml_parse_csafe']:.3f}s)  "
-              f"build {r['yaml_build']:.3f}s")
-        print(f"  json ({r['json_mb']:.1f} MB, same map): load_map {r['json_load']:.3f}s "
-              f"= {r['json_load'] / (r['yaml_parse'] + r['yaml_build']):.2f}x the YAML's parse + build")
+        print(f"  yaml, compact layout ({r['yaml_mb']:.1f} MB, dump_yaml_map): parse {r['yaml_parse']:.3f}s  "
+              f"build {r['yaml_build']:.3f}s  first load_map {r['yaml_load']:.3f}s")
+        print(f"  yaml, list layout ({r['list_mb']:.1f} MB, same map): load_map {r['list_load']:.3f}s "
+              f"(CSafeLoader alone {r['list_parse_csafe']:.3f}s); compact = {r['yaml_load'] / r['list_load']:.2f}x")
+        print(f"  json ({r['json_mb']:.1f} MB, same map): load_map {r['json_load']:.3f}s; "
+              f"compact yaml = {r['yaml_load'] / r['json_load']:.2f}x")
     else:
         print("  yaml: skipped (--yaml-sizes)")
     print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms")
@@ -268,11 +317,16 @@ def main(argv: list[str] | None = None) -> int:
     if not (bench_dir / "README.md").exists():
         print(f"\nbenchmark models: skipped ({bench_dir} is absent)")
         return 0
-    print(f"\n== benchmark models (one run each, time limit {args.time_limit:g} s), Storm 2.0 from {bench_dir}/README.md")
-    for b in benchmarks(bench_dir, args.time_limit):
+    print(f"\n== benchmark models (median of {args.repeat}, each on a fresh load; time limit {args.time_limit:g} s), "
+          f"Storm 2.0 from {bench_dir}/README.md")
+    for b in benchmarks(bench_dir, args.time_limit, args.repeat):
         print(f"  {b['file']:26s} {b['states']:6,} states {b['rows']:6,} rows  load {b['load']:.2f}s  "
               f"optimum {b['seconds']:.3f}s vs Storm {b['storm_seconds']:.3f}s ({b['ratio_storm']:.1f}x)  "
               f"value {b['value']:.10g} vs {b['storm_value']:.10g} (rel. diff {b['rel_diff']:.1e}) {b['note']}")
+        if "lu_seconds" in b:
+            print(f"  {'':26s} the same with every solve by the general LU (before): {b['lu_seconds']:.3f}s "
+                  f"({b['lu_seconds'] / b['storm_seconds']:.1f}x Storm; SCC order = {b['seconds'] / b['lu_seconds']:.2f}x it), "
+                  f"value {b['lu_value']:.10g}")
     return 0
 
 

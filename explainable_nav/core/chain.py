@@ -76,7 +76,8 @@ def solve_transient(Q: sp.spmatrix, b: np.ndarray, transpose: bool = False) -> n
     if sizes.max() == 1:
         # unit_diagonal skips a rescaling product; a self-loop makes the diagonal 1 - q instead
         unit = not np.any(Qp.diagonal())
-        x = spla.spsolve_triangular(A.T if transpose else A, rhs, lower=not transpose, unit_diagonal=unit)
+        x = spla.spsolve_triangular(A.T if transpose else A, rhs, lower=not transpose, unit_diagonal=unit,
+                                    overwrite_A=True, overwrite_b=True)  # both are this call's copies
     else:
         # natural order, no pivoting (see the module docstring); supernodes of one column: the
         # blocks are small, and SuperLU's default panels cost several times the elimination here
