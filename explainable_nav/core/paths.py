@@ -284,31 +284,18 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
     s_d = guide.dist.tolist()
     s_tcost = t_cost.tolist()
     s_goal = mdp.goal.tolist()
-    # label i: cost, resources, state, predecessor label, edge taken
-    L_c: list[float] = [0.0]
-    L_r: list = [(0.0,) * k]
-    L_v: list[int] = [start]
-    L_p: list[int] = [-1]
-    L_e: list[int] = [-1]
+    # label i: (cost, resources, state, predecessor label, edge taken)
+    L: list[tuple] = [(0.0, (0.0,) * k, start, -1, -1)]
     dead = [False]
     at: dict[int, list[int]] = {start: [0]}
     heap = [(max(s_h[start], s_d[start] - lam_theta), 0)]
     best_label, best_tail = -1, None  # the incumbent as (label, completes along the guide tree)
     eps = 1e-12 * (1.0 + abs(best_cost))
-    pops = 0
-    while heap:
-        key, li = heapq.heappop(heap)
-        if key >= best_cost - eps:
-            heapq.heappush(heap, (key, li))
-            break
-        if dead[li]:
-            continue
-        pops += 1
-        if deadline is not None and not pops & 255 and time.perf_counter() > deadline:
-            heapq.heappush(heap, (key, li))
-            return _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst), \
-                min(best_cost, key)
-        c, r, v = L_c[li], L_r[li], L_v[li]
+    clock = _Clock(deadline)
+    while (top := _pop(heap, dead, best_cost - eps)) is not None:
+        if clock.passed(heap, top):
+            return _incumbent(best_path, best_label, best_tail, L, guide, dst), min(best_cost, top[0])
+        c, r, v = L[li := top[1]][:3]
         for j in range(seg[v], seg[v + 1]):
             t = e_dst[j]
             nc = c + e_cost[j]
@@ -319,17 +306,13 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
             if lb >= best_cost - eps:
                 continue
             others = at.setdefault(t, [])
-            if any(L_c[o] <= nc and all(a <= b for a, b in zip(L_r[o], nr)) for o in others if not dead[o]):
+            if any(L[o][0] <= nc and all(a <= b for a, b in zip(L[o][1], nr)) for o in others if not dead[o]):
                 continue
             for o in others:
-                if not dead[o] and nc <= L_c[o] and all(a <= b for a, b in zip(nr, L_r[o])):
+                if not dead[o] and nc <= L[o][0] and all(a <= b for a, b in zip(nr, L[o][1])):
                     dead[o] = True
-            new = len(L_c)
-            L_c.append(nc)
-            L_r.append(nr)
-            L_v.append(t)
-            L_p.append(li)
-            L_e.append(e_id[j])
+            new = len(L)
+            L.append((nc, nr, t, li, e_id[j]))
             dead.append(False)
             others.append(new)
             if s_goal[t]:
@@ -344,10 +327,7 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
             heapq.heappush(heap, (lb, new))
             if new > LABEL_CAP:
                 return None
-    p = _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst)
-    if p is None:
-        return INFEASIBLE
-    return p, None
+    return _finish(_incumbent(best_path, best_label, best_tail, L, guide, dst))
 
 
 def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, cost: np.ndarray,
@@ -372,11 +352,7 @@ def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, 
     s_tmax = (lim - t_res).tolist()
     s_tcost = t_cost.tolist()
     s_goal = goal.tolist()
-    L_c: list[float] = [0.0]
-    L_r: list[float] = [0.0]
-    L_v: list[int] = [start]
-    L_p: list[int] = [-1]
-    L_e: list[int] = [-1]
+    L: list[tuple] = [(0.0, 0.0, start, -1, -1)]  # as in _labels
     dead = [False]
     # per state: costs ascending, resources strictly descending, label ids (the live labels)
     front_c: dict[int, list[float]] = {start: [0.0]}
@@ -385,22 +361,12 @@ def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, 
     heap = [(max(float(h[start]), float(guide.dist[start]) - lam_theta), 0)]
     best_label, best_tail = -1, None
     eps = 1e-12 * (1.0 + abs(best_cost))
-    pops = 0
-    bisect_right, bisect_left = bisect.bisect_right, bisect.bisect_left
-    while heap:
-        key, li = heapq.heappop(heap)
-        if key >= best_cost - eps:
-            heapq.heappush(heap, (key, li))
-            break
-        if dead[li]:
-            continue
-        pops += 1
-        if deadline is not None and not pops & 255 and time.perf_counter() > deadline:
-            heapq.heappush(heap, (key, li))
-            return _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst), min(best_cost, key)
-        c, r = L_c[li], L_r[li]
+    clock, bisect_right, bisect_left = _Clock(deadline), bisect.bisect_right, bisect.bisect_left
+    while (top := _pop(heap, dead, best_cost - eps)) is not None:
+        if clock.passed(heap, top):
+            return _incumbent(best_path, best_label, best_tail, L, guide, dst), min(best_cost, top[0])
+        c, r, v = L[li := top[1]][:3]
         base = c + lam * r
-        v = L_v[li]
         for j in range(seg[v], seg[v + 1]):
             if r > e_rmax[j]:
                 continue
@@ -430,15 +396,11 @@ def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, 
                     i1 += 1
                 if i1 > i0:
                     del fc[i0:i1], fr[i0:i1], fi[i0:i1]
-            new = len(L_c)
+            new = len(L)
             fc.insert(i0, nc)
             fr.insert(i0, nr)
             fi.insert(i0, new)
-            L_c.append(nc)
-            L_r.append(nr)
-            L_v.append(t)
-            L_p.append(li)
-            L_e.append(e_id[j])
+            L.append((nc, nr, t, li, e_id[j]))
             dead.append(False)
             if s_goal[t]:
                 best_cost, best_label, best_tail, best_path = nc, new, False, None
@@ -447,16 +409,47 @@ def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, 
             if nr <= s_tmax[t] and nc + s_tcost[t] < best_cost:  # the guide tree's completion
                 best_cost, best_label, best_tail, best_path = nc + s_tcost[t], new, True, None
                 eps = 1e-12 * (1.0 + abs(best_cost))
-            heapq.heappush(heap, (lb, new))
             if new > LABEL_CAP:
                 return None
-    p = _incumbent(best_path, best_label, best_tail, L_p, L_e, guide, dst)
-    if p is None:
-        return INFEASIBLE
-    return p, None
+            heapq.heappush(heap, (lb, new))
+    return _finish(_incumbent(best_path, best_label, best_tail, L, guide, dst))
 
 
-def _incumbent(best_path: list[int] | None, label: int, tail: bool | None, L_p: list[int], L_e: list[int],
+def _finish(path: list[int] | None):
+    """The search's answer when the heap holds nothing below the incumbent: proven."""
+    return INFEASIBLE if path is None else (path, None)
+
+
+def _pop(heap: list, dead: list[bool], below: float) -> tuple[float, int] | None:
+    """The next live label (key, id) with key < ``below``, or None (a label at or above it stays
+    in the heap: its key is the proven bound)."""
+    while heap:
+        key, li = heapq.heappop(heap)
+        if key >= below:
+            heapq.heappush(heap, (key, li))
+            return None
+        if not dead[li]:
+            return key, li
+    return None
+
+
+class _Clock:
+    """The label search's deadline, read every 256 pops (a clock read costs more than a pop)."""
+
+    def __init__(self, deadline: float | None) -> None:
+        self.deadline = deadline
+        self.pops = 0
+
+    def passed(self, heap: list, top: tuple[float, int]) -> bool:
+        """Past the deadline: ``top`` goes back to the heap (its key is the proven bound)."""
+        self.pops += 1
+        if self.deadline is not None and not self.pops & 255 and time.perf_counter() > self.deadline:
+            heapq.heappush(heap, top)
+            return True
+        return False
+
+
+def _incumbent(best_path: list[int] | None, label: int, tail: bool | None, L: list[tuple],
                guide: _Tree, dst: np.ndarray) -> list[int] | None:
     """The incumbent's edges: a path found before the search, or a label's edges (plus the guide
     tree's completion when the label was one)."""
@@ -464,9 +457,9 @@ def _incumbent(best_path: list[int] | None, label: int, tail: bool | None, L_p: 
         return best_path
     out = []
     li = label
-    while L_p[li] >= 0:
-        out.append(L_e[li])
-        li = L_p[li]
+    while L[li][3] >= 0:
+        out.append(L[li][4])
+        li = L[li][3]
     out.reverse()
     if tail:
         out += guide.path(int(dst[out[-1]]))
