@@ -1,6 +1,6 @@
 """Building-scale maps and the public benchmark models: time per stage, in-process.
 
-Usage: python bench/bench_scale.py [--sizes 1k,10k,100k] [--repeat 3] [--time-limit 30]
+Usage: python bench/bench_scale.py [--sizes 1k,10k,100k|none] [--repeat 3] [--time-limit 30]
                                    [--no-milp] [--no-benchmarks] [--shared DIR]
 
 Maps: a synthetic building floor as nav2's map_server publishes it (an OccupancyGrid of
@@ -303,7 +303,7 @@ def main(argv: list[str] | None = None) -> int:
                      milp=not args.no_milp and args.one != "100k", yaml_stage=args.one in args.yaml_sizes.split(","))
         print(json.dumps(r))
         return 0
-    for label in args.sizes.split(","):
+    for label in [] if args.sizes == "none" else args.sizes.split(","):  # none: the benchmark models only
         cmd = [sys.executable, __file__, "--one", label, "--repeat", str(args.repeat), "--time-limit",
                str(args.time_limit), "--yaml-sizes", args.yaml_sizes] + (["--no-milp"] if args.no_milp else [])
         done = subprocess.run(cmd, capture_output=True, text=True)
