@@ -159,3 +159,21 @@ def test_a_number_where_a_table_or_list_belongs_is_refused(tmp_path):
     p.write_text(json.dumps({"locations": "a, 0, 0\nb, 1, 1", "corridors": 5}))
     with pytest.raises(MapError, match=r"corridors: expected a list or a table"):
         load_map(p)
+
+
+@pytest.mark.parametrize("data", [
+    {"locations": "a, 0, 0\nb, 1, 1", "corridors": [{"from": "a", "to": "b"}]},
+    {"locations": [{"id": "a", "x": 0, "y": 0}, {"id": "b", "x": 1, "y": 1}], "corridors": "a, b"},
+])
+def test_a_table_beside_a_list_is_refused_with_the_fix(tmp_path, data):
+    p = tmp_path / "m.json"
+    p.write_text(json.dumps(data))
+    with pytest.raises(MapError, match=r"one of 'locations' and 'corridors' is a table and the other a list"):
+        load_map(p)
+
+
+def test_a_table_of_locations_without_corridors_loads(tmp_path):
+    for corridors in ("", None, []):
+        p = tmp_path / "m.json"
+        p.write_text(json.dumps({"locations": "a, 0, 0\nb, 1, 1", "corridors": corridors}))
+        assert load_map(p).graph.number_of_nodes() == 2

@@ -195,7 +195,11 @@ def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     if unknown:
         raise MapError(f"{where}: unknown key '{sorted(unknown)[0]}'; known: {', '.join(sorted(known))}")
     scale = _num(data.get("scale", 1.0), f"{where}: scale")
-    if isinstance(data.get("locations"), str) or isinstance(data.get("corridors"), str):
+    tables = [isinstance(data.get(k), str) for k in ("locations", "corridors")]
+    if any(tables):
+        if isinstance(data.get("locations"), list) or (isinstance(data.get("corridors"), list) and data["corridors"]):
+            raise MapError(f"{where}: one of 'locations' and 'corridors' is a table and the other a list; "
+                           "write both as tables (the compact layout) or both as lists")
         return table_map(data, where, name, scale)
     locs = []
     for i, nd in enumerate(_list(_require(data, "locations", where, "a list of locations") or [],
