@@ -18,9 +18,11 @@ from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from explainable_nav.core.cache import memo
+from explainable_nav.core.chain import solve_transient
+from explainable_nav.core.graph import reach as reach_states
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
 
@@ -78,6 +80,14 @@ def _policy_matrix(mdp: MDP, policy: Policy, states: np.ndarray) -> sp.csr_matri
     return mdp.P[policy.rows[states]][:, states]
 
 
+def chain_matrix(mdp: MDP, rows: np.ndarray) -> sp.csr_matrix:
+    """The n x n transition matrix of a policy given as ``rows`` per state, an empty row where
+    it is -1: one row gather of P, no column slice."""
+    P_ext = memo(mdp, "P_empty_row", lambda: sp.csr_matrix(
+        (mdp.P.data, mdp.P.indices, np.r_[mdp.P.indptr, mdp.P.indptr[-1]]), shape=(mdp.n_rows + 1, mdp.n_states)))
+    return P_ext[np.where(rows >= 0, rows, mdp.n_rows)]
+
+
 def reachable_under(mdp: MDP, policy: Policy) -> np.ndarray:
     """States reachable from the initial distribution when following ``policy``."""
     n = mdp.n_states
@@ -113,23 +123,31 @@ def _visits_total(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
     x = np.zeros(mdp.n_states)
     if not T.size:
         return x
-    Q = _policy_matrix(mdp, policy, T)
+    Q, to_goal = _sub_chain(mdp, policy.rows[T], T)
     # A finite chain reaches the goal w.p.1 iff every reachable state can reach it.
-    to_goal = mdp.P[policy.rows[T]][:, np.flatnonzero(mdp.goal)].sum(axis=1).A.ravel() > 0
-    # states that can reach a goal-entering state: search the reversed chain from a super-node
-    k = T.size
-    R = sp.vstack([Q.T.tocsr(), sp.csr_matrix((np.ones(int(to_goal.sum())),
-                   (np.zeros(int(to_goal.sum()), dtype=np.int64), np.flatnonzero(to_goal))), shape=(1, k))])
-    R = sp.hstack([R, sp.csr_matrix((k + 1, 1))]).tocsr()
-    can = np.zeros(k + 1, dtype=bool)
-    can[breadth_first_order(R, k, directed=True, return_predecessors=False)] = True
-    can = can[:k]
+    can = reach_states(Q, np.arange(T.size), to_goal, backward=True)
     if not can.all():
         s = T[np.flatnonzero(~can)[0]]
         raise PolicyError(f"policy is improper: from state '{mdp.states[s].name}' it never reaches a goal")
-    A = (sp.identity(T.size, format="csc") - Q.T.tocsc())
-    x[T] = spla.spsolve(A, mdp.initial[T]) if T.size > 1 else mdp.initial[T] / A.toarray()[0]
+    x[T] = solve_transient(Q, mdp.initial[T], transpose=True)
     return np.maximum(x, 0.0)
+
+
+def _sub_chain(mdp: MDP, rows: np.ndarray, T: np.ndarray) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The chain of ``rows`` (one per state of ``T``) restricted to ``T``, and which of them can
+    step into a goal; every successor must be in ``T`` or a goal. One row gather and a column
+    map (a column slice of P costs O(n) per call, a lot when T is a 100-state path)."""
+    R = mdp.P[rows]
+    k = T.size
+    col = np.full(mdp.n_states, -1, dtype=np.int64)
+    col[T] = np.arange(k)
+    c = col[R.indices]
+    keep = c >= 0
+    owner = np.repeat(np.arange(k), np.diff(R.indptr))
+    to_goal = np.zeros(k, dtype=bool)
+    to_goal[owner[mdp.goal[R.indices]]] = True
+    indptr = np.r_[0, np.cumsum(np.bincount(owner[keep], minlength=k))]
+    return sp.csr_matrix((R.data[keep], c[keep], indptr), shape=(k, k)), to_goal
 
 
 def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndarray:
@@ -149,9 +167,7 @@ def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndar
     Ti = np.flatnonzero(trans)
     if Ti.size:
         Q = Pr[Ti][:, Ti]
-        y = spla.spsolve((sp.identity(Ti.size, format="csc") - Q.T.tocsc()), init[Ti]) if Ti.size > 1 \
-            else init[Ti] / (1.0 - Q.toarray()[0, 0])
-        y = np.atleast_1d(y)
+        y = solve_transient(Q, init[Ti], transpose=True)
         flow = sp.csr_matrix(y.reshape(1, -1)) @ Pr[Ti]
         flow = np.asarray(flow.todense()).ravel()
         mass += np.bincount(label, weights=flow * ~trans, minlength=n_comp)
@@ -178,9 +194,8 @@ def _stationary(P: sp.csr_matrix) -> np.ndarray:
     P = sp.csr_matrix(P)
     Q = P[1:][:, 1:]
     b = np.asarray(P[0, 1:].todense()).ravel()
-    rest = spla.spsolve((sp.identity(k - 1, format="csc") - Q.T.tocsc()), b) if k > 2 \
-        else b / (1.0 - Q.toarray()[0, 0])
-    pi = np.maximum(np.r_[1.0, np.atleast_1d(rest)], 0.0)
+    rest = solve_transient(Q, b, transpose=True)
+    pi = np.maximum(np.r_[1.0, rest], 0.0)
     return pi / pi.sum()
 
 
