@@ -16,17 +16,21 @@ import shutil
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
+from explainable_nav.cli import main as cli_main
+from explainable_nav.core.limits import check_number
+from explainable_nav.errors import ModelError
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.navigation.roadmap import Grid
+from explainable_nav.navigation.roadmap import Grid, RoadmapParams
 from explainable_nav.ros import convert
-from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES
+from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES, range_error
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -222,6 +226,43 @@ def test_descriptors_carry_the_ranges(rclpy_context):
             n.destroy_node()
 
 
+def test_the_threshold_range_in_the_descriptor_is_the_one_the_roadmap_build_applies():
+    # A value the descriptor lets through must not be refused later by the roadmap build (then
+    # bringup starts and only a map fails), and one it refuses must be one the build refuses too.
+    lo, hi = INTEGER_RANGES["roadmap.occupied_threshold"]
+    for value in (lo, hi):
+        assert range_error("roadmap.occupied_threshold", value) is None
+        RoadmapParams(occupied_threshold=value)
+    for value in (lo - 1, hi + 1):
+        assert range_error("roadmap.occupied_threshold", value)
+        with pytest.raises(ModelError, match="roadmap.occupied_threshold"):
+            RoadmapParams(occupied_threshold=value)
+
+
+def test_a_profile_the_cli_explains_is_one_the_planner_starts_with(tmp_path, capsys, rclpy_context):
+    # The same price rule in the CLI and the node: a mission priced at $1e9 per expected collision
+    # is explained by `explainable-nav explain` and sets the planner's cost.collision when loaded
+    # as its profile_file.
+    floor_file = find_config("maps/default_floor.yaml")
+    mission = tmp_path / "dear_collisions.yaml"
+    mission.write_text(yaml.safe_dump({
+        "mission": "goal", "map": str(floor_file), "start": "lobby", "goal": "h2",
+        "profile": {"prices": {"travel_time": {"cost": 1, "per": 1}, "collision": {"cost": 1e9, "per": 1},
+                               "intrusiveness": {"cost": 11, "per": 1}}}}))
+    assert cli_main(["explain", "--mission", str(mission)]) == 0, capsys.readouterr().err
+    node = PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("map_file", value=str(floor_file)),
+                                                                   Parameter("profile_file", value=str(mission))])
+    try:
+        assert node.get_parameter("cost.collision").value == pytest.approx(1e9)
+        lo, hi = FLOAT_RANGES["cost.collision"]
+        assert check_number("price", hi, "cost.collision") == hi
+        with pytest.raises(ModelError):
+            check_number("price", math.nextafter(hi, math.inf), "cost.collision")
+    finally:
+        node.close()
+        node.destroy_node()
+
+
 def test_a_goal_replacing_an_unpublished_plan_says_so(rclpy_context):
     floor_file = find_config("maps/default_floor.yaml")
     nav = load_map(floor_file)
@@ -247,7 +288,7 @@ def test_a_goal_replacing_an_unpublished_plan_says_so(rclpy_context):
 
 
 @pytest.mark.parametrize("param", ["cost.collision:=1e308", "snap_tolerance:=.inf", "service_timeout:=0.0",
-                                   "roadmap.occupied_threshold:=500"])
+                                   "roadmap.occupied_threshold:=500", "roadmap.occupied_threshold:=0"])
 def test_bringup_with_a_start_up_value_out_of_range_is_one_line_and_exit_2(ros_env, param):
     import subprocess
     import sys

@@ -104,10 +104,11 @@ RANGES: dict[str, Range] = {
     "length": Range(low=0.0, low_open=True, unit="metres"),
     "speed": Range(low=1e-3, high=1e3, unit="m/s"),
     "time_limit": Range(low=0.0, high=1e6, low_open=True, unit="seconds"),
-    "service_timeout": Range(low=0.0, high=1e6, low_open=True, unit="seconds"),
-    "snap_tolerance": Range(low=0.0, high=1e6, low_open=True, unit="metres"),
-    "spacing": Range(low=1e-3, high=1e6, unit="metres"),
-    "marker_size": Range(low=0.0, high=1e3, low_open=True, unit="metres"),
+    # the nodes' parameters (ros/params.py puts these in their descriptors: closed ranges)
+    "service_timeout": Range(low=0.1, high=3600.0, unit="seconds"),
+    "snap_tolerance": Range(low=1e-3, high=1e3, unit="metres"),
+    "spacing": Range(low=1e-2, high=1e3, unit="metres"),
+    "marker_size": Range(low=1e-3, high=100.0, unit="metres"),
     "dpi": Range(low=10, high=1000, unit="pixels per inch"),
     "relative_improvement": Range(low=0.0, high=1.0),
 }

@@ -5,7 +5,7 @@ attaches the range of every name listed here.
 
 >>> d = descriptor("cost.collision", "Dollars per expected collision")
 >>> (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value)
-(0.0, 1000000.0)
+(0.0, 1000000000000.0)
 """
 
 from __future__ import annotations
@@ -16,25 +16,38 @@ from typing import Any, Callable
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
+from explainable_nav.core.limits import RANGES
+
+def _bounds(kind: str) -> tuple[float, float]:
+    """The inclusive bounds of a row of the shared table ``core.limits.RANGES``."""
+    r = RANGES[kind]
+    return float(r.low), float(r.high)
+
+
 #: name -> (lowest, highest). Floats are inclusive ranges; rclpy refuses NaN against any range.
-#: The bounds are the sensible ones for a mobile robot, and far from where the numbers break:
-#: a price of 1e308 overflows the scalarised cost, a tolerance of inf snaps a pose to any location.
+#: Where the CLI reads the same kind of number, the bounds are its row of ``core.limits.RANGES``,
+#: so a node and the CLI refuse the same values (a mission the CLI explains is a profile_file the
+#: planner starts with). The others are the sensible ones for a mobile robot, far from where the
+#: numbers break: a price of 1e308 overflows the scalarised cost, a tolerance of inf snaps a pose
+#: to any location.
 FLOAT_RANGES: dict[str, tuple[float, float]] = {
     # explainer
-    "service_timeout": (0.1, 3600.0),  # seconds
-    "markers.line_width": (0.001, 100.0),  # metres
-    "markers.location_size": (0.001, 100.0),  # metres
+    "service_timeout": _bounds("service_timeout"),  # seconds
+    "markers.line_width": _bounds("marker_size"),  # metres
+    "markers.location_size": _bounds("marker_size"),  # metres
     # planner
-    "snap_tolerance": (0.001, 1000.0),  # metres
+    "snap_tolerance": _bounds("snap_tolerance"),  # metres
     "off_route_tolerance": (0.0, 1000.0),  # metres; 0 = never re-plan on the pose
-    "cost.travel_time": (0.0, 1e6),  # dollars per second
-    "cost.collision": (0.0, 1e6),  # dollars per expected collision
-    "cost.intrusiveness": (0.0, 1e6),  # dollars per penalty point
+    "cost.travel_time": _bounds("price"),  # dollars per second
+    "cost.collision": _bounds("price"),  # dollars per expected collision
+    "cost.intrusiveness": _bounds("price"),  # dollars per penalty point
     "alternatives.time_limit": (0.001, 86400.0),  # seconds per alternative MILP
-    "roadmap.spacing": (0.01, 1000.0),  # metres
+    "roadmap.spacing": _bounds("spacing"),  # metres
 }
 INTEGER_RANGES: dict[str, tuple[int, int]] = {
-    "roadmap.occupied_threshold": (0, 100),  # occupancy values
+    # free cells are 0 <= value < threshold: 1 frees only 0, 101 frees every known cell; the
+    # roadmap build (RoadmapParams) refuses anything else, so the descriptor must too
+    "roadmap.occupied_threshold": (1, 101),
     "roadmap.memory_budget_mb": (1, 1024 * 1024),  # MiB: ~65 lattice locations up to 1 TiB
     "profile_max_bytes": (1, 64 * 1024 * 1024),
 }

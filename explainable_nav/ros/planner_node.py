@@ -203,7 +203,7 @@ class PlannerNode(Node):
             self.set_parameters([Parameter("patrol", Parameter.Type.STRING_ARRAY, [])])
         declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
-        declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (0..100) are obstacles; -1 is unknown")
+        declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
         declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
         declare(self, "roadmap.memory_budget_mb", DEFAULT_MEMORY_BUDGET // 2 ** 20,
                 "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built")
