@@ -283,3 +283,24 @@ def test_schemas_are_found_in_the_venv_whatever_ament_prefix_path_says(
     with AnyReader([tmp_path / "run.mcap"]) as reader:
         texts = [reader.deserialize(raw, c.msgtype).text for c, _, raw in reader.messages()]
     assert texts == ["found"]
+
+
+@pytest.mark.parametrize("frame_id,qa_names,weights,profile_file", [
+    ("", [], [], "safety_first.yaml"),  # a CheckPreference by profile file, as the explainer records it
+    ("ab", [], [], ""),
+    ("", ["collision"], [2.0], ""),
+])
+def test_rosbags_reads_a_record_whose_size_rmw_overestimates(tmp_path: Path, frame_id, qa_names, weights,
+                                                             profile_file) -> None:
+    # rclpy's serialize_message returns rmw's *estimated* size: after an empty float64[] it counts
+    # alignment that is never written, so the bytes end in 4 stray ones, which rosbags refuses
+    # ("CDR message size mismatch"). A recording must hold the exact CDR bytes.
+    from explainable_nav_msgs.msg import PreferenceQuery
+
+    msg = PreferenceQuery(query_id=7, qa_names=qa_names, weights=weights, profile_file=profile_file)
+    msg.header.frame_id = frame_id
+    with McapRecorder(tmp_path) as recorder:
+        assert recorder.record("/explainable_nav/preference_requests", msg, 10)
+    with AnyReader([recorder.path]) as reader:
+        [(connection, _, raw)] = list(reader.messages())
+        assert_same(msg, reader.deserialize(raw, connection.msgtype))

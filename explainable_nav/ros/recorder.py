@@ -1,7 +1,7 @@
 """Record ROS 2 messages to an MCAP file that rosbag2, rosbags, mcap_ros2 and Foxglove read.
 
 The file follows rosbag2's MCAP storage (Jazzy): profile ``ros2``, one ``ros2msg`` schema per type
-built from the installed ``.msg`` files, ``cdr`` messages (``rclpy.serialization``), and per channel
+built from the installed ``.msg`` files, ``cdr`` messages (``rclpy.serialization``, cut to their exact size: :mod:`explainable_nav.ros.cdr`), and per channel
 the ``offered_qos_profiles`` metadata that ``ros2 bag play`` uses to re-create the publisher.
 
 >>> import tempfile
@@ -38,7 +38,7 @@ from typing import Any, BinaryIO, Callable, Iterator
 
 from mcap.writer import CompressionType, Writer
 
-from explainable_nav.ros import schemas
+from explainable_nav.ros import cdr, schemas
 
 __all__ = ["McapRecorder", "RecorderError"]
 
@@ -143,7 +143,8 @@ class McapRecorder:
         from rclpy.serialization import serialize_message
 
         name = schemas.type_name(msg)
-        return self.record_serialized(topic, name, serialize_message(msg), qos_profile, stamp_ns)
+        # the exact bytes: rmw's estimate may end in stray bytes that rosbags refuses (ros/cdr.py)
+        return self.record_serialized(topic, name, cdr.exact(msg, serialize_message(msg)), qos_profile, stamp_ns)
 
     def record_serialized(self, topic: str, type_name: str, data: bytes, qos_profile: Any = None,
                           stamp_ns: int | None = None) -> bool:
