@@ -29,9 +29,11 @@ from explainable_nav.core.starts import lp_roundings
 
 def branch_search(model: MILPModel, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
                   t0: float, time_limit: float, mip_start: Policy | None, mip_gap: float,
-                  node_limit: int | None = None) -> tuple[ConstrainedResult | None, Policy | None, float | None]:
+                  node_limit: int | None = None, incumbents: Sequence[Policy] = ()
+                  ) -> tuple[ConstrainedResult | None, Policy | None, float | None]:
     """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
-    LP, for at most ``node_limit`` node LPs (None: to the end). A None result means "use the
+    LP, for at most ``node_limit`` node LPs (None: to the end). The first incumbent is the
+    cheapest of ``mip_start`` and ``incumbents`` that meets the hard bounds. A None result means "use the
     MILP" (the search used up its node budget, or the LP failed numerically), with the
     search's best policy if any. The third value is the search's lower bound on every
     deterministic policy's objective (None if it proved none)."""
@@ -43,7 +45,8 @@ def branch_search(model: MILPModel, constraints: Sequence[Constraint], weights: 
     occ = OccupationLP(model.c[cols], A, model.row_lo[lp_rows], model.row_hi[lp_rows],
                        model.col_lo[cols], model.col_hi[cols], mdp.sa_state[model.rows], model.has_y)
     valued = _valuer(mdp, model, constraints, c_obj)
-    start = next(((v, p) for _, v, p in valued([mip_start])), None) if mip_start is not None else None
+    given = [p for p in (mip_start, *incumbents) if p is not None]
+    start = min(((v, p) for _, v, p in valued(given)), key=lambda vp: vp[0], default=None)
     # An LP vertex mixes at most one state per constraint; rounding more states only multiplies
     # the candidates (under eq. 2, y mixes at many states: 3x the time on the patrols).
     mixed = min(3, max(1, len(constraints)))

@@ -25,9 +25,10 @@ from explainable_nav.core.penalties import constraint_bounds, meets_hard, object
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
-from explainable_nav.core.starts import HEURISTIC_MAX_ROWS, heuristic_start, prepare_milp
+from explainable_nav.core.lagrange import lagrangian_sweep
+from explainable_nav.core.starts import prepare_milp
 
-__all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "METHODS", "solve_constrained", "solve_relaxation"]
+__all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "METHODS", "SWEEP_SHARE", "solve_constrained", "solve_relaxation"]
 
 # Under ``average``, ``auto`` gives the search this many node LPs before handing the problem
 # (and the search's incumbent, as a MIP start) to HiGHS. Measured on the benchmark's patrols
@@ -93,11 +94,21 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     # auto leaves zero weights to HiGHS (its tie-break is a second MILP) and gives the search a
     # node budget under average cost (see AVERAGE_NODE_BUDGET)
     zero_weight = bool(np.any(mdp.weight_vector(weights) == 0))
+    if method == "auto":
+        # a feasible policy and a bound before any LP (the LP alone takes ~50 s on pow)
+        sweep = lagrangian_sweep(mdp, constraints, c_obj, base.vmax, time_limit=SWEEP_SHARE * time_limit)
+        if sweep.bound is not None:
+            bounds.append(sweep.bound)
+        if sweep.policy is not None:
+            starts.append(sweep.policy)
+            if not zero_weight and sweep.value is not None and relative_gap(sweep.value, sweep.bound) is not None \
+                    and relative_gap(sweep.value, sweep.bound) <= max(mip_gap, MIN_GAP):
+                return _best(mdp, constraints, base.vmax, c_obj, [], bounds, starts, mip_gap, t0)
     if method == "branch" or (method == "auto" and not zero_weight):
         budget = AVERAGE_NODE_BUDGET if method == "auto" and mdp.criterion is Criterion.AVERAGE else None
         share = time_limit if method == "branch" else AUTO_BRANCH_SHARE * time_limit
         found, found_start, bound = branch_search(base, constraints, weights, c_obj, t0, share, mip_start,
-                                                  mip_gap, node_limit=budget)
+                                                  mip_gap, node_limit=budget, incumbents=starts)
         if bound is not None:
             bounds.append(bound)
         if found is not None and (method == "branch" or found.status is not SolveStatus.TIME_LIMIT):
@@ -106,8 +117,6 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
             runs.append(found)
             if found.plan is not None:
                 found_start = found.plan.policy
-        # the search did not finish: HiGHS starts from the best of its incumbent and a Lagrangian one
-        starts += _lagrangian_start(mdp, constraints, c_obj, mip_start)
     others = [p for p in (found_start, *starts) if p is not None]
     model, start, infeasible, lp_bound = prepare_milp(base, constraints, c_obj, mip_start, time_limit, others)
     if infeasible:
@@ -136,6 +145,13 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     return out
 
 
+# Under ``auto`` the Lagrangian sweep (:func:`~explainable_nav.core.lagrange.lagrangian_sweep`) runs
+# first, for at most this share of the time limit: its policies are the search's first incumbents
+# and HiGHS's starts, its bound joins the others. Why: an LP-free answer with a gap on models
+# whose occupation LP alone outlasts the limit (pow, 10,812 states: ~1.5 s against ~50 s); on
+# small models its dozen MDP solves take milliseconds.
+SWEEP_SHARE = 0.25
+
 # Under ``auto`` (no zero weight) the branch-and-bound has this share of the time limit; if it
 # has not finished, HiGHS gets the rest, starting from the search's incumbent, and the better
 # answer of the two (with the better bound) is returned. Why: on stochastic models the search
@@ -143,19 +159,6 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 # heuristics and cuts often find far better policies (the issue-14 `pow` model: 640 against
 # 1971 after 30 s of search alone).
 AUTO_BRANCH_SHARE = 0.5
-
-
-def _lagrangian_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
-                      mip_start: Policy | None) -> list[Policy]:
-    """The Lagrangian heuristic's feasible policy (:func:`~explainable_nav.core.starts.heuristic_start`)
-    as an early incumbent, on models small enough for its dozen MDP solves."""
-    if mdp.n_rows > HEURISTIC_MAX_ROWS or not any(k.soft is None for k in constraints):
-        return []
-    try:
-        p = heuristic_start(mdp, constraints, c_obj, first=mip_start)
-    except (RuntimeError, PolicyError):  # an MDP solve of the search failed: go without it
-        return []
-    return [p] if p is not None else []
 
 
 def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float], c_obj: np.ndarray,
@@ -194,8 +197,10 @@ def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float]
         failed = next((r for r in runs if r.status is SolveStatus.INFEASIBLE), runs[0] if runs else None)
         if failed is None:
             return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds, message="no method found a policy")
+        # only a proof of infeasibility is a proof; a method out of time proved nothing
         return dataclasses.replace(failed, plan=None, objective=None, violation={}, seconds=seconds,
-                                   bound=max(bounds, default=None))
+                                   bound=max(bounds, default=None),
+                                   proven=failed.proven and failed.status is SolveStatus.INFEASIBLE)
     value, _, r = best
     bound = min(max(bounds), value) if bounds else None
     gap = relative_gap(value, bound)

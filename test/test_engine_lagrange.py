@@ -1,0 +1,86 @@
+"""The Lagrangian sweep (core.lagrange): its policies meet every hard bound by exact evaluation,
+and its bound is never above the cheapest deterministic policy that meets them (brute force on
+the random small MDPs of test_engine_properties)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from brute_force import policies
+from explainable_nav.core.alternatives import demoted_weights
+from explainable_nav.core.lagrange import lagrangian_sweep
+from explainable_nav.core.model import QA, build_mdp
+from explainable_nav.core.penalties import THETA_RTOL, cost_under, meets_hard
+from explainable_nav.core.results import Constraint
+from test_engine_properties import QA_NAMES, SETTINGS, mdps
+from test_engine_theta import lossy_pair
+
+
+def brute_optimum(m, c_obj, constraints):
+    """The cheapest deterministic policy's cost under c_obj among those meeting the bounds."""
+    vals = [cost_under(c.evaluation, c.policy, c_obj) for c in policies(m) if meets_hard(m, constraints, c.qa)]
+    return min(vals) if vals else None
+
+
+@SETTINGS
+@given(mdps(), st.lists(st.sampled_from(QA_NAMES), min_size=1, max_size=2, unique=True), st.integers(0, 10**6),
+       st.sampled_from([0.0, -0.01, 0.05]))
+def test_sweep_policy_meets_theta_and_bound_is_below_the_deterministic_optimum(m, qas, pick, shift):
+    cands = list(policies(m))
+    constraints = []
+    for i, qa in enumerate(qas):
+        values = sorted({c.qa[qa] for c in cands})
+        constraints.append(Constraint(qa, values[(pick >> (4 * i)) % len(values)] + shift))
+    c_obj = m.cost(demoted_weights(m, qas[0]))
+    got = lagrangian_sweep(m, constraints, c_obj, time_limit=60.0)
+    best = brute_optimum(m, c_obj, constraints)
+    assert got.bound is not None  # the unconstrained solve always finishes here
+    if best is not None:
+        assert got.bound <= best + 1e-12 * (1 + abs(best))
+    if got.policy is not None:
+        for k in constraints:  # by exact evaluation, not a solver's tolerance
+            assert got.evaluation.qa[k.qa] <= k.bound + THETA_RTOL * abs(k.bound)
+        assert got.value == cost_under(got.evaluation, got.policy, c_obj)
+        assert best is not None and got.value >= best - 1e-9 * (1 + abs(best))
+        assert got.bound <= got.value
+    else:
+        assert best is None or got.stopped == "" or got.solves > 0
+
+
+def test_sweep_on_a_badly_scaled_row_stays_below_theta():
+    # E[lost] of fast/fast is 2e-3, just above theta by 6e-8: only an exact check refuses it
+    m = lossy_pair(1e-3)
+    theta = 2e-3 * (1 - 3e-5)
+    c_obj = m.cost()
+    got = lagrangian_sweep(m, [Constraint("lost", theta)], c_obj)
+    assert got.policy is not None and got.evaluation.qa["lost"] <= theta
+    # fast at one state, safe at the other (E[lost] = 4/3 e-3) is the cheapest that meets it
+    assert got.evaluation.qa["lost"] == 4e-3 / 3
+    assert got.bound <= got.value
+
+
+def test_mixture_between_the_last_two_policies_beats_both():
+    # one start, three states in a row, each with a cheap risky and a dear safe action: the
+    # Lagrangian solves jump from all-risky to all-safe, the mixture keeps the risk at theta
+    tr = []
+    names = ["a", "b", "c"]
+    for i, s in enumerate(names):
+        nxt = names[i + 1] if i + 1 < len(names) else "g"
+        tr += [(s, "risky", {nxt: 1.0}, {"time": 1.0, "risk": 1.0}),
+               (s, "safe", {nxt: 1.0}, {"time": 3.0})]
+    m = build_mdp("total", {"a": 1.0}, [QA("time", "standard", weight=1.0), QA("risk", "count", weight=0.0)],
+                  tr, goals=["g"])
+    c_obj = m.cost({"time": 1.0, "risk": 0.0})
+    got = lagrangian_sweep(m, [Constraint("risk", 1.0)], c_obj)
+    assert got.evaluation.qa["risk"] == 1.0 and got.value == 7.0  # one risky, two safe: optimal
+    assert abs(got.bound - 7.0) < 1e-6  # the line through all-risky (3, 3) and all-safe (9, 0) at risk 1
+
+
+def test_no_time_still_gives_the_unconstrained_bound():
+    m = lossy_pair(1.0)
+    got = lagrangian_sweep(m, [Constraint("lost", 0.5)], m.cost(), time_limit=1e-9)
+    assert got.bound is not None and got.solves >= 1
+    assert got.bound <= brute_optimum(m, m.cost(), [Constraint("lost", 0.5)])
+    assert np.isfinite(got.bound)
