@@ -16,6 +16,12 @@ proven or not, seconds, and the gap to the method's own bound. Every figure is o
 
     python bench/bench_scip.py --models grid100 patrol100 --limits 10 30
     python bench/bench_scip.py --models pow rov wlan --limits 30
+
+``--long SECONDS``: instead, per model and QA, ``auto`` once at ``--short`` (30 s) and every
+method once at the long limit (the issue's 10 minutes: 600), and auto's short answer as a ratio
+of the best objective any of those runs found ("auto within 5 % of the best in 10 minutes").
+
+    python bench/bench_scip.py --models pow rov --long 600 --methods auto branch milp
 """
 
 from __future__ import annotations
@@ -90,12 +96,51 @@ def _lp_gap(value: float, lp_val: float | None) -> str:
     return "" if gap is None else f" (LP gap {100 * gap:.2g}%)"
 
 
+def run_method(mdp, k, w, sol, method: str, limit: float) -> tuple[float | None, str]:
+    """One run of ``method`` on constraints ``k`` (weights ``w``): (exact objective of the policy
+    returned, or None; the row's text)."""
+    t0 = time.perf_counter()
+    if method == "scip":
+        base, c_obj = base_model(mdp, k, w)
+        model, start, infeasible, _ = prepare_milp(base, k, c_obj, sol.policy, limit)
+        x, status, _, dual = (None, "infeasible", 0, np.inf) if infeasible else scip_solve(
+            model, start, max(limit - (time.perf_counter() - t0), 0.1))
+        secs = time.perf_counter() - t0
+        if x is None:
+            return None, f"scip {status} {secs:.1f}s"
+        pol = recover_policy(model, x, sol.policy)
+        try:
+            ev = evaluate(mdp, pol)
+        except PolicyError:
+            return None, f"scip invalid policy {secs:.1f}s"
+        val = objective_of(mdp, model.vmax, k, pol, c_obj, ev)
+        ok = meets_hard(mdp, k, ev.qa)
+        # SCIP's bound holds for the model it was given; with a clipped big-M
+        # (core.milp.M_CAP) that is no bound for the MDP: marked "clipped"
+        gap = relative_gap(val, dual)
+        g = "?" if gap is None else f"{100 * gap:.2g}%" + (" clipped" if model.capped else "")
+        return (val if ok else None), (f"scip {val:.6g} [{status}{'' if ok else ' BREAKS theta'}] {secs:.1f}s "
+                                      f"gap {g}")
+    res = solve_constrained(mdp, k, w, time_limit=limit, mip_start=sol.policy, method=method)
+    secs = time.perf_counter() - t0
+    g = "?" if res.gap is None else f"{100 * res.gap:.2g}%"
+    val = None if res.objective is None or res.plan is None else res.objective
+    proof = res.status.value
+    if proof == "optimal":
+        proof = "proven" if res.proven else "optimal, unproven"
+    return val, f"{method} {'none' if val is None else f'{val:.6g}'} [{proof}] {secs:.1f}s gap {g}"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", nargs="+", default=["grid100", "patrol100", "grid300", "pow", "rov", "wlan"],
                     choices=[*GENERATED, *FILES])
     ap.add_argument("--limits", type=float, nargs="+", default=[10.0, 30.0], help="time limits, seconds")
     ap.add_argument("--methods", nargs="+", default=["auto", "branch", "milp", "scip"])
+    ap.add_argument("--long", type=float, default=None,
+                    help="seconds: compare auto's --short answer with the best of every method at this limit")
+    ap.add_argument("--short", type=float, default=30.0, help="auto's limit in the --long comparison, seconds")
+    ap.add_argument("--qas", nargs="+", default=None, help="only these QAs")
     args = ap.parse_args(argv)
     try:
         import pyscipopt  # noqa: F401
@@ -115,10 +160,29 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {mdp.n_states} states, {mdp.n_rows} rows, {mdp.criterion.value}", flush=True)
         for qa in mdp.qa_names:
             theta = 0.99 * sol.qa[qa]
-            if theta <= 0:
+            if theta <= 0 or (args.qas and qa not in args.qas):
                 continue
             k = [Constraint(qa, theta)]
             w = demoted_weights(mdp, qa)
+            if args.long is not None:
+                short, text = run_method(mdp, k, w, sol, "auto", args.short)
+                line = f"  {qa:14s} theta {theta:<11.6g} auto {args.short:.0f} s: {text}"
+                found = [(short, f"auto {args.short:.0f} s")] if short is not None else []
+                for method in args.methods:
+                    val, text = run_method(mdp, k, w, sol, method, args.long)
+                    line += f" | {args.long:.0f} s: {text}"
+                    if val is not None:
+                        found.append((val, f"{method} {args.long:.0f} s"))
+                best = min(found, default=None)
+                if best is None:
+                    line += " | no method found a policy"
+                elif short is None:
+                    line += f" | best {best[0]:.6g} ({best[1]}); auto {args.short:.0f} s found none"
+                else:
+                    ratio = short / best[0] if best[0] else (1.0 if short == 0 else float("inf"))
+                    line += f" | best {best[0]:.6g} ({best[1]}); auto {args.short:.0f} s / best = {ratio:.4f}"
+                print(line, flush=True)
+                continue
             # the randomised occupation LP: the bound every method starts from; each method's gap
             # below is to its own (stronger or equal) bound, "LP gap" that of its answer to this one
             lp_val = solve_relaxation(mdp, k, w, time_limit=60.0).objective
@@ -126,40 +190,8 @@ def main(argv: list[str] | None = None) -> int:
             for limit in args.limits:
                 line = f"  {qa:14s} theta {theta:<11.6g} LP {lp_txt} {limit:4.0f} s:"
                 for method in args.methods:
-                    t0 = time.perf_counter()
-                    if method == "scip":
-                        base, c_obj = base_model(mdp, k, w)
-                        model, start, infeasible, _ = prepare_milp(base, k, c_obj, sol.policy, limit)
-                        x, status, _, dual = (None, "infeasible", 0, np.inf) if infeasible else scip_solve(
-                            model, start, max(limit - (time.perf_counter() - t0), 0.1))
-                        secs = time.perf_counter() - t0
-                        if x is None:
-                            line += f" | scip {status} {secs:.1f}s"
-                            continue
-                        pol = recover_policy(model, x, sol.policy)
-                        try:
-                            ev = evaluate(mdp, pol)
-                        except PolicyError:
-                            line += f" | scip invalid policy {secs:.1f}s"
-                            continue
-                        val = objective_of(mdp, model.vmax, k, pol, c_obj, ev)
-                        ok = "" if meets_hard(mdp, k, ev.qa) else " BREAKS theta"
-                        # SCIP's bound holds for the model it was given; with a clipped big-M
-                        # (core.milp.M_CAP) that is no bound for the MDP: marked "clipped"
-                        gap = relative_gap(val, dual)
-                        g = "?" if gap is None else f"{100 * gap:.2g}%" + (" clipped" if model.capped else "")
-                        line += f" | scip {val:.6g} [{status}{ok}] {secs:.1f}s gap {g}{_lp_gap(val, lp_val)}"
-                        continue
-                    res = solve_constrained(mdp, k, w, time_limit=limit, mip_start=sol.policy, method=method)
-                    secs = time.perf_counter() - t0
-                    g = "?" if res.gap is None else f"{100 * res.gap:.2g}%"
-                    val = "none" if res.objective is None or res.plan is None else f"{res.objective:.6g}"
-                    proof = res.status.value
-                    if proof == "optimal":
-                        proof = "proven" if res.proven else "optimal, unproven"
-                    line += f" | {method} {val} [{proof}] {secs:.1f}s gap {g}"
-                    if res.objective is not None and res.plan is not None:
-                        line += _lp_gap(res.objective, lp_val)
+                    val, text = run_method(mdp, k, w, sol, method, limit)
+                    line += f" | {text}" + (_lp_gap(val, lp_val) if val is not None else "")
                 print(line, flush=True)
     return 0
 
