@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from brute_force import policies
 from explainable_nav.core.alternatives import demoted_weights
-from explainable_nav.core.lagrange import lagrangian_sweep
+from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.penalties import THETA_RTOL, cost_under, meets_hard
 from explainable_nav.core.results import Constraint
@@ -84,3 +84,32 @@ def test_no_time_still_gives_the_unconstrained_bound():
     assert got.bound is not None and got.solves >= 1
     assert got.bound <= brute_optimum(m, m.cost(), [Constraint("lost", 0.5)])
     assert np.isfinite(got.bound)
+
+
+@SETTINGS
+@given(mdps(), st.sampled_from(QA_NAMES), st.integers(0, 10**6), st.sampled_from([0.0, -0.01, 0.05]))
+def test_branching_bound_is_at_least_the_sweeps_and_below_the_deterministic_optimum(m, qa, pick, shift):
+    values = sorted({c.qa[qa] for c in policies(m)})
+    k = [Constraint(qa, values[pick % len(values)] + shift)]
+    c_obj = m.cost(demoted_weights(m, qa))
+    root = lagrangian_sweep(m, k, c_obj, time_limit=60.0)
+    got = lagrangian_branching(m, k, c_obj, time_limit=60.0, node_limit=40, root=root)
+    best = brute_optimum(m, c_obj, k)
+    assert got.bound >= root.bound
+    if best is not None:
+        assert got.bound <= best + 1e-12 * (1 + abs(best))
+        assert got.value is not None and got.evaluation.qa[qa] <= k[0].bound + THETA_RTOL * abs(k[0].bound)
+        assert got.value >= best - 1e-9 * (1 + abs(best))
+
+
+def test_branching_closes_the_gap_the_randomised_bound_leaves():
+    # the one-state example of the sweep's docstring: the randomised optimum mixes fast and safe
+    # (3.5); only safe (5.0) meets E[r] <= 0.5, and one branch on the state proves it
+    m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
+                  transitions=[("s", "fast", {"g": 1.0}, {"t": 2.0, "r": 1.0}),
+                               ("s", "safe", {"g": 1.0}, {"t": 5.0})])
+    c_obj = m.cost({"t": 1.0, "r": 0.0})
+    k = [Constraint("r", 0.5)]
+    root = lagrangian_sweep(m, k, c_obj)
+    got = lagrangian_branching(m, k, c_obj, root=root)
+    assert abs(root.bound - 3.5) < 1e-6 and abs(got.bound - 5.0) < 1e-6 and got.value == 5.0

@@ -22,6 +22,7 @@ the occupation LP takes ~50 s, an unconstrained solve ~0.3 s (measured, bench/be
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass
 from typing import Mapping, Sequence
@@ -34,7 +35,7 @@ from explainable_nav.core.policy import Evaluation, Policy, PolicyError, evaluat
 from explainable_nav.core.results import Constraint
 from explainable_nav.core.solve import TimeLimitReached, optimal_policy
 
-__all__ = ["LagrangeResult", "lagrangian_sweep"]
+__all__ = ["LagrangeResult", "lagrangian_branching", "lagrangian_sweep"]
 
 # Solves made whatever the time limit: a limit shorter than one MDP solve still gets the
 # unconstrained optimum and a few multiples of lam (a feasible policy where one is easy to find),
@@ -61,16 +62,23 @@ class LagrangeResult:
     evaluations: int
     seconds: float
     stopped: str = ""  # why the sweep ended early ("time limit", "solve limit"), else ""
+    # the last policy past a bound and the last one within every bound, with their evaluations
+    # (where the Lagrangian optimum jumps across theta: :func:`lagrangian_branching` branches there)
+    pair: tuple[Policy, Evaluation, Policy, Evaluation] | None = None
 
 
 def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
                      vmax: Mapping[str, float] | None = None, *, time_limit: float = 10.0,
-                     max_solves: int = 30, first: Policy | None = None) -> LagrangeResult:
+                     max_solves: int = 30, first: Policy | None = None,
+                     forbid: np.ndarray | None = None) -> LagrangeResult:
     """The Lagrangian sweep of the module docstring for the objective's per-row costs ``c_obj``
     (>= 0) and ``constraints``, within ``time_limit`` seconds (beyond it by at most
     :data:`MIN_SOLVES` solves) and ``max_solves`` MDP solves.
     ``first``: the unconstrained optimum for ``c_obj`` if already at hand (saves one solve).
     ``vmax``: the soft constraints' chord ranges (:func:`~explainable_nav.core.penalties.chord_ranges`).
+    ``forbid``: rows (a mask) that the bound is for policies without; each solve charges them a
+    large cost M, and the bound stays valid for any M >= 0 (a policy avoiding them pays none,
+    a row it never reaches carries no occupation), so it is a bound on those policies only.
 
     >>> from explainable_nav.core.model import QA, build_mdp
     >>> m = build_mdp("total", {"s": 1.0}, [QA("t", "standard"), QA("r", "count")], goals=["g"],
@@ -92,6 +100,7 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
     else:
         g = np.zeros(mdp.n_rows)
     k = float(len(hard))
+    barred = np.zeros(mdp.n_rows, dtype=bool) if forbid is None else np.asarray(forbid, dtype=bool)
 
     def consider(p: Policy) -> tuple[Evaluation, bool] | None:
         """Evaluate ``p`` exactly; keep it if it meets every hard bound and is the cheapest.
@@ -108,6 +117,11 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
                 out.policy, out.value, out.evaluation = p, v, ev
         return ev, ok
 
+    def penalty(lam: float) -> np.ndarray:
+        if not barred.any():
+            return np.zeros(mdp.n_rows)
+        return np.where(barred, 1e3 * (1.0 + float(c_obj.max()) + lam * float(g.max())), 0.0)
+
     def solve(lam: float, given: Policy | None = None) -> tuple[Policy, float, float, bool, Evaluation] | None:
         """The optimum for c + lam g: (policy, C, G, meets every hard bound, evaluation); L(lam) recorded."""
         if given is None:
@@ -119,7 +133,7 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
                 return None
             try:
                 limit = None if out.solves < MIN_SOLVES else max(left(), 0.01)
-                given = optimal_policy(mdp, c_obj + lam * g, time_limit=limit)
+                given = optimal_policy(mdp, c_obj + lam * g + penalty(lam), time_limit=limit)
             except (TimeLimitReached, RuntimeError):
                 out.stopped = "time limit"
                 return None
@@ -128,7 +142,8 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
         if got is None:  # an optimal policy is always valid; a given one may not be
             return None
         ev, ok = got
-        C, G = cost_under(ev, given, c_obj), cost_under(ev, given, g)
+        # C: the cost with the charge on forbidden rows (0 for a policy avoiding them)
+        C, G = cost_under(ev, given, c_obj + penalty(lam)), cost_under(ev, given, g)
         L = C + lam * (G - k) - BOUND_SLACK * (1.0 + abs(C) + lam * (abs(G) + k))
         out.bound = L if out.bound is None else max(out.bound, L)
         return given, C, G, ok, ev
@@ -165,6 +180,7 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
                 hi = got
             else:
                 lo = got
+        out.pair = (lo[0], lo[4], hi[0], hi[4])
         _crossing(lo[0], hi[0], lo[4], c_obj, g, consider, left)
     finally:
         out.seconds = time.perf_counter() - t0
@@ -201,3 +217,66 @@ def _crossing(lo: Policy, hi: Policy, lo_ev: Evaluation, c_obj: np.ndarray, g: n
                 b = j
             else:
                 a = j
+
+
+def lagrangian_branching(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarray,
+                         vmax: Mapping[str, float] | None = None, *, time_limit: float = 30.0,
+                         node_limit: int = 15, root: LagrangeResult | None = None) -> LagrangeResult:
+    """A bound for deterministic policies above the randomised one: best-first branching on the
+    disjunction "state s takes row r, or not", each node bounded by a Lagrangian sweep over the
+    policies of its side (``forbid``), no LP.
+
+    A deterministic policy takes one row at s, so it lies on one side, and the least bound of
+    the open nodes (closed ones: their own bound, or the incumbent's value when pruned) bounds
+    every feasible policy. A child's bound is at least its parent's (the parent's holds on its
+    subset). Where the Lagrangian optimum jumps across theta from policy lo to hi (the root's
+    bound is the randomised optimum, which mixes them), s is the state where they differ that lo
+    visits most, r lo's row there. The best policy of any node is the incumbent (evaluated
+    exactly). ``root``: the sweep without restrictions, if already done. At most ``node_limit``
+    sweeps after the root."""
+    t0 = time.perf_counter()
+    left = lambda: time_limit - (time.perf_counter() - t0)  # noqa: E731
+    best = root if root is not None else lagrangian_sweep(mdp, constraints, c_obj, vmax, time_limit=left())
+    if best.bound is None:
+        return best
+    out = LagrangeResult(best.policy, best.value, best.evaluation, None, best.solves, best.evaluations, 0.0,
+                         best.stopped, best.pair)
+    tie = 0
+    heap: list = [(best.bound, tie, np.zeros(mdp.n_rows, dtype=bool), best.pair)]
+    closed = np.inf  # the least bound of the nodes that are done (leaves, pruned)
+    nodes = 0
+    while heap and nodes < node_limit and left() > 0:
+        bound, _, forbid, pair = heapq.heappop(heap)
+        if pair is None or (out.value is not None and bound >= out.value):
+            closed = min(closed, bound)
+            continue
+        lo, lo_ev, hi, hi_ev = pair
+        differ = np.flatnonzero((lo.rows != hi.rows) & (lo.rows >= 0))
+        if differ.size == 0:
+            closed = min(closed, bound)
+            continue
+        s = int(differ[np.argmax(lo_ev.occupation[differ] + hi_ev.occupation[differ])])
+        r = int(lo.rows[s])
+        at_s = np.zeros(mdp.n_rows, dtype=bool)
+        at_s[mdp.sa_start[s]:mdp.sa_start[s + 1]] = True
+        for side in (forbid | (at_s & (np.arange(mdp.n_rows) != r)), forbid | (np.arange(mdp.n_rows) == r)):
+            if left() <= 0:
+                heapq.heappush(heap, (bound, tie, side, None))  # not bounded yet: the parent's bound
+                tie += 1
+                continue
+            child = lagrangian_sweep(mdp, constraints, c_obj, vmax, time_limit=left(), forbid=side)
+            nodes += 1
+            out.solves += child.solves
+            out.evaluations += child.evaluations
+            if child.value is not None and (out.value is None or child.value < out.value):
+                out.policy, out.value, out.evaluation = child.policy, child.value, child.evaluation
+            tie += 1
+            heapq.heappush(heap, (max(bound, child.bound if child.bound is not None else -np.inf), tie, side,
+                                  child.pair))
+    low = min([closed] + [b for b, *_ in heap])
+    if out.value is not None:
+        low = min(low, out.value)
+    out.bound = float(low) if np.isfinite(low) else best.bound
+    out.seconds = time.perf_counter() - t0
+    out.stopped = "" if not heap else ("time limit" if left() <= 0 else "node limit")
+    return out
