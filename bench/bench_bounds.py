@@ -18,13 +18,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_scip import FILES, GENERATED, SHARED  # noqa: E402
+from bench_scip import FILES, GENERATED, alternative_problems, load_model  # noqa: E402
 
-from explainable_nav.core.alternatives import demoted_weights  # noqa: E402
 from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep  # noqa: E402
-from explainable_nav.core.mdp_file import load_mdp  # noqa: E402
 from explainable_nav.core.milp import base_model  # noqa: E402
-from explainable_nav.core.results import Constraint, relative_gap  # noqa: E402
+from explainable_nav.core.results import relative_gap  # noqa: E402
 from explainable_nav.core.solve import optimal_plan  # noqa: E402
 
 
@@ -35,22 +33,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limit", type=float, default=120.0, help="seconds for the branching")
     args = ap.parse_args(argv)
     for name in args.models:
-        if name in FILES:
-            path = SHARED / FILES[name]
-            if not path.exists():
-                print(f"{name}: skipped, {path} is absent")
-                continue
-            mdp = load_mdp(path).mdp
-        else:
-            mdp = GENERATED[name]()
+        mdp = load_model(name)
+        if mdp is None:
+            continue
         sol = optimal_plan(mdp)
         print(f"{name}: {mdp.n_states} states, {mdp.criterion.value}", flush=True)
-        for qa in mdp.qa_names:
-            theta = 0.99 * sol.qa[qa]
-            if theta <= 0:
-                continue
-            k = [Constraint(qa, theta)]
-            base, c_obj = base_model(mdp, k, demoted_weights(mdp, qa))
+        for qa, theta, k, w in alternative_problems(mdp, sol):
+            base, c_obj = base_model(mdp, k, w)
             t0 = time.perf_counter()
             root = lagrangian_sweep(mdp, k, c_obj, base.vmax, time_limit=args.limit)
             t1 = time.perf_counter()

@@ -53,6 +53,27 @@ GENERATED = {"grid100": lambda: slippery_grid(100), "grid300": lambda: slippery_
              "patrol300": lambda: patrol_ring(300)}
 
 
+def load_model(name: str):
+    """The benchmark model ``name`` (a shared file or a generated family), or None (said) when its
+    file is absent."""
+    if name not in FILES:
+        return GENERATED[name]()
+    path = SHARED / FILES[name]
+    if not path.exists():
+        print(f"{name}: skipped, {path} is absent")
+        return None
+    return load_mdp(path).mdp
+
+
+def alternative_problems(mdp, sol, qas=None):
+    """Per QA (only ``qas`` if given) with a positive value: (qa, theta = 0.99 x the solution's
+    value, the constraint list, the QA's demoted weights), as for an alternative."""
+    for qa in mdp.qa_names:
+        theta = 0.99 * sol.qa[qa]
+        if theta > 0 and (not qas or qa in qas):
+            yield qa, theta, [Constraint(qa, theta)], demoted_weights(mdp, qa)
+
+
 def scip_solve(model: MILPModel, start, time_limit: float) -> tuple[np.ndarray | None, str, float, float]:
     """SCIP on the model's matrix: (x, status, primal objective, dual bound)."""
     from pyscipopt import Model, quicksum  # bench-only dependency
@@ -148,22 +169,12 @@ def main(argv: list[str] | None = None) -> int:
         print("pyscipopt is not installed: pip install -r requirements-bench.txt (the scip rows are left out)")
         args.methods = [m for m in args.methods if m != "scip"]
     for name in args.models:
-        if name in FILES:
-            path = SHARED / FILES[name]
-            if not path.exists():
-                print(f"{name}: skipped, {path} is absent")
-                continue
-            mdp = load_mdp(path).mdp
-        else:
-            mdp = GENERATED[name]()
+        mdp = load_model(name)
+        if mdp is None:
+            continue
         sol = optimal_plan(mdp)
         print(f"{name}: {mdp.n_states} states, {mdp.n_rows} rows, {mdp.criterion.value}", flush=True)
-        for qa in mdp.qa_names:
-            theta = 0.99 * sol.qa[qa]
-            if theta <= 0 or (args.qas and qa not in args.qas):
-                continue
-            k = [Constraint(qa, theta)]
-            w = demoted_weights(mdp, qa)
+        for qa, theta, k, w in alternative_problems(mdp, sol, args.qas):
             if args.long is not None:
                 short, text = run_method(mdp, k, w, sol, "auto", args.short)
                 line = f"  {qa:14s} theta {theta:<11.6g} auto {args.short:.0f} s: {text}"
