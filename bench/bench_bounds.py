@@ -18,12 +18,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_scip import FILES, GENERATED, alternative_problems, load_model  # noqa: E402
+from bench_scip import FILES, GENERATED, alternative_problems, models  # noqa: E402
 
 from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep  # noqa: E402
 from explainable_nav.core.milp import base_model  # noqa: E402
 from explainable_nav.core.results import relative_gap  # noqa: E402
-from explainable_nav.core.solve import optimal_plan  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,12 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--nodes", type=int, default=15, help="node sweeps of the branching")
     ap.add_argument("--limit", type=float, default=120.0, help="seconds for the branching")
     args = ap.parse_args(argv)
-    for name in args.models:
-        mdp = load_model(name)
-        if mdp is None:
-            continue
-        sol = optimal_plan(mdp)
-        print(f"{name}: {mdp.n_states} states, {mdp.criterion.value}", flush=True)
+    for _, mdp, sol in models(args.models):
         for qa, theta, k, w in alternative_problems(mdp, sol):
             base, c_obj = base_model(mdp, k, w)
             t0 = time.perf_counter()

@@ -65,6 +65,16 @@ def load_model(name: str):
     return load_mdp(path).mdp
 
 
+def models(names):
+    """(name, MDP, its solution) per present model, each announced in a line."""
+    for name in names:
+        mdp = load_model(name)
+        if mdp is None:
+            continue
+        print(f"{name}: {mdp.n_states} states, {mdp.n_rows} rows, {mdp.criterion.value}", flush=True)
+        yield name, mdp, optimal_plan(mdp)
+
+
 def alternative_problems(mdp, sol, qas=None):
     """Per QA (only ``qas`` if given) with a positive value: (qa, theta = 0.99 x the solution's
     value, the constraint list, the QA's demoted weights), as for an alternative."""
@@ -168,12 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("pyscipopt is not installed: pip install -r requirements-bench.txt (the scip rows are left out)")
         args.methods = [m for m in args.methods if m != "scip"]
-    for name in args.models:
-        mdp = load_model(name)
-        if mdp is None:
-            continue
-        sol = optimal_plan(mdp)
-        print(f"{name}: {mdp.n_states} states, {mdp.n_rows} rows, {mdp.criterion.value}", flush=True)
+    for _, mdp, sol in models(args.models):
         for qa, theta, k, w in alternative_problems(mdp, sol, args.qas):
             if args.long is not None:
                 short, text = run_method(mdp, k, w, sol, "auto", args.short)
