@@ -30,9 +30,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models", nargs="+", default=["pow", "rov"], choices=[*GENERATED, *FILES])
     ap.add_argument("--nodes", type=int, default=15, help="node sweeps of the branching")
     ap.add_argument("--limit", type=float, default=120.0, help="seconds for the branching")
+    ap.add_argument("--qas", nargs="+", default=None, help="only these QAs")
     args = ap.parse_args(argv)
     for _, mdp, sol in models(args.models):
-        for qa, theta, k, w in alternative_problems(mdp, sol):
+        for qa, theta, k, w in alternative_problems(mdp, sol, args.qas):
             base, c_obj = base_model(mdp, k, w)
             t0 = time.perf_counter()
             root = lagrangian_sweep(mdp, k, c_obj, base.vmax, time_limit=args.limit)

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from brute_force import policies
 from explainable_nav.core.alternatives import demoted_weights
+from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.penalties import THETA_RTOL, cost_under, meets_hard
@@ -113,3 +114,13 @@ def test_branching_closes_the_gap_the_randomised_bound_leaves():
     root = lagrangian_sweep(m, k, c_obj)
     got = lagrangian_branching(m, k, c_obj, root=root)
     assert abs(root.bound - 3.5) < 1e-6 and abs(got.bound - 5.0) < 1e-6 and got.value == 5.0
+
+
+def test_auto_out_of_time_says_the_sweeps_gap():
+    # no time for any LP: the sweep's policy is the answer and its bound gives the gap
+    m = lossy_pair(1e-3)
+    theta = 2e-3 * (1 - 3e-5)
+    res = solve_constrained(m, [Constraint("lost", theta)], time_limit=1e-6)
+    assert res.plan is not None and res.plan.qa["lost"] <= theta
+    assert res.bound is not None and res.gap is not None
+    assert res.bound <= brute_optimum(m, m.cost(), [Constraint("lost", theta)]) <= res.objective

@@ -13,6 +13,7 @@ MILP objective: those can differ from the recovered policy's true value.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -166,22 +167,64 @@ def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndar
 def _stationary(P: sp.csr_matrix) -> np.ndarray:
     """Stationary distribution of an irreducible chain.
 
-    pi_0 is fixed to 1 and the balance equations of the other states solved,
-    (I - Q^T) pi_rest = P[0, rest] with Q = P without state 0 (substochastic and, the chain
+    pi_ref is fixed to 1 and the balance equations of the other states solved,
+    (I - Q^T) pi_rest = P[ref, rest] with Q = P without state ref (substochastic and, the chain
     being irreducible, transient: the system is nonsingular), then normalised. The usual
     "replace one equation by sum(pi) = 1" puts a dense row into the LU: O(k^2) fill, 16 ms
     on a 1,000-state ring against well under 1 ms this way.
+
+    ref is state 0 first. Where state 0 is visited very rarely (pi_j / pi_0 ~ 1e16: a policy of
+    the public pow model that lets the queue fill, found by the Lagrangian sweep) the system is
+    singular in floating point and spsolve returns garbage (it evaluated to all QAs 0), which the
+    balance residual shows (:data:`STATIONARY_RESIDUAL`); then ref
+    is the most visited state by a power-iteration estimate, and if that fails too the policy
+    is refused (:class:`PolicyError`) rather than valued wrongly.
     """
     k = P.shape[0]
     if k == 1:
         return np.ones(1)
     P = sp.csr_matrix(P)
-    Q = P[1:][:, 1:]
-    b = np.asarray(P[0, 1:].todense()).ravel()
-    rest = spla.spsolve((sp.identity(k - 1, format="csc") - Q.T.tocsc()), b) if k > 2 \
-        else b / (1.0 - Q.toarray()[0, 0])
-    pi = np.maximum(np.r_[1.0, np.atleast_1d(rest)], 0.0)
-    return pi / pi.sum()
+    pi = _pinned(P, 0)
+    if pi is None:
+        est = np.full(k, 1.0 / k)
+        lazy = 0.5 * (P + sp.identity(k, format="csr"))  # aperiodic: the power iteration converges
+        for _ in range(200):
+            est = lazy.T @ est
+        pi = _pinned(P, int(np.argmax(est)))
+    if pi is None:
+        raise PolicyError(f"the stationary distribution of a recurrent class of {k} states is numerically "
+                          "singular (some states are visited ~1e16 times less than others)")
+    return pi
+
+
+def _pinned(P: sp.csr_matrix, ref: int) -> np.ndarray | None:
+    """The stationary distribution with pi_ref pinned (see :func:`_stationary`), or None when the
+    system is singular in floating point."""
+    k = P.shape[0]
+    rest = np.r_[0:ref, ref + 1:k]
+    Q = P[rest][:, rest]
+    b = np.asarray(P[ref, rest].todense()).ravel()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", spla.MatrixRankWarning)
+        try:
+            x = spla.spsolve((sp.identity(k - 1, format="csc") - Q.T.tocsc()), b) if k > 2 \
+                else b / (1.0 - Q.toarray()[0, 0])
+        except spla.MatrixRankWarning:
+            return None
+    x = np.atleast_1d(x)
+    if not np.all(np.isfinite(x)):
+        return None
+    pi = np.maximum(np.insert(x, ref, 1.0), 0.0)
+    pi /= pi.sum()
+    # spsolve does not always notice: the balance residual does (round-off is ~1e-15 per state)
+    if np.abs(P.T @ pi - pi).sum() > STATIONARY_RESIDUAL:
+        return None
+    return pi
+
+
+# The largest sum of |pi P - pi| accepted from a stationary solve: far above round-off (1e-16 per
+# state), far below any digit a QA is printed with.
+STATIONARY_RESIDUAL = 1e-9
 
 
 def evaluate(mdp: MDP, policy: Policy, weights: Mapping[str, float] | None = None) -> Evaluation:
