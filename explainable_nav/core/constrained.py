@@ -25,10 +25,10 @@ from explainable_nav.core.penalties import constraint_bounds, meets_hard, object
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
-from explainable_nav.core.lagrange import lagrangian_sweep
+from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
 from explainable_nav.core.starts import prepare_milp
 
-__all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "METHODS", "SWEEP_SHARE", "solve_constrained", "solve_relaxation"]
+__all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "LAGRANGE_BRANCH_ROWS", "METHODS", "SWEEP_SHARE", "solve_constrained", "solve_relaxation"]
 
 # Under ``average``, ``auto`` gives the search this many node LPs before handing the problem
 # (and the search's incumbent, as a MIP start) to HiGHS. Measured on the benchmark's patrols
@@ -99,10 +99,15 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
         sweep = lagrangian_sweep(mdp, constraints, c_obj, base.vmax, time_limit=SWEEP_SHARE * time_limit)
         if sweep.bound is not None:
             bounds.append(sweep.bound)
+        if sweep.pair is not None and mdp.n_rows > LAGRANGE_BRANCH_ROWS:
+            # a large model: the branching on the sweep's disjunctions, LP-free, until the search's share
+            sweep = lagrangian_branching(mdp, constraints, c_obj, base.vmax, root=sweep, node_limit=10**6,
+                                         time_limit=AUTO_BRANCH_SHARE * time_limit - (time.perf_counter() - t0))
+            bounds.append(sweep.bound)
         if sweep.policy is not None:
             starts.append(sweep.policy)
-            if not zero_weight and sweep.value is not None and relative_gap(sweep.value, sweep.bound) is not None \
-                    and relative_gap(sweep.value, sweep.bound) <= max(mip_gap, MIN_GAP):
+            gap = relative_gap(sweep.value, sweep.bound)
+            if not zero_weight and gap is not None and gap <= max(mip_gap, MIN_GAP):
                 return _best(mdp, constraints, base.vmax, c_obj, [], bounds, starts, mip_gap, t0)
     if method == "branch" or (method == "auto" and not zero_weight):
         budget = AVERAGE_NODE_BUDGET if method == "auto" and mdp.criterion is Criterion.AVERAGE else None
@@ -151,6 +156,14 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 # whose occupation LP alone outlasts the limit (pow, 10,812 states: ~1.5 s against ~50 s); on
 # small models its dozen MDP solves take milliseconds.
 SWEEP_SHARE = 0.25
+
+# Above this many rows ``auto`` follows the sweep with the Lagrangian branching
+# (:func:`~explainable_nav.core.lagrange.lagrangian_branching`) until AUTO_BRANCH_SHARE of the
+# time, then the LP methods as usual. Measured (bench/bench_bounds.py, one run): on pow (31,620
+# rows) 60 s of it find 0.13578 for `power` against the LP search's 0.13900 in 120 s, whose
+# root LP alone takes ~50 s; on the generated grids (<= 4,000 rows) the LP search proves in a
+# few nodes what the branching's sweeps only approach.
+LAGRANGE_BRANCH_ROWS = 5000
 
 # Under ``auto`` (no zero weight) the branch-and-bound has this share of the time limit; if it
 # has not finished, HiGHS gets the rest, starting from the search's incumbent, and the better

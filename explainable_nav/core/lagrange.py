@@ -164,6 +164,9 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
                 return out
             if got[3]:
                 hi = got
+            elif got[2] >= lo[2] * (1.0 - 1e-12) and lam > 8.0 * mean_c / max(mean_g, 1e-300):
+                out.stopped = "no policy within the bounds found"  # g stopped falling: likely infeasible
+                return out
             else:
                 lo = got
                 lam *= 8.0
@@ -261,8 +264,8 @@ def lagrangian_branching(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.
         at_s[mdp.sa_start[s]:mdp.sa_start[s + 1]] = True
         for side in (forbid | (at_s & (np.arange(mdp.n_rows) != r)), forbid | (np.arange(mdp.n_rows) == r)):
             if left() <= 0:
-                heapq.heappush(heap, (bound, tie, side, None))  # not bounded yet: the parent's bound
                 tie += 1
+                heapq.heappush(heap, (bound, tie, side, None))  # not bounded yet: the parent's bound
                 continue
             child = lagrangian_sweep(mdp, constraints, c_obj, vmax, time_limit=left(), forbid=side)
             nodes += 1
