@@ -5,6 +5,7 @@ the random small MDPs of test_engine_properties)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -124,3 +125,30 @@ def test_auto_out_of_time_says_the_sweeps_gap():
     assert res.plan is not None and res.plan.qa["lost"] <= theta
     assert res.bound is not None and res.gap is not None
     assert res.bound <= brute_optimum(m, m.cost(), [Constraint("lost", theta)]) <= res.objective
+
+
+@SETTINGS
+@given(mdps(), st.sampled_from(QA_NAMES), st.integers(0, 10**6))
+def test_auto_with_the_lagrangian_branching_is_exact_or_says_its_gap(monkeypatch_rows, m, qa, pick):
+    # the path large models take (LAGRANGE_BRANCH_ROWS lowered to 0), checked against brute force
+    values = sorted({c.qa[qa] for c in policies(m)})
+    k = [Constraint(qa, values[pick % len(values)])]
+    w = demoted_weights(m, qa)
+    res = solve_constrained(m, k, w)
+    best = brute_optimum(m, m.cost(w), k)
+    if best is None:
+        assert res.plan is None
+        return
+    assert res.plan is not None and res.plan.qa[qa] <= k[0].bound + THETA_RTOL * abs(k[0].bound)
+    assert res.bound is None or res.bound <= best + 1e-9 * (1 + abs(best))
+    if res.proven:
+        assert abs(res.objective - best) <= 1e-6 * (1 + abs(best))
+
+
+@pytest.fixture(scope="module")
+def monkeypatch_rows():
+    import explainable_nav.core.constrained as constrained
+    saved = constrained.LAGRANGE_BRANCH_ROWS
+    constrained.LAGRANGE_BRANCH_ROWS = 0
+    yield
+    constrained.LAGRANGE_BRANCH_ROWS = saved
