@@ -11,6 +11,8 @@ from hypothesis import strategies as st
 import reference_paths
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.paths import INFEASIBLE, Cut, constrained_path, to_goal
+import explainable_nav.core.policy as policy_module
+from explainable_nav.core.policy import Policy, evaluate, evaluate_path
 
 
 @st.composite
@@ -156,3 +158,51 @@ def test_a_search_that_cannot_finish_stops_at_its_limit():
     assert time.perf_counter() - t0 < 5.0  # the limit, not the minute the search would take
     if cut.rows is not None:
         assert path_value(mdp, cut.rows, cost, res, theta) >= cut.bound - 1e-9
+
+
+def _policy_along(mdp, found):
+    """The policy that follows ``found`` and takes each state's first row elsewhere."""
+    rows = np.full(mdp.n_states, -1, dtype=np.int64)
+    has = np.diff(mdp.sa_start) > 0
+    rows[has] = mdp.sa_start[:-1][has]
+    rows[mdp.sa_state[found]] = found
+    return Policy(rows)
+
+
+def _same_evaluation(a, b):
+    assert a.qa == pytest.approx(b.qa, rel=1e-12, abs=1e-12)
+    assert a.cost == pytest.approx(b.cost, rel=1e-12, abs=1e-12)
+    assert a.events == b.events
+    np.testing.assert_allclose(a.occupation, b.occupation, rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(graphs())
+def test_path_evaluation_equals_the_chain_solve(case):
+    # the path search's answer is evaluated without a chain solve: it must be evaluate()'s answer
+    mdp, frac = case
+    rows, cost, res, theta = problem(mdp, frac)
+    found = constrained_path(mdp, rows, cost, res, theta)
+    if isinstance(found, str) or found is None or isinstance(found, Cut):
+        return
+    policy = _policy_along(mdp, found)
+    # the shortcut is taken on every simple path (the search's answers are simple)
+    assert policy_module._follows_once(mdp, policy, np.asarray(found))
+    _same_evaluation(evaluate_path(mdp, policy, found), evaluate(mdp, policy))
+
+
+def test_path_evaluation_falls_back_where_the_shortcut_does_not_hold():
+    # a stochastic move, a path the policy leaves, and a repeated state: evaluate()'s answer each time
+    qas = [QA("t", "standard")]
+    tr = [("s", "risky", {"g": 0.5, "s": 0.5}, {"t": 1.0}), ("s", "sure", {"a": 1.0}, {"t": 2.0}),
+          ("a", "go", {"g": 1.0}, {"t": 1.0}), ("a", "back", {"s": 1.0}, {"t": 1.0})]
+    m = build_mdp("total", {"s": 1.0}, qas, tr, goals=["g"])
+    risky = Policy.from_actions(m, {"s": "risky", "a": "go"})
+    e = evaluate_path(m, risky, np.array([m.row_of("s", "risky")]))
+    assert e.qa["t"] == pytest.approx(2.0)  # 1 + 0.5 + 0.25 + ... visits, not one
+    _same_evaluation(e, evaluate(m, risky))
+    sure = Policy.from_actions(m, {"s": "sure", "a": "go"})
+    left = evaluate_path(m, sure, np.array([m.row_of("s", "sure"), m.row_of("a", "back")]))
+    assert not policy_module._follows_once(m, sure, np.array([m.row_of("s", "sure"), m.row_of("a", "back")]))
+    _same_evaluation(left, evaluate(m, sure))
+    assert left.qa["t"] == pytest.approx(3.0)

@@ -22,7 +22,7 @@ from explainable_nav.core.milp import base_model, is_binary_x, pure_lp, skeleton
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import Cut, constrained_path
 from explainable_nav.core.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
-from explainable_nav.core.policy import Policy, PolicyError, evaluate
+from explainable_nav.core.policy import Policy, PolicyError, evaluate, evaluate_path
 from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
 from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
@@ -264,7 +264,7 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
         has = np.diff(mdp.sa_start) > 0
         policy[has] = mdp.sa_start[:-1][has]
     policy[mdp.sa_state[found]] = found
-    ev = evaluate(mdp, Policy(policy))
+    ev = evaluate_path(mdp, Policy(policy), found)
     value = float(c_obj[found].sum())
     if cut is not None:
         return ConstrainedResult(SolveStatus.TIME_LIMIT, Plan(Policy(policy), ev), value, {}, time.perf_counter() - t0,

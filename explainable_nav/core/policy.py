@@ -245,7 +245,50 @@ STATIONARY_RESIDUAL = 1e-9
 
 def evaluate(mdp: MDP, policy: Policy, weights: Mapping[str, float] | None = None) -> Evaluation:
     """Exact QA values, event counts and scalarised cost of a deterministic policy."""
-    x = occupation(mdp, policy)
+    return _evaluation(mdp, policy, occupation(mdp, policy), weights)
+
+
+def evaluate_path(mdp: MDP, policy: Policy, path: np.ndarray,
+                  weights: Mapping[str, float] | None = None) -> Evaluation:
+    """:func:`evaluate` for a policy that follows ``path`` (its rows in order) from the only
+    start state to a goal, with one successor per row and no state twice: each path state is
+    then visited once (the start's initial mass) and no other state ever, so the occupation needs
+    no chain solve. Anything else (a repeated state, a second start, a stochastic row, a path
+    that does not reach the goal or that the policy does not follow) gets :func:`evaluate`.
+
+    >>> from explainable_nav.core.model import QA, build_mdp
+    >>> m = build_mdp("total", {"a": 1.0}, [QA("t", "standard")], goals=["g"],
+    ...     transitions=[("a", "go", {"b": 1.0}, {"t": 2.0}), ("b", "go", {"g": 1.0}, {"t": 3.0})])
+    >>> p = Policy.from_actions(m, {"a": "go", "b": "go"})
+    >>> e = evaluate_path(m, p, np.array([m.row_of("a", "go"), m.row_of("b", "go")]))
+    >>> e.qa, e.qa == evaluate(m, p).qa
+    ({'t': 5.0}, True)
+    """
+    path = np.asarray(path, dtype=np.int64)
+    if _follows_once(mdp, policy, path):
+        x = np.zeros(mdp.n_states)
+        x[mdp.sa_state[path]] = mdp.initial[mdp.sa_state[path[0]]]
+        return _evaluation(mdp, policy, x, weights)
+    return evaluate(mdp, policy, weights)
+
+
+def _follows_once(mdp: MDP, policy: Policy, path: np.ndarray) -> bool:
+    """``path`` is what ``policy`` does from the only start: a simple chain of sure moves ending
+    in a goal."""
+    if not path.size or np.count_nonzero(mdp.initial) != 1:
+        return False
+    states = mdp.sa_state[path]
+    P = mdp.P
+    if (mdp.initial[states[0]] <= 0 or mdp.goal[states].any() or np.any(policy.rows[states] != path)
+            or np.unique(states).size != states.size or np.any(P.indptr[path + 1] - P.indptr[path] != 1)):
+        return False
+    first = P.indptr[path]
+    succ = P.indices[first]
+    return bool(np.all(P.data[first] == 1.0) and np.all(succ[:-1] == states[1:]) and mdp.goal[succ[-1]])
+
+
+def _evaluation(mdp: MDP, policy: Policy, x: np.ndarray, weights: Mapping[str, float] | None) -> Evaluation:
+    """QA values, event counts and cost from the occupation ``x`` of ``policy``."""
     active = np.flatnonzero((x > 0) & (policy.rows >= 0))
     rows = policy.rows[active]
     xs = x[active]
