@@ -14,6 +14,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
+from nav_msgs.msg import Path as NavPath
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.executors import SingleThreadedExecutor
@@ -139,10 +140,12 @@ class Client:
         self.statuses: list[PlannerStatus] = []
         self.explanations: list[Explanation] = []
         self.texts: list[str] = []
+        self.paths: list[NavPath] = []
         n = self.node
         n.create_subscription(PlannerStatus, ns(names.STATUS), self.statuses.append, DEEP)
         n.create_subscription(Explanation, ns(names.EXPLANATION), self.explanations.append, DEEP)
         n.create_subscription(String, ns(names.TEXT), lambda m: self.texts.append(m.data), DEEP)
+        n.create_subscription(NavPath, ns(names.PATH), self.paths.append, DEEP)
         self.grid_pubs = {t: n.create_publisher(OccupancyGrid, ns(t), LATCHED)
                           for t in (names.MAP, names.AREA_MASK, names.DENSITY_MASK)}
         self.goal_pub = n.create_publisher(PoseStamped, ns(names.GOAL), 10)
@@ -224,6 +227,11 @@ class Client:
         self.set_start(start)
         self.send_goal(goal)
         return self.next_explanation(0)
+
+    def next_cleared_path(self, mark: int, timeout: float = 20.0) -> NavPath:
+        """The first empty path (the explainer cleared a stale plan) among the paths from ``mark``."""
+        return self.spin_until(lambda: next((p for p in self.paths[mark:] if not p.poses), None),
+                               timeout, "the explainer to clear the stale path")
 
     def next_explanation(self, after_plan_id: int, timeout: float = 60.0) -> Explanation:
         return self.spin_until(lambda: next((e for e in self.explanations if e.plan_id > after_plan_id), None),

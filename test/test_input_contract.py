@@ -227,6 +227,35 @@ def test_a_name_too_long(tmp_path, capsys):
     assert_one_line(capsys, ["solve", str(tmp_path / ("x" * 300 + ".json"))], "too long")
 
 
+@pytest.mark.parametrize("argv", [["replay"], ["recover"], ["bringup", "--map-file"], ["bringup", "--params-file"],
+                                  ["explain", "--mission", str(REPO / "config/missions/default.yaml"), "--map"]])
+def test_a_name_too_long_for_every_command_that_takes_a_path(tmp_path, capsys, argv):
+    # the OS refuses the name before any file is looked at: still "no such file" with the fix
+    line = assert_one_line(capsys, [*argv, str(tmp_path / ("x" * 300 + ".mcap"))])
+    assert "xxxxx" in line
+
+
+def test_render_out_with_a_name_too_long(tmp_path, capsys):
+    assert_one_line(capsys, ["render", "--mission", str(REPO / "config/missions/default.yaml"),
+                             "--out", str(tmp_path / ("x" * 300) / "plan.png")], "--out")
+
+
+@pytest.mark.parametrize("ref, parts", [({"a": None}, ["map:", "not a file name", "as a string"]),
+                                        ("", ["map:", "not a file name"]),
+                                        (7, ["map:", "7", "not a file name"]),
+                                        ("x" * 400, ["not found", "--map"]),
+                                        ("a\0b", ["not found", "--map"])])
+def test_a_mission_whose_map_is_not_a_file_name(tmp_path, capsys, ref, parts):
+    # found by the property test: a mapping under "map" went to the file system as its repr
+    f = write(tmp_path / "mission.json", mission(lambda d: d.update(map=ref)))
+    assert_one_line(capsys, ["explain", "--mission", f], *parts)
+
+
+def test_an_original_mission_whose_map_file_is_not_a_file_name(tmp_path, capsys):
+    f = write(tmp_path / "mission.json", {**ORIGINAL_MISSION, "map-file": ["m.json"]})
+    assert_one_line(capsys, ["explain", "--mission", f], "map-file", "not a file name")
+
+
 @pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
 def test_a_device_under_a_json_name_is_refused_before_reading(tmp_path, capsys, device):
     link = tmp_path / "model.json"

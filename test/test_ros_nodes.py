@@ -128,7 +128,7 @@ def test_setting_a_cost_parameter_replans(graph):
                                   "unknown frame", "invalid parameter"])
 def test_bad_input_gives_error_status_and_the_nodes_keep_serving(graph, case):
     c = graph["client"]
-    mark = len(c.statuses)
+    mark, paths = len(c.statuses), len(c.paths)
     if case == "malformed grid":
         bad = convert.grid_msg(floor()[0])
         bad.data = bad.data[:-3]
@@ -153,6 +153,10 @@ def test_bad_input_gives_error_status_and_the_nodes_keep_serving(graph, case):
     err = c.next_error(mark)
     assert expected in err.message
     graph["errors"].append(err.message)
+    if case in ("goal outside the map", "unreachable goal"):
+        # a failed goal after a plan: that plan's path is cleared (waited for here, so that the next
+        # goal's plan cannot overtake the clear: a failure older than the plan shown clears nothing)
+        c.next_cleared_path(paths)
     if case == "malformed grid":
         c.publish_floor(floor())  # the good map again, as the latched sample for later subscribers
         c.wait_roadmap(mark)

@@ -67,13 +67,12 @@ def split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
 
 def ros_arguments(args: argparse.Namespace) -> list[str]:
     """The ROS arguments (without ``--ros-args``) the options stand for."""
-    from pathlib import Path
-
     from explainable_nav.cli import UserError
+    from explainable_nav.core.documents import is_file
 
     out: list[str] = []
     for f in args.params_file:
-        if not Path(f).is_file():
+        if not is_file(f):
             raise UserError(f"--params-file: '{f}' is not a file; give a ROS parameters YAML like config/planner.yaml")
         out += ["--params-file", f]
     if args.namespace:
@@ -87,14 +86,13 @@ def ros_arguments(args: argparse.Namespace) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from explainable_nav.cli import UserError
+    from explainable_nav.core.documents import is_file
     from explainable_nav.ros.bringup import run as bringup
 
     planner: dict[str, str] = {}
     if args.map_file:
-        if not Path(args.map_file).is_file():
+        if not is_file(args.map_file):
             raise UserError(f"--map-file: '{args.map_file}' is not a file; give a map like "
                             "config/maps/default_floor.yaml")
         planner["map_file"] = args.map_file

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from explainable_nav.cli import UserError
+from explainable_nav.core.documents import exists, is_dir, is_file
 from explainable_nav.core.limits import check_number
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
 from explainable_nav.navigation.pictures import FORMATS, DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
@@ -69,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
     check_number("dpi", args.dpi, "--dpi")
     if out.suffix.lower() not in FORMATS:
         raise UserError(f"--out: '{out}' must end in .png or .svg")
-    if out.exists() and not out.is_file():  # writing into a FIFO would wait for a reader forever
+    if exists(out) and not is_file(out):  # writing into a FIFO would wait for a reader forever
         raise UserError(f"--out: '{out}' exists and is not a regular file; choose another path")
-    if not out.parent.is_dir():
+    if not is_dir(out.parent):
         raise UserError(f"--out: folder '{out.parent}' does not exist; create it or choose another path")
     fig = _change_figure(args) if _is_change(args) else _plans_figure(args)
     try:

@@ -72,6 +72,33 @@ def _os_problem(path: Path, exc: OSError) -> str:
     return f"{path}: cannot read ({exc.strerror or exc}); check the path"
 
 
+def is_file(path: str | Path) -> bool:
+    """``Path.is_file()``, but False (not an exception) for a name the OS refuses (too long, a NUL
+    byte): no file can have it, so the caller's "no such file" with its fix is the right answer.
+
+    >>> is_file("x" * 5000), is_file("a\\0b")
+    (False, False)
+    """
+    return _stat_says(path, stat.S_ISREG)
+
+
+def is_dir(path: str | Path) -> bool:
+    """``Path.is_dir()`` with :func:`is_file`'s rule for refused names."""
+    return _stat_says(path, stat.S_ISDIR)
+
+
+def exists(path: str | Path) -> bool:
+    """``Path.exists()`` with :func:`is_file`'s rule for refused names."""
+    return _stat_says(path, lambda mode: True)
+
+
+def _stat_says(path: str | Path, test: Callable[[int], bool]) -> bool:
+    try:
+        return test(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
 def _refuse_irregular(path: Path, mode: int, error: type[ModelError]) -> None:
     if stat.S_ISDIR(mode):
         raise error(f"{path}: is a directory; give a .json or .yaml file")

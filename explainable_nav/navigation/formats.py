@@ -54,6 +54,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from explainable_nav.core.documents import exists
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
 from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
@@ -409,7 +410,8 @@ def original_mission(data: Mapping, p: Path) -> Mission:
     map_file = data.get("map-file")
     return Mission("goal", prof, str(_require(data, "start-id", w, "the start location")),
                    str(_require(data, "goal-id", w, "the goal location")),
-                   map_path=_locate(p, str(map_file)) if map_file else None, name=p.stem, source=p)
+                   map_path=_locate(p, _map_ref(map_file, f"{w}: map-file")) if map_file else None,
+                   name=p.stem, source=p)
 
 
 def yaml_mission(data: Mapping, p: Path) -> Mission:
@@ -425,7 +427,7 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
     name = str(data.get("name", p.stem))
     prof = profile_from_mapping(_require(data, "profile", w, "a profile: {prices: ...}"), f"{w}: profile",
                                 name=name)
-    map_path = _locate(p, str(data["map"])) if "map" in data else None
+    map_path = _locate(p, _map_ref(data["map"], f"{w}: map")) if "map" in data else None
     if kind == "goal":
         if "waypoints" in data:
             raise MapError(f"{w}: waypoints: only a patrol mission has waypoints; set 'mission: patrol' or remove them")
@@ -442,15 +444,27 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
                    source=p, max_steps_per_round=msr)
 
 
+def _map_ref(ref: object, where: str) -> str:
+    """A mission's map reference: a file name, nothing else."""
+    if not isinstance(ref, str) or not ref.strip():
+        raise MapError(f"{where}: {_short(ref)} is not a file name; give the map file's path as a string")
+    return ref
+
+
+def _short(value: object, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def _locate(mission_path: Path, ref: str) -> Path:
     """A map file named by a mission: relative to the mission, else in a ``maps/`` folder
     beside one of its parent folders (the original's study layout), else as given."""
     direct = mission_path.parent / ref
-    if direct.exists():
+    if exists(direct):
         return direct
     for parent in list(mission_path.parents)[:4]:
         cand = parent / "maps" / ref
-        if cand.exists():
+        if exists(cand):
             return cand
     return direct
 
@@ -461,7 +475,7 @@ def load_mission_and_map(mission: str | Path | None, map_path: str | Path | None
     if map_path is None:
         if m.map_path is None:
             raise MapError(f"{m.source}: names no map; pass --map MAP or add 'map: FILE' to the mission")
-        if not m.map_path.exists():
+        if not exists(m.map_path):
             raise MapError(f"{m.source}: map file '{m.map_path}' not found; fix the mission's map reference or pass --map")
         map_path = m.map_path
     return m, load_map(map_path)

@@ -20,6 +20,7 @@ from mcap.records import Channel, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from explainable_nav.core.documents import is_file
 from explainable_nav.errors import InputError
 from explainable_nav.ros import schemas
 
@@ -78,7 +79,7 @@ def default_output(source: Path) -> Path:
 def recover(source: str | Path, output: str | Path | None = None) -> Recovered:
     """Rewrite ``source`` into ``output`` (a new file; default :func:`default_output`)."""
     src = Path(source)
-    if not src.is_file():
+    if not is_file(src):
         raise RecoverError(f"{src}: no such file; give the .mcap file the recorder wrote")
     with open(src, "rb") as stream:
         if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:

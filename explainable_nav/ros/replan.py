@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from explainable_nav.core.documents import is_file
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map
@@ -61,7 +62,7 @@ class _Replanner:
         if self.p.get("map_file"):
             if self.nav is None:
                 path = Path(self.p["map_file"])
-                self.nav = load_map(path) if path.is_file() else navmap_from_context(self._context())
+                self.nav = load_map(path) if is_file(path) else navmap_from_context(self._context())
             return self.nav
         if self.dirty or self.nav is None:
             if "map" not in self.grids:

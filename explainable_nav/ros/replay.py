@@ -28,6 +28,7 @@ from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 
+from explainable_nav.core.documents import is_dir, is_file
 from explainable_nav.errors import InputError
 from explainable_nav.ros import schemas
 from explainable_nav.ros.recover import MCAP_MAGIC, complete_records
@@ -149,13 +150,13 @@ def merge(recordings: Sequence[Recording]) -> Recording:
 
 def _resolve(path: Path) -> Path:
     """The .mcap file itself, or the single .mcap inside a rosbag2 directory."""
-    if path.is_dir():
+    if is_dir(path):
         found = sorted(path.glob("*.mcap"))
         if len(found) == 1:
             return found[0]
         what = "no .mcap file" if not found else f"{len(found)} .mcap files"
         raise ReplayError(f"{path}: a directory with {what}; give one .mcap file")
-    if not path.is_file():
+    if not is_file(path):
         raise ReplayError(f"{path}: no such file (give the .mcap file a recorder wrote)")
     return path
 
