@@ -447,13 +447,9 @@ def yaml_mission(data: Mapping, p: Path) -> Mission:
 def _map_ref(ref: object, where: str) -> str:
     """A mission's map reference: a file name, nothing else."""
     if not isinstance(ref, str) or not ref.strip():
-        raise MapError(f"{where}: {_short(ref)} is not a file name; give the map file's path as a string")
+        raise MapError(f"{where}: {type(ref).__name__} {ref!r:.40} is not a file name; "
+                       "give the map file's path as a string")
     return ref
-
-
-def _short(value: object, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _locate(mission_path: Path, ref: str) -> Path:
