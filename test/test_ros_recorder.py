@@ -206,6 +206,43 @@ def test_record_after_close_is_refused_without_touching_the_file(tmp_path: Path)
     assert recorder.path.stat().st_size == size
 
 
+class _SignalAtTheEdges:
+    """A lock that lets a signal handler run right after each acquire and right before each
+    release: the two moments where the thread holds the lock at the edge of record()/close()."""
+
+    def __init__(self, lock: Any, on_edge: Any) -> None:
+        self.lock, self.on_edge = lock, on_edge
+
+    def __enter__(self) -> None:
+        self.lock.acquire()
+        self.on_edge()
+
+    def __exit__(self, *exc: object) -> None:
+        self.on_edge()
+        self.lock.release()
+
+
+@pytest.mark.timeout(20)
+def test_a_signal_while_the_lock_is_taken_or_given_back_is_handled_after_it(tmp_path: Path) -> None:
+    # a Ctrl-C whose handler ran in those moments used to close() on the thread's own lock: a hang
+    recorder = McapRecorder(tmp_path, handle_signals=False)
+    chained: list[int] = []
+    recorder._previous_handlers[signal.SIGINT] = lambda signum, frame: chained.append(signum)
+    fired: list[bool] = []
+
+    def signal_once() -> None:
+        if not fired:
+            fired.append(True)
+            recorder._on_signal(signal.SIGINT, None)
+
+    recorder._lock = _SignalAtTheEdges(recorder._lock, signal_once)
+    assert recorder.record("/a", String(data="kept")) is True
+    assert chained == [signal.SIGINT] and recorder.closed  # handled once record() had let go
+    with open(recorder.path, "rb") as f:
+        texts = [m.data for _, _, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
+    assert texts == ["kept"]
+
+
 # A recording process: records one message per loop and prints the count only after record()
 # returned, so every printed count is a message the test may demand from the file.
 RECORDING_PROCESS = textwrap.dedent("""

@@ -111,7 +111,7 @@ class McapRecorder:
             self._stream.close()
             raise RecorderError(_disk_reason(self.path, exc)) from None
         self._lock = threading.Lock()
-        self._holder: int | None = None  # thread id holding _lock, for the signal handler
+        self._inside = threading.local()  # .active: this thread is in _locked(), for the signal handler
         self._pending_signal: tuple[int, Any] | None = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[tuple[str, str], int] = {}
@@ -172,13 +172,16 @@ class McapRecorder:
 
     @contextlib.contextmanager
     def _locked(self) -> Iterator[None]:
-        """Hold the lock; a signal that arrives meanwhile in this thread is handled after release."""
-        with self._lock:
-            self._holder = threading.get_ident()
-            try:
+        """Hold the lock; a signal that arrives meanwhile in this thread is handled after release.
+        The thread's mark is set before the acquire and cleared after the release: a signal in
+        between (even while acquiring or releasing) must not close, as close() would wait on this
+        thread's own lock for ever."""
+        self._inside.active = True
+        try:
+            with self._lock:
                 yield
-            finally:
-                self._holder = None
+        finally:
+            self._inside.active = False
         pending, self._pending_signal = self._pending_signal, None
         if pending is not None:
             self._close_and_chain(*pending)
@@ -286,7 +289,7 @@ class McapRecorder:
 
     def _on_signal(self, signum: int, frame: Any) -> None:
         previous = self._previous_handlers.get(signum, signal.SIG_DFL)
-        if self._holder == threading.get_ident():
+        if getattr(self._inside, "active", False):
             # Interrupted while this thread holds the lock (inside record() or close()): closing
             # now would deadlock or cut a record in half; _locked() finishes, then handles it.
             self._pending_signal = (signum, previous)
