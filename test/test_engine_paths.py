@@ -206,3 +206,50 @@ def test_path_evaluation_falls_back_where_the_shortcut_does_not_hold():
     assert not policy_module._follows_once(m, sure, np.array([m.row_of("s", "sure"), m.row_of("a", "back")]))
     _same_evaluation(left, evaluate(m, sure))
     assert left.qa["t"] == pytest.approx(3.0)
+
+
+def simple_paths(mdp):
+    """Every simple path s0 -> goal, as its rows in order."""
+    dst, out = mdp.P.indices, []
+
+    def walk(s, seen, rows):
+        if mdp.goal[s]:
+            out.append(np.array(rows, dtype=np.int64))
+            return
+        for row in mdp.rows(s):
+            t = int(dst[row])
+            if t not in seen:
+                walk(t, seen | {t}, rows + [row])
+
+    s0 = int(np.flatnonzero(mdp.initial)[0])
+    walk(s0, {s0}, [])
+    return out
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(graphs(), st.data())
+def test_a_known_path_changes_where_the_search_starts_not_its_answer(case, data):
+    # the caller's plan (feasible or not) seeds the incumbent and the hull; the answer is still
+    # the brute-force optimum, and a simple path (the splices onto a tree are cut where they loop)
+    mdp, frac = case
+    rows, cost, res, theta = problem(mdp, frac)
+    every = simple_paths(mdp)
+    known = [every[data.draw(st.integers(0, len(every) - 1))] for _ in range(data.draw(st.integers(1, 2)))]
+    found = constrained_path(mdp, rows, cost, res, theta, known=known)
+    truth = brute_force(mdp, cost, res, theta)
+    if not np.isfinite(truth):
+        assert isinstance(found, str) and found == INFEASIBLE
+        return
+    assert path_value(mdp, found, cost, res, theta) == pytest.approx(truth, rel=1e-9, abs=1e-9)
+    assert np.unique(mdp.sa_state[found]).size == len(found)
+
+
+def test_path_of_follows_sure_moves_only():
+    qas = [QA("t", "standard")]
+    tr = [("s", "sure", {"a": 1.0}, {"t": 2.0}), ("s", "risky", {"g": 0.5, "s": 0.5}, {"t": 1.0}),
+          ("a", "go", {"g": 1.0}, {"t": 1.0}), ("a", "back", {"s": 1.0}, {"t": 1.0})]
+    m = build_mdp("total", {"s": 1.0}, qas, tr, goals=["g"])
+    sure = Policy.from_actions(m, {"s": "sure", "a": "go"})
+    assert policy_module.path_of(m, sure).tolist() == [m.row_of("s", "sure"), m.row_of("a", "go")]
+    assert policy_module.path_of(m, Policy.from_actions(m, {"s": "risky", "a": "go"})) is None
+    assert policy_module.path_of(m, Policy.from_actions(m, {"s": "sure", "a": "back"})) is None  # a loop

@@ -22,7 +22,7 @@ from explainable_nav.core.milp import base_model, is_binary_x, pure_lp, skeleton
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.paths import Cut, constrained_path
 from explainable_nav.core.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
-from explainable_nav.core.policy import Policy, PolicyError, evaluate, evaluate_path
+from explainable_nav.core.policy import Policy, PolicyError, evaluate, evaluate_path, path_of
 from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
 from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
@@ -244,8 +244,14 @@ def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, 
     idx = [mdp.qa_index(k.qa) for k in constraints]
     theta = constraint_bounds(constraints)
     left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0), 0.0)
-    found = constrained_path(mdp, rows, c_obj[rows], mdp.qa_values[rows][:, idx].T.reshape(len(idx), -1),
-                             theta, time_limit=left)
+    known = []  # the plan to improve, usually the unconstrained optimum: a first line for the hull
+    if fallback is not None and (p := path_of(mdp, fallback)) is not None:
+        at = np.full(mdp.n_rows, -1)
+        at[rows] = np.arange(rows.size)
+        if np.all(at[p] >= 0):
+            known.append(at[p])
+    found = constrained_path(mdp, rows, c_obj[rows], mdp.qa_values.T[idx][:, rows],  # the QA's columns, then rows
+                             theta, time_limit=left, known=known)
     if found is None:
         return None
     if isinstance(found, str):

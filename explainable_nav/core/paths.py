@@ -12,7 +12,11 @@ How (each step one C-speed ``scipy.sparse.csgraph.dijkstra`` on the reversed gra
 
 1. Reverse-Dijkstra bounds per QA and for the cost: a state whose least resource to a
    goal already breaks a bound is never entered; the cheapest path is the answer when it
-   is feasible; the least-resource path proves infeasibility or is a first incumbent.
+   is feasible; the least-resource path proves infeasibility or is a first incumbent. A path
+   the caller knows (the plan being improved, usually just over the bound) and its splice
+   (the cheapest feasible path that follows the plan to some state and the least-resource
+   tree from there) are incumbents and lines too: the splice is often near-optimal, which
+   saves hull steps and thins the labels' band.
 2. With one constraint, the Lagrangian dual max_l min_p cost(p) + l (res(p) - theta) by the
    hull search (Handler & Zang 1980): l is where the lines of the best feasible and the best
    infeasible path so far cross; a Dijkstra on cost + l res either finds a path below both
@@ -33,6 +37,7 @@ import bisect
 import heapq
 import time
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -104,11 +109,16 @@ class ReverseGraph:
         g = np.searchsorted(self.rev_key, nxt * (n + 1) + states)
         if self.gstart.size == self.order.size:  # no parallel edges: a group is its edge
             return self.order[g]
-        ws = w[self.order]
-        gmin = np.minimum.reduceat(ws, self.gstart)
-        sizes = np.diff(np.r_[self.gstart, ws.size])
-        is_min = np.flatnonzero(ws <= np.repeat(gmin, sizes))
-        return self.order[is_min[np.searchsorted(is_min, self.gstart[g])]]
+        if g.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        # only the asked groups' members: a path asks for ~100 of the graph's ~100k groups
+        first = self.gstart[g]
+        sizes = np.r_[self.gstart, self.order.size][g + 1] - first
+        at = np.r_[0, np.cumsum(sizes)[:-1]]
+        members = np.repeat(first - at, sizes) + np.arange(int(sizes.sum()))
+        ws = w[self.order[members]]
+        is_min = np.flatnonzero(ws <= np.repeat(np.minimum.reduceat(ws, at), sizes))
+        return self.order[members[is_min[np.searchsorted(is_min, at)]]]
 
 
 @dataclass
@@ -138,13 +148,15 @@ class _Tree:
         edge = self.g.next_edges(self.w, live, self.pred[live]) if live.size else np.zeros(0, dtype=np.int64)
         ptr = np.full(n + 1, n, dtype=np.int64)
         ptr[live] = self.pred[live]
-        acc = np.zeros((1 + res.shape[0], n + 1))
-        acc[0, live] = cost[edge]
-        acc[1:, live] = res[:, edge]
+        acc = []  # one 1-D array per sum: gathering a 2-D array's columns is ~10x slower
+        for w in (cost, *res):
+            a = np.zeros(n + 1)
+            a[live] = w[edge]
+            acc.append(a)
         while np.any(ptr[:n] != n):
-            acc = acc + acc[:, ptr]
+            acc = [a + a[ptr] for a in acc]
             ptr = ptr[ptr]
-        return acc[0, :n], acc[1:, :n]
+        return acc[0][:n], np.array([a[:n] for a in acc[1:]]).reshape(res.shape[0], n)
 
 
 def _tree(g: ReverseGraph, w: np.ndarray) -> _Tree:
@@ -152,11 +164,15 @@ def _tree(g: ReverseGraph, w: np.ndarray) -> _Tree:
 
 
 def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarray,
-                     theta: np.ndarray, time_limit: float | None = None) -> np.ndarray | str | Cut | None:
+                     theta: np.ndarray, time_limit: float | None = None,
+                     known: Sequence[np.ndarray] = ()) -> np.ndarray | str | Cut | None:
     """Rows of a cheapest start-to-goal path with ``res`` sums <= ``theta``.
 
     ``rows``: the usable MDP rows (each with exactly one successor); ``cost`` (len(rows),)
-    and ``res`` (k, len(rows)) per usable row, all >= 0. Returns the path's rows (in order),
+    and ``res`` (k, len(rows)) per usable row, all >= 0. ``known``: start-to-goal paths the
+    caller already has (positions into ``rows``, in order; e.g. the plan being improved): each,
+    and its splice onto each least-resource tree (:func:`_splices`), is an incumbent if feasible
+    and a first line for the hull search either way. Returns the path's rows (in order),
     :data:`INFEASIBLE`, None when the search exceeds :data:`LABEL_CAP` labels, or a
     :class:`Cut` when ``time_limit`` (seconds) ran out before the gap was closed.
     """
@@ -186,21 +202,19 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     if np.any(h_res[:, start] > theta + tol):
         return INFEASIBLE
 
-    def walk(tree: _Tree) -> tuple[float, np.ndarray, list[int]]:
-        p = tree.path(start)
-        return float(cost[p].sum()), res[:, p].sum(axis=1), p
-
-    best_cost, best_path, lines = np.inf, None, []
-    for tree in [cheapest] + lowest:
-        c, r, p = walk(tree)
-        lines.append((c, r))
+    paths = [t.path(start) for t in [cheapest] + lowest]
+    if np.all(res[:, paths[0]].sum(axis=1) <= theta + tol):  # the cheapest path is within the bounds
+        return rows[np.array(paths[0], dtype=np.int64)]
+    known = [np.asarray(p, dtype=np.int64) for p in known]
+    paths += [p.tolist() for p in known] + _splices(known, lowest, src, cost, res, theta + tol)
+    lines = [(float(cost[p].sum()), res[:, p].sum(axis=1)) for p in paths]
+    best_cost, best_path = np.inf, None
+    for (c, r), p in zip(lines, paths):
         if np.all(r <= theta + tol) and c < best_cost:
             best_cost, best_path = c, p
-    if np.all(lines[0][1] <= theta + tol):
-        return rows[np.array(best_path, dtype=np.int64)]
     lam, guide = np.zeros(k), cheapest
     if k == 1:
-        lam, guide, hull_best = _hull(g, cost, res, theta, tol, start, lines[0], lines[1])
+        lam, guide, hull_best = _hull(g, cost, res, theta, tol, start, *_first_pair(lines, float(theta[0] + tol[0])))
         if hull_best is not None and hull_best[0] < best_cost:
             best_cost, best_path = hull_best
     lower = max(float(cheapest.dist[start]), float(guide.dist[start] - lam @ theta))
@@ -212,16 +226,73 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     if found is None or isinstance(found, str):
         return found
     p, bound = found
+    if p is not None:  # a label's path joined to the guide tree's may meet itself
+        p = np.array(_simple(p, src), dtype=np.int64)
     if bound is not None:
-        return Cut(None if p is None else rows[np.array(p, dtype=np.int64)], bound)
-    return rows[np.array(p, dtype=np.int64)]
+        return Cut(None, bound) if p is None else Cut(rows[p], min(bound, float(cost[p].sum())))
+    return rows[p]
+
+
+def _splices(known: list[np.ndarray], trees: list[_Tree], src: np.ndarray, cost: np.ndarray, res: np.ndarray,
+             lim: np.ndarray) -> list[list[int]]:
+    """Per known path and least-resource tree, the cheapest path that follows the known one as
+    far as it can and the tree from there within ``lim``: a feasible path close to a plan that is
+    usually just over the bound, so the hull search starts near the optimal multiplier."""
+    out: list[list[int]] = []
+    for tree in trees if known else ():
+        t_cost, t_res = tree.sums(cost, res)
+        for p in known:
+            v = src[p]  # the state before each step: leave the known path there
+            pc = np.r_[0.0, np.cumsum(cost[p])[:-1]]
+            pr = np.c_[np.zeros((res.shape[0], 1)), np.cumsum(res[:, p], axis=1)[:, :-1]]
+            ok = np.flatnonzero(np.all(pr + t_res[:, v] <= lim[:, None], axis=0) & np.isfinite(t_cost[v]))
+            if ok.size:
+                i = int(ok[np.argmin(pc[ok] + t_cost[v[ok]])])
+                out.append(_simple(p[:i].tolist() + tree.path(int(v[i])), src))
+    return out
+
+
+def _simple(edges: list[int], src: np.ndarray) -> list[int]:
+    """``edges`` (a walk from its first state to a goal) without its loops: where a state comes
+    again, the walk since its first visit is cut out (costs and resources are >= 0, so the path
+    is never worse than the walk).
+
+    >>> _simple([0, 1, 2, 3], np.array([5, 6, 5, 7]))  # states 5 6 5 7: the loop 5 -> 6 -> 5 goes
+    [2, 3]
+    """
+    out: list[int] = []
+    at: dict[int, int] = {}  # state -> its step in out
+    for e in edges:
+        v = int(src[e])
+        i = at.get(v)
+        if i is not None:
+            for f in out[i:]:
+                del at[int(src[f])]
+            del out[i:]
+        at[v] = len(out)
+        out.append(e)
+    return out
+
+
+def _first_pair(lines: list[tuple], lim: float) -> tuple[tuple, tuple]:
+    """The infeasible and the feasible line (cost, resources) of one constraint whose crossing is
+    lowest: the dual's maximum is the lowest crossing of such a pair, so the hull starts there."""
+    infeasible = [x for x in lines if x[1][0] > lim]
+    feasible = [x for x in lines if x[1][0] <= lim]
+
+    def crossing(pair: tuple[tuple, tuple]) -> float:
+        (ic, ir), (fc, fr) = pair
+        lam = max((fc - ic) / (ir[0] - fr[0]), 0.0)
+        return fc + lam * (fr[0] - lim)
+
+    return min(((i, f) for i in infeasible for f in feasible), key=crossing)
 
 
 def _hull(g: ReverseGraph, cost: np.ndarray, res: np.ndarray, theta: np.ndarray, tol: np.ndarray,
           start: int, infeasible: tuple, feasible: tuple):
     """One constraint: the optimal Lagrange multiplier, its tree, and the best feasible path met
-    (cost, edges) or None. ``infeasible`` and ``feasible``: (cost, resources) of the cheapest and
-    the least-resource path."""
+    (cost, edges) or None. ``infeasible`` and ``feasible``: (cost, resources) of a path over
+    and one within the bound (the first pair of lines)."""
     th = float(theta[0])
     ic, ir = infeasible[0], float(infeasible[1][0])
     fc, fr = feasible[0], float(feasible[1][0])
@@ -315,9 +386,10 @@ def _labels(mdp: MDP, start: int, src: np.ndarray, dst: np.ndarray, cost: np.nda
             L.append((nc, nr, t, li, e_id[j]))
             dead.append(False)
             others.append(new)
-            if s_goal[t]:
-                best_cost, best_label, best_tail, best_path = nc, new, False, None
-                eps = 1e-12 * (1.0 + abs(best_cost))
+            if s_goal[t]:  # a bound below the incumbent does not make the path itself cheaper
+                if nc < best_cost:
+                    best_cost, best_label, best_tail, best_path = nc, new, False, None
+                    eps = 1e-12 * (1.0 + abs(best_cost))
                 continue
             # the guide tree's completion from t: feasible -> a new incumbent
             tr = s_tres[t]
@@ -402,9 +474,10 @@ def _labels_one(start: int, order: np.ndarray, seg: list[int], dst: np.ndarray, 
             fi.insert(i0, new)
             L.append((nc, nr, t, li, e_id[j]))
             dead.append(False)
-            if s_goal[t]:
-                best_cost, best_label, best_tail, best_path = nc, new, False, None
-                eps = 1e-12 * (1.0 + abs(best_cost))
+            if s_goal[t]:  # a bound below the incumbent does not make the path itself cheaper
+                if nc < best_cost:
+                    best_cost, best_label, best_tail, best_path = nc, new, False, None
+                    eps = 1e-12 * (1.0 + abs(best_cost))
                 continue
             if nr <= s_tmax[t] and nc + s_tcost[t] < best_cost:  # the guide tree's completion
                 best_cost, best_label, best_tail, best_path = nc + s_tcost[t], new, True, None

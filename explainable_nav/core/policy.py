@@ -272,19 +272,36 @@ def evaluate_path(mdp: MDP, policy: Policy, path: np.ndarray,
     return evaluate(mdp, policy, weights)
 
 
+def path_of(mdp: MDP, policy: Policy) -> np.ndarray | None:
+    """The rows ``policy`` takes from the only start to a goal when they are a simple chain of
+    sure moves (what :func:`evaluate_path` takes), else None.
+
+    >>> from explainable_nav.core.model import QA, build_mdp
+    >>> m = build_mdp("total", {"a": 1.0}, [QA("t", "standard")], goals=["g"],
+    ...     transitions=[("a", "go", {"b": 1.0}, {"t": 2.0}), ("b", "go", {"g": 1.0}, {"t": 3.0})])
+    >>> path_of(m, Policy.from_actions(m, {"a": "go", "b": "go"})).tolist()
+    [0, 1]
+    """
+    starts = np.flatnonzero(mdp.initial)
+    if starts.size != 1 or policy.rows.size != mdp.n_states:
+        return None
+    P, goal, rows = mdp.P, mdp.goal, policy.rows
+    v, out = int(starts[0]), []
+    while not goal[v]:
+        r = int(rows[v])
+        if r < 0 or len(out) >= mdp.n_states or P.indptr[r + 1] - P.indptr[r] != 1 or P.data[P.indptr[r]] != 1.0:
+            return None  # no row, a stochastic move, or a loop (more steps than states)
+        out.append(r)
+        v = int(P.indices[P.indptr[r]])
+    # sure moves that reach a goal never meet a state twice (they would go round for ever)
+    return np.array(out, dtype=np.int64) if out else None
+
+
 def _follows_once(mdp: MDP, policy: Policy, path: np.ndarray) -> bool:
     """``path`` is what ``policy`` does from the only start: a simple chain of sure moves ending
-    in a goal."""
-    if not path.size or np.count_nonzero(mdp.initial) != 1:
-        return False
-    states = mdp.sa_state[path]
-    P = mdp.P
-    if (mdp.initial[states[0]] <= 0 or mdp.goal[states].any() or np.any(policy.rows[states] != path)
-            or np.unique(states).size != states.size or np.any(P.indptr[path + 1] - P.indptr[path] != 1)):
-        return False
-    first = P.indptr[path]
-    succ = P.indices[first]
-    return bool(np.all(P.data[first] == 1.0) and np.all(succ[:-1] == states[1:]) and mdp.goal[succ[-1]])
+    in a goal (:func:`path_of`'s walk, compared)."""
+    taken = path_of(mdp, policy)
+    return taken is not None and np.array_equal(taken, path)
 
 
 def _evaluation(mdp: MDP, policy: Policy, x: np.ndarray, weights: Mapping[str, float] | None) -> Evaluation:
