@@ -92,7 +92,7 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
         texts = []
         node._text_pub.publish = lambda m: texts.append(m.data)
         node._on_context(String(data="{not json"))
-        assert node._context is None
+        assert node._problem is None
         nav: NavMap = load_map(find_config("maps/default_floor.yaml"))
         solved = Planning().solve(nav, "lobby", "lab", plan_id=1)
         good = convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=1)
@@ -253,7 +253,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
                 "off the route I announced. Compared with following my old plan from here, the new route is as good "
                 "on every count.")  # not "instead of (0, 0)": the robot had driven on from there
         assert texts[-1] == said
-        assert change_text(change, explainer._context, "xplanning") == said  # xplanning has no such sentence
+        assert change_text(change, explainer._problem, "xplanning") == said  # xplanning has no such sentence
     rec = replay.read_recording(tmp_path / "pushed.mcap")
     requests = [json.loads(m.message().data) for m in rec.on(REQUESTS_TOPIC)]
     assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 3.9])]

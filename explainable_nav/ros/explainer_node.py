@@ -69,7 +69,8 @@ class ExplainerNode(Node):
         self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
         self._lock = threading.Lock()
-        self._context: dict[str, Any] | None = None
+        # the planner's problem context (not _context: that is rclpy's Node.context)
+        self._problem: dict[str, Any] | None = None
         self._pending: Explanation | None = None
         self._latest: Explanation | None = None
         self._changes: dict[int, PlanChange] = {}  # re-plan contrasts by new plan id, said after that plan's words
@@ -88,20 +89,22 @@ class ExplainerNode(Node):
         self._preference_requests_pub = self.create_publisher(PreferenceQuery, names.PREFERENCE_REQUESTS, 10)
         self._preference_answers_pub = self.create_publisher(PreferenceAnswer, names.PREFERENCE_ANSWERS, 10)
         log_error = self.get_logger().error  # the explainer has no status topic: one log line per failure
+        alive = self.context.ok  # a callback cut short by Ctrl-C is shutdown, not an error
         # A plan's words need the context, and its change of plan is said after them: the planner
         # publishes both before the plan and waits for their delivery, and one exclusive group
         # handles the three one at a time. Plan ids, not arrival order, pair a change with its plan.
         inputs = MutuallyExclusiveCallbackGroup()
         self._context_sub = self.create_subscription(Context, names.CONTEXT,
-                                                     guarded(log_error, "context", self._on_context), LATCHED,
+                                                     guarded(log_error, "context", self._on_context, alive), LATCHED,
                                                      callback_group=inputs)
         self._change_sub = self.create_subscription(PlanChange, names.PLAN_CHANGE,
-                                                    guarded(log_error, "plan change", self._on_change), DEEP_QUEUE,
-                                                    callback_group=inputs)
-        self._plan_sub = self.create_subscription(Explanation, names.PLAN, guarded(log_error, "plan", self._on_plan),
+                                                    guarded(log_error, "plan change", self._on_change, alive),
+                                                    DEEP_QUEUE, callback_group=inputs)
+        self._plan_sub = self.create_subscription(Explanation, names.PLAN,
+                                                  guarded(log_error, "plan", self._on_plan, alive),
                                                   LATCHED, callback_group=inputs)
         # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
-        self.create_subscription(PlannerStatus, names.STATUS, guarded(log_error, "status", self._on_status),
+        self.create_subscription(PlannerStatus, names.STATUS, guarded(log_error, "status", self._on_status, alive),
                                  DEEP_QUEUE, callback_group=group)
         planner = self._p("planner").rstrip("/")
         # The clients' answers come in on the reentrant group while a query waits in its own group.
@@ -110,10 +113,10 @@ class ExplainerNode(Node):
         self._check = self.create_client(CheckPreference, f"{planner}/check_preference", qos_profile=SERVICE_QOS,
                                          callback_group=group)
         warn = self.get_logger().warning
-        self.create_service(Explain, names.EXPLAIN_SERVICE, guarded_service(warn, "explain", self._on_explain),
+        self.create_service(Explain, names.EXPLAIN_SERVICE, guarded_service(warn, "explain", self._on_explain, alive),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
         self.create_service(CheckPreference, names.CHECK_PREFERENCE_SERVICE,
-                            guarded_service(warn, "check_preference", self._on_check_preference),
+                            guarded_service(warn, "check_preference", self._on_check_preference, alive),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
         self._prefer = PreferService(self, planner, group, self._call)
         self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
@@ -142,7 +145,7 @@ class ExplainerNode(Node):
             self.get_logger().error(f"context: not a planner context ({type(exc).__name__}: {exc}); ignored")
             return
         with self._lock:
-            self._context = context
+            self._problem = context
             pending, self._pending = self._pending, None
         if pending is not None:
             self._explain_and_publish(pending)
@@ -166,7 +169,7 @@ class ExplainerNode(Node):
         with self._lock:
             # No context yet, or the last one is of the other criterion (a patrol's plan overtook its
             # new context, which comes on another topic): the fitting context is on its way.
-            if self._context is None or (msg.criterion == "average") != bool(self._context.get("per")):
+            if self._problem is None or (msg.criterion == "average") != bool(self._problem.get("per")):
                 self._pending = msg
                 return
         self._explain_and_publish(msg)
@@ -184,7 +187,7 @@ class ExplainerNode(Node):
     # --- words and pictures --------------------------------------------------------------------
     def _words(self, msg: Explanation, style: str, thresholds: dict[str, float] | None = None) -> str:
         with self._lock:
-            ctx = self._context
+            ctx = self._problem
         if ctx is None:
             raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
         return convert.explanation_text(msg, ctx, style, thresholds)
@@ -204,7 +207,7 @@ class ExplainerNode(Node):
             return
         with self._lock:
             self._latest = out
-            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
+            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
         self._publish(self._explanation_pub, names.EXPLANATION, out, LATCHED)
         self._publish(self._text_pub, names.TEXT, String(data=out.text), LATCHED)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
@@ -222,8 +225,8 @@ class ExplainerNode(Node):
         """The plans and area kinds; with a change of plan, the old route greyed and the corridors
         that changed on it highlighted (one array: the plan markers start with DELETEALL)."""
         with self._lock:
-            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._context.get("locations", ())}
-            locations = self._context.get("locations", ())
+            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
+            locations = self._problem.get("locations", ())
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
         width = float(self._p("markers.line_width"))
         markers = convert.plan_markers(out, positions, width)
@@ -241,7 +244,7 @@ class ExplainerNode(Node):
             self._said = (msg.previous_plan_id, msg.new_plan_id)
         try:
             with self._lock:
-                ctx = self._context
+                ctx = self._problem
             if ctx is None:
                 raise ModelError("no problem context from the planner yet")
             text = change_text(msg, ctx, style)

@@ -143,13 +143,13 @@ class PlannerNode(Node):
             self.create_subscription(pose_class, self._p("pose_topic"), self._guard(self._on_pose, "pose"), pose_qos,
                                      callback_group=self._io)
         queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
-        warn = self.get_logger().warning
-        self.create_service(Explain, names.WHY_NOT, guarded_service(warn, "why_not", self._on_why_not),
+        warn, alive = self.get_logger().warning, self.context.ok
+        self.create_service(Explain, names.WHY_NOT, guarded_service(warn, "why_not", self._on_why_not, alive),
                             qos_profile=SERVICE_QOS, callback_group=queries)
         self.create_service(CheckPreference, names.PLANNER_CHECK_PREFERENCE,
-                            guarded_service(warn, "check_preference", self._on_check_preference),
+                            guarded_service(warn, "check_preference", self._on_check_preference, alive),
                             qos_profile=SERVICE_QOS, callback_group=queries)
-        self.create_service(Prefer, names.PLANNER_PREFER, guarded_service(warn, "prefer", self._on_prefer),
+        self.create_service(Prefer, names.PLANNER_PREFER, guarded_service(warn, "prefer", self._on_prefer, alive),
                             qos_profile=SERVICE_QOS, callback_group=queries)
         self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
         self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io)
@@ -303,8 +303,9 @@ class PlannerNode(Node):
 
     # --- inputs ---------------------------------------------------------------------------
     def _guard(self, callback, what: str):
-        """A callback that turns any unexpected exception into an error status: the node keeps serving."""
-        return guarded(self._error, what, callback)
+        """A callback that turns any unexpected exception into an error status: the node keeps
+        serving (one raised at shutdown, a publish on a context Ctrl-C closed, is not an error)."""
+        return guarded(self._error, what, callback, self.context.ok)
 
     def _grid_callback(self, key: str, topic: str):
         def callback(msg: OccupancyGrid) -> None:

@@ -108,7 +108,7 @@ class PreferService:
         self._requests = node.create_publisher(PreferQuery, ros_names.PREFER_REQUESTS, 10)
         self._answers = node.create_publisher(PreferAnswer, ros_names.PREFER_ANSWERS, 10)
         node.create_service(Prefer, ros_names.PREFER_SERVICE,
-                            guarded_service(node.get_logger().warning, "prefer", self._on_prefer),
+                            guarded_service(node.get_logger().warning, "prefer", self._on_prefer, node.context.ok),
                             qos_profile=SERVICE_QOS, callback_group=query_group())
 
     @staticmethod
