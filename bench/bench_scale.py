@@ -16,7 +16,8 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
          the list layout (load_map, and libyaml's CSafeLoader alone) and as JSON
          (--yaml-sizes, default 1k and 10k);
 - per alternative: its time, one csgraph dijkstra from the start on the same graph (the floor a
-  constrained path cannot beat) and the ratio; with --milp (default on up to 10k), HiGHS on
+  constrained path cannot beat; timed back to back just before and just after the alternative,
+  --repeat times each, at least 3) and the ratio of the medians; with --milp (default on up to 10k), HiGHS on
   eq. (1) (method milp) for the same problem, its time and objective beside the default's.
 
 Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
@@ -143,14 +144,20 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     g = ReverseGraph(mdp.n_states, np.array([int(np.flatnonzero(mdp.initial)[0])]),
                      mdp.P[rows].indices.astype(np.int64), mdp.sa_state[rows])  # forward, from the start
     w = mdp.cost()[rows]
-    out["dijkstra"], _ = timed(lambda: g.dijkstra(w), max(repeat, 3))
-    alts = []
+    alts, dijkstras = [], []
     for a in contrast.alternatives:
         wts = demoted_weights(mdp, a.improves, settings.demote)
         cons = [Constraint(a.improves, a.threshold)]
+        # the baseline just before and just after the alternative, so that a change of the
+        # machine's speed during the run moves both; back to back, as the floor is a warm
+        # Dijkstra (one right after an alternative runs up to 1.4x slower at 1k: cold caches)
+        before = [timed(lambda: g.dijkstra(w), 1)[0] for _ in range(max(repeat, 3))]
         t_auto, r_auto = timed(lambda: solve_constrained(mdp, cons, wts, time_limit=time_limit, method="auto",
-                                                         mip_start=contrast.solution.policy), repeat)
-        item = {"qa": a.improves, "seconds": t_auto, "ratio_dijkstra": t_auto / out["dijkstra"],
+                                                         mip_start=contrast.solution.policy), max(repeat, 3))
+        after = [timed(lambda: g.dijkstra(w), 1)[0] for _ in range(max(repeat, 3))]
+        t_dij = statistics.median(before + after)
+        dijkstras.append(t_dij)
+        item = {"qa": a.improves, "seconds": t_auto, "dijkstra": t_dij, "ratio_dijkstra": t_auto / t_dij,
                 "objective": r_auto.objective, "status": r_auto.status.value, "proven": r_auto.proven}
         if milp:
             t_m, r_m = timed(lambda: solve_constrained(mdp, cons, wts, time_limit=time_limit, method="milp",
@@ -158,6 +165,7 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
             item.update(milp_seconds=t_m, milp_objective=r_m.objective, milp_status=r_m.status.value)
         alts.append(item)
     out["per_alternative"] = alts
+    out["dijkstra"] = statistics.median(dijkstras) if dijkstras else timed(lambda: g.dijkstra(w), 3)[0]
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # before the YAML stage
     if not yaml_stage:
         return out
@@ -272,10 +280,11 @@ def print_size(r: dict) -> None:
               f"compact yaml = {r['yaml_load'] / r['json_load']:.2f}x")
     else:
         print("  yaml: skipped (--yaml-sizes)")
-    print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms")
+    print(f"  one csgraph dijkstra from the start: {r['dijkstra'] * 1e3:.1f} ms (median; each alternative's "
+          f"ratio is to the dijkstras timed just before and after it)")
     for a in r["per_alternative"]:
-        line = (f"  alternative {a['qa']:14s} {a['seconds'] * 1e3:8.1f} ms = {a['ratio_dijkstra']:5.1f}x dijkstra, "
-                f"{a['status']}, objective {a['objective']:.10g}")
+        line = (f"  alternative {a['qa']:14s} {a['seconds'] * 1e3:8.1f} ms = {a['ratio_dijkstra']:5.1f}x dijkstra "
+                f"({a['dijkstra'] * 1e3:.1f} ms), {a['status']}, objective {a['objective']:.10g}")
         if "milp_seconds" in a:
             mo = a["milp_objective"]
             line += (f" | milp {a['milp_seconds'] * 1e3:8.1f} ms ({a['milp_seconds'] / a['seconds']:.0f}x), "
