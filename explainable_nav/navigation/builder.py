@@ -46,6 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
+from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.limits import limit, over_limit
 from explainable_nav.core.model import (MDP, QA, Action, Criterion, QAKind, State, _check_structure, build_mdp,
                                         check_probability)
@@ -133,6 +134,7 @@ class NavProblem:
         return dict(plan.qa), {k: dict(v) for k, v in plan.events.items()}
 
 
+@paused_gc()  # many small acyclic objects: see core/gcpause.py
 def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) -> NavProblem:
     """The :class:`NavProblem` of a mission on a map."""
     domain = domain or DomainConstants()

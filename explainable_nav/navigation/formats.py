@@ -55,6 +55,7 @@ import numpy as np
 import yaml
 
 from explainable_nav.core.documents import exists
+from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
 from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
@@ -129,6 +130,7 @@ def _obj(value: Any, where: str, what: str) -> Mapping:
 
 
 # --- maps -------------------------------------------------------------------------
+@paused_gc()  # many small acyclic objects: see core/gcpause.py
 def load_map(path: str | Path) -> NavMap:
     """A map in the original's JSON (``"map"`` + ``"obstacles"``) or our YAML (``locations``)."""
     p, data = _read(path)
@@ -190,6 +192,7 @@ def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     return NavMap.build(locs, corridors.values(), name=name, where=where)
 
 
+@paused_gc()  # many small acyclic objects: see core/gcpause.py
 def yaml_map(data: Mapping, where: str, name: str = "map") -> NavMap:
     known = {"name", "scale", "locations", "corridors", "description"}
     unknown = set(data) - known

@@ -37,6 +37,7 @@ from typing import Mapping, Sequence
 import networkx as nx
 import numpy as np
 
+from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
 
@@ -281,6 +282,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     return g
 
 
+@paused_gc()  # many small acyclic objects: see core/gcpause.py
 def build_roadmap(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,
                   density_mask: Grid | None = None, name: str = "roadmap",
                   memory_budget: int = DEFAULT_MEMORY_BUDGET, budget_name: str = "the memory budget") -> NavMap:
