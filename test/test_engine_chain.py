@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from hypothesis import HealthCheck
 
 from brute_force import policies
@@ -119,13 +120,36 @@ def test_policy_iteration_equals_the_general_lu_one_and_brute_force(m):
     is brute force's minimum."""
     cost = m.cost()
     pol, J = solve._policy_iteration_total(m, cost)
-    real = solve.policy_values
-    try:
+    real = solve.policy_values, solve.revalue
+    try:  # the reference re-solves every step whole, by the general LU
         solve.policy_values = _lu_policy_values
+        solve.revalue = lambda mdp, policy, cost, J, changed: _lu_policy_values(mdp, policy, cost)
         pol_lu, J_lu = solve._policy_iteration_total(m, cost)
     finally:
-        solve.policy_values = real
+        solve.policy_values, solve.revalue = real
     assert np.array_equal(pol.rows, pol_lu.rows)
     assert rel_err(J, J_lu) < 1e-9
     start = m.initial @ J
     assert abs(start - min(c.evaluation.cost for c in policies(m))) <= 1e-9 * (1.0 + abs(start))
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mdps(criterion="total"), st.sampled_from([0.0, solve.REVALUE_SHARE, 1.0]))
+def test_revalue_after_a_switch_equals_a_whole_solve(m, share):
+    """From policy iteration's proper start to the optimal policy (both proper, differing on some
+    states): the values re-solved on the changed states' ancestors only equal a whole solve,
+    with the share forcing the ancestors' solve (1.0), the whole one (0.0) or the default."""
+    cost = m.cost()
+    rows = solve.cached_proper_rows(m)
+    start = solve.proper_start(m, rows, cost)
+    best = solve._policy_iteration_total(m, cost)[0].rows
+    if not np.any(start >= 0):
+        return
+    changed = np.flatnonzero(start != best)
+    real = solve.REVALUE_SHARE
+    try:
+        solve.REVALUE_SHARE = share
+        J = solve.revalue(m, best, cost, solve.policy_values(m, start, cost), changed)
+    finally:
+        solve.REVALUE_SHARE = real
+    assert rel_err(J, _lu_policy_values(m, best, cost)) < 1e-9

@@ -32,7 +32,7 @@ from explainable_nav.core import lp
 from explainable_nav.core.average import optimal_average
 from explainable_nav.core.cache import memo
 from explainable_nav.core.chain import solve_transient
-from explainable_nav.core.graph import hop_distances, proper_rows
+from explainable_nav.core.graph import hop_distances, proper_rows, reach
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
 from explainable_nav.core.paths import ReverseGraph
@@ -55,6 +55,9 @@ LP_IPM_ROWS = 2000  # state-action rows above which the multichain LP uses IPM +
 # the rows conserving for one (g*, h*). Measured on the pow benchmark (31,620 rows): HiGHS did not
 # finish in 9 minutes, the iteration certifies the optimum in ~1-2 s.
 ITERATE_ROWS = 10_000
+# Share of the states above which re-solving a policy's values from scratch is cheaper than
+# finding and solving the ancestors of its changed states (see :func:`revalue`).
+REVALUE_SHARE = 0.5
 
 
 class TimeLimitReached(ExplainableNavError, RuntimeError):
@@ -216,17 +219,44 @@ def _policy_iteration_total(mdp: MDP, cost: np.ndarray, rows: np.ndarray | None 
     seg_state = row_state[seg]
     P_rows = row_matrix(mdp, rows)
     c_rows = cost[rows]
-    J = np.zeros(n)
+    J = policy_values(mdp, policy, cost)
     for _ in range(10 * n + 10):
-        J = policy_values(mdp, policy, cost)
         q = c_rows + P_rows @ J
         best = np.minimum.reduceat(q, seg)
         better = best < J[seg_state] - IMPROVE_TOL * (1.0 + np.abs(J[seg_state]))
         if not better.any():
             return Policy(policy), J
         # the best row of each improving state: first row reaching the segment minimum
-        policy[seg_state[better]] = rows[first_minima(row_state, q)[better]]
+        changed = seg_state[better]
+        policy[changed] = rows[first_minima(row_state, q)[better]]
+        J = revalue(mdp, policy, cost, J, changed)
     raise RuntimeError("policy iteration did not converge")  # pragma: no cover
+
+
+def revalue(mdp: MDP, policy: np.ndarray, cost: np.ndarray, J: np.ndarray, changed: np.ndarray) -> np.ndarray:
+    """:func:`policy_values` of ``policy``, given the values ``J`` of a policy that differs from
+    it only on the states ``changed``.
+
+    A state whose chain never reaches a changed state follows the same chain as before, so its
+    value is still ``J``; only the ancestors of ``changed`` (themselves included) are solved for,
+    with the others' values as constants. Policy iteration's later steps change a few states
+    near the goal, so this is a solve on a few hundred states instead of all of them (wlan2:
+    393 and 2 of 28,480). When more than :data:`REVALUE_SHARE` of the states are ancestors, the
+    whole solve is the cheaper one.
+    """
+    Q = chain_matrix(mdp, policy)
+    b = np.where(policy >= 0, cost[policy], 0.0)
+    mask = np.zeros(mdp.n_states, dtype=bool)
+    mask[changed] = True
+    up = reach(Q, np.arange(mdp.n_states), mask, backward=True)
+    if np.count_nonzero(up) > REVALUE_SHARE * mdp.n_states:
+        return solve_transient(Q, b)  # policy_values, with the chain already built
+    idx = np.flatnonzero(up)
+    Q_up = Q[idx]
+    rhs = b[idx] + Q_up @ np.where(up, 0.0, J)
+    out = J.copy()
+    out[idx] = solve_transient(Q_up[:, idx], rhs)
+    return out
 
 
 # --- long-run average cost (multichain) ------------------------------------------
