@@ -23,7 +23,8 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
 Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
 value beside Storm's (read from that folder's README at run time), relative difference, and for
 the total-cost models the same policy iteration with every solve by the general LU (the engine
-before the SCC-order solve), in the same run.
+before the SCC-order solve) and with every policy's values re-solved whole (before the re-solve of
+the changed states' ancestors only), in the same run.
 
 Every figure is the median of --repeat runs (one run for 100k);
 the machine is shared, so compare ratios measured in the same run rather than absolute times.
@@ -229,6 +230,25 @@ def _general_lu_solves():
     return ctx()
 
 
+def _whole_re_solves():
+    """A context in which policy iteration re-solves every policy's values whole, as before
+    ``solve.revalue`` solved only the changed states' ancestors: the baseline in the same run."""
+    import contextlib
+
+    from explainable_nav.core import solve
+
+    @contextlib.contextmanager
+    def ctx():
+        saved = solve.revalue
+        solve.revalue = lambda mdp, policy, cost, J, changed: solve.policy_values(mdp, policy, cost)
+        try:
+            yield
+        finally:
+            solve.revalue = saved
+
+    return ctx()
+
+
 def benchmarks(shared: Path, time_limit: float, repeat: int = 3) -> list[dict]:
     """Per model: the optimum's time (median of ``repeat``, each on a freshly loaded model, so no
     per-model cache helps) and, for the total-cost ones, the same with every solve by the
@@ -262,6 +282,10 @@ def benchmarks(shared: Path, time_limit: float, repeat: int = 3) -> list[dict]:
                 lu = [run(load_mdp(shared / name).mdp) for _ in range(repeat)]
             row["lu_seconds"] = statistics.median(r[2] for r in lu)
             row["lu_value"] = lu[-1][0]
+            with _whole_re_solves():
+                whole = [run(load_mdp(shared / name).mdp) for _ in range(repeat)]
+            row["whole_seconds"] = statistics.median(r[2] for r in whole)
+            row["whole_value"] = whole[-1][0]
         rows.append(row)
     return rows
 
@@ -333,9 +357,12 @@ def main(argv: list[str] | None = None) -> int:
               f"optimum {b['seconds']:.3f}s vs Storm {b['storm_seconds']:.3f}s ({b['ratio_storm']:.1f}x)  "
               f"value {b['value']:.10g} vs {b['storm_value']:.10g} (rel. diff {b['rel_diff']:.1e}) {b['note']}")
         if "lu_seconds" in b:
-            print(f"  {'':26s} the same with every solve by the general LU (before): {b['lu_seconds']:.3f}s "
+            print(f"  {'':26s} the same with every solve by the general LU: {b['lu_seconds']:.3f}s "
                   f"({b['lu_seconds'] / b['storm_seconds']:.1f}x Storm; SCC order = {b['seconds'] / b['lu_seconds']:.2f}x it), "
                   f"value {b['lu_value']:.10g}")
+            print(f"  {'':26s} the same re-solving every policy whole: {b['whole_seconds']:.3f}s "
+                  f"({b['whole_seconds'] / b['storm_seconds']:.1f}x Storm; changed states' ancestors only = "
+                  f"{b['seconds'] / b['whole_seconds']:.2f}x it), value {b['whole_value']:.10g}")
     return 0
 
 
