@@ -1,4 +1,4 @@
-"""Helpers of the navigation tests: where the original study's data is, and its rounding."""
+"""Helpers of the tests that read ../shared: where it is, the original study's data, its rounding."""
 
 from __future__ import annotations
 
@@ -12,10 +12,14 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
-def shared_dir() -> Path:
+def shared_root() -> Path:
+    """../shared beside the checkout, or $EXPLAINABLE_NAV_SHARED."""
     env = os.environ.get("EXPLAINABLE_NAV_SHARED")
-    base = Path(env) if env else REPO.parent / "shared"
-    return base / "xplanning"
+    return Path(env) if env else REPO.parent / "shared"
+
+
+def shared_dir() -> Path:
+    return shared_root() / "xplanning"
 
 
 XPLANNING = shared_dir()

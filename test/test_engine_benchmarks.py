@@ -5,18 +5,14 @@ values as re-solving every step whole. Skipped when the folder is absent (a user
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from explainable_nav.core import solve
 from explainable_nav.core.mdp_file import load_mdp
+from nav_helpers import shared_root
 
-REPO = Path(__file__).resolve().parents[1]
-_env = os.environ.get("EXPLAINABLE_NAV_SHARED")
-BENCHMARKS = (Path(_env) if _env else REPO.parent / "shared") / "benchmarks"
+BENCHMARKS = shared_root() / "benchmarks"
 pytestmark = pytest.mark.skipif(not (BENCHMARKS / "README.md").is_file(),
                                 reason=f"the benchmark models are not at {BENCHMARKS} "
                                        "(set EXPLAINABLE_NAV_SHARED to the folder holding benchmarks/)")
