@@ -239,7 +239,7 @@ def revalue(mdp: MDP, policy: np.ndarray, cost: np.ndarray, J: np.ndarray, chang
 
     A state whose chain never reaches a changed state follows the same chain as before, so its
     value is still ``J``; only the ancestors of ``changed`` (themselves included) are solved for,
-    with the others' values as constants. Policy iteration's later steps change a few states
+    with the others' values as constants. Policy iteration's later steps often change a few states
     near the goal, so this is a solve on a few hundred states instead of all of them (wlan2:
     393 and 2 of 28,480). When more than :data:`REVALUE_SHARE` of the states are ancestors, the
     whole solve is the cheaper one.
