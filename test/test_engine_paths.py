@@ -47,25 +47,28 @@ def problem(mdp, frac):
     return rows, cost, res, lo + frac * (hi - lo)
 
 
-def brute_force(mdp, cost, res, theta):
-    """The least cost over every simple path s0 -> goal meeting the bounds (inf if none)."""
-    best = np.inf
-    dst = mdp.P.indices
+def simple_paths(mdp):
+    """Every simple path s0 -> goal, as its rows in order."""
+    dst, out = mdp.P.indices, []
 
-    def walk(s, seen, c, r):
-        nonlocal best
+    def walk(s, seen, rows):
         if mdp.goal[s]:
-            if np.all(r <= theta + 1e-9):
-                best = min(best, c)
+            out.append(np.array(rows, dtype=np.int64))
             return
         for row in mdp.rows(s):
             t = int(dst[row])
             if t not in seen:
-                walk(t, seen | {t}, c + cost[row], r + res[:, row])
+                walk(t, seen | {t}, rows + [row])
 
     s0 = int(np.flatnonzero(mdp.initial)[0])
-    walk(s0, {s0}, 0.0, np.zeros(res.shape[0]))
-    return best
+    walk(s0, {s0}, [])
+    return out
+
+
+def brute_force(mdp, cost, res, theta):
+    """The least cost over every simple path s0 -> goal meeting the bounds (inf if none)."""
+    return min((float(cost[p].sum()) for p in simple_paths(mdp) if np.all(res[:, p].sum(axis=1) <= theta + 1e-9)),
+               default=np.inf)
 
 
 def path_value(mdp, found, cost, res, theta):
@@ -206,24 +209,6 @@ def test_path_evaluation_falls_back_where_the_shortcut_does_not_hold():
     assert not policy_module._follows_once(m, sure, np.array([m.row_of("s", "sure"), m.row_of("a", "back")]))
     _same_evaluation(left, evaluate(m, sure))
     assert left.qa["t"] == pytest.approx(3.0)
-
-
-def simple_paths(mdp):
-    """Every simple path s0 -> goal, as its rows in order."""
-    dst, out = mdp.P.indices, []
-
-    def walk(s, seen, rows):
-        if mdp.goal[s]:
-            out.append(np.array(rows, dtype=np.int64))
-            return
-        for row in mdp.rows(s):
-            t = int(dst[row])
-            if t not in seen:
-                walk(t, seen | {t}, rows + [row])
-
-    s0 = int(np.flatnonzero(mdp.initial)[0])
-    walk(s0, {s0}, [])
-    return out
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
