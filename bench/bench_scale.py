@@ -24,7 +24,7 @@ Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optim
 value beside Storm's (read from that folder's README at run time), relative difference, and for
 the total-cost models the same policy iteration with every solve by the general LU (the engine
 before the SCC-order solve) and with every policy's values re-solved whole (before the re-solve of
-the changed states' ancestors only), in the same run.
+the changed states' ancestors only), in the same run, taking turns with the engine's own.
 
 Every figure is the median of --repeat runs (one run for 100k);
 the machine is shared, so compare ratios measured in the same run rather than absolute times.
@@ -33,6 +33,7 @@ the machine is shared, so compare ratios measured in the same run rather than ab
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import resource
@@ -42,6 +43,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Iterator
+from unittest import mock
 
 import numpy as np
 
@@ -211,81 +214,64 @@ def storm_table(shared: Path) -> dict[str, tuple[float, float]]:
     return out
 
 
-def _general_lu_solves():
-    """A context in which every chain solve of the engine uses SuperLU's general (COLAMD) LU, as
-    policy iteration did before the SCC-order solve: the baseline measured in the same run."""
-    import contextlib
-
+@contextlib.contextmanager
+def _general_lu_solves() -> Iterator[None]:
+    """Every chain solve of the engine by SuperLU's general (COLAMD) LU, as policy iteration did
+    before the SCC-order solve: the baseline measured in the same run."""
     from explainable_nav.core import chain, policy, solve
 
-    @contextlib.contextmanager
-    def ctx():
-        saved = solve.solve_transient, policy.solve_transient
-        solve.solve_transient = policy.solve_transient = chain.solve_transient_lu
-        try:
-            yield
-        finally:
-            solve.solve_transient, policy.solve_transient = saved
-
-    return ctx()
+    lu = chain.solve_transient_lu
+    with mock.patch.object(solve, "solve_transient", lu), mock.patch.object(policy, "solve_transient", lu):
+        yield
 
 
-def _whole_re_solves():
-    """A context in which policy iteration re-solves every policy's values whole, as before
-    ``solve.revalue`` solved only the changed states' ancestors: the baseline in the same run."""
-    import contextlib
-
+@contextlib.contextmanager
+def _whole_re_solves() -> Iterator[None]:
+    """Policy iteration re-solving every policy's values whole, as before ``solve.revalue``
+    solved only the changed states' ancestors: the baseline measured in the same run."""
     from explainable_nav.core import solve
 
-    @contextlib.contextmanager
-    def ctx():
-        saved = solve.revalue
-        solve.revalue = lambda mdp, policy, cost, J, changed: solve.policy_values(mdp, policy, cost)
-        try:
-            yield
-        finally:
-            solve.revalue = saved
-
-    return ctx()
+    with mock.patch.object(solve, "revalue", lambda mdp, pol, cost, J, changed: solve.policy_values(mdp, pol, cost)):
+        yield
 
 
 def benchmarks(shared: Path, time_limit: float, repeat: int = 3) -> list[dict]:
     """Per model: the optimum's time (median of ``repeat``, each on a freshly loaded model, so no
     per-model cache helps) and, for the total-cost ones, the same with every solve by the
-    general LU."""
+    general LU and with every policy re-solved whole; the three take turns, so that the
+    machine's drift moves them alike."""
     from explainable_nav.core.mdp_file import load_mdp
     from explainable_nav.core.model import ModelError
     from explainable_nav.core.solve import optimal_plan
 
+    def run(m):
+        t0 = time.perf_counter()
+        try:
+            return optimal_plan(m, time_limit=time_limit).cost, "", time.perf_counter() - t0
+        except ModelError as exc:
+            return float("nan"), str(exc), time.perf_counter() - t0
+
+    baselines = {"lu": _general_lu_solves, "whole": _whole_re_solves}  # total cost only
     rows = []
     for name, (value, storm_s) in storm_table(shared).items():
         t0 = time.perf_counter()
         mf = load_mdp(shared / name)
         t_load = time.perf_counter() - t0
-        models = [mf.mdp] + [load_mdp(shared / name).mdp for _ in range(repeat - 1)]
-
-        def run(m):
-            t0 = time.perf_counter()
-            try:
-                return optimal_plan(m, time_limit=time_limit).cost, "", time.perf_counter() - t0
-            except ModelError as exc:
-                return float("nan"), str(exc), time.perf_counter() - t0
-
-        runs = [run(m) for m in models]
-        ours, note, _ = runs[-1]
-        t = statistics.median(r[2] for r in runs)
+        ways = {"ours": contextlib.nullcontext, **(baselines if mf.mdp.criterion.value == "total" else {})}
+        runs: dict[str, list] = {key: [] for key in ways}
+        for i in range(repeat):
+            for key, way in ways.items():
+                m = mf.mdp if i == 0 and key == "ours" else load_mdp(shared / name).mdp
+                with way():
+                    runs[key].append(run(m))
+        ours, note, _ = runs["ours"][-1]
+        t = statistics.median(r[2] for r in runs["ours"])
         row = {"file": name, "states": mf.mdp.n_states, "rows": mf.mdp.n_rows, "load": t_load,
                "seconds": t, "storm_seconds": storm_s, "ratio_storm": t / storm_s, "value": ours,
                "storm_value": value, "rel_diff": abs(ours - value) / abs(value), "note": note}
-        if mf.mdp.criterion.value == "total":
-            with _general_lu_solves():
-                lu = [run(load_mdp(shared / name).mdp) for _ in range(repeat)]
-            row["lu_seconds"] = statistics.median(r[2] for r in lu)
-            row["lu_value"] = lu[-1][0]
-            with _whole_re_solves():
-                whole = [run(load_mdp(shared / name).mdp) for _ in range(repeat)]
-            row["whole_seconds"] = statistics.median(r[2] for r in whole)
-            row["whole_value"] = whole[-1][0]
+        for key in ways.keys() - {"ours"}:
+            row[f"{key}_seconds"] = statistics.median(r[2] for r in runs[key])
+            row[f"{key}_value"] = runs[key][-1][0]
         rows.append(row)
     return rows
 
