@@ -25,6 +25,7 @@ COMMANDS = {
     "prefer": "prefer",
     "render": "render",
     "replay": "replay",
+    "report": "report",
     "recover": "recover",
     "bringup": "bringup",
     "demo": "demo",

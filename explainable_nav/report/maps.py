@@ -1,0 +1,80 @@
+"""Each distinct map of a run drawn once, as a small PNG, with the affine map from the map's
+coordinates to the picture's pixels, so that routes are drawn over it as SVG (a few hundred
+bytes a route instead of a picture per plan).
+
+>>> from explainable_nav.report.model import MapData
+>>> m = MapData((("a", 0.0, 0.0, "public"), ("b", 4.0, 2.0, "private")), (("a", "b", 4.5, "dense"),))
+>>> p = draw(m)
+>>> p.png[:4] == b"\\x89PNG" and p.width > 0 and p.height > 0
+True
+>>> x0, y0 = p.pixel(0.0, 0.0); x1, y1 = p.pixel(4.0, 2.0)
+>>> x1 > x0 and y1 < y0  # east is right, north is up
+True
+"""
+
+from __future__ import annotations
+
+import io
+from collections import namedtuple
+from dataclasses import dataclass
+
+from explainable_nav.navigation.pictures import DrawnPlan, render
+from explainable_nav.report.model import MapData
+
+#: Pictures stay small: the report holds one per distinct map, and a page may hold many maps.
+MAX_WIDTH_PX, MAX_HEIGHT_PX, MAX_DPI = 900.0, 620.0, 100.0
+#: Above this many locations (a lattice roadmap) the ids would hide the map: no labels.
+MAX_LABELLED = 80
+
+_Location = namedtuple("_Location", "id x y area")
+_Corridor = namedtuple("_Corridor", "a b length density")
+
+
+@dataclass(frozen=True)
+class MapPicture:
+    """A map as a PNG; ``pixel`` turns map coordinates into the PNG's pixels (y down)."""
+
+    png: bytes
+    width: int
+    height: int
+    scale_x: float
+    offset_x: float
+    scale_y: float
+    offset_y: float
+    box: tuple[float, float, float, float]  # the map panel in pixels: left, top, width, height
+
+    def pixel(self, x: float, y: float) -> tuple[float, float]:
+        return self.scale_x * x + self.offset_x, self.scale_y * y + self.offset_y
+
+
+def draw(m: MapData) -> MapPicture:
+    """The map alone (no route), with the legend of its areas and obstacles, downsampled."""
+    import matplotlib.pyplot as plt
+
+    nav = _Nav(tuple(_Location(*loc) for loc in m.locations), tuple(_Corridor(*c) for c in m.corridors))
+    fig = render(nav, [DrawnPlan("", ())], labels=len(m.locations) <= MAX_LABELLED)
+    try:
+        w_in, h_in = fig.get_size_inches()
+        dpi = min(MAX_DPI, MAX_WIDTH_PX / w_in, MAX_HEIGHT_PX / h_in)
+        fig.set_dpi(dpi)
+        fig.canvas.draw()  # the axes' final place (equal aspect) is known only after a draw
+        ax = fig.axes[0]
+        height = fig.bbox.height
+        (px0, py0), (px1, py1) = ax.transData.transform([(0.0, 0.0), (1.0, 1.0)])
+        bb = ax.get_window_extent()
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    # matplotlib's y grows upwards from the bottom; the PNG's downwards from the top.
+    return MapPicture(buffer.getvalue(), int(round(fig.bbox.width)), int(round(height)),
+                      px1 - px0, px0, -(py1 - py0), height - py0,
+                      (bb.x0, height - bb.y1, bb.width, bb.height))
+
+
+@dataclass(frozen=True)
+class _Nav:
+    """What :func:`render` reads of a map: its locations and corridors."""
+
+    locations: tuple
+    corridors: tuple
