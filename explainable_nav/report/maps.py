@@ -57,13 +57,14 @@ def draw(m: MapData) -> MapPicture:
         w_in, h_in = fig.get_size_inches()
         dpi = min(MAX_DPI, MAX_WIDTH_PX / w_in, MAX_HEIGHT_PX / h_in)
         fig.set_dpi(dpi)
-        fig.canvas.draw()  # the axes' final place (equal aspect) is known only after a draw
+        buffer = io.BytesIO()
+        # After the save's draw, at the figure's own dpi, the axes sit where the PNG has them
+        # (the equal aspect is applied while drawing): one draw, not two.
+        fig.savefig(buffer, format="png", dpi=dpi)
         ax = fig.axes[0]
         height = fig.bbox.height
         (px0, py0), (px1, py1) = ax.transData.transform([(0.0, 0.0), (1.0, 1.0)])
         bb = ax.get_window_extent()
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=dpi)
     finally:
         plt.close(fig)
     # matplotlib's y grows upwards from the bottom; the PNG's downwards from the top.

@@ -123,7 +123,7 @@ class _Reader:
         self.events: list[Event] = []
         self.plans: list[PlanView] = []
         self.changes: list[ChangeView] = []
-        self.plan_msgs: dict[int, tuple[Recorded, Any]] = {}  # planner -> explainer plans (no words)
+        self.plan_recs: list[Recorded] = []  # planner -> explainer plans (no words)
         self.change_msgs: list[tuple[Recorded, Any]] = []
         self.explained: dict[int, Any] = {}  # plan id -> the Explanation message (words or not)
         self.plan_maps: dict[int, str | None] = {}
@@ -139,13 +139,18 @@ class _Reader:
             rel = split_topic(rec.topic)
             if rel is None:
                 continue
+            if rel[1] == PLAN_TOPIC:
+                self._on_explainable_nav_plan(rec)
+                continue
             handler = getattr(self, "_on_" + rel[1].replace("/", "_"), None)
             if handler is not None:
                 handler(rec, rec.message())
         # The planner's plans the explainer did not record (its file not given): shown without words.
-        for plan_id, (rec, msg) in sorted(self.plan_msgs.items()):
-            if plan_id not in self.explained:
-                self._plan(rec, msg, answer=False)
+        if len(self.plan_recs) > len(self.explained):
+            for rec in self.plan_recs:
+                msg = rec.message()
+                if int(msg.plan_id) not in self.explained:
+                    self._plan(rec, msg, answer=False)
         told = {(c.previous_plan_id, c.new_plan_id) for c in self.changes}
         for rec, msg in self.change_msgs:
             if (msg.previous_plan_id, msg.new_plan_id) not in told and not msg.same_plan:
@@ -164,8 +169,8 @@ class _Reader:
         chosen = [c for c in self.contexts if c.plan_id <= plan_id]
         return (chosen or self.contexts or [None])[-1]
 
-    def _on_explainable_nav_plan(self, rec: Recorded, msg: Any) -> None:
-        self.plan_msgs.setdefault(int(msg.plan_id), (rec, msg))
+    def _on_explainable_nav_plan(self, rec: Recorded) -> None:
+        self.plan_recs.append(rec)  # decoded only if the explainer's words for it are missing
 
     def _on_explainable_nav_explanation(self, rec: Recorded, msg: Any) -> None:
         if msg.text:
