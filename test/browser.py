@@ -109,12 +109,12 @@ def load(html_file: Path, script: str, width: int = 1280, height: int = 1600) ->
     # Both ends are moved above fd 4 first, so that putting them on 3 and 4 cannot overwrite one.
     to_chrome_r, from_chrome_w = _above(to_chrome_r, 4), _above(from_chrome_w, 4)
 
-    def wire() -> None:  # in the child: fd 3 = its commands, fd 4 = its answers (kept by pass_fds)
-        os.dup2(to_chrome_r, 3)
+    def wire() -> None:  # in the child: fd 3 = its commands, fd 4 = its answers
+        os.dup2(to_chrome_r, 3)  # inheritable, unlike every fd Python opened (those close at exec)
         os.dup2(from_chrome_w, 4)
 
     proc = subprocess.Popen([exe, *FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}"],
-                            pass_fds=(3, 4), preexec_fn=wire,
+                            close_fds=False, preexec_fn=wire,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     os.close(to_chrome_r)
     os.close(from_chrome_w)

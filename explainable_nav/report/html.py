@@ -31,7 +31,7 @@ vertical-align:top}th{background:#eef}td.n{text-align:right;font-variant-numeric
 .warn{background:#fff3cd;border:1px solid #e0b400;padding:6px 10px}.ending{color:#444}
 details{margin:4px 0}summary{cursor:pointer}details.plan,details.change{border:1px solid #ddd;
 padding:4px 10px;border-radius:4px}.panels{display:flex;flex-wrap:wrap;gap:10px}
-figure{margin:4px 0;width:360px}figure.wide{width:540px}figure svg{width:100%;height:auto;border:1px solid #ddd}
+figure{margin:4px 0;width:360px}figure.wide{width:500px}figure svg{width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:13px}.words{white-space:pre-wrap;background:#f6f6fb;border-left:4px solid #335;
 padding:6px 10px;margin:6px 0}.kind{font-weight:600;white-space:nowrap}.k-error{color:#b00}
 .k-re-plan{color:#a55a00}.k-preference{color:#5e3c99}.k-end{color:#555}.when{white-space:nowrap;color:#555}

@@ -26,8 +26,12 @@ class MapData:
     @property
     def key(self) -> str:
         """Equal maps have equal keys: a map re-sent with every plan is drawn once."""
-        text = json.dumps([self.locations, self.corridors, self.lattice])
-        return hashlib.sha1(text.encode()).hexdigest()[:12]
+        cached = self.__dict__.get("_key")
+        if cached is None:
+            text = json.dumps([self.locations, self.corridors, self.lattice])
+            cached = hashlib.sha1(text.encode()).hexdigest()[:12]
+            object.__setattr__(self, "_key", cached)
+        return cached
 
     def length(self, a: str, b: str) -> float | None:
         """The corridor's length between two locations (either way), None when there is none."""

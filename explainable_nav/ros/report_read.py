@@ -429,7 +429,7 @@ def _qa_label(name: str, q: dict[str, Any] | None) -> str:
     noun = q.get("noun") or name
     if q.get("kind") == "count":
         return f"{q.get('event') or noun}s (expected)" if q.get("event") else noun
-    unit = q.get("unit_plural") or q.get("unit")
+    unit = q.get("unit_plural") or (f"{q['unit']}s" if q.get("unit") else None)
     return f"{noun} ({unit})" if unit else noun
 
 

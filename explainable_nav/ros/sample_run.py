@@ -81,8 +81,10 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
         nonlocal last_context
         context_text = convert.context_of(solved, lattice=lattice)
         context = convert.parse_context(context_text)
-        if context_text != last_context:
-            last_context = context_text
+        # As the planner does: the context again only when the map or the settings changed
+        same = json.dumps({k: v for k, v in json.loads(context_text).items() if k != "plan_id"}, sort_keys=True)
+        if same != last_context:
+            last_context = same
             record(names.CONTEXT, context_msg(json.loads(context_text), Header(frame_id="map")), LATCHED, at + 2)
         plan = convert.solved_msg(solved, header=Header(frame_id="map"))
         record(names.PLAN, plan, LATCHED, at + 3)
