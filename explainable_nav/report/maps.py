@@ -8,7 +8,7 @@ bytes a route instead of a picture per plan).
 >>> p.png[:4] == b"\\x89PNG" and p.width > 0 and p.height > 0
 True
 >>> x0, y0 = p.pixel(0.0, 0.0); x1, y1 = p.pixel(4.0, 2.0)
->>> x1 > x0 and y1 < y0  # east is right, north is up
+>>> bool(x1 > x0 and y1 < y0)  # east is right, north is up
 True
 """
 
