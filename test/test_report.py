@@ -259,3 +259,39 @@ def test_the_study_floor_reports(tmp_path) -> None:
     assert run.summary.distance == pytest.approx(
         sum(route_length(x) for x in made.solved if x.plan_id not in made.replaced))
     assert all(html.escape(t) in write_report([run]) for t in made.texts + made.change_texts)
+
+
+def test_service_questions_and_answers_are_on_the_timeline(tmp_path) -> None:
+    made = write_sample_run(tmp_path / "q.mcap", floor(), "lobby", ["lab", "cafe"], explain_at=[1], check_at=[0])
+    [run] = read_runs([made.path])
+    kinds = [(e.kind, e.text) for e in run.events]
+    assert ("question", "is the plan right for these priorities? (travel_time 1, collision 500, intrusiveness 1)") \
+        in kinds
+    said = "yes, the plan is also the best for them" if made.aligned[0] else "no: another plan would save"
+    assert any(k == "answer" and t.startswith("preference check: " + said) for k, t in kinds)
+    [answer] = [p for p in run.plans if p.answer]
+    assert answer.text == made.answers[0] and answer.plan_id == 2
+    assert any(e.kind == "answer" and e.anchor == answer.anchor for e in run.events)
+    assert run.summary.explanations == len(made.texts) + 1
+    assert f'id="robot-1-{answer.anchor}"' in write_report([run])
+
+
+def test_a_patrol_reports_its_round(tmp_path) -> None:
+    made = write_sample_run(tmp_path / "patrol.mcap", floor(), "h1", [("h1", "h3", "n2")])
+    [run] = read_runs([made.path])
+    [plan] = run.plans
+    assert plan.criterion == "average" and plan.goal == "" and plan.text == made.texts[0]
+    assert run.summary.goals == 1 and run.summary.distance == pytest.approx(route_length(made.solved[0]))
+    assert any(e.kind == "goal" and e.text.startswith("patrol h1 → h3 → n2") for e in run.events)
+    assert html.escape(made.texts[0]) in write_report([run])
+
+
+def test_every_timeline_link_has_its_section(sample: SampleRun) -> None:
+    [run] = read_runs([sample.path])
+    page = write_report([run])
+    links = re.findall(r'<a href="#(robot-1-[^"]+)"', page)
+    assert links and all(f'id="{target}"' in page for target in links)
+    error = next(e for e in run.events if e.kind == "error")
+    plan_id = int(re.match(r"plan (\d+):", error.text).group(1))
+    refused = next(e for e in run.events if e.kind == "goal" and e.text.endswith(f"plan {plan_id}"))
+    assert refused.anchor == "" and plan_id not in [p.plan_id for p in run.plans]

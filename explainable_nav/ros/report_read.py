@@ -157,7 +157,10 @@ class _Reader:
                 self._change(rec, msg)
         self.plans.sort(key=lambda p: p.stamp_ns)
         self.changes.sort(key=lambda c: c.stamp_ns)
-        self.events.sort(key=lambda e: e.stamp_ns)
+        # A link only to a section the page has (a refused goal has no plan to show).
+        shown = {p.anchor for p in self.plans} | {c.anchor for c in self.changes}
+        self.events = sorted((e if not e.anchor or e.anchor in shown else Event(e.stamp_ns, e.kind, e.text)
+                              for e in self.events), key=lambda e: e.stamp_ns)
 
     # --- contexts and plans ------------------------------------------------------------------
     def _on_explainable_nav_context(self, rec: Recorded, msg: Any) -> None:

@@ -27,13 +27,15 @@ from explainable_nav.ros import convert, names
 from explainable_nav.ros.common import EVENTS, LATCHED
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.plan_change import change_text, plan_change_msg
-from explainable_nav.ros.planning import Planning, Solved, plan_change_of
+from explainable_nav.ros.planning import Planning, Solved, plan_change_of, user_profile
 from explainable_nav.ros.recorder import McapRecorder
-from explainable_nav_msgs.msg import PlannerStatus, PreferAnswer, PreferQuery
+from explainable_nav_msgs.msg import PlannerStatus, PreferAnswer, PreferenceAnswer, PreferenceQuery, PreferQuery
 from explainable_nav_msgs.srv import Prefer
 
 SECOND = 1_000_000_000
 T0 = 1_765_000_000 * SECOND  # 2025-12-06 05:46:40 UTC
+#: A user who weighs collisions heavily (scaling constants per QA, as CheckPreference takes them).
+SAFETY_FIRST = {"travel_time": 1.0, "collision": 500.0, "intrusiveness": 1.0}
 
 
 @dataclass
@@ -47,18 +49,24 @@ class SampleRun:
     replaced: set[int] = field(default_factory=set)  # plan ids a re-plan replaced
     errors: int = 0
     corrections: int = 0
+    answers: list[str] = field(default_factory=list)  # the Explain service's answers' words
+    aligned: list[bool] = field(default_factory=list)  # each CheckPreference answer
 
 
-def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[str], *,
+def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[str | tuple[str, ...]], *,
                      namespace: str = "/", seconds_per_goal: float = 10.0, replan_at: Sequence[int] = (),
-                     prefer_at: Sequence[int] = (), error_at: Sequence[int] = (), lattice: bool = False,
+                     prefer_at: Sequence[int] = (), error_at: Sequence[int] = (), explain_at: Sequence[int] = (),
+                     check_at: Sequence[int] = (), lattice: bool = False,
                      planning: Planning | None = None, recorder: McapRecorder | None = None,
                      stamp0: int = T0) -> SampleRun:
     """Drive through ``goals`` from ``start``, one every ``seconds_per_goal``, recording as the nodes do.
 
     ``replan_at``: goal indices after whose plan the densest-free corridor on the route turns dense
     and the planner re-plans (a PlanChange and its words); ``prefer_at``: a user asks to prefer the
-    plan's first alternative, applied; ``error_at``: the goal is refused (an ERROR status).
+    plan's first alternative, applied; ``error_at``: the goal is refused (an ERROR status);
+    ``explain_at``: the Explain service is asked about the plan (its answer recorded);
+    ``check_at``: CheckPreference is asked with a safety-first user's weights. A goal written as
+    a tuple of location ids is a patrol of them (long-run average cost per round).
     """
     planning = planning or Planning()
     out = SampleRun(Path(path))
@@ -103,11 +111,13 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
             cache[key] = planning.solve(current, a, b, plan_id=pid)
         return dataclasses.replace(cache[key], plan_id=pid)
 
-    def request(pid: int, goal: str, current: NavMap, why: str, at: int) -> None:
-        loc = current.location(goal)
+    def request(pid: int, goal: str | tuple[str, ...], current: NavMap, why: str, at: int) -> None:
+        patrol = list(goal) if isinstance(goal, tuple) else []
+        loc = None if patrol else current.location(goal)
         record(names.REQUESTS, String(data=json.dumps(
-            {"plan_id": pid, "goal": [loc.x, loc.y], "start": here, "start_source": "pose", "patrol": [],
-             "reason": why, "why": why, "replan": "" if why == "goal" else why})), 10, at)
+            {"plan_id": pid, "goal": [loc.x, loc.y] if loc else None, "start": here, "start_source": "pose",
+             "patrol": patrol, "reason": why, "why": why, "replan": "" if why in ("goal", "patrol") else why})),
+            10, at)
         record(names.STATUS, PlannerStatus(state=PlannerStatus.SOLVING, plan_id=pid, message="solving"), LATCHED,
                at + 1)
 
@@ -125,9 +135,32 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
                        LATCHED, t + SECOND // 10)
                 out.errors += 1
                 continue
+            if isinstance(goal, tuple):  # a patrol: solved anew (the cache is for goals)
+                request(plan_id, goal, current, "patrol", t)
+                solved = planning.solve_patrol(current, goal, plan_id)
+                announce(solved, t)
+                here = goal[0]
+                continue
             request(plan_id, goal, current, "goal", t)
             solved = solve(current, here, goal, plan_id)
             announce(solved, t)
+            if i in explain_at:
+                answered = convert.solved_msg(solved, header=Header(frame_id="map"))
+                context = convert.parse_context(convert.context_of(solved, lattice=lattice))
+                answered.style, answered.text = "paper", convert.explanation_text(answered, context, "paper")
+                record(names.ANSWERS, answered, 10, t + 2 * SECOND)
+                out.answers.append(answered.text)
+            if i in check_at:
+                record(names.PREFERENCE_REQUESTS, PreferenceQuery(query_id=100 + i, qa_names=list(SAFETY_FIRST),
+                                                                  weights=list(SAFETY_FIRST.values())), 10,
+                       t + 2 * SECOND + 1)
+                check = planning.check_preference(solved, user_profile(list(SAFETY_FIRST),
+                                                                       list(SAFETY_FIRST.values())))
+                out.aligned.append(bool(check.aligned))
+                record(names.PREFERENCE_ANSWERS, PreferenceAnswer(
+                    query_id=100 + i, success=True, aligned=bool(check.aligned),
+                    score=float(check.user.cost(check.robot)), gain=max(0.0, float(check.gain["cost"])),
+                    message="aligned" if check.aligned else "not aligned"), 10, t + 2 * SECOND + 2)
             if i in prefer_at and solved.contrast.alternatives:
                 asked = Prefer.Request(plan_id=plan_id, alternative=1, apply=True)
                 record(names.PREFER_REQUESTS, PreferQuery(query_id=i + 1, plan_id=plan_id, alternative=1, apply=True),
