@@ -295,3 +295,16 @@ def test_every_timeline_link_has_its_section(sample: SampleRun) -> None:
     plan_id = int(re.match(r"plan (\d+):", error.text).group(1))
     refused = next(e for e in run.events if e.kind == "goal" and e.text.endswith(f"plan {plan_id}"))
     assert refused.anchor == "" and plan_id not in [p.plan_id for p in run.plans]
+
+
+def test_a_damaged_message_is_one_timeline_line_and_the_rest_reports(tmp_path) -> None:
+    with McapRecorder(tmp_path / "damaged.mcap", handle_signals=False) as rec:
+        made = write_sample_run(rec.path, floor(), "lobby", ["lab", "cafe"], recorder=rec)
+        rec.record_serialized("/explainable_nav/explanation", "explainable_nav_msgs/msg/Explanation",
+                              b"\x00\x01\x00\x00garbage", 10, stamp_ns=made.solved and 1_765_000_005 * 10 ** 9)
+        rec.record("/planner/requests", String(data="{not json"), 10, stamp_ns=1_765_000_006 * 10 ** 9)
+    [run] = read_runs([rec.path])
+    assert [p.text for p in run.plans] == made.texts
+    bad = [e.text for e in run.events if e.kind == "error"]
+    assert len(bad) == 2 and all("cannot be read" in t and t.endswith("skipped") for t in bad), bad
+    assert run.summary.errors == 0  # the robot made no error; the file was damaged

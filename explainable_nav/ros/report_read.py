@@ -143,8 +143,15 @@ class _Reader:
                 self._on_explainable_nav_plan(rec)
                 continue
             handler = getattr(self, "_on_" + rel[1].replace("/", "_"), None)
-            if handler is not None:
+            if handler is None:
+                continue
+            try:
                 handler(rec, rec.message())
+            except (ReplayError, ValueError, KeyError, TypeError, AttributeError) as exc:
+                # A damaged message costs its own line, not the report (JSON errors are ValueErrors).
+                reason = str(exc).split(": ", 1)[-1] if isinstance(exc, ReplayError) else f"{type(exc).__name__}: {exc}"
+                self.events.append(Event(rec.stamp_ns, ERROR, f"a {rec.type_name} on {rec.topic} cannot be read "
+                                         f"({reason}); skipped"))
         # The planner's plans the explainer did not record (its file not given): shown without words.
         if len(self.plan_recs) > len(self.explained):
             for rec in self.plan_recs:
