@@ -247,6 +247,18 @@ def test_a_lattice_roadmap_reports_without_labels(tmp_path) -> None:
     assert html.escape(made.texts[0]) in page
     route = re.search(r'<polyline points="([^"]+)"', page).group(1)
     assert len(route.split()) >= 2
+    # drawn as a lattice (one collection): each corridor's midpoint is on a drawn line, a
+    # midpoint where there is no corridor (the block's middle) is background
+    from PIL import Image
+
+    picture = draw(m)
+    image = np.asarray(Image.open(io.BytesIO(picture.png)).convert("L")).astype(int)
+    where = {i: (x, y) for i, x, y, _ in m.locations}
+    for a, b, _, _ in m.corridors[::97]:
+        px, py = picture.pixel((where[a][0] + where[b][0]) / 2, (where[a][1] + where[b][1]) / 2)
+        assert image[int(round(py)) - 1:int(round(py)) + 2, int(round(px)) - 1:int(round(px)) + 2].min() < 200
+    px, py = picture.pixel(30 * 0.25, 20 * 0.25)  # the block: rows 10..30, cols 25..35 of 0.25 m cells
+    assert image[int(py) - 2:int(py) + 3, int(px) - 2:int(px) + 3].min() > 240
 
 
 @needs_shared

@@ -198,11 +198,19 @@ def _changes(run: Run, rid: str, drawn: dict[str, MapPicture]) -> str:
 def _maps(run: Run, drawn: dict[str, MapPicture]) -> str:
     shown = "".join(f'<figure class="wide"><svg viewBox="0 0 {drawn[k].width} {drawn[k].height}" role="img" '
                     f'aria-label="map {k}"><use href="#map-{k}"/></svg><figcaption>map {k}: {len(m.locations)} '
-                    f"locations, {len(m.corridors)} corridors</figcaption></figure>"
+                    f"locations, {len(m.corridors)} corridors{_lattice_key(m)}</figcaption></figure>"
                     for k, m in run.maps.items() if k in drawn)
     return (f'<section data-section="maps"><h3>Maps ({len(run.maps)})</h3><p>Each map the planner used, with its '
             f'legend (areas, obstacles).</p><div class="panels">{shown or "<p>No map was recorded.</p>"}</div>'
             "</section>")
+
+
+def _lattice_key(m) -> str:
+    from explainable_nav.report.maps import MAX_SINGLY_DRAWN
+
+    if len(m.corridors) <= MAX_SINGLY_DRAWN:
+        return ""
+    return " (drawn as a lattice: corridors coloured by their obstacles)"
 
 
 # --- drawing -----------------------------------------------------------------------------------

@@ -195,11 +195,11 @@ class _Reader:
         m = ctx.map if ctx else None
         qas = {q["name"]: q for q in (ctx.data.get("qas", ()) if ctx else ())}
         fastest = ctx.data.get("fastest") if ctx else None
-        routes = [RouteView(f"answer for plan {plan_id}" if answer else f"plan {plan_id}", _route_text(msg.solution),
+        routes = [RouteView(f"answer for plan {plan_id}" if answer else f"plan {plan_id}", _route_text(msg.solution, fastest, m),
                             _segments(msg.solution, m, fastest))]
         for i, alt in enumerate(msg.alternatives, 1):
             noun = (qas.get(alt.improves) or {}).get("noun") or alt.improves
-            routes.append(RouteView(f"alternative {i}: better {noun}", _route_text(alt.plan),
+            routes.append(RouteView(f"alternative {i}: better {noun}", _route_text(alt.plan, fastest, m),
                                     _segments(alt.plan, m, fastest), bool(alt.proven_optimal), float(alt.gap)))
         plans = [msg.solution] + [a.plan for a in msg.alternatives]
         names_ = tuple(v.name for v in msg.solution.qa)
@@ -387,10 +387,13 @@ def _moves(plan: Any) -> list[Any]:
     return [s for s in plan.policy if s.action_type == "moveTo" and s.target]
 
 
-def _route_text(plan: Any) -> str:
-    from explainable_nav.ros.convert import route
+def _route_text(plan: Any, fastest: float | None, m: MapData | None) -> str:
+    """The route as the words tell it (``=>`` at full speed; a lattice's straight runs as one leg)."""
+    from explainable_nav.ros.convert import describe_route
 
-    return " → ".join(route(plan))
+    positions = {i: (x, y) for i, x, y, _ in m.locations} if m is not None and m.lattice else None
+    text = describe_route(plan, fastest if fastest is not None and math.isfinite(fastest) else None, positions)
+    return text if len(text) <= 400 else text[:399] + "…"
 
 
 def _segments(plan: Any, m: MapData | None, fastest: float | None) -> tuple[Segment, ...]:
