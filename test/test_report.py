@@ -320,3 +320,13 @@ def test_a_damaged_message_is_one_timeline_line_and_the_rest_reports(tmp_path) -
     bad = [e.text for e in run.events if e.kind == "error"]
     assert len(bad) == 2 and all("cannot be read" in t and t.endswith("skipped") for t in bad), bad
     assert run.summary.errors == 0  # the robot made no error; the file was damaged
+
+
+def test_the_page_writer_imports_no_ros() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, explainable_nav.report.html, explainable_nav.report.maps, explainable_nav.report.model; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py', 'std_msgs')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out.stderr[-2000:] + out.stdout
