@@ -330,3 +330,13 @@ def test_the_page_writer_imports_no_ros() -> None:
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py', 'std_msgs')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stderr[-2000:] + out.stdout
+
+
+def test_an_old_recording_with_json_context_and_preferences_reports(tmp_path) -> None:
+    from test_replay_old_recordings import _old_recording
+
+    log, text = _old_recording(tmp_path / "old.mcap")
+    [run] = read_runs([log])
+    assert [p.text for p in run.plans] == [text] and run.plans[0].map_key in run.maps
+    assert any(e.kind == "question" and "travel_time 1" in e.text for e in run.events)
+    assert run.summary.goals == 1 and run.summary.explanations == 1
