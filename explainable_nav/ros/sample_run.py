@@ -24,7 +24,7 @@ from std_msgs.msg import Header, String
 from explainable_nav.navigation.change import ReplanReason
 from explainable_nav.navigation.map import Density, NavMap
 from explainable_nav.ros import convert, names
-from explainable_nav.ros.common import EVENTS, LATCHED
+from explainable_nav.ros.common import LATCHED
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.plan_change import change_text, plan_change_msg
 from explainable_nav.ros.planning import Planning, Solved, plan_change_of, user_profile
