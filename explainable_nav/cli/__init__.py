@@ -49,7 +49,9 @@ def _load(name: str):
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = argparse.ArgumentParser(prog="explainable-nav", description=__doc__.splitlines()[0])
+    from explainable_nav.cli.usage import OneLineParser
+
+    parser = OneLineParser(prog="explainable-nav", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     wanted = argv[0] if argv and argv[0] in COMMANDS else None
     for name in COMMANDS:

@@ -29,7 +29,7 @@ from typing import Any, Callable
 import numpy as np
 import yaml
 
-from explainable_nav.core.limits import limit, over_limit
+from explainable_nav.core.limits import clip, limit, over_limit
 from explainable_nav.errors import ModelError
 
 JSON_SUFFIXES = (".json",)
@@ -197,6 +197,11 @@ def _check_yaml_events(path: Path, text: str, error: type[ModelError]) -> None:
         elif isinstance(ev, yaml.ScalarEvent):
             size, anchor = 1, ev.anchor
         elif isinstance(ev, yaml.AliasEvent):
+            if any(open_anchor == ev.anchor for _, open_anchor in stack):
+                # `&a [*a]`: a value that contains itself, which the readers below would walk forever
+                raise error(_yaml_problem(path, ev.start_mark, f"alias *{clip(ev.anchor)} is inside the value "
+                                          f"&{clip(ev.anchor)} it names (a value that contains itself); "
+                                          "write the value out instead"))
             size, anchor = anchors.get(ev.anchor, 1), None
             added += size
             if added > max_alias:

@@ -142,5 +142,22 @@ def check_prices(prices: Mapping[str, Any], where: str = "cost") -> dict[str, fl
     return checked
 
 
-__all__ = ["LIMITS", "RANGES", "MAX_MAGNITUDE", "MIN_POSITIVE", "Limit", "Range", "limit", "over_limit",
-           "check_number", "check_prices"]
+#: The most characters of a client's string (a frame id, a QA or profile name, a style) an error
+#: echoes: a 1 MB name must not come back as a 1 MB log line, status or reply.
+ECHO_LIMIT = 80
+
+
+def clip(text: object, limit: int = ECHO_LIMIT) -> str:
+    """``text`` as given when short, else its first ``limit`` characters and its true length.
+
+    >>> clip("map")
+    'map'
+    >>> clip("x" * 1_000_000)
+    'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (1000000 characters in all)'
+    """
+    s = text if isinstance(text, str) else str(text)
+    return s if len(s) <= limit else f"{s[:limit]}... ({len(s)} characters in all)"
+
+
+__all__ = ["LIMITS", "RANGES", "MAX_MAGNITUDE", "MIN_POSITIVE", "ECHO_LIMIT", "Limit", "Range", "limit",
+           "over_limit", "check_number", "check_prices", "clip"]

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import Callable
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
@@ -48,8 +49,8 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.limits import limit, over_limit
-from explainable_nav.core.model import (MDP, QA, Action, Criterion, QAKind, State, _check_structure, build_mdp,
-                                        check_probability)
+from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterion, QAKind, State, _check_structure,
+                                        build_mdp, check_probability)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
@@ -85,6 +86,24 @@ def resolve_profile(profile: Profile, nav: NavMap, domain: DomainConstants) -> C
     if isinstance(profile, PriceProfile):
         return profile.to_cost_profile(hi)
     return profile.resolve(hi)
+
+
+def cost_range_error(profile: CostProfile, field: Callable[[str], str], per_unit: bool) -> str | None:
+    """Why a resolved profile cannot give a plan on its map, or None. A move costs at most the sum
+    of the scaling constants k (each QA's value is at most its max step value ``hi``): beyond
+    ``MAX_MAGNITUDE`` the solvers lose exactness, and every plan would fail with a state's name.
+    The message names the QA with the largest share (``field(qa)``: the parameter or the file's
+    field) and the most it may be given the others; ``per_unit``: the field is a price per unit
+    (k / scale), else the scaling constant k itself."""
+    total = sum(o.k for o in profile.objectives)
+    if total <= MAX_MAGNITUDE:
+        return None
+    worst = max(profile.objectives, key=lambda o: o.k)
+    room = max(MAX_MAGNITUDE - (total - worst.k), 0.0)
+    most, now = (room / worst.scale, worst.k / worst.scale) if per_unit else (room, worst.k)
+    return (f"{field(worst.qa)}: {now:.6g} makes one move cost up to {total:.3g} on this map, beyond "
+            f"{MAX_MAGNITUDE:g} where the solvers lose exactness; give {worst.qa} a value in 0 .. {most:.6g} "
+            "(with the other prices as they are), or lower all prices together")
 
 
 def make_qas(profile: CostProfile, domain: DomainConstants) -> tuple[QA, ...]:
@@ -138,8 +157,15 @@ class NavProblem:
 def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) -> NavProblem:
     """The :class:`NavProblem` of a mission on a map."""
     domain = domain or DomainConstants()
-    profile = resolve_profile(mission.profile, nav, domain)
     where = str(mission.source) if mission.source else "mission"
+    if nav.graph.number_of_edges() == 0:  # else the profile's max step of travel time, 0 s, is the error
+        raise MapError(f"{where}: map '{nav.name}' has no corridors, so the robot cannot move; give the map "
+                       "corridors between its locations")
+    profile = resolve_profile(mission.profile, nav, domain)
+    priced = isinstance(mission.profile, PriceProfile)
+    too_big = cost_range_error(profile, lambda qa: f"{where}: profile.{'prices.' if priced else ''}{qa}", priced)
+    if too_big:
+        raise MapError(too_big)
     nav.require(mission.start, f"{where}: start")
     if mission.is_patrol:
         for i, w in enumerate(mission.waypoints):

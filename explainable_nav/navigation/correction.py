@@ -13,6 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from explainable_nav.core.inverse import Correction, infer_weights, plans_that_change
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan
@@ -38,15 +39,16 @@ def choose(contrast: Contrast, choice: str | int) -> Plan:
         raise ModelError("choose: the plan has no alternatives to choose from")
     text = str(choice).strip()
     if text.lstrip("-").isdigit():
-        n = int(text)
-        if not 1 <= n <= len(alts):
-            raise ModelError(f"choose: alternative {n} does not exist; give 1..{len(alts)} or a QA in "
+        # int() refuses 4,300 digits and more; any number that long is out of range anyway
+        n = int(text) if len(text) <= 20 else None
+        if n is None or not 1 <= n <= len(alts):
+            raise ModelError(f"choose: alternative {clip(text)} does not exist; give 1..{len(alts)} or a QA in "
                              f"{', '.join(a.improves for a in alts)}")
         return alts[n - 1].plan
     for a in alts:
         if a.improves == text:
             return a.plan
-    raise ModelError(f"choose: no alternative improves '{text}'; give one of "
+    raise ModelError(f"choose: no alternative improves '{clip(text)}'; give one of "
                      f"{', '.join(a.improves for a in alts)} or a number 1..{len(alts)}")
 
 

@@ -22,6 +22,7 @@ from typing import Iterable, Sequence
 import networkx as nx
 import numpy as np
 
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
 
 
@@ -233,7 +234,7 @@ class NavMap:
 
     def require(self, loc_id: str, field: str = "location") -> None:
         if loc_id not in self.graph:
-            raise MapError(f"{field}: unknown location '{loc_id}'{suggest(loc_id, self.graph.nodes)}; "
+            raise MapError(f"{field}: unknown location '{clip(loc_id)}'{suggest(loc_id, self.graph.nodes)}; "
                            f"the map '{self.name}' has {len(self.graph)} locations")
 
     def require_path(self, start: str, goal: str, field: str = "goal") -> None:

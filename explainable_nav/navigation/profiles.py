@@ -27,6 +27,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.map import MapError
 
@@ -50,7 +51,7 @@ def qa_name(name: Any, where: str) -> str:
     alias = text.replace("-", "_").replace(" ", "_").lower()
     if alias in QA_NAMES:
         return alias
-    raise MapError(f"{where}: unknown QA '{name}'; use one of {', '.join(QA_NAMES)}")
+    raise MapError(f"{where}: unknown QA '{clip(name)}'; use one of {', '.join(QA_NAMES)}")
 
 
 def _number(value: Any, where: str, positive: bool = False, minimum: float | None = 0.0) -> float:

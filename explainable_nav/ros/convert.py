@@ -25,6 +25,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from explainable_nav.core.alternatives import differences
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import MDP, QA, ModelError, QAKind
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan, SkipReason, optimality_phrase
@@ -351,7 +352,7 @@ def grid_msg(grid: Grid, stamp: Time | None = None) -> OccupancyGrid:
 def pose_xy(pose: Pose, frame_id: str, expected_frame: str = "map", name: str = "pose") -> tuple[float, float]:
     """The (x, y) of a pose, after checking its frame and that it is finite."""
     if frame_id.lstrip("/") != expected_frame:
-        raise ModelError(f"{name}: frame '{frame_id}' is not '{expected_frame}'; send the pose in the "
+        raise ModelError(f"{name}: frame '{clip(frame_id)}' is not '{expected_frame}'; send the pose in the "
                          f"'{expected_frame}' frame (as RViz does with Fixed Frame = {expected_frame})")
     x, y = float(pose.position.x), float(pose.position.y)
     if not (math.isfinite(x) and math.isfinite(y)):

@@ -31,6 +31,7 @@ from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
@@ -64,7 +65,7 @@ class ExplainerNode(Node):
         declare(self, "record", False, "Record inputs and outputs to MCAP", True)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
         if self._p("style") not in STYLES:
-            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
+            raise ModelError(f"style: '{clip(self._p('style'))}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
         self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
@@ -130,7 +131,7 @@ class ExplainerNode(Node):
     def _validate(self, params: list) -> SetParametersResult:
         for p in params:
             if p.name == "style" and p.value not in STYLES:
-                reason = f"style: '{p.value}' is not one of {', '.join(STYLES)}"
+                reason = f"style: '{clip(p.value)}' is not one of {', '.join(STYLES)}"
                 self.get_logger().error(reason)
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -153,6 +154,10 @@ class ExplainerNode(Node):
     def _on_status(self, msg: PlannerStatus) -> None:
         """The planner failed a request newer than the plan shown: that plan is stale; clear it."""
         with self._lock:
+            if msg.plan_id == 0:
+                # A planner that has had no request yet: one (re)started. Its plan ids begin at 1
+                # again, so a failure of the last run must not hide its plans (plan 1 < plan 40).
+                self._failed_id = 0
             shown = self._latest
             stale = msg.state == PlannerStatus.ERROR and shown is not None and msg.plan_id > shown.plan_id
             if stale:

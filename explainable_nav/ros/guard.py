@@ -25,7 +25,11 @@ import logging
 import traceback
 from typing import Any, Callable, TypeVar
 
+from explainable_nav.core.limits import clip
 from explainable_nav.errors import ExplainableNavError
+
+#: The longest refusal a status, log line or reply carries (a map's list of locations may be long)
+MESSAGE_LIMIT = 2000
 
 T = TypeVar("T")
 _log = logging.getLogger(__name__)
@@ -35,11 +39,9 @@ def failure_reason(exc: BaseException) -> str:
     """What a refusal says: an :class:`~explainable_nav.errors.ExplainableNavError`'s own words
     (bad input, or a service not there yet), anything else as an internal error."""
     if isinstance(exc, ExplainableNavError):
-        return str(exc)
-    detail = str(exc)
-    if len(detail) > 300:  # a repr of a huge value must not flood the status topic
-        detail = detail[:300] + "..."
-    return f"internal error: {type(exc).__name__}: {detail}"
+        # each echoed client string is cut where it is quoted; this bounds any that were not
+        return clip(str(exc), MESSAGE_LIMIT)
+    return f"internal error: {type(exc).__name__}: {clip(str(exc), 300)}"
 
 
 def guarded(report: Callable[[str], Any], what: str, callback: Callable[..., T],

@@ -81,3 +81,11 @@ class ErrorOnce:
         new = message is not None and message != self._last
         self._last = message
         return new
+
+
+def on_roadmap(snapper: Any, xy: tuple[float, float], tolerance: float, topic: str) -> None:
+    """Refuse a pose farther than ``tolerance`` from every location, naming the topic it came
+    on (a :class:`ModelError`): taken as the start, it would fail each later goal under another
+    name. No roadmap yet (``snapper`` None): nothing to check against, it is kept."""
+    if snapper is not None:
+        snapper.snap(*xy, tolerance, topic.lstrip("/"))

@@ -100,12 +100,15 @@ def descriptor(name: str, description: str, read_only: bool = False, constraints
     return d
 
 
-def declare_read_only_strings(node: Any, name: str, description: str) -> list[str]:
-    """Declare a read-only string-array parameter whose default is empty. rclpy types an empty list
-    default as a byte array, so the type is declared and a value not given at start-up stays unset
-    (an empty list here)."""
+def declare_read_only_strings(node: Any, name: str, description: str, default: list[str] | None = None) -> list[str]:
+    """Declare a read-only string-array parameter. A non-empty ``default`` is its value, so
+    GetParameters can return it (an unset parameter makes rclpy answer a dump of every name with
+    nothing). rclpy types an empty list default as a byte array, so without one the type is
+    declared and a value not given at start-up stays unset (an empty list here)."""
     from rclpy.exceptions import ParameterUninitializedException
 
+    if default:
+        return list(node.declare_parameter(name, list(default), descriptor(name, description, True)).value)
     node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor(name, description, True))
     try:
         return list(node.get_parameter(name).value)

@@ -41,6 +41,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
 from explainable_nav.core.alternatives import differences
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ExplainableNavError, ServiceUnavailable
 from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
@@ -54,14 +55,14 @@ from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Wher
 from explainable_nav.ros import convert, localisation, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
-from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.guard import MESSAGE_LIMIT, guarded, guarded_service
 from explainable_nav.ros.localisation import START_PARAMETER, Start
 from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
 from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
-                                          check_patrol, check_settings, default_prices, default_profile,
-                                          parameter_replan_reason, plan_change_of, roadmap_params, start_param,
-                                          user_profile)
+                                          check_patrol, check_prices_fit, check_settings, default_prices,
+                                          default_profile, parameter_replan_reason, plan_change_of, roadmap_params,
+                                          start_param, user_profile)
 from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
@@ -227,8 +228,11 @@ class PlannerNode(Node):
                 "QA exploration order for alternatives, comma separated; empty: the profile's order")
         declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative's constrained solve", False, ">0")
         self._profile_dirs = declare_read_only_strings(
-            self, "profile_dirs", "Directories (besides the package's config/profiles) from which a "
-            "CheckPreference request may name a profile_file")
+            self, "profile_dirs", "Directories from which a CheckPreference request may name a profile_file "
+            "(the package's config/profiles always; its path is the default, so a parameter dump has a value)",
+            default=[str(d) for d in packaged_profile_dirs()])
+        declare(self, "prefer_apply", True, "Whether a Prefer request with apply: true may set cost.* (anyone on "
+                "the DDS domain may call it; false: Prefer only says what would change)", ro)
         declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
                 "name, in bytes", ro)
         declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
@@ -253,7 +257,11 @@ class PlannerNode(Node):
     def _validate_parameters(self, params: list) -> SetParametersResult:
         changes = {p.name: p.value for p in params}
         try:
-            self._settings_from_params(changes)
+            settings = self._settings_from_params(changes)
+            with self._lock:
+                nav = self._navmap
+            if nav is not None:  # the whole set of prices on this map, not each alone
+                check_prices_fit(settings, nav, self.planning.constants)
             if any(n.startswith("roadmap.") for n in changes):
                 self._roadmap_params(changes)
             if "snap_tolerance" in changes:
@@ -313,7 +321,7 @@ class PlannerNode(Node):
             try:
                 grid = convert.grid_from_msg(msg, name=key)
                 if grid.frame_id.lstrip("/") != self._p("frame_id"):
-                    raise ModelError(f"{key}: frame '{grid.frame_id}' is not '{self._p('frame_id')}'; "
+                    raise ModelError(f"{key}: frame '{clip(grid.frame_id)}' is not '{self._p('frame_id')}'; "
                                      f"publish the grid in the '{self._p('frame_id')}' frame")
             except ModelError as exc:
                 self._error(str(exc))
@@ -374,6 +382,9 @@ class PlannerNode(Node):
         topic = self._topic("pose_topic")
         try:
             xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
+            with self._lock:
+                snapper = self._snapper
+            localisation.on_roadmap(snapper, xy, float(self._p("snap_tolerance")), topic)  # the start stays
         except ModelError as exc:
             if self._pose_errors.first(str(exc)):
                 self._error(str(exc))
@@ -665,7 +676,8 @@ class PlannerNode(Node):
     def _on_prefer(self, request: Any, response: Any) -> Any:
         with self._lock:
             solved, earlier = self._solved, list(self._earlier)
-        return prefer.answer(solved, request, response, earlier)
+        return prefer.answer(solved, request, response, earlier, current=dict(self.planning.settings.prices),
+                             apply_allowed=bool(self._p("prefer_apply")))
 
     # --- outputs ----------------------------------------------------------------------------
     def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
@@ -692,6 +704,7 @@ class PlannerNode(Node):
                 self._status(PlannerStatus.SOLVING, last.message, last.progress, last.plan_id)
 
     def _error(self, message: str, plan_id: int | None = None) -> None:
+        message = clip(message, MESSAGE_LIMIT)  # an echoed 1 MB name is not a 1 MB status
         self.get_logger().error(message)
         self._status(PlannerStatus.ERROR, message, 0.0, plan_id)
 

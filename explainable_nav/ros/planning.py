@@ -23,10 +23,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from explainable_nav.core.limits import check_number, check_prices
+from explainable_nav.core.limits import LIMITS, check_number, check_prices, clip, limit
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
-from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
+from explainable_nav.navigation.builder import NavProblem, build, default_round_steps, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
@@ -153,13 +153,35 @@ ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.
                       "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values")
 
 
+def _check_mask_mapping(kinds_name: str, values_name: str, kinds: list, values: list, parse: Callable) -> None:
+    """A mask mapping a cell can be classified by: each kind known and given once, one value per
+    kind, and no two kinds with the same value (the nearest value would always pick the first)."""
+    if len(kinds) != len(values):
+        raise ModelError(f"{values_name}: {len(values)} values for {len(kinds)} kinds; give one value per kind")
+    seen: dict[Any, int] = {}
+    for i, k in enumerate(kinds):
+        kind = parse(k, f"{kinds_name}[{i}]")
+        if kind in seen:
+            raise ModelError(f"{kinds_name}: '{clip(k)}' (item {i}) repeats item {seen[kind]}; give each kind once")
+        seen[kind] = i
+    by_value: dict[Any, int] = {}
+    for i, v in enumerate(values):
+        if v in by_value:
+            raise ModelError(f"{values_name}: {v!r} is the value of both '{clip(kinds[by_value[v]])}' and "
+                             f"'{clip(kinds[i])}', so a cell cannot tell them apart; give each kind its own "
+                             "value in 0..100")
+        by_value[v] = i
+
+
 def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
     """:class:`RoadmapParams` from the planner's ``roadmap.*`` parameter values."""
+    from explainable_nav.navigation.map import parse_area, parse_density
+
     v = values
-    for kinds, vals in (("area_kinds", "area_values"), ("density_kinds", "density_values")):
-        if len(v[f"roadmap.{kinds}"]) != len(v[f"roadmap.{vals}"]):
-            raise ModelError(f"roadmap.{vals}: {len(v[f'roadmap.{vals}'])} values for "
-                             f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
+    for kinds, vals, parse in (("area_kinds", "area_values", parse_area),
+                               ("density_kinds", "density_values", parse_density)):
+        _check_mask_mapping(f"roadmap.{kinds}", f"roadmap.{vals}", list(v[f"roadmap.{kinds}"]),
+                            list(v[f"roadmap.{vals}"]), parse)
     return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
                          diagonal=bool(v["roadmap.diagonal"]),
                          area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
@@ -229,7 +251,28 @@ def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...
     if navmap is not None:
         for i, w in enumerate(wps):
             navmap.require(w, f"patrol[{i}]")
+            navmap.require_path(wps[0], w, f"patrol[{i}]")
+        # the round the builder would pad to: refused here, not by every round's solve
+        steps, most = default_round_steps(navmap, wps), limit("max_steps_per_round")
+        if steps > most:
+            raise ModelError(f"patrol: a round of these {len(wps)} waypoints takes {steps} moves (the fewest plus "
+                             f"4), more than the limit of {most} ({LIMITS['max_steps_per_round'].env}); give fewer "
+                             "or closer waypoints, or raise the limit")
     return wps
+
+
+def check_prices_fit(settings: Settings, navmap: NavMap, constants: DomainConstants) -> None:
+    """Refuse prices that give no plan on ``navmap``: a move would cost more than the solvers
+    hold exactly (:func:`~explainable_nav.navigation.builder.cost_range_error`); the message
+    names the ``cost.*`` parameter and the range that works."""
+    from explainable_nav.navigation.builder import cost_range_error, max_steps
+
+    if navmap.graph.number_of_edges() == 0:
+        return  # no move at all: the map's own error says so when a goal comes
+    profile = settings.profile().to_cost_profile(max_steps(navmap, constants))
+    reason = cost_range_error(profile, lambda qa: f"cost.{qa}", per_unit=True)
+    if reason:
+        raise ModelError(reason)
 
 
 class Planning:
@@ -283,6 +326,7 @@ class Planning:
                 progress(fraction, text)
 
         t0 = time.perf_counter()
+        check_prices_fit(self.settings, navmap, self.constants)  # a map's longer corridor may make them too big
         stage(0.1, f"building the MDP for {what}")
         problem = build(navmap, mission, self.constants)
         stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
@@ -298,7 +342,7 @@ class Planning:
         from explainable_nav.core.alternatives import why_not
 
         if qa not in solved.mdp.qa_names:
-            raise ModelError(f"why_not_qa: unknown QA '{qa}'; known: {', '.join(solved.mdp.qa_names)}")
+            raise ModelError(f"why_not_qa: unknown QA '{clip(qa)}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
         solution = solved.contrast.solution

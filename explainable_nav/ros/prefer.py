@@ -11,7 +11,9 @@ A refused request changes nothing.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+import math
+import threading
+from typing import Any, Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
@@ -45,11 +47,40 @@ ANSWER_FIELDS = ("success", "message", "status", "qa_names", "prices", "previous
 HISTORY = 20
 
 
-def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence[Solved] = ()) -> Any:
+def planned_prices(solved: Solved) -> dict[str, float]:
+    """The prices per unit the plan was solved with."""
+    profile = solved.mission.profile
+    return {q: float(p.per_unit) for q, p in getattr(profile, "prices", {}).items()}
+
+
+def stale_prices(solved: Solved, current: Mapping[str, float]) -> str | None:
+    """Why a plan can no longer take a Prefer: ``cost.*`` changed since it was solved (by an
+    earlier Prefer that applied, or ``ros2 param set``), and its re-plan is not out yet. A second
+    change priced against the old plan would silently undo the first, whose caller was told it
+    holds; so the second is refused as stale, and the message says what holds now."""
+    planned = planned_prices(solved)
+    now = {q: float(v) for q, v in current.items()}
+    if not planned or all(math.isclose(planned.get(q, 0.0), now.get(q, 0.0), rel_tol=1e-12, abs_tol=0.0)
+                          for q in set(planned) | set(now)):
+        return None
+    holds = ", ".join(f"cost.{q} = {now[q]:.6g}" for q in sorted(now))
+    return (f"plan_id: plan {solved.plan_id} is stale: the priorities changed after it was planned (now {holds}) "
+            "and it is being re-planned; choose from the new plan's alternatives")
+
+
+APPLY_OFF = ("apply: this planner does not let Prefer change its priorities (its read-only parameter "
+             "prefer_apply is false); ask with apply: false to see what would change")
+
+
+def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence[Solved] = (),
+           current: Mapping[str, float] | None = None, apply_allowed: bool = True) -> Any:
     """The planner's half: infer the new prices for ``request`` on ``solved`` (the latest plan, or
-    None); ``earlier``: the plans solved before it, for ``request.earlier``. Never applies
-    anything; a bad request gets ``success = False`` and the reason."""
+    None); ``earlier``: the plans solved before it, for ``request.earlier``; ``current``: the
+    planner's prices now (a plan solved with others is stale); ``apply_allowed``: the planner's
+    ``prefer_apply``. Never applies anything; a bad request gets ``success = False`` and the reason."""
     try:
+        if request.apply and not apply_allowed:
+            raise ModelError(APPLY_OFF)
         if solved is None:
             raise ModelError("no plan yet; send a goal first")
         if request.plan_id != solved.plan_id:
@@ -57,6 +88,9 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
                 raise ModelError(f"plan_id: plan {request.plan_id} is stale; the latest plan is {solved.plan_id}, "
                                  "choose from its alternatives")
             raise ModelError(f"plan_id: unknown plan {request.plan_id}; the latest plan is {solved.plan_id}")
+        stale = stale_prices(solved, current) if current is not None else None
+        if stale:
+            raise ModelError(stale)
         alts = solved.contrast.alternatives
         if request.alternative:
             if request.alternative > len(alts):
@@ -100,6 +134,9 @@ class PreferService:
 
     def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
         self._node, self._call = node, call
+        # From the planner's answer to the parameters set, one request at a time: the next one is
+        # then asked against the priorities the last one set (and refused as stale until the re-plan).
+        self._serial = threading.Lock()
         # Like the explainer's other queries: every request kept, one computed at a time in its own
         # group, the planner's answers taken on the caller's reentrant group (see ros/services.py).
         self._prefer = node.create_client(Prefer, f"{planner}/prefer", qos_profile=SERVICE_QOS, callback_group=group)
@@ -122,16 +159,8 @@ class PreferService:
         self._node._publish(self._requests, ros_names.PREFER_REQUESTS, self._copy(
             PreferQuery(header=self._node._stamp(), query_id=query_id), request, REQUEST_FIELDS), 10)
         try:
-            got = self._call(self._prefer, request)
-            self._copy(response, got, [f for f in ANSWER_FIELDS if f != "applied"])
-            response.applied = False
-            if got.success and request.apply and got.status == "changed":
-                result = self._call(self._set, SetParametersAtomically.Request(
-                    parameters=price_parameters(list(got.qa_names), list(got.prices)))).result
-                if not result.successful:
-                    raise ModelError(f"the planner refused the new prices: {result.reason}")
-                response.applied = True
-                response.message += "; cost.* set on the planner, re-planning"
+            with self._serial:
+                self._forward(request, response)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.applied, response.message = False, False, failure_reason(exc)
         if not response.success:
@@ -140,3 +169,16 @@ class PreferService:
         self._node._publish(self._answers, ros_names.PREFER_ANSWERS, self._copy(
             PreferAnswer(header=self._node._stamp(), query_id=query_id), response, ANSWER_FIELDS), 10)
         return response
+
+    def _forward(self, request: Any, response: Any) -> None:
+        """Ask the planner; when asked to apply and the answer is a change, set its prices."""
+        got = self._call(self._prefer, request)
+        self._copy(response, got, [f for f in ANSWER_FIELDS if f != "applied"])
+        response.applied = False
+        if got.success and request.apply and got.status == "changed":
+            result = self._call(self._set, SetParametersAtomically.Request(
+                parameters=price_parameters(list(got.qa_names), list(got.prices)))).result
+            if not result.successful:
+                raise ModelError(f"the planner refused the new prices: {result.reason}")
+            response.applied = True
+            response.message += "; cost.* set on the planner, re-planning"

@@ -1,7 +1,8 @@
 """Which profile files a ``CheckPreference`` caller may make the planner read: regular files
 under a size limit, inside the package's ``config/profiles`` or a directory of the planner's
-``profile_dirs`` parameter. Anything else (another path, ``..``, a symlink out, a FIFO, a
-device, a directory, a file too big) is refused with a reason before a byte is read, so a
+``profile_dirs`` parameter. Anything else (another path, ``..``, a symlink out, a hard link
+(a file with more than one name: another may be outside), a file on a mount inside the directory,
+a FIFO, a device, a directory, a file too big) is refused with a reason before a byte is read, so a
 service client cannot make the robot hang on a FIFO, read ``/dev/zero`` until memory runs out,
 or probe arbitrary files.
 
@@ -24,6 +25,7 @@ import stat
 from pathlib import Path
 from typing import Iterable
 
+from explainable_nav.core.limits import clip
 from explainable_nav.errors import InputError
 from explainable_nav.navigation.domain import config_dirs
 
@@ -35,6 +37,21 @@ FIELD = "check_preference.profile_file"
 def packaged_profile_dirs() -> list[Path]:
     """The ``profiles`` folders of the embedded config (source checkout, pip or colcon install)."""
     return [d / "profiles" for d in config_dirs() if (d / "profiles").is_dir()]
+
+
+def _aliased(info: os.stat_result, home: Path) -> str:
+    """Why a regular file inside an allowed directory may still be another place's file, or "".
+    A symlink is resolved (realpath) before this; a hard link is not: every name of a file is
+    equal, and nothing says where the others are, so a file with more than one name is refused.
+    A file on another file system than its directory (a mount inside it) is refused too."""
+    if info.st_nlink > 1:
+        return f"has {info.st_nlink} hard links (other names)"
+    try:
+        if os.stat(home).st_dev != info.st_dev:
+            return "is on another file system (a mount inside the profile directory)"
+    except OSError:
+        return "is in a profile directory that cannot be read"
+    return ""
 
 
 class ProfileAccess:
@@ -56,9 +73,10 @@ class ProfileAccess:
         candidates = [given] if given.is_absolute() else [d / given for d in self.directories]
         for candidate in candidates:
             real = Path(os.path.realpath(candidate))
-            if not any(real.is_relative_to(d) for d in self.directories):
+            home = next((d for d in self.directories if real.is_relative_to(d)), None)
+            if home is None:
                 if given.is_absolute() or ".." in given.parts or os.path.lexists(candidate):
-                    raise InputError(f"{FIELD}: '{name}' is not in a profile directory ({self._where()}); put the "
+                    raise InputError(f"{FIELD}: '{clip(name)}' is not in a profile directory ({self._where()}); put the "
                                      "file there or add its directory to the planner's profile_dirs parameter")
                 continue  # not in this directory; maybe in the next
             try:
@@ -66,10 +84,14 @@ class ProfileAccess:
             except OSError:
                 continue
             if not stat.S_ISREG(info.st_mode):
-                raise InputError(f"{FIELD}: '{name}' is not a regular file (a FIFO, device or directory is never "
+                raise InputError(f"{FIELD}: '{clip(name)}' is not a regular file (a FIFO, device or directory is never "
                                  "read); give a profile file")
+            alias = _aliased(info, home)
+            if alias:
+                raise InputError(f"{FIELD}: '{clip(name)}' {alias}, so it may be a file from outside the profile "
+                                 "directories and is never read; put a copy of the file there instead")
             if info.st_size > self.max_bytes:
-                raise InputError(f"{FIELD}: '{name}' has {info.st_size} bytes, more than the limit "
+                raise InputError(f"{FIELD}: '{clip(name)}' has {info.st_size} bytes, more than the limit "
                                  f"profile_max_bytes = {self.max_bytes}; give a smaller profile file")
             return real
-        raise InputError(f"{FIELD}: '{name}' does not exist in a profile directory ({self._where()})")
+        raise InputError(f"{FIELD}: '{clip(name)}' does not exist in a profile directory ({self._where()})")

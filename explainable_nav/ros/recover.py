@@ -11,6 +11,8 @@ records are copied as they are.
 
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator
@@ -76,14 +78,30 @@ def default_output(source: Path) -> Path:
     return source.with_name(f"{source.stem}.recovered.mcap")
 
 
+def not_a_recording(src: Path) -> str:
+    """Why ``src``, which is not a regular file, cannot be recovered: missing, or what it is."""
+    try:
+        mode = os.stat(src).st_mode
+    except OSError:
+        return f"{src}: no such file; give the .mcap file the recorder wrote"
+    kind = ("a folder" if stat.S_ISDIR(mode) else "a FIFO (named pipe)" if stat.S_ISFIFO(mode)
+            else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode)
+            else "not a regular file")
+    return f"{src}: {kind}, not a recording; give the .mcap file the recorder wrote"
+
+
 def recover(source: str | Path, output: str | Path | None = None) -> Recovered:
     """Rewrite ``source`` into ``output`` (a new file; default :func:`default_output`)."""
     src = Path(source)
     if not is_file(src):
-        raise RecoverError(f"{src}: no such file; give the .mcap file the recorder wrote")
+        raise RecoverError(not_a_recording(src))
     with open(src, "rb") as stream:
-        if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-            raise RecoverError(f"{src}: not an MCAP file (it does not start with the MCAP magic bytes)")
+        head = stream.read(len(MCAP_MAGIC))
+    if not head:
+        raise RecoverError(f"{src}: the file is empty (0 bytes): the recorder wrote nothing to it, e.g. "
+                           "the disk was full when it started; there is nothing to recover")
+    if head != MCAP_MAGIC:
+        raise RecoverError(f"{src}: not an MCAP file (it does not start with the MCAP magic bytes)")
     out = Path(output) if output else default_output(src)
     if out.resolve() == src.resolve():
         raise RecoverError(f"{out}: the output must be a new file, not the input")
