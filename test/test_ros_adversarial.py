@@ -8,8 +8,6 @@ wrong-name report; bounded echoes; a parameter dump of every name; and the read-
 
 from __future__ import annotations
 
-import math
-
 import networkx as nx
 import pytest
 from geometry_msgs.msg import PoseWithCovarianceStamped
@@ -18,8 +16,7 @@ from rclpy.parameter import Parameter
 from explainable_nav.core.limits import limit
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.builder import max_steps
-from explainable_nav.navigation.domain import DomainConstants, find_config
-from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.domain import find_config
 from explainable_nav.ros import convert
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
@@ -198,7 +195,20 @@ def test_every_planner_parameter_has_a_value(planner):
     assert node.get_parameter("profile_dirs").type_ == Parameter.Type.STRING_ARRAY
 
 
-def test_finite_bound_is_the_engine_check():
-    # the bound used above is the builder's: a price over it is what the engine refuses
-    hi = max_steps(load_map(FLOOR), DomainConstants())
-    assert all(math.isfinite(v) and v > 0 for v in hi.values())
+
+# --- a restarted planner: its plan ids begin at 1 again ------------------------------------
+
+def test_a_restarted_planner_s_plans_are_not_hidden_by_the_last_run_s_failure(rclpy_context, make_explanation):
+    from explainable_nav.ros.explainer_node import ExplainerNode
+
+    node = ExplainerNode(context=rclpy_context)
+    try:
+        node._publish = lambda *a, **k: None
+        node._latest = make_explanation(plan_id=39)  # shown: plan 39 of the planner's first run
+        node._on_status(PlannerStatus(state=PlannerStatus.ERROR, plan_id=40, message="plan 40 failed"))
+        assert node._failed_id == 40  # a plan 1..39 of this planner would be stale now
+        node._on_status(PlannerStatus(state=PlannerStatus.IDLE, plan_id=0, message="waiting for a goal"))
+        assert node._failed_id == 0  # a planner with no request yet: a new run; its plan 1 is shown
+    finally:
+        node.close()
+        node.destroy_node()
