@@ -108,7 +108,8 @@ def declare_read_only_strings(node: Any, name: str, description: str, default: l
     from rclpy.exceptions import ParameterUninitializedException
 
     if default:
-        return list(node.declare_parameter(name, list(default), descriptor(name, description, True)).value)
+        # a params file's `[]` overrides it with no value at all (rcl cannot type an empty list)
+        return list(node.declare_parameter(name, list(default), descriptor(name, description, True)).value or [])
     node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor(name, description, True))
     try:
         return list(node.get_parameter(name).value)
