@@ -36,6 +36,7 @@
     profile_file: ""                       # empty: the embedded default mission's profile
     profile_dirs: []                       # folders (besides config/profiles) a CheckPreference request
                                            # may name a profile_file in; read-only
+    prefer_apply: true                     # false: Prefer never sets cost.* (read-only; docs/ros.md, Permissions)
     profile_max_bytes: 1048576             # largest profile file a CheckPreference request may name
     cost:                                  # dollars per unit; setting one at run time re-plans;
                                            # these override profile_file's prices (delete them to use its)

@@ -36,10 +36,11 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert, names
-from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.common import LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_data
 from explainable_nav.ros.guard import guarded, guarded_service
-from explainable_nav.ros.params import report_out_of_range
+from explainable_nav.ros.param_table import PARAMETERS
+from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.plan_change import change_markers, change_text
 from explainable_nav.ros.prefer import PreferService
 from explainable_nav.ros.services import SERVICE_QOS, call, query_group
@@ -56,14 +57,8 @@ DEEP_QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=R
 class ExplainerNode(Node):
     def __init__(self, recording: Recording | None = None, record_inputs: bool = True, **kwargs: Any) -> None:
         super().__init__("explainer", **kwargs)
-        declare(self, "style", "paper", f"Wording of the explanations: {' | '.join(STYLES)}")
-        declare(self, "planner", names.PLANNER_NODE, "Name of the planner node whose ~/why_not and "
-                "~/check_preference services solve the queries; relative: the planner in this node's namespace", True)
-        declare(self, "service_timeout", 60.0, "Seconds to wait for the planner's answer to a query")
-        declare(self, "markers.line_width", 0.15, "Width in metres of a full-speed leg in the plan markers")
-        declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
-        declare(self, "record", False, "Record inputs and outputs to MCAP", True)
-        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
+        for name in PARAMETERS["explainer"]:  # type, default, range, description: declared once, there
+            declare_row(self, "explainer", name)
         if self._p("style") not in STYLES:
             raise ModelError(f"style: '{clip(self._p('style'))}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")

@@ -14,7 +14,7 @@ any value of the right type.
 >>> check_value("planner", "snap_tolerance", 0.0)
 'snap_tolerance: 0.0 must be a finite number >= 0.001 and <= 1000'
 >>> check_value("explainer", "style", 3)
-"style: 3 is a int; give a string"
+'style: 3 is a int; give a string'
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from typing import Any
 from explainable_nav.core.limits import RANGES
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET
 from explainable_nav.ros import names
+from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES
 
 #: A default the node computes at start-up (from the installed config).
 COMPUTED = object()
@@ -55,87 +56,139 @@ def _rows(*rows: Param) -> dict[str, Param]:
     return {r.name: r for r in rows}
 
 
-_PRICE = "Dollars per unit of {qa} ({unit}); setting it re-plans"
-
 PARAMETERS: dict[str, dict[str, Param]] = {
     "planner": _rows(
-        Param("map_file", "string", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
-              "map_topic + the two mask topics", read_only=True),
-        Param("map_topic", "string", names.MAP, "nav_msgs/OccupancyGrid of the floor (map_server QoS)", read_only=True),
-        Param("area_mask_topic", "string", names.AREA_MASK,
-              "Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)", read_only=True),
-        Param("density_mask_topic", "string", names.DENSITY_MASK,
-              "Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)", read_only=True),
-        Param("goal_topic", "string", names.GOAL, "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)",
+        Param('map_file', 'string', '',
+              "Map file (our YAML or the original's JSON); empty: build a roadmap from map_topic + the two mask "
+              'topics',
               read_only=True),
-        Param("initialpose_topic", "string", names.INITIALPOSE,
-              "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", read_only=True),
-        Param("pose_topic", "string", names.POSE, "The robot's pose from its localisation, followed so that each "
-              "new goal starts where the robot is (AMCL's amcl_pose; or an odometry topic with pose_type "
-              "Odometry); empty: follow none", read_only=True),
-        Param("pose_type", "string", "PoseWithCovarianceStamped", "Message type on pose_topic", read_only=True),
-        Param("off_route_tolerance", "double", 0.25, "Metres: a followed pose this close to a location the "
-              "announced goal route does not pass re-plans the goal from there; 0: never", range=(0.0, 1000.0)),
-        Param("frame_id", "string", "map", "Frame every pose must be in", read_only=True),
-        Param("start", "string", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
-              "or initialpose, whichever came last", replans=True),
-        Param("patrol", "string[]", [], "Patrol: location ids visited in order forever, planned under the "
-              "long-run average cost; empty: goal missions", replans=True),
-        Param("snap_tolerance", "double", 1.5, "Metres: farthest a pose may be from its nearest location",
+        Param('map_topic', 'string', names.MAP,
+              'nav_msgs/OccupancyGrid of the floor (map_server QoS)',
+              read_only=True),
+        Param('area_mask_topic', 'string', names.AREA_MASK,
+              'Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)',
+              read_only=True),
+        Param('density_mask_topic', 'string', names.DENSITY_MASK,
+              'Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)',
+              read_only=True),
+        Param('goal_topic', 'string', names.GOAL,
+              'geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)',
+              read_only=True),
+        Param('initialpose_topic', 'string', names.INITIALPOSE,
+              'geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)',
+              read_only=True),
+        Param('pose_topic', 'string', names.POSE,
+              "The robot's pose from its localisation, followed so that each new goal starts where the robot is "
+              "(AMCL's amcl_pose; or an odometry topic with pose_type Odometry); empty: follow none",
+              read_only=True),
+        Param('pose_type', 'string', 'PoseWithCovarianceStamped',
+              'Message type on pose_topic: PoseWithCovarianceStamped | Odometry',
+              read_only=True),
+        Param('off_route_tolerance', 'double', 0.25,
+              'Metres: a followed pose this close to a location the announced goal route does not pass (and this '
+              'far from its corridors) re-plans the goal from there: the robot was pushed off its route; at most '
+              'snap_tolerance counts; 0: never',
+              range=(0.0, 1000.0)),
+        Param('frame_id', 'string', 'map', 'Frame every pose must be in', read_only=True),
+        Param('start', 'string', '',
+              "Start: a location id or 'x,y' in the map frame; empty: the robot's pose (pose_topic) or initialpose, "
+              'whichever came last (setting it overrides them until the next pose)',
+              replans=True),
+        Param('patrol', 'string[]', [],
+              'Patrol: location ids visited in order forever, planned under the long-run average cost and explained '
+              'per round (starts at the first; goals are refused meanwhile); empty: goal missions',
+              replans=True),
+        Param('snap_tolerance', 'double', 1.5,
+              'Metres: farthest a pose may be from its nearest location',
               replans=True, range=_bounds("snap_tolerance")),
-        Param("roadmap.spacing", "double", 1.0, "Metres between roadmap locations on the free-space lattice",
+        Param('roadmap.spacing', 'double', 1.0,
+              'Metres between roadmap locations on the free-space lattice',
               replans=True, range=_bounds("spacing")),
-        Param("roadmap.occupied_threshold", "int", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown",
+        Param('roadmap.occupied_threshold', 'int', 65,
+              'Map cells >= this (1..101) are obstacles; -1 is unknown',
               replans=True, range=(1, 101)),
-        Param("roadmap.diagonal", "bool", True, "Also join diagonal lattice neighbours", replans=True),
-        Param("roadmap.memory_budget_mb", "int", DEFAULT_MEMORY_BUDGET // 2 ** 20,
-              "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built",
-              range=(1, 1024 * 1024)),
-        Param("roadmap.area_kinds", "string[]", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of "
-              "area_values", replans=True),
-        Param("roadmap.area_values", "int[]", list(DEFAULT_AREA_VALUES.values()),
-              "Area mask value (0..100) of each area kind", replans=True),
-        Param("roadmap.density_kinds", "string[]", list(DEFAULT_DENSITY_VALUES), "Densities, in the order of "
-              "density_values", replans=True),
-        Param("roadmap.density_values", "int[]", list(DEFAULT_DENSITY_VALUES.values()),
-              "Density mask value (0..100) of each density", replans=True),
-        Param("domain_file", "string", "", "Domain constants YAML; empty: the embedded config/domain.yaml",
+        Param('roadmap.diagonal', 'bool', True, 'Also join diagonal lattice neighbours', replans=True),
+        Param('roadmap.memory_budget_mb', 'int', DEFAULT_MEMORY_BUDGET // 2 ** 20,
+              'MiB a roadmap and its MDP may take; a finer lattice is refused before it is built',
+              replans=True, range=(1, 1024 * 1024)),
+        Param('roadmap.area_kinds', 'string[]', list(DEFAULT_AREA_VALUES),
+              'Area kinds, in the order of area_values',
+              replans=True),
+        Param('roadmap.area_values', 'int[]', list(DEFAULT_AREA_VALUES.values()),
+              'Area mask value (0..100) of each area kind; a cell takes the nearest; -1: the first kind',
+              replans=True),
+        Param('roadmap.density_kinds', 'string[]', list(DEFAULT_DENSITY_VALUES),
+              'Densities, in the order of density_values',
+              replans=True),
+        Param('roadmap.density_values', 'int[]', list(DEFAULT_DENSITY_VALUES.values()),
+              'Density mask value (0..100) of each density; a cell takes the nearest; -1: the first',
+              replans=True),
+        Param('domain_file', 'string', '',
+              'Domain constants YAML (speeds, collision probabilities, penalties); empty: the embedded '
+              'config/domain.yaml',
               read_only=True),
-        Param("profile_file", "string", "", "Cost profile file; sets the cost.* defaults and the exploration order",
+        Param('profile_file', 'string', '',
+              'Cost profile file (our YAML, a mission, preference-info JSON or simpleCostStructure.json); sets the '
+              'cost.* defaults and the exploration order',
               read_only=True),
-        *(Param(f"cost.{qa}", "double", COMPUTED, _PRICE.format(qa=qa, unit=unit), replans=True,
-                range=_bounds("price"))
-          for qa, unit in (("travel_time", "second"), ("collision", "expected collision"),
-                           ("intrusiveness", "penalty point"))),
-        Param("alternatives.order", "string", COMPUTED, "QA exploration order for alternatives, comma separated; "
-              "empty: the profile's order", replans=True),
-        Param("alternatives.time_limit", "double", 30.0, "Seconds per alternative's constrained solve",
+        Param('cost.travel_time', 'double', COMPUTED,
+              'Dollars per unit of travel_time (second / expected collision / penalty point); setting it re-plans',
+              replans=True, range=_bounds("price")),
+        Param('cost.collision', 'double', COMPUTED,
+              'Dollars per unit of collision (second / expected collision / penalty point); setting it re-plans',
+              replans=True, range=_bounds("price")),
+        Param('cost.intrusiveness', 'double', COMPUTED,
+              'Dollars per unit of intrusiveness (second / expected collision / penalty point); setting it re-plans',
+              replans=True, range=_bounds("price")),
+        Param('alternatives.order', 'string', COMPUTED,
+              "QA exploration order for alternatives, comma separated; empty: the profile's order",
+              replans=True),
+        Param('alternatives.time_limit', 'double', 30.0,
+              "Seconds per alternative's constrained solve",
               replans=True, range=(0.001, 86400.0)),
-        Param("profile_dirs", "string[]", COMPUTED, "Directories from which a CheckPreference request may name a "
-              "profile_file", read_only=True),
-        Param("prefer_apply", "bool", True, "Whether a Prefer request with apply: true may set cost.*",
+        Param('profile_dirs', 'string[]', COMPUTED,
+              "Directories from which a CheckPreference request may name a profile_file (the package's "
+              'config/profiles always; its path is the default, so a parameter dump has a value)',
               read_only=True),
-        Param("profile_max_bytes", "int", 1024 * 1024, "Largest profile file a CheckPreference request may name, "
-              "in bytes", read_only=True, range=(1, 64 * 1024 * 1024)),
-        Param("record", "bool", False, "Record inputs and outputs to MCAP", read_only=True),
-        Param("record_dir", "string", "explainable_nav_logs", "Directory of the MCAP files (one per run)",
+        Param('prefer_apply', 'bool', True,
+              'Whether a Prefer request with apply: true may set cost.* (anyone on the DDS domain may call it; '
+              'false: Prefer only says what would change)',
+              read_only=True),
+        Param('profile_max_bytes', 'int', MAX_PROFILE_BYTES,
+              'Largest profile file a CheckPreference request may name, in bytes',
+              read_only=True, range=(1, 64 * 1024 * 1024)),
+        Param('record', 'bool', False, 'Record inputs and outputs to MCAP', read_only=True),
+        Param('record_dir', 'string', 'explainable_nav_logs',
+              'Directory of the MCAP files (one per run)',
               read_only=True),
     ),
     "explainer": _rows(
-        Param("style", "string", "paper", "Wording of the explanations: paper | xplanning"),
-        Param("planner", "string", names.PLANNER_NODE, "Name of the planner node whose services solve the queries",
+        Param('style', 'string', 'paper', 'Wording of the explanations: paper | xplanning'),
+        Param('planner', 'string', names.PLANNER_NODE,
+              'Name of the planner node whose ~/why_not and ~/check_preference services solve the queries; '
+              "relative: the planner in this node's namespace",
               read_only=True),
-        Param("service_timeout", "double", 60.0, "Seconds to wait for the planner's answer to a query",
+        Param('service_timeout', 'double', 60.0,
+              "Seconds to wait for the planner's answer to a query",
               range=_bounds("service_timeout")),
-        Param("markers.line_width", "double", 0.15, "Width in metres of a full-speed leg in the plan markers",
+        Param('markers.line_width', 'double', 0.15,
+              'Width in metres of a full-speed leg in the plan markers',
               range=_bounds("marker_size")),
-        Param("markers.location_size", "double", 0.3, "Size in metres of a location's area-kind shape",
+        Param('markers.location_size', 'double', 0.3,
+              "Size in metres of a location's area-kind shape",
               range=_bounds("marker_size")),
-        Param("record", "bool", False, "Record inputs and outputs to MCAP", read_only=True),
-        Param("record_dir", "string", "explainable_nav_logs", "Directory of the MCAP files (one per run)",
+        Param('record', 'bool', False, 'Record inputs and outputs to MCAP', read_only=True),
+        Param('record_dir', 'string', 'explainable_nav_logs',
+              'Directory of the MCAP files (one per run)',
               read_only=True),
     ),
 }
+
+
+def ranges(type_: str) -> dict[str, tuple[float, float]]:
+    """name -> (lowest, highest) of every ranged parameter of ``type_`` ("double" or "int"), both nodes."""
+    return {r.name: r.range for rows in PARAMETERS.values() for r in rows.values()
+            if r.type == type_ and r.range is not None}
 
 
 def check_value(node: str, name: str, value: Any) -> str | None:

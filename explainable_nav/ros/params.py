@@ -14,43 +14,20 @@ import math
 from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from explainable_nav.core.limits import RANGES
-
-def _bounds(kind: str) -> tuple[float, float]:
-    """The inclusive bounds of a row of the shared table ``core.limits.RANGES``."""
-    r = RANGES[kind]
-    return float(r.low), float(r.high)
+from explainable_nav.ros.param_table import COMPUTED, PARAMETERS, ranges
 
 
-#: name -> (lowest, highest). Floats are inclusive ranges; rclpy refuses NaN against any range.
-#: Where the CLI reads the same kind of number, the bounds are its row of ``core.limits.RANGES``,
-#: so a node and the CLI refuse the same values (a mission the CLI explains is a profile_file the
-#: planner starts with). The others are the sensible ones for a mobile robot, far from where the
-#: numbers break: a price of 1e308 overflows the scalarised cost, a tolerance of inf snaps a pose
-#: to any location.
-FLOAT_RANGES: dict[str, tuple[float, float]] = {
-    # explainer
-    "service_timeout": _bounds("service_timeout"),  # seconds
-    "markers.line_width": _bounds("marker_size"),  # metres
-    "markers.location_size": _bounds("marker_size"),  # metres
-    # planner
-    "snap_tolerance": _bounds("snap_tolerance"),  # metres
-    "off_route_tolerance": (0.0, 1000.0),  # metres; 0 = never re-plan on the pose
-    "cost.travel_time": _bounds("price"),  # dollars per second
-    "cost.collision": _bounds("price"),  # dollars per expected collision
-    "cost.intrusiveness": _bounds("price"),  # dollars per penalty point
-    "alternatives.time_limit": (0.001, 86400.0),  # seconds per alternative MILP
-    "roadmap.spacing": _bounds("spacing"),  # metres
-}
-INTEGER_RANGES: dict[str, tuple[int, int]] = {
-    # free cells are 0 <= value < threshold: 1 frees only 0, 101 frees every known cell; the
-    # roadmap build (RoadmapParams) refuses anything else, so the descriptor must too
-    "roadmap.occupied_threshold": (1, 101),
-    "roadmap.memory_budget_mb": (1, 1024 * 1024),  # MiB: ~65 lattice locations up to 1 TiB
-    "profile_max_bytes": (1, 64 * 1024 * 1024),
-}
+#: name -> (lowest, highest), from the one table (:mod:`~explainable_nav.ros.param_table`). Floats
+#: are inclusive ranges; rclpy refuses NaN against any range. Where the CLI reads the same kind
+#: of number, the bounds are its row of ``core.limits.RANGES``, so a node and the CLI refuse the
+#: same values (a mission the CLI explains is a profile_file the planner starts with). The others
+#: are the sensible ones for a mobile robot, far from where the numbers break: a price of 1e308
+#: overflows the scalarised cost, a tolerance of inf snaps a pose to any location.
+FLOAT_RANGES: dict[str, tuple[float, float]] = {n: (float(lo), float(hi)) for n, (lo, hi) in ranges("double").items()}
+INTEGER_RANGES: dict[str, tuple[int, int]] = {n: (int(lo), int(hi)) for n, (lo, hi) in ranges("int").items()}
 
 
 def range_text(name: str) -> str:
@@ -105,8 +82,6 @@ def declare_read_only_strings(node: Any, name: str, description: str, default: l
     GetParameters can return it (an unset parameter makes rclpy answer a dump of every name with
     nothing). rclpy types an empty list default as a byte array, so without one the type is
     declared and a value not given at start-up stays unset (an empty list here)."""
-    from rclpy.exceptions import ParameterUninitializedException
-
     if default:
         # a params file's `[]` overrides it with no value at all (rcl cannot type an empty list)
         return list(node.declare_parameter(name, list(default), descriptor(name, description, True)).value or [])
@@ -115,3 +90,28 @@ def declare_read_only_strings(node: Any, name: str, description: str, default: l
         return list(node.get_parameter(name).value)
     except ParameterUninitializedException:
         return []
+
+
+def declare_row(node: Any, kind: str, name: str, default: Any = COMPUTED) -> Any:
+    """Declare parameter ``name`` of ``kind`` ("planner" or "explainer") as the table says:
+    type, description, read-only and range; ``default`` only for a :data:`COMPUTED` one.
+    Returns its (possibly overridden) value; a start-up value out of range is one line."""
+    from explainable_nav.ros.common import declare
+
+    row = PARAMETERS[kind][name]
+    value = row.default if default is COMPUTED else default
+    if value is COMPUTED:
+        raise TypeError(f"{name}: its default is computed at start-up; pass it")
+    if row.type == "string[]" and not value:
+        if row.read_only:
+            return declare_read_only_strings(node, name, row.description)
+        # rclpy types an empty list default as a byte array: declare the type, then the empty default
+        node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor(name, row.description))
+        try:
+            return list(node.get_parameter(name).value)
+        except ParameterUninitializedException:  # not set by an override or a params file
+            node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+            return []
+    if row.type == "string[]" and row.read_only:
+        return declare_read_only_strings(node, name, row.description, default=list(value))
+    return declare(node, name, value, row.description, row.read_only)

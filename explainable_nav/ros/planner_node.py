@@ -32,12 +32,10 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
 from explainable_nav.core.alternatives import differences
@@ -49,21 +47,21 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
-from explainable_nav.navigation.roadmap import (DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET,
-                                               RoadmapParams, build_roadmap)
+from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
 from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Whereabouts, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
-from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.guard import MESSAGE_LIMIT, guarded, guarded_service
 from explainable_nav.ros.localisation import START_PARAMETER, Start
-from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
+from explainable_nav.ros.param_table import COMPUTED, PARAMETERS
+from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_prices_fit, check_settings, default_prices,
                                           default_profile, parameter_replan_reason, plan_change_of, roadmap_params,
                                           start_param, user_profile)
-from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
+from explainable_nav.ros.profile_access import ProfileAccess, packaged_profile_dirs
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
@@ -171,72 +169,24 @@ class PlannerNode(Node):
 
     # --- parameters ---------------------------------------------------------------------
     def _declare_parameters(self) -> None:
-        ro = True
-        declare(self, "map_file", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
-                "map_topic + the two mask topics", ro)
-        # Topic names are relative (Nav2's manner): a namespace moves them, -r remaps any one.
-        declare(self, "map_topic", names.MAP, "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
-        declare(self, "area_mask_topic", names.AREA_MASK,
-                "Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)", ro)
-        declare(self, "density_mask_topic", names.DENSITY_MASK,
-                "Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)", ro)
-        declare(self, "goal_topic", names.GOAL, "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)", ro)
-        declare(self, "initialpose_topic", names.INITIALPOSE,
-                "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", ro)
-        declare(self, "pose_topic", names.POSE, "The robot's pose from its localisation, followed so that each "
-                "new goal starts where the robot is (AMCL's amcl_pose; or an odometry topic with pose_type "
-                "Odometry); empty: follow none", ro)
-        declare(self, "pose_type", "PoseWithCovarianceStamped", "Message type on pose_topic: "
-                f"{' | '.join(localisation.POSE_TYPES)}", ro)
-        declare(self, "off_route_tolerance", 0.25, "Metres: a followed pose this close to a location the announced "
-                "goal route does not pass (and this far from its corridors) re-plans the goal from there: the robot "
-                "was pushed off its route; at most snap_tolerance counts; 0: never", False, ">=0")
-        declare(self, "frame_id", "map", "Frame every pose must be in", ro)
-        declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
-                "(pose_topic) or initialpose, whichever came last (setting it overrides them until the next pose)")
-        # rclpy types an empty list default as a byte array: declare the type, then the empty default.
-        self.declare_parameter("patrol", Parameter.Type.STRING_ARRAY, ParameterDescriptor(description=(
-            "Patrol: location ids visited in order forever, planned under the long-run average cost and "
-            "explained per round (starts at the first; goals are refused meanwhile); empty: goal missions")))
-        try:
-            self.get_parameter("patrol").value
-        except ParameterUninitializedException:  # not set by an override or a params file
-            self.set_parameters([Parameter("patrol", Parameter.Type.STRING_ARRAY, [])])
-        declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
-        declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
-        declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
-        declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
-        declare(self, "roadmap.memory_budget_mb", DEFAULT_MEMORY_BUDGET // 2 ** 20,
-                "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built")
-        declare(self, "roadmap.area_kinds", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of area_values")
-        declare(self, "roadmap.area_values", list(DEFAULT_AREA_VALUES.values()),
-                "Area mask value (0..100) of each area kind; a cell takes the nearest; -1: the first kind")
-        declare(self, "roadmap.density_kinds", list(DEFAULT_DENSITY_VALUES), "Densities, in the order of density_values")
-        declare(self, "roadmap.density_values", list(DEFAULT_DENSITY_VALUES.values()),
-                "Density mask value (0..100) of each density; a cell takes the nearest; -1: the first")
-        declare(self, "domain_file", "", "Domain constants YAML (speeds, collision probabilities, penalties); "
-                "empty: the embedded config/domain.yaml", ro)
-        declare(self, "profile_file", "", "Cost profile file (our YAML, a mission, preference-info JSON or "
-                "simpleCostStructure.json); sets the cost.* defaults and the exploration order", ro)
-        profile = load_profile(self._p("profile_file")) if self._p("profile_file") else default_profile()
-        prices = default_prices(profile)
-        for qa in QA_NAMES:
-            declare(self, f"cost.{qa}", float(prices.get(qa, 0.0)),
-                    f"Dollars per unit of {qa} (second / expected collision / penalty point); setting it re-plans",
-                    False, ">=0")
-        declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
-                "QA exploration order for alternatives, comma separated; empty: the profile's order")
-        declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative's constrained solve", False, ">0")
-        self._profile_dirs = declare_read_only_strings(
-            self, "profile_dirs", "Directories from which a CheckPreference request may name a profile_file "
-            "(the package's config/profiles always; its path is the default, so a parameter dump has a value)",
-            default=[str(d) for d in packaged_profile_dirs()])
-        declare(self, "prefer_apply", True, "Whether a Prefer request with apply: true may set cost.* (anyone on "
-                "the DDS domain may call it; false: Prefer only says what would change)", ro)
-        declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
-                "name, in bytes", ro)
-        declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
-        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
+        """Every parameter from the one table (ros/param_table.py); only the defaults that depend on
+        the installation are computed here: the profile's prices and order, the profile folders."""
+        profile: Any = None
+        for name, row in PARAMETERS["planner"].items():
+            if row.default is not COMPUTED:
+                declare_row(self, "planner", name)
+                continue
+            if profile is None:  # profile_file comes before these rows
+                profile = (load_profile(self._p("profile_file")) if self._p("profile_file") else default_profile()) \
+                    or False
+            if name.startswith("cost."):
+                default = float(default_prices(profile or None).get(name.split(".", 1)[1], 0.0))
+            elif name == "alternatives.order":
+                default = ",".join(profile.order) if profile else ""
+            else:  # profile_dirs: the packaged folder's path, so that a parameter dump has a value
+                default = [str(d) for d in packaged_profile_dirs()]
+            declare_row(self, "planner", name, default)
+        self._profile_dirs = list(self._p("profile_dirs") or [])
 
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
