@@ -196,6 +196,31 @@ def test_every_planner_parameter_has_a_value(planner):
 
 
 
+@pytest.mark.parametrize("args", [[], ["--params-file", "config/planner.yaml"]])
+def test_a_get_parameters_dump_of_every_name_gets_every_value(args):
+    # as `bringup --params-file config/planner.yaml` starts it: its `profile_dirs: []` is an
+    # override rcl gives no value; GetParameters of every name (or of that one alone) answered nothing
+    import rclpy
+    from rcl_interfaces.srv import GetParameters
+
+    from nav_helpers import REPO
+
+    context = rclpy.context.Context()
+    rclpy.init(args=["planner", "--ros-args", *[str(REPO / a) if a.endswith(".yaml") else a for a in args]],
+               context=context)
+    node = PlannerNode(context=context)
+    try:
+        handler = node._parameter_service._get_parameters_callback  # what the GetParameters service runs
+        names = list(node._parameters)
+        assert len(handler(GetParameters.Request(names=names), GetParameters.Response()).values) == len(names)
+        [alone] = handler(GetParameters.Request(names=["profile_dirs"]), GetParameters.Response()).values
+        assert alone.string_array_value  # the package's config/profiles
+    finally:
+        node.close()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
 # --- a restarted planner: its plan ids begin at 1 again ------------------------------------
 
 def test_a_restarted_planner_s_plans_are_not_hidden_by_the_last_run_s_failure(rclpy_context, make_explanation):

@@ -83,8 +83,12 @@ def declare_read_only_strings(node: Any, name: str, description: str, default: l
     nothing). rclpy types an empty list default as a byte array, so without one the type is
     declared and a value not given at start-up stays unset (an empty list here)."""
     if default:
-        # a params file's `[]` overrides it with no value at all (rcl cannot type an empty list)
-        return list(node.declare_parameter(name, list(default), descriptor(name, description, True)).value or [])
+        # A params file's `[]` is an override with no value (rcl cannot type an empty list): it
+        # would leave the parameter unset. It means "nothing besides the default", so it is ignored.
+        override = getattr(node, "_parameter_overrides", {}).get(name)
+        empty = override is not None and override.type_ == Parameter.Type.NOT_SET
+        return list(node.declare_parameter(name, list(default), descriptor(name, description, True),
+                                           ignore_override=empty).value or [])
     node.declare_parameter(name, Parameter.Type.STRING_ARRAY, descriptor(name, description, True))
     try:
         return list(node.get_parameter(name).value)

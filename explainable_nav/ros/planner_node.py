@@ -172,6 +172,7 @@ class PlannerNode(Node):
         """Every parameter from the one table (ros/param_table.py); only the defaults that depend on
         the installation are computed here: the profile's prices and order, the profile folders."""
         profile: Any = None
+        self._profile_dirs: list[str] = []
         for name, row in PARAMETERS["planner"].items():
             if row.default is not COMPUTED:
                 declare_row(self, "planner", name)
@@ -184,9 +185,9 @@ class PlannerNode(Node):
             elif name == "alternatives.order":
                 default = ",".join(profile.order) if profile else ""
             else:  # profile_dirs: the packaged folder's path, so that a parameter dump has a value
-                default = [str(d) for d in packaged_profile_dirs()]
+                self._profile_dirs = declare_row(self, "planner", name, [str(d) for d in packaged_profile_dirs()])
+                continue
             declare_row(self, "planner", name, default)
-        self._profile_dirs = list(self._p("profile_dirs") or [])
 
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
