@@ -133,6 +133,14 @@ def test_prices_that_overflow_every_plan_are_refused_naming_the_parameter(planne
     assert solved.contrast.solution.qa["travel_time"] > 0
 
 
+def test_prices_that_overflow_every_plan_stop_the_planner_at_start_up_naming_the_parameter(rclpy_context):
+    from explainable_nav.errors import ModelError
+
+    with pytest.raises(ModelError, match=r"^cost\.travel_time: 1e\+12 makes one move cost"):
+        PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("map_file", value=str(FLOOR)),
+                                                                Parameter("cost.travel_time", value=1e12)])
+
+
 def test_a_patrol_whose_round_exceeds_the_limit_is_refused_when_set(planner):
     node = planner()
     nav = node._navmap

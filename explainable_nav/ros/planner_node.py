@@ -116,6 +116,7 @@ class PlannerNode(Node):
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
+            check_prices_fit(self.planning.settings, self._navmap, constants)  # as when set later
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
