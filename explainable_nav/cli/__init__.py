@@ -23,6 +23,8 @@ COMMANDS = {
     "explain-change": "explain_change",
     "check-preference": "check_preference",
     "prefer": "prefer",
+    "why-not": "why_not",
+    "options": "options",
     "render": "render",
     "replay": "replay",
     "recover": "recover",

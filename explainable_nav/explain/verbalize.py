@@ -745,3 +745,21 @@ def _changed_text(changed: Sequence[str]) -> str:
         return "None of my earlier plans in this run would change."
     which = "plan" if len(changed) == 1 else "plans"
     return f"With these priorities my earlier {which} {_join(list(changed))} would change."
+
+
+# --- for other sentence builders (explain.questions) ----------------------------------------
+
+def paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: PlanFacts,
+                  wording: Wording = PLAIN, subject: str = "the robot") -> str:
+    """The paper style's list of changes: "the expected travel time by 17 seconds and ..."."""
+    return _paper_changes(facts, amounts, plan, wording, subject)
+
+
+def paper_nouns(facts: ExplanationFacts, names: Iterable[str], wording: Wording = PLAIN) -> list[str]:
+    """The paper style's nouns of ``names``, in QA order: "expected travel time"."""
+    return _paper_nouns(facts, names, wording)
+
+
+def join_words(items: Sequence[str]) -> str:
+    """Plain English lists: "a", "a and b", "a, b and c"."""
+    return _join(items)

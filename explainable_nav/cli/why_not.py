@@ -1,0 +1,51 @@
+"""`explainable-nav why-not`: "why not through X / avoiding Y / along this route?".
+
+The question is compiled as a restriction of the model and solved exactly under the robot's
+own prices (explainable_nav.navigation.questions); the answer contrasts that plan with the
+robot's, QA by QA, or says which part of the question no plan can meet. Places: location ids,
+area kinds (public, semi-private, private), corridors ``a-b`` (avoid only). With ``--json``::
+
+    {"question": {"via", "avoid", "route", "words"}, "status": "answered" | "already" | "impossible",
+     "reason", "solution": plan, "plan": plan | null, "gains", "losses", "extra_cost", "text"}
+
+Exit status 1 when no plan does what was asked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from explainable_nav.cli.nav_args import add_problem_args, load_problem
+from explainable_nav.navigation.questions import Question, answer_json, answer_text, ask
+
+
+def _names(text: str | None) -> tuple[str, ...]:
+    return tuple(t.strip() for t in (text or "").split(",") if t.strip())
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "why-not", help="why not through a place, avoiding one, or along a route: the cheapest such plan "
+                        "and what it trades",
+        description="Find the cheapest plan under the robot's priorities that passes --via, avoids --avoid "
+                    "or follows --route, and say what it would gain and lose against the robot's plan.")
+    add_problem_args(p)
+    p.add_argument("--via", metavar="PLACE,...", help="places to pass, in any order (locations or area kinds)")
+    p.add_argument("--avoid", metavar="PLACE,...", help="places never to enter (locations, area kinds, "
+                                                         "corridors written a-b)")
+    p.add_argument("--route", metavar="LOC,LOC,...", help="a whole route, start first, goal last")
+    p.add_argument("--json", action="store_true", help="print the answer as JSON")
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    question = Question(via=_names(args.via), avoid=_names(args.avoid), route=_names(args.route))
+    problem = load_problem(args)
+    answer = ask(problem, question)
+    if args.json:
+        print(json.dumps(answer_json(problem, answer), indent=2, allow_nan=False))
+    else:
+        print(answer_text(problem, answer))
+    return 1 if answer.status == "impossible" else 0
