@@ -101,12 +101,16 @@ class ReverseGraph:
         G = sp.csr_matrix((np.r_[gw, np.zeros(self.n_goal)], self.indices, self.indptr),
                           shape=(self.n + 1, self.n + 1))
         dist, pred = dijkstra(G, directed=True, indices=self.n, return_predecessors=True)
-        return dist[:self.n], pred[:self.n]
+        # csgraph hands back int32 predecessors; under NumPy 2 an int32 array times a Python int
+        # stays int32, so next_edges' key pred * (n + 1) + state wrapped past n ~ 46k states
+        return dist[:self.n], pred[:self.n].astype(np.int64)
 
     def next_edges(self, w: np.ndarray, states: np.ndarray, nxt: np.ndarray) -> np.ndarray:
         """The cheapest edge (index into ``src``/``dst``) under ``w`` from each state to its next state."""
         n = self.n
-        g = np.searchsorted(self.rev_key, nxt * (n + 1) + states)
+        # int64 whatever the callers pass: the key needs (n + 1)^2 < 2^63, not < 2^31
+        key = np.asarray(nxt, dtype=np.int64) * (n + 1) + np.asarray(states, dtype=np.int64)
+        g = np.searchsorted(self.rev_key, key)
         if self.gstart.size == self.order.size:  # no parallel edges: a group is its edge
             return self.order[g]
         if g.size == 0:
