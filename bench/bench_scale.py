@@ -1,7 +1,8 @@
 """Building-scale maps and the public benchmark models: time per stage, in-process.
 
 Usage: python bench/bench_scale.py [--sizes 1k,10k,100k|none] [--repeat 3] [--time-limit 30]
-                                   [--no-milp] [--no-benchmarks] [--shared DIR]
+                                   [--grids 10k,100k|10k,100k,1m|none] [--no-milp] [--no-benchmarks]
+                                   [--shared DIR]
 
 Maps: a synthetic building floor as nav2's map_server publishes it (an OccupancyGrid of
 0.05 m cells; 10 m x 10 m rooms with 0.1 m walls and a 2 m door in each wall; an area mask and
@@ -19,6 +20,14 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
   constrained path cannot beat; timed back to back just before and just after the alternative,
   --repeat times each, at least 3) and the ratio of the medians; with --milp (default on up to 10k), HiGHS on
   eq. (1) (method milp) for the same problem, its time and objective beside the default's.
+
+Checked grids (--grids; 1m, 1000 x 1000 locations, only when asked: minutes and ~GBs): the random
+4-connected grid maps of test/scale_maps.py (2 m apart, each corridor kept with p = 0.85, random
+areas and densities, corner to corner), in a fresh process each: map, MDP build, solution,
+alternatives, text, then the check that does not use the engine (every move a corridor, start to
+goal, QAs recomputed along the route, the solution's cost = a plain csgraph Dijkstra over the
+(location, speed) graph built from the map's arrays, every alternative within its bound and not
+cheaper than the optimum), printed beside the times. One run per size.
 
 Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
 value beside Storm's (read from that folder's README at run time), relative difference, and for
@@ -49,7 +58,9 @@ from unittest import mock
 import numpy as np
 
 SIZES = {"1k": 600, "10k": 2000, "100k": 6400}
+GRIDS = {"10k": 100, "100k": 316, "1m": 1000}  # locations per side of the checked grids
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "test"))  # scale_maps: the tests' grid maps and their check
 
 
 def building(n_cells: int, res: float = 0.05, seed: int = 0):
@@ -204,6 +215,66 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     return out
 
 
+def one_grid(label: str, time_limit: float) -> dict:
+    """A checked grid (see the module's doc): seconds per stage, and what the check found."""
+    import dataclasses
+
+    from explainable_nav.core.alternatives import find_alternatives
+    from explainable_nav.core.solve import optimal_plan
+    from explainable_nav.navigation.builder import build
+    from explainable_nav.navigation.explanation import explain
+    from explainable_nav.navigation.formats import Mission
+    from explainable_nav.navigation.profiles import Price, PriceProfile
+    from scale_maps import check_contrast, grid_map
+
+    out: dict = {"grid": label, "side": GRIDS[label]}
+    clock = time.perf_counter()
+
+    def lap(name: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        out[name], clock = now - clock, now
+
+    nav = grid_map(GRIDS[label])
+    lap("map")
+    ids = nav.arrays().ids
+    prof = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
+    problem = build(nav, Mission("goal", prof, ids[0], ids[-1]))
+    lap("build")
+    out["locations"], out["corridors"] = len(ids), nav.graph.number_of_edges()
+    out["states"], out["rows"] = problem.mdp.n_states, problem.mdp.n_rows
+    settings = dataclasses.replace(problem.settings(), time_limit=time_limit)
+    solution = optimal_plan(problem.mdp, time_limit=time_limit)
+    lap("solution")
+    contrast = find_alternatives(problem.mdp, settings, solution=solution)
+    lap("alternatives")
+    explain(problem, contrast=contrast)
+    lap("text")
+    out["checked"] = check_contrast(problem, contrast)  # raises on any wrong figure
+    lap("check")
+    out["skipped"] = [(s.qa, s.reason.value) for s in contrast.skipped]
+    out["proven"] = {a.improves: a.proven_optimal for a in contrast.alternatives}
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
+
+
+def print_grid(r: dict) -> None:
+    c = r["checked"]
+    print(f"\n== checked grid {r['grid']}: {r['side']} x {r['side']} -> {r['locations']:,} locations, "
+          f"{r['corridors']:,} corridors; MDP {r['states']:,} states, {r['rows']:,} rows; "
+          f"peak RSS {r['peak_rss_mb']:,.0f} MB (one run)")
+    total = sum(r[k] for k in ("map", "build", "solution", "alternatives", "text"))
+    print(f"  map {r['map']:.2f}s  build {r['build']:.2f}s  solution {r['solution']:.2f}s  "
+          f"alternatives {r['alternatives']:.2f}s  text {r['text']:.2f}s  = total {total:.2f}s; check {r['check']:.2f}s")
+    print(f"  solution: {c['moves']} moves, cost {c['optimum']:.10g} = a plain csgraph Dijkstra's; every move a "
+          f"corridor, QAs recomputed along the route equal the reported ones")
+    for qa, a in c["alternatives"].items():
+        print(f"  alternative {qa:14s} {a['moves']} moves, cost {a['cost']:.10g} >= {c['optimum']:.10g}, "
+              f"{qa} {a[qa]:.10g} <= bound {a['threshold']:.10g}, {'proven optimal' if r['proven'][qa] else 'NOT proven'}")
+    if r["skipped"]:
+        print(f"  skipped: {r['skipped']}")
+
+
 def storm_table(shared: Path) -> dict[str, tuple[float, float]]:
     """{file: (weighted optimum, Storm seconds)} from the benchmarks README's table."""
     out = {}
@@ -315,8 +386,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--yaml-sizes", default="1k,10k",
                     help="sizes that also get the YAML stage (default 1k,10k: 100k's 30 MB YAML takes minutes to parse)")
     ap.add_argument("--shared", type=Path, default=Path(os.environ.get("EXPLAINABLE_NAV_SHARED", ROOT.parent / "shared")))
+    ap.add_argument("--grids", default="10k,100k",
+                    help="checked random grids (10k, 100k, 1m; none); 1m takes minutes and several GB")
     ap.add_argument("--one", help=argparse.SUPPRESS)  # internal: run one size, print JSON
+    ap.add_argument("--one-grid", help=argparse.SUPPRESS)  # internal: run one checked grid, print JSON
     args = ap.parse_args(argv)
+    if args.one_grid:
+        print(json.dumps(one_grid(args.one_grid, args.time_limit)))
+        return 0
+    grids = [] if args.grids == "none" else args.grids.split(",")
+    unknown = [g for g in grids if g not in GRIDS]
+    if unknown:
+        ap.error(f"--grids: unknown size '{unknown[0]}'; use some of {','.join(GRIDS)} or none")
+    failed = 0
     if args.one:
         r = one_size(args.one, 1 if args.one == "100k" else args.repeat, args.time_limit,
                      milp=not args.no_milp and args.one != "100k", yaml_stage=args.one in args.yaml_sizes.split(","))
@@ -330,12 +412,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\n== {label}: failed\n{done.stderr[-2000:]}")
             continue
         print_size(json.loads(done.stdout.strip().splitlines()[-1]))
+    for label in grids:
+        cmd = [sys.executable, __file__, "--one-grid", label, "--time-limit", str(args.time_limit)]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            print(f"\n== checked grid {label}: FAILED\n{done.stderr[-2000:]}")
+            failed += 1
+            continue
+        print_grid(json.loads(done.stdout.strip().splitlines()[-1]))
     bench_dir = args.shared / "benchmarks"
     if args.no_benchmarks:
-        return 0
+        return 1 if failed else 0
     if not (bench_dir / "README.md").exists():
         print(f"\nbenchmark models: skipped ({bench_dir} is absent)")
-        return 0
+        return 1 if failed else 0
     print(f"\n== benchmark models (median of {args.repeat}, each on a fresh load; time limit {args.time_limit:g} s), "
           f"Storm 2.0 from {bench_dir}/README.md")
     for b in benchmarks(bench_dir, args.time_limit, args.repeat):
@@ -349,7 +439,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {'':26s} the same re-solving every policy whole: {b['whole_seconds']:.3f}s "
                   f"({b['whole_seconds'] / b['storm_seconds']:.1f}x Storm; changed states' ancestors only = "
                   f"{b['seconds'] / b['whole_seconds']:.2f}x it), value {b['whole_value']:.10g}")
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
