@@ -9,7 +9,11 @@ The check (:func:`check_contrast`) reads each plan as the user sees it
 (:func:`~explainable_nav.navigation.policy_io.plan_steps`), walks it on the map itself, sums
 its QAs from the map's lengths, densities and areas and the domain's constants, and compares
 the cost with a plain ``scipy.sparse.csgraph.dijkstra`` over the (location, speed) graph built
-here from the map's arrays, not from the MDP.
+here from the map's arrays, not from the MDP. With the domain's bump (a move along a corridor of
+its density gets bumped with probability p and spends its seconds more in a ``recover`` step, then
+goes on from where it was going) every policy's expected totals are those of the deterministic
+graph whose bumpable moves cost p x (the bump's seconds and the recover step's offset) more, so the
+same Dijkstra checks policy iteration on the stochastic MDP.
 """
 
 from __future__ import annotations
@@ -79,12 +83,13 @@ def state_graph(problem: NavProblem) -> StateGraph:
     u, v, length, dens = u[keep], v[keep], arr.length[keep], arr.density[keep]
     p_coll = np.array([dom.collision_probability[d] for d in Density])
     penalty = np.array([dom.levels[a][1] for a in Area])
+    bumped = bump_probability(dom) * (dens == list(Density).index(dom.bump.density))
     move_src, move_dst, move_qa = [], [], []
     for k, speed in enumerate(speeds):
         move_src.append(u * S + k)
         move_dst.append(v * S + k)
-        move_qa.append(np.array([length / speed, p_coll[dens] * (speed > dom.collision_above),
-                                 penalty[arr.area[v]]]))
+        move_qa.append(np.array([length / speed + bumped * dom.bump.seconds,
+                                 p_coll[dens] * (speed > dom.collision_above), penalty[arr.area[v]]]))
     others = np.flatnonzero(np.arange(n) != goal)
     ch_src, ch_dst = [], []
     for k in range(S):
@@ -94,9 +99,14 @@ def state_graph(problem: NavProblem) -> StateGraph:
                 ch_dst.append(others * S + k2)
     n_mv = sum(x.size for x in move_src)
     n_ch = sum(x.size for x in ch_src)
-    offset = np.r_[np.full(n_mv, dom.step_offset + problem.profile.moveto_offset()), np.full(n_ch, dom.step_offset)]
+    move_offset = dom.step_offset + problem.profile.moveto_offset() + np.tile(bumped, S) * dom.step_offset
+    offset = np.r_[move_offset, np.full(n_ch, dom.step_offset)]
     return StateGraph(n, speeds, np.concatenate(move_src + ch_src), np.concatenate(move_dst + ch_dst),
                       np.c_[np.concatenate(move_qa, axis=1), np.zeros((3, n_ch))], offset)
+
+
+def bump_probability(dom) -> float:
+    return dom.bump.probability if dom.bump.active else 0.0
 
 
 def shortest_cost(problem: NavProblem, graph: StateGraph, weights: np.ndarray) -> float:
@@ -125,6 +135,8 @@ def route_values(problem: NavProblem, plan: Plan) -> tuple[dict[str, float], flo
     nav, dom, mission, mdp = problem.nav, problem.domain, problem.mission, problem.mdp
     steps = plan_steps(mdp, plan.policy, limit=10 * len(nav.graph))
     assert steps, "an empty plan"
+    p_bump = bump_probability(dom)
+    assert p_bump < 0.5, "the walk follows the most likely outcome: a bump must be the less likely one"
     loc, speed = mission.start, dom.start_speed
     qa = {"travel_time": 0.0, "collision": 0.0, "intrusiveness": 0.0}
     offsets, moves = 0.0, 0
@@ -136,6 +148,9 @@ def route_values(problem: NavProblem, plan: Plan) -> tuple[dict[str, float], flo
             assert c is not None, f"step {i}: no corridor {loc} - {st['target']} in the map"
             c = c["corridor"]
             qa["travel_time"] += c.length / speed
+            if p_bump and c.density is dom.bump.density:  # expected: the recover step's seconds and offset
+                qa["travel_time"] += p_bump * dom.bump.seconds
+                offsets += p_bump * dom.step_offset
             qa["collision"] += dom.collision_probability[c.density] if speed > dom.collision_above else 0.0
             qa["intrusiveness"] += dom.levels[nav.location(st["target"]).area][1]
             offsets += problem.profile.moveto_offset()

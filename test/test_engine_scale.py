@@ -10,22 +10,26 @@ from the map's arrays, not from the MDP.
 
 from __future__ import annotations
 
+import dataclasses
 from unittest import mock
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 import yaml
 from scipy.sparse.csgraph import dijkstra
 
-from explainable_nav.core import paths
+from explainable_nav.core import constrained, milp, paths, solve, starts
 from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.paths import ReverseGraph, to_goal
+from explainable_nav.core.solve import REVALUE_SHARE
+from explainable_nav.navigation.domain import Bump, DomainConstants
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map
-from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.map import Density, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile
-from scale_maps import check_contrast, grid_map
+from scale_maps import check_contrast, grid_map, route_values, shortest_cost, state_graph
 
 
 def random_graph(n: int, degree: int, seed: int):
@@ -133,3 +137,82 @@ def test_100k_locations():
     assert [a.improves for a in contrast.alternatives] == ["travel_time", "intrusiveness"]
     assert {"_splices", "_hull", "_labels_one"} <= set(ran)
     assert checked["moves"] >= 2 * 315  # corner to corner: at least the Manhattan distance
+
+
+# --- the paths the solver takes by size, each on a grid map --------------------------------------
+
+def test_past_label_cap_the_milp_gives_the_same_alternative(monkeypatch):
+    """LABEL_CAP (200,000 labels) is where the exact path search gives up and the MILP portfolio
+    takes over; lowered to 3 on a 12 x 12 map, the fallback runs and finds the same optimum."""
+    nav = grid_map(12, seed=5)
+    problem, labelled, _ = solve_grid(nav)
+    check_contrast(problem, labelled)
+    returned = []
+    inner = constrained.constrained_path
+
+    def spy(*args, **kwargs):
+        returned.append(inner(*args, **kwargs))
+        return returned[-1]
+    monkeypatch.setattr(paths, "LABEL_CAP", 3)
+    monkeypatch.setattr(constrained, "constrained_path", spy)
+    problem, fallback, _ = solve_grid(nav)
+    assert returned and all(r is None for r in returned)  # every search gave up: the MILP answered
+    check_contrast(problem, fallback)
+    assert [(a.improves, a.proven_optimal) for a in fallback.alternatives] == \
+        [(a.improves, True) for a in labelled.alternatives]
+    for a, b in zip(fallback.alternatives, labelled.alternatives):
+        assert a.plan.cost == pytest.approx(b.plan.cost, rel=1e-9)
+
+
+BUMP = DomainConstants(bump=Bump(0.2, 5.0, Density.DENSE))
+
+
+def test_policy_iteration_at_10k_locations_with_bumps(monkeypatch):
+    """With the bump the moves are stochastic (~30k states): the solution is policy iteration's,
+    whose re-solves take both of revalue's ways (ancestors only, and past REVALUE_SHARE the whole
+    chain); its expected cost equals the Dijkstra over the expected-cost graph."""
+    nav = grid_map(100, seed=7)
+    ids = nav.arrays().ids
+    problem = build(nav, Mission("goal", PROFILE, ids[0], ids[-1]), BUMP)
+    assert problem.mdp.n_states > 25_000
+    whole, inner = [], solve.solve_transient
+    monkeypatch.setattr(solve, "solve_transient", lambda Q, b, **kw: whole.append(Q.shape[0]) or inner(Q, b, **kw))
+    plan = solve.optimal_plan(problem.mdp)
+    n = problem.mdp.n_states
+    assert any(k == n for k in whole) and any(k < REVALUE_SHARE * n for k in whole)
+    qa, cost, _ = route_values(problem, plan)
+    assert all(qa[q] == pytest.approx(plan.qa[q], rel=1e-9, abs=1e-9) for q in qa)
+    assert cost == pytest.approx(plan.cost, rel=1e-9)
+    assert cost == pytest.approx(shortest_cost(problem, state_graph(problem), problem.mdp.weights), rel=1e-9)
+
+
+@pytest.mark.parametrize("large", [False, True], ids=["small-model paths", "large-model paths"])
+def test_stochastic_alternatives_by_size_thresholds(monkeypatch, large):
+    """A 6 x 6 map with bumps takes the small-model ways of the MILP portfolio; with the size
+    thresholds at 0 it takes the large-model ones (Lagrangian branching past LAGRANGE_BRANCH_ROWS,
+    no Lagrangian start heuristic past HEURISTIC_MAX_ROWS, IPM past LP_IPM_ROWS, no girth cuts past
+    GIRTH_MAX_STATES). Both meet the checks and agree on every alternative's cost."""
+    nav = grid_map(6, seed=2)  # 7 x 7 already outlasts the 30 s limit unproven (seed 2)
+    ids = nav.arrays().ids
+    problem = build(nav, Mission("goal", PROFILE, ids[0], ids[-1]), BUMP)
+    small = find_alternatives(problem.mdp, problem.settings())
+    check_contrast(problem, small)
+    if large:
+        for mod, name in ((constrained, "LAGRANGE_BRANCH_ROWS"), (starts, "HEURISTIC_MAX_ROWS"),
+                          (milp, "LP_IPM_ROWS"), (milp, "GIRTH_MAX_STATES")):
+            monkeypatch.setattr(mod, name, 0)
+        branched, inner = [], constrained.lagrangian_branching
+        monkeypatch.setattr(constrained, "lagrangian_branching", lambda *a, **k: branched.append(1) or inner(*a, **k))
+        problem = build(nav, Mission("goal", PROFILE, ids[0], ids[-1]), BUMP)  # no memo from the first run
+        # the Lagrangian branching runs until half the limit: 4 s, not 30, keep the test short
+        other = find_alternatives(problem.mdp, dataclasses.replace(problem.settings(), time_limit=4.0))
+        check_contrast(problem, other)
+        assert [a.improves for a in other.alternatives] == [a.improves for a in small.alternatives]
+        assert branched  # the large-model way ran
+        # proofs within the limit depend on the machine's speed: costs compared where both proved
+        for a, b in zip(other.alternatives, small.alternatives):
+            if a.proven_optimal and b.proven_optimal:
+                assert a.plan.cost == pytest.approx(b.plan.cost, rel=1e-7)
+            else:
+                assert a.plan.cost >= b.plan.cost * (1 - 1e-9) or not b.proven_optimal
+    assert small.alternatives  # the map was chosen so that there is something to check
