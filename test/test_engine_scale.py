@@ -216,3 +216,15 @@ def test_stochastic_alternatives_by_size_thresholds(monkeypatch, large):
             else:
                 assert a.plan.cost >= b.plan.cost * (1 - 1e-9) or not b.proven_optimal
     assert small.alternatives  # the map was chosen so that there is something to check
+
+
+def test_an_lp_past_highs_32_bit_indices_is_refused_in_one_line(monkeypatch):
+    """HiGHS takes int32 starts and indices; a model past them is refused, not wrapped (the
+    limit lowered to 3 so that a 2 x 2 LP is past it)."""
+    from explainable_nav.core import lp
+    from explainable_nav.core.model import ModelError
+
+    monkeypatch.setattr(lp, "HIGHS_MAX_INDEX", 3)
+    A = sp.csr_matrix(np.ones((2, 2)))
+    with pytest.raises(ModelError, match=r"4 nonzeros; HiGHS indexes at most 3: use a smaller model"):
+        lp.solve(np.ones(2), A, np.zeros(2), np.ones(2), np.zeros(2), np.ones(2))

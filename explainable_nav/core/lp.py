@@ -16,9 +16,12 @@ import highspy
 import numpy as np
 import scipy.sparse as sp
 
+from explainable_nav.core.model import ModelError
 from explainable_nav.core.results import SolveStatus
 
 INF = highspy.kHighsInf
+# HiGHS's indices are 32-bit (HighsInt): past this an .astype(np.int32) would wrap silently
+HIGHS_MAX_INDEX = int(np.iinfo(np.int32).max)
 
 _banner_shown = False
 
@@ -76,6 +79,9 @@ class LPResult:
 def _highs_lp(c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
               col_lo: np.ndarray, col_hi: np.ndarray) -> highspy.HighsLp:
     A = sp.csc_matrix(A)
+    if max(A.nnz, *A.shape) > HIGHS_MAX_INDEX:
+        raise ModelError(f"the LP has {A.shape[0]:,} rows, {A.shape[1]:,} columns and {A.nnz:,} nonzeros; HiGHS "
+                         f"indexes at most {HIGHS_MAX_INDEX:,}: use a smaller model (e.g. a coarser roadmap.spacing)")
     A.sort_indices()
     n_col = A.shape[1]
     lp = highspy.HighsLp()
