@@ -196,3 +196,71 @@ def check_contrast(problem: NavProblem, contrast: Contrast) -> dict:
         out["alternatives"][alt.improves] = {"cost": acost, "moves": amoves, alt.improves: aqa[alt.improves],
                                              "threshold": alt.threshold}
     return out
+
+
+# --- patrols (long-run average cost) -------------------------------------------------------------
+
+def _move_costs(problem: NavProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(from, to, cost) per directed corridor: a patrol move picks its speed, so the cheaper one."""
+    nav, dom, mdp = problem.nav, problem.domain, problem.mdp
+    arr = nav.arrays()
+    u = np.repeat(np.arange(len(arr.ids), dtype=np.int64), np.diff(arr.ptr))
+    v = np.asarray(arr.dst, dtype=np.int64)
+    p_coll = np.array([dom.collision_probability[d] for d in Density])[arr.density]
+    penalty = np.array([dom.levels[a][1] for a in Area])[arr.area[v]]
+    w = {q: mdp.weights[mdp.qa_index(q)] / mdp.scales[mdp.qa_index(q)] for q in mdp.qa_names}
+    per_speed = [w["travel_time"] * arr.length / s + w["collision"] * p_coll * (s > dom.collision_above)
+                 + w["intrusiveness"] * penalty for s in dom.speeds]
+    return u, v, np.min(per_speed, axis=0) + dom.step_offset + problem.profile.moveto_offset()
+
+
+def patrol_round_cost(problem: NavProblem, max_moves: int) -> float:
+    """The least cost of one round start -> waypoints in order -> start in at most ``max_moves``
+    moves: a hop-limited Bellman-Ford over (location, leg), numpy over all corridors per move."""
+    ids = nav_ids(problem)
+    wps = [ids[w] for w in problem.mission.waypoints]
+    u, v, c = _move_costs(problem)
+    n, legs = len(ids), len(wps)
+    f = np.full((legs, n), np.inf)  # f[t, x]: cheapest walk at x heading for waypoint t (t = 0: home)
+    f[1 % legs, wps[0]] = 0.0
+    best = np.inf
+    for _ in range(max_moves):
+        g = np.full((legs, n), np.inf)
+        for t in range(legs):
+            cand = f[t, u] + c
+            arrive = v == wps[t]
+            if t == 0:  # home: the round is complete
+                best = min(best, float(cand[arrive].min(initial=np.inf)))
+                np.minimum.at(g[0], v[~arrive], cand[~arrive])
+            else:
+                np.minimum.at(g[(t + 1) % legs], v[arrive], cand[arrive])
+                np.minimum.at(g[t], v[~arrive], cand[~arrive])
+        f = g
+    return best
+
+
+def check_patrol(problem: NavProblem, plan: Plan, max_moves: int) -> float:
+    """Assert a patrol plan's round against the map: every move a corridor, the waypoints in
+    order and back, its cost per round recomputed along it = the engine's = the hop-limited
+    optimum. Returns that cost."""
+    nav, mission = problem.nav, problem.mission
+    steps = plan_steps(problem.mdp, plan.policy, limit=10 * max_moves)
+    u, v, c = _move_costs(problem)
+    ids = nav_ids(problem)
+    cost_of = {(int(a), int(b)): float(x) for a, b, x in zip(u, v, c)}
+    loc, legs, total, moves = mission.waypoints[0], list(mission.waypoints[1:]) + [mission.waypoints[0]], 0.0, 0
+    for i, st in enumerate(steps):
+        if st["action"] != "moveTo":
+            continue
+        assert st["location"] == loc, f"step {i} {st} does not start at {loc}"
+        assert nav.graph.has_edge(loc, st["target"]), f"step {i}: no corridor {loc} - {st['target']} in the map"
+        total += cost_of[ids[loc], ids[st["target"]]]
+        loc, moves = st["target"], moves + 1
+        if legs and loc == legs[0]:
+            legs.pop(0)
+    assert not legs, f"the round misses the waypoints {legs}"
+    assert moves <= max_moves
+    best = patrol_round_cost(problem, max_moves)
+    assert _close(problem.cost(plan), total), f"round cost: reported {problem.cost(plan)!r}, route {total!r}"
+    assert _close(total, best), f"round cost {total!r} != the hop-limited optimum {best!r}"
+    return best

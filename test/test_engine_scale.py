@@ -24,12 +24,12 @@ from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.paths import ReverseGraph, to_goal
 from explainable_nav.core.solve import REVALUE_SHARE
 from explainable_nav.navigation.domain import Bump, DomainConstants
-from explainable_nav.navigation.builder import build
+from explainable_nav.navigation.builder import build, default_round_steps
 from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map
 from explainable_nav.navigation.map import Density, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile
-from scale_maps import check_contrast, grid_map, route_values, shortest_cost, state_graph
+from scale_maps import check_contrast, check_patrol, grid_map, route_values, shortest_cost, state_graph
 
 
 def random_graph(n: int, degree: int, seed: int):
@@ -228,3 +228,33 @@ def test_an_lp_past_highs_32_bit_indices_is_refused_in_one_line(monkeypatch):
     A = sp.csr_matrix(np.ones((2, 2)))
     with pytest.raises(ModelError, match=r"4 nonzeros; HiGHS indexes at most 3: use a smaller model"):
         lp.solve(np.ones(2), A, np.zeros(2), np.ones(2), np.zeros(2), np.ones(2))
+
+
+def patrol(side: int, seed: int = 4):
+    nav = grid_map(side, seed=seed)
+    ids = nav.arrays().ids
+    wps = (ids[0], ids[-1])
+    return build(nav, Mission("patrol", PROFILE, ids[0], waypoints=wps)), default_round_steps(nav, wps)
+
+
+def test_patrol_past_iterate_rows_is_the_hop_limited_optimum(monkeypatch):
+    """A corner-to-corner patrol of a 30 x 30 map (~21k rows, past ITERATE_ROWS = 10,000): the
+    average-cost iteration's round equals a hop-limited Bellman-Ford over the map."""
+    problem, max_moves = patrol(30)
+    assert problem.mdp.n_rows > solve.ITERATE_ROWS
+    certified, inner = [], solve.optimal_average
+    monkeypatch.setattr(solve, "optimal_average", lambda *a, **k: certified.append(r := inner(*a, **k)) or r)
+    check_patrol(problem, solve.optimal_plan(problem.mdp, time_limit=60), max_moves)
+    assert certified and certified[0] is not None  # the iteration's answer, not the LP's
+
+
+@pytest.mark.parametrize("ipm", [True, False], ids=["IPM past LP_IPM_ROWS", "simplex below it"])
+def test_patrol_by_the_multichain_lp(monkeypatch, ipm):
+    """The multichain LP (ITERATE_ROWS raised so that it runs) on a 15 x 15 patrol, ~4,400 rows:
+    past LP_IPM_ROWS = 2,000 by IPM + crossover, and by simplex with that threshold raised."""
+    problem, max_moves = patrol(15)
+    assert problem.mdp.n_rows > solve.LP_IPM_ROWS
+    monkeypatch.setattr(solve, "ITERATE_ROWS", 10**9)
+    if not ipm:
+        monkeypatch.setattr(solve, "LP_IPM_ROWS", 10**9)
+    check_patrol(problem, solve.optimal_plan(problem.mdp, time_limit=60), max_moves)
