@@ -5,7 +5,11 @@ corridor that does not exist).
 Each map is a random 4-connected grid (test/scale_maps.py); the solution and every alternative
 are walked on the map, their QAs recomputed from its lengths, densities and areas, and the
 solution's cost compared with a plain csgraph Dijkstra over the (location, speed) graph built
-from the map's arrays, not from the MDP.
+from the map's arrays, not from the MDP. The same check covers the solver's other size-dependent
+paths, at real size where affordable, else with the threshold lowered: LABEL_CAP's MILP fallback,
+policy iteration's two re-solves (REVALUE_SHARE) on a stochastic map, the portfolio's large-model
+ways (LAGRANGE_BRANCH_ROWS, HEURISTIC_MAX_ROWS, LP_IPM_ROWS, GIRTH_MAX_STATES), and patrols past
+ITERATE_ROWS and LP_IPM_ROWS against a hop-limited Bellman-Ford.
 """
 
 from __future__ import annotations
