@@ -100,7 +100,7 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     from explainable_nav.core.results import Constraint
     from explainable_nav.core.solve import optimal_plan
     from explainable_nav.navigation.builder import build
-    from explainable_nav.navigation.domain import _read
+    from explainable_nav.navigation.domain import read_data
     from explainable_nav.navigation.explanation import explain
     from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map, yaml_map
     from explainable_nav.navigation.profiles import Price, PriceProfile
@@ -181,7 +181,7 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
         path = Path(d) / "floor.yaml"
         path.write_text(dump_yaml_map(nav))
         out["yaml_mb"] = path.stat().st_size / 1e6
-        t_parse, (_, data) = timed(lambda: _read(path), reps)
+        t_parse, (_, data) = timed(lambda: read_data(path), reps)
         out["yaml_parse"] = t_parse
         out["yaml_build"], _ = timed(lambda: yaml_map(data, str(path), "floor"), repeat)
         out["yaml_load"], compact = timed(lambda: load_map(path), reps)

@@ -7,13 +7,16 @@ Every message names the place (a file and field, a parameter, a topic) and the f
 - :class:`InputError`: input that cannot be used (a file, a message, a parameter, a map).
   :class:`ModelError` is the kind where the input cannot become an MDP;
   :class:`~explainable_nav.navigation.map.MapError` (a map or mission) is one of those.
+  Input that is no model has its own kinds: :class:`OptionError` (a setting outside its allowed
+  values, e.g. a style), :class:`FrameError` (a pose or grid in another frame than the planner's),
+  :class:`PreferenceError` (a user's weights or profile that no plan can be judged by).
 - :class:`ServiceUnavailable`: the input may be fine, but what answers it is not there yet:
   no map received, the planner not running or not answering in time.
 
 >>> issubclass(ModelError, InputError) and issubclass(ServiceUnavailable, ExplainableNavError)
 True
->>> issubclass(ServiceUnavailable, InputError)
-False
+>>> issubclass(ServiceUnavailable, InputError), issubclass(FrameError, ModelError)
+(False, False)
 """
 
 from __future__ import annotations
@@ -29,6 +32,18 @@ class InputError(ExplainableNavError, ValueError):
 
 class ModelError(InputError):
     """An MDP that cannot be built; the message names the place and the problem."""
+
+
+class OptionError(InputError):
+    """A setting (a parameter, a request field) that is not one of its allowed values."""
+
+
+class FrameError(InputError):
+    """A pose or a grid in another coordinate frame than the planner's."""
+
+
+class PreferenceError(InputError):
+    """A user's preference (weights, a profile) that plans cannot be judged by."""
 
 
 class ServiceUnavailable(ExplainableNavError, RuntimeError):

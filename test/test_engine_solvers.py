@@ -445,13 +445,13 @@ def test_stationary_distribution_of_a_chain_that_almost_never_visits_its_first_s
     # a birth-death ring drifting up 9:1: pi_j ~ 9^j, so pi_0 / pi_20 ~ 1e-19 and pinning state 0
     # is singular in floating point (seen on a policy of the public pow model: all QAs valued 0)
     import scipy.sparse as sp
-    from explainable_nav.core.policy import _stationary
+    from explainable_nav.core.policy import stationary
     n = 21
     P = np.zeros((n, n))
     for j in range(n):
         P[j, min(j + 1, n - 1)] += 0.9
         P[j, max(j - 1, 0)] += 0.1
-    pi = _stationary(sp.csr_matrix(P))
+    pi = stationary(sp.csr_matrix(P))
     expect = 9.0 ** np.arange(n)
     expect /= expect.sum()
     assert np.allclose(pi, expect, rtol=1e-6, atol=1e-300)

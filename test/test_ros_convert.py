@@ -10,6 +10,7 @@ from geometry_msgs.msg import Pose
 from rclpy.serialization import deserialize_message, serialize_message
 
 from explainable_nav.core.model import QA, ModelError, build_mdp
+from explainable_nav.errors import FrameError
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason,
                                           Skipped)
@@ -143,7 +144,7 @@ def test_pose_checks_frame_and_finiteness():
     p.position.x, p.position.y = 1.5, -2.0
     assert convert.pose_xy(p, "map") == (1.5, -2.0)
     assert convert.pose_xy(p, "/map") == (1.5, -2.0)
-    with pytest.raises(ModelError, match="frame 'odom' is not 'map'"):
+    with pytest.raises(FrameError, match="frame 'odom' is not 'map'"):
         convert.pose_xy(p, "odom", name="goal_pose")
     p.position.x = float("nan")
     with pytest.raises(ModelError, match="not finite"):
@@ -159,8 +160,7 @@ def test_context_round_trip():
     ctx = convert.parse_context(text)
     assert ctx["qas"] == QAS
     assert ctx["plan_id"] == 3
-    msg = convert.explanation_msg(small_contrast())  # solution: 20 s, 0 collisions
-    assert convert.thresholds(msg, ctx["improvement"]) == pytest.approx({"collision": 0.0, "travel_time": 18.0})
+    assert ctx["improvement"] == {"collision": [0.01, 0.0], "travel_time": [0.0, 2.0]}
     assert ctx["locations"][0]["id"] == "A"
 
 

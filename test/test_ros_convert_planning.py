@@ -7,6 +7,7 @@ import math
 import pytest
 
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import PreferenceError
 from explainable_nav.core.results import SolveStatus
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile
@@ -52,11 +53,11 @@ def test_user_profile_from_a_check_preference_request():
     p = user_profile(["travelTime", "collision", "intrusiveness"], [3.0, 2.0, 1.0])
     assert isinstance(p, CostProfile) and p.order == ("travel_time", "collision", "intrusiveness")
     assert [o.k for o in p.objectives] == [3.0, 2.0, 1.0]
-    with pytest.raises(ModelError, match="2 qa_names but 1 weights"):
+    with pytest.raises(PreferenceError, match="2 qa_names but 1 weights"):
         user_profile(["travel_time", "collision"], [1.0])
-    with pytest.raises(ModelError, match="either profile_file or"):
+    with pytest.raises(PreferenceError, match="either profile_file or"):
         user_profile(["travel_time"], [1.0], "p.yaml")
-    with pytest.raises(ModelError, match="must be a finite number >= 0"):
+    with pytest.raises(PreferenceError, match="must be a finite number >= 0"):
         user_profile(["travel_time", "collision", "intrusiveness"], [1.0, -2.0, 1.0])
 
 
@@ -103,9 +104,13 @@ def test_solve_reports_progress_can_be_superseded_and_answers_queries():
         p.solve(two_ways(), "a", "b", cancelled=lambda: True)
     with pytest.raises(ModelError, match="the robot's start"):
         p.solve(two_ways(), "a", "a")
-    fast = p.why_not(solved, "travel_time", 5.0)
+    contrast, fast = p.why_not(solved, "travel_time", 5.0)
+    assert [a.improves for a in contrast.alternatives] == ["travel_time"]
+    assert contrast.alternatives[0].threshold == pytest.approx(sol["travel_time"] - 5.0)
     assert fast.status is SolveStatus.OPTIMAL and fast.plan.qa["travel_time"] <= 15.0 + 1e-9
-    assert p.why_not(solved, "collision", 0.5).status is SolveStatus.INFEASIBLE
+    contrast, none = p.why_not(solved, "collision", 0.5)
+    assert none.status is SolveStatus.INFEASIBLE and contrast.alternatives == ()
+    assert [(s.qa, s.reason.value, s.threshold) for s in contrast.skipped] == [("collision", "infeasible", -0.5)]
     with pytest.raises(ModelError, match="unknown QA 'speed'"):
         p.why_not(solved, "speed", 1.0)
     with pytest.raises(ModelError, match="why_not_amount"):

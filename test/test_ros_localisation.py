@@ -7,7 +7,7 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import OptionError
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.ros.localisation import START_PARAMETER, Start, pose_type
 from explainable_nav.ros.planner_node import PlannerNode
@@ -56,6 +56,6 @@ def _goal(x: float, y: float):
 
 
 def test_a_bad_pose_type_is_refused_naming_the_parameter():
-    with pytest.raises(ModelError, match="pose_type: 'Twist' is not one of PoseWithCovarianceStamped, Odometry"):
+    with pytest.raises(OptionError, match="pose_type: 'Twist' is not one of PoseWithCovarianceStamped, Odometry"):
         pose_type("Twist")
     assert pose_type("nav_msgs/msg/Odometry")[0] is Odometry

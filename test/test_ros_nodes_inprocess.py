@@ -269,7 +269,7 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
     from explainable_nav.navigation.change import ReplanReason
 
     with closing(_lattice_planner(rclpy_context)) as node:
-        node._publish = lambda pub, topic, msg, qos: None
+        node._publish = lambda pub, msg, qos: None
         _on_the_floor(node)
         node._on_pose(_amcl(4.0, 4.0))  # no goal yet: only the next start
         assert node._request is None and node._start.where == (4.0, 4.0)
@@ -309,7 +309,7 @@ def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rc
 
     with closing(_lattice_planner(rclpy_context)) as node:
         statuses = []
-        node._publish = lambda pub, topic, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
+        node._publish = lambda pub, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
         _on_the_floor(node)
         node._on_goal(convert.goal_pose(*GOAL))
         node._work()

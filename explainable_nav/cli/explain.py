@@ -6,12 +6,14 @@ With ``--json``::
      "solution": {"qa": {"travel_time", "collision", "intrusiveness"},
                   "events": {"intrusiveness": {"non-intrusive", "somewhat-intrusive", "very-intrusive"}},
                   "cost", "policy": [{"location", "speed", "action", "target"}]},
-     "alternatives": [{... same ..., "improves": qa, "gains": {...}, "losses": {...}}],
-     "skipped": [{"qa", "reason", "detail"}],
+     "alternatives": [{... same ..., "improves": qa, "threshold": θ, "gains": {...}, "losses": {...},
+                       "proven_optimal"}],   # "gap", "optimality" too when not proven optimal
+     "skipped": [{"qa", "reason", "detail", "threshold"}],   # threshold: the θ an infeasible QA missed
      "explanation": text}
 
 A patrol's values are per patrol round (``"per": "patrol round"``; the per-step averages
-are under ``"per_step"``).
+are under ``"per_step"``). Gains, losses and θ are in the same units: the figures the text and
+the ``Explanation`` message state (:mod:`explainable_nav.core.figures`).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ With ``--json`` it prints::
      "solution": {"cost", "qa": {qa: value}, "events": {qa: {level: count}}, "policy": {state: action}},
      "alternatives": [{"improves", "threshold", "cost", "qa", "events", "policy", "gains", "losses",
                        "proven_optimal", "gap", "optimality"}],   # the last two only when not proven optimal
-     "skipped": [{"qa", "reason", "detail"}],
+     "skipped": [{"qa", "reason", "detail", "threshold"}],  # threshold: the θ an infeasible QA missed
      "constrained": {...}            # only when the file has "constraints"
     }
 
@@ -27,6 +27,7 @@ from typing import Any
 
 from explainable_nav.cli import UserError
 from explainable_nav.core.alternatives import find_alternatives
+from explainable_nav.core.figures import contrast_figures, contrast_json
 from explainable_nav.core.limits import check_number
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
 from explainable_nav.core.constrained import solve_constrained
@@ -111,14 +112,12 @@ def solve_report(mf: MdpFile, settings: AlternativeSettings | None = None) -> di
     out: dict[str, Any] = {
         "criterion": mdp.criterion.value,
         "weights": {q.name: q.weight for q in mdp.qas},
-        "solution": _plan(mdp, contrast.solution),
-        "alternatives": [
-            {"improves": a.improves, "threshold": a.threshold, **_plan(mdp, a.plan),
-             "gains": dict(a.gains), "losses": dict(a.losses), "proven_optimal": a.proven_optimal,
-             **({} if a.proven_optimal else {"gap": a.gap, "optimality": a.optimality})}
-            for a in contrast.alternatives],
-        "skipped": [{"qa": s.qa, "reason": s.reason.value, "detail": s.detail} for s in contrast.skipped],
+        **contrast_json(contrast_figures(contrast)),
     }
+    # the one Contrast -> JSON path (core.figures), with each reached state's action
+    out["solution"]["policy"] = contrast.solution.policy.as_dict(mdp)
+    for d, a in zip(out["alternatives"], contrast.alternatives):
+        d["policy"] = a.plan.policy.as_dict(mdp)
     if mf.constraints:
         out["constrained"] = _constrained(mf, settings)
     return out

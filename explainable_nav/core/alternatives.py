@@ -23,6 +23,7 @@ For each QA q in ``settings.order`` (default: the MDP's order):
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Iterable, Mapping
 
@@ -106,17 +107,40 @@ def find_alternatives(mdp: MDP, settings: AlternativeSettings = AlternativeSetti
         if res.plan is None or res.status is SolveStatus.ERROR:
             reason = {SolveStatus.INFEASIBLE: SkipReason.INFEASIBLE,
                       SolveStatus.TIME_LIMIT: SkipReason.TIME_LIMIT}.get(res.status, SkipReason.ERROR)
-            skipped.append(Skipped(qa, reason, res.message))
+            skipped.append(Skipped(qa, reason, res.message, theta if reason is SkipReason.INFEASIBLE else None))
             continue
-        gains, losses = differences(solution.qa, res.plan.qa, mdp.qa_names, tol)
-        if qa not in gains:  # theta did not ask for more than the tolerance
+        alt = alternative_of(mdp, solution, qa, theta, res, tol)
+        if qa not in alt.gains:  # theta did not ask for more than the tolerance
             skipped.append(Skipped(qa, SkipReason.INFEASIBLE,
-                                   f"no policy improves {qa} by more than the tolerance {tol:g}"))
+                                   f"no policy improves {qa} by more than the tolerance {tol:g}", theta))
             continue
-        proven = res.status is SolveStatus.OPTIMAL and res.proven
-        alternatives.append(Alternative(qa, res.plan, theta, gains, losses, proven_optimal=proven,
-                                        gap=0.0 if proven else res.gap))
+        alternatives.append(alt)
     return Contrast(mdp, solution, tuple(alternatives), tuple(skipped), settings)
+
+
+def alternative_of(mdp: MDP, solution: Plan, qa: str, theta: float, res: ConstrainedResult,
+                   tolerance: float) -> Alternative:
+    """The :class:`Alternative` a constrained solve with a plan found for E[qa] <= theta."""
+    assert res.plan is not None
+    gains, losses = differences(solution.qa, res.plan.qa, mdp.qa_names, tolerance)
+    proven = res.status is SolveStatus.OPTIMAL and res.proven
+    return Alternative(qa, res.plan, theta, gains, losses, proven_optimal=proven, gap=0.0 if proven else res.gap)
+
+
+def why_not_contrast(contrast: Contrast, qa: str, amount: float,
+                     detail: str = "") -> tuple[Contrast, ConstrainedResult]:
+    """"Why not improve ``qa`` by ``amount`` (raw units)?" as a contrast of the solution with that
+    one alternative, or with the reason there is none (``detail``: its words, default θ's)."""
+    res = why_not(contrast.mdp, qa, amount, contrast.settings, solution=contrast.solution)
+    name = contrast.mdp.qa(qa).name
+    theta = contrast.solution.qa[name] - float(amount)
+    if res.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and res.plan is not None:
+        alt = alternative_of(contrast.mdp, contrast.solution, name, theta, res, contrast.settings.tolerance)
+        return dataclasses.replace(contrast, alternatives=(alt,), skipped=()), res
+    reason = SkipReason.TIME_LIMIT if res.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
+    skip = Skipped(name, reason, detail or f"no plan has an expected {name} <= {theta:.6g}",
+                   theta if reason is SkipReason.INFEASIBLE else None)
+    return dataclasses.replace(contrast, alternatives=(), skipped=(skip,)), res
 
 
 def why_not(mdp: MDP, qa: str, amount: float, settings: AlternativeSettings = AlternativeSettings(),

@@ -23,7 +23,7 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from explainable_nav.core.model import MDP
-from explainable_nav.core.policy import _stationary
+from explainable_nav.core.policy import stationary
 
 TOL = 1e-9  # relative slack of the optimality check (round-off of the sparse solves)
 
@@ -42,7 +42,7 @@ def _evaluate(mdp: MDP, rows: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray,
     reps = []
     for comp in np.flatnonzero(~leaves):
         idx = np.flatnonzero(label == comp)
-        pi = _stationary(Pp[idx][:, idx])
+        pi = stationary(Pp[idx][:, idx])
         g[idx] = pi @ c[idx]
         reps.append(idx[0])
     T = np.flatnonzero(~rec)

@@ -64,7 +64,6 @@ class LPResult:
     x: np.ndarray | None
     objective: float | None
     seconds: float
-    has_incumbent: bool = False
     mip_gap: float | None = None
     message: str = ""
     reduced_costs: np.ndarray | None = None  # LPs only: HiGHS's column duals
@@ -166,14 +165,14 @@ def solve(
         bound = -math.inf
     if status == S.kOptimal:
         rc = np.asarray(solution.col_dual, dtype=float) if not is_mip and solution.dual_valid else None
-        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, has_x, gap, reduced_costs=rc, bound=bound)
+        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, gap, reduced_costs=rc, bound=bound)
     if status == S.kInfeasible:
         return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
     if status in (S.kUnbounded, S.kUnboundedOrInfeasible):
         return LPResult(SolveStatus.UNBOUNDED, None, None, seconds, message=h.modelStatusToString(status))
     if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt, S.kSolutionLimit):
-        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
-    return LPResult(SolveStatus.ERROR, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
+        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, gap, h.modelStatusToString(status), bound=bound)
+    return LPResult(SolveStatus.ERROR, x, obj, seconds, gap, h.modelStatusToString(status), bound=bound)
 
 
 class WarmLP:
@@ -226,7 +225,7 @@ class WarmLP:
         seconds = time.perf_counter() - t0
         if status == S.kOptimal:
             x = np.asarray(self._h.getSolution().col_value, dtype=float)
-            return LPResult(SolveStatus.OPTIMAL, x, float(self._h.getInfo().objective_function_value), seconds, True)
+            return LPResult(SolveStatus.OPTIMAL, x, float(self._h.getInfo().objective_function_value), seconds)
         if status == S.kInfeasible:
             return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
         if status == S.kObjectiveBound:

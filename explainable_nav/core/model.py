@@ -17,7 +17,6 @@ goals, or states the policy never reaches).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
@@ -29,7 +28,6 @@ import scipy.sparse as sp
 from explainable_nav.core.graph import proper_rows
 from explainable_nav.errors import ModelError
 
-PROB_TOL = 1e-9
 #: How far the probabilities of one distribution may sum from 1: the sum is taken exactly
 #: (math.fsum), and a slack of 1e-15 absorbs decimal-to-binary rounding, so 0.999999 and
 #: {0.5, 0.500001} are both exactly 1e-6 away and both accepted, whatever the shape.
@@ -249,12 +247,6 @@ class MDP:
         v = np.array([qa_values[n] for n in self.qa_names]) if isinstance(qa_values, Mapping) else qa_values
         return float(v @ (self.weight_vector(weights) / self.scales) + offset)
 
-    def with_weights(self, weights: Mapping[str, float] | Sequence[float]) -> "MDP":
-        """The same MDP with other QA weights (arrays are shared, not copied)."""
-        w = self.weight_vector(weights)
-        qas = tuple(dataclasses.replace(q, weight=float(wi)) for q, wi in zip(self.qas, w))
-        return dataclasses.replace(self, qas=qas)
-
 
 def _finite_nonneg(x: Any) -> bool:
     try:
@@ -444,7 +436,7 @@ def build_mdp(
         offset=_offsets(offset, state_names, sa_state, actions),
         _index=dict(index),
     )
-    _check_structure(mdp)
+    check_structure(mdp)
     return mdp
 
 
@@ -459,7 +451,9 @@ def _offsets(offset: float | Mapping[tuple[str, str], float], state_names: list,
     return out
 
 
-def _check_structure(mdp: MDP) -> None:
+def check_structure(mdp: MDP) -> None:
+    """The checks every finished model must pass (cost magnitudes, a proper start); builders that
+    assemble an MDP from arrays call it as build_mdp does."""
     with np.errstate(over="ignore", invalid="ignore"):
         cost = mdp.cost()
     big = np.flatnonzero(~(np.abs(cost) <= MAX_MAGNITUDE))

@@ -175,13 +175,13 @@ def _frequencies_average(mdp: MDP, policy: Policy, reach: np.ndarray) -> np.ndar
         mass += np.bincount(label, weights=flow * ~trans, minlength=n_comp)
     for c in np.flatnonzero(recurrent & (mass > 0)):
         idx = np.flatnonzero(label == c)
-        freq[idx] = mass[c] * _stationary(Pr[idx][:, idx])
+        freq[idx] = mass[c] * stationary(Pr[idx][:, idx])
     out = np.zeros(mdp.n_states)
     out[R] = freq
     return out
 
 
-def _stationary(P: sp.csr_matrix) -> np.ndarray:
+def stationary(P: sp.csr_matrix) -> np.ndarray:
     """Stationary distribution of an irreducible chain.
 
     pi_ref is fixed to 1 and the balance equations of the other states solved,
@@ -215,7 +215,7 @@ def _stationary(P: sp.csr_matrix) -> np.ndarray:
 
 
 def _pinned(P: sp.csr_matrix, ref: int) -> np.ndarray | None:
-    """The stationary distribution with pi_ref pinned (see :func:`_stationary`), or None when the
+    """The stationary distribution with pi_ref pinned (see :func:`stationary`), or None when the
     system is singular in floating point."""
     k = P.shape[0]
     rest = np.r_[0:ref, ref + 1:k]

@@ -118,9 +118,13 @@ class SkipReason(str, Enum):
 
 @dataclass(frozen=True)
 class Skipped:
+    """A QA without an alternative; ``threshold``: the θ (raw units) that no policy met, when
+    the reason is INFEASIBLE (None: the default improvement rule's, see core.figures)."""
+
     qa: str
     reason: SkipReason
     detail: str = ""
+    threshold: float | None = None
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
-from explainable_nav.core.alternatives import differences
+from explainable_nav.core.figures import ContrastFigures, PlanFigures, ValuesFn, contrast_figures
 from explainable_nav.core.model import QA, Criterion
-from explainable_nav.core.results import Contrast, Plan, SkipReason, Skipped
+from explainable_nav.core.results import Contrast, Plan, SkipReason, optimality_phrase
 
-ValuesFn = Callable[[Plan], tuple[Mapping[str, float], Mapping[str, Mapping[str, float]]]]
 DescribeFn = Callable[[Plan], str]
 
 
@@ -112,40 +111,25 @@ class ExplanationFacts:
 
     @classmethod
     def from_contrast(cls, contrast: Contrast, *, values: ValuesFn | None = None,
-                      per: str | None = None, describe: DescribeFn | None = None) -> "ExplanationFacts":
+                      per: str | None = None, describe: DescribeFn | None = None,
+                      figures: ContrastFigures | None = None) -> "ExplanationFacts":
         """The facts of an engine :class:`Contrast`.
 
-        ``values(plan) -> (qa, events)`` converts a plan's evaluation into stated units (a
-        patrol: long-run averages per step into values per round); default: the evaluation.
-        ``describe(plan)`` gives the reference the text shows for a plan. Gains and losses
-        are recomputed from the stated values with the contrast's tolerance, so they agree
-        with the numbers in the text.
+        Every number is :func:`~explainable_nav.core.figures.contrast_figures`' (``figures``, or
+        computed with ``values(plan) -> (qa, events)``, the plan's evaluation in stated units: a
+        patrol's per round), the same figures the message and the CLI's JSON carry.
+        ``describe(plan)`` gives the reference the text shows for a plan.
         """
-        tol = contrast.settings.tolerance
+        f = figures or contrast_figures(contrast, values, per=per)
 
-        def facts(plan: Plan) -> PlanFacts:
-            qa, ev = values(plan) if values else (plan.qa, plan.events)
-            return PlanFacts(qa={k: float(v) for k, v in qa.items()},
-                             events={k: {lv: float(c) for lv, c in d.items()} for k, d in ev.items()},
-                             policy=describe(plan) if describe else "")
+        def facts(plan: Plan, pf: PlanFigures) -> PlanFacts:
+            return PlanFacts(qa=pf.qa, events=pf.events, policy=describe(plan) if describe else "")
 
-        sol = facts(contrast.solution)
-        alts = []
-        for a in contrast.alternatives:
-            pf = facts(a.plan)
-            alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, contrast.mdp.qa_names, tol),
-                                         optimality=a.optimality))
-        skipped = tuple(_skipped_facts(s, contrast, sol) for s in contrast.skipped)
-        return cls(criterion=contrast.mdp.criterion, qas=contrast.mdp.qas, solution=sol,
-                   alternatives=tuple(alts), skipped=skipped, per=per, tolerance=tol)
-
-
-def _skipped_facts(s: Skipped, contrast: Contrast, sol: PlanFacts) -> SkippedFacts:
-    threshold = None
-    if s.reason is SkipReason.INFEASIBLE:
-        raw = contrast.solution.qa[s.qa]
-        theta = contrast.settings.improvement_for(s.qa).threshold(raw)
-        # The stated value is a linear rescaling of the raw one (e.g. per step -> per round).
-        threshold = theta * sol.qa[s.qa] / raw if raw else theta
-    return SkippedFacts(qa=s.qa, reason=s.reason, detail=s.detail, threshold=threshold,
-                        time_limit=contrast.settings.time_limit if s.reason is SkipReason.TIME_LIMIT else None)
+        alts = tuple(AlternativeFacts(a.improves, facts(a.plan, af.plan), af.gains, af.losses,
+                                      optimality=optimality_phrase(af.proven_optimal, af.gap))
+                     for a, af in zip(contrast.alternatives, f.alternatives))
+        skipped = tuple(SkippedFacts(qa=s.qa, reason=s.reason, detail=s.detail, threshold=s.threshold,
+                                     time_limit=f.time_limit if s.reason is SkipReason.TIME_LIMIT else None)
+                        for s in f.skipped)
+        return cls(criterion=contrast.mdp.criterion, qas=contrast.mdp.qas, solution=facts(contrast.solution, f.solution),
+                   alternatives=alts, skipped=skipped, per=per, tolerance=f.tolerance)

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 from explainable_nav.core.model import QA, Criterion, QAKind
 from explainable_nav.core.results import SkipReason
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
+from explainable_nav.errors import OptionError
 
 if TYPE_CHECKING:  # the words need only a correction's fields, not the solver behind it
     from explainable_nav.core.inverse import Correction
@@ -501,7 +502,7 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording
     if style == "xplanning":
         return _xplanning(facts, wd)
     if style != "paper":
-        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+        raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
     paragraphs = [_paper_solution(facts, wd, subject)]
     paragraphs += [_paper_alternative(facts, a, wd, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)
@@ -612,7 +613,7 @@ def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLA
     when the new plan is the old one (nothing to explain). ``wording``: the domain's numbers and
     words, its changes' templates included; ``formats`` overrides its number formats."""
     if style not in STYLES:
-        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+        raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
     if facts.same_plan:
         return ""
     wd = wording.with_formats(formats)

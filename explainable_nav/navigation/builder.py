@@ -48,7 +48,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.limits import limit, over_limit
-from explainable_nav.core.model import (MDP, QA, Action, Criterion, QAKind, State, _check_structure, build_mdp,
+from explainable_nav.core.model import (MDP, QA, Action, Criterion, QAKind, State, check_structure, build_mdp,
                                         check_probability)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
@@ -291,7 +291,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
               goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
               actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
               _index={st.name: i for i, st in enumerate(states)})
-    _check_structure(mdp)  # the checks build_mdp makes on a finished model (proper start, cost magnitudes)
+    check_structure(mdp)  # the checks build_mdp makes on a finished model (proper start, cost magnitudes)
     return mdp
 
 

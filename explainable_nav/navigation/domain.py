@@ -158,7 +158,7 @@ class DomainConstants:
             if found is None:
                 return cls()
             path = found
-        path, data = _read(path)
+        path, data = read_data(path)
         return cls.from_mapping(data or {}, where=str(path))
 
     def replace(self, **changes: Any) -> "DomainConstants":
@@ -175,7 +175,7 @@ def _checked(kind: str, value: Any, where: str) -> float:
         raise MapError(str(exc)) from None
 
 
-def _read(path: str | Path) -> tuple[Path, Any]:
+def read_data(path: str | Path) -> tuple[Path, Any]:
     """A JSON (``.json``) or YAML (any other suffix) file's plain data; every problem is one MapError line."""
     p = Path(path)
     return p, read_document(p, error=MapError, other_suffix="yaml")

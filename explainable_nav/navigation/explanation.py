@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from explainable_nav.core.figures import ContrastFigures, contrast_figures, contrast_json
 from explainable_nav.core.results import Contrast, Plan
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.policy_io import describe_route, plan_steps
@@ -19,6 +20,12 @@ class NavExplanation:
     contrast: Contrast
     facts: Any  # explain.facts.ExplanationFacts, or None when the verbaliser is absent
     text: str | None
+    figures: ContrastFigures | None = None  # None: computed from the contrast when asked
+
+
+def stated_figures(problem: NavProblem, contrast: Contrast) -> ContrastFigures:
+    """Every figure of ``contrast`` in the units the explanation states (a patrol: per round)."""
+    return contrast_figures(contrast, problem.values, problem.cost, per=problem.per)
 
 
 def contrast_for(problem: NavProblem, order: tuple[str, ...] | None = None) -> Contrast:
@@ -42,23 +49,27 @@ def explain(problem: NavProblem, order: tuple[str, ...] | None = None, style: st
             contrast: Contrast | None = None) -> NavExplanation:
     """Solve, contrast and (when the verbaliser is installed) put it in words."""
     contrast = contrast or contrast_for(problem, order)
+    figures = stated_figures(problem, contrast)
     try:
         from explainable_nav.explain.facts import ExplanationFacts
         from explainable_nav.explain.verbalize import verbalize
         from explainable_nav.navigation.wording import NAV_WORDING
     except ImportError:
-        return NavExplanation(problem, contrast, None, None)
-    facts = ExplanationFacts.from_contrast(contrast, values=problem.values, per=problem.per,
-                                           describe=policy_references(contrast, style))
-    return NavExplanation(problem, contrast, facts, verbalize(facts, style=style, wording=NAV_WORDING))
+        return NavExplanation(problem, contrast, None, None, figures)
+    facts = ExplanationFacts.from_contrast(contrast, per=problem.per, describe=policy_references(contrast, style),
+                                           figures=figures)
+    return NavExplanation(problem, contrast, facts, verbalize(facts, style=style, wording=NAV_WORDING), figures)
 
 
 def plan_json(problem: NavProblem, plan: Plan) -> dict:
     """``{"qa", "events", "cost", "policy"}``; a patrol's values and cost are per round (the
     raw per-step averages under ``"per_step"``)."""
     qa, events = problem.values(plan)
-    out: dict[str, Any] = {"qa": qa, "events": events, "cost": problem.cost(plan),
-                           "policy": plan_steps(problem.mdp, plan.policy)}
+    return {"qa": qa, "events": events, "cost": problem.cost(plan), **_plan_extras(problem, plan)}
+
+
+def _plan_extras(problem: NavProblem, plan: Plan) -> dict[str, Any]:
+    out: dict[str, Any] = {"policy": plan_steps(problem.mdp, plan.policy)}
     if problem.per:
         out["per"] = problem.per
         out["per_step"] = {"qa": dict(plan.qa), "events": {k: dict(v) for k, v in plan.events.items()},
@@ -67,20 +78,17 @@ def plan_json(problem: NavProblem, plan: Plan) -> dict:
 
 
 def explanation_json(ex: NavExplanation) -> dict:
+    """The CLI's ``explain --json``: :func:`~explainable_nav.core.figures.contrast_json` of the
+    stated figures (the ones the text and the message state), with each plan's steps."""
     c, p = ex.contrast, ex.problem
-    alts = []
-    for a in c.alternatives:
-        d = plan_json(p, a.plan)
-        d["improves"] = a.improves
-        d["gains"] = dict(a.gains)
-        d["losses"] = dict(a.losses)
-        alts.append(d)
+    body = contrast_json(ex.figures or stated_figures(p, c))
+    body["solution"].update(_plan_extras(p, c.solution))
+    for d, a in zip(body["alternatives"], c.alternatives):
+        d.update(_plan_extras(p, a.plan))
     out = {"mission": {"kind": p.mission.kind, "start": p.mission.start, "goal": p.mission.goal,
                        "waypoints": list(p.mission.waypoints), "map": p.nav.name,
                        "criterion": p.mdp.criterion.value},
-           "order": list(c.settings.order or p.order),
-           "solution": plan_json(p, c.solution), "alternatives": alts,
-           "skipped": [{"qa": s.qa, "reason": s.reason.value, "detail": s.detail} for s in c.skipped]}
+           "order": list(c.settings.order or p.order), **body}
     if ex.text is not None:
         out["explanation"] = ex.text
     return out

@@ -57,7 +57,7 @@ import yaml
 from explainable_nav.core.documents import exists
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import MAX_MAGNITUDE
-from explainable_nav.navigation.domain import _read, find_config
+from explainable_nav.navigation.domain import read_data, find_config
 from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
@@ -133,7 +133,7 @@ def _obj(value: Any, where: str, what: str) -> Mapping:
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
 def load_map(path: str | Path) -> NavMap:
     """A map in the original's JSON (``"map"`` + ``"obstacles"``) or our YAML (``locations``)."""
-    p, data = _read(path)
+    p, data = read_data(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping at the top; see the map format in the README")
     if "map" in data:
@@ -395,7 +395,7 @@ def load_mission(path: str | Path | None = None) -> Mission:
         if found is None:
             raise MapError(f"--mission: not given and no embedded {DEFAULT_MISSION} found; pass --mission FILE")
         path = found
-    p, data = _read(path)
+    p, data = read_data(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping at the top; see the mission format in the README")
     if "preference-info" in data and "start-id" in data:
@@ -483,7 +483,7 @@ def load_mission_and_map(mission: str | Path | None, map_path: str | Path | None
 def load_profile(path: str | Path) -> Profile:
     """A user profile: our YAML (``prices`` / ``preference``, or a mission with a ``profile``),
     the original's mission JSON (``preference-info``) or ``simpleCostStructure.json``."""
-    p, data = _read(path)
+    p, data = read_data(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping; see the profile format in the README")
     if "preference-info" in data and "start-id" in data:

@@ -36,8 +36,6 @@ ORIGINAL_NAMES = {"travelTime": "travel_time", "collision": "collision", "intrus
 TO_ORIGINAL = {v: k for k, v in ORIGINAL_NAMES.items()}
 # the amount a price is quoted per, as in simpleCostStructure.json
 DEFAULT_PER = {"travel_time": 1.0, "collision": 0.1, "intrusiveness": 1.0}
-UNIT_WORDS = {"travel_time": "second of travel time", "collision": "expected collision",
-              "intrusiveness": "intrusiveness-penalty"}
 
 
 def qa_name(name: Any, where: str) -> str:
@@ -224,9 +222,6 @@ class PriceProfile:
         _check_order(list(prices), where)
         _not_all_zero([p.cost for p in prices.values()], where, "cost")
         return cls(prices, name)
-
-    def to_mapping(self) -> dict:
-        return {q: {"cost": p.cost, "per": p.per} for q, p in self.prices.items()}
 
 
 Profile = CostProfile | PriceProfile

@@ -33,13 +33,7 @@ CONTEXT_TOPIC = absolute(names.CONTEXT)  # explainable_nav_msgs/Context (old rec
 STATUS_TOPIC = absolute(names.STATUS)  # explainable_nav_msgs/PlannerStatus
 EXPLANATION_TOPIC = absolute(names.EXPLANATION)  # explainable_nav_msgs/Explanation
 TEXT_TOPIC = absolute(names.TEXT)  # std_msgs/String
-PATH_TOPIC = absolute(names.PATH)  # nav_msgs/Path
 MARKERS_TOPIC = absolute(names.MARKERS)  # visualization_msgs/MarkerArray
-ANSWERS_TOPIC = absolute(names.ANSWERS)  # explainable_nav_msgs/Explanation: Explain service answers (recorded)
-#: CheckPreference requests as received and their answers (recorded); explainable_nav_msgs/PreferenceQuery
-#: and PreferenceAnswer (old recordings: std_msgs/String JSON)
-PREFERENCE_REQUESTS_TOPIC = absolute(names.PREFERENCE_REQUESTS)
-PREFERENCE_ANSWERS_TOPIC = absolute(names.PREFERENCE_ANSWERS)
 PARAMETERS_TOPIC = absolute(names.PARAMETERS)  # std_msgs/String JSON: all at start-up, then each change (recorded)
 REQUESTS_TOPIC = absolute(names.REQUESTS)  # std_msgs/String JSON: each goal / re-plan the planner took on (recorded)
 EXPLAIN_SERVICE = absolute(names.EXPLAIN_SERVICE)

@@ -24,8 +24,9 @@ from nav_msgs.msg import OccupancyGrid, Path
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from explainable_nav.core.alternatives import differences
+from explainable_nav.core.figures import ContrastFigures, PlanFigures, contrast_figures
 from explainable_nav.core.model import MDP, QA, ModelError, QAKind
+from explainable_nav.errors import FrameError
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan, SkipReason, optimality_phrase
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts
@@ -107,9 +108,13 @@ def plan_msg(mdp: MDP, plan: Plan, position: Position | None = None, values: Val
     :meth:`~explainable_nav.navigation.builder.NavProblem.values`); default: the evaluation's.
     """
     qa, events = values(plan) if values else (plan.qa, plan.events)
+    return _plan_msg(mdp, plan, PlanFigures(qa, events, float(cost(plan) if cost else plan.cost)), position)
+
+
+def _plan_msg(mdp: MDP, plan: Plan, figures: PlanFigures, position: Position | None) -> "xmsg.Plan":
     return xmsg.Plan(policy=policy_steps(mdp, plan.policy, position),
-                     qa=[qa_value_msg(q, qa[q.name], events.get(q.name)) for q in mdp.qas],
-                     cost=float(cost(plan) if cost else plan.cost))
+                     qa=[qa_value_msg(q, figures.qa[q.name], figures.events.get(q.name)) for q in mdp.qas],
+                     cost=figures.cost)
 
 
 def _qa_dict(mdp: MDP, values: Mapping[str, float]) -> list["xmsg.QAValue"]:
@@ -118,33 +123,30 @@ def _qa_dict(mdp: MDP, values: Mapping[str, float]) -> list["xmsg.QAValue"]:
 
 def explanation_msg(contrast: Contrast, *, start: str = "", goal: str = "", plan_id: int = 0,
                     header: Header | None = None, position: Position | None = None, values: Values | None = None,
-                    cost: Callable[[Plan], float] | None = None) -> "xmsg.Explanation":
+                    cost: Callable[[Plan], float] | None = None,
+                    figures: ContrastFigures | None = None) -> "xmsg.Explanation":
     """The typed explanation of a contrast; ``text`` and ``style`` are left empty for the explainer.
 
-    With ``values`` (stated units, e.g. per patrol round) the gains and losses are recomputed
-    from the stated values, as :meth:`ExplanationFacts.from_contrast` does.
+    Every figure (values, gains, losses, θ) is :func:`~explainable_nav.core.figures.contrast_figures`'
+    (``figures``, or computed from ``values`` / ``cost``: stated units, e.g. per patrol round), so
+    the message states what the text and the CLI's JSON state.
     """
     mdp = contrast.mdp
-
-    def gains_losses(alt: Any) -> tuple[Mapping[str, float], Mapping[str, float]]:
-        if values is None:
-            return alt.gains, alt.losses
-        return differences(values(contrast.solution)[0], values(alt.plan)[0], mdp.qa_names,
-                           contrast.settings.tolerance)
-
-    alternatives = []
-    for a in contrast.alternatives:
-        gains, losses = gains_losses(a)
-        alternatives.append(xmsg.Alternative(plan=plan_msg(mdp, a.plan, position, values, cost), improves=a.improves,
-                                             gains=_qa_dict(mdp, gains), losses=_qa_dict(mdp, losses),
-                                             proven_optimal=bool(a.proven_optimal),
-                                             gap=float("inf") if a.gap is None else float(a.gap)))
+    f = figures or contrast_figures(contrast, values, cost)
+    alternatives = [xmsg.Alternative(plan=_plan_msg(mdp, a.plan, af.plan, position), improves=a.improves,
+                                     gains=_qa_dict(mdp, af.gains), losses=_qa_dict(mdp, af.losses),
+                                     proven_optimal=af.proven_optimal,
+                                     gap=float("inf") if af.gap is None else float(af.gap),
+                                     threshold=float(af.threshold))
+                    for a, af in zip(contrast.alternatives, f.alternatives)]
     return xmsg.Explanation(
         header=header or Header(frame_id="map"), plan_id=int(plan_id), criterion=mdp.criterion.value,
-        start=start, goal=goal, solution=plan_msg(mdp, contrast.solution, position, values, cost),
+        start=start, goal=goal, solution=_plan_msg(mdp, contrast.solution, f.solution, position),
         alternatives=alternatives,
-        already_best=[s.qa for s in contrast.skipped if s.reason is SkipReason.ALREADY_BEST],
-        skipped=[xmsg.SkippedQA(qa=s.qa, reason=s.reason.value, detail=s.detail) for s in contrast.skipped])
+        already_best=[s.qa for s in f.skipped if s.reason is SkipReason.ALREADY_BEST],
+        skipped=[xmsg.SkippedQA(qa=s.qa, reason=s.reason.value, detail=s.detail,
+                                threshold=0.0 if s.threshold is None else float(s.threshold))
+                 for s in f.skipped])
 
 
 # ---------------------------------------------------------------------------- facts
@@ -158,23 +160,21 @@ def _plan_facts(plan: "xmsg.Plan", describe: Callable[["xmsg.Plan"], str] | None
 
 
 def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: float = 1e-6,
-                   thresholds: Mapping[str, float] | None = None, time_limit: float | None = None,
-                   describe: Callable[["xmsg.Plan"], str] | None = None, per: str | None = None) -> ExplanationFacts:
+                   time_limit: float | None = None, describe: Callable[["xmsg.Plan"], str] | None = None,
+                   per: str | None = None) -> ExplanationFacts:
     """What the verbaliser needs, from a typed explanation and the QA vocabulary.
 
     ``per``: the unit the message's long-run averages are stated in ("patrol round"), as
     :meth:`ExplanationFacts.from_contrast` takes it; None under the total criterion.
 
-    Gains and losses are recomputed from the stated values (as :meth:`ExplanationFacts.from_contrast`
-    does) so they agree with the text. ``thresholds``: per infeasible QA, the θ no policy met.
+    Every figure is the message's own (gains, losses, an infeasible QA's θ): the planner computed
+    them once (:func:`~explainable_nav.core.figures.contrast_figures`); nothing is recomputed here.
     """
     sol = _plan_facts(msg.solution, describe)
-    names = tuple(q.name for q in qas)
-    alts = []
-    for a in msg.alternatives:
-        pf = _plan_facts(a.plan, describe)
-        alts.append(AlternativeFacts(a.improves, pf, *differences(sol.qa, pf.qa, names, tolerance),
-                                     optimality=optimality_phrase(a.proven_optimal, a.gap if math.isfinite(a.gap) else None)))
+    alts = [AlternativeFacts(a.improves, _plan_facts(a.plan, describe),
+                             {v.name: float(v.value) for v in a.gains}, {v.name: float(v.value) for v in a.losses},
+                             optimality=optimality_phrase(a.proven_optimal, a.gap if math.isfinite(a.gap) else None))
+            for a in msg.alternatives]
     skipped = []
     for s in msg.skipped:
         try:
@@ -182,10 +182,9 @@ def facts_from_msg(msg: "xmsg.Explanation", qas: Sequence[QA], *, tolerance: flo
         except ValueError:
             raise ModelError(f"explanation.skipped['{s.qa}']: unknown reason '{s.reason}'; known: "
                              f"{', '.join(r.value for r in SkipReason)}") from None
-        skipped.append(SkippedFacts(
-            qa=s.qa, reason=reason, detail=s.detail,
-            threshold=(thresholds or {}).get(s.qa) if reason is SkipReason.INFEASIBLE else None,
-            time_limit=time_limit if reason is SkipReason.TIME_LIMIT else None))
+        threshold = float(s.threshold) if reason is SkipReason.INFEASIBLE else None
+        skipped.append(SkippedFacts(qa=s.qa, reason=reason, detail=s.detail, threshold=threshold,
+                                    time_limit=time_limit if reason is SkipReason.TIME_LIMIT else None))
     return ExplanationFacts(criterion=msg.criterion or "total", qas=tuple(qas), solution=sol,
                             alternatives=tuple(alts), skipped=tuple(skipped), per=per, tolerance=tolerance)
 
@@ -238,8 +237,8 @@ def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping
 
     It changes only with the map or the settings, not per goal. ``locations``: ``{"id", "x",
     "y", "area"}``; ``corridors``: ``{"a", "b", "density"}``; ``improvement``: per QA the
-    alternatives' (relative, absolute) improvement, from which the explainer states the θ an
-    infeasible QA missed (:func:`thresholds`). ``plan_id``: the first plan it applies to.
+    alternatives' (relative, absolute) improvement rule, for a reader of the settings (the θ each
+    alternative met or an infeasible QA missed travels in the ``Explanation`` itself). ``plan_id``: the first plan it applies to.
     ``fastest``: the top speed, which route texts mark with ``=>``; ``lattice``: the map is a
     roadmap built from a grid (routes are then told by their straight runs); ``per``: the unit of
     the plans' long-run averages (a patrol: "patrol round"), None for goal missions.
@@ -249,12 +248,6 @@ def context_json(*, plan_id: int, qas: Iterable[QA], locations: Iterable[Mapping
                        "tolerance": tolerance, "time_limit": time_limit,
                        "improvement": {q: [float(r), float(a)] for q, (r, a) in (improvement or {}).items()},
                        "locations": list(locations), "corridors": list(corridors)}, sort_keys=True)
-
-
-def thresholds(msg: "xmsg.Explanation", improvement: Mapping[str, Sequence[float]]) -> dict[str, float]:
-    """θ = (1 - relative) x solution value - absolute, per QA with an improvement rule."""
-    values = {v.name: float(v.value) for v in msg.solution.qa}
-    return {q: (1.0 - r) * values[q] - a for q, (r, a) in improvement.items() if q in values}
 
 
 def context_of(solved: Any, frame_id: str = "map", lattice: bool = False) -> str:
@@ -280,16 +273,15 @@ def solved_msg(solved: Any, contrast: Contrast | None = None, *, header: Header 
     another ``contrast`` on its problem, e.g. a "why not" answer), values in the units the text
     states: totals, or per round for a patrol (start = the first waypoint, goal empty)."""
     problem = solved.problem
+    figures = solved.figures if contrast is None or contrast is solved.contrast else None
     return explanation_msg(contrast or solved.contrast, start=solved.mission.start, goal=solved.mission.goal or "",
                            plan_id=solved.plan_id, header=header, position=position, values=problem.values,
-                           cost=problem.cost)
+                           cost=problem.cost, figures=figures)
 
 
-def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style: str = "paper",
-                     theta: Mapping[str, float] | None = None) -> str:
+def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style: str = "paper") -> str:
     """The words of a typed explanation, as the explainer says them. Plans are referred to by their
-    route (``paper``) or by the original's file names (``xplanning``). ``theta``: the bound an
-    infeasible QA missed (default: from the context's improvement rule)."""
+    route (``paper``) or by the original's file names (``xplanning``)."""
     from explainable_nav.explain.verbalize import verbalize
     from explainable_nav.navigation.wording import NAV_WORDING
 
@@ -302,9 +294,7 @@ def explanation_text(msg: "xmsg.Explanation", context: Mapping[str, Any], style:
     def describe(plan: Any) -> str:
         return refs.get(id(plan), "") if style == "xplanning" else describe_route(plan, fastest, positions)
 
-    if theta is None:
-        theta = thresholds(msg, context.get("improvement", {}))
-    facts = facts_from_msg(msg, context["qas"], tolerance=context.get("tolerance", 1e-6), thresholds=theta,
+    facts = facts_from_msg(msg, context["qas"], tolerance=context.get("tolerance", 1e-6),
                            time_limit=context.get("time_limit"), describe=describe, per=context.get("per"))
     return verbalize(facts, style, wording=NAV_WORDING)
 
@@ -351,7 +341,7 @@ def grid_msg(grid: Grid, stamp: Time | None = None) -> OccupancyGrid:
 def pose_xy(pose: Pose, frame_id: str, expected_frame: str = "map", name: str = "pose") -> tuple[float, float]:
     """The (x, y) of a pose, after checking its frame and that it is finite."""
     if frame_id.lstrip("/") != expected_frame:
-        raise ModelError(f"{name}: frame '{frame_id}' is not '{expected_frame}'; send the pose in the "
+        raise FrameError(f"{name}: frame '{frame_id}' is not '{expected_frame}'; send the pose in the "
                          f"'{expected_frame}' frame (as RViz does with Fixed Frame = {expected_frame})")
     x, y = float(pose.position.x), float(pose.position.y)
     if not (math.isfinite(x) and math.isfinite(y)):

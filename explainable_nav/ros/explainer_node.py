@@ -32,7 +32,7 @@ from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
 from explainable_nav.core.model import ModelError
-from explainable_nav.errors import ServiceUnavailable
+from explainable_nav.errors import OptionError, ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert, names
 from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
@@ -64,7 +64,7 @@ class ExplainerNode(Node):
         declare(self, "record", False, "Record inputs and outputs to MCAP", True)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
         if self._p("style") not in STYLES:
-            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
+            raise OptionError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
         self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
@@ -159,8 +159,8 @@ class ExplainerNode(Node):
                 self._latest, self._failed_id = None, max(self._failed_id, msg.plan_id)
         if stale:
             header = Header(frame_id=shown.header.frame_id or "map", stamp=msg.header.stamp)
-            self._publish(self._path_pub, names.PATH, Path(header=header), LATCHED)
-            self._publish(self._markers_pub, names.MARKERS, convert.clear_markers(header), LATCHED)
+            self._publish(self._path_pub, Path(header=header), LATCHED)
+            self._publish(self._markers_pub, convert.clear_markers(header), LATCHED)
             self.get_logger().info(f"plan {shown.plan_id} cleared: plan {msg.plan_id} failed: {msg.message}")
 
     def _on_plan(self, msg: Explanation) -> None:
@@ -185,12 +185,12 @@ class ExplainerNode(Node):
             self._say_change(msg)
 
     # --- words and pictures --------------------------------------------------------------------
-    def _words(self, msg: Explanation, style: str, thresholds: dict[str, float] | None = None) -> str:
+    def _words(self, msg: Explanation, style: str) -> str:
         with self._lock:
             ctx = self._problem
         if ctx is None:
             raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
-        return convert.explanation_text(msg, ctx, style, thresholds)
+        return convert.explanation_text(msg, ctx, style)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
         with self._lock:
@@ -208,10 +208,10 @@ class ExplainerNode(Node):
         with self._lock:
             self._latest = out
             positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
-        self._publish(self._explanation_pub, names.EXPLANATION, out, LATCHED)
-        self._publish(self._text_pub, names.TEXT, String(data=out.text), LATCHED)
+        self._publish(self._explanation_pub, out, LATCHED)
+        self._publish(self._text_pub, String(data=out.text), LATCHED)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
-        self._publish(self._path_pub, names.PATH, convert.path_msg(out.solution, positions, header), LATCHED)
+        self._publish(self._path_pub, convert.path_msg(out.solution, positions, header), LATCHED)
         with self._lock:
             change = self._changes.pop(out.plan_id, None)
             # a change whose plan was superseded before it came (latched depth 1) is never said
@@ -233,7 +233,7 @@ class ExplainerNode(Node):
         markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
         if change is not None and not change.same_plan:
             markers.markers += change_markers(change, width, lambda: header).markers
-        self._publish(self._markers_pub, names.MARKERS, markers, LATCHED)
+        self._publish(self._markers_pub, markers, LATCHED)
 
     def _say_change(self, msg: PlanChange, markers: bool = True) -> None:
         """Why the plan changed, after the new plan's own explanation; nothing when it stayed the same."""
@@ -254,16 +254,16 @@ class ExplainerNode(Node):
             return
         out = copy.copy(msg)
         out.style, out.text = style, text
-        self._publish(self._change_pub, names.CHANGE_EXPLANATION, out, LATCHED)
+        self._publish(self._change_pub, out, LATCHED)
         if text:
-            self._publish(self._text_pub, names.TEXT, String(data=text), LATCHED)
+            self._publish(self._text_pub, String(data=text), LATCHED)
             self.get_logger().info(f"plan {msg.new_plan_id} (was {msg.previous_plan_id}): {text}")
         with self._lock:
             latest = self._latest
         if markers and latest is not None:
             self._publish_markers(latest, msg)
 
-    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+    def _publish(self, pub: Any, msg: Any, qos: Any) -> None:
         pub.publish(msg)
         self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
@@ -275,7 +275,7 @@ class ExplainerNode(Node):
         style = request.style or self._p("style")
         try:
             if style not in STYLES:
-                raise ModelError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+                raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
             if not request.why_not_qa:
                 with self._lock:
                     latest = self._latest
@@ -290,12 +290,10 @@ class ExplainerNode(Node):
                 if not answer.success:
                     raise ModelError(answer.message)
                 out = answer.explanation
-                values = {v.name: v.value for v in out.solution.qa}
-                theta = {request.why_not_qa: values.get(request.why_not_qa, 0.0) - float(request.why_not_amount)}
-                out.style, out.text = style, self._words(out, style, thresholds=theta)
+                out.style, out.text = style, self._words(out, style)
                 response.message = answer.message
             response.explanation, response.success = out, True
-            self._publish(self._answers_pub, names.ANSWERS, out, 10)
+            self._publish(self._answers_pub, out, 10)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"explain: {response.message}")
@@ -309,7 +307,7 @@ class ExplainerNode(Node):
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
         query_id = self._next_query_id()
-        self._publish(self._preference_requests_pub, names.PREFERENCE_REQUESTS, PreferenceQuery(
+        self._publish(self._preference_requests_pub, PreferenceQuery(
             header=self._stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
             profile_file=request.profile_file), 10)
         try:
@@ -323,7 +321,7 @@ class ExplainerNode(Node):
         record = PreferenceAnswer(header=self._stamp(), query_id=query_id)
         for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
             setattr(record, field, getattr(response, field))
-        self._publish(self._preference_answers_pub, names.PREFERENCE_ANSWERS, record, 10)
+        self._publish(self._preference_answers_pub, record, 10)
         return response
 
     def _stamp(self) -> Header:

@@ -25,7 +25,7 @@ from geometry_msgs.msg import Pose, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import OptionError
 
 START_PARAMETER = "the start parameter"
 
@@ -61,7 +61,7 @@ def pose_type(name: str) -> tuple[type, QoSProfile]:
     try:
         return POSE_TYPES[str(name).split("/")[-1]]
     except KeyError:
-        raise ModelError(f"pose_type: '{name}' is not one of {', '.join(POSE_TYPES)}; use "
+        raise OptionError(f"pose_type: '{name}' is not one of {', '.join(POSE_TYPES)}; use "
                          "PoseWithCovarianceStamped (AMCL's amcl_pose) or Odometry (nav_msgs)") from None
 
 

@@ -8,7 +8,6 @@ changed corridors highlighted (:func:`change_markers`).
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 from builtin_interfaces.msg import Duration
@@ -65,7 +64,7 @@ def plan_change_msg(change: "PlanChange", qas: Sequence[QA], old_nav: NavMap, ne
         changes_elsewhere=int(change.changes_elsewhere), old_route=change.old_route, new_route=change.new_route,
         old_before=_values(qas, change.old_before), old_executable=change.old_after is not None,
         not_executable=change.not_executable, old_after=_values(qas, change.old_after),
-        new_values=_values(qas, change.new), same_plan=bool(change.same_plan),
+        new_values=_values(qas, change.new), same_plan=bool(change.same_plan), off_route=bool(change.off_route),
         old_route_points=_points(change.old_legs, old_nav, new_nav),
         new_route_points=_points(change.new_legs, new_nav), changed_segments=segments)
 
@@ -83,15 +82,7 @@ def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: 
                        old_after=values(msg.old_after) if msg.old_executable else None,
                        new=values(msg.new_values), not_executable=msg.not_executable, same_plan=bool(msg.same_plan),
                        changes_elsewhere=int(msg.changes_elsewhere), per=msg.per or None, tolerance=tolerance,
-                       off_route=_starts_off(msg.old_route_points, msg.new_route_points))
-
-
-def _starts_off(old: Sequence[Point], new: Sequence[Point], tolerance: float = 1e-6) -> bool:
-    """The new route starts at none of the old route's points: the message's form of
-    :func:`~explainable_nav.navigation.change.starts_off` (its polylines are the routes' locations)."""
-    if not old or not new:
-        return False
-    return all(math.hypot(p.x - new[0].x, p.y - new[0].y) > tolerance for p in old)
+                       off_route=bool(msg.off_route))
 
 
 def change_text(msg: "xmsg.PlanChange", context: Mapping[str, Any], style: str = "paper") -> str:

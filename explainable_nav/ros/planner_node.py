@@ -23,7 +23,6 @@ The planner is the one source of truth for the problem: it also serves the expla
 from __future__ import annotations
 
 import collections
-import dataclasses
 import json
 import threading
 import traceback
@@ -40,10 +39,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
-from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import ModelError
-from explainable_nav.errors import ExplainableNavError, ServiceUnavailable
-from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
+from explainable_nav.errors import ExplainableNavError, FrameError, InputError, ServiceUnavailable
+from explainable_nav.core.results import Contrast
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
@@ -313,9 +311,9 @@ class PlannerNode(Node):
             try:
                 grid = convert.grid_from_msg(msg, name=key)
                 if grid.frame_id.lstrip("/") != self._p("frame_id"):
-                    raise ModelError(f"{key}: frame '{grid.frame_id}' is not '{self._p('frame_id')}'; "
+                    raise FrameError(f"{key}: frame '{grid.frame_id}' is not '{self._p('frame_id')}'; "
                                      f"publish the grid in the '{self._p('frame_id')}' frame")
-            except ModelError as exc:
+            except InputError as exc:  # a bad grid (ModelError) or one in another frame
                 self._error(str(exc))
                 return
             with self._lock:
@@ -333,7 +331,7 @@ class PlannerNode(Node):
         self.recording.record(self._topic("goal_topic"), msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
-        except ModelError as exc:
+        except InputError as exc:
             self._error(str(exc))
             return
         with self._lock:
@@ -360,7 +358,7 @@ class PlannerNode(Node):
                 snapper = self._snapper
             if snapper is not None:  # refuse a start off the roadmap now, not at the next goal
                 snapper.snap(*xy, float(self._p("snap_tolerance")), "initialpose")
-        except ModelError as exc:
+        except InputError as exc:
             self._error(str(exc))
             return
         with self._lock:
@@ -374,7 +372,7 @@ class PlannerNode(Node):
         topic = self._topic("pose_topic")
         try:
             xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
-        except ModelError as exc:
+        except InputError as exc:
             if self._pose_errors.first(str(exc)):
                 self._error(str(exc))
             return
@@ -554,7 +552,7 @@ class PlannerNode(Node):
     def _publish_plan(self, solved: Solved, req: Request, what: str) -> None:
         """Publish a solved request; ``req.why`` says whether it is a new goal or a re-plan, and why."""
         self._publish_context(solved)
-        self._publish(self._plan_pub, names.PLAN, self._explanation(solved, solved.contrast), LATCHED)
+        self._publish(self._plan_pub, self._explanation(solved, solved.contrast), LATCHED)
         c = solved.contrast
         replanned = f" (re-planned: {req.why.says})" if req.why.is_replan else ""
         self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
@@ -581,7 +579,7 @@ class PlannerNode(Node):
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
         msg = plan_change_msg(change, solved.mdp.qas, announced.navmap, solved.navmap,
                               criterion=solved.mdp.criterion.value, per=solved.problem.per, header=header)
-        self._publish(self._change_pub, names.PLAN_CHANGE, msg, LATCHED)
+        self._publish(self._change_pub, msg, LATCHED)
         self._change_pub.wait_for_all_acked(Duration(seconds=2.0))
 
     @staticmethod
@@ -602,7 +600,7 @@ class PlannerNode(Node):
         if key == self._context_key:
             return
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
-        self._publish(self._context_pub, names.CONTEXT, context_msg(data, header), LATCHED)
+        self._publish(self._context_pub, context_msg(data, header), LATCHED)
         self._context_key = key
         # The plan that follows needs this context: let it reach the subscribers first.
         self._context_pub.wait_for_all_acked(Duration(seconds=2.0))
@@ -618,20 +616,7 @@ class PlannerNode(Node):
     def _on_why_not(self, request: Any, response: Any) -> Any:
         try:
             solved = self._latest()
-            result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
-            c = solved.contrast
-            theta = c.solution.qa[request.why_not_qa] - self.planning.raw_amount(solved, request.why_not_amount)
-            stated = solved.problem.values(c.solution)[0][request.why_not_qa] - float(request.why_not_amount)
-            if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
-                gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
-                proven = result.status is SolveStatus.OPTIMAL and result.proven
-                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses, proven_optimal=proven,
-                                  gap=0.0 if proven else result.gap)
-                contrast = dataclasses.replace(c, alternatives=(alt,), skipped=())
-            else:
-                reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
-                contrast = dataclasses.replace(c, alternatives=(), skipped=(Skipped(
-                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {stated:.6g}"),))
+            contrast, result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
             response.explanation = self._explanation(solved, contrast)
             response.success = True
             response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
@@ -668,7 +653,7 @@ class PlannerNode(Node):
         return prefer.answer(solved, request, response, earlier)
 
     # --- outputs ----------------------------------------------------------------------------
-    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+    def _publish(self, pub: Any, msg: Any, qos: Any) -> None:
         pub.publish(msg)
         self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
@@ -678,7 +663,7 @@ class PlannerNode(Node):
                             plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
         with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
             self._last_status = msg
-            self._publish(self._status_pub, names.STATUS, msg, LATCHED)
+            self._publish(self._status_pub, msg, LATCHED)
         if state in (PlannerStatus.DONE, PlannerStatus.ERROR):
             # The latched writer keeps one sample: a client that reacts at once (the next goal's
             # SOLVING) would replace an outcome a slower reader, the explainer, has not taken yet.

@@ -19,15 +19,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from explainable_nav.core.figures import ContrastFigures
 from explainable_nav.core.limits import check_number, check_prices
 from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.errors import PreferenceError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
 from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
+from explainable_nav.navigation.explanation import stated_figures
 from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import RoadmapParams
@@ -67,6 +71,11 @@ class Solved:
     def is_patrol(self) -> bool:
         return self.mission.is_patrol
 
+    @cached_property
+    def figures(self) -> ContrastFigures:
+        """The contrast's figures in stated units, computed once for the message and every query."""
+        return stated_figures(self.problem, self.contrast)
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -81,16 +90,6 @@ class Settings:
         """The prices as a profile whose order is the exploration order."""
         order = self.order or tuple(self.prices)
         return PriceProfile({q: Price(float(self.prices.get(q, 0.0)), 1.0) for q in order}, name="planner")
-
-
-def finite(value: object) -> bool:
-    """A parameter value that is a finite number (an int or a float, not a bool)."""
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-
-
-def check_price(qa: str, value: object) -> float:
-    """A price parameter's value, or a :class:`ModelError` naming it (the rule of limits.RANGES)."""
-    return check_number("price", value, f"cost.{qa}")
 
 
 def check_settings(prices: Mapping[str, object], order: str, time_limit: object) -> Settings:
@@ -132,19 +131,19 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
     preference-info, max step values from the map)."""
     if profile_file:
         if qa_names or weights:
-            raise ModelError("check_preference: give either profile_file or qa_names + weights, not both")
+            raise PreferenceError("check_preference: give either profile_file or qa_names + weights, not both")
         return load_profile(profile_file)
     if len(qa_names) != len(weights):
-        raise ModelError(f"check_preference: {len(qa_names)} qa_names but {len(weights)} weights; "
+        raise PreferenceError(f"check_preference: {len(qa_names)} qa_names but {len(weights)} weights; "
                          "give one weight per QA name")
     objectives = []
     for name, k in zip(qa_names, weights):
         q = qa_name(name, "check_preference.qa_names")
         if not (math.isfinite(k) and k >= 0):
-            raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
+            raise PreferenceError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
         objectives.append(Objective(q, float(k)))
     if not any(o.k for o in objectives):
-        raise ModelError("check_preference.weights: every weight is 0, so every plan is equally good; "
+        raise PreferenceError("check_preference.weights: every weight is 0, so every plan is equally good; "
                          "give at least one QA a weight > 0")
     return CostProfile(tuple(objectives), name="user")
 
@@ -292,17 +291,19 @@ class Planning:
         stage(1.0, "done")
         return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
 
-    def why_not(self, solved: Solved, qa: str, amount: float) -> ConstrainedResult:
-        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount); for a
-        patrol the amount is per round, as the explanation states values."""
-        from explainable_nav.core.alternatives import why_not
+    def why_not(self, solved: Solved, qa: str, amount: float) -> tuple[Contrast, ConstrainedResult]:
+        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount), as a
+        contrast of the solution with it (or with why there is none); for a patrol the amount is
+        per round, as the explanation states values."""
+        from explainable_nav.core.alternatives import why_not_contrast
 
         if qa not in solved.mdp.qa_names:
             raise ModelError(f"why_not_qa: unknown QA '{qa}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
-        solution = solved.contrast.solution
-        return why_not(solved.mdp, qa, self.raw_amount(solved, amount), solved.contrast.settings, solution=solution)
+        stated = solved.figures.solution.qa[qa] - float(amount)
+        return why_not_contrast(solved.contrast, qa, self.raw_amount(solved, amount),
+                                detail=f"no plan has an expected {qa} <= {stated:.6g}")
 
     @staticmethod
     def raw_amount(solved: Solved, amount: float) -> float:

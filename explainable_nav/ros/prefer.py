@@ -31,7 +31,6 @@ from explainable_nav_msgs.srv import Prefer
 # a namespace. The service traffic goes out on topics too (PreferQuery / PreferAnswer, paired by
 # query_id), so a recording sees every request and its answer, as for CheckPreference.
 PREFER_SERVICE = absolute(ros_names.PREFER_SERVICE)
-PREFER_REQUESTS_TOPIC = absolute(ros_names.PREFER_REQUESTS)
 PREFER_ANSWERS_TOPIC = absolute(ros_names.PREFER_ANSWERS)
 
 
@@ -119,7 +118,7 @@ class PreferService:
 
     def _on_prefer(self, request: Any, response: Any) -> Any:
         query_id = self._node._next_query_id()
-        self._node._publish(self._requests, ros_names.PREFER_REQUESTS, self._copy(
+        self._node._publish(self._requests, self._copy(
             PreferQuery(header=self._node._stamp(), query_id=query_id), request, REQUEST_FIELDS), 10)
         try:
             got = self._call(self._prefer, request)
@@ -137,6 +136,6 @@ class PreferService:
         if not response.success:
             self._node.get_logger().warning(f"prefer: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
-        self._node._publish(self._answers, ros_names.PREFER_ANSWERS, self._copy(
+        self._node._publish(self._answers, self._copy(
             PreferAnswer(header=self._node._stamp(), query_id=query_id), response, ANSWER_FIELDS), 10)
         return response

@@ -23,6 +23,7 @@ string not_executable          # why not (empty when executable)
 QAValue[] old_after            # the old plan's values in the new model (empty when not executable)
 QAValue[] new_values           # the new plan's values
 bool same_plan                 # the new plan is the old one: nothing to explain
+bool off_route                 # the new route starts at a location the old route does not pass
 geometry_msgs/Point[] old_route_points   # the old route as a polyline (for markers)
 geometry_msgs/Point[] new_route_points
 geometry_msgs/Point[] changed_segments   # pairs of points: the corridors that changed on the old route
