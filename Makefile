@@ -25,8 +25,9 @@ install: $(MSGS_STAMP) $(PKG_STAMP)
 demo: install
 	$(VENV)/bin/explainable-nav $(DEMO)
 
+# Two workers (pytest-xdist), one per core; each claims its own ROS domain (test/conftest.py).
 test: install
-	$(VENV)/bin/python -m pytest -q test
+	$(VENV)/bin/python -m pytest -q -n 2 test
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)

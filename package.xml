@@ -25,11 +25,12 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- These have no rosdep key: `pip install -r requirements.txt -r requirements-test.txt`. -->
   <!-- pip-exec: highspy mcap -->
-  <!-- pip-test: rosbags mcap-ros2-support -->
+  <!-- pip-test: rosbags mcap-ros2-support vulture -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,5 +1,7 @@
 """Shared pytest fixtures.
 
+Tests marked `slow` (many seconds each) are collected first; see `pytest_collection_modifyitems`.
+
 ROS isolation (used by every test that touches rclpy or DDS):
 `pytest_configure` sets, before any test module is imported and in every xdist worker,
   ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST  (no traffic leaves this machine),
@@ -50,12 +52,19 @@ def _claim_domain_id() -> int:
 
 
 def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "slow: a case of many seconds; run first, and left out by -m 'not slow'")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     os.environ.pop("ROS_STATIC_PEERS", None)
     os.environ["ROS_DOMAIN_ID"] = str(_claim_domain_id())
     os.environ["ROS_LOG_DIR"] = tempfile.mkdtemp(prefix="explainable_nav_roslog_")
     if not os.environ.get("AMENT_PREFIX_PATH"):
         os.environ["AMENT_PREFIX_PATH"] = sys.prefix
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    # The slow cases first (stable: otherwise in file order), so that under parallel workers the
+    # long ones start early and the short ones fill the gaps, instead of one long case ending the run alone.
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 @pytest.fixture(scope="session")

@@ -1,8 +1,9 @@
-"""The package's shape: every module imports alone, the layers import no ROS, one error family.
+"""The package's shape: every module imports, the layers import no ROS, one error family.
 
-A module that only imports after another one has been imported first hides an import circle
-(core/graph.py and core/model.py had one); each module here is imported by itself in a fresh
-interpreter, the way `python -c 'import explainable_nav.core.graph'` would.
+The layering and the absence of import circles are checked statically
+(test_import_contract.py); what only running the imports shows (a name a module imports that is
+not there, a module-level statement that fails) is checked here in ONE fresh interpreter, which
+imports the ROS-free floors first and then everything else.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import pkgutil
 import subprocess
 import sys
 
-import pytest
 
 import explainable_nav
 
@@ -28,17 +28,27 @@ def _needs_ros(name: str) -> bool:
                                                               "explainable_nav.cli.demo")
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_every_module_imports_alone_in_a_fresh_interpreter(name: str) -> None:
-    if _needs_ros(name) and not HAS_RCLPY:
-        pytest.skip("rclpy is not installed (make install puts the ROS 2 wheels in .venv)")
-    # which ROS modules it pulled in, to check the layering in the same interpreter
-    code = (f"import sys, json; import {name}; "
-            "print(json.dumps(sorted(m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.'))))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, f"python -c 'import {name}' failed:\n{out.stderr[-2000:]}"
-    if name.startswith(ROS_FREE):
-        assert json.loads(out.stdout.splitlines()[-1]) == [], f"{name} imports rclpy"
+def test_every_module_imports_in_one_fresh_interpreter() -> None:
+    free = [m for m in MODULES if m.startswith(ROS_FREE)]
+    rest = [m for m in MODULES if m not in free and (HAS_RCLPY or not _needs_ros(m))]
+    # the ROS-free floors first: after them, no rclpy may be loaded; then the rest
+    code = ("import importlib, json, sys\n"
+            "failed = {}\n"
+            "def load(names):\n"
+            "    for n in names:\n"
+            "        try:\n"
+            "            importlib.import_module(n)\n"
+            "        except Exception as exc:\n"
+            "            failed[n] = f'{type(exc).__name__}: {exc}'\n"
+            f"load({free!r})\n"
+            "ros = sorted(m for m in sys.modules if m == 'rclpy' or m.startswith('rclpy.'))\n"
+            f"load({rest!r})\n"
+            "print(json.dumps({'failed': failed, 'ros': ros}))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    report = json.loads(out.stdout.splitlines()[-1])
+    assert report["failed"] == {}
+    assert report["ros"] == [], "a ROS-free module pulled in rclpy"
 
 
 def test_the_modules_list_is_the_package() -> None:

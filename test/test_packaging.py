@@ -20,7 +20,8 @@ REPO = Path(__file__).resolve().parents[1]
 #: PyPI distribution -> its rosdep key (what a package.xml names); the rest are pip-only.
 ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "networkx": "python3-networkx",
                "pyyaml": "python3-yaml", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest",
-               "hypothesis": "python3-hypothesis", "pytest-timeout": "python3-pytest-timeout"}
+               "hypothesis": "python3-hypothesis", "pytest-timeout": "python3-pytest-timeout",
+               "pytest-xdist": "python3-pytest-xdist"}
 #: The ROS 2 wheels of requirements.txt -> the ROS packages they bring (package.xml names those).
 ROS_WHEELS = {"ros-jazzy-rclpy": {"rclpy"}, "ros-jazzy-ament-index-python": {"ament_index_python"},
               "ros-jazzy-common-interfaces": {"std_msgs", "geometry_msgs", "nav_msgs", "visualization_msgs",
@@ -125,6 +126,8 @@ def test_every_import_is_a_declared_dependency():
     used = {_provider(m) for m in code | tests}
     if any("pytest.mark.timeout" in p.read_text() for p in (REPO / "test").glob("test_*.py")):
         used.add("pytest-timeout")  # a pytest plugin: used through its marker, never imported
+    if " -n 2 " in (REPO / "Makefile").read_text():
+        used.add("pytest-xdist")  # a pytest plugin: used through `make test`'s -n, never imported
     assert (runtime | test) - used == {"ros-jazzy-rmw-fastrtps-cpp"}
 
 

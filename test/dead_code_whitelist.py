@@ -1,0 +1,12 @@
+"""Names the dead-code check (test_dead_code.py) must not report: each is used by a library that
+reads it by name, which no static scan of this repository sees. Keep this list short; a name
+here says who uses it."""
+
+# highspy.HighsLp fields, read by HiGHS when the model is passed (core/lp.py)
+_.num_row_, _.col_cost_, _.col_lower_, _.col_upper_, _.row_lower_, _.row_upper_  # noqa
+_.format_, _.start_, _.index_, _.value_, _.integrality_  # noqa
+# matplotlib's legend handler protocol (navigation/pictures.py)
+_.legend_artist  # noqa
+fontsize  # noqa
+# ROS message fields, sent on the wire (ros/convert.py)
+_.map_load_time  # noqa
