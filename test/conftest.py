@@ -61,7 +61,30 @@ def pytest_configure(config: pytest.Config) -> None:
         os.environ["AMENT_PREFIX_PATH"] = sys.prefix
 
 
+#: The cases that took over ~20 s in a full `pytest -n 2 test` (one run, 2 cores at load 12-31;
+#: most take a third of that on a quiet machine), by node id or its prefix. Marked here, in one
+#: list, rather than in each file: re-measure with `--durations=40` and keep it short.
+SLOW = (
+    "test/test_engine_lagrange.py::test_branching_bound_is_at_least_the_sweeps_and_below_the_deterministic_optimum",
+    "test/test_engine_lagrange.py::test_auto_with_the_lagrangian_branching_is_exact_or_says_its_gap",
+    "test/test_engine_lagrange.py::test_sweep_policy_meets_theta_and_bound_is_below_the_deterministic_optimum",
+    "test/test_nav_conformance.py::test_check_preference_reproduces_answer_key_and_score_card_by_solving[question-mission33]",
+    "test/test_ros_recording_crash.py::test_bringup_on_a_full_disk_keeps_planning_and_reports_the_error_once",
+    "test/test_input_properties.py::test_malformed_mdp_files_get_one_line",
+    "test/test_input_properties.py::test_malformed_maps_get_one_line",
+    "test/test_engine_inverse.py::test_inferred_weights_make_the_chosen_policy_optimal_and_are_the_closest",
+    "test/test_engine_solvers.py::test_a_clipped_big_m_is_reported_as_not_proven",
+    "test/test_engine_chain.py::test_policy_iteration_equals_the_general_lu_one_and_brute_force",
+    "test/test_ros_nodes_inprocess.py::test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_after_the_goal",
+    "test/test_engine_benchmarks.py::test_weighted_optimum_equals_storms",
+    "test/test_docs_examples.py::test_shell_example_runs_as_the_page_says[cli.md:74]",
+)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)
     # The slow cases first (stable: otherwise in file order), so that under parallel workers the
     # long ones start early and the short ones fill the gaps, instead of one long case ending the run alone.
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
