@@ -8,7 +8,6 @@ missing file) become one line on stderr and exit 2.
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
 import sys

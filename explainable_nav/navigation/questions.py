@@ -155,7 +155,6 @@ def restricted_mdp(problem: NavProblem, question: Question,
     with the reason when no plan can (``parts``: ``avoid`` or ``all``, to find which part fails)."""
     mdp, nav, mission = problem.mdp, problem.nav, problem.mission
     frm, to = _row_moves(mdp)
-    state_loc = _state_locations(mdp)
     forbidden = np.zeros(mdp.n_rows, dtype=bool)
     ends = [mission.start] + ([mission.goal] if mission.goal else list(mission.waypoints))
     for name in question.avoid:
