@@ -57,7 +57,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from explainable_nav.core import lp
+from explainable_nav.core import inverse_cuts, lp
 from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
@@ -142,9 +142,13 @@ class _Model:
         self.n = mdp.n_states
         self.avg = mdp.criterion is Criterion.AVERAGE
         self.n_val = 2 * self.n if self.avg else self.n
-        self.rows = np.arange(mdp.n_rows) if self.avg else cached_proper_rows(mdp)
         self.qs = mdp.qa_values / mdp.scales  # normalised QA per row
         self.c0 = mdp.cost(w0)
+
+    @property
+    def rows(self) -> np.ndarray:
+        # the Bellman LP's rows; the total criterion's constraint generation needs none
+        return np.arange(self.mdp.n_rows) if self.avg else cached_proper_rows(self.mdp)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         k = self.k
@@ -197,8 +201,9 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
         raise ModelError(f"policy: {exc}") from None
     qa_pi = np.array([ev0.qa[q] for q in mdp.qa_names])
     model = _Model(mdp, w0, ref, policy)
-    r = model.rows
+    cuts = None
     if model.avg:
+        r = model.rows
         found = _closest(model, qa_pi, ev0.cost, np.zeros(r.size))
         if found is not None and not found[1]:
             # ties under the average criterion: try for a strict preference (on the bias
@@ -207,10 +212,17 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
             rival = reach[mdp.sa_state[r]] & (policy.rows[mdp.sa_state[r]] != r)
             found = _closest(model, qa_pi, ev0.cost, np.where(rival, margin_for(ev0.cost), 0.0)) or found
     else:
-        found = _closest(model, qa_pi, ev0.cost, np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0))
+        cuts = _cuts(mdp, w0, ref, policy, ev0.cost)
+        try:
+            w = cuts.closest(_denominators(w0))
+            found = None if w is None else _found(model, w)
+        except inverse_cuts.NoConvergence:  # the Bellman LP whole (never seen; kept as the exact fallback)
+            cuts = None
+            r = model.rows
+            found = _closest(model, qa_pi, ev0.cost, np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0))
     names = mdp.qa_names
     if found is None:
-        return _impossible(mdp, policy, model, w0, qa_pi, ev0)
+        return _impossible(mdp, policy, model, w0, qa_pi, ev0, cuts)
     w, agrees = found
     dist = relative_distance(w0, w)
     plan = Plan(policy, evaluate(mdp, policy, w))
@@ -233,8 +245,22 @@ def _closest(model: "_Model", qa_pi: np.ndarray, cost_pi: float, margin: np.ndar
         return None
     if res.status != "optimal":
         raise RuntimeError(f"inverse LP: HiGHS status {res.status} {res.message}")
-    w = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
-    return w, optimal_plan(mdp, w).policy.same_as(mdp, model.policy)
+    return _found(model, w0 + res.x[: model.k] - res.x[model.k: 2 * model.k])
+
+
+def _found(model: "_Model", w: np.ndarray) -> tuple[np.ndarray, bool]:
+    """The LP's weights, cleaned, and whether the planner then returns pi."""
+    w = _clean(w, model.w0)
+    return w, optimal_plan(model.mdp, w).policy.same_as(model.mdp, model.policy)
+
+
+def _cuts(mdp: MDP, w0: np.ndarray, ref: int, policy: Policy, cost_pi: float) -> inverse_cuts.Cuts:
+    """The constraint-generation form of the total-cost LPs (:mod:`~explainable_nav.core.inverse_cuts`):
+    the rival rows are the other rows at the states pi reaches."""
+    reach = reachable_under(mdp, policy)
+    rival = reach[mdp.sa_state] & (policy.rows[mdp.sa_state] != np.arange(mdp.n_rows))
+    pi = inverse_cuts.terms(mdp, policy, rival)
+    return inverse_cuts.Cuts(mdp, w0, ref, pi, rival.astype(float), margin_for(cost_pi))
 
 
 def margin_for(cost: float) -> float:
@@ -286,19 +312,18 @@ def _clean(w: np.ndarray, w0: np.ndarray) -> np.ndarray:
 
 
 def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: np.ndarray,
-                ev0) -> Correction:
+                ev0, cuts: inverse_cuts.Cuts | None = None) -> Correction:
     """Why no weights work: the least-regret weights and the plan that beats pi there."""
-    A, lo_r, hi_r = model.lower_bound_rows(np.zeros(model.rows.size))
-    # regret = J_pi,w(alpha) - alpha.v = -(opt_row . x) + J_pi,w0(alpha); minimise -(opt_row . x)
-    d = _denominators(w0)
-    c = -model.pi_value_row(qa_pi) + _REGRET_TIE * np.r_[1.0 / d, 1.0 / d, np.zeros(model.n_val)]
-    col_lo, col_hi = model.bounds()
-    res = lp.solve(c, A.tocsc(), lo_r, hi_r, col_lo, col_hi, simplex=True)
     names = mdp.qa_names
     plan0 = Plan(policy, ev0)
-    if res.status != "optimal":
-        raise RuntimeError(f"inverse regret LP: HiGHS status {res.status} {res.message}")
-    wc = _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
+    wc = None
+    if cuts is not None:
+        try:
+            wc = _clean(cuts.least_regret(_denominators(w0), _REGRET_TIE)[0], w0)
+        except inverse_cuts.NoConvergence:
+            wc = None
+    if wc is None:
+        wc = _least_regret_lp(model, w0, qa_pi)
     blocker = _dominating(mdp, policy, qa_pi, w0)
     dominated = blocker is not None
     if blocker is None:
@@ -311,6 +336,19 @@ def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: 
     return Correction("impossible", names[model.ref], _as_dict(mdp, w0), _as_dict(mdp, w0), 0.0, plan0,
                       False, blocker=blocker, dominated=dominated, closest=_as_dict(mdp, wc),
                       detail=detail)
+
+
+def _least_regret_lp(model: _Model, w0: np.ndarray, qa_pi: np.ndarray) -> np.ndarray:
+    """The least-regret weights by the whole Bellman LP (the average criterion)."""
+    A, lo_r, hi_r = model.lower_bound_rows(np.zeros(model.rows.size))
+    # regret = J_pi,w(alpha) - alpha.v = -(opt_row . x) + J_pi,w0(alpha); minimise -(opt_row . x)
+    d = _denominators(w0)
+    c = -model.pi_value_row(qa_pi) + _REGRET_TIE * np.r_[1.0 / d, 1.0 / d, np.zeros(model.n_val)]
+    col_lo, col_hi = model.bounds()
+    res = lp.solve(c, A.tocsc(), lo_r, hi_r, col_lo, col_hi, simplex=True)
+    if res.status != "optimal":
+        raise RuntimeError(f"inverse regret LP: HiGHS status {res.status} {res.message}")
+    return _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
 
 
 def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray) -> Plan | None:
