@@ -101,10 +101,11 @@ class ReverseGraph:
         G = sp.csr_matrix((np.r_[gw, np.zeros(self.n_goal)], self.indices, self.indptr),
                           shape=(self.n + 1, self.n + 1))
         dist, pred = dijkstra(G, directed=True, indices=self.n, return_predecessors=True)
-        return dist[:self.n], pred[:self.n]
+        return dist[:self.n], pred[:self.n].astype(np.int64)
 
     def next_edges(self, w: np.ndarray, states: np.ndarray, nxt: np.ndarray) -> np.ndarray:
         """The cheapest edge (index into ``src``/``dst``) under ``w`` from each state to its next state."""
+        nxt = np.asarray(nxt, dtype=np.int64)
         n = self.n
         g = np.searchsorted(self.rev_key, nxt * (n + 1) + states)
         if self.gstart.size == self.order.size:  # no parallel edges: a group is its edge
