@@ -49,7 +49,8 @@ def test_unchanged_impossible_and_the_earlier_plans_that_would_change():
         "None of my earlier plans in this run would change.")
     bad = infer_weights(m, Policy.from_actions(m, {"s": "worse"}))
     assert correction_text(m.qas, bad, blocker="the route through the hall").startswith(
-        "I cannot make the route you chose my plan by changing my priorities: the route through the hall "
+        "I cannot make the route you chose my plan by changing my priorities: the route through the hall, "
+        "with 20 seconds less travel time, as many expected collisions and the same intrusiveness, "
         "is no worse in any respect")
     corr = infer_weights(m, Policy.from_actions(m, {"s": "lobby"}))
     history = [(m, optimal_plan(m).policy), (routes(intrusiveness=9.0), Policy.from_actions(m, {"s": "lobby"}))]

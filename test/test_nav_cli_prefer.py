@@ -63,8 +63,15 @@ def test_an_alternative_no_weighting_prefers_exits_1_and_names_the_plan_that_bea
     data = json.loads(out)
     assert code == 1 and data["status"] == "impossible" and not data["dominated"]
     assert data["weights"] == data["previous"] and data["blocker"] is not None
-    assert data["text"].startswith("No priorities make the route you chose my plan: even where it comes "
-                                   "closest, the route ")
+    # why, in the explanation's terms: whoever prefers it for its shorter travel time prefers another
+    # route still, named by where it leaves the chosen one; and that route can be the plan
+    assert data["text"].startswith("No priorities make the route you chose my plan: any priorities that make "
+                                   "you prefer its lower expected travel time also prefer the route that leaves "
+                                   "yours after ")
+    assert "8 seconds less travel time, 1 more point of intrusiveness" in data["text"]
+    assert "I can make that route my plan (152 seconds of travel time" in data["text"]
+    assert data["strengths"] == ["travel_time"] and len(data["rivals"]) == 1
+    assert data["nearest"]["policy"] == data["rivals"][0]["policy"]
     assert data["blocker"]["policy"] != data["chosen"]["policy"]
     # the blocker is at least as cheap as the chosen plan where that one comes closest
     from explainable_nav.core.inverse import infer_weights

@@ -51,13 +51,14 @@ QA, pi is *dominated* by it and no weighting can ever prefer pi.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
 
-from explainable_nav.core import inverse_cuts, lp
+from explainable_nav.core import inverse_cuts, inverse_why, lp
 from explainable_nav.core.constrained import solve_constrained
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
@@ -71,6 +72,11 @@ from explainable_nav.core.solve import cached_proper_rows, optimal_plan
 # by one speed change, at costs |J| of a few hundred.
 MARGIN = 1e-6
 MARGIN_REL = 1e-8
+# The exact search for a plan that dominates the chosen one (a constrained path / MILP with a bound
+# per QA) on models up to this many state-action rows: the study floor's ~1,000 in milliseconds, a
+# 10,000-location map's ~90,000 in ~1 s, 100,000 locations in ~30 s. Above it only the plans the
+# inference met are tried, so "dominated" is said only when shown, never wrongly.
+DOMINANCE_SEARCH_ROWS = 20_000
 # Regret LP: a tiny price on the distance picks, among equally close-to-optimal weights, the nearest.
 _REGRET_TIE = 1e-6
 
@@ -99,6 +105,14 @@ class Correction:
     dominated: bool = False
     closest: Mapping[str, float] | None = None
     detail: str = ""
+    # impossible only (core.inverse_why): the QAs pi is better in than the current plan, that
+    # plan, a plan (or two) beating pi at every weighting under which pi beats the current plan,
+    # and the supported plan most like pi with the closest weights that make it the planner's plan
+    strengths: tuple[str, ...] = ()
+    current: Plan | None = None
+    rivals: tuple[Plan, ...] = ()
+    nearest: Plan | None = None
+    nearest_weights: Mapping[str, float] | None = None
 
     @property
     def ok(self) -> bool:
@@ -185,11 +199,14 @@ class _Model:
 
 
 def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Sequence[float] | None = None,
-                  reference: str | None = None) -> Correction:
+                  reference: str | None = None, *, why: bool = True, seed: Sequence[Policy] = ()) -> Correction:
     """The weights closest to ``weights`` (default: the MDP's) under which ``policy`` is optimal.
 
     See the module docstring for the conditions, the margin, the normalisation (``reference``
-    keeps its weight) and the distance (L1 of relative changes). Raises :class:`ModelError` on a
+    keeps its weight) and the distance (L1 of relative changes). ``why``: when impossible, also
+    the rival and the nearest supported plan (:mod:`~explainable_nav.core.inverse_why`). ``seed``:
+    proper policies of the same MDP to start the constraint generation from (total criterion;
+    they change how fast, not what is found). Raises :class:`ModelError` on a
     policy that does not fit the MDP or cannot be evaluated (improper under ``total``).
     """
     check_policy_covers(mdp, policy)
@@ -213,16 +230,17 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
             found = _closest(model, qa_pi, ev0.cost, np.where(rival, margin_for(ev0.cost), 0.0)) or found
     else:
         cuts = _cuts(mdp, w0, ref, policy, ev0.cost)
+        cuts.seed(seed)
         try:
             w = cuts.closest(_denominators(w0))
-            found = None if w is None else _found(model, w)
+            found = None if w is None else _found(model, w, cuts.answers[-1])
         except inverse_cuts.NoConvergence:  # the Bellman LP whole (never seen; kept as the exact fallback)
             cuts = None
             r = model.rows
             found = _closest(model, qa_pi, ev0.cost, np.where(_rivals(mdp, policy, r), margin_for(ev0.cost), 0.0))
     names = mdp.qa_names
     if found is None:
-        return _impossible(mdp, policy, model, w0, qa_pi, ev0, cuts)
+        return _impossible(mdp, policy, model, w0, qa_pi, ev0, cuts, why)
     w, agrees = found
     dist = relative_distance(w0, w)
     plan = Plan(policy, evaluate(mdp, policy, w))
@@ -248,10 +266,13 @@ def _closest(model: "_Model", qa_pi: np.ndarray, cost_pi: float, margin: np.ndar
     return _found(model, w0 + res.x[: model.k] - res.x[model.k: 2 * model.k])
 
 
-def _found(model: "_Model", w: np.ndarray) -> tuple[np.ndarray, bool]:
-    """The LP's weights, cleaned, and whether the planner then returns pi."""
-    w = _clean(w, model.w0)
-    return w, optimal_plan(model.mdp, w).policy.same_as(model.mdp, model.policy)
+def _found(model: "_Model", w: np.ndarray, answer: inverse_cuts.Terms | None = None) -> tuple[np.ndarray, bool]:
+    """The LP's weights, cleaned, and whether the planner then returns pi (``answer``: the
+    planner's plan at ``w`` if known, used when cleaning did not move w)."""
+    wc = _clean(w, model.w0)
+    if answer is not None and np.array_equal(wc, w) and np.array_equal(answer.at, w):
+        return wc, answer.policy.same_as(model.mdp, model.policy)
+    return wc, optimal_plan(model.mdp, wc).policy.same_as(model.mdp, model.policy)
 
 
 def _cuts(mdp: MDP, w0: np.ndarray, ref: int, policy: Policy, cost_pi: float) -> inverse_cuts.Cuts:
@@ -312,30 +333,65 @@ def _clean(w: np.ndarray, w0: np.ndarray) -> np.ndarray:
 
 
 def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: np.ndarray,
-                ev0, cuts: inverse_cuts.Cuts | None = None) -> Correction:
+                ev0, cuts: inverse_cuts.Cuts | None = None, why: bool = True) -> Correction:
     """Why no weights work: the least-regret weights and the plan that beats pi there."""
     names = mdp.qa_names
     plan0 = Plan(policy, ev0)
-    wc = None
+    wc = best = None
     if cuts is not None:
         try:
-            wc = _clean(cuts.least_regret(_denominators(w0), _REGRET_TIE)[0], w0)
+            w_raw = cuts.least_regret(_denominators(w0), _REGRET_TIE)[0]
+            wc = _clean(w_raw, w0)
+            if np.array_equal(wc, w_raw):  # the planner's plan there is the last answer
+                best = cuts.answers[-1].policy
         except inverse_cuts.NoConvergence:
             wc = None
     if wc is None:
         wc = _least_regret_lp(model, w0, qa_pi)
-    blocker = _dominating(mdp, policy, qa_pi, w0)
+    blocker = _dominating(mdp, policy, qa_pi, w0, cuts.answers if cuts is not None else ())
     dominated = blocker is not None
     if blocker is None:
-        best = optimal_plan(mdp, wc)
-        if not best.policy.same_as(mdp, policy):
-            blocker = Plan(best.policy, evaluate(mdp, best.policy, w0))
+        best = best if best is not None else optimal_plan(mdp, wc).policy
+        if not best.same_as(mdp, policy):
+            blocker = Plan(best, evaluate(mdp, best, w0))
     detail = ("every weighting prefers another plan: it is no worse in any QA" if dominated else
               "at every weighting some other plan is cheaper" if blocker is not None else
               "at best it ties with another plan, which the planner would pick instead")
+    told = _why(mdp, policy, model, w0, cuts, blocker, dominated) if why else {}
     return Correction("impossible", names[model.ref], _as_dict(mdp, w0), _as_dict(mdp, w0), 0.0, plan0,
                       False, blocker=blocker, dominated=dominated, closest=_as_dict(mdp, wc),
-                      detail=detail)
+                      detail=detail, **told)
+
+
+def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_cuts.Cuts | None,
+         blocker: Plan | None, dominated: bool) -> dict:
+    """The :class:`Correction` fields of :func:`~explainable_nav.core.inverse_why.explain_impossible`,
+    from the planner's answers of the inference (the blocker too)."""
+    pi = cuts.pi if cuts is not None else inverse_cuts.terms(mdp, policy)
+    answers = list(cuts.answers) if cuts is not None else []
+    others = list(cuts.rows) if cuts is not None else []
+    at_w0 = [a for a in answers if a.at is not None and np.array_equal(a.at, w0)]
+    current = at_w0[0] if at_w0 else dataclasses.replace(
+        inverse_cuts.terms(mdp, optimal_plan(mdp, w0).policy), at=w0)
+    if blocker is not None:
+        others.append(inverse_cuts.terms(mdp, blocker.policy))
+    found = inverse_why.explain_impossible(mdp, model.ref, w0, pi, current, answers, others)
+
+    def plan(t: inverse_cuts.Terms | None) -> Plan | None:
+        return None if t is None else Plan(t.policy, evaluate(mdp, t.policy, w0))
+
+    rivals = (blocker,) if dominated else tuple(plan(t) for t in found.rivals)
+    nearest = plan(found.nearest)
+    nearest_w = None
+    if nearest is not None:
+        c = infer_weights(mdp, nearest.policy, w0, mdp.qa_names[model.ref], why=False,
+                          seed=[a.policy for a in answers if a.at is not None])
+        if c.ok:
+            nearest_w = dict(c.weights)
+        elif found.nearest.at is not None:  # tied where the planner returned it: those weights
+            nearest_w = _as_dict(mdp, found.nearest.at)
+    return {"strengths": found.strengths, "current": plan(current), "rivals": rivals, "nearest": nearest,
+            "nearest_weights": nearest_w}
 
 
 def _least_regret_lp(model: _Model, w0: np.ndarray, qa_pi: np.ndarray) -> np.ndarray:
@@ -351,15 +407,25 @@ def _least_regret_lp(model: _Model, w0: np.ndarray, qa_pi: np.ndarray) -> np.nda
     return _clean(w0 + res.x[: model.k] - res.x[model.k: 2 * model.k], w0)
 
 
-def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray) -> Plan | None:
-    """A plan no worse than pi in every QA and better in one (the cheapest such under w0), if any."""
+def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray,
+                found: Sequence[inverse_cuts.Terms] = ()) -> Plan | None:
+    """A plan no worse than pi in every QA and better in one, if any: among the planner's answers
+    ``found`` (the one cheapest under w0), else, on models of at most :data:`DOMINANCE_SEARCH_ROWS`
+    rows, by the exact constrained search (the cheapest such under w0)."""
+    tol = 1e-9 * np.maximum(1.0, np.abs(qa_pi))
+    better = [t for t in found if np.all(t.e * mdp.scales <= qa_pi + tol) and np.any(t.e * mdp.scales < qa_pi - tol)]
+    if better:
+        t = min(better, key=lambda t: t.value(w0))
+        return Plan(t.policy, evaluate(mdp, t.policy, w0))
+    if mdp.n_rows > DOMINANCE_SEARCH_ROWS:
+        return None
     bounds = [Constraint(q, float(v) * (1 + 1e-9) + 1e-12) for q, v in zip(mdp.qa_names, qa_pi)]
     res = solve_constrained(mdp, bounds, w0 + (w0 == 0))  # positive weights: no tie-break MILP
     if res.status is not SolveStatus.OPTIMAL or res.plan.policy.same_as(mdp, policy):
         return None
     qa_b = np.array([res.plan.qa[q] for q in mdp.qa_names])
-    better = qa_b < qa_pi - 1e-9 * np.maximum(1.0, np.abs(qa_pi))
-    return Plan(res.plan.policy, evaluate(mdp, res.plan.policy, w0)) if better.any() else None
+    better_b = qa_b < qa_pi - tol
+    return Plan(res.plan.policy, evaluate(mdp, res.plan.policy, w0)) if better_b.any() else None
 
 
 def plans_that_change(mdp_plans: Sequence[tuple[MDP, Policy]], weights: Mapping[str, float],

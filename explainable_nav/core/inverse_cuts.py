@@ -25,7 +25,9 @@ the same way, with one more column for the regret: a cut per policy the planner 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,6 +51,7 @@ class Terms:
     e: np.ndarray  # E[QA] / scale per QA
     off: float  # E[offset]
     dev: float  # expected uses of pi's rival rows
+    at: np.ndarray | None = None  # for the planner's answers: the weights it was optimal at
 
     def value(self, w: np.ndarray, margin: float = 0.0) -> float:
         """J_w(alpha) - margin x dev: the value with every use of a rival row ``margin`` cheaper."""
@@ -76,6 +79,7 @@ class Cuts:
     rival_rows: np.ndarray
     margin: float
     rows: list[Terms] = field(default_factory=list)
+    answers: list[Terms] = field(default_factory=list)  # the planner's plans, each with its weights
     rounds: int = 0
     _rivals: np.ndarray | None = None
 
@@ -110,11 +114,23 @@ class Cuts:
         # the same cut again: same values, whatever the policy does where it never goes
         return any(np.array_equal(mu.e, t.e) and mu.off == t.off and mu.dev == t.dev for t in self.rows)
 
-    def best_response(self, w: np.ndarray) -> tuple[Terms, np.ndarray]:
-        """The planner's policy under c_w and its values per state (the optimal values J*)."""
-        cost = self.mdp.cost(w)
-        mu = optimal_policy(self.mdp, cost)
-        return terms(self.mdp, mu, self.rival_rows), policy_values(self.mdp, mu.rows, cost)
+    def seed(self, policies: Sequence[Policy]) -> None:
+        """Start from these policies' inequalities (valid for any proper policy; plans already
+        found for another choice on the same model save the rounds that would find them again)."""
+        for p in policies:
+            t = terms(self.mdp, p, self.rival_rows)
+            if not self._known(t):
+                self.rows.append(t)
+
+    def best_response(self, w: np.ndarray) -> Terms:
+        """The planner's policy under c_w (its values per state, J*, by :meth:`values` when needed)."""
+        mu = optimal_policy(self.mdp, self.mdp.cost(w))
+        t = dataclasses.replace(terms(self.mdp, mu, self.rival_rows), at=w)
+        self.answers.append(t)
+        return t
+
+    def values(self, t: Terms) -> np.ndarray:
+        return policy_values(self.mdp, t.policy.rows, self.mdp.cost(t.at))
 
     def closest(self, d: np.ndarray) -> np.ndarray | None:
         """The closest weights (L1 of changes / d) at which pi is optimal with the margin at its
@@ -126,7 +142,7 @@ class Cuts:
             if x is None:
                 return None
             w = self.w0 + x[:k] - x[k:]
-            mu, J = self.best_response(w)
+            mu = self.best_response(w)
             j_pi = self.pi.value(w)
             tol = _tol(j_pi)
             if mu.value(w) < j_pi - tol:  # (i) fails: the planner's plan is cheaper
@@ -134,7 +150,7 @@ class Cuts:
                     raise NoConvergence()
                 self.rows.append(mu)
                 continue
-            short = self._short_rows(w, J, tol)  # (ii): rival rows without the margin
+            short = self._short_rows(w, self.values(mu), tol)  # (ii): rival rows without the margin
             if not short.size:
                 return w
             new = [t for t in (self._deviation(mu, int(r)) for r in short) if not self._known(t)]
@@ -184,7 +200,7 @@ class Cuts:
         for _ in range(MAX_ROUNDS):
             x = self._solve(c, regret=True)
             w, t = self.w0 + x[:k] - x[k: 2 * k], float(x[-1])
-            mu, _ = self.best_response(w)
+            mu = self.best_response(w)
             regret = self.pi.value(w) - mu.value(w)
             if regret <= t + _tol(self.pi.value(w)) or self._known(mu):
                 return w, regret

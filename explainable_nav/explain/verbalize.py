@@ -686,10 +686,13 @@ def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> d
 
 def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str = "another plan",
                     changed: Sequence[str] | None = None, tolerance: float = 1e-9,
-                    wording: Wording = PLAIN) -> str:
+                    wording: Wording = PLAIN, rivals: Sequence[str] | None = None,
+                    nearest: str | None = None) -> str:
     """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
 
-    ``blocker``: how to name the plan that still beats the chosen one (impossible case).
+    ``blocker``: how to name the plan that still beats the chosen one (impossible case);
+    ``rivals`` and ``nearest``: how to name ``correction.rivals`` and ``correction.nearest``
+    (default: "another plan", "another plan"), each by how it differs from the chosen plan.
     ``changed``: names of earlier plans that the new priorities would change (None: not asked).
     ``wording``: the domain's words for its QAs (the navigation passes ``NAV_WORDING``).
 
@@ -704,21 +707,28 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
     by = {q.name: q for q in qas}
     ref = by[correction.reference]
     if correction.status == "impossible":
-        return _impossible_text(correction, blocker)
+        return _impossible_text(qas, correction, blocker, rivals, nearest, tolerance, wording)
     if correction.status == "unchanged":
         text = "The route you chose is already my plan, so I keep my priorities."
     else:
-        old = prices(qas, correction.previous, ref.name)
-        new = prices(qas, correction.weights, ref.name)
-        parts = [f"{_quantity(by[q], '1', wording)} as worth {_quantity(ref, price_text(new[q]), wording)} "
-                 f"(it was {_short(ref, price_text(old[q]), wording)})"
-                 for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
+        parts = _price_changes(qas, correction.previous, correction.weights, ref, tolerance, wording)
         mine = "my plan" if correction.planner_agrees else "one of my best plans"
         text = (f"From now on I will treat {_join(parts)}; with these priorities the route you chose "
                 f"is {mine}.")
     if changed is not None:
         text += " " + _changed_text(changed)
     return text
+
+
+def _price_changes(qas: Sequence[QA], previous: Mapping[str, float], weights: Mapping[str, float], ref: QA,
+                   tolerance: float, wording: Wording) -> list[str]:
+    """"1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second)" per changed price."""
+    by = {q.name: q for q in qas}
+    old = prices(qas, previous, ref.name)
+    new = prices(qas, weights, ref.name)
+    return [f"{_quantity(by[q], '1', wording)} as worth {_quantity(ref, price_text(new[q]), wording)} "
+            f"(it was {_short(ref, price_text(old[q]), wording)})"
+            for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
 
 
 def _short(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
@@ -729,15 +739,75 @@ def _short(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
     return _quantity(qa, amount, wd)
 
 
-def _impossible_text(correction: Correction, blocker: str) -> str:
+def _difference(qa: QA, d: float, wd: Wording) -> str:
+    """A plan's value minus the chosen one's, as said: "3 seconds less travel time", "0.6 more
+    expected collisions", "the same intrusiveness" (when it rounds to 0)."""
+    w = Words.of(qa, wd)
+    amount = format_value(qa, abs(d), wd)
+    if Decimal(amount) == 0:
+        return f"as many expected {plural(w.event)}" if qa.kind is QAKind.COUNT else f"the same {w.noun}"
+    one = _is_one(amount)
+    if qa.kind is QAKind.STANDARD and w.unit:
+        return f"{amount}{w.unit_for(one)} {'less' if d < 0 else 'more'} {w.noun}"
+    if qa.kind is QAKind.COUNT:
+        return f"{amount} {'fewer' if d < 0 else 'more'} expected {w.event if one else plural(w.event)}"
+    return f"{amount} {'fewer' if d < 0 else 'more'} {'point' if one else 'points'} of {w.noun}"
+
+
+def _differences(qas: Sequence[QA], plan: Any, chosen: Any, wd: Wording) -> str:
+    """How ``plan`` differs from ``chosen`` in every QA, the changes first."""
+    parts = [(qa, plan.qa[qa.name] - chosen.qa[qa.name]) for qa in qas]
+    said = [_difference(qa, d, wd) for qa, d in parts]
+    same = [t for t in said if t.startswith(("the same", "as many"))]
+    return _join([t for t in said if t not in same] + same)
+
+
+def _figures(qas: Sequence[QA], plan: Any, wd: Wording) -> str:
+    """"603 seconds of travel time, 6.2 expected collisions and 98 points of intrusiveness"."""
+    return _join([_quantity(qa, format_value(qa, plan.qa[qa.name], wd), wd) for qa in qas])
+
+
+def _impossible_text(qas: Sequence[QA], correction: Correction, blocker: str, rivals: Sequence[str] | None,
+                     nearest: str | None, tolerance: float, wd: Wording) -> str:
+    chosen = correction.plan
+    found = tuple(getattr(correction, "rivals", ()) or ())
+    # a dominating plan is the blocker too, so it goes by the blocker's name unless named apart
+    default = blocker if correction.dominated else "another plan"
+    names = list(rivals) if rivals is not None else [default] * len(found)
+    told = [f"{n}, with {_differences(qas, r, chosen, wd)}" for n, r in zip(names, found)]
     if correction.dominated:
-        return (f"I cannot make the route you chose my plan by changing my priorities: {blocker} is no "
+        who = told[0] if told else blocker
+        text = (f"I cannot make the route you chose my plan by changing my priorities: {who}, is no "
                 "worse in any respect and better in at least one, so I would always prefer it.")
-    if correction.blocker is not None:
-        return (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
+    elif told:
+        by = {q.name: q for q in qas}
+        strengths = [_paper_noun(by[q], wd) for q in getattr(correction, "strengths", ())]
+        who = told[0] if len(told) == 1 else f"one of two others: {told[0]}, or {told[1]}"
+        if strengths:
+            text = (f"No priorities make the route you chose my plan: any priorities that make you prefer its "
+                    f"lower {_join(strengths)} also prefer {who}.")
+        else:
+            text = f"No priorities make the route you chose my plan: whatever my priorities, I would prefer {who}."
+    elif correction.blocker is not None:
+        text = (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
                 "is cheaper.")
-    return ("No priorities make the route you chose my only plan: at best it ties with another plan, "
-            "which I might take instead.")
+    else:
+        text = ("No priorities make the route you chose my only plan: at best it ties with another plan, "
+                "which I might take instead.")
+    near = getattr(correction, "nearest", None)
+    near_w = getattr(correction, "nearest_weights", None)
+    if near is not None and near_w is not None:
+        ref = {q.name: q for q in qas}[correction.reference]
+        parts = _price_changes(qas, correction.previous, near_w, ref, tolerance, wd)
+        how = f" if I treat {_join(parts)}" if parts else ""
+        same = [i for i, r in enumerate(found) if r.qa == near.qa and r.cost == near.cost]
+        if same:  # a rival already told: not its differences twice
+            which = "that route" if len(found) == 1 else ("the first" if same[0] == 0 else "the second")
+            text += f" I can make {which} my plan ({_figures(qas, near, wd)}){how}."
+        else:
+            text += (f" The closest route I can make my plan is {nearest or 'another plan'}, with "
+                     f"{_figures(qas, near, wd)}{how}.")
+    return text
 
 
 def _changed_text(changed: Sequence[str]) -> str:

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from explainable_nav.core.cache import memo
 from explainable_nav.core.inverse import Correction, infer_weights, plans_that_change
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy
@@ -20,7 +21,7 @@ from explainable_nav.core.solve import optimal_policy
 from explainable_nav.explain.verbalize import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
-from explainable_nav.navigation.policy_io import describe_route, plan_steps
+from explainable_nav.navigation.policy_io import plan_steps
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,9 @@ class NavCorrection:
     chosen: Plan
     text: str | None  # None when the verbaliser is not installed
     changed: tuple[int, ...] | None = None  # earlier plans (indices into the history) that would change
+    # impossible: the rivals and the nearest supported plan named by how they differ from the chosen one
+    rival_names: tuple[str, ...] = ()
+    nearest_name: str | None = None
 
 
 def choose(contrast: Contrast, choice: str | int) -> Plan:
@@ -85,12 +89,79 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     if history is not None and corr.ok:
         prices = prices_of(problem, dict(corr.weights))
         changed = tuple(plans_that_change(history, prices, per_unit=True))
-    blocker = f"the route {describe_route(problem.mdp, corr.blocker.policy)}" if corr.blocker else "another plan"
+    mdp = problem.mdp
+    mine = _legs(mdp, policy) if corr.status == "impossible" else None
+    blocker = "another plan"
+    if corr.blocker is not None and not corr.rivals:  # said only when no rival is
+        blocker = route_difference(mdp, corr.blocker.policy, policy, mine)
     names = None
     if changed is not None:
         names = [history_names[i] if history_names else str(i + 1) for i in changed]
-    return NavCorrection(corr, chosen, correction_text(problem.mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING),
-                         changed)
+    rivals = [route_difference(mdp, r.policy, policy, mine) for r in corr.rivals]
+    nearest = route_difference(mdp, corr.nearest.policy, policy, mine) if corr.nearest is not None else None
+    text = correction_text(mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING, rivals=rivals,
+                           nearest=nearest)
+    return NavCorrection(corr, chosen, text, changed, tuple(rivals), nearest)
+
+
+# Up to this many locations where two routes differ are named; more are counted.
+_NAMED = 3
+
+
+def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list | None = None) -> str:
+    """A plan named by how its route differs from the chosen one's, not by its hundreds of
+    locations: "the route that leaves yours after l5_3 and rejoins it at l9_8, through l6_3 and
+    l7_3 instead of l5_4, l5_5 and l6_5", "your route at other speeds (full speed on 3 more
+    corridors)". ``chosen_legs``: the chosen plan's :func:`_legs`, if already known."""
+    a, b = chosen_legs if chosen_legs is not None else _legs(mdp, chosen), _legs(mdp, policy)
+    la, lb = [a[0][0], *(t for _, t, _ in a)] if a else [], [b[0][0], *(t for _, t, _ in b)] if b else []
+    if la == lb:
+        more = sum(f for *_, f in b) - sum(f for *_, f in a)
+        if more == 0:
+            return "your route at other speeds"
+        n = abs(more)
+        return (f"your route at other speeds (full speed on {n} {'more' if more > 0 else 'fewer'} "
+                f"{'corridor' if n == 1 else 'corridors'})")
+    i = 0
+    while i < min(len(la), len(lb)) and la[i] == lb[i]:
+        i += 1
+    j = 0
+    while j < min(len(la), len(lb)) - i and la[-1 - j] == lb[-1 - j]:
+        j += 1
+    mid_a, mid_b = la[i:len(la) - j], lb[i:len(lb) - j]
+    where = (f"leaves yours after {lb[i - 1]} and rejoins it at {lb[len(lb) - j]}" if i and j else
+             f"differs from yours until {lb[len(lb) - j]}" if j else f"leaves yours after {lb[i - 1]}" if i else
+             "shares no part of yours")
+
+    def some(locs: list[str]) -> str:
+        return ", ".join(locs[:-1]) + (" and " if len(locs) > 1 else "") + locs[-1]
+    if len(mid_a) <= _NAMED and len(mid_b) <= _NAMED:
+        via = (f"through {some(mid_b)}" if mid_b else "directly") + (f" instead of {some(mid_a)}" if mid_a else "")
+    elif len(mid_a) == len(mid_b):
+        via = f"through {len(mid_b)} other locations, as many as yours"
+    else:
+        via = f"through {len(mid_b)} other locations instead of {len(mid_a)}"
+    return f"the route that {where}, {via}"
+
+
+def _legs(mdp: MDP, policy: Policy) -> list[tuple[str, str, bool]]:
+    """(from, to, at the fastest speed) per move of the plan from its most likely start, following
+    each step's most likely outcome until a goal or a repeated state (plan_steps' walk, on the
+    CSR arrays: a route of hundreds of moves without a sparse row slice each)."""
+    fastest = memo(mdp, "fastest_speed", lambda: max(
+        [x.attrs["speed"] for x in (*mdp.actions, *mdp.states) if x.attrs.get("speed") is not None], default=None))
+    P, rows = mdp.P, policy.rows
+    s, seen, out = int(np.argmax(mdp.initial)), set(), []
+    while not mdp.goal[s] and s not in seen and rows[s] >= 0:
+        seen.add(s)
+        r = int(rows[s])
+        act, here = mdp.actions[r].attrs, mdp.states[s].attrs
+        if act.get("type") == "moveTo":
+            speed = act.get("speed", here.get("speed"))
+            out.append((str(here.get("location")), str(act.get("target")), speed == fastest))
+        lo, hi = P.indptr[r], P.indptr[r + 1]
+        s = int(P.indices[lo + int(np.argmax(P.data[lo:hi]))])
+    return out
 
 
 def prices_of(problem: NavProblem, weights: dict[str, float]) -> dict[str, float]:
@@ -109,6 +180,13 @@ def correction_json(problem: NavProblem, nc: NavCorrection) -> dict[str, Any]:
         "planner_agrees": c.planner_agrees, "chosen": plan_json(problem, nc.chosen),
         "blocker": plan_json(problem, c.blocker) if c.blocker else None, "dominated": c.dominated,
         "detail": c.detail}
+    if c.status == "impossible":
+        out["strengths"] = list(c.strengths)
+        out["rivals"] = [dict(plan_json(problem, r), differs=n) for r, n in zip(c.rivals, nc.rival_names)]
+        out["nearest"] = (dict(plan_json(problem, c.nearest), differs=nc.nearest_name,
+                               weights=dict(c.nearest_weights) if c.nearest_weights else None,
+                               prices=prices_of(problem, dict(c.nearest_weights)) if c.nearest_weights else None)
+                          if c.nearest is not None else None)
     if nc.text is not None:
         out["text"] = nc.text
     return out
