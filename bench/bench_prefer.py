@@ -1,6 +1,9 @@
 """How close one correction gets a misaligned robot to the participant's priorities (the study).
 
-Usage: python bench/bench_prefer.py [--shared DIR]
+Usage: python bench/bench_prefer.py [--shared DIR] [--sizes 10k,100k [--ros]]
+
+With --sizes, instead: the inference at building scale beside one plain explanation of the same
+mission, CLI, in-process and (--ros) over the Prefer service (prefer_scale.py, beside this script).
 
 For each of the 48 study questions of ../shared/xplanning and each misaligned robot (answer key
 "no"), starting from the robot's own weights:
@@ -55,7 +58,13 @@ def price_gap(mdp, weights, participant: np.ndarray) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_shared_arg(ap)
+    ap.add_argument("--sizes", help="comma-separated grid sizes (1k, 10k, 22k, 100k): the scale benchmark instead")
+    ap.add_argument("--ros", action="store_true", help="with --sizes: also over the Prefer service (DDS)")
     args = ap.parse_args()
+    if args.sizes:
+        from prefer_scale import run  # bench/prefer_scale.py, beside this script
+
+        return run([s.strip() for s in args.sizes.split(",") if s.strip()], args.ros)
     questions = study_questions(args.shared)
     before_all, after_all, ms, solve_ms = [], [], [], []
     n_robots = n_offered = n_reached = n_ok = 0

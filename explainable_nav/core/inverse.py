@@ -357,14 +357,14 @@ def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: 
     detail = ("every weighting prefers another plan: it is no worse in any QA" if dominated else
               "at every weighting some other plan is cheaper" if blocker is not None else
               "at best it ties with another plan, which the planner would pick instead")
-    told = _why(mdp, policy, model, w0, cuts, blocker, dominated) if why else {}
+    told = _why(mdp, policy, model, w0, cuts, blocker, dominated, wc) if why else {}
     return Correction("impossible", names[model.ref], _as_dict(mdp, w0), _as_dict(mdp, w0), 0.0, plan0,
                       False, blocker=blocker, dominated=dominated, closest=_as_dict(mdp, wc),
                       detail=detail, **told)
 
 
 def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_cuts.Cuts | None,
-         blocker: Plan | None, dominated: bool) -> dict:
+         blocker: Plan | None, dominated: bool, closest: np.ndarray | None = None) -> dict:
     """The :class:`Correction` fields of :func:`~explainable_nav.core.inverse_why.explain_impossible`,
     from the planner's answers of the inference (the blocker too)."""
     pi = cuts.pi if cuts is not None else inverse_cuts.terms(mdp, policy)
@@ -383,7 +383,11 @@ def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_
     rivals = (blocker,) if dominated else tuple(plan(t) for t in found.rivals)
     nearest = plan(found.nearest)
     nearest_w = None
-    if nearest is not None:
+    if blocker is None and closest is not None:
+        # the planner returns pi itself where it comes closest, tied with another plan: the
+        # nearest plan that can be chosen is pi, at those weights (not by a margin)
+        nearest, nearest_w = Plan(policy, evaluate(mdp, policy, w0)), _as_dict(mdp, closest)
+    elif nearest is not None:
         c = infer_weights(mdp, nearest.policy, w0, mdp.qa_names[model.ref], why=False,
                           seed=[a.policy for a in answers if a.at is not None])
         if c.ok:

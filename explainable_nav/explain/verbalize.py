@@ -801,7 +801,10 @@ def _impossible_text(qas: Sequence[QA], correction: Correction, blocker: str, ri
         parts = _price_changes(qas, correction.previous, near_w, ref, tolerance, wd)
         how = f" if I treat {_join(parts)}" if parts else ""
         same = [i for i, r in enumerate(found) if r.qa == near.qa and r.cost == near.cost]
-        if same:  # a rival already told: not its differences twice
+        if near.qa == chosen.qa and not found:  # the planner takes it where it ties
+            text += (f" If I treat {_join(parts)}, it is one of my best plans and the one I would take."
+                     if parts else "")
+        elif same:  # a rival already told: not its differences twice
             which = "that route" if len(found) == 1 else ("the first" if same[0] == 0 else "the second")
             text += f" I can make {which} my plan ({_figures(qas, near, wd)}){how}."
         else:
