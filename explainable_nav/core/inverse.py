@@ -34,10 +34,19 @@ price in units of the reference. The distance minimised is the L1 norm of relati
 an LP after splitting w - w0 into its positive and negative parts (HiGHS). L1 tends to change
 as few weights as possible, which is what can be said in one sentence.
 
+Under ``total`` the LPs are not built whole (a value variable per state): their projection onto
+the weights is generated a few inequalities at a time, one per policy the planner finds beating
+pi (:mod:`~explainable_nav.core.inverse_cuts`), which gives the same optimum for a few planner runs
+(10,000 locations: ~1 s instead of ~30 s). The average criterion solves the multichain LP whole.
+
 When no weights work (the LP is infeasible), :func:`infer_weights` says why: it finds the
 weights at which pi comes closest (the least *regret*, J_pi,w - J*_w, another LP) and the plan
-that is optimal there, the one that still beats pi; if that plan is no worse than pi in every
-QA, pi is *dominated* by it and no weighting can ever prefer pi.
+that is optimal there, the one that still beats pi; if some plan the inference met (or, on small
+models, the exact constrained search) is no worse than pi in every QA, pi is *dominated* by it and
+no weighting can ever prefer pi. And in the terms of the explanation
+(:mod:`~explainable_nav.core.inverse_why`): the QAs pi is better in than the current plan, the plan
+(or two) beating pi at every weighting that favours them, and the nearest plan that can be chosen,
+with the closest weights that choose it.
 
 >>> from explainable_nav.core.model import QA, build_mdp
 >>> from explainable_nav.core.policy import Policy
