@@ -38,7 +38,8 @@ PREFER_ANSWERS_TOPIC = absolute(ros_names.PREFER_ANSWERS)
 #: The fields of a Prefer request and of its answer, as PreferQuery and PreferAnswer record them.
 REQUEST_FIELDS = ("plan_id", "alternative", "route", "apply", "earlier")
 ANSWER_FIELDS = ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance", "applied",
-                 "changed_plans", "text")
+                 "changed_plans", "text", "dominated", "strengths", "rivals", "rival_values", "nearest",
+                 "nearest_values", "nearest_prices")
 
 
 #: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
@@ -80,11 +81,34 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
         response.distance = float(c.distance)
         response.text = nc.text or c.detail
         response.changed_plans = [int(earlier[i].plan_id) for i in nc.changed or ()]
+        why_not(solved, nc, response)
         response.success = True
         response.message = f"plan {solved.plan_id}: {c.status}" + (f" ({c.detail})" if c.detail else "")
     except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
         response.success, response.message = False, failure_reason(exc)
     return response
+
+
+def why_not(solved: Solved, nc: Any, response: Any) -> None:
+    """The typed fields of an impossible answer: rivals and the nearest supported plan, their values
+    (per round for a patrol, as the explanation states them) and the prices that choose the nearest."""
+    c, problem = nc.correction, solved.problem
+    if c.status != "impossible":
+        return
+    names = list(solved.mdp.qa_names)
+
+    def values(plan: Any) -> list[float]:
+        v, _ = problem.values(plan)
+        return [float(v[q]) for q in names]
+    response.dominated = bool(c.dominated)
+    response.strengths = list(c.strengths)
+    response.rivals = list(nc.rival_names)
+    response.rival_values = [x for r in c.rivals for x in values(r)]
+    if c.nearest is not None and c.nearest_weights is not None:
+        response.nearest = nc.nearest_name or ""
+        response.nearest_values = values(c.nearest)
+        prices = prices_of(problem, dict(c.nearest_weights))
+        response.nearest_prices = [float(prices[q]) for q in names]
 
 
 def price_parameters(names: list[str], prices: list[float]) -> list[Parameter]:

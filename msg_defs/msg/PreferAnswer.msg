@@ -13,3 +13,10 @@ float64 distance
 bool applied
 uint32[] changed_plans
 string text
+bool dominated
+string[] strengths
+string[] rivals
+float64[] rival_values
+string nearest
+float64[] nearest_values
+float64[] nearest_prices

@@ -1,0 +1,48 @@
+"""The Prefer service's typed "no" (issue 27): the planner's half of the service, in-process on the
+hand-made floor of test_nav_prefer_exact (three ways to the goal; the middle one is optimal for no
+weighting). The answer carries the chosen plan's strengths, the plan beating it and the nearest
+plan that can be chosen, with values and prices, the same as the CLI's JSON says."""
+
+from __future__ import annotations
+
+import pytest
+
+from explainable_nav.core.solve import optimal_plan
+from explainable_nav.navigation.builder import build
+from explainable_nav.navigation.correction import correct, route_policy
+from explainable_nav.navigation.explanation import contrast_for
+from explainable_nav.navigation.formats import Mission
+from explainable_nav.ros.planning import Solved
+from explainable_nav.ros.prefer import ANSWER_FIELDS, answer
+from explainable_nav_msgs.msg import PreferAnswer
+from explainable_nav_msgs.srv import Prefer
+from test_nav_prefer_exact import PROFILE, three_ways
+
+
+def test_an_impossible_choice_is_answered_in_typed_fields():
+    problem = build(three_ways(), Mission("goal", PROFILE, "start", "goal"))
+    solved = Solved(7, problem, contrast_for(problem), 0.0)
+    res = answer(solved, Prefer.Request(plan_id=7, route=["start", "lab", "goal"]), Prefer.Response())
+    assert res.success and res.status == "impossible", res.message
+    names = list(res.qa_names)
+    assert not res.dominated and list(res.strengths) == ["intrusiveness"]
+    assert list(res.rivals) == ["the route that leaves yours after start and rejoins it at goal, "
+                                "through hall instead of lab"]
+    hall = route_policy(problem.mdp, ["start", "hall", "goal"])
+    want, _ = problem.values(optimal_plan(problem.mdp, {"intrusiveness": 100.0}))  # the hall, by the planner
+    assert list(res.rival_values) == pytest.approx([want[q] for q in names])
+    assert res.nearest == res.rivals[0] and list(res.nearest_values) == pytest.approx(list(res.rival_values))
+    # the nearest prices make the hall the planner's plan (prices are weight / scale)
+    weights = {q: p * problem.mdp.qa(q).scale for q, p in zip(names, res.nearest_prices)}
+    assert optimal_plan(problem.mdp, weights).policy.same_as(problem.mdp, hall)
+    assert res.text == correct(problem, route_policy(problem.mdp, ["start", "lab", "goal"])).text
+    # and the recorded answer message has every field of the response
+    assert set(ANSWER_FIELDS) <= set(PreferAnswer.get_fields_and_field_types())
+
+
+def test_a_possible_choice_leaves_the_why_fields_empty():
+    problem = build(three_ways(), Mission("goal", PROFILE, "start", "goal"))
+    solved = Solved(1, problem, contrast_for(problem), 0.0)
+    res = answer(solved, Prefer.Request(plan_id=1, route=["start", "hall", "goal"]), Prefer.Response())
+    assert res.success and res.status == "changed", res.message
+    assert (list(res.strengths), list(res.rivals), res.nearest, list(res.nearest_prices)) == ([], [], "", [])
