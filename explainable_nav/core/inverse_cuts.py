@@ -35,7 +35,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core import lp
 from explainable_nav.core.model import MDP
-from explainable_nav.core.policy import Policy, PolicyError, occupation
+from explainable_nav.core.policy import Policy, PolicyError, occupation, path_of
 from explainable_nav.core.solve import cached_proper_rows, optimal_policy, policy_values
 
 # Rounds before giving up (the caller then solves the Bellman LP whole); each adds a policy that
@@ -60,9 +60,13 @@ class Terms:
 
 def terms(mdp: MDP, policy: Policy, rival_rows: np.ndarray | None = None) -> Terms:
     """The :class:`Terms` of ``policy``; ``rival_rows``: a mask over the MDP's rows."""
-    x = occupation(mdp, policy)
-    active = np.flatnonzero((x > 0) & (policy.rows >= 0))
-    rows, xs = policy.rows[active], x[active]
+    path = path_of(mdp, policy)
+    if path is not None:  # sure moves from the only start: each row once, with the start's mass
+        rows, xs = path, np.full(path.size, float(mdp.initial[mdp.sa_state[path[0]]]))
+    else:
+        x = occupation(mdp, policy)
+        active = np.flatnonzero((x > 0) & (policy.rows >= 0))
+        rows, xs = policy.rows[active], x[active]
     e = (xs @ mdp.qa_values[rows]) / mdp.scales if rows.size else np.zeros(len(mdp.qas))
     dev = float(xs @ rival_rows[rows]) if rival_rows is not None and rows.size else 0.0
     return Terms(policy, e, float(xs @ mdp.offset[rows]) if rows.size else 0.0, dev)
