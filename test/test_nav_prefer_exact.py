@@ -21,10 +21,11 @@ import pytest
 from explainable_nav.core.inverse import relative_distance
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.correction import choose, correct, route_policy
+from explainable_nav.navigation.correction import _legs, choose, correct, route_policy
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.formats import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
+from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile
 
 PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(1, 0.1), "intrusiveness": Price(1)})
@@ -102,6 +103,9 @@ def test_each_alternative_on_a_small_floor_is_exact_against_every_plan(seed):
     for k in range(1, len(contrast.alternatives) + 1):
         pi = choose(contrast, k).policy
         mine = path_rows(mdp, pi)
+        # the route words' walk is plan_steps' moves
+        moves = [st for st in plan_steps(mdp, pi) if st["action"] == "moveTo"]
+        assert [(a, b) for a, b, _ in _legs(mdp, pi)] == [(st["location"], st["target"]) for st in moves]
         c = correct(problem, pi).correction
         ref = mdp.qa_index(c.reference)
         if c.ok:
