@@ -1,5 +1,6 @@
-"""The roadmap's lattice graph as built before issue 9 (one segment at a time): the reference the
-vectorised navigation/roadmap.lattice_arrays must reproduce node for node and edge for edge."""
+"""The roadmap's lattice graph built one segment at a time, whether the robot fits checked by the
+brute-force geometry of brute_clearance: the reference the vectorised
+navigation/roadmap.lattice_arrays must reproduce node for node and edge for edge."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ from typing import Mapping
 
 import networkx as nx
 import numpy as np
+
+import brute_clearance
 
 from explainable_nav.navigation.map import Density, parse_area, parse_density
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, _lattice_cells, classify, location_id
@@ -40,7 +43,9 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
 
     g = nx.Graph()
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    ok = free[rr, cc]
+    res, ox, oy, radius = grid.resolution, grid.origin_x, grid.origin_y, params.clearance
+    ok = np.array([[brute_clearance.fits(free, res, ox, oy, (float(x), float(y)), (float(x), float(y)), radius)
+                    for x in xs] for y in ys], dtype=bool).reshape(rr.shape)
     node_area = kinds(area_mask, rr, cc, params.area_values)
 
     def name(i: int, j: int) -> str:
@@ -58,7 +63,8 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
                 continue
             r2, c2 = int(rr[i2, j2]), int(cc[i2, j2])
             sr, sc = _segment_cells(r1, c1, r2, c2)
-            if not free[sr, sc].all():
+            if not brute_clearance.fits(free, res, ox, oy, (float(xs[j]), float(ys[i])), (float(xs[j2]), float(ys[i2])),
+                                        radius):
                 continue
             dens = kinds(density_mask, sr, sc, params.density_values)
             length = math.hypot(float(xs[j2] - xs[j]), float(ys[i2] - ys[i]))

@@ -13,13 +13,19 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   whose value is nearest (ties: the earlier one), "no information" takes the first kind
   (public, clear). A mask may have its own resolution and origin: it is looked up at the
   cell's position in the map frame.
+- The robot is a disc of ``robot_radius`` metres kept ``inflation`` metres further from
+  anything not free (their sum is the clearance; both 0 by default: a point robot). A cell is
+  the closed square it covers: a disc that touches a non-free square, or comes nearer than the
+  clearance to the grid's edge, does not fit (:mod:`~explainable_nav.navigation.clearance`,
+  exact, not sampled).
 - Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
-  square lattice) and whose cell is free; a corridor joins
-  two lattice neighbours (4-neighbourhood, plus diagonals when ``diagonal``) when every
-  cell on the straight segment between them is free. Its length is the distance between
-  the two positions, its density the densest class (clear < sparse < dense) met along the
-  segment. A location's
-  area kind is the mask's kind at its cell.
+  square lattice) where the disc fits; a corridor joins two lattice neighbours
+  (4-neighbourhood, plus diagonals when ``diagonal``) when the disc swept along the whole
+  straight segment between them fits. Its length is the distance between the two
+  positions, its density the densest class (clear < sparse < dense) met on the cells the
+  segment's centre line crosses. A location's area kind is the mask's kind at its cell.
+- The resolution is taken as the float32 an OccupancyGrid carries
+  (:func:`canonical_resolution`), so a map file and the same map over ROS give one roadmap.
 
 >>> import numpy as np
 >>> free = Grid(np.zeros((5, 9), dtype=np.int8), resolution=0.5)
@@ -39,11 +45,25 @@ import numpy as np
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import ModelError
+from explainable_nav.navigation.clearance import TOUCH, segments_clear
 from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
 DEFAULT_AREA_VALUES: Mapping[str, int] = {"public": 0, "semi-private": 50, "private": 100}
 DEFAULT_DENSITY_VALUES: Mapping[str, int] = {"clear": 0, "sparse": 50, "dense": 100}
+
+
+def canonical_resolution(resolution: float) -> float:
+    """The resolution as map_server publishes it: OccupancyGrid.resolution is a float32, so a map
+    file's 0.05 reaches a node as 0.0500000007. A grid from a file is given that same float32, so
+    that the file read in-process and the same map over ROS pick the same cells everywhere."""
+    try:
+        r32 = np.float32(resolution)
+    except (TypeError, ValueError, OverflowError):
+        return resolution
+    if not np.isfinite(r32) or r32 <= 0:
+        return resolution  # refused in Grid, with the value as given
+    return float(r32)
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +96,7 @@ class Grid:
     def __post_init__(self) -> None:
         arr = np.asarray(self.data)
         object.__setattr__(self, "data", arr)
+        object.__setattr__(self, "resolution", canonical_resolution(self.resolution))
         if arr.ndim != 2 or arr.size == 0:
             raise ModelError(f"grid: data must be a non-empty 2-D array, got shape {arr.shape}")
         if not (math.isfinite(self.resolution) and self.resolution > 0):
@@ -114,12 +135,23 @@ class RoadmapParams:
     spacing: float = 1.0  # metres between lattice locations
     occupied_threshold: int = 65  # map_server's occupied_thresh 0.65 -> a cell >= 65 is an obstacle
     diagonal: bool = True  # also join diagonal lattice neighbours
+    robot_radius: float = 0.0  # metres: the disc swept along a corridor must stay on free cells
+    inflation: float = 0.0  # metres of margin beyond the radius (Nav2's inflation layer, as a hard clearance)
     area_values: Mapping[str, int] = field(default_factory=lambda: dict(DEFAULT_AREA_VALUES))
     density_values: Mapping[str, int] = field(default_factory=lambda: dict(DEFAULT_DENSITY_VALUES))
+
+    @property
+    def clearance(self) -> float:
+        """Metres every location and corridor keeps from a non-free cell: radius + inflation."""
+        return float(self.robot_radius) + float(self.inflation)
 
     def __post_init__(self) -> None:
         if not (isinstance(self.spacing, (int, float)) and math.isfinite(self.spacing) and self.spacing > 0):
             raise ModelError(f"roadmap.spacing: {self.spacing!r} must be a finite number of metres > 0")
+        for name in ("robot_radius", "inflation"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ModelError(f"roadmap.{name}: {v!r} must be a finite number of metres >= 0")
         if not 1 <= int(self.occupied_threshold) <= 101:
             raise ModelError(f"roadmap.occupied_threshold: {self.occupied_threshold!r} must be in 1..101")
         for name, values, parse in (("area_values", self.area_values, parse_area),
@@ -150,7 +182,7 @@ def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, 
         lo = math.ceil(origin / spacing - eps)
         hi = math.floor((origin + n * grid.resolution) / spacing - eps)
         coords = np.arange(lo, hi + 1) * spacing
-        idx = np.floor((coords - origin) / grid.resolution + eps).astype(np.int64)
+        idx = np.floor((coords - origin) / grid.resolution + TOUCH).astype(np.int64)
         keep = (idx >= 0) & (idx < n)
         idx, first = np.unique(idx[keep], return_index=True)
         return idx, coords[keep][first]
@@ -205,8 +237,9 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
                    density_mask: Grid | None = None) -> dict:
     """The roadmap as arrays: ``ids``, ``x``, ``y``, ``area`` (index into ``list(Area)``),
     ``cell`` (row, col) per location; ``a``, ``b``, ``length``, ``density`` (index into
-    ``list(Density)``) per corridor. Every segment is checked at once: the cells a straight
-    segment crosses (``rint`` of evenly spaced points, one per cell step) sampled as one array."""
+    ``list(Density)``) per corridor. Whether a location or corridor exists is the exact swept-disc
+    test of :mod:`~explainable_nav.navigation.clearance`; a corridor's density is sampled on the
+    cells its centre line crosses (``rint`` of evenly spaced points, one per cell step)."""
     for mask, what in ((area_mask, "area_mask"), (density_mask, "density_mask")):
         if mask is not None:
             check_mask_values(mask, what)
@@ -215,7 +248,11 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
     area_codes = np.array([list(Area).index(parse_area(k)) for k in params.area_values], dtype=np.int64)
     dens_codes = np.array([list(Density).index(parse_density(k)) for k in params.density_values], dtype=np.int64)
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
-    ok = free[rr, cc] if rr.size else np.zeros(rr.shape, dtype=bool)
+    blocked = ~free
+    reach = params.clearance
+    gx, gy = np.meshgrid(xs, ys)
+    ok = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, gx, gy, gx, gy,
+                        reach).reshape(rr.shape)
     node = np.full(ok.shape, -1, dtype=np.int64)
     ii, jj = np.nonzero(ok)
     node[ii, jj] = np.arange(ii.size)
@@ -242,7 +279,9 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         sr = np.where(kk == steps[:, None], r2[:, None], r1[:, None] + kk * ((r2 - r1)[:, None] / div))
         sc = np.where(kk == steps[:, None], c2[:, None], c1[:, None] + kk * ((c2 - c1)[:, None] / div))
         sr, sc = np.rint(sr).astype(np.int64), np.rint(sc).astype(np.int64)
-        clear = free[sr, sc].all(axis=1)
+        # the sampled cells only give the density; whether the robot fits is the exact swept disc
+        clear = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, xs[j1], ys[i1], xs[j2],
+                               ys[i2], reach)
         a_all.append(node[i1[clear], j1[clear]])
         b_all.append(node[i2[clear], j2[clear]])
         len_all.append(np.hypot(xs[j2[clear]] - xs[j1[clear]], ys[i2[clear]] - ys[i1[clear]]))

@@ -1,0 +1,62 @@
+"""An independent, brute-force check of the robot's swept disc on a grid: for one segment, every
+non-free cell's square is measured by the minimum of the point-to-square distance over a
+candidate set of segment parameters (its ends, where it crosses the square's edge lines, where it
+passes nearest each corner) -- not the clip-and-vertex formula navigation/clearance.py uses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TOUCH = 1e-4  # in cells, as the design: a square met exactly (distance 0 up to rounding) counts
+
+
+def point_square(x: float, y: float, x0: float, y0: float, res: float) -> float:
+    dx = max(x0 - x, 0.0, x - (x0 + res))
+    dy = max(y0 - y, 0.0, y - (y0 + res))
+    return math.hypot(dx, dy)
+
+
+def segment_square(p: tuple[float, float], q: tuple[float, float], x0: float, y0: float, res: float) -> float:
+    (px, py), (qx, qy) = p, q
+    dx, dy = qx - px, qy - py
+    ts = {0.0, 1.0}
+    for edge in (x0, x0 + res):
+        if dx:
+            ts.add((edge - px) / dx)
+    for edge in (y0, y0 + res):
+        if dy:
+            ts.add((edge - py) / dy)
+    ll = dx * dx + dy * dy
+    if ll:
+        for cx in (x0, x0 + res):
+            for cy in (y0, y0 + res):
+                ts.add(((cx - px) * dx + (cy - py) * dy) / ll)
+    return min(point_square(px + t * dx, py + t * dy, x0, y0, res) for t in ts if 0.0 <= t <= 1.0)
+
+
+def fits(free: np.ndarray, res: float, ox: float, oy: float, p: tuple[float, float], q: tuple[float, float],
+         radius: float) -> bool:
+    """Whether the disc of ``radius`` swept from p to q stays on free cells and inside the grid."""
+    h, w = free.shape
+    for x, y in (p, q):
+        edge = min(x - ox, ox + w * res - x, y - oy, oy + h * res - y)
+        if edge < radius - TOUCH * res:
+            return False
+    lo_c = max(int(math.floor((min(p[0], q[0]) - radius - ox) / res)) - 1, 0)
+    hi_c = min(int(math.floor((max(p[0], q[0]) + radius - ox) / res)) + 1, w - 1)
+    lo_r = max(int(math.floor((min(p[1], q[1]) - radius - oy) / res)) - 1, 0)
+    hi_r = min(int(math.floor((max(p[1], q[1]) + radius - oy) / res)) + 1, h - 1)
+    for r in range(lo_r, hi_r + 1):
+        for c in range(lo_c, hi_c + 1):
+            if not free[r, c] and segment_square(p, q, ox + c * res, oy + r * res, res) <= radius + TOUCH * res:
+                return False
+    return True
+
+
+def clearance(free: np.ndarray, res: float, ox: float, oy: float, p: tuple[float, float],
+              q: tuple[float, float]) -> float:
+    """The distance from segment p-q to the nearest non-free square (every one is measured)."""
+    rows, cols = np.nonzero(~free)
+    return min((segment_square(p, q, ox + c * res, oy + r * res, res) for r, c in zip(rows, cols)), default=math.inf)
