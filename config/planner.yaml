@@ -5,7 +5,8 @@
 # /**/ matches the node in any namespace (a robot's, e.g. /robot1/planner, or none).
 /**/planner:
   ros__parameters:
-    # Map source: a map file (our YAML or the original's JSON), or empty to build a roadmap
+    # Map source: a map file (our YAML, the original's JSON, a map_server map YAML or our roadmap
+    # file naming one with its masks; grids are built with roadmap.*), or empty to build a roadmap
     # from the occupancy grid on map_topic and the two Nav2-style semantic masks.
     map_file: ""
     map_topic: map                         # relative (Nav2's manner): a namespace moves every topic
@@ -27,6 +28,8 @@
       spacing: 1.0                         # metres between roadmap locations
       occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)
       diagonal: true
+      robot_radius: 0.0                    # metres: the disc swept along a corridor stays on free cells
+      inflation: 0.0                       # metres of margin beyond robot_radius (Nav2's inflation layer)
       memory_budget_mb: 2048                 # MiB for a roadmap + MDP; a finer lattice is refused first
       area_kinds: [public, semi-private, private]
       area_values: [0, 50, 100]            # mask value of each kind; -1 = no information = public

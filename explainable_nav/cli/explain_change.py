@@ -19,7 +19,7 @@ import json
 from typing import Any
 
 from explainable_nav.cli import UserError
-from explainable_nav.cli.nav_args import add_problem_args
+from explainable_nav.cli.nav_args import add_problem_args, roadmap_of
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.change import PlanChange, explain_change
 from explainable_nav.navigation.domain import DomainConstants
@@ -48,8 +48,9 @@ def problems(args: argparse.Namespace) -> tuple[NavProblem, NavProblem]:
     if args.new_mission and args.new_profile:
         raise UserError("give --new-mission or --new-profile, not both (a mission carries its own prices)")
     domain = DomainConstants.load(args.domain)
-    mission, nav = load_mission_and_map(args.mission, args.map)
-    new_mission, new_nav = load_mission_and_map(args.new_mission or args.mission, args.new_map or args.map)
+    grid = roadmap_of(args)
+    mission, nav = load_mission_and_map(args.mission, args.map, grid)
+    new_mission, new_nav = load_mission_and_map(args.new_mission or args.mission, args.new_map or args.map, grid)
     if args.new_profile:
         new_mission = dataclasses.replace(new_mission, profile=load_profile(args.new_profile))
     if args.start:

@@ -6,16 +6,24 @@ import argparse
 
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.roadmap import RoadmapParams
 
 
 def add_problem_args(p: argparse.ArgumentParser, mission_help: str = "mission file") -> None:
-    p.add_argument("--map", metavar="MAP", help="map file: the original's JSON or our YAML "
-                   "(default: the map the mission names)")
+    p.add_argument("--map", metavar="MAP", help="map file: the original's JSON, our YAML, a map_server map "
+                   "YAML (PGM/PNG) or our roadmap file naming one with its masks (default: the map the mission names)")
     p.add_argument("--mission", metavar="MISSION", help=f"{mission_help}: the original's JSON or our YAML "
                    "(default: the embedded config/missions/default.yaml)")
     p.add_argument("--domain", metavar="DOMAIN", help="domain constants YAML (default: the embedded "
                    "config/domain.yaml, else the original's values)")
+    grid = p.add_argument_group("occupancy-grid maps (a map_server YAML; a roadmap file's own values win)")
+    grid.add_argument("--robot-radius", type=float, metavar="M", help="the robot's radius in metres: a corridor "
+                      "exists only where the disc swept along it stays on free cells (default 0)")
+    grid.add_argument("--inflation", type=float, metavar="M", help="metres of margin kept beyond the radius, as "
+                      "Nav2's inflation layer (default 0)")
+    grid.add_argument("--spacing", type=float, metavar="M", help="metres between lattice locations (default 1)")
 
 
 def add_order_arg(p: argparse.ArgumentParser) -> None:
@@ -23,6 +31,18 @@ def add_order_arg(p: argparse.ArgumentParser) -> None:
                    "travel_time, collision, intrusiveness (default: the profile's order)")
 
 
+def roadmap_of(args: argparse.Namespace) -> RoadmapParams:
+    """How a grid map becomes a roadmap, from --robot-radius, --inflation and --spacing."""
+    from explainable_nav.cli import UserError
+
+    given = {k: getattr(args, k, None) for k in ("robot_radius", "inflation", "spacing")}
+    try:
+        return RoadmapParams(**{k: float(v) for k, v in given.items() if v is not None})
+    except ModelError as exc:
+        flag = str(exc).split(":")[0].replace("roadmap.", "--").replace("_", "-")
+        raise UserError(f"{flag}: {str(exc).split(': ', 1)[1]}") from None
+
+
 def load_problem(args: argparse.Namespace) -> NavProblem:
-    mission, nav = load_mission_and_map(args.mission, args.map)
+    mission, nav = load_mission_and_map(args.mission, args.map, roadmap_of(args))
     return build(nav, mission, DomainConstants.load(args.domain))

@@ -58,6 +58,8 @@ from explainable_nav.core.documents import exists
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
+from explainable_nav.navigation.grid_maps import is_grid_map, load_grid_map
+from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
@@ -131,16 +133,21 @@ def _obj(value: Any, where: str, what: str) -> Mapping:
 
 # --- maps -------------------------------------------------------------------------
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
-def load_map(path: str | Path) -> NavMap:
-    """A map in the original's JSON (``"map"`` + ``"obstacles"``) or our YAML (``locations``)."""
+def load_map(path: str | Path, roadmap: RoadmapParams | None = None) -> NavMap:
+    """A map in the original's JSON (``"map"`` + ``"obstacles"``), our YAML (``locations``), or an
+    occupancy grid (a map_server map YAML, or our roadmap file: :mod:`.grid_maps`), whose lattice
+    roadmap is built with ``roadmap`` (default :class:`RoadmapParams`)."""
     p, data = _read(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping at the top; see the map format in the README")
+    if is_grid_map(data):
+        return load_grid_map(p, data, roadmap)
     if "map" in data:
         return original_map(data, str(p), name=p.stem)
     if "locations" in data:
         return yaml_map(data, str(p), name=str(data.get("name", p.stem)))
-    raise MapError(f"{p}: neither 'locations' (our YAML map) nor 'map' (the original's JSON); add one")
+    raise MapError(f"{p}: neither 'locations' (our YAML map), 'map' (the original's JSON), 'image' (a map_server "
+                   "map YAML) nor 'roadmap' (our roadmap file); add one")
 
 
 def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:
@@ -468,8 +475,10 @@ def _locate(mission_path: Path, ref: str) -> Path:
     return direct
 
 
-def load_mission_and_map(mission: str | Path | None, map_path: str | Path | None = None) -> tuple[Mission, NavMap]:
-    """The mission and its map (``map_path`` overrides the mission's own reference)."""
+def load_mission_and_map(mission: str | Path | None, map_path: str | Path | None = None,
+                         roadmap: RoadmapParams | None = None) -> tuple[Mission, NavMap]:
+    """The mission and its map (``map_path`` overrides the mission's own reference); ``roadmap``:
+    how an occupancy-grid map becomes a roadmap."""
     m = load_mission(mission)
     if map_path is None:
         if m.map_path is None:
@@ -477,7 +486,7 @@ def load_mission_and_map(mission: str | Path | None, map_path: str | Path | None
         if not exists(m.map_path):
             raise MapError(f"{m.source}: map file '{m.map_path}' not found; fix the mission's map reference or pass --map")
         map_path = m.map_path
-    return m, load_map(map_path)
+    return m, load_map(map_path, roadmap)
 
 
 def load_profile(path: str | Path) -> Profile:

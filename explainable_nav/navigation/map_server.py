@@ -139,8 +139,9 @@ def _number(data: Mapping, key: str, p: Path) -> float:
 
 
 def write_map_yaml(grid: Grid, path: str | Path, image: str | None = None) -> Path:
-    """Write ``grid`` as a trinary map_server map (PGM + YAML; thresholds 0.25 / 0.65): what
-    ``map_saver_cli`` saves for a grid of -1 / 0 / 100, so that reading it back gives ``grid``."""
+    """Write ``grid`` as a trinary map_server map (PGM + YAML) as ``map_saver_cli`` saves one:
+    free 254, occupied (>= 65) 0, the rest 205; ``free_thresh`` 0.196 (TurtleBot's maps), so that
+    205 (p = 0.19608) reads back unknown and a grid of -1 / 0 / 100 reads back as it was."""
     from PIL import Image
 
     p = Path(path)
@@ -152,5 +153,5 @@ def write_map_yaml(grid: Grid, path: str | Path, image: str | None = None) -> Pa
     Image.fromarray(np.ascontiguousarray(pix[::-1])).save(p.parent / image)
     p.write_text(yaml.safe_dump({"image": image, "mode": "trinary", "resolution": float(grid.resolution),
                                  "origin": [float(grid.origin_x), float(grid.origin_y), 0.0], "negate": 0,
-                                 "occupied_thresh": 0.65, "free_thresh": 0.25}, sort_keys=False))
+                                 "occupied_thresh": 0.65, "free_thresh": 0.196}, sort_keys=False))
     return p

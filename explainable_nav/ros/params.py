@@ -43,6 +43,8 @@ FLOAT_RANGES: dict[str, tuple[float, float]] = {
     "cost.intrusiveness": _bounds("price"),  # dollars per penalty point
     "alternatives.time_limit": (0.001, 86400.0),  # seconds per alternative MILP
     "roadmap.spacing": _bounds("spacing"),  # metres
+    "roadmap.robot_radius": (0.0, 100.0),  # metres
+    "roadmap.inflation": (0.0, 100.0),  # metres
 }
 INTEGER_RANGES: dict[str, tuple[int, int]] = {
     # free cells are 0 <= value < threshold: 1 frees only 0, 101 frees every known cell; the

@@ -116,7 +116,7 @@ class PlannerNode(Node):
         self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
-            self._set_navmap(load_map(self._p("map_file")))
+            self._set_navmap(load_map(self._p("map_file"), self._roadmap_params()))
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
@@ -171,7 +171,8 @@ class PlannerNode(Node):
     # --- parameters ---------------------------------------------------------------------
     def _declare_parameters(self) -> None:
         ro = True
-        declare(self, "map_file", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
+        declare(self, "map_file", "", "Map file (our YAML, the original's JSON, a map_server map YAML or our roadmap "
+                "file with its masks: built with roadmap.*); empty: build a roadmap from "
                 "map_topic + the two mask topics", ro)
         # Topic names are relative (Nav2's manner): a namespace moves them, -r remaps any one.
         declare(self, "map_topic", names.MAP, "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
@@ -205,6 +206,10 @@ class PlannerNode(Node):
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
         declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
         declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
+        declare(self, "roadmap.robot_radius", 0.0, "Metres: a corridor exists only where the robot's disc swept "
+                "along it stays on free cells (unknown is not free)", False, ">=0")
+        declare(self, "roadmap.inflation", 0.0, "Metres of margin kept beyond robot_radius (Nav2's inflation "
+                "layer, as a hard clearance)", False, ">=0")
         declare(self, "roadmap.memory_budget_mb", DEFAULT_MEMORY_BUDGET // 2 ** 20,
                 "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built")
         declare(self, "roadmap.area_kinds", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of area_values")

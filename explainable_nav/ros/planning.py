@@ -150,7 +150,8 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
 
 
 ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal", "roadmap.area_kinds",
-                      "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values")
+                      "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values",
+                      "roadmap.robot_radius", "roadmap.inflation")
 
 
 def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
@@ -162,6 +163,9 @@ def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
                              f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
     return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
                          diagonal=bool(v["roadmap.diagonal"]),
+                         # absent from recordings made before the robot had a size: a point robot
+                         robot_radius=float(v.get("roadmap.robot_radius", 0.0)),
+                         inflation=float(v.get("roadmap.inflation", 0.0)),
                          area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
                          density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
 

@@ -62,12 +62,13 @@ class _Replanner:
         if self.p.get("map_file"):
             if self.nav is None:
                 path = Path(self.p["map_file"])
-                self.nav = load_map(path) if is_file(path) else navmap_from_context(self._context())
+                grid = roadmap_params({n: self.p[n] for n in ROADMAP_PARAMETERS if n in self.p})
+                self.nav = load_map(path, grid) if is_file(path) else navmap_from_context(self._context())
             return self.nav
         if self.dirty or self.nav is None:
             if "map" not in self.grids:
                 raise ModelError("the recording has no map grid before this goal")
-            self.nav = build_roadmap(self.grids["map"], roadmap_params({n: self.p[n] for n in ROADMAP_PARAMETERS}),
+            self.nav = build_roadmap(self.grids["map"], roadmap_params({n: self.p[n] for n in ROADMAP_PARAMETERS if n in self.p}),
                                      self.grids.get("area_mask"), self.grids.get("density_mask"), name="roadmap")
             self.dirty = False
         return self.nav
