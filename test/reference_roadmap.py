@@ -13,7 +13,8 @@ import numpy as np
 import brute_clearance
 
 from explainable_nav.navigation.map import Density, parse_area, parse_density
-from explainable_nav.navigation.roadmap import Grid, RoadmapParams, _lattice_cells, classify, location_id
+from explainable_nav.navigation.roadmap import (Grid, RoadmapParams, _lattice_cells, classify, lattice_offsets,
+                                                location_id)
 
 
 def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> tuple[np.ndarray, np.ndarray]:
@@ -54,7 +55,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     for (i, j) in zip(*np.nonzero(ok)):
         g.add_node(name(i, j), x=float(xs[j]), y=float(ys[i]), area=areas[int(node_area[i, j])],
                    cell=(int(rr[i, j]), int(cc[i, j])))
-    offsets = [(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
+    offsets = lattice_offsets(params)
     for (i, j) in zip(*np.nonzero(ok)):
         r1, c1 = int(rr[i, j]), int(cc[i, j])
         for di, dj in offsets:

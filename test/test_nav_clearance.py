@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import brute_clearance
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.clearance import segments_clearance
-from explainable_nav.navigation.roadmap import Grid, RoadmapParams, _lattice_cells, lattice_graph
+from explainable_nav.navigation.roadmap import Grid, RoadmapParams, _lattice_cells, lattice_graph, lattice_offsets
 
 
 def test_issue_reproducer_one_cell_diagonal_wall_cuts_the_anti_diagonal():
@@ -105,7 +105,7 @@ def test_every_corridor_and_location_is_exactly_the_brute_force_disc(h, w, res, 
             assert ((round(x, 9), round(y, 9)) in where) == fits, p
             if not fits:
                 continue
-            for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1)):  # every lattice neighbour: built iff it fits
+            for di, dj in lattice_offsets(params):  # every lattice neighbour: built iff it fits
                 if not (0 <= i + di < len(ys) and 0 <= j + dj < len(xs)):
                     continue
                 q = (float(xs[j + dj]), float(ys[i + di]))

@@ -7,6 +7,8 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+
+import brute_clearance
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,7 +23,7 @@ def free_grid(h: int, w: int, res: float = 0.5, ox: float = 0.0, oy: float = 0.0
 
 
 def test_lattice_positions_follow_origin_and_resolution():
-    g = lattice_graph(free_grid(5, 5, res=0.5, ox=-2.0, oy=10.0), RoadmapParams(spacing=1.0, diagonal=False))
+    g = lattice_graph(free_grid(5, 5, res=0.5, ox=-2.0, oy=10.0), RoadmapParams(spacing=1.0, diagonal=False, knight=False))
     xs = sorted({d["x"] for _, d in g.nodes(data=True)})
     ys = sorted({d["y"] for _, d in g.nodes(data=True)})
     # the whole metres inside the grid (columns/rows 0, 2, 4 at 0.5 m per cell)
@@ -142,16 +144,14 @@ def test_every_corridor_runs_over_free_cells(h, w, res, spacing_cells):
         r, c = d["cell"]
         assert data[r, c] == 0
     for a, b, d in g.edges(data=True):
-        (r1, c1), (r2, c2) = g.nodes[a]["cell"], g.nodes[b]["cell"]
-        n = max(abs(r2 - r1), abs(c2 - c1)) + 1
-        rows = np.rint(np.linspace(r1, r2, n)).astype(int)
-        cols = np.rint(np.linspace(c1, c2, n)).astype(int)
-        assert (data[rows, cols] == 0).all()
+        # every cell the segment's line touches (its squares, measured by brute force) is free
+        pa, pb = (g.nodes[a]["x"], g.nodes[a]["y"]), (g.nodes[b]["x"], g.nodes[b]["y"])
+        assert brute_clearance.fits(data == 0, grid.resolution, 0.0, 0.0, pa, pb, 0.0)
         assert d["length"] > 0
 
 
 def test_float32_resolution_keeps_the_lattice_on_whole_multiples():
     # OccupancyGrid.resolution is a float32: 0.1 arrives as 0.10000000149...
     res = float(np.float32(0.1))
-    g = lattice_graph(Grid(np.zeros((21, 21), dtype=np.int8), res), RoadmapParams(spacing=1.0, diagonal=False))
+    g = lattice_graph(Grid(np.zeros((21, 21), dtype=np.int8), res), RoadmapParams(spacing=1.0, diagonal=False, knight=False))
     assert sorted({d["cell"][1] for _, d in g.nodes(data=True)}) == list(range(0, 21, 10))

@@ -16,6 +16,7 @@ overrides the caller's value; paths are relative to the file::
       inflation: 0.05                 # metres of margin beyond the radius
       occupied_threshold: 65
       diagonal: true
+      knight: true                    # also (1, 2) lattice steps: 16 directions
       area_values: {public: 0, semi-private: 50, private: 100}
       density_values: {clear: 0, sparse: 50, dense: 100}
 
@@ -40,9 +41,10 @@ from explainable_nav.navigation.map import MapError, NavMap
 from explainable_nav.navigation.map_server import is_map_server_yaml, read_map_yaml
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
-KEYS = ("map", "area_mask", "density_mask", "spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal",
+KEYS = ("map", "area_mask", "density_mask", "spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight",
         "area_values", "density_values", "name")
-PARAMS = ("spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "area_values", "density_values")
+PARAMS = ("spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight", "area_values",
+          "density_values")
 
 
 def is_roadmap_file(data: Any) -> bool:

@@ -206,6 +206,8 @@ class PlannerNode(Node):
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
         declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
         declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
+        declare(self, "roadmap.knight", True, "Also join lattice points a knight's move (1, 2) apart: 16 "
+                "directions, routes in the open within 2.7 % of the straight line (8 directions: 8.2 %)")
         declare(self, "roadmap.robot_radius", 0.0, "Metres: a corridor exists only where the robot's disc swept "
                 "along it stays on free cells (unknown is not free)", False, ">=0")
         declare(self, "roadmap.inflation", 0.0, "Metres of margin kept beyond robot_radius (Nav2's inflation "

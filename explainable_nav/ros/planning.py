@@ -151,7 +151,7 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
 
 ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal", "roadmap.area_kinds",
                       "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values",
-                      "roadmap.robot_radius", "roadmap.inflation")
+                      "roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
 
 
 def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
@@ -166,6 +166,8 @@ def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
                          # absent from recordings made before the robot had a size: a point robot
                          robot_radius=float(v.get("roadmap.robot_radius", 0.0)),
                          inflation=float(v.get("roadmap.inflation", 0.0)),
+                         # recordings made before it: 8 directions, as their roadmap was built
+                         knight=bool(v.get("roadmap.knight", False)),
                          area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
                          density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
 
