@@ -48,10 +48,19 @@ def fits(free: np.ndarray, res: float, ox: float, oy: float, p: tuple[float, flo
     hi_c = min(int(math.floor((max(p[0], q[0]) + radius - ox) / res)) + 1, w - 1)
     lo_r = max(int(math.floor((min(p[1], q[1]) - radius - oy) / res)) - 1, 0)
     hi_r = min(int(math.floor((max(p[1], q[1]) + radius - oy) / res)) + 1, h - 1)
-    for r in range(lo_r, hi_r + 1):
-        for c in range(lo_c, hi_c + 1):
-            if not free[r, c] and segment_square(p, q, ox + c * res, oy + r * res, res) <= radius + TOUCH * res:
-                return False
+    if lo_r > hi_r or lo_c > hi_c:
+        return True
+    rows, cols = np.nonzero(~free[lo_r:hi_r + 1, lo_c:hi_c + 1])
+    rows, cols = rows + lo_r, cols + lo_c
+    # only squares whose centre is within radius + half a diagonal can be within radius: the rest skip
+    cx, cy = ox + (cols + 0.5) * res, oy + (rows + 0.5) * res
+    dx, dy = q[0] - p[0], q[1] - p[1]
+    ll = dx * dx + dy * dy
+    t = np.clip(((cx - p[0]) * dx + (cy - p[1]) * dy) / ll, 0.0, 1.0) if ll else np.zeros(cx.shape)
+    near = np.hypot(p[0] + t * dx - cx, p[1] + t * dy - cy) <= radius + res * 0.7072 + TOUCH * res
+    for r, c in zip(rows[near], cols[near]):
+        if segment_square(p, q, ox + c * res, oy + r * res, res) <= radius + TOUCH * res:
+            return False
     return True
 
 

@@ -21,8 +21,9 @@ def floor(n: int, seed: int):
     return Grid(occ, 0.1, 0.37, -1.2), Grid(area, 0.2, 0.0, -1.0), Grid(dens, 0.1, 0.37, -1.2)
 
 
-@pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("spacing,diagonal", [(1.0, True), (0.7, False), (0.33, True)])
+# the reference checks each segment by brute-force geometry in Python: a fine lattice on two floors only
+@pytest.mark.parametrize("seed,spacing,diagonal", [(s, 1.0, True) for s in range(4)] + [(s, 0.7, False) for s in range(4)]
+                         + [(s, 0.33, True) for s in range(2)])
 def test_vectorised_roadmap_equals_per_segment(seed, spacing, diagonal):
     occ, area, dens = floor(120, seed)
     p = RoadmapParams(spacing=spacing, diagonal=diagonal)

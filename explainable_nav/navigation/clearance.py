@@ -62,15 +62,26 @@ def segment_box_distance(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.
     return np.where(meet, 0.0, best)
 
 
+def summed_area(blocked: np.ndarray) -> np.ndarray:
+    """The summed-area table of a blocked-cell grid, for :func:`segments_clearance`'s ``sat``: build
+    it once per grid when checking segments in several calls."""
+    sat = np.zeros((blocked.shape[0] + 1, blocked.shape[1] + 1), dtype=np.int32)
+    np.cumsum(blocked, axis=0, dtype=np.int32, out=sat[1:, 1:])
+    np.cumsum(sat[1:, 1:], axis=1, out=sat[1:, 1:])
+    return sat
+
+
 def segments_clear(blocked: np.ndarray, res: float, origin_x: float, origin_y: float, px: np.ndarray,
-                   py: np.ndarray, qx: np.ndarray, qy: np.ndarray, radius: float = 0.0) -> np.ndarray:
+                   py: np.ndarray, qx: np.ndarray, qy: np.ndarray, radius: float = 0.0,
+                   sat: np.ndarray | None = None) -> np.ndarray:
     """Per segment P-Q (map frame, metres): True when no blocked cell's square is within ``radius``
     of it, and the grid's outer edge is not nearer than ``radius`` (nothing is known beyond it)."""
-    return segments_clearance(blocked, res, origin_x, origin_y, px, py, qx, qy, radius) > radius + TOUCH * res
+    return segments_clearance(blocked, res, origin_x, origin_y, px, py, qx, qy, radius, sat) > radius + TOUCH * res
 
 
 def segments_clearance(blocked: np.ndarray, res: float, origin_x: float, origin_y: float, px: np.ndarray,
-                       py: np.ndarray, qx: np.ndarray, qy: np.ndarray, reach: float) -> np.ndarray:
+                       py: np.ndarray, qx: np.ndarray, qy: np.ndarray, reach: float,
+                       sat: np.ndarray | None = None) -> np.ndarray:
     """Per segment, the distance to the nearest blocked square or to the grid's outer edge (nothing
     is known beyond it), exact up to ``reach`` metres (``inf`` stands for "more than ``reach``");
     a segment leaving the grid has clearance 0. Unlike a blocked square, the edge only counts
@@ -86,8 +97,8 @@ def segments_clearance(blocked: np.ndarray, res: float, origin_x: float, origin_
     # strictly nearer than reach (see above); just inside an edge at reach 0 stays clear
     near_edge = edge < reach - TOUCH * res
     out[near_edge] = np.maximum(edge[near_edge], 0.0)
-    sat = np.zeros((h + 1, w + 1), dtype=np.int64)
-    sat[1:, 1:] = blocked.cumsum(0, dtype=np.int64).cumsum(1)
+    if sat is None:
+        sat = summed_area(blocked)
 
     def cell(v, o, size):
         return np.clip(np.floor((v - o) / res).astype(np.int64) , -1, size)

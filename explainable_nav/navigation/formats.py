@@ -60,6 +60,7 @@ from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import _read, find_config
 from explainable_nav.navigation.grid_maps import is_grid_map, load_grid_map
 from explainable_nav.navigation.roadmap import RoadmapParams
+from explainable_nav.navigation.route_graph import is_route_graph, load_route_graph
 from explainable_nav.navigation.map import (Area, Corridor, Density, Location, MapError, NavMap, suggest, parse_area,
                                             parse_density)
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile, profile_from_mapping
@@ -136,18 +137,23 @@ def _obj(value: Any, where: str, what: str) -> Mapping:
 def load_map(path: str | Path, roadmap: RoadmapParams | None = None) -> NavMap:
     """A map in the original's JSON (``"map"`` + ``"obstacles"``), our YAML (``locations``), or an
     occupancy grid (a map_server map YAML, or our roadmap file: :mod:`.grid_maps`), whose lattice
-    roadmap is built with ``roadmap`` (default :class:`RoadmapParams`)."""
+    roadmap is built with ``roadmap`` (default :class:`RoadmapParams`), or a Nav2 route graph
+    (GeoJSON, or our route-graph file with its map: :mod:`.route_graph`)."""
     p, data = _read(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping at the top; see the map format in the README")
     if is_grid_map(data):
         return load_grid_map(p, data, roadmap)
+    if is_route_graph(data):
+        grid = roadmap or RoadmapParams()
+        return load_route_graph(p, data, grid.robot_radius, grid.inflation).nav
     if "map" in data:
         return original_map(data, str(p), name=p.stem)
     if "locations" in data:
         return yaml_map(data, str(p), name=str(data.get("name", p.stem)))
     raise MapError(f"{p}: neither 'locations' (our YAML map), 'map' (the original's JSON), 'image' (a map_server "
-                   "map YAML) nor 'roadmap' (our roadmap file); add one")
+                   "map YAML), 'roadmap' (our roadmap file), 'route_graph' (our route-graph file) nor a GeoJSON "
+                   "FeatureCollection (a Nav2 route graph); add one")
 
 
 def original_map(data: Mapping, where: str, name: str = "map") -> NavMap:

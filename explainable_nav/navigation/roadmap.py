@@ -46,7 +46,7 @@ import numpy as np
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.clearance import TOUCH, segments_clear
+from explainable_nav.navigation.clearance import TOUCH, segments_clear, summed_area
 from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
@@ -260,9 +260,10 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
     blocked = ~free
     reach = params.clearance
+    sat = summed_area(blocked)  # once for the points and every offset's segments
     gx, gy = np.meshgrid(xs, ys)
     ok = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, gx, gy, gx, gy,
-                        reach).reshape(rr.shape)
+                        reach, sat).reshape(rr.shape)
     node = np.full(ok.shape, -1, dtype=np.int64)
     ii, jj = np.nonzero(ok)
     node[ii, jj] = np.arange(ii.size)
@@ -291,7 +292,7 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         sr, sc = np.rint(sr).astype(np.int64), np.rint(sc).astype(np.int64)
         # the sampled cells only give the density; whether the robot fits is the exact swept disc
         clear = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, xs[j1], ys[i1], xs[j2],
-                               ys[i2], reach)
+                               ys[i2], reach, sat)
         a_all.append(node[i1[clear], j1[clear]])
         b_all.append(node[i2[clear], j2[clear]])
         len_all.append(np.hypot(xs[j2[clear]] - xs[j1[clear]], ys[i2[clear]] - ys[i1[clear]]))
