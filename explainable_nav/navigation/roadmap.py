@@ -32,7 +32,7 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
 >>> free = Grid(np.zeros((5, 9), dtype=np.int8), resolution=0.5)
 >>> g = lattice_graph(free, RoadmapParams(spacing=1.0))
 >>> g.number_of_nodes(), g.number_of_edges()   # a 3 x 5 lattice (4-neighbours + diagonals + knight's moves)
-(15, 60)
+(15, 58)
 """
 
 from __future__ import annotations
