@@ -20,6 +20,8 @@
     start: ""                              # a location id or "x,y"; empty: the latest pose or initialpose
     patrol: []                             # e.g. [h2, copy_room, lab]: patrol them in order forever (long-run
                                            # average cost, explained per round); [] = goals from goal_topic
+    mask_wait: 0.0                         # seconds the first roadmap waits for a mask not yet received (the
+                                           # status names it); 0 = build on the map, again per mask
     snap_tolerance: 1.5                    # metres from a pose to its nearest location
     off_route_tolerance: 0.25              # metres: a followed pose this close to a location the announced
                                            # goal route never passes re-plans the goal from there, once per

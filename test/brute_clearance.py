@@ -1,7 +1,8 @@
 """An independent, brute-force check of the robot's swept disc on a grid: for one segment, every
 non-free cell's square is measured by the minimum of the point-to-square distance over a
 candidate set of segment parameters (its ends, where it crosses the square's edge lines, where it
-passes nearest each corner) -- not the clip-and-vertex formula navigation/clearance.py uses."""
+passes nearest each corner) -- not the clip-and-vertex formula navigation/clearance.py uses; a
+point robot's cells are those ``floor`` gives the points between and at its edge crossings."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import math
 
 import numpy as np
 
-TOUCH = 1e-4  # in cells, as the design: a square met exactly (distance 0 up to rounding) counts
+TOUCH, TOUCH_Y = 1e-4, 1e-4 * 1.6180339887  # in cells, as the design: a square met exactly (distance 0 up to rounding) counts
 
 
 def point_square(x: float, y: float, x0: float, y0: float, res: float) -> float:
@@ -36,10 +37,37 @@ def segment_square(p: tuple[float, float], q: tuple[float, float], x0: float, y0
     return min(point_square(px + t * dx, py + t * dy, x0, y0, res) for t in ts if 0.0 <= t <= 1.0)
 
 
+def cells_passed(res: float, ox: float, oy: float, p: tuple[float, float], q: tuple[float, float]) -> set:
+    """The (row, col) cells a point moving from p to q is in, a point put in a cell by ``floor`` (an
+    edge or corner point is in the cell above / right of it; edges moved by TOUCH cells as the
+    design's): the cell of every point where it crosses a cell edge, of each midpoint between two
+    crossings, and of both ends."""
+    ts = {0.0, 1.0}
+    for axis, o, e in ((0, ox, TOUCH * res), (1, oy, TOUCH_Y * res)):
+        d = q[axis] - p[axis]
+        if d:
+            lo, hi = sorted((p[axis], q[axis]))
+            k0, k1 = math.floor((lo - o + e) / res), math.floor((hi - o + e) / res)
+            for k in range(k0, k1 + 2):
+                t = (o + k * res - e - p[axis]) / d
+                if 0.0 <= t <= 1.0:
+                    ts.add(t)
+    ts = sorted(ts)
+    ts += [(a + b) / 2 for a, b in zip(ts, ts[1:])]
+    out = set()
+    for t in ts:
+        x, y = p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])
+        out.add((math.floor((y - oy) / res + TOUCH_Y), math.floor((x - ox) / res + TOUCH)))
+    return out
+
+
 def fits(free: np.ndarray, res: float, ox: float, oy: float, p: tuple[float, float], q: tuple[float, float],
          radius: float) -> bool:
-    """Whether the disc of ``radius`` swept from p to q stays on free cells and inside the grid."""
+    """Whether the disc of ``radius`` swept from p to q stays on free cells and inside the grid; a
+    point robot (radius 0): every cell it passes is free."""
     h, w = free.shape
+    if radius <= 0:
+        return all(0 <= r < h and 0 <= c < w and free[r, c] for r, c in cells_passed(res, ox, oy, p, q))
     for x, y in (p, q):
         edge = min(x - ox, ox + w * res - x, y - oy, oy + h * res - y)
         if edge < radius - TOUCH * res:

@@ -1,18 +1,21 @@
 """Exact clearance of straight segments on a grid: does a disc of radius ``r`` swept along a segment
 stay on free cells?
 
-A cell is the closed square it covers (``res`` wide), not its centre: a segment is blocked when the
-Euclidean distance from the segment to the square of any blocked cell is at most ``r`` (so with
-``r = 0`` touching a blocked square, even at a corner, blocks). The test is exact, not sampled:
+A cell is the square it covers (``res`` wide), not its centre: with ``r > 0`` a segment is blocked
+when the Euclidean distance from it to the closed square of any blocked cell is at most ``r``. With
+``r = 0`` (a point robot) it is blocked when it passes through a blocked cell taken half-open, as
+``floor`` assigns points to cells: a point on an edge or a corner is in the cell above / right of
+it, so a segment along a wall's edge is free while one through the corner where two blocked cells
+of a diagonal wall meet is not. The test is exact, not sampled:
 for each segment, every blocked cell whose square could be within ``r`` (the segment's bounding
 box grown by ``r``) is measured, after a summed-area table has cleared at once the segments whose
 grown box holds no blocked cell at all.
 
 >>> import numpy as np
 >>> blocked = np.zeros((4, 4), dtype=bool); blocked[1, 2] = True
->>> segments_clear(blocked, 1.0, 0.0, 0.0, np.array([0.5, 0.5]), np.array([0.5, 3.5]),
-...                np.array([3.5, 3.5]), np.array([0.5, 3.5]), radius=0.0).tolist()
-[True, True]
+>>> segments_clear(blocked, 1.0, 0.0, 0.0, np.array([0.5, 0.5, 2.0]), np.array([0.5, 3.5, 0.0]),
+...                np.array([3.5, 3.5, 2.0]), np.array([0.5, 3.5, 4.0]), radius=0.0).tolist()
+[True, True, False]
 >>> segments_clear(blocked, 1.0, 0.0, 0.0, np.array([0.5]), np.array([0.5]), np.array([3.5]),
 ...                np.array([0.5]), radius=0.6).tolist()   # 0.5 m from the square at row 1
 [False]
@@ -29,6 +32,10 @@ import numpy as np
 # 0.0500000007) moves a cell edge 1.8e-5 cells at 60 m from the origin: 1e-4 cells covers 300 m
 # at 5 cm (5 micrometres), and the lattice snaps points to cells by the same amount.
 TOUCH = 1e-4
+# A point robot's cells are half-open, their edges moved down by TOUCH cells in x and by TOUCH_Y in
+# y: the golden ratio between them keeps every lattice segment (its slope a small fraction) off the
+# moved corners, where a segment through a true corner would otherwise be decided by rounding.
+TOUCH_Y = TOUCH * 1.6180339887
 # Cells measured per block of segments: bounds the temporaries to some tens of MB.
 BLOCK_CELLS = 2_000_000
 
@@ -71,17 +78,50 @@ def summed_area(blocked: np.ndarray) -> np.ndarray:
     return sat
 
 
+def segment_meets_cell(px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray, x0: np.ndarray,
+                       y0: np.ndarray, res: float) -> np.ndarray:
+    """Whether segments P-Q hold a point of the half-open cells [x0, x0 + res) x [y0, y0 + res)
+    (broadcast), the edges moved down by TOUCH (x) and TOUCH_Y (y) cells as the lattice snaps
+    points: a point on the edge between two cells is in the upper one, as ``floor`` puts it."""
+    lo_v = np.zeros(np.broadcast(px, x0).shape)
+    hi_v = np.ones(lo_v.shape)
+    lo_open = np.zeros(lo_v.shape, dtype=bool)
+    hi_open = np.zeros(lo_v.shape, dtype=bool)
+    empty = np.zeros(lo_v.shape, dtype=bool)
+    for p, q, a, e in ((px, qx, x0, TOUCH * res), (py, qy, y0, TOUCH_Y * res)):
+        d = q - p
+        a0, a1 = a - e, a + res - e  # closed below, open above
+        flat = d == 0
+        empty |= flat & ~((p >= a0) & (p < a1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (a0 - p) / d, (a1 - p) / d
+        up = d > 0  # t0 closed lower bound, t1 open upper; moving down: t1 open lower, t0 closed upper
+        for lv, lopen, active in ((np.where(up, t0, t1), ~up, ~flat),):
+            more = active & (lv > lo_v)
+            same = active & (lv == lo_v)
+            lo_open = np.where(more, lopen, lo_open | (same & lopen))
+            lo_v = np.where(more, lv, lo_v)
+        for hv, hopen, active in ((np.where(up, t1, t0), up, ~flat),):
+            less = active & (hv < hi_v)
+            same = active & (hv == hi_v)
+            hi_open = np.where(less, hopen, hi_open | (same & hopen))
+            hi_v = np.where(less, hv, hi_v)
+    return ~empty & ((lo_v < hi_v) | ((lo_v == hi_v) & ~lo_open & ~hi_open))
+
+
 def segments_clear(blocked: np.ndarray, res: float, origin_x: float, origin_y: float, px: np.ndarray,
                    py: np.ndarray, qx: np.ndarray, qy: np.ndarray, radius: float = 0.0,
                    sat: np.ndarray | None = None) -> np.ndarray:
     """Per segment P-Q (map frame, metres): True when no blocked cell's square is within ``radius``
     of it, and the grid's outer edge is not nearer than ``radius`` (nothing is known beyond it)."""
+    if radius <= 0:  # a point robot: no cell the segment passes holds an obstacle (cells half-open)
+        return segments_clearance(blocked, res, origin_x, origin_y, px, py, qx, qy, 0.0, sat, point=True) > 0
     return segments_clearance(blocked, res, origin_x, origin_y, px, py, qx, qy, radius, sat) > radius + TOUCH * res
 
 
 def segments_clearance(blocked: np.ndarray, res: float, origin_x: float, origin_y: float, px: np.ndarray,
                        py: np.ndarray, qx: np.ndarray, qy: np.ndarray, reach: float,
-                       sat: np.ndarray | None = None) -> np.ndarray:
+                       sat: np.ndarray | None = None, point: bool = False) -> np.ndarray:
     """Per segment, the distance to the nearest blocked square or to the grid's outer edge (nothing
     is known beyond it), exact up to ``reach`` metres (``inf`` stands for "more than ``reach``");
     a segment leaving the grid has clearance 0. Unlike a blocked square, the edge only counts
@@ -130,7 +170,10 @@ def segments_clearance(blocked: np.ndarray, res: float, origin_x: float, origin_
                 continue
             rr, cc = rows[k, i, 0], cols[k, 0, j]
             x0, y0 = origin_x + cc * res, origin_y + rr * res
-            d = segment_box_distance(px[g][k], py[g][k], qx[g][k], qy[g][k], x0, y0, x0 + res, y0 + res)
+            if point:  # 0 where the segment passes the half-open cell, else "more than 0"
+                d = np.where(segment_meets_cell(px[g][k], py[g][k], qx[g][k], qy[g][k], x0, y0, res), 0.0, np.inf)
+            else:
+                d = segment_box_distance(px[g][k], py[g][k], qx[g][k], qy[g][k], x0, y0, x0 + res, y0 + res)
             best = np.full(g.size, np.inf)
             np.minimum.at(best, k, d)
             best = np.where(best <= reach + TOUCH * res, best, np.inf)

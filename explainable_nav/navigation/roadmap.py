@@ -15,9 +15,10 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   cell's position in the map frame.
 - The robot is a disc of ``robot_radius`` metres kept ``inflation`` metres further from
   anything not free (their sum is the clearance; both 0 by default: a point robot). A cell is
-  the closed square it covers: a disc that touches a non-free square, or comes nearer than the
-  clearance to the grid's edge, does not fit (:mod:`~explainable_nav.navigation.clearance`,
-  exact, not sampled).
+  the square it covers: a disc that touches a non-free square, or comes nearer than the
+  clearance to the grid's edge, does not fit; a point robot does not fit where it passes a
+  non-free cell, cells taken half-open as ``floor`` assigns points
+  (:mod:`~explainable_nav.navigation.clearance`: exact, not sampled).
 - Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
   square lattice) where the disc fits; a corridor joins two lattice neighbours
   (4-neighbourhood, plus diagonals when ``diagonal`` and the knight's moves (1, 2) when
@@ -46,7 +47,7 @@ import numpy as np
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.clearance import TOUCH, segments_clear, summed_area
+from explainable_nav.navigation.clearance import TOUCH, TOUCH_Y, segments_clear, summed_area
 from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
@@ -182,17 +183,18 @@ def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, 
     # OccupancyGrid.resolution is a float32 (0.1 arrives as 0.10000000149): allow for that.
     eps = 1e-5
 
-    def axis(origin: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    def axis(origin: float, n: int, touch: float) -> tuple[np.ndarray, np.ndarray]:
         lo = math.ceil(origin / spacing - eps)
         hi = math.floor((origin + n * grid.resolution) / spacing - eps)
         coords = np.arange(lo, hi + 1) * spacing
-        idx = np.floor((coords - origin) / grid.resolution + TOUCH).astype(np.int64)
+        idx = np.floor((coords - origin) / grid.resolution + touch).astype(np.int64)
         keep = (idx >= 0) & (idx < n)
         idx, first = np.unique(idx[keep], return_index=True)
         return idx, coords[keep][first]
 
-    rows, ys = axis(grid.origin_y, grid.height)
-    cols, xs = axis(grid.origin_x, grid.width)
+    # points snap to cells as navigation/clearance.py's half-open cells do (TOUCH in x, TOUCH_Y in y)
+    rows, ys = axis(grid.origin_y, grid.height, TOUCH_Y)
+    cols, xs = axis(grid.origin_x, grid.width, TOUCH)
     return rows, ys, cols, xs
 
 

@@ -38,6 +38,7 @@ FLOAT_RANGES: dict[str, tuple[float, float]] = {
     # planner
     "snap_tolerance": _bounds("snap_tolerance"),  # metres
     "off_route_tolerance": (0.0, 1000.0),  # metres; 0 = never re-plan on the pose
+    "mask_wait": (0.0, 3600.0),  # seconds the first roadmap waits for its masks; 0 = none
     "cost.travel_time": _bounds("price"),  # dollars per second
     "cost.collision": _bounds("price"),  # dollars per expected collision
     "cost.intrusiveness": _bounds("price"),  # dollars per penalty point

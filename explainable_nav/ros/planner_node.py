@@ -26,6 +26,7 @@ import collections
 import dataclasses
 import json
 import threading
+import time
 import traceback
 from dataclasses import dataclass
 from typing import Any
@@ -94,6 +95,7 @@ class PlannerNode(Node):
         self._roadmap_dirty = False
         self._rebuilding = False  # a new roadmap is built and not yet compared: its re-plan may follow
         self._changed_grids: set[str] = set()  # grids received since the last rebuild
+        self._map_since: float | None = None  # when the map came while masks were still awaited (mask_wait)
         self._navmap: NavMap | None = None
         self._snapper: Snapper | None = None
         self._start = Start(self._start_param(self._p("start")))
@@ -202,6 +204,9 @@ class PlannerNode(Node):
             self.get_parameter("patrol").value
         except ParameterUninitializedException:  # not set by an override or a params file
             self.set_parameters([Parameter("patrol", Parameter.Type.STRING_ARRAY, [])])
+        declare(self, "mask_wait", 0.0, "Seconds the first roadmap waits, after the map, for a mask not yet "
+                "received (the status names it), so that it is built once with every mask and no goal is planned "
+                "without one; 0: build on the map alone and again as each mask comes", False, ">=0")
         declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
         declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
         declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
@@ -328,9 +333,46 @@ class PlannerNode(Node):
             with self._lock:
                 self._grids[key] = grid
                 self._changed_grids.add(key)
-                self._roadmap_dirty = "map" in self._grids
+                self._roadmap_dirty = self._grids_ready()
             self._wake.trigger()
         return callback
+
+    def _missing_masks(self) -> list[str]:
+        """Caller holds the lock. The masks not received yet."""
+        return [k for k in ("area_mask", "density_mask") if k not in self._grids]
+
+    def _grids_ready(self) -> bool:
+        """Caller holds the lock. Whether to build the roadmap now: the map is here and, for the
+        first roadmap, every mask too or ``mask_wait`` seconds have passed since the map came (one
+        build with every mask, not one per grid, and no goal planned without a mask on its way)."""
+        if "map" not in self._grids:
+            return False
+        if self._navmap is not None or not self._missing_masks() or float(self._p("mask_wait")) <= 0:
+            return True
+        if self._map_since is None:
+            self._map_since = time.monotonic()
+        return time.monotonic() - self._map_since >= float(self._p("mask_wait"))
+
+    def _waiting_for_masks(self) -> bool:
+        """Caller holds the lock. The first roadmap is held back for a mask (mask_wait)."""
+        return self._navmap is None and "map" in self._grids and not self._roadmap_dirty and not self._grids_ready()
+
+    def _mask_wait_status(self) -> None:
+        """While the first roadmap waits for masks: build once the wait is over, else say which masks."""
+        with self._lock:
+            if self._navmap is not None or "map" not in self._grids or self._roadmap_dirty:
+                return
+            missing = self._missing_masks()
+            ready = self._grids_ready()
+            if ready:
+                self._roadmap_dirty = True
+            left = float(self._p("mask_wait")) - (time.monotonic() - (self._map_since or time.monotonic()))
+        if ready:
+            self._wake.trigger()
+        elif missing:
+            topics = ", ".join(f"{k} on {self._topic(k + '_topic')}" for k in missing)
+            self._status(PlannerStatus.IDLE, f"waiting for {topics} before building the roadmap "
+                         f"({max(left, 0.0):.0f} s more, then without it: mask_wait)")
 
     def _topic(self, name: str) -> str:
         """The resolved name of a topic parameter (or of a name) in this node's namespace."""
@@ -441,6 +483,8 @@ class PlannerNode(Node):
             grids = dict(self._grids)
             req, self._request = self._request, None
             had_map = self._navmap
+            if req is not None and not rebuild and self._waiting_for_masks():
+                self._request, req = req, None  # planned once the masks (or the end of mask_wait) build the roadmap
         replan = None
         if rebuild and self._rebuild(grids) and req is None:
             with self._lock:
@@ -692,7 +736,9 @@ class PlannerNode(Node):
             self._status_pub.wait_for_all_acked(Duration(seconds=1.0))
 
     def _heartbeat(self) -> None:
-        """While a long constrained solve runs, say every second that the planner is still solving."""
+        """While a long constrained solve runs, say every second that the planner is still solving;
+        while the first roadmap waits for a mask, say which (and build once mask_wait is over)."""
+        self._mask_wait_status()
         with self._status_lock:
             last = self._last_status
             if last is not None and last.state == PlannerStatus.SOLVING and self._current(last.plan_id):
