@@ -13,6 +13,7 @@ unit-tested without DDS:
 
 from __future__ import annotations
 
+import array
 import json
 import math
 from typing import Any, Callable, Iterable, Mapping, Sequence
@@ -344,7 +345,8 @@ def grid_msg(grid: Grid, stamp: Time | None = None) -> OccupancyGrid:
     m.info.width, m.info.height = grid.width, grid.height
     m.info.origin.position.x, m.info.origin.position.y = float(grid.origin_x), float(grid.origin_y)
     m.info.origin.orientation.w = 1.0
-    m.data = np.clip(grid.data, -1, 100).astype(np.int8).ravel().tolist()
+    # an array.array is taken as it is; a list is checked item by item (0.5 s for a 1.7 M cell map)
+    m.data = array.array("b", np.clip(grid.data, -1, 100).astype(np.int8).tobytes())
     return m
 
 
