@@ -14,7 +14,7 @@ from PIL import Image
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.map import Area, Density, MapError
 from explainable_nav.navigation.map_server import read_map_yaml, write_map_yaml
-from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap, lattice_graph
+from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
 
 def write(tmp: Path, pixels: np.ndarray, name: str = "map", image_mode: str | None = None, **keys) -> Path:

@@ -23,7 +23,6 @@ grown box holds no blocked cell at all.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
