@@ -59,7 +59,8 @@ def _rows(*rows: Param) -> dict[str, Param]:
 PARAMETERS: dict[str, dict[str, Param]] = {
     "planner": _rows(
         Param('map_file', 'string', '',
-              "Map file (our YAML or the original's JSON); empty: build a roadmap from map_topic + the two mask "
+              "Map file (our YAML, the original's JSON, a map_server map YAML, our roadmap file with its masks or a "
+              "Nav2 route graph: grids built with roadmap.*); empty: build a roadmap from map_topic + the two mask "
               'topics',
               read_only=True),
         Param('map_topic', 'string', names.MAP,
@@ -98,6 +99,11 @@ PARAMETERS: dict[str, dict[str, Param]] = {
               'Patrol: location ids visited in order forever, planned under the long-run average cost and explained '
               'per round (starts at the first; goals are refused meanwhile); empty: goal missions',
               replans=True),
+        Param('mask_wait', 'double', 0.0,
+              'Seconds the first roadmap waits, after the map, for a mask not yet received (the status names it), '
+              'so that it is built once with every mask and no goal is planned without one; 0: build on the map '
+              'alone and again as each mask comes',
+              range=(0.0, 3600.0)),
         Param('snap_tolerance', 'double', 1.5,
               'Metres: farthest a pose may be from its nearest location',
               replans=True, range=_bounds("snap_tolerance")),
@@ -108,6 +114,15 @@ PARAMETERS: dict[str, dict[str, Param]] = {
               'Map cells >= this (1..101) are obstacles; -1 is unknown',
               replans=True, range=(1, 101)),
         Param('roadmap.diagonal', 'bool', True, 'Also join diagonal lattice neighbours', replans=True),
+        Param('roadmap.knight', 'bool', True,
+              "Also join lattice points a knight's move (1, 2) apart: 16 directions, routes in the open within "
+              '2.7 % of the straight line (8 directions: 8.2 %)', replans=True),
+        Param('roadmap.robot_radius', 'double', 0.0,
+              "Metres: a corridor exists only where the robot's disc swept along it stays on free cells (unknown "
+              'is not free)', replans=True, range=(0.0, 100.0)),
+        Param('roadmap.inflation', 'double', 0.0,
+              "Metres of margin kept beyond robot_radius (Nav2's inflation layer, as a hard clearance)",
+              replans=True, range=(0.0, 100.0)),
         Param('roadmap.memory_budget_mb', 'int', DEFAULT_MEMORY_BUDGET // 2 ** 20,
               'MiB a roadmap and its MDP may take; a finer lattice is refused before it is built',
               replans=True, range=(1, 1024 * 1024)),
