@@ -32,6 +32,8 @@ from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_w
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference
+from explainable_nav.ros.requests import (GOAL_OUTSIDE_MAP, INVALID_REQUEST, NO_VALID_PATH, START_OUTSIDE_MAP,
+                                          failing_as)
 from explainable_nav.navigation.profiles import (QA_NAMES, CostProfile, Objective, Price, PriceProfile, Profile,
                                                  parse_order, qa_name)
 
@@ -210,14 +212,17 @@ class Snapper:
                   initialpose_topic: str = "/initialpose") -> tuple[str, str]:
         """A goal request's (start, goal) location ids: the goal pose snapped, the start a location
         id (checked) or a pose (snapped); no start is an error that names ``initialpose_topic``."""
-        goal = self.snap(*goal_xy, tolerance, "goal_pose")
-        if start is None:
-            raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
-                             "the 'start' parameter")
-        if isinstance(start, str):
-            self.navmap.require(start, "start")
-            return start, goal
-        return self.snap(*start, tolerance, "initialpose"), goal
+        with failing_as(GOAL_OUTSIDE_MAP):
+            goal = self.snap(*goal_xy, tolerance, "goal_pose")
+        with failing_as(INVALID_REQUEST):
+            if start is None:
+                raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
+                                 "the 'start' parameter")
+        with failing_as(START_OUTSIDE_MAP):
+            if isinstance(start, str):
+                self.navmap.require(start, "start")
+                return start, goal
+            return self.snap(*start, tolerance, "initialpose"), goal
 
 
 def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...]:
@@ -257,9 +262,10 @@ class Planning:
     def solve(self, navmap: NavMap, start: str, goal: str, plan_id: int = 0, progress: Progress | None = None,
               cancelled: Callable[[], bool] | None = None) -> Solved:
         """Optimal plan and alternatives; raises :class:`Superseded` between stages when ``cancelled()``."""
-        navmap.require_path(start, goal)
-        if start == goal:
-            raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
+        with failing_as(NO_VALID_PATH):
+            navmap.require_path(start, goal)
+            if start == goal:
+                raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
         return self._solve(navmap, self.mission(start, goal), f"{start} -> {goal}", plan_id, progress, cancelled)
 
     def solve_patrol(self, navmap: NavMap, waypoints: tuple[str, ...], plan_id: int = 0,
