@@ -282,3 +282,18 @@ def test_an_alternative_cut_short_by_its_time_limit_says_how_far_from_the_best_i
     assert within == proven + note
     assert text(proven_optimal=False, gap=None) == proven + note.replace("within 3 % of the best possible",
                                                                          "not proven optimal")
+
+
+def test_a_why_not_below_a_qa_already_at_zero_says_it_has_none():
+    """Asked to lower collisions by 0.5 when the plan has none (θ = 0 - 0.5 < 0): not "down to 0 or less"."""
+    c = _contrast(SOLUTION, skipped=[Skipped("collision", SkipReason.INFEASIBLE)])
+    facts = ExplanationFacts.from_contrast(c)
+    facts = dataclasses.replace(facts, skipped=tuple(dataclasses.replace(s, threshold=-0.5) for s in facts.skipped))
+    text = verbalize(facts, "paper", wording=NAV_WORDING)
+    assert "It already has no expected collisions, so no other policy could have fewer." in text
+    assert "or less" not in text
+    # a plan with collisions, asked for fewer than any plan has: the bound is stated as before
+    with_some = _contrast(_plan(166.4, 0.3, 8, 1, 3), skipped=[Skipped("collision", SkipReason.INFEASIBLE)])
+    facts = ExplanationFacts.from_contrast(with_some)
+    facts = dataclasses.replace(facts, skipped=tuple(dataclasses.replace(s, threshold=0.1) for s in facts.skipped))
+    assert "down to 0.1 or less" in verbalize(facts, "paper", wording=NAV_WORDING)

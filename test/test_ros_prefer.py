@@ -102,7 +102,8 @@ def test_asking_without_applying_says_what_would_change(graph):
     assert new["travel_time"] == before["travel_time"]  # the reference price is kept
     assert new["collision"] < before["collision"]  # the faster, riskier plan needs cheaper collisions
     assert res.distance > 0
-    assert res.text.startswith("From now on I will treat 1 expected collision as worth")
+    assert res.text.startswith("If you apply this, I will treat 1 expected collision as worth")
+    assert " would be my plan" in res.text and res.text.endswith("Nothing has changed yet.")
     assert planner_prices(c) == before
     assert no_new_plan(c, ex.plan_id)
 

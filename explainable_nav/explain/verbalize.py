@@ -311,6 +311,8 @@ def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
         reason = skip.reason if skip else None
         if reason is SkipReason.ALREADY_BEST:
             best.append(name)
+        elif reason is SkipReason.INFEASIBLE and _at_floor(facts.solution.qa.get(name), skip.threshold):
+            notes.append(_paper_at_floor(qa, wd))
         elif reason is SkipReason.INFEASIBLE:
             notes.append(_paper_infeasible(qa, skip.threshold, wd, per))
         elif reason is SkipReason.TIME_LIMIT:
@@ -337,6 +339,26 @@ def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
 def _seconds(x: float) -> str:
     text = number_text(rounded(x, 2))
     return f"{text} second" + ("" if _is_one(text) else "s")
+
+
+def _at_floor(value: float | None, threshold: float | None) -> bool:
+    """Asked for less than nothing: the plan's value is 0, the least a QA of costs >= 0 can be."""
+    return value is not None and threshold is not None and threshold < 0 and abs(value) <= 1e-12
+
+
+def _paper_at_floor(qa: QA, wd) -> str:
+    """A why-not that asks to improve a QA already at 0: say so, not "down to 0 or less".
+
+    >>> from explainable_nav.core.model import QA
+    >>> _paper_at_floor(QA("collision", "count", event="collision"), PLAIN)
+    'It already has no expected collisions, so no other policy could have fewer.'
+    """
+    w = Words.of(qa, wd)
+    if qa.kind is QAKind.COUNT:
+        return f"It already has no expected {plural(w.event)}, so no other policy could have fewer."
+    if qa.kind is QAKind.NONSTANDARD:
+        return f"It already has no expected {w.noun} penalty, so no other policy could have less."
+    return f"Its {_paper_noun(qa, wd)} is already 0, the least it can be."
 
 
 def _paper_infeasible(qa: QA, threshold: float | None, wd, per: str | None) -> str:
@@ -686,12 +708,13 @@ def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> d
 
 def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str = "another plan",
                     changed: Sequence[str] | None = None, tolerance: float = 1e-9,
-                    wording: Wording = PLAIN) -> str:
+                    wording: Wording = PLAIN, applied: bool = True) -> str:
     """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
 
     ``blocker``: how to name the plan that still beats the chosen one (impossible case).
     ``changed``: names of earlier plans that the new priorities would change (None: not asked).
     ``wording``: the domain's words for its QAs (the navigation passes ``NAV_WORDING``).
+    ``applied`` False (a dry run): what the robot *would* change; nothing changes yet.
 
     >>> from explainable_nav.core.model import QA
     >>> from types import SimpleNamespace as NS
@@ -700,6 +723,8 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
     ...        previous={"travel_time": 1.0, "intrusiveness": 1.0}, weights={"travel_time": 1.0, "intrusiveness": 4.2})
     >>> print(correction_text(qas, c))
     From now on I will treat 1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second); with these priorities the route you chose is my plan.
+    >>> print(correction_text(qas, c, applied=False))
+    If you apply this, I will treat 1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second); with these priorities the route you chose would be my plan. Nothing has changed yet.
     """
     by = {q.name: q for q in qas}
     ref = by[correction.reference]
@@ -714,8 +739,10 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
                  f"(it was {_short(ref, price_text(old[q]), wording)})"
                  for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
         mine = "my plan" if correction.planner_agrees else "one of my best plans"
-        text = (f"From now on I will treat {_join(parts)}; with these priorities the route you chose "
-                f"is {mine}.")
+        lead, be = ("From now on I will treat", "is") if applied else ("If you apply this, I will treat", "would be")
+        text = f"{lead} {_join(parts)}; with these priorities the route you chose {be} {mine}."
+        if not applied:
+            text += " Nothing has changed yet."
     if changed is not None:
         text += " " + _changed_text(changed)
     return text

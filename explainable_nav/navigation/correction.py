@@ -76,9 +76,10 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
 
 
 def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Policy]] | None = None,
-            history_names: Sequence[str] | None = None) -> NavCorrection:
+            history_names: Sequence[str] | None = None, applied: bool = True) -> NavCorrection:
     """Infer the new weights that make ``policy`` the plan and say what changed; with ``history``
-    (earlier plans of this run), also which of them the new weights would change."""
+    (earlier plans of this run), also which of them the new weights would change; ``applied``
+    False (a dry run): the words say what would change."""
     corr = infer_weights(problem.mdp, policy)
     chosen = corr.plan
     changed = None
@@ -89,7 +90,8 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     names = None
     if changed is not None:
         names = [history_names[i] if history_names else str(i + 1) for i in changed]
-    return NavCorrection(corr, chosen, correction_text(problem.mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING),
+    return NavCorrection(corr, chosen, correction_text(problem.mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING,
+                                                     applied=applied),
                          changed)
 
 

@@ -69,7 +69,7 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
         else:
             raise ModelError("alternative: 0 needs a route; give an alternative's number (1 = the first) or a route")
         history = [(e.mdp, e.contrast.solution.policy) for e in earlier] if request.earlier else None
-        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier])
+        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier], applied=bool(request.apply))
         c = nc.correction
         names = list(solved.mdp.qa_names)
         new, old = prices_of(solved.problem, dict(c.weights)), prices_of(solved.problem, dict(c.previous))
@@ -107,9 +107,19 @@ class PreferService:
                                        qos_profile=SERVICE_QOS, callback_group=group)
         self._requests = node.create_publisher(PreferQuery, ros_names.PREFER_REQUESTS, 10)
         self._answers = node.create_publisher(PreferAnswer, ros_names.PREFER_ANSWERS, 10)
-        node.create_service(Prefer, ros_names.PREFER_SERVICE,
-                            guarded_service(node.get_logger().warning, "prefer", self._on_prefer, node.context.ok),
-                            qos_profile=SERVICE_QOS, callback_group=query_group())
+        self._service = node.create_service(
+            Prefer, ros_names.PREFER_SERVICE,
+            guarded_service(node.get_logger().warning, "prefer", self._on_prefer, node.context.ok),
+            qos_profile=SERVICE_QOS, callback_group=query_group())
+
+    def destroy(self) -> None:
+        """Stop serving (the explainer deactivated): the service, its clients and publishers go."""
+        node = self._node
+        node.destroy_service(self._service)
+        node.destroy_client(self._prefer)
+        node.destroy_client(self._set)
+        node.destroy_publisher(self._requests)
+        node.destroy_publisher(self._answers)
 
     @staticmethod
     def _copy(into: Any, source: Any, fields: Sequence[str]) -> Any:
