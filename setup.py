@@ -44,6 +44,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/launch", ["launch/explainable_nav.launch.py"]),
+        (f"share/{PACKAGE}/rviz", ["rviz/explainable_nav.rviz"]),
         *_config_tree(),
     ],
     python_requires=">=3.10",

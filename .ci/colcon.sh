@@ -42,9 +42,12 @@ done
 # twice would overrun CI's budget): messages, conversions, packaging, launch file, nodes over DDS.
 set +u; source install/setup.bash; set -u
 rc=0
-timeout --signal=INT --kill-after=30 900 colcon test "${PKGS[@]}" --event-handlers console_direct- \
-  --pytest-args test/test_ros_msgs.py test/test_ros_convert.py test/test_packaging.py test/test_launch.py \
-  test/test_ros_nodes.py test/test_ros_robots.py -q || rc=$?
+# The same test files as docs/ros.md's recipe (test/test_ci_recipe.py keeps the two equal).
+TESTS=(test/test_ros_msgs.py test/test_ros_convert.py test/test_packaging.py test/test_launch.py
+       test/test_ros_nodes.py test/test_ros_robots.py test/test_ros_recorder.py test/test_ros_requests.py
+       test/test_ros_action.py test/test_ros_lifecycle.py)
+timeout --signal=INT --kill-after=30 1200 colcon test "${PKGS[@]}" --event-handlers console_direct- \
+  --pytest-args "${TESTS[@]}" -q || rc=$?
 colcon test-result --verbose || rc=$?
 echo "ci: colcon test done in $(( $(date +%s) - start )) s (rc $rc)"
 [ "$rc" -eq 0 ] || { echo "ci: FAILED: colcon test" >&2; exit 1; }

@@ -28,7 +28,8 @@ def _nodes(context, config: str) -> list:
     def flag(name: str) -> bool:
         return value(name).strip().lower() in ("true", "1", "yes", "on")
 
-    common = {"use_sim_time": flag("use_sim_time"), "record": flag("record"), "record_dir": value("record_dir")}
+    common = {"use_sim_time": flag("use_sim_time"), "record": flag("record"), "record_dir": value("record_dir"),
+              "autostart": flag("autostart")}
     planner_overrides = {**common, **({"map_file": value("map_file")} if value("map_file") else {})}
     namespace = value("namespace")
     return [
@@ -50,6 +51,9 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument("map_file", default_value="",
                               description="The planner's map file; empty: params_file's, else the map topic + masks"),
         DeclareLaunchArgument("record", default_value="false", description="Record both nodes to MCAP"),
+        DeclareLaunchArgument("autostart", default_value="true",
+                              description="Both managed nodes configure and activate themselves; false: a "
+                              "lifecycle manager does it (change_state)"),
         DeclareLaunchArgument("record_dir", default_value="explainable_nav_logs",
                               description="Where the MCAP files go"),
         OpaqueFunction(function=_nodes, args=[config]),

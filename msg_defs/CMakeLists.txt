@@ -44,6 +44,9 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/QAValue.msg"
@@ -63,10 +66,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PreferenceAnswer.msg"
   "msg/PreferQuery.msg"
   "msg/PreferAnswer.msg"
+  "msg/LegSpeeds.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
   "srv/Prefer.srv"
-  DEPENDENCIES std_msgs geometry_msgs
+  "action/ComputeExplainedPath.action"
+  DEPENDENCIES std_msgs geometry_msgs nav_msgs builtin_interfaces action_msgs
 )
 
 # Wheel bug: the exported *__rosidl_generator_pyExport.cmake files of the ROS wheels name

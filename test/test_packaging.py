@@ -22,9 +22,10 @@ ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "networkx": "
                "pyyaml": "python3-yaml", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest",
                "hypothesis": "python3-hypothesis", "pytest-timeout": "python3-pytest-timeout"}
 #: The ROS 2 wheels of requirements.txt -> the ROS packages they bring (package.xml names those).
-ROS_WHEELS = {"ros-jazzy-rclpy": {"rclpy"}, "ros-jazzy-ament-index-python": {"ament_index_python"},
+ROS_WHEELS = {"ros-jazzy-rclpy": {"rclpy", "action_msgs", "lifecycle_msgs"},
+              "ros-jazzy-ament-index-python": {"ament_index_python"},
               "ros-jazzy-common-interfaces": {"std_msgs", "geometry_msgs", "nav_msgs", "visualization_msgs",
-                                              "builtin_interfaces", "rcl_interfaces"},
+                                              "builtin_interfaces", "rcl_interfaces", "diagnostic_msgs"},
               "ros-jazzy-rmw-fastrtps-cpp": set()}  # the middleware: loaded by rclpy, never imported
 #: Our own: the package and the interfaces built from msg_defs/.
 OURS = {"explainable_nav", "explainable_nav_msgs"}

@@ -39,7 +39,7 @@ def test_odometry_as_the_pose_source_sets_the_next_start_and_checks_its_frame(rc
         assert len(errors) == 1 and "frame 'odom' is not 'map'" in errors[0]
         assert node._start.where == (20.2, 9.8)
         node._on_goal(_goal(35.0, 10.0))
-        request = node._request
+        request = node._requests.peek()
         assert (request.start, request.start_source) == ((20.2, 9.8), "/odometry/filtered")
         node._work()
         done = [s.message for s in statuses if s.state == 2]

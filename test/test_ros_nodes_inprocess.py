@@ -70,7 +70,8 @@ def test_heartbeat_repeats_solving_but_never_after_done(rclpy_context):
     with closing(PlannerNode(context=rclpy_context)) as node:
         statuses = []
         node._status_pub.publish = statuses.append
-        node._plan_id = 3
+        for _ in range(3):
+            node._requests.next_id()  # plan 3 is the latest
         node._status(PlannerStatus.SOLVING, "computing alternatives", 0.5, 3)
         node._heartbeat()
         assert [(s.state, s.plan_id, s.message) for s in statuses[-2:]] == [
@@ -123,10 +124,10 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
         node._work()  # the first roadmap: no goal yet, nothing to re-plan
         node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
         node._work()
-        assert node._request is None and done[-1].plan_id == 1
+        assert node._requests.peek() is None and done[-1].plan_id == 1
         node._roadmap_dirty = True  # the same map again: the roadmap does not differ, nothing is re-planned
         node._work()
-        assert done[-1].plan_id == 1 and node._plan_id == 1
+        assert done[-1].plan_id == 1 and node._requests.plan_id == 1
         # a new map (the lower corridor closed) while the goal is active: re-planned
         node._grids["map"], node._changed_grids = blocked(occ, slice(0, 2), slice(6, 8)), {"map"}
         node._roadmap_dirty = True
@@ -141,10 +142,11 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
         node._rebuild = goal_meanwhile
         node._roadmap_dirty = True
         node._work()
-        assert node._request is not None and node._request.why is ReplanReason.GOAL  # kept for the next _work
+        pending = node._requests.peek()
+        assert pending is not None and pending.why is ReplanReason.GOAL  # kept for the next _work
         node._rebuild = rebuild
         node._work()
-        assert done[-1].plan_id == node._plan_id and done[-1].message.startswith("(0, 0) -> (4, 4)")
+        assert done[-1].plan_id == node._requests.plan_id and done[-1].message.startswith("(0, 0) -> (4, 4)")
 
 
 def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_the_parameter(rclpy_context):
@@ -231,10 +233,10 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
                                                                                announced.contrast.solution)
         planner._on_pose(_amcl(3.0, 0.1))  # on its route
         planner._on_pose(_amcl(3.5, 0.0))  # between two route locations
-        assert planner._request is None and not changes
+        assert planner._requests.peek() is None and not changes
         for _ in range(20):  # AMCL at 20 Hz while the re-plan waits for the solver: one request
             planner._on_pose(_amcl(4.1, 3.9))
-        request = planner._request
+        request = planner._requests.peek()
         assert request is not None and request.why is ReplanReason.POSE and request.start == (4.1, 3.9)
         assert request.plan_id == announced.plan_id + 1
         planner._work()
@@ -242,7 +244,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         for _ in range(20):  # the re-plan's route starts here: the stream goes on, nothing re-plans
             planner._on_pose(_amcl(4.1, 3.9))
         planner._on_pose(_amcl(5.0, 4.0))  # and on along the new route
-        assert planner._request is None
+        assert planner._requests.peek() is None
         [change] = changes
         assert change.reason == PlanChange.REASON_POSE and not change.same_plan
         assert (change.previous_plan_id, change.new_plan_id) == (announced.plan_id, announced.plan_id + 1)
@@ -272,36 +274,36 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
         node._publish = lambda pub, topic, msg, qos: None
         _on_the_floor(node)
         node._on_pose(_amcl(4.0, 4.0))  # no goal yet: only the next start
-        assert node._request is None and node._start.where == (4.0, 4.0)
+        assert node._requests.peek() is None and node._start.where == (4.0, 4.0)
         node.set_parameters([Parameter("start", value="0,0")])
         node._work()
         node._on_goal(convert.goal_pose(*GOAL))
         node._on_pose(_amcl(4.0, 4.0))  # the goal is not solved yet: its route is not announced
-        assert node._request.why is ReplanReason.GOAL
+        assert node._requests.peek().why is ReplanReason.GOAL
         node._work()
         node._on_pose(_amcl(4.5, 4.0))  # off the route but between two locations: in transit
         node._on_pose(_amcl(4.0, 4.3))  # 0.3 m from (4, 4): more than off_route_tolerance = 0.25
-        assert node._request is None
+        assert node._requests.peek() is None
         node.set_parameters([Parameter("off_route_tolerance", value=0.0)])  # 0 = never
         node._on_pose(_amcl(4.0, 4.0))
-        assert node._request is None
+        assert node._requests.peek() is None
         node.set_parameters([Parameter("off_route_tolerance", value=0.5)])
         node._on_pose(_amcl(4.0, 4.3))  # now within it
-        assert node._request is not None and node._request.why is ReplanReason.POSE
+        assert node._requests.peek() is not None and node._requests.peek().why is ReplanReason.POSE
         node._work()
         node._on_pose(_amcl(8.0, 0.1))  # arrived at the goal: the mission is done
         node._on_pose(_amcl(0.0, 0.0))  # then driven away by hand: not a reason to go back
-        assert node._request is None
+        assert node._requests.peek() is None
         node._on_goal(convert.goal_pose(8.0, 4.0))  # a new goal: its route counts again
         node._work()
         node._on_pose(_amcl(0.0, 4.0))  # its route: from (0, 0) along the lower corridor and up
-        assert node._request is not None and node._request.why is ReplanReason.POSE
+        assert node._requests.peek() is not None and node._requests.peek().why is ReplanReason.POSE
         node._work()
         node.set_parameters([Parameter("patrol", value=["(0, 0)", "(8, 0)"])])
         node._work()
         assert node._solved.is_patrol
         node._on_pose(_amcl(4.0, 4.0))  # a patrol is not re-planned on a pose
-        assert node._request is None
+        assert node._requests.peek() is None
 
 
 def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rclpy_context):

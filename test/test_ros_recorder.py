@@ -275,7 +275,7 @@ RECORDING_PROCESS = textwrap.dedent("""
 """)
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(240)  # a limit on a hang, not a speed check: colcon test under load took > 30 s
 @pytest.mark.parametrize("mode", ["plain", "rclpy"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_stopping_the_process_with_a_signal_keeps_every_recorded_message(
@@ -286,7 +286,7 @@ def test_stopping_the_process_with_a_signal_keeps_every_recorded_message(
     acknowledged = [process.stdout.readline() for _ in range(20)]
     assert all(line.strip() for line in acknowledged), process.stderr.read() if process.stderr else ""
     process.send_signal(signum)
-    rest, errors = process.communicate(timeout=30)
+    rest, errors = process.communicate(timeout=180)
     acknowledged += rest.split()
     count = len([line for line in acknowledged if line.strip()])
     files = list(tmp_path.glob("*.mcap"))

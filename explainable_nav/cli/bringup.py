@@ -18,6 +18,8 @@ ARGUMENTS = {
     "map_file": ("--map-file", "the planner's map file (instead of the map topic + masks)"),
     "record": ("--record", "true: record both nodes to one new MCAP file in record_dir"),
     "record_dir": ("--record-dir", "where the MCAP file goes (given alone, it also turns recording on)"),
+    "autostart": ("--autostart", "true (default): both managed nodes configure and activate themselves; "
+                  "false: they wait for a lifecycle manager's change_state"),
 }
 
 
@@ -45,6 +47,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(ARGUMENTS["record"][0], type=_bool, nargs="?", const=True, default=False, metavar="BOOL",
                    help=ARGUMENTS["record"][1])
     p.add_argument(ARGUMENTS["record_dir"][0], metavar="DIR", help=ARGUMENTS["record_dir"][1])
+    p.add_argument(ARGUMENTS["autostart"][0], type=_bool, nargs="?", const=True, default=True, metavar="BOOL",
+                   help=ARGUMENTS["autostart"][1])
     p.add_argument("ros_args", nargs=argparse.REMAINDER,
                    help="--ros-args and what follows go to ROS, e.g. --ros-args -p snap_tolerance:=1.0 "
                    "(a -p applies to both nodes; a parameters file can name one: /**/planner)")
@@ -79,6 +83,8 @@ def ros_arguments(args: argparse.Namespace) -> list[str]:
         out += ["-r", f"__ns:=/{args.namespace.strip('/')}"]
     if args.use_sim_time:
         out += ["-p", "use_sim_time:=true"]
+    if not args.autostart:
+        out += ["-p", "autostart:=false"]
     extra = list(args.ros_args)
     if extra[:1] == ["--"]:
         extra = extra[1:]

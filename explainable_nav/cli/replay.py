@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         if args.replan:
             compared, differences = replay.replan_differences(recording)
             print(replay.format_differences(recording, compared, differences), flush=True)
-            status = 1 if differences else 0
+            status = 1 if differences or not compared else 0  # a check that compared nothing is no pass
         if args.publish:
             count = _publish(recording, args)
             print(f"published {count} message(s) from {recording.name}", flush=True)

@@ -73,7 +73,8 @@ def dense_route(moves: Sequence[Move], resolution: float = DEFAULT_RESOLUTION) -
         else:
             poses.append((ax, ay, yaw))
         first = len(poses) - 1
-        poses.extend((ax + (bx - ax) * k / n, ay + (by - ay) * k / n, yaw) for k in range(1, n + 1))
+        poses.extend((ax + (bx - ax) * k / n, ay + (by - ay) * k / n, yaw) for k in range(1, n))
+        poses.append((bx, by, yaw))  # exactly the location, so a route's poses can be found by its locations
         legs.append(Leg(first, len(poses) - 1, float(speed), source, target))
     return DenseRoute(tuple(poses), tuple(legs))
 

@@ -25,7 +25,6 @@ from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
@@ -34,15 +33,18 @@ from nav_msgs.msg import Path
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
+from explainable_nav.navigation.drive import DEFAULT_RESOLUTION
 from explainable_nav.ros import convert, names
 from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_data
 from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.lifecycle import ManagedNode
 from explainable_nav.ros.params import report_out_of_range
+from explainable_nav.ros.path import route_msgs
 from explainable_nav.ros.plan_change import change_markers, change_text
 from explainable_nav.ros.prefer import PreferService
 from explainable_nav.ros.services import SERVICE_QOS, call, query_group
-from explainable_nav_msgs.msg import Context, Explanation, PlanChange, PlannerStatus, PreferenceAnswer, PreferenceQuery
+from explainable_nav_msgs.msg import Context, Explanation, LegSpeeds, PlanChange, PlannerStatus, PreferenceAnswer, PreferenceQuery
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
 #: The explainer's status and plan-change subscriptions: deeper than the latched depth 1, so that
@@ -50,9 +52,16 @@ from explainable_nav_msgs.srv import CheckPreference, Explain
 #: 30 ms apart, the first change still waiting behind its plan in the exclusive input group).
 DEEP_QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: The text topic keeps the last two lines: a re-plan's words and then the words of its change come
+#: as two samples, and a subscriber that joins late must get both, in order, not only the change.
+TEXT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-class ExplainerNode(Node):
+class ExplainerNode(ManagedNode):
+    """A managed node (:mod:`~explainable_nav.ros.lifecycle`): configure checks the parameters and
+    creates the outputs, activate subscribes to the planner and serves; ``autostart`` walks both."""
+
     def __init__(self, recording: Recording | None = None, record_inputs: bool = True, **kwargs: Any) -> None:
         super().__init__("explainer", **kwargs)
         declare(self, "style", "paper", f"Wording of the explanations: {' | '.join(STYLES)}")
@@ -61,14 +70,22 @@ class ExplainerNode(Node):
         declare(self, "service_timeout", 60.0, "Seconds to wait for the planner's answer to a query")
         declare(self, "markers.line_width", 0.15, "Width in metres of a full-speed leg in the plan markers")
         declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
+        declare(self, "path_resolution", DEFAULT_RESOLUTION, "Metres between the poses of explainable_nav/path "
+                "(Nav2's planners: 0.05)")
         declare(self, "record", False, "Record inputs and outputs to MCAP", True)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
-        if self._p("style") not in STYLES:
-            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
-        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
-        self.recording.report_errors_to(self.get_logger().error)
+        self._given_recording = recording
+        self.recording = Recording(None)  # nothing is recorded until configured
         self._record_inputs = record_inputs
         self._lock = threading.Lock()
+        self._query_id = 0
+        self._forget()
+        self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
+        self.add_on_set_parameters_callback(self._validate)
+        self.autostart()
+
+    def _forget(self) -> None:
+        """The state a configure starts from (and a cleanup returns to)."""
         # the planner's problem context (not _context: that is rclpy's Node.context)
         self._problem: dict[str, Any] | None = None
         self._pending: Explanation | None = None
@@ -76,53 +93,77 @@ class ExplainerNode(Node):
         self._changes: dict[int, PlanChange] = {}  # re-plan contrasts by new plan id, said after that plan's words
         self._said: tuple[int, int] | None = None  # (previous, new) plan ids of the change last said
         self._failed_id = 0  # the newest failed request whose ERROR cleared the path
-        self._query_id = 0
 
+    # --- lifecycle ------------------------------------------------------------------------
+    def _configure(self) -> None:
+        if self._p("style") not in STYLES:
+            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
+        self._forget()
+        self.recording = self._given_recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
+        self.recording.report_errors_to(self.get_logger().error)
+        self._outputs = {name: self.create_publisher(kind, name, qos) for name, kind, qos in (
+            (names.EXPLANATION, Explanation, LATCHED), (names.TEXT, String, TEXT_QOS), (names.PATH, Path, LATCHED),
+            (names.PATH_SPEEDS, LegSpeeds, LATCHED), (names.MARKERS, MarkerArray, LATCHED),
+            (names.CHANGE_EXPLANATION, PlanChange, LATCHED),
+            # Service traffic goes out on topics too, so a recording (and any tool) sees it.
+            (names.ANSWERS, Explanation, 10), (names.PREFERENCE_REQUESTS, PreferenceQuery, 10),
+            (names.PREFERENCE_ANSWERS, PreferenceAnswer, 10))}
+        p = self._outputs
+        self._explanation_pub, self._text_pub, self._path_pub = p[names.EXPLANATION], p[names.TEXT], p[names.PATH]
+        self._speeds_pub, self._markers_pub = p[names.PATH_SPEEDS], p[names.MARKERS]
+        self._change_pub, self._answers_pub = p[names.CHANGE_EXPLANATION], p[names.ANSWERS]
+        self._preference_requests_pub = p[names.PREFERENCE_REQUESTS]
+        self._preference_answers_pub = p[names.PREFERENCE_ANSWERS]
+        if self.recording.path:
+            self.get_logger().info(f"recording to {self.recording.path}")
+
+    def _activate(self) -> None:
         group = ReentrantCallbackGroup()
-        self._explanation_pub = self.create_publisher(Explanation, names.EXPLANATION, LATCHED)
-        self._text_pub = self.create_publisher(String, names.TEXT, LATCHED)
-        self._path_pub = self.create_publisher(Path, names.PATH, LATCHED)
-        self._markers_pub = self.create_publisher(MarkerArray, names.MARKERS, LATCHED)
-        self._change_pub = self.create_publisher(PlanChange, names.CHANGE_EXPLANATION, LATCHED)
-        # Service traffic goes out on topics too, so a recording (and any tool) sees it.
-        self._answers_pub = self.create_publisher(Explanation, names.ANSWERS, 10)
-        self._preference_requests_pub = self.create_publisher(PreferenceQuery, names.PREFERENCE_REQUESTS, 10)
-        self._preference_answers_pub = self.create_publisher(PreferenceAnswer, names.PREFERENCE_ANSWERS, 10)
         log_error = self.get_logger().error  # the explainer has no status topic: one log line per failure
         alive = self.context.ok  # a callback cut short by Ctrl-C is shutdown, not an error
         # A plan's words need the context, and its change of plan is said after them: the planner
         # publishes both before the plan and waits for their delivery, and one exclusive group
         # handles the three one at a time. Plan ids, not arrival order, pair a change with its plan.
         inputs = MutuallyExclusiveCallbackGroup()
-        self._context_sub = self.create_subscription(Context, names.CONTEXT,
-                                                     guarded(log_error, "context", self._on_context, alive), LATCHED,
-                                                     callback_group=inputs)
-        self._change_sub = self.create_subscription(PlanChange, names.PLAN_CHANGE,
-                                                    guarded(log_error, "plan change", self._on_change, alive),
-                                                    DEEP_QUEUE, callback_group=inputs)
-        self._plan_sub = self.create_subscription(Explanation, names.PLAN,
-                                                  guarded(log_error, "plan", self._on_plan, alive),
-                                                  LATCHED, callback_group=inputs)
+        self._context_sub = self.serve(self.create_subscription(
+            Context, names.CONTEXT, guarded(log_error, "context", self._on_context, alive), LATCHED,
+            callback_group=inputs))
+        self._change_sub = self.serve(self.create_subscription(
+            PlanChange, names.PLAN_CHANGE, guarded(log_error, "plan change", self._on_change, alive), DEEP_QUEUE,
+            callback_group=inputs))
+        self._plan_sub = self.serve(self.create_subscription(
+            Explanation, names.PLAN, guarded(log_error, "plan", self._on_plan, alive), LATCHED, callback_group=inputs))
         # Deeper than the latched depth 1: an ERROR followed at once by the next SOLVING must not be lost.
-        self.create_subscription(PlannerStatus, names.STATUS, guarded(log_error, "status", self._on_status, alive),
-                                 DEEP_QUEUE, callback_group=group)
+        self.serve(self.create_subscription(PlannerStatus, names.STATUS,
+                                            guarded(log_error, "status", self._on_status, alive), DEEP_QUEUE,
+                                            callback_group=group))
         planner = self._p("planner").rstrip("/")
         # The clients' answers come in on the reentrant group while a query waits in its own group.
-        self._why_not = self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
-                                           callback_group=group)
-        self._check = self.create_client(CheckPreference, f"{planner}/check_preference", qos_profile=SERVICE_QOS,
-                                         callback_group=group)
+        self._why_not = self.serve(self.create_client(Explain, f"{planner}/why_not", qos_profile=SERVICE_QOS,
+                                                      callback_group=group))
+        self._check = self.serve(self.create_client(CheckPreference, f"{planner}/check_preference",
+                                                    qos_profile=SERVICE_QOS, callback_group=group))
         warn = self.get_logger().warning
-        self.create_service(Explain, names.EXPLAIN_SERVICE, guarded_service(warn, "explain", self._on_explain, alive),
-                            qos_profile=SERVICE_QOS, callback_group=query_group())
-        self.create_service(CheckPreference, names.CHECK_PREFERENCE_SERVICE,
-                            guarded_service(warn, "check_preference", self._on_check_preference, alive),
-                            qos_profile=SERVICE_QOS, callback_group=query_group())
-        self._prefer = PreferService(self, planner, group, self._call)
-        self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
-        self.add_on_set_parameters_callback(self._validate)
-        if self.recording.path:
-            self.get_logger().info(f"recording to {self.recording.path}")
+        self.serve(self.create_service(Explain, names.EXPLAIN_SERVICE,
+                                       guarded_service(warn, "explain", self._on_explain, alive),
+                                       qos_profile=SERVICE_QOS, callback_group=query_group()))
+        self.serve(self.create_service(CheckPreference, names.CHECK_PREFERENCE_SERVICE,
+                                       guarded_service(warn, "check_preference", self._on_check_preference, alive),
+                                       qos_profile=SERVICE_QOS, callback_group=query_group()))
+        self._prefer = self.serve(PreferService(self, planner, group, self._call))
+        self.get_logger().info(
+            f"active: explaining the plans of {self.resolve_topic_name(names.PLAN)} in style "
+            f"'{self._p('style')}' on {self.resolve_topic_name(names.TEXT)}, {self.resolve_topic_name(names.PATH)}, "
+            f"{self.resolve_topic_name(names.MARKERS)}; services {self.resolve_service_name(names.EXPLAIN_SERVICE)}, "
+            f"check_preference, prefer (solved by {planner})")
+
+    def _cleanup(self) -> None:
+        for pub in getattr(self, "_outputs", {}).values():
+            self.destroy_publisher(pub)
+        self._outputs = {}
+        self.recording.close()
+        self.recording = Recording(None)
+        self._forget()
 
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
@@ -209,9 +250,11 @@ class ExplainerNode(Node):
             self._latest = out
             positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
         self._publish(self._explanation_pub, names.EXPLANATION, out, LATCHED)
-        self._publish(self._text_pub, names.TEXT, String(data=out.text), LATCHED)
+        self._publish(self._text_pub, names.TEXT, String(data=out.text), TEXT_QOS)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
-        self._publish(self._path_pub, names.PATH, convert.path_msg(out.solution, positions, header), LATCHED)
+        path, speeds = route_msgs(out.solution, positions, header, out.plan_id, float(self._p("path_resolution")))
+        self._publish(self._speeds_pub, names.PATH_SPEEDS, speeds, LATCHED)
+        self._publish(self._path_pub, names.PATH, path, LATCHED)
         with self._lock:
             change = self._changes.pop(out.plan_id, None)
             # a change whose plan was superseded before it came (latched depth 1) is never said
@@ -256,7 +299,7 @@ class ExplainerNode(Node):
         out.style, out.text = style, text
         self._publish(self._change_pub, names.CHANGE_EXPLANATION, out, LATCHED)
         if text:
-            self._publish(self._text_pub, names.TEXT, String(data=text), LATCHED)
+            self._publish(self._text_pub, names.TEXT, String(data=text), TEXT_QOS)
             self.get_logger().info(f"plan {msg.new_plan_id} (was {msg.previous_plan_id}): {text}")
         with self._lock:
             latest = self._latest

@@ -29,9 +29,13 @@ from explainable_nav.core.model import ModelError
 
 START_PARAMETER = "the start parameter"
 
-#: AMCL's ``amcl_pose`` QoS (nav2_amcl): the latest pose is latched.
+#: The pose subscription: reliable and volatile, so it matches AMCL's ``amcl_pose`` publisher
+#: (reliable, transient local) and a publisher with rclpy's default QoS (reliable, volatile) alike;
+#: a transient-local subscription never matches the latter ("offering incompatible QoS ...
+#: DURABILITY") and the next goal would silently start from an old pose. AMCL publishes the pose
+#: at every update, so missing its latched sample costs one update.
 AMCL_POSE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                           durability=DurabilityPolicy.VOLATILE)
 #: Odometry comes fast and often best effort; a best-effort subscription matches either kind.
 ODOMETRY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.VOLATILE)

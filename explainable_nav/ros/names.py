@@ -28,7 +28,8 @@ CONTEXT = "explainable_nav/context"  # explainable_nav_msgs/Context: QA vocabula
 STATUS = "explainable_nav/status"  # explainable_nav_msgs/PlannerStatus
 EXPLANATION = "explainable_nav/explanation"  # explainable_nav_msgs/Explanation
 TEXT = "explainable_nav/explanation_text"  # std_msgs/String
-PATH = "explainable_nav/path"  # nav_msgs/Path
+PATH = "explainable_nav/path"  # nav_msgs/Path: dense (a pose every path_resolution m), facing along the route
+PATH_SPEEDS = "explainable_nav/path_speeds"  # explainable_nav_msgs/LegSpeeds: the speed of each leg of PATH
 MARKERS = "explainable_nav/markers"  # visualization_msgs/MarkerArray
 ANSWERS = "explainable_nav/answers"  # explainable_nav_msgs/Explanation: Explain service answers
 PREFERENCE_REQUESTS = "explainable_nav/preference_requests"  # explainable_nav_msgs/PreferenceQuery
@@ -45,6 +46,9 @@ REQUESTS = "~/requests"  # std_msgs/String JSON: each goal / re-plan the planner
 WHY_NOT = "~/why_not"  # explainable_nav_msgs/srv/Explain
 PLANNER_CHECK_PREFERENCE = "~/check_preference"  # explainable_nav_msgs/srv/CheckPreference
 PLANNER_PREFER = "~/prefer"  # explainable_nav_msgs/srv/Prefer
+#: The planner's action (explainable_nav_msgs/action/ComputeExplainedPath), in the namespace as
+#: Nav2's compute_path_to_pose is: a behaviour tree or nav2_simple_commander calls it by this name.
+COMPUTE_EXPLAINED_PATH = "compute_explained_path"
 
 #: The explainer's default ``planner`` parameter: relative, so it is the planner of its own namespace.
 PLANNER_NODE = "planner"

@@ -43,6 +43,7 @@ FLOAT_RANGES: dict[str, tuple[float, float]] = {
     "cost.intrusiveness": _bounds("price"),  # dollars per penalty point
     "alternatives.time_limit": (0.001, 86400.0),  # seconds per alternative MILP
     "roadmap.spacing": _bounds("spacing"),  # metres
+    "path_resolution": (0.001, 10.0),  # metres between the poses of a path handed to a controller
 }
 INTEGER_RANGES: dict[str, tuple[int, int]] = {
     # free cells are 0 <= value < threshold: 1 frees only 0, 101 frees every known cell; the

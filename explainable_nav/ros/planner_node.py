@@ -23,28 +23,28 @@ The planner is the one source of truth for the problem: it also serves the expla
 from __future__ import annotations
 
 import collections
-import dataclasses
+import copy
 import json
 import threading
 import traceback
 from dataclasses import dataclass
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterUninitializedException
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
-from explainable_nav.core.alternatives import differences
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ExplainableNavError, ServiceUnavailable
-from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
+from explainable_nav.core.results import Contrast
 from explainable_nav.navigation.domain import DomainConstants
+from explainable_nav.navigation.drive import DEFAULT_RESOLUTION
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
@@ -54,20 +54,27 @@ from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Wher
 from explainable_nav.ros import convert, localisation, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
+from explainable_nav.ros.diagnostics import DIAGNOSTICS, Health, status_of
 from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.lifecycle import ManagedNode
 from explainable_nav.ros.localisation import START_PARAMETER, Start
 from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
+from explainable_nav.ros.action import ExplainedPathServer, check_action_goal
+from explainable_nav.ros.path import positions_of, route_msgs
 from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
                                           check_patrol, check_settings, default_prices, default_profile,
                                           parameter_replan_reason, plan_change_of, roadmap_params, start_param,
                                           user_profile)
 from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
+from explainable_nav.ros.requests import (DONE, FAILED, INVALID_REQUEST, PREEMPTED, UNKNOWN, Outcome, Requests,
+                                          failing_as, kind_of)
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
 
 REPLAN_PREFIXES = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
+ACTION_START = "the action goal's start"  # the start source of an action goal with use_start
 
 
 @dataclass(frozen=True)
@@ -85,11 +92,32 @@ class Request:
     supersedes: int | None = None  # the plan id this request replaced before its plan was published
 
 
-class PlannerNode(Node):
+class PlannerNode(ManagedNode):
+    """A managed node (:mod:`~explainable_nav.ros.lifecycle`): configure reads the parameters and
+    the map, activate serves the inputs, the services and the action; ``autostart`` walks both."""
+
     def __init__(self, recording: Recording | None = None, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
         self._declare_parameters()
+        self._given_recording = recording
         self._lock = threading.Lock()
+        self._requests: Requests[Request] = Requests()  # the request lifecycle: pending, solving, waited for
+        self._last_status: PlannerStatus | None = None
+        self._status_lock = threading.RLock()
+        self.recording = Recording(None)  # nothing is recorded until configured
+        self.planning: Planning | None = None
+        self._status_pub: Any = None
+        self._action: ExplainedPathServer | None = None
+        self._active = False
+        self._health = Health()
+        self._forget()
+        self.add_pre_set_parameters_callback(report_out_of_range(self._error))
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._guard(self._parameters_set, "parameters"))
+        self.autostart()
+
+    def _forget(self) -> None:
+        """The state a configure starts from (and a cleanup returns to)."""
         self._grids: dict[str, Any] = {}
         self._roadmap_dirty = False
         self._rebuilding = False  # a new roadmap is built and not yet compared: its re-plan may follow
@@ -100,18 +128,15 @@ class PlannerNode(Node):
         self._pose_errors = localisation.ErrorOnce()
         self._goal: tuple[float, float] | None = None
         self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
-        self._plan_id = 0
-        self._unfinished: int | None = None  # the latest request's plan id until its solve ends
-        self._request: Request | None = None
         self._solved: Solved | None = None
         self._route: AnnouncedRoute | None = None  # where the announced goal plan may take the robot
         self._arrived = False  # a followed pose reached the goal: the mission is done, poses re-plan nothing
         self._earlier: collections.deque[Solved] = collections.deque(maxlen=prefer.HISTORY)  # for Prefer.earlier
         self._context_key: Any = None
-        self._closing = False
-        self._last_status: PlannerStatus | None = None
-        self._status_lock = threading.RLock()
 
+    # --- lifecycle ------------------------------------------------------------------------
+    def _configure(self) -> None:
+        self._forget()
         constants = DomainConstants.load(self._p("domain_file") or None)
         self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
@@ -119,7 +144,7 @@ class PlannerNode(Node):
             self._set_navmap(load_map(self._p("map_file")))
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
-        self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
+        self.recording = self._given_recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
         self.recording.report_errors_to(self._error)  # a full disk: one ERROR status, planning goes on
 
         self._io = ReentrantCallbackGroup()
@@ -128,45 +153,82 @@ class PlannerNode(Node):
         self._plan_pub = self.create_publisher(convert.xmsg.Explanation, names.PLAN, LATCHED)
         self._change_pub = self.create_publisher(convert.xmsg.PlanChange, names.PLAN_CHANGE, LATCHED)
         self._context_pub = self.create_publisher(convert.xmsg.Context, names.CONTEXT, LATCHED)
-        if not self._p("map_file"):
-            for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
-                               ("density_mask", "density_mask_topic")):
-                self.create_subscription(OccupancyGrid, self._p(topic),
-                                         self._guard(self._grid_callback(key, self._topic(topic)), key),
-                                         LATCHED, callback_group=self._io)
-        self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"), GOALS,
-                                 callback_group=self._io)
-        self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
-                                 self._guard(self._on_initialpose, "initialpose"), EVENTS, callback_group=self._io)
-        if self._p("pose_topic"):
-            pose_class, pose_qos = localisation.pose_type(self._p("pose_type"))
-            self.create_subscription(pose_class, self._p("pose_topic"), self._guard(self._on_pose, "pose"), pose_qos,
-                                     callback_group=self._io)
-        queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
-        warn, alive = self.get_logger().warning, self.context.ok
-        self.create_service(Explain, names.WHY_NOT, guarded_service(warn, "why_not", self._on_why_not, alive),
-                            qos_profile=SERVICE_QOS, callback_group=queries)
-        self.create_service(CheckPreference, names.PLANNER_CHECK_PREFERENCE,
-                            guarded_service(warn, "check_preference", self._on_check_preference, alive),
-                            qos_profile=SERVICE_QOS, callback_group=queries)
-        self.create_service(Prefer, names.PLANNER_PREFER, guarded_service(warn, "prefer", self._on_prefer, alive),
-                            qos_profile=SERVICE_QOS, callback_group=queries)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
-        self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io)
-        self.add_pre_set_parameters_callback(report_out_of_range(self._error))
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._guard(self._parameters_set, "parameters"))
+        # Made here, served only while active (Nav2's planner server does the same): goals sent
+        # to an inactive planner are refused, not lost.
+        self._action = ExplainedPathServer(self, self._submit_action_goal, self._requests.cancel, self._fill_result,
+                                           lambda: self._active and self.context.ok(), self._io)
         self.recording.record(self._topic(names.PARAMETERS), String(data=json.dumps(
             {"initial": True, "parameters": {n: p.value for n, p in self.get_parameters_by_prefix("").items()}},
             sort_keys=True, default=list)), 10)
-        source = self._p("map_file") or f"{self._topic('map_topic')} + masks"
-        self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._topic('goal_topic')} (map: {source})")
+        self.get_logger().debug(f"configured (map: {self._map_source()}); not serving until activated")
+        if self.recording.path:
+            self.get_logger().info(f"recording to {self.recording.path}")
+
+    def _activate(self) -> None:
+        if not self._p("map_file"):
+            for key, topic in (("map", "map_topic"), ("area_mask", "area_mask_topic"),
+                               ("density_mask", "density_mask_topic")):
+                self.serve(self.create_subscription(OccupancyGrid, self._p(topic),
+                                                    self._guard(self._grid_callback(key, self._topic(topic)), key),
+                                                    LATCHED, callback_group=self._io))
+        self.serve(self.create_subscription(PoseStamped, self._p("goal_topic"), self._guard(self._on_goal, "goal_pose"),
+                                            GOALS, callback_group=self._io))
+        self.serve(self.create_subscription(PoseWithCovarianceStamped, self._p("initialpose_topic"),
+                                            self._guard(self._on_initialpose, "initialpose"), EVENTS,
+                                            callback_group=self._io))
+        if self._p("pose_topic"):
+            pose_class, pose_qos = localisation.pose_type(self._p("pose_type"))
+            self.serve(self.create_subscription(pose_class, self._p("pose_topic"), self._guard(self._on_pose, "pose"),
+                                                pose_qos, callback_group=self._io))
+        queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
+        warn, alive = self.get_logger().warning, self.context.ok
+        for srv, name, what, handler in ((Explain, names.WHY_NOT, "why_not", self._on_why_not),
+                                         (CheckPreference, names.PLANNER_CHECK_PREFERENCE, "check_preference",
+                                          self._on_check_preference),
+                                         (Prefer, names.PLANNER_PREFER, "prefer", self._on_prefer)):
+            self.serve(self.create_service(srv, name, guarded_service(warn, what, handler, alive),
+                                           qos_profile=SERVICE_QOS, callback_group=queries))
+        self.serve(self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io))
+        self.serve(self.create_timer(1.0, self._guard(self._publish_diagnostics, "diagnostics"),
+                                     callback_group=self._io))
+        self._active = True
+        self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._topic('goal_topic')} (map: {self._map_source()})")
+        self.get_logger().info(
+            f"active: goals on {self._topic('goal_topic')} and the action "
+            f"{self.resolve_topic_name(names.COMPUTE_EXPLAINED_PATH)}; plans on {self._topic(names.PLAN)}; "
+            f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer; "
+            f"map: {self._map_source()}")
         if self._patrol and self._navmap is not None:
             with self._lock:
                 self._new_request(None, f"patrol {', '.join(self._patrol)}", ReplanReason.PATROL)
             self._wake.trigger()
-        if self.recording.path:
-            self.get_logger().info(f"recording to {self.recording.path}")
+
+    def _deactivate(self) -> None:
+        self._active = False  # a waiting action goal is aborted; the plan, map and latched outputs stay
+        self._status(PlannerStatus.IDLE, "inactive: not serving goals, poses or queries until activated")
+
+    def _cleanup(self) -> None:
+        self._active = False
+        self._requests.next_id()  # a running solve stops at its next stage and publishes nothing
+        if self._action is not None:
+            self._action.destroy()
+            self._action = None
+        for name in ("_status_pub", "_plan_pub", "_change_pub", "_context_pub", "_diagnostics_pub"):
+            pub = getattr(self, name, None)
+            if pub is not None:
+                self.destroy_publisher(pub)
+                setattr(self, name, None)
+        if getattr(self, "_wake", None) is not None:
+            self.destroy_guard_condition(self._wake)
+            self._wake = None
+        self.recording.close()
+        self.recording, self.planning = Recording(None), None
+        self._forget()
+
+    def _map_source(self) -> str:
+        return self._p("map_file") or f"{self._topic('map_topic')} + masks"
 
     # --- parameters ---------------------------------------------------------------------
     def _declare_parameters(self) -> None:
@@ -231,6 +293,8 @@ class PlannerNode(Node):
             "CheckPreference request may name a profile_file")
         declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
                 "name, in bytes", ro)
+        declare(self, "path_resolution", DEFAULT_RESOLUTION, "Metres between the poses of the action result's "
+                "path (Nav2's planners: 0.05)", False, ">0")
         declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
         declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
 
@@ -277,6 +341,8 @@ class PlannerNode(Node):
         return SetParametersResult(successful=True)
 
     def _parameters_set(self, params: list) -> None:
+        if self.planning is None:  # unconfigured: configure reads them
+            return
         changes = {p.name: p.value for p in params}
         self.recording.record(self._topic(names.PARAMETERS), String(data=json.dumps(
             {"initial": False, "parameters": changes}, sort_keys=True, default=list)), 10)
@@ -296,7 +362,7 @@ class PlannerNode(Node):
                 self._new_request(self._goal, f"re-plan after setting {', '.join(sorted(changes))}",
                                   parameter_replan_reason(changes, bool(self._patrol)))
             elif "patrol" in changes:
-                self._plan_id += 1  # a patrol still being solved is not published any more
+                self._requests.next_id()  # a patrol still being solved is not published any more
                 self._status(PlannerStatus.IDLE, f"patrol cleared: waiting for a goal on {self._topic('goal_topic')}")
         if replan or self._roadmap_dirty:
             self._wake.trigger()
@@ -336,20 +402,55 @@ class PlannerNode(Node):
         except ModelError as exc:
             self._error(str(exc))
             return
+        try:
+            self._accept_goal(xy)
+        except ModelError as exc:
+            self._error(str(exc))
+
+    def _accept_goal(self, xy: tuple[float, float], start: tuple[float, float] | None = None,
+                     on_end: Any = None, on_progress: Any = None) -> Request:
+        """A goal from ``goal_pose`` or the action: the new request (it supersedes the one before);
+        ``start`` for this goal only (else the latest start); refused while on a patrol."""
         with self._lock:
             patrol = self._patrol
             if not patrol:
                 self._goal, self._arrived = xy, False
-                req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})", ReplanReason.GOAL)
+                req = self._new_request(xy, f"goal ({xy[0]:.2f}, {xy[1]:.2f})", ReplanReason.GOAL, start,
+                                        on_end, on_progress)
         if patrol:
-            self._error(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter patrol "
-                        "to [] to send goals")
-            return
+            with failing_as(INVALID_REQUEST):
+                raise ModelError(f"goal_pose: the planner is on a patrol ({', '.join(patrol)}); set the parameter "
+                                 "patrol to [] to send goals")
         # A burst of goals: say which plan this one replaces before it was published.
         note = f"; supersedes plan {req.supersedes} (not published)" if req.supersedes else ""
         self._status(PlannerStatus.SOLVING, f"received {req.reason}; start: {self._start_of(req).describe()}{note}",
                      0.0, req.plan_id)
         self._wake.trigger()
+        return req
+
+    def _submit_action_goal(self, goal: Any, on_end: Any, on_progress: Any) -> int:
+        """An action goal, checked (a refusal names the field), through the path of ``goal_pose``."""
+        frame = self._p("frame_id")
+        with failing_as(INVALID_REQUEST):
+            check_action_goal(goal)
+            xy = convert.pose_xy(goal.goal.pose, goal.goal.header.frame_id, frame, "goal")
+            start = convert.pose_xy(goal.start.pose, goal.start.header.frame_id, frame, "start") \
+                if goal.use_start else None
+        return self._accept_goal(xy, start, on_end, on_progress).plan_id
+
+    def _fill_result(self, outcome: Outcome, goal: Any, result: Any) -> None:
+        """A solved goal's result: the dense path, each leg's speed, the explanation as published
+        (with its words when the goal names a style)."""
+        solved, msg = outcome.solved, outcome.explanation
+        header = msg.header
+        result.path, result.speeds = route_msgs(msg.solution, positions_of(solved.navmap), header, msg.plan_id,
+                                                float(self._p("path_resolution")))
+        if goal.style:
+            context = convert.parse_context(json.loads(convert.context_of(solved, self._p("frame_id"),
+                                                                          lattice=not self._p("map_file"))))
+            msg = copy.copy(msg)
+            msg.style, msg.text = goal.style, convert.explanation_text(msg, context, goal.style)
+        result.explanation = msg
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
         topic = self._topic("initialpose_topic")
@@ -398,7 +499,7 @@ class PlannerNode(Node):
         tolerance = min(float(self._p("off_route_tolerance")), float(self._p("snap_tolerance")))
         route, solved = self._route, self._solved
         if (tolerance <= 0 or route is None or solved is None or self._patrol or self._goal is None
-                or self._arrived or self._request is not None or self._unfinished is not None
+                or self._arrived or self._requests.busy
                 or self._roadmap_dirty or self._rebuilding):
             return None
         where, here = route.locate(*xy, tolerance)
@@ -410,20 +511,20 @@ class PlannerNode(Node):
     def _start_of(req: Request) -> Start:
         return Start(req.start, req.start_source)
 
-    def _new_request(self, goal: tuple[float, float] | None, reason: str, why: ReplanReason) -> Request:
+    def _new_request(self, goal: tuple[float, float] | None, reason: str, why: ReplanReason,
+                     start: tuple[float, float] | None = None, on_end: Any = None, on_progress: Any = None) -> Request:
         """Caller holds the lock. A new plan id supersedes whatever is being solved; while a patrol
-        is set, the request is the patrol. Each request starts from the latest start; ``why``: a new
-        mission, or why the same one is planned again."""
-        superseded, self._plan_id = self._unfinished, self._plan_id + 1
-        self._unfinished = self._plan_id
-        self._request = Request(self._plan_id, None if self._patrol else goal, self._start.where, reason,
-                                self._patrol, why, self._start.source, supersedes=superseded)
-        r = self._request
+        is set, the request is the patrol. Each request starts from ``start`` or else the latest
+        start; ``why``: a new mission, or why the same one is planned again."""
+        where, source = (start, ACTION_START) if start is not None else (self._start.where, self._start.source)
+        r = self._requests.submit(lambda plan_id, superseded: Request(
+            plan_id, None if self._patrol else goal, where, reason, self._patrol, why, source,
+            supersedes=superseded), on_end, on_progress)
         self.recording.record(self._topic(names.REQUESTS), String(data=json.dumps(
             {"plan_id": r.plan_id, "goal": list(r.goal_xy) if r.goal_xy else None, "start": r.start,
              "start_source": r.start_source, "patrol": list(r.patrol), "reason": reason, "why": why.value,
              "replan": why.value if why.is_replan else ""})), 10)
-        return self._request
+        return r
 
     # --- solving (the solver callback group) -----------------------------------------------
     def _work(self) -> None:
@@ -432,26 +533,21 @@ class PlannerNode(Node):
             self._rebuilding = rebuild
             changed, self._changed_grids = self._changed_grids, set()
             grids = dict(self._grids)
-            req, self._request = self._request, None
+            req = self._requests.take()
             had_map = self._navmap
         replan = None
         if rebuild and self._rebuild(grids) and req is None:
             with self._lock:
-                if self._request is None:
+                if not self._requests.pending():
                     req = replan = self._replan_on_new_roadmap(had_map, changed)
-                    self._request = None  # taken here, not by the next _work
+                    self._requests.take()  # taken here, not by the next _work
         if rebuild:
             with self._lock:
                 self._rebuilding = False
         if replan is not None:
             self._status(PlannerStatus.SOLVING, f"re-planning {req.reason}", 0.0, req.plan_id)
         if req is not None:
-            try:
-                self._solve(req)
-            finally:
-                with self._lock:
-                    if self._unfinished == req.plan_id:
-                        self._unfinished = None
+            self._solve(req)
 
     def _replan_on_new_roadmap(self, before: NavMap | None, changed: set[str]) -> Request | None:
         """Caller holds the lock. The active mission (a patrol, or the last goal) planned again on a
@@ -481,27 +577,37 @@ class PlannerNode(Node):
         self._set_navmap(nav)
         masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"
         self._status(PlannerStatus.IDLE, f"roadmap ready: {len(nav.ids)} locations, "
-                     f"{nav.graph.number_of_edges()} corridors ({masks})", 0.0, self._plan_id)
+                     f"{nav.graph.number_of_edges()} corridors ({masks})", 0.0, self._requests.plan_id)
         return True
 
     def _set_navmap(self, nav: NavMap) -> None:
         with self._lock:
             self._navmap, self._snapper = nav, Snapper(nav)
+        self._health.map_set(self._now(), self._map_source())
 
     def _current(self, plan_id: int) -> bool:
-        with self._lock:
-            return self._plan_id == plan_id and not self._closing
+        return self._requests.current(plan_id)
 
     def _solve(self, req: Request) -> None:
+        """Solve ``req`` and publish its plan; whatever happens, its waiter hears the outcome."""
+        outcome = Outcome(PREEMPTED, req.plan_id, "a newer request replaced it")
+        try:
+            outcome = self._solve_and_publish(req)
+        finally:
+            self._requests.finish(req.plan_id, outcome)
+
+    def _solve_and_publish(self, req: Request) -> Outcome:
         with self._lock:
             nav, snapper = self._navmap, self._snapper
 
         def progress(fraction: float, text: str) -> None:
             self._status(PlannerStatus.SOLVING, text, fraction, req.plan_id)
+            self._requests.progress(req.plan_id, fraction, text)
 
         def cancelled() -> bool:
             return not self._current(req.plan_id)
 
+        stopped = Outcome(PREEMPTED, req.plan_id, "a newer request replaced it")
         try:
             if nav is None:
                 raise ServiceUnavailable(f"no map yet: publish {self._topic('map_topic')} (and the masks) or set map_file")
@@ -512,16 +618,17 @@ class PlannerNode(Node):
                 solved = self._solve_goal(nav, snapper, req, progress, cancelled)
                 what = f"{solved.mission.start} -> {solved.mission.goal}"
         except Superseded:
-            return
+            return stopped
         except ExplainableNavError as exc:
             self._failed(req, str(exc))
-            return
+            return Outcome(FAILED, req.plan_id, str(exc), kind_of(exc))
         except Exception as exc:  # noqa: BLE001 - the node must keep serving; one line says what broke
             self.get_logger().debug(traceback.format_exc())
-            self._failed(req, f"internal error while planning: {type(exc).__name__}: {exc}")
-            return
+            message = f"internal error while planning: {type(exc).__name__}: {exc}"
+            self._failed(req, message)
+            return Outcome(FAILED, req.plan_id, message, UNKNOWN)
         if not self._current(req.plan_id):
-            return
+            return stopped
         route = None if req.patrol else self._announced_route(solved)
         with self._lock:
             if self._solved is not None:
@@ -529,7 +636,8 @@ class PlannerNode(Node):
             announced, self._solved, self._route = self._solved, solved, route
         if req.why.is_replan and announced is not None:
             self._publish_change(announced, solved, req.why)
-        self._publish_plan(solved, req, what)
+        msg = self._publish_plan(solved, req, what)
+        return Outcome(DONE, req.plan_id, solved=solved, explanation=msg)
 
     def _announced_route(self, solved: Solved) -> AnnouncedRoute | None:
         """Where the plan may take the robot, for :meth:`_off_route`; None (no pose re-plans) if it
@@ -551,15 +659,19 @@ class PlannerNode(Node):
         self._error(f"{req.reason}: {message}" if req.why in (ReplanReason.MAP, ReplanReason.MASK) else message,
                     req.plan_id)
 
-    def _publish_plan(self, solved: Solved, req: Request, what: str) -> None:
-        """Publish a solved request; ``req.why`` says whether it is a new goal or a re-plan, and why."""
+    def _publish_plan(self, solved: Solved, req: Request, what: str) -> Any:
+        """Publish a solved request (and return its explanation); ``req.why`` says whether it is a
+        new goal or a re-plan, and why."""
         self._publish_context(solved)
-        self._publish(self._plan_pub, names.PLAN, self._explanation(solved, solved.contrast), LATCHED)
+        msg = self._explanation(solved, solved.contrast)
+        self._publish(self._plan_pub, names.PLAN, msg, LATCHED)
         c = solved.contrast
+        self._health.solved(self._now(), solved.plan_id, solved.seconds, all(a.proven_optimal for a in c.alternatives))
         replanned = f" (re-planned: {req.why.says})" if req.why.is_replan else ""
         self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
                      f"{solved.seconds * 1000:.0f} ms; start: {self._start_of(req).describe()}{replanned}", 1.0,
                      req.plan_id)
+        return msg
 
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
         start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
@@ -618,23 +730,10 @@ class PlannerNode(Node):
     def _on_why_not(self, request: Any, response: Any) -> Any:
         try:
             solved = self._latest()
-            result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
-            c = solved.contrast
-            theta = c.solution.qa[request.why_not_qa] - self.planning.raw_amount(solved, request.why_not_amount)
-            stated = solved.problem.values(c.solution)[0][request.why_not_qa] - float(request.why_not_amount)
-            if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
-                gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
-                proven = result.status is SolveStatus.OPTIMAL and result.proven
-                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses, proven_optimal=proven,
-                                  gap=0.0 if proven else result.gap)
-                contrast = dataclasses.replace(c, alternatives=(alt,), skipped=())
-            else:
-                reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
-                contrast = dataclasses.replace(c, alternatives=(), skipped=(Skipped(
-                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {stated:.6g}"),))
+            contrast, status = self.planning.why_not_contrast(solved, request.why_not_qa, request.why_not_amount)
             response.explanation = self._explanation(solved, contrast)
             response.success = True
-            response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
+            response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {status}"
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"why_not: {response.message}")
@@ -673,9 +772,11 @@ class PlannerNode(Node):
         self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
     def _status(self, state: int, message: str, progress: float = 0.0, plan_id: int | None = None) -> None:
+        if self._status_pub is None:  # unconfigured: the log has it
+            return
         msg = PlannerStatus(header=Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg()),
                             state=state, progress=float(progress),
-                            plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
+                            plan_id=self._requests.plan_id if plan_id is None else int(plan_id), message=message)
         with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
             self._last_status = msg
             self._publish(self._status_pub, names.STATUS, msg, LATCHED)
@@ -693,11 +794,19 @@ class PlannerNode(Node):
 
     def _error(self, message: str, plan_id: int | None = None) -> None:
         self.get_logger().error(message)
+        self._health.failed(self._now(), message)
         self._status(PlannerStatus.ERROR, message, 0.0, plan_id)
 
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _publish_diagnostics(self) -> None:
+        header = Header(stamp=self.get_clock().now().to_msg())
+        status = status_of(self._health, self._now(), self.get_fully_qualified_name())
+        self._diagnostics_pub.publish(DiagnosticArray(header=header, status=[status]))
+
     def close(self) -> None:
-        with self._lock:
-            self._closing = True  # a running solve stops at its next stage and publishes nothing
+        self._requests.close()  # a running solve stops at its next stage and publishes nothing; waiters hear why
         self.recording.close()
 
 

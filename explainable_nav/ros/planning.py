@@ -310,6 +310,27 @@ class Planning:
         solution = solved.contrast.solution
         return why_not(solved.mdp, qa, self.raw_amount(solved, amount), solved.contrast.settings, solution=solution)
 
+    def why_not_contrast(self, solved: Solved, qa: str, amount: float) -> tuple[Contrast, str]:
+        """A "why not improve ``qa`` by ``amount``?" answer as a contrast on the latest plan's
+        problem: the better-for-``qa`` plan as its one alternative, or ``qa`` skipped (infeasible,
+        or the time limit) with the bound no plan reaches; and the answer's status word."""
+        from explainable_nav.core.alternatives import differences
+        from explainable_nav.core.results import Alternative, SkipReason, Skipped, SolveStatus
+
+        result = self.why_not(solved, qa, float(amount))
+        c = solved.contrast
+        theta = c.solution.qa[qa] - self.raw_amount(solved, amount)
+        stated = solved.problem.values(c.solution)[0][qa] - float(amount)
+        if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
+            gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
+            proven = result.status is SolveStatus.OPTIMAL and result.proven
+            alt = Alternative(qa, result.plan, theta, gains, losses, proven_optimal=proven,
+                              gap=0.0 if proven else result.gap)
+            return replace(c, alternatives=(alt,), skipped=()), result.status.value
+        reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
+        skipped = Skipped(qa, reason, f"no plan has an expected {qa} <= {stated:.6g}")
+        return replace(c, alternatives=(), skipped=(skipped,)), result.status.value
+
     @staticmethod
     def raw_amount(solved: Solved, amount: float) -> float:
         """An amount in stated units (per round for a patrol) in the engine's (per step)."""

@@ -16,6 +16,7 @@ type name with ``importlib`` (``pkg/msg/Type`` -> ``pkg.msg.Type``).
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import importlib
 import time
@@ -346,6 +347,7 @@ def replan_differences(recording: Recording, replan: Replan | None = None) -> tu
     goal, in order) and on :data:`CHANGE_EXPLANATION_TOPIC` (why a re-plan changed the plan, right
     after its new plan's); the hook returns the texts it would have published, in the same order.
     """
+    recording = without_namespace(recording)
     recorded = [e for e in explanations(recording)
                 if e.topic in (EXPLANATION_TOPIC, CHANGE_EXPLANATION_TOPIC) or e.plan_id is None]
     replanned = list((replan or load_replan_hook())(ReplanInputs(recording)))
@@ -358,7 +360,37 @@ def replan_differences(recording: Recording, replan: Replan | None = None) -> tu
     return max(len(recorded), len(replanned)), differences
 
 
+#: Topics whose name tells a recording's namespace: ``/robot1/explainable_nav/explanation`` -> ``/robot1``.
+_NAMESPACE_MARKS = ("/explainable_nav/explanation", "/explainable_nav/plan", "/planner/requests",
+                    "/planner/parameter_changes")
+
+
+def namespace_of(recording: Recording) -> str:
+    """The one robot namespace of a recording ("" for none); two robots' files mixed are refused."""
+    found = {t[:-len(mark)] for t in recording.topics for mark in _NAMESPACE_MARKS if t.endswith(mark)}
+    if len(found) > 1:
+        raise ReplayError(f"{recording.name}: recordings of {len(found)} robots ({', '.join(sorted(n or '/' for n in found))});"
+                          " re-plan one robot's files at a time")
+    return found.pop() if found else ""
+
+
+def without_namespace(recording: Recording) -> Recording:
+    """The recording as if its robot had no namespace (``/robot1/map`` -> ``/map``), so a re-plan
+    reads a namespaced robot's recording as it reads one without."""
+    ns = namespace_of(recording)
+    if not ns:
+        return recording
+    strip = len(ns)
+    messages = tuple(dataclasses.replace(m, topic=m.topic[strip:]) if m.topic.startswith(ns + "/") else m
+                     for m in recording.messages)
+    return dataclasses.replace(recording, messages=messages)
+
+
 def format_differences(recording: Recording, compared: int, differences: Sequence[Difference]) -> str:
+    recording = without_namespace(recording)
+    if not compared:
+        return (f"re-plan: compared nothing: {recording.name} holds no explanation and no planner request "
+                "to re-plan (record the planner, and the explainer, with record:=true)")
     if not differences:
         return f"re-plan: all {compared} explanation(s) identical to the recording"
     start = recording.messages[0].stamp_ns if recording.messages else 0

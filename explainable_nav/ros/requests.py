@@ -154,6 +154,11 @@ class Requests(Generic[R]):
             request, self._pending, self._pending_id = self._pending, None, None
             return request
 
+    def peek(self) -> R | None:
+        """The pending request, left for the solver."""
+        with self._lock:
+            return self._pending
+
     def pending(self) -> bool:
         with self._lock:
             return self._pending_id is not None

@@ -82,13 +82,28 @@ def _prefixes() -> list[Path]:
     return found
 
 
+def _module_prefixes(package: str) -> list[Path]:
+    """The folders above where ``package``'s Python module is imported from: a colcon install
+    space keeps each package under its own prefix (``install/<pkg>/lib/python3.X/site-packages``),
+    which is on ``sys.path`` but, with AMENT_PREFIX_PATH unset or elsewhere, on no index path."""
+    import importlib.util
+
+    try:
+        spec = importlib.util.find_spec(package)
+    except (ImportError, ValueError):
+        return []
+    if spec is None or not spec.origin:
+        return []
+    return list(Path(spec.origin).resolve().parents)
+
+
 def share_directory(package: str) -> Path:
     """The ``share/<package>`` directory of an installed package, per the ament resource index.
 
     The pip-installed ROS wheels keep their ament index under ``sys.prefix``, and a shell that did
     not source a setup file has no AMENT_PREFIX_PATH; so after ament_index_python's own search
-    (which reads AMENT_PREFIX_PATH only) the same index is looked up under ``sys.prefix``. The
-    environment is never modified: other threads may be reading it or spawning processes.
+    (which reads AMENT_PREFIX_PATH only) the same index is looked up under ``sys.prefix``, then
+    above the package's own Python module (a colcon install space). The environment is never modified: other threads may be reading it or spawning processes.
     """
     from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
@@ -96,9 +111,10 @@ def share_directory(package: str) -> Path:
         return Path(get_package_share_directory(package))
     except (PackageNotFoundError, OSError, LookupError, ValueError):
         pass
-    marker = Path(sys.prefix) / "share" / "ament_index" / "resource_index" / "packages" / package
-    if marker.is_file():
-        return Path(sys.prefix) / "share" / package
+    for prefix in (Path(sys.prefix), *_module_prefixes(package)):
+        marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / package
+        if marker.is_file():
+            return prefix / "share" / package
     raise SchemaError(
         f"ROS package {package!r} is not installed (searched the ament index of "
         f"{', '.join(map(str, _prefixes()))}); install it or source its setup file")
