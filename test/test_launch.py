@@ -50,7 +50,7 @@ def test_the_launch_arguments_are_the_options_of_bringup():
     parser = _bringup_parser()
     for name, (option, _help) in ARGUMENTS.items():
         assert option == "--" + name.replace("_", "-")
-        value = "true" if name in ("use_sim_time", "record") else "x"
+        value = "true" if name in ("use_sim_time", "record", "autostart") else "x"
         args = parser.parse_args(["bringup", option, value])
         assert getattr(args, name) not in (None, "", False, []), name
 

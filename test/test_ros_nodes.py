@@ -187,6 +187,7 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
         "/explainable_nav/context": "explainable_nav_msgs/msg/Context",
         "/explainable_nav/explanation": "explainable_nav_msgs/msg/Explanation",
         "/explainable_nav/explanation_text": "std_msgs/msg/String", "/explainable_nav/path": "nav_msgs/msg/Path",
+        "/explainable_nav/path_speeds": "explainable_nav_msgs/msg/LegSpeeds",
         "/explainable_nav/markers": "visualization_msgs/msg/MarkerArray",
         "/explainable_nav/answers": "explainable_nav_msgs/msg/Explanation",
         "/explainable_nav/preference_requests": "explainable_nav_msgs/msg/PreferenceQuery",

@@ -207,19 +207,19 @@ def test_descriptors_carry_the_ranges(rclpy_context):
     planner = PlannerNode(context=rclpy_context)
     explainer = ExplainerNode(context=rclpy_context)
     try:
-        checked = 0
+        checked = set()  # a range may be on both nodes (path_resolution)
         for node in (planner, explainer):
             for name, (lo, hi) in FLOAT_RANGES.items():
                 if node.has_parameter(name):
                     [r] = node.describe_parameter(name).floating_point_range
                     assert (r.from_value, r.to_value) == (lo, hi)
-                    checked += 1
+                    checked.add(name)
             for name, (lo, hi) in INTEGER_RANGES.items():
                 if node.has_parameter(name):
                     [r] = node.describe_parameter(name).integer_range
                     assert (r.from_value, r.to_value) == (lo, hi)
-                    checked += 1
-        assert checked == len(FLOAT_RANGES) + len(INTEGER_RANGES)
+                    checked.add(name)
+        assert checked == set(FLOAT_RANGES) | set(INTEGER_RANGES)
     finally:
         for n in (planner, explainer):
             n.close()

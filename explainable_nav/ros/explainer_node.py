@@ -151,7 +151,7 @@ class ExplainerNode(ManagedNode):
                                        guarded_service(warn, "check_preference", self._on_check_preference, alive),
                                        qos_profile=SERVICE_QOS, callback_group=query_group()))
         self._prefer = self.serve(PreferService(self, planner, group, self._call))
-        self.get_logger().info(
+        self.announce(
             f"active: explaining the plans of {self.resolve_topic_name(names.PLAN)} in style "
             f"'{self._p('style')}' on {self.resolve_topic_name(names.TEXT)}, {self.resolve_topic_name(names.PATH)}, "
             f"{self.resolve_topic_name(names.MARKERS)}; services {self.resolve_service_name(names.EXPLAIN_SERVICE)}, "

@@ -47,6 +47,14 @@ class ManagedNode(LifecycleNode):
                     raise self._refusal
                 raise InputError(f"{self.get_name()}: {step} failed; see the log above")
 
+    def announce(self, line: str) -> None:
+        """Log ``line`` (what the node serves) once, when the executor first runs it: a process
+        whose other node refuses to start says only why, not what this one would have served."""
+        def once() -> None:
+            timer.cancel()
+            self.get_logger().info(line)
+        timer = self.serve(self.create_timer(0.0, once))
+
     def serve(self, entity: E) -> E:
         """``entity`` (made while activating) is destroyed on deactivate."""
         self._served.append(entity)

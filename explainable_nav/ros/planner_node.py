@@ -195,7 +195,7 @@ class PlannerNode(ManagedNode):
                                      callback_group=self._io))
         self._active = True
         self._status(PlannerStatus.IDLE, f"waiting for a goal on {self._topic('goal_topic')} (map: {self._map_source()})")
-        self.get_logger().info(
+        self.announce(
             f"active: goals on {self._topic('goal_topic')} and the action "
             f"{self.resolve_topic_name(names.COMPUTE_EXPLAINED_PATH)}; plans on {self._topic(names.PLAN)}; "
             f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer; "
