@@ -72,19 +72,31 @@ def _pose(x: float, y: float) -> PoseWithCovarianceStamped:
 
 @pytest.mark.parametrize("qos", [AMCL, DEFAULT], ids=["amcl", "default"])
 def test_the_pose_subscription_matches_amcl_and_a_default_publisher(rclpy_context, qos):
-    planner = PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("map_file", value=str(FLOOR))])
     robot = Node("robot", context=rclpy_context)
     pub = robot.create_publisher(PoseWithCovarianceStamped, "/" + names.POSE, qos)
+    lab, lobby = NAV.location("lab"), NAV.location("lobby")
+    pub.publish(_pose(lab.x, lab.y))  # before the planner runs: AMCL's pose is latched, a default one is lost
+    planner = PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("map_file", value=str(FLOOR))])
     try:
         with spinning(rclpy_context, planner, robot) as wait_for:
-            wait_for(lambda: pub.get_subscription_count() == 1, 20, "a matched pose subscription")
-            lab = NAV.location("lab")
-            pub.publish(_pose(lab.x, lab.y))
-            wait_for(lambda: planner._start.where == (lab.x, lab.y), 20, "the pose as the next start")
+            wait_for(lambda: pub.get_subscription_count() >= 1, 20, "a matched pose subscription")
+            if qos is AMCL:  # both subscriptions match AMCL's publisher; the latched pose came
+                wait_for(lambda: planner._start.where == (lab.x, lab.y), 20, "the latched pose as the start")
+            pub.publish(_pose(lobby.x, lobby.y))
+            wait_for(lambda: planner._start.where == (lobby.x, lobby.y), 20, "the pose as the next start")
     finally:
         planner.close()
         planner.destroy_node()
         robot.destroy_node()
+
+
+def test_a_pose_both_subscriptions_see_is_taken_once():
+    from explainable_nav.ros.localisation import AMCL_POSE_QOS, VOLATILE_POSE_QOS, SamePose, subscription_qos
+
+    assert subscription_qos(AMCL_POSE_QOS) == (AMCL_POSE_QOS, VOLATILE_POSE_QOS)
+    same = SamePose()
+    first, moved = _pose(1.0, 2.0), _pose(1.5, 2.0)
+    assert [same.seen(first), same.seen(first), same.seen(moved), same.seen(first)] == [False, True, False, False]
 
 
 def test_a_late_joiner_gets_the_replans_words_and_then_its_change(rclpy_context):

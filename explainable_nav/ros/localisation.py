@@ -18,6 +18,7 @@ re-plan (the robot moves along its plan all the time): the next goal starts from
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,13 +30,14 @@ from explainable_nav.core.model import ModelError
 
 START_PARAMETER = "the start parameter"
 
-#: The pose subscription: reliable and volatile, so it matches AMCL's ``amcl_pose`` publisher
-#: (reliable, transient local) and a publisher with rclpy's default QoS (reliable, volatile) alike;
-#: a transient-local subscription never matches the latter ("offering incompatible QoS ...
-#: DURABILITY") and the next goal would silently start from an old pose. AMCL publishes the pose
-#: at every update, so missing its latched sample costs one update.
+#: AMCL's ``amcl_pose`` QoS (nav2_amcl): the latest pose is latched. A subscription with this QoS
+#: gets AMCL's last pose when it joins (a robot standing still publishes no other), but it never
+#: matches a publisher with rclpy's default QoS (volatile): ``VOLATILE_POSE_QOS`` beside it does.
 AMCL_POSE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.VOLATILE)
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Matches AMCL and a default-QoS publisher alike, but misses a pose latched before it joined.
+VOLATILE_POSE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.VOLATILE)
 #: Odometry comes fast and often best effort; a best-effort subscription matches either kind.
 ODOMETRY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                           durability=DurabilityPolicy.VOLATILE)
@@ -67,6 +69,29 @@ def pose_type(name: str) -> tuple[type, QoSProfile]:
     except KeyError:
         raise ModelError(f"pose_type: '{name}' is not one of {', '.join(POSE_TYPES)}; use "
                          "PoseWithCovarianceStamped (AMCL's amcl_pose) or Odometry (nav_msgs)") from None
+
+
+def subscription_qos(qos: QoSProfile) -> tuple[QoSProfile, ...]:
+    """The QoS of the pose subscriptions for a ``pose_type``'s QoS: AMCL's latched pose and a
+    volatile publisher's both reach the node (the pair sees AMCL's poses twice: see
+    :class:`SamePose`)."""
+    return (qos, VOLATILE_POSE_QOS) if qos is AMCL_POSE_QOS else (qos,)
+
+
+class SamePose:
+    """The same message seen by both pose subscriptions is taken once (by its stamp and pose)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._last: tuple | None = None
+
+    def seen(self, msg: Any) -> bool:
+        pose, frame = pose_of(msg)
+        key = (msg.header.stamp.sec, msg.header.stamp.nanosec, frame, pose.position.x, pose.position.y,
+               pose.orientation.z, pose.orientation.w)
+        with self._lock:
+            again, self._last = key == self._last, key
+        return again
 
 
 def pose_of(msg: Any) -> tuple[Pose, str]:

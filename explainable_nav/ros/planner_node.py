@@ -38,6 +38,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
+from rclpy.event_handler import SubscriptionEventCallbacks
 from std_msgs.msg import Header, String
 
 from explainable_nav.core.model import ModelError
@@ -126,6 +127,7 @@ class PlannerNode(ManagedNode):
         self._snapper: Snapper | None = None
         self._start = Start(self._start_param(self._p("start")))
         self._pose_errors = localisation.ErrorOnce()
+        self._same_pose = localisation.SamePose()
         self._goal: tuple[float, float] | None = None
         self._patrol: tuple[str, ...] = tuple(self._p("patrol"))
         self._solved: Solved | None = None
@@ -180,8 +182,13 @@ class PlannerNode(ManagedNode):
                                             callback_group=self._io))
         if self._p("pose_topic"):
             pose_class, pose_qos = localisation.pose_type(self._p("pose_type"))
-            self.serve(self.create_subscription(pose_class, self._p("pose_topic"), self._guard(self._on_pose, "pose"),
-                                                pose_qos, callback_group=self._io))
+            # AMCL's latched pose and a default-QoS publisher's both reach the node; the
+            # transient-local one's "incompatible QoS" with the latter is expected, not logged.
+            quiet = SubscriptionEventCallbacks(incompatible_qos=lambda event: None)
+            for qos in localisation.subscription_qos(pose_qos):
+                self.serve(self.create_subscription(pose_class, self._p("pose_topic"),
+                                                    self._guard(self._on_pose, "pose"), qos,
+                                                    callback_group=self._io, event_callbacks=quiet))
         queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
         warn, alive = self.get_logger().warning, self.context.ok
         for srv, name, what, handler in ((Explain, names.WHY_NOT, "why_not", self._on_why_not),
@@ -472,6 +479,8 @@ class PlannerNode(ManagedNode):
         """The robot's pose: the start of the next goal, and a re-plan of the current one from here
         when the robot left its announced route (:meth:`_off_route`). Not recorded (it may come at
         50 Hz): each request's record holds the start it was planned from."""
+        if self._same_pose.seen(msg):  # the other pose subscription's copy
+            return
         topic = self._topic("pose_topic")
         try:
             xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
