@@ -82,9 +82,10 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
 
 
 def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Policy]] | None = None,
-            history_names: Sequence[str] | None = None) -> NavCorrection:
+            history_names: Sequence[str] | None = None, applied: bool = True) -> NavCorrection:
     """Infer the new weights that make ``policy`` the plan and say what changed; with ``history``
-    (earlier plans of this run), also which of them the new weights would change."""
+    (earlier plans of this run), also which of them the new weights would change; ``applied``
+    False (a dry run): the words say what would change."""
     corr = infer_weights(problem.mdp, policy)
     chosen = corr.plan
     changed = None
@@ -102,7 +103,7 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     rivals = [route_difference(mdp, r.policy, policy, mine) for r in corr.rivals]
     nearest = route_difference(mdp, corr.nearest.policy, policy, mine) if corr.nearest is not None else None
     text = correction_text(mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING, rivals=rivals,
-                           nearest=nearest)
+                           nearest=nearest, applied=applied)
     return NavCorrection(corr, chosen, text, changed, tuple(rivals), nearest)
 
 

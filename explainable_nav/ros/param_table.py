@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from explainable_nav.core.limits import RANGES
+from explainable_nav.navigation.drive import DEFAULT_RESOLUTION
 from explainable_nav.navigation.roadmap import DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET
 from explainable_nav.ros import names
 from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES
@@ -172,6 +173,12 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         Param('profile_max_bytes', 'int', MAX_PROFILE_BYTES,
               'Largest profile file a CheckPreference request may name, in bytes',
               read_only=True, range=(1, 64 * 1024 * 1024)),
+        Param('path_resolution', 'double', DEFAULT_RESOLUTION,
+              "Metres between the poses of the action result's path (Nav2's planners: 0.05)",
+              range=(0.001, 10.0)),
+        Param('autostart', 'bool', True,
+              "Configure and activate at start-up; false: wait for a lifecycle manager's change_state "
+              "(configure, activate)", read_only=True),
         Param('record', 'bool', False, 'Record inputs and outputs to MCAP', read_only=True),
         Param('record_dir', 'string', 'explainable_nav_logs',
               'Directory of the MCAP files (one per run)',
@@ -192,6 +199,12 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         Param('markers.location_size', 'double', 0.3,
               "Size in metres of a location's area-kind shape",
               range=_bounds("marker_size")),
+        Param('path_resolution', 'double', DEFAULT_RESOLUTION,
+              "Metres between the poses of explainable_nav/path (Nav2's planners: 0.05)",
+              range=(0.001, 10.0)),
+        Param('autostart', 'bool', True,
+              "Configure and activate at start-up; false: wait for a lifecycle manager's change_state "
+              "(configure, activate)", read_only=True),
         Param('record', 'bool', False, 'Record inputs and outputs to MCAP', read_only=True),
         Param('record_dir', 'string', 'explainable_nav_logs',
               'Directory of the MCAP files (one per run)',

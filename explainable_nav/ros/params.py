@@ -103,6 +103,8 @@ def declare_row(node: Any, kind: str, name: str, default: Any = COMPUTED) -> Any
     from explainable_nav.ros.common import declare
 
     row = PARAMETERS[kind][name]
+    if node.has_parameter(name):  # declared by a base class (ManagedNode: autostart) before the node's loop
+        return node.get_parameter(name).value
     value = row.default if default is COMPUTED else default
     if value is COMPUTED:
         raise TypeError(f"{name}: its default is computed at start-up; pass it")
