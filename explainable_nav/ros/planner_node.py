@@ -541,10 +541,11 @@ class PlannerNode(ManagedNode):
             self._rebuilding = rebuild
             changed, self._changed_grids = self._changed_grids, set()
             grids = dict(self._grids)
-            req = self._requests.take()
             had_map = self._navmap
-            if req is not None and not rebuild and self._waiting_for_masks():
-                self._request, req = req, None  # planned once the masks (or the end of mask_wait) build the roadmap
+            if not rebuild and self._requests.peek() is not None and self._waiting_for_masks():
+                req = None  # left pending: planned once the masks (or the end of mask_wait) build the roadmap
+            else:
+                req = self._requests.take()
         replan = None
         if rebuild and self._rebuild(grids) and req is None:
             with self._lock:
