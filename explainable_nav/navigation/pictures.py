@@ -38,6 +38,8 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from explainable_nav.explain.verbalize import plan_caption, plan_names  # noqa: E402
+from explainable_nav.navigation import lattice_pictures as lp  # noqa: E402
+from explainable_nav.navigation.lattice_pictures import is_large  # noqa: E402
 from explainable_nav.navigation.wording import NAV_WORDING  # noqa: E402
 
 AREA_STYLE = {  # area kind value -> (marker, face colour)
@@ -98,14 +100,27 @@ def drawn_plans(facts: Any, legs: Sequence[Sequence[Leg]]) -> list[DrawnPlan]:
 def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str] | None = None,
            goal: str | None = None, waypoints: Sequence[str] = (), overlay: bool = False,
            title: str | None = None, labels: bool = True, greyed: Sequence[DrawnPlan] = (),
-           highlight: Sequence[tuple[str, str]] = (), gone: Any = None) -> Figure:
+           highlight: Sequence[tuple[str, str]] = (), gone: Any = None, grid: Any = None,
+           area_mask: Any = None, density_mask: Any = None, roadmap: Any = None) -> Figure:
     """A figure of ``plans`` on ``navmap``: a panel per plan, or one panel if ``overlay``.
 
     A patrol has no ``goal``: give its ``waypoints`` (ringed and numbered in visiting order).
     A change of plan: ``greyed`` plans (the old route) are drawn grey under every panel's plans,
     ``highlight`` corridors (changed on the old route) in red; ``gone`` is the old map, whose
     locations the old route or a removed corridor may need where the new map lost them.
+
+    A large map (more than :data:`~explainable_nav.navigation.lattice_pictures.MAX_DRAWN_LOCATIONS`
+    locations) or one given its occupancy ``grid`` (a :class:`~explainable_nav.navigation.roadmap.Grid`)
+    is drawn as a floor plan (:mod:`~explainable_nav.navigation.lattice_pictures`): the grid as the
+    background, ``area_mask`` / ``density_mask`` as translucent overlays read with ``roadmap``'s
+    (:class:`~explainable_nav.navigation.roadmap.RoadmapParams`) threshold and class values, each
+    plan as one line.
     """
+    if grid is not None or is_large(navmap):
+        _check_plans(navmap, plans, start, goal, waypoints, greyed, gone)
+        return _render_large(navmap, plans, start=start, goal=goal, waypoints=waypoints, overlay=overlay,
+                             title=title, greyed=greyed, highlight=highlight, gone=gone, grid=grid,
+                             area_mask=area_mask, density_mask=density_mask, roadmap=roadmap)
     if not plans:
         raise ValueError("plans: nothing to draw; give at least one plan")
     locs = {loc.id: loc for loc in navmap.locations}
@@ -164,6 +179,121 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     if title:
         fig.suptitle(title, fontsize=11)
     return fig
+
+
+def _check_plans(navmap, plans, start, goal, waypoints, greyed, gone) -> None:
+    """The checks :func:`render` makes of its arguments, for the large-map drawing."""
+    if not plans:
+        raise ValueError("plans: nothing to draw; give at least one plan")
+    known = set(navmap.graph) | (set(gone.graph) if gone is not None else set())
+    for p in greyed:
+        for leg in p.legs:
+            for end in (leg.a, leg.b):
+                if end not in known:
+                    raise ValueError(f"old plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
+    starts = [start] if isinstance(start, str) else list(start or [])
+    for which, ids in (("start", starts), ("goal", [goal] if goal else []), ("waypoints", list(waypoints))):
+        for i in ids:
+            if i not in navmap.graph:
+                raise ValueError(f"{which}: unknown location '{i}'")
+    for p in plans:
+        for leg in p.legs:
+            for end in (leg.a, leg.b):
+                if end not in navmap.graph:
+                    raise ValueError(f"plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
+
+
+def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints, overlay: bool, title,
+                  greyed, highlight, gone, grid, area_mask, density_mask, roadmap) -> Figure:
+    """A large map as a floor plan: background, overlays, one line per plan (see lattice_pictures)."""
+    from explainable_nav.navigation.roadmap import RoadmapParams
+
+    params = roadmap or RoadmapParams()
+    locs = {loc.id: loc for loc in navmap.locations}
+    every = {**({loc.id: loc for loc in gone.locations} if gone is not None else {}), **locs}
+    starts = [start] if isinstance(start, str) else list(start or [])
+    xs = [loc.x for loc in every.values()]
+    ys = [loc.y for loc in every.values()]
+    box = (min(xs), max(xs), min(ys), max(ys))
+    if grid is not None and (known := lp.known_box(grid)) is not None:
+        box = (min(box[0], known[0]), max(box[1], known[1]), min(box[2], known[2]), max(box[3], known[3]))
+    span = max(box[1] - box[0], box[3] - box[2], 1e-9)
+    pad = span * 0.02
+    box = (box[0] - pad, box[1] + pad, box[2] - pad, box[3] + pad)
+    speeds = sorted({leg.speed for p in plans for leg in p.legs})
+    full = speeds[-1] if speeds else None
+    slow = any(leg.speed < full for p in plans for leg in p.legs) if full is not None else False
+    # Every image is made once and drawn in each panel.
+    masks = [(m, classes, palette, gid) for m, classes, palette, gid in (
+        (area_mask, params.area_values, lp.AREA_OVERLAY, "mask-area"),
+        (density_mask, params.density_values, lp.DENSITY_OVERLAY, "mask-density")) if m is not None]
+    if grid is not None:
+        layers = [lp.background_layer(grid, int(params.occupied_threshold), [m[:3] for m in masks])]
+    else:
+        layers = [lp.mask_layer(*m) for m in masks]
+    if area_mask is None and (own := lp.location_area_layer(list(locs.values()))) is not None:
+        layers.append(own)
+    segments = {} if density_mask is not None else lp.corridor_segments(navmap, locs, everything=grid is None)
+    shown = {c for layer in layers for c in layer.shows} | set(segments)
+    areas = {a for a in shown if a in lp.AREA_OVERLAY}
+    densities = {d for d in shown if d in lp.DENSITY_OVERLAY}
+    groups = lp.legend_handles(grid is not None, areas, densities, plans, slow, overlay or len(plans) == 1)
+    if greyed or highlight:
+        groups.append(_change_legend(bool(greyed), bool(highlight)))
+    n = 1 if overlay else len(plans)
+    w, h = _panel_size((box[1] - box[0]) / (box[3] - box[2]))
+    titles = [] if overlay else [_panel_title(p, w) for p in plans]
+    title_lines = max((t.count("\n") + 1 for t in titles), default=0)
+    legend_lines = max(sum(_label(hd).count("\n") + 1 for hd in g) for g in groups)
+    fig, axes = _layout(n, w, h, len(groups), legend_lines, title_lines, bool(title))
+    for i, ax in enumerate(axes):
+        for layer in layers:
+            layer.draw(ax)
+        lp.draw_corridors(ax, segments)
+        if highlight:
+            segs = [((every[a].x, every[a].y), (every[b].x, every[b].y)) for a, b in highlight
+                    if a in every and b in every]
+            from matplotlib.collections import LineCollection
+
+            ax.add_collection(LineCollection(segs, colors=HIGHLIGHT, linewidths=9, alpha=0.45, zorder=1.5,
+                                             gid="changed-corridor"))
+        for p in greyed:
+            pts = [(every[g.a].x, every[g.a].y) for g in p.legs[:1]] + [(every[g.b].x, every[g.b].y) for g in p.legs]
+            if pts:
+                ax.plot(*zip(*pts), color=GREYED, lw=5, ls=(0, (2.5, 1.5)), alpha=0.8, zorder=2, gid="old-route")
+        shown = list(enumerate(plans)) if overlay else [(i, plans[i])]
+        if not overlay and i > 0:  # the solution, for comparison, under each alternative
+            lp.draw_route(ax, plans[0], locs, 0, reference=True)
+        for k, p in shown:
+            lp.draw_route(ax, p, locs, k, full=full)
+        lp.draw_ends(ax, locs, starts, goal, list(waypoints))
+        lp.scale_bar(ax, box)
+        if not overlay:
+            ax.set_title(titles[i], fontsize=9.5, loc="left")
+        ax.set_xlim(box[0], box[1])
+        ax.set_ylim(box[2], box[3])
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+    rows = max(map(len, groups))
+    handles = [hd for g in groups for hd in g + [_blank()] * (rows - len(g))]
+    fig.legend(handles=handles, loc="lower center", ncol=len(groups), fontsize=8.5, frameon=False,
+               columnspacing=1.5, bbox_to_anchor=(0.5, 0.0))
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return fig
+
+
+def render_png(navmap: Any, plans: Sequence[DrawnPlan], dpi: float = 100, **kwargs: Any) -> bytes:
+    """The PNG bytes of :func:`render` ``(navmap, plans, **kwargs)`` (for pages that embed a picture)."""
+    import io
+
+    fig = render(navmap, plans, **kwargs)
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    return buf.getvalue()
 
 
 MAX_PANEL_WIDTH = 7.0
