@@ -39,18 +39,34 @@ def policy_references(contrast: Contrast, style: str) -> Callable[[Plan], str]:
 
 
 def explain(problem: NavProblem, order: tuple[str, ...] | None = None, style: str = "paper",
-            contrast: Contrast | None = None) -> NavExplanation:
-    """Solve, contrast and (when the verbaliser is installed) put it in words."""
+            contrast: Contrast | None = None, regions: Any = None) -> NavExplanation:
+    """Solve, contrast and (when the verbaliser is installed) put it in words.
+
+    On a lattice roadmap, or given ``regions`` (:class:`~explainable_nav.navigation.regions.Regions`),
+    the paper style tells routes in words and intrusiveness in metres
+    (:mod:`~explainable_nav.navigation.lattice_facts`)."""
     contrast = contrast or contrast_for(problem, order)
     try:
         from explainable_nav.explain.facts import ExplanationFacts
         from explainable_nav.explain.verbalize import verbalize
-        from explainable_nav.navigation.wording import NAV_WORDING
+        from explainable_nav.navigation.wording import LATTICE_WORDING, NAV_WORDING
     except ImportError:
         return NavExplanation(problem, contrast, None, None)
-    facts = ExplanationFacts.from_contrast(contrast, values=problem.values, per=problem.per,
-                                           describe=policy_references(contrast, style))
-    return NavExplanation(problem, contrast, facts, verbalize(facts, style=style, wording=NAV_WORDING))
+    from explainable_nav.navigation import lattice_facts as lf
+
+    lattice = style == "paper" and lf.is_lattice(problem.nav)
+    words = style == "paper" and (lattice or regions is not None)
+    values = problem.values
+    if lattice:
+        def values(plan: Plan) -> tuple[dict, dict]:
+            qa, events = problem.values(plan)
+            return qa, lf.metre_events(problem, plan, events)
+    describe = lf.describer(problem, contrast, regions) if words else policy_references(contrast, style)
+    facts = ExplanationFacts.from_contrast(contrast, values=values, per=problem.per, describe=describe)
+    text = verbalize(facts, style=style, wording=LATTICE_WORDING if lattice else NAV_WORDING)
+    if words:
+        text = lf.with_sentence(text, lf.avoided_sentence(problem, contrast, regions))
+    return NavExplanation(problem, contrast, facts, text)
 
 
 def plan_json(problem: NavProblem, plan: Plan) -> dict:

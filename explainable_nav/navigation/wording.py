@@ -43,3 +43,8 @@ CHANGE_WORDS: dict[str, str] = {
 CHANGE_VALUES: dict[str, str] = {"clear": "clear", "sparse": "partly blocked by obstacles",
                                  "dense": "dense with obstacles"}
 NAV_WORDING = Wording(NUMBER_FORMATS, VOCABULARY, CHANGE_WORDS, CHANGE_VALUES)
+# On a lattice roadmap an intrusiveness level counts metres driven in its kind of area, not lattice
+# points (navigation.lattice_facts.metre_events): "somewhat intrusive for 25 metres".
+LATTICE_WORDING = Wording(NUMBER_FORMATS, {**VOCABULARY, "intrusiveness": {"occurrence": "metre",
+                                                                         "preposition": "for"}},
+                          CHANGE_WORDS, CHANGE_VALUES)

@@ -1,0 +1,216 @@
+"""Words on a lattice roadmap: routes as places and turns, intrusiveness in metres, alternatives by how
+they differ, and what the masks make the route avoid; with and without a regions layer.
+
+Checked against independent computations: the region each route point lies in by the floor's own
+rectangles (not the polygon code), the metres by summing the corridors along the plan's states,
+the shortest way by networkx's Dijkstra.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import networkx as nx
+import numpy as np
+import pytest
+import yaml
+
+from explainable_nav.navigation import route_words as rw
+from explainable_nav.navigation.builder import build
+from explainable_nav.navigation.explanation import explain
+from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.lattice_facts import is_lattice, route_ids
+from explainable_nav.navigation.map import MapError
+from explainable_nav.navigation.profiles import Price, PriceProfile
+from explainable_nav.navigation.regions import Regions, load_regions
+from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
+import floor_plan
+from floor_plan import floor, regions_yaml
+
+PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(3)})
+
+
+@pytest.fixture(scope="module")
+def nav():
+    occ, area, dens = floor(0.25)
+    return build_roadmap(occ, RoadmapParams(spacing=1.0), area, dens)
+
+
+@pytest.fixture(scope="module")
+def regions():
+    return Regions.from_data(yaml.safe_load(regions_yaml()))
+
+
+@pytest.fixture(scope="module")
+def north(nav):
+    """Office 1 to office 4: the corridor (slow, no private area) against the rooms' side doors."""
+    problem = build(nav, Mission("goal", PROFILE, "(5, 40)", "(80, 40)"))
+    return problem, explain(problem).contrast
+
+
+def room_of(x: float, y: float) -> str | None:
+    """The floor's own layout, independent of the polygon code."""
+    lo, hi = floor_plan.CORRIDOR
+    if lo < y < hi:
+        return "west corridor" if x < 30 else "middle corridor" if x < 55 else "east corridor"
+    names = floor_plan.NORTH if y >= hi else floor_plan.SOUTH
+    for name, x0, x1 in zip(names, floor_plan.ROOM_XS, floor_plan.ROOM_XS[1:]):
+        if x0 <= x < x1:
+            return name
+    return None
+
+
+def _collapse(names):
+    out = []
+    for n in names:
+        if n is not None and (not out or out[-1] != n):
+            out.append(n)
+    return out
+
+
+def _route(problem, plan):
+    ids = route_ids(problem.mdp, plan.policy)
+    return ids, [(problem.nav.location(i).x, problem.nav.location(i).y) for i in ids]
+
+
+def test_a_lattice_is_recognised_and_the_study_floor_is_not(nav):
+    from explainable_nav.navigation.map import Location, NavMap
+
+    assert is_lattice(nav)
+    assert not is_lattice(NavMap.build([Location("L1", 0, 0), Location("L2", 1, 0)], []))
+
+
+def test_routes_are_told_by_regions_and_turns_not_coordinates(north, regions):
+    problem, contrast = north
+    text = explain(problem, contrast=contrast, regions=regions).text
+    assert "=>" not in text and "->" not in text
+    assert not re.search(r"\(\d+, \d+\) [-=]>", text)
+    ids, pts = _route(problem, contrast.solution)
+    expected = _collapse(room_of(x, y) for x, y in pts)
+    assert expected[0] == "office 1" and expected[-1] == "office 4"
+    first = text.split("\n\n")[0]
+    told = first[first.index("policy (") + 8:]
+    # every region the route passes is named, in the order it passes them
+    at = [told.index(n) for n in expected]
+    assert at == sorted(at), (expected, told)
+    length = sum(problem.nav.corridor(a, b).length for a, b in zip(ids, ids[1:]))
+    assert f"({length:.0f} m)" in told
+
+
+def test_an_alternative_is_told_by_the_regions_it_uses_instead(north, regions):
+    problem, contrast = north
+    assert contrast.alternatives, "the floor's mission has a tradeoff"
+    text = explain(problem, contrast=contrast, regions=regions).text
+    sol = set(_collapse(room_of(*p) for p in _route(problem, contrast.solution)[1]))
+    for k, alt in enumerate(contrast.alternatives, start=1):
+        theirs = _collapse(room_of(*p) for p in _route(problem, alt.plan)[1])
+        extra = [n for n in dict.fromkeys(theirs) if n not in sol]
+        para = text.split("\n\n")[k]
+        assert extra and f"it goes through {extra[0]}" in para or f"it also goes through {extra[0]}" in para
+
+
+def test_intrusiveness_on_a_lattice_is_in_metres_both_criteria(nav):
+    for mission in (Mission("goal", PROFILE, "(5, 40)", "(80, 40)"),
+                    Mission("patrol", PROFILE, "(5, 10)", None, ("(5, 10)", "(80, 40)"))):
+        problem = build(nav, mission)
+        ex = explain(problem)
+        ids, _ = _route(problem, ex.contrast.solution)
+        semi = sum(problem.nav.corridor(a, b).length for a, b in zip(ids, ids[1:])
+                   if problem.nav.location(b).area.value == "semi-private")
+        # the route walked is the plan the numbers are of: its arrivals are the planner's count
+        arrivals = sum(1 for b in ids[1:] if problem.nav.location(b).area.value == "semi-private")
+        _, events = problem.values(ex.contrast.solution)
+        assert math.isclose(events["intrusiveness"]["somewhat-intrusive"], arrivals, abs_tol=1e-6)
+        first = ex.text.split("\n\n")[0]
+        assert f"somewhat intrusive for {semi:.0f} metres" in first
+        assert "locations" not in first
+        if mission.is_patrol:
+            assert first.count("Per patrol round") == 1
+
+
+def test_the_xplanning_style_keeps_the_per_location_counts(north):
+    problem, contrast = north
+    text = explain(problem, contrast=contrast, style="xplanning").text
+    assert "locations (" in text and "metres" not in text
+
+
+def test_without_regions_places_are_corners_headings_and_metres(north):
+    problem, contrast = north
+    text = explain(problem, contrast=contrast).text
+    first = text.split("\n\n")[0]
+    assert "from the north-west corner of the map (5, 40)" in first
+    assert "to the north-east corner (80, 40)" in first
+    runs = re.findall(r"(\d+(?:\.\d)?) m (east|west|north|south|north-east|north-west|south-east|south-west)\b", first)
+    assert 2 <= len(runs) <= rw.MAX_RUNS
+    _, pts = _route(problem, contrast.solution)
+    # the runs add up to the straight-line pieces of the route: no longer than the route, not much shorter
+    total = sum(float(m) for m, _ in runs)
+    assert total <= rw.route_length(pts) + 0.5 * len(runs) and total >= 0.85 * rw.route_length(pts)
+    alt = text.split("\n\n")[1]
+    assert "it leaves my route at" in alt and "rejoins it at" in alt
+
+
+def test_the_route_avoided_at_no_cost_is_said_with_the_shortest_way(north, regions):
+    problem, contrast = north
+    nav = problem.nav
+    ids, _ = _route(problem, contrast.solution)
+    short = nx.dijkstra_path(nav.graph, ids[0], ids[-1], weight=lambda u, v, d: d["corridor"].length)
+    diff = sum(nav.corridor(a, b).length for a, b in zip(ids, ids[1:])) - \
+        sum(nav.corridor(a, b).length for a, b in zip(short, short[1:]))
+    assert diff > 1
+    private = sum(nav.corridor(a, b).length for a, b in zip(short, short[1:])
+                  if nav.location(b).area.value == "private")
+    for r, named in ((None, None), (regions, "lab 3")):
+        first = explain(problem, contrast=contrast, regions=r).text.split("\n\n")[0]
+        assert f"which the shortest way, {diff:.0f} m shorter, passes through." in first
+        assert f"{private:.0f} m of private area" in first
+        if named:
+            assert "My route keeps out of" in first and named in first
+
+
+def test_no_avoid_sentence_when_the_plan_is_the_shortest_way(nav, regions):
+    problem = build(nav, Mission("goal", PROFILE, "(5, 10)", "(80, 10)"))
+    text = explain(problem, regions=regions).text
+    assert "no tradeoff to explain" in text and "keeps out of" not in text
+    assert "from the store room, through the kitchen and the loading dock" in text
+
+
+def test_turns_and_headings():
+    assert rw.compass(1, 0) == "east" and rw.compass(-1, 1) == "north-west" and rw.compass(0, -2) == "south"
+    assert rw.turn(0.0, math.pi / 2) == "left" and rw.turn(0.0, -math.pi / 2) == "right"
+    assert rw.turn(0.0, math.radians(20)) is None and rw.turn(0.0, math.pi) == "back"
+    stair = [(i // 2 + i % 2, i // 2) for i in range(11)]  # a lattice staircase towards the north-east
+    assert len(rw.runs(stair)) == 1
+    assert rw.place(0, 0, (0, 0, 9, 9)) == "the south-west corner" and rw.place(4.5, 4.5, (0, 0, 9, 9)) == "the middle"
+
+
+def test_regions_from_a_label_mask(tmp_path):
+    from PIL import Image
+
+    img = np.zeros((10, 20), dtype=np.uint8)  # row 0 is the top (+y edge), as map_server reads images
+    img[:5, 10:] = 3  # the north-east quarter
+    Image.fromarray(img).save(tmp_path / "labels.pgm")
+    (tmp_path / "regions.yaml").write_text("label_mask: labels.pgm\nresolution: 0.5\norigin: [-5, 0, 0]\n"
+                                           "names: {3: lab 3}\n")
+    r = load_regions(tmp_path / "regions.yaml")
+    # 20 x 10 pixels of 0.5 m from (-5, 0): x -5..5, y 0..5; the NE quarter is x 0..5, y 2.5..5
+    assert r.names_at([1, 1, -1, 4.9], [4, 1, 4, 4.9]) == ["lab 3", None, None, "lab 3"]
+
+
+@pytest.mark.parametrize("text, field", [
+    ("regions: []", "regions.regions"),
+    ("regions: [{polygon: [[0, 0], [1, 0], [1, 1]]}]", "regions[0].name"),
+    ("regions: [{name: a, polygon: [[0, 0], [1, 0]]}]", "regions[0].polygon"),
+    ("regions: [{name: a, polygon: [[0, 0], [1, x], [1, 1]]}]", "regions[0].polygon"),
+    ("label_mask: nope.pgm\nresolution: 1\nnames: {1: a}", "label_mask"),
+    ("[1, 2]", "--regions: expected a mapping"),
+])
+def test_bad_regions_files_are_one_clear_line(tmp_path, text, field):
+    path = tmp_path / "r.yaml"
+    path.write_text(text)
+    with pytest.raises(MapError, match=re.escape(field)) as err:
+        load_regions(path)
+    assert "\n" not in str(err.value)
+    with pytest.raises(MapError, match="no regions file"):
+        load_regions(tmp_path / "missing.yaml")
