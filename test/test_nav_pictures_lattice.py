@@ -8,6 +8,8 @@ absence of per-location markers, each route as one line through its waypoints.
 
 from __future__ import annotations
 
+import math
+
 import networkx as nx
 import numpy as np
 import pytest
@@ -103,17 +105,22 @@ def test_locations_are_not_drawn_one_by_one(world):
             assert len(ax.texts) <= 4  # Start, Goal, the scale bar's length
 
 
-def test_without_a_grid_the_corridors_and_areas_are_one_artist_each(world):
+def test_without_a_grid_the_roadmap_is_the_floor_plan_one_cell_per_location(world):
     nav, *_ = world
     fig = render(nav, _plans(nav)[:1], start="(5, 40)")
     ax = fig.axes[0]
-    (clear,) = _gid(ax, "corridors-clear")
-    assert isinstance(clear, LineCollection)
-    n_clear = sum(1 for c in nav.corridors if c.density.value == "clear")
-    assert len(clear.get_segments()) == n_clear
-    (areas,) = _gid(ax, "areas")
-    assert isinstance(areas, AxesImage)
-    assert np.asarray(areas.get_array())[..., 3].max() > 0  # the offices and the lab show
+    (img,) = _gid(ax, "lattice")
+    assert isinstance(img, AxesImage) and not _gid(ax, "corridors-")
+    a = lp.OVERLAY_ALPHA
+    free = np.array([255.0, 255, 255])
+    lab = free * (1 - a) + np.array(to_rgba(lp.AREA_OVERLAY["private"])[:3]) * 255 * a
+    assert np.allclose(_pixel(img, 50, 40), lab, atol=2)  # a location in lab 3
+    assert np.allclose(_pixel(img, 10, 10), free, atol=1)  # a location in the store room
+    assert "(40, 10)" not in nav.graph and np.allclose(_pixel(img, 40, 10), [200, 200, 200], atol=1)  # the pillar
+    # one lattice cell per metre: the image spans the locations' x and y, half a cell beyond
+    xs = [loc.x for loc in nav.locations]
+    left, right, _, _ = img.get_extent()
+    assert math.isclose(left, min(xs) - 0.5) and math.isclose(right, max(xs) + 0.5)
 
 
 def test_each_route_is_one_line_through_its_waypoints_the_alternative_dashed(world):

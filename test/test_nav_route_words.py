@@ -214,3 +214,36 @@ def test_bad_regions_files_are_one_clear_line(tmp_path, text, field):
     assert "\n" not in str(err.value)
     with pytest.raises(MapError, match="no regions file"):
         load_regions(tmp_path / "missing.yaml")
+
+
+@pytest.fixture(scope="module")
+def lattice_files(nav, tmp_path_factory):
+    from explainable_nav.navigation.formats import dump_yaml_map
+
+    d = tmp_path_factory.mktemp("lattice")
+    (d / "floor.yaml").write_text(dump_yaml_map(nav))
+    (d / "regions.yaml").write_text(regions_yaml())
+    (d / "mission.yaml").write_text('mission: goal\nmap: floor.yaml\nstart: "(5, 40)"\ngoal: "(80, 40)"\n'
+                                    "profile:\n  prices:\n    travel_time: {cost: 1, per: 1}\n"
+                                    "    collision: {cost: 10, per: 0.1}\n    intrusiveness: {cost: 3, per: 1}\n")
+    return d
+
+
+def test_cli_explain_and_render_take_a_regions_file(lattice_files, capsys, tmp_path):
+    from explainable_nav.cli import main
+
+    d = lattice_files
+    assert main(["explain", "--mission", str(d / "mission.yaml"), "--regions", str(d / "regions.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert "from office 1" in out and "into office 4" in out and "=>" not in out
+    assert main(["explain", "--mission", str(d / "mission.yaml")]) == 0
+    assert "north-west corner of the map" in capsys.readouterr().out
+    png = tmp_path / "floor.png"
+    assert main(["render", "--mission", str(d / "mission.yaml"), "--regions", str(d / "regions.yaml"),
+                 "--overlay", "--out", str(png)]) == 0
+    assert png.read_bytes().startswith(b"\x89PNG")
+    capsys.readouterr()
+    (tmp_path / "bad.yaml").write_text("regions: [{name: a}]\n")
+    assert main(["explain", "--mission", str(d / "mission.yaml"), "--regions", str(tmp_path / "bad.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--regions.regions[0].polygon" in err

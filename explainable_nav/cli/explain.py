@@ -20,7 +20,7 @@ import argparse
 import json
 from typing import Any
 
-from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
+from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, add_regions_arg, load_problem, load_regions_arg
 from explainable_nav.navigation.explanation import explain, explanation_json, plan_json
 from explainable_nav.navigation.profiles import parse_order
 
@@ -31,6 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Plan a navigation mission, find one Pareto-optimal alternative per QA and explain "
                     "in words why the robot chose its plan.")
     add_problem_args(p)
+    add_regions_arg(p)
     p.add_argument("--style", choices=("paper", "xplanning"), default="paper",
                    help="wording: 'paper' (default) or the original's stored texts ('xplanning')")
     add_order_arg(p)
@@ -41,7 +42,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     order = parse_order(args.order) if args.order else None
     problem = load_problem(args)
-    ex = explain(problem, order, style=args.style)
+    ex = explain(problem, order, style=args.style, regions=load_regions_arg(args))
     if args.json:
         print(json.dumps(explanation_json(ex), indent=2, allow_nan=False))
     elif ex.text is not None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants
@@ -16,6 +17,20 @@ def add_problem_args(p: argparse.ArgumentParser, mission_help: str = "mission fi
                    "(default: the embedded config/missions/default.yaml)")
     p.add_argument("--domain", metavar="DOMAIN", help="domain constants YAML (default: the embedded "
                    "config/domain.yaml, else the original's values)")
+
+
+def add_regions_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--regions", metavar="FILE", help="regions file: named places of the map (YAML of named "
+                   "polygons, or a label mask with names; docs/regions.md) that routes are told in")
+
+
+def load_regions_arg(args: argparse.Namespace) -> Any:
+    """The ``--regions`` file's :class:`~explainable_nav.navigation.regions.Regions`, or None."""
+    if not getattr(args, "regions", None):
+        return None
+    from explainable_nav.navigation.regions import load_regions
+
+    return load_regions(args.regions, "--regions")
 
 
 def add_order_arg(p: argparse.ArgumentParser) -> None:

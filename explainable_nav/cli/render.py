@@ -18,7 +18,7 @@ from typing import Any
 from explainable_nav.cli import UserError
 from explainable_nav.core.documents import exists, is_dir, is_file
 from explainable_nav.core.limits import check_number
-from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
+from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, add_regions_arg, load_problem, load_regions_arg
 from explainable_nav.navigation.pictures import FORMATS, DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.policy_io import plan_steps
@@ -31,6 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Plan a navigation mission, find its alternatives and draw them on the map: "
                     "one panel per plan with its QA values, and a legend.")
     add_problem_args(p)
+    add_regions_arg(p)
     p.add_argument("--out", required=True, metavar="FILE", help="output picture, .png or .svg")
     add_order_arg(p)
     p.add_argument("--overlay", action="store_true", help="draw every plan on one map, a colour per plan")
@@ -85,7 +86,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _plans_figure(args: argparse.Namespace) -> Any:
     problem = load_problem(args)
-    ex = explain(problem, parse_order(args.order) if args.order else None)
+    regions = load_regions_arg(args)
+    ex = explain(problem, parse_order(args.order) if args.order else None, regions=regions)
     contrast, mission = ex.contrast, problem.mission
     plans = [contrast.solution] + [a.plan for a in contrast.alternatives]
     panels = drawn_plans(ex.facts, [legs_from_steps(plan_steps(problem.mdp, p.policy)) for p in plans])
@@ -94,9 +96,10 @@ def _plans_figure(args: argparse.Namespace) -> Any:
     if mission.is_patrol:
         loop = " → ".join(mission.waypoints + mission.waypoints[:1])
         title = f"{mission.name or 'patrol'}: {loop}, repeated"
-        fig = render(problem.nav, panels, waypoints=mission.waypoints, overlay=args.overlay, title=title)
+        fig = render(problem.nav, panels, waypoints=mission.waypoints, overlay=args.overlay, title=title,
+                     regions=regions)
     else:
         title = f"{mission.name or 'mission'}: {mission.start} → {mission.goal}"
         fig = render(problem.nav, panels, start=mission.start, goal=mission.goal, overlay=args.overlay,
-                     title=title)
+                     title=title, regions=regions)
     return fig

@@ -7,9 +7,10 @@ circles, so a large map is drawn as a person reads a floor plan:
 - the occupancy grid as the background image (free white, occupied black, unknown grey), in the
   map frame: ``imshow`` with ``origin="lower"`` and the grid's extent (origin + cells x resolution);
 - the area and density masks as translucent overlays, blended into that image where they are read
-  (a mask may have its own resolution and origin); without a grid, each mask is its own image;
-  without a mask, the locations' own area kinds painted on a lattice-spaced image, and corridors
-  with obstacles as one line collection;
+  (a mask may have its own resolution and origin); without a grid, the roadmap itself is the floor
+  plan: a lattice-spaced image, free where a location is, tinted by its area and obstacles; over
+  a grid without masks, the locations' area kinds as a translucent lattice image and the
+  corridors with obstacles as one line collection;
 - each plan as one line through its waypoints: the solution solid, each alternative dashed in a
   colour of its own, all named in the legend; slower legs under a light halo; start and goal
   marked and labelled.
@@ -45,7 +46,8 @@ DENSITY_OVERLAY = {"sparse": "#b08850", "dense": "#6b4210"}
 OVERLAY_ALPHA = 0.38
 REFERENCE = "#777777"  # the solution under an alternative's panel
 BACKGROUND = ListedColormap(["#c8c8c8", "#ffffff", "#1a1a1a"])  # unknown, free, occupied
-WORDS = {"free": "free space", "occupied": "wall / obstacle", "unknown": "unknown",
+WORDS = {"location": "free (roadmap locations)", "no location": "no location (wall, unknown)",
+         "free": "free space", "occupied": "wall / obstacle", "unknown": "unknown",
          "semi-private": "semi-private area", "private": "private area",
          "sparse": "sparse obstacles", "dense": "dense obstacles", "slow": "slower speed",
          "start": "Start", "goal": "Goal"}
@@ -184,25 +186,58 @@ def lattice_spacing(xs: np.ndarray, ys: np.ndarray) -> float:
     return float(min((g.min() for g in gaps if g.size), default=1.0))
 
 
-def location_area_layer(locations: Sequence[Any]) -> Layer | None:
-    """Without an area mask: each location's area kind painted on an image with the lattice's
-    spacing as its cell (one artist for any number of locations); None when all are public."""
-    kinds = [str(getattr(loc.area, "value", loc.area)) for loc in locations]
-    shown = {k for k in kinds if k in AREA_OVERLAY}
-    if not shown:
-        return None
+def _lattice_cells(locations: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, float, float, float]:
+    """(rows, cols, spacing, x0, y0): each location's cell on an image with the lattice's spacing."""
     xs = np.array([loc.x for loc in locations])
     ys = np.array([loc.y for loc in locations])
     s = lattice_spacing(xs, ys)
     x0, y0 = xs.min() - s / 2, ys.min() - s / 2
-    cols = np.floor((xs - x0) / s).astype(int)
-    rows = np.floor((ys - y0) / s).astype(int)
+    return np.floor((ys - y0) / s).astype(int), np.floor((xs - x0) / s).astype(int), s, x0, y0
+
+
+def location_area_layer(locations: Sequence[Any]) -> Layer | None:
+    """Over a grid without an area mask: each location's area kind painted translucently on an image
+    with the lattice's spacing as its cell (one artist for any number of locations); None when all
+    are public."""
+    kinds = [str(getattr(loc.area, "value", loc.area)) for loc in locations]
+    shown = {k for k in kinds if k in AREA_OVERLAY}
+    if not shown:
+        return None
+    rows, cols, s, x0, y0 = _lattice_cells(locations)
     names = ["public", *AREA_OVERLAY]
     img = np.zeros((rows.max() + 1, cols.max() + 1), dtype=np.int8)
     code = np.array([names.index(k) if k in names else 0 for k in kinds], dtype=np.int8)
     np.maximum.at(img, (rows, cols), code)
     return _overlay(img, [None, *AREA_OVERLAY.values()], (x0, x0 + img.shape[1] * s, y0, y0 + img.shape[0] * s),
                     "areas", shown)
+
+
+def lattice_layer(navmap: Any) -> Layer:
+    """Without a grid: the roadmap itself as the floor plan, one lattice cell per location: free
+    (white) where a location is, grey where none is (walls, unknown), each cell blended with its
+    location's area colour and with the densest obstacles of its corridors."""
+    locations = navmap.locations
+    rows, cols, s, x0, y0 = _lattice_cells(locations)
+    h, w = rows.max() + 1, cols.max() + 1
+    base = np.array([to_rgba(c)[:3] for c in BACKGROUND.colors]) * 255
+    rgb = np.tile(base[0], (h, w, 1))
+    rgb[rows, cols] = base[1]
+    index = {loc.id: k for k, loc in enumerate(locations)}
+    rank = {"clear": 0, "sparse": 1, "dense": 2}
+    dens = np.zeros(len(locations), dtype=np.int8)
+    for c in navmap.corridors:
+        r = rank.get(str(getattr(c.density, "value", c.density)), 0)
+        for end in (c.a, c.b):
+            dens[index[end]] = max(dens[index[end]], r)
+    kinds = np.array([str(getattr(loc.area, "value", loc.area)) for loc in locations])
+    shows: set[str] = set()
+    for name, colour, on in [(k, AREA_OVERLAY[k], kinds == k) for k in AREA_OVERLAY] + \
+            [(d, DENSITY_OVERLAY[d], dens == rank[d]) for d in DENSITY_OVERLAY]:
+        if on.any():
+            shows.add(name)
+            cell = (rows[on], cols[on])
+            rgb[cell] = rgb[cell] * (1 - OVERLAY_ALPHA) + np.array(to_rgba(colour)[:3]) * 255 * OVERLAY_ALPHA
+    return Layer(np.round(rgb).astype(np.uint8), (x0, x0 + w * s, y0, y0 + h * s), "lattice", frozenset(shows))
 
 
 def corridor_segments(navmap: Any, locs: Mapping[str, Any], everything: bool) -> dict[str, list]:
@@ -220,9 +255,9 @@ def corridor_segments(navmap: Any, locs: Mapping[str, Any], everything: bool) ->
 def draw_corridors(ax, by: Mapping[str, list]) -> None:
     """:func:`corridor_segments` as line collections, one artist per density."""
     for d, segs in by.items():
-        colour, lw = (DENSITY_OVERLAY[d], 2.5) if d in DENSITY_OVERLAY else ("#b0b0b0", 0.5)
+        colour, lw = (DENSITY_OVERLAY[d], 2.0) if d in DENSITY_OVERLAY else ("#b0b0b0", 0.5)
         ax.add_collection(LineCollection(segs, colors=colour, linewidths=lw, zorder=1,
-                                         alpha=0.8 if d in DENSITY_OVERLAY else 1.0, gid=f"corridors-{d}"))
+                                         alpha=0.55 if d in DENSITY_OVERLAY else 1.0, gid=f"corridors-{d}"))
 
 
 def waypoints_of(plan: Any) -> list[str]:
@@ -273,12 +308,16 @@ def draw_ends(ax, locs: Mapping[str, Any], starts: Sequence[str], goal: str | No
 
 def legend_handles(background: bool, areas: set[str], densities: set[str], plans: Sequence[Any],
                    slow: bool, overlay: bool = True) -> list[list]:
-    """Legend columns: the map's key (free, walls, areas, obstacles), then the plans (with their
+    """Legend columns: the map's key (free, walls, areas, obstacles; ``background``: drawn from the
+    occupancy grid, else from the roadmap), then the plans (with their
     captions when all share one panel, else the grey solution drawn for comparison)."""
     key: list = []
     if background:
         key += [Patch(fc="#ffffff", ec="#888888", label=WORDS["free"]),
                 Patch(fc="#1a1a1a", label=WORDS["occupied"]), Patch(fc="#c8c8c8", label=WORDS["unknown"])]
+    else:  # the roadmap as the floor plan: a cell is free where a location is
+        key += [Patch(fc="#ffffff", ec="#888888", label=WORDS["location"]),
+                Patch(fc="#c8c8c8", label=WORDS["no location"])]
     key += [Patch(fc=AREA_OVERLAY[a], alpha=OVERLAY_ALPHA + 0.2, label=WORDS[a]) for a in AREA_OVERLAY if a in areas]
     key += [Patch(fc=DENSITY_OVERLAY[d], alpha=OVERLAY_ALPHA + 0.2, label=WORDS[d])
             for d in DENSITY_OVERLAY if d in densities]
@@ -305,3 +344,26 @@ def scale_bar(ax, box: tuple[float, float, float, float]) -> None:
     ax.plot([x0, x0 + length], [y0, y0], color="black", lw=3, solid_capstyle="butt", zorder=8, gid="scale-bar")
     ax.annotate(f"{length:g} m", (x0 + length / 2, y0), xytext=(0, 4), textcoords="offset points", ha="center",
                 fontsize=8, zorder=8, bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.7))
+
+
+def draw_regions(ax, regions: Any) -> None:
+    """A regions layer's polygons as thin outlines with their names (a label mask: names only, at
+    the centre of each label's pixels), so the words' places can be found on the picture."""
+    from matplotlib.collections import PolyCollection
+
+    if regions.polygons:
+        verts = [poly.vertices[:-1] for poly in regions.polygons]
+        ax.add_collection(PolyCollection(verts, facecolors="none", edgecolors="#3a6ea5", linewidths=0.8,
+                                         linestyles=(0, (3, 2)), zorder=1.8, gid="regions"))
+        centres = [(name, v[:, 0].mean(), v[:, 1].mean()) for name, v in zip(regions.names, verts)]
+    else:
+        grid, centres = regions.labels, []
+        data = np.asarray(grid.data)
+        for label, name in regions.label_names.items():
+            rows, cols = np.nonzero(data == label)
+            if rows.size:
+                x, y = grid.position(rows.mean(), cols.mean())
+                centres.append((name, x, y))
+    for name, x, y in centres:
+        ax.annotate(name, (x, y), ha="center", va="center", fontsize=7.5, color="#1d3f66", zorder=5,
+                    gid="region-name", bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.6))

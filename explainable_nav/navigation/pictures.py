@@ -101,7 +101,7 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
            goal: str | None = None, waypoints: Sequence[str] = (), overlay: bool = False,
            title: str | None = None, labels: bool = True, greyed: Sequence[DrawnPlan] = (),
            highlight: Sequence[tuple[str, str]] = (), gone: Any = None, grid: Any = None,
-           area_mask: Any = None, density_mask: Any = None, roadmap: Any = None) -> Figure:
+           area_mask: Any = None, density_mask: Any = None, roadmap: Any = None, regions: Any = None) -> Figure:
     """A figure of ``plans`` on ``navmap``: a panel per plan, or one panel if ``overlay``.
 
     A patrol has no ``goal``: give its ``waypoints`` (ringed and numbered in visiting order).
@@ -114,13 +114,15 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     is drawn as a floor plan (:mod:`~explainable_nav.navigation.lattice_pictures`): the grid as the
     background, ``area_mask`` / ``density_mask`` as translucent overlays read with ``roadmap``'s
     (:class:`~explainable_nav.navigation.roadmap.RoadmapParams`) threshold and class values, each
-    plan as one line.
+    plan as one line; a regions layer (:class:`~explainable_nav.navigation.regions.Regions`) is outlined
+    and named.
     """
     if grid is not None or is_large(navmap):
         _check_plans(navmap, plans, start, goal, waypoints, greyed, gone)
         return _render_large(navmap, plans, start=start, goal=goal, waypoints=waypoints, overlay=overlay,
                              title=title, greyed=greyed, highlight=highlight, gone=gone, grid=grid,
-                             area_mask=area_mask, density_mask=density_mask, roadmap=roadmap)
+                             area_mask=area_mask, density_mask=density_mask, roadmap=roadmap,
+                             regions=regions)
     if not plans:
         raise ValueError("plans: nothing to draw; give at least one plan")
     locs = {loc.id: loc for loc in navmap.locations}
@@ -204,7 +206,7 @@ def _check_plans(navmap, plans, start, goal, waypoints, greyed, gone) -> None:
 
 
 def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints, overlay: bool, title,
-                  greyed, highlight, gone, grid, area_mask, density_mask, roadmap) -> Figure:
+                  greyed, highlight, gone, grid, area_mask, density_mask, roadmap, regions) -> Figure:
     """A large map as a floor plan: background, overlays, one line per plan (see lattice_pictures)."""
     from explainable_nav.navigation.roadmap import RoadmapParams
 
@@ -227,13 +229,15 @@ def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints,
     masks = [(m, classes, palette, gid) for m, classes, palette, gid in (
         (area_mask, params.area_values, lp.AREA_OVERLAY, "mask-area"),
         (density_mask, params.density_values, lp.DENSITY_OVERLAY, "mask-density")) if m is not None]
+    segments: dict = {}
     if grid is not None:
         layers = [lp.background_layer(grid, int(params.occupied_threshold), [m[:3] for m in masks])]
-    else:
-        layers = [lp.mask_layer(*m) for m in masks]
-    if area_mask is None and (own := lp.location_area_layer(list(locs.values()))) is not None:
-        layers.append(own)
-    segments = {} if density_mask is not None else lp.corridor_segments(navmap, locs, everything=grid is None)
+        if area_mask is None and (own := lp.location_area_layer(list(locs.values()))) is not None:
+            layers.append(own)
+        if density_mask is None:
+            segments = lp.corridor_segments(navmap, locs, everything=False)
+    else:  # the roadmap is the floor plan; masks given without their grid still show over it
+        layers = [lp.lattice_layer(navmap)] + [lp.mask_layer(*m) for m in masks]
     shown = {c for layer in layers for c in layer.shows} | set(segments)
     areas = {a for a in shown if a in lp.AREA_OVERLAY}
     densities = {d for d in shown if d in lp.DENSITY_OVERLAY}
@@ -250,6 +254,8 @@ def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints,
         for layer in layers:
             layer.draw(ax)
         lp.draw_corridors(ax, segments)
+        if regions is not None:
+            lp.draw_regions(ax, regions)
         if highlight:
             segs = [((every[a].x, every[a].y), (every[b].x, every[b].y)) for a, b in highlight
                     if a in every and b in every]
