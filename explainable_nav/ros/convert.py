@@ -448,3 +448,77 @@ def area_markers(locations: Iterable[Mapping[str, Any]], header: Header, size: f
 def clear_markers(header: Header) -> MarkerArray:
     """A MarkerArray that deletes every marker shown (RViz's DELETEALL): the plan is stale."""
     return MarkerArray(markers=[Marker(header=header, action=Marker.DELETEALL)])
+
+
+#: Above this many locations the area kinds are not drawn per location (the masks, published as
+#: OccupancyGrids, show them in RViz's Map display) — the pictures' threshold.
+MAX_MARKED_LOCATIONS = 150
+
+
+def route_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[float]], base_width: float = 0.15,
+                  text_size: float = 0.6) -> list[Marker]:
+    """What RViz needs to tell the plans apart at a glance: each alternative also as a dashed line
+    (namespace ``dashed``: RViz has no dashed style, so a LINE_LIST of dash segments), a label per
+    plan where its route is farthest from the others' (namespace ``labels``), start and goal marked
+    and labelled (namespace ``ends``)."""
+    header = msg.header
+    plans = [("solution", msg.solution)] + [(f"alternative: lower {a.improves.replace('_', ' ')}", a.plan)
+                                            for a in msg.alternatives]
+    routes = [[tuple(positions[loc][:2]) for loc in route(p) if loc in positions] for _, p in plans]
+    out: list[Marker] = []
+    mid = 0
+    for k, ((name, _), pts) in enumerate(zip(plans, routes)):
+        if len(pts) < 2:
+            continue
+        r, g, b = PLAN_COLOURS[k % len(PLAN_COLOURS)]
+        if k:
+            dash = Marker(header=header, ns="dashed", id=mid, type=Marker.LINE_LIST, action=Marker.ADD)
+            dash.pose.orientation.w = 1.0
+            dash.scale.x = base_width * 1.4
+            dash.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
+            for p, q in _dashes(pts, 6 * base_width * 3):
+                dash.points += [Point(x=p[0], y=p[1], z=0.05 + 0.02 * k), Point(x=q[0], y=q[1], z=0.05 + 0.02 * k)]
+            out.append(dash)
+            mid += 1
+        others = [q for j, rt in enumerate(routes) if j != k for q in rt]
+        x, y = max(pts, key=lambda p: min((math.hypot(p[0] - q[0], p[1] - q[1]) for q in others), default=0.0)) \
+            if others else pts[len(pts) // 2]
+        label = Marker(header=header, ns="labels", id=mid, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD, text=name)
+        label.pose.position.x, label.pose.position.y, label.pose.position.z = float(x), float(y), 0.5
+        label.pose.orientation.w = 1.0
+        label.scale.z = text_size
+        label.color = ColorRGBA(r=r, g=g, b=b, a=1.0)
+        out.append(label)
+        mid += 1
+    for word, loc, colour in (("Start", msg.start, (0.1, 0.7, 0.1)), ("Goal", msg.goal, (0.85, 0.1, 0.1))):
+        if loc not in positions:
+            continue
+        x, y = (float(v) for v in positions[loc][:2])
+        for kind in (Marker.SPHERE, Marker.TEXT_VIEW_FACING):
+            m = Marker(header=header, ns="ends", id=mid, type=kind, action=Marker.ADD,
+                       text=word if kind == Marker.TEXT_VIEW_FACING else "")
+            m.pose.position.x, m.pose.position.y = x, y
+            m.pose.position.z = 0.8 if kind == Marker.TEXT_VIEW_FACING else 0.1
+            m.pose.orientation.w = 1.0
+            m.scale.x = m.scale.y = m.scale.z = text_size if kind == Marker.TEXT_VIEW_FACING else 4 * base_width
+            m.color = ColorRGBA(r=colour[0], g=colour[1], b=colour[2], a=1.0)
+            out.append(m)
+            mid += 1
+    return out
+
+
+def _dashes(pts: Sequence[tuple[float, float]], period: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The "on" halves of a dash pattern of ``period`` metres laid along a polyline."""
+    out, phase = [], 0.0
+    for (x1, y1), (x2, y2) in zip(pts, pts[1:]):
+        seg = math.hypot(x2 - x1, y2 - y1)
+        t = 0.0
+        while t < seg - 1e-9:
+            on = (phase % period) < period / 2
+            step = min((period / 2) - (phase % (period / 2)), seg - t)
+            if on:
+                a, b = t / seg, (t + step) / seg
+                out.append(((x1 + a * (x2 - x1), y1 + a * (y2 - y1)), (x1 + b * (x2 - x1), y1 + b * (y2 - y1))))
+            t += step
+            phase += step
+    return out

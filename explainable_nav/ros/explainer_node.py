@@ -230,7 +230,9 @@ class ExplainerNode(Node):
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
         width = float(self._p("markers.line_width"))
         markers = convert.plan_markers(out, positions, width)
-        markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
+        markers.markers += convert.route_markers(out, positions, width)
+        if len(locations) <= convert.MAX_MARKED_LOCATIONS:  # a lattice's areas show in its mask's Map display
+            markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
         if change is not None and not change.same_plan:
             markers.markers += change_markers(change, width, lambda: header).markers
         self._publish(self._markers_pub, names.MARKERS, markers, LATCHED)
