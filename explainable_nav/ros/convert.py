@@ -508,17 +508,18 @@ def route_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[floa
 
 
 def _dashes(pts: Sequence[tuple[float, float]], period: float) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-    """The "on" halves of a dash pattern of ``period`` metres laid along a polyline."""
-    out, phase = [], 0.0
+    """The "on" halves of a dash pattern of ``period`` metres laid along a polyline: the pieces of
+    each leg inside [n, n + 1) x half a period of the distance along the route, n even."""
+    half = period / 2
+    out, s0 = [], 0.0
     for (x1, y1), (x2, y2) in zip(pts, pts[1:]):
         seg = math.hypot(x2 - x1, y2 - y1)
-        t = 0.0
-        while t < seg - 1e-9:
-            on = (phase % period) < period / 2
-            step = min((period / 2) - (phase % (period / 2)), seg - t)
-            if on:
-                a, b = t / seg, (t + step) / seg
-                out.append(((x1 + a * (x2 - x1), y1 + a * (y2 - y1)), (x1 + b * (x2 - x1), y1 + b * (y2 - y1))))
-            t += step
-            phase += step
+        s1 = s0 + seg
+        if seg > 1e-12:
+            for n in range(int(s0 // half), int(s1 // half) + 1):
+                lo, hi = max(s0, n * half), min(s1, (n + 1) * half)
+                if n % 2 == 0 and hi - lo > 1e-12:
+                    a, b = (lo - s0) / seg, (hi - s0) / seg
+                    out.append(((x1 + a * (x2 - x1), y1 + a * (y2 - y1)), (x1 + b * (x2 - x1), y1 + b * (y2 - y1))))
+        s0 = s1
     return out
