@@ -16,9 +16,12 @@ import highspy
 import numpy as np
 import scipy.sparse as sp
 
+from explainable_nav.core.model import ModelError
 from explainable_nav.core.results import SolveStatus
 
 INF = highspy.kHighsInf
+# HiGHS's indices are 32-bit (HighsInt): past this an .astype(np.int32) would wrap silently
+HIGHS_MAX_INDEX = int(np.iinfo(np.int32).max)
 
 _banner_shown = False
 
@@ -64,7 +67,6 @@ class LPResult:
     x: np.ndarray | None
     objective: float | None
     seconds: float
-    has_incumbent: bool = False
     mip_gap: float | None = None
     message: str = ""
     reduced_costs: np.ndarray | None = None  # LPs only: HiGHS's column duals
@@ -76,6 +78,9 @@ class LPResult:
 def _highs_lp(c: np.ndarray, A: sp.spmatrix, row_lo: np.ndarray, row_hi: np.ndarray,
               col_lo: np.ndarray, col_hi: np.ndarray) -> highspy.HighsLp:
     A = sp.csc_matrix(A)
+    if max(A.nnz, *A.shape) > HIGHS_MAX_INDEX:
+        raise ModelError(f"the LP has {A.shape[0]:,} rows, {A.shape[1]:,} columns and {A.nnz:,} nonzeros; HiGHS "
+                         f"indexes at most {HIGHS_MAX_INDEX:,}: use a smaller model (e.g. a coarser roadmap.spacing)")
     A.sort_indices()
     n_col = A.shape[1]
     lp = highspy.HighsLp()
@@ -166,14 +171,14 @@ def solve(
         bound = -math.inf
     if status == S.kOptimal:
         rc = np.asarray(solution.col_dual, dtype=float) if not is_mip and solution.dual_valid else None
-        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, has_x, gap, reduced_costs=rc, bound=bound)
+        return LPResult(SolveStatus.OPTIMAL, x, obj, seconds, gap, reduced_costs=rc, bound=bound)
     if status == S.kInfeasible:
         return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
     if status in (S.kUnbounded, S.kUnboundedOrInfeasible):
         return LPResult(SolveStatus.UNBOUNDED, None, None, seconds, message=h.modelStatusToString(status))
     if status in (S.kTimeLimit, S.kIterationLimit, S.kInterrupt, S.kSolutionLimit):
-        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
-    return LPResult(SolveStatus.ERROR, x, obj, seconds, has_x, gap, h.modelStatusToString(status), bound=bound)
+        return LPResult(SolveStatus.TIME_LIMIT, x, obj, seconds, gap, h.modelStatusToString(status), bound=bound)
+    return LPResult(SolveStatus.ERROR, x, obj, seconds, gap, h.modelStatusToString(status), bound=bound)
 
 
 class WarmLP:
@@ -226,7 +231,7 @@ class WarmLP:
         seconds = time.perf_counter() - t0
         if status == S.kOptimal:
             x = np.asarray(self._h.getSolution().col_value, dtype=float)
-            return LPResult(SolveStatus.OPTIMAL, x, float(self._h.getInfo().objective_function_value), seconds, True)
+            return LPResult(SolveStatus.OPTIMAL, x, float(self._h.getInfo().objective_function_value), seconds)
         if status == S.kInfeasible:
             return LPResult(SolveStatus.INFEASIBLE, None, None, seconds)
         if status == S.kObjectiveBound:

@@ -27,6 +27,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.map import MapError
 
@@ -36,8 +37,6 @@ ORIGINAL_NAMES = {"travelTime": "travel_time", "collision": "collision", "intrus
 TO_ORIGINAL = {v: k for k, v in ORIGINAL_NAMES.items()}
 # the amount a price is quoted per, as in simpleCostStructure.json
 DEFAULT_PER = {"travel_time": 1.0, "collision": 0.1, "intrusiveness": 1.0}
-UNIT_WORDS = {"travel_time": "second of travel time", "collision": "expected collision",
-              "intrusiveness": "intrusiveness-penalty"}
 
 
 def qa_name(name: Any, where: str) -> str:
@@ -50,7 +49,7 @@ def qa_name(name: Any, where: str) -> str:
     alias = text.replace("-", "_").replace(" ", "_").lower()
     if alias in QA_NAMES:
         return alias
-    raise MapError(f"{where}: unknown QA '{name}'; use one of {', '.join(QA_NAMES)}")
+    raise MapError(f"{where}: unknown QA '{clip(name)}'; use one of {', '.join(QA_NAMES)}")
 
 
 def _number(value: Any, where: str, positive: bool = False, minimum: float | None = 0.0) -> float:
@@ -224,9 +223,6 @@ class PriceProfile:
         _check_order(list(prices), where)
         _not_all_zero([p.cost for p in prices.values()], where, "cost")
         return cls(prices, name)
-
-    def to_mapping(self) -> dict:
-        return {q: {"cost": p.cost, "per": p.per} for q, p in self.prices.items()}
 
 
 Profile = CostProfile | PriceProfile

@@ -31,14 +31,16 @@ from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 from nav_msgs.msg import Path
 
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
-from explainable_nav.errors import ServiceUnavailable
+from explainable_nav.errors import OptionError, ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert, names
-from explainable_nav.ros.common import LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.common import LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_data
 from explainable_nav.ros.guard import guarded, guarded_service
-from explainable_nav.ros.params import report_out_of_range
+from explainable_nav.ros.param_table import PARAMETERS
+from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.plan_change import change_markers, change_text
 from explainable_nav.ros.prefer import PreferService
 from explainable_nav.ros.services import SERVICE_QOS, call, query_group
@@ -55,16 +57,10 @@ DEEP_QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=R
 class ExplainerNode(Node):
     def __init__(self, recording: Recording | None = None, record_inputs: bool = True, **kwargs: Any) -> None:
         super().__init__("explainer", **kwargs)
-        declare(self, "style", "paper", f"Wording of the explanations: {' | '.join(STYLES)}")
-        declare(self, "planner", names.PLANNER_NODE, "Name of the planner node whose ~/why_not and "
-                "~/check_preference services solve the queries; relative: the planner in this node's namespace", True)
-        declare(self, "service_timeout", 60.0, "Seconds to wait for the planner's answer to a query")
-        declare(self, "markers.line_width", 0.15, "Width in metres of a full-speed leg in the plan markers")
-        declare(self, "markers.location_size", 0.3, "Size in metres of a location's area-kind shape")
-        declare(self, "record", False, "Record inputs and outputs to MCAP", True)
-        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", True)
+        for name in PARAMETERS["explainer"]:  # type, default, range, description: declared once, there
+            declare_row(self, "explainer", name)
         if self._p("style") not in STYLES:
-            raise ModelError(f"style: '{self._p('style')}' is not one of {', '.join(STYLES)}")
+            raise OptionError(f"style: '{clip(self._p('style'))}' is not one of {', '.join(STYLES)}")
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "explainer")
         self.recording.report_errors_to(self.get_logger().error)
         self._record_inputs = record_inputs
@@ -130,7 +126,7 @@ class ExplainerNode(Node):
     def _validate(self, params: list) -> SetParametersResult:
         for p in params:
             if p.name == "style" and p.value not in STYLES:
-                reason = f"style: '{p.value}' is not one of {', '.join(STYLES)}"
+                reason = f"style: '{clip(p.value)}' is not one of {', '.join(STYLES)}"
                 self.get_logger().error(reason)
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
@@ -153,14 +149,18 @@ class ExplainerNode(Node):
     def _on_status(self, msg: PlannerStatus) -> None:
         """The planner failed a request newer than the plan shown: that plan is stale; clear it."""
         with self._lock:
+            if msg.plan_id == 0:
+                # A planner that has had no request yet: one (re)started. Its plan ids begin at 1
+                # again, so a failure of the last run must not hide its plans (plan 1 < plan 40).
+                self._failed_id = 0
             shown = self._latest
             stale = msg.state == PlannerStatus.ERROR and shown is not None and msg.plan_id > shown.plan_id
             if stale:
                 self._latest, self._failed_id = None, max(self._failed_id, msg.plan_id)
         if stale:
             header = Header(frame_id=shown.header.frame_id or "map", stamp=msg.header.stamp)
-            self._publish(self._path_pub, names.PATH, Path(header=header), LATCHED)
-            self._publish(self._markers_pub, names.MARKERS, convert.clear_markers(header), LATCHED)
+            self._publish(self._path_pub, Path(header=header), LATCHED)
+            self._publish(self._markers_pub, convert.clear_markers(header), LATCHED)
             self.get_logger().info(f"plan {shown.plan_id} cleared: plan {msg.plan_id} failed: {msg.message}")
 
     def _on_plan(self, msg: Explanation) -> None:
@@ -185,12 +185,12 @@ class ExplainerNode(Node):
             self._say_change(msg)
 
     # --- words and pictures --------------------------------------------------------------------
-    def _words(self, msg: Explanation, style: str, thresholds: dict[str, float] | None = None) -> str:
+    def _words(self, msg: Explanation, style: str) -> str:
         with self._lock:
             ctx = self._problem
         if ctx is None:
             raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
-        return convert.explanation_text(msg, ctx, style, thresholds)
+        return convert.explanation_text(msg, ctx, style)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
         with self._lock:
@@ -208,10 +208,10 @@ class ExplainerNode(Node):
         with self._lock:
             self._latest = out
             positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
-        self._publish(self._explanation_pub, names.EXPLANATION, out, LATCHED)
-        self._publish(self._text_pub, names.TEXT, String(data=out.text), LATCHED)
+        self._publish(self._explanation_pub, out, LATCHED)
+        self._publish(self._text_pub, String(data=out.text), LATCHED)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
-        self._publish(self._path_pub, names.PATH, convert.path_msg(out.solution, positions, header), LATCHED)
+        self._publish(self._path_pub, convert.path_msg(out.solution, positions, header), LATCHED)
         with self._lock:
             change = self._changes.pop(out.plan_id, None)
             # a change whose plan was superseded before it came (latched depth 1) is never said
@@ -235,7 +235,7 @@ class ExplainerNode(Node):
             markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
         if change is not None and not change.same_plan:
             markers.markers += change_markers(change, width, lambda: header).markers
-        self._publish(self._markers_pub, names.MARKERS, markers, LATCHED)
+        self._publish(self._markers_pub, markers, LATCHED)
 
     def _say_change(self, msg: PlanChange, markers: bool = True) -> None:
         """Why the plan changed, after the new plan's own explanation; nothing when it stayed the same."""
@@ -256,16 +256,16 @@ class ExplainerNode(Node):
             return
         out = copy.copy(msg)
         out.style, out.text = style, text
-        self._publish(self._change_pub, names.CHANGE_EXPLANATION, out, LATCHED)
+        self._publish(self._change_pub, out, LATCHED)
         if text:
-            self._publish(self._text_pub, names.TEXT, String(data=text), LATCHED)
+            self._publish(self._text_pub, String(data=text), LATCHED)
             self.get_logger().info(f"plan {msg.new_plan_id} (was {msg.previous_plan_id}): {text}")
         with self._lock:
             latest = self._latest
         if markers and latest is not None:
             self._publish_markers(latest, msg)
 
-    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+    def _publish(self, pub: Any, msg: Any, qos: Any) -> None:
         pub.publish(msg)
         self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
@@ -277,7 +277,7 @@ class ExplainerNode(Node):
         style = request.style or self._p("style")
         try:
             if style not in STYLES:
-                raise ModelError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+                raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
             if not request.why_not_qa:
                 with self._lock:
                     latest = self._latest
@@ -292,12 +292,10 @@ class ExplainerNode(Node):
                 if not answer.success:
                     raise ModelError(answer.message)
                 out = answer.explanation
-                values = {v.name: v.value for v in out.solution.qa}
-                theta = {request.why_not_qa: values.get(request.why_not_qa, 0.0) - float(request.why_not_amount)}
-                out.style, out.text = style, self._words(out, style, thresholds=theta)
+                out.style, out.text = style, self._words(out, style)
                 response.message = answer.message
             response.explanation, response.success = out, True
-            self._publish(self._answers_pub, names.ANSWERS, out, 10)
+            self._publish(self._answers_pub, out, 10)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"explain: {response.message}")
@@ -311,7 +309,7 @@ class ExplainerNode(Node):
 
     def _on_check_preference(self, request: Any, response: Any) -> Any:
         query_id = self._next_query_id()
-        self._publish(self._preference_requests_pub, names.PREFERENCE_REQUESTS, PreferenceQuery(
+        self._publish(self._preference_requests_pub, PreferenceQuery(
             header=self._stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
             profile_file=request.profile_file), 10)
         try:
@@ -325,7 +323,7 @@ class ExplainerNode(Node):
         record = PreferenceAnswer(header=self._stamp(), query_id=query_id)
         for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
             setattr(record, field, getattr(response, field))
-        self._publish(self._preference_answers_pub, names.PREFERENCE_ANSWERS, record, 10)
+        self._publish(self._preference_answers_pub, record, 10)
         return response
 
     def _stamp(self) -> Header:

@@ -25,7 +25,7 @@ from geometry_msgs.msg import Pose, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import OptionError
 
 START_PARAMETER = "the start parameter"
 
@@ -61,7 +61,7 @@ def pose_type(name: str) -> tuple[type, QoSProfile]:
     try:
         return POSE_TYPES[str(name).split("/")[-1]]
     except KeyError:
-        raise ModelError(f"pose_type: '{name}' is not one of {', '.join(POSE_TYPES)}; use "
+        raise OptionError(f"pose_type: '{name}' is not one of {', '.join(POSE_TYPES)}; use "
                          "PoseWithCovarianceStamped (AMCL's amcl_pose) or Odometry (nav_msgs)") from None
 
 
@@ -81,3 +81,11 @@ class ErrorOnce:
         new = message is not None and message != self._last
         self._last = message
         return new
+
+
+def on_roadmap(snapper: Any, xy: tuple[float, float], tolerance: float, topic: str) -> None:
+    """Refuse a pose farther than ``tolerance`` from every location, naming the topic it came
+    on (a :class:`ModelError`): taken as the start, it would fail each later goal under another
+    name. No roadmap yet (``snapper`` None): nothing to check against, it is kept."""
+    if snapper is not None:
+        snapper.snap(*xy, tolerance, topic.lstrip("/"))

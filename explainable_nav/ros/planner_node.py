@@ -23,7 +23,6 @@ The planner is the one source of truth for the problem: it also serves the expla
 from __future__ import annotations
 
 import collections
-import dataclasses
 import json
 import threading
 import traceback
@@ -32,37 +31,35 @@ from typing import Any
 
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.duration import Duration
-from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from std_msgs.msg import Header, String
 
-from explainable_nav.core.alternatives import differences
+from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
-from explainable_nav.errors import ExplainableNavError, ServiceUnavailable
-from explainable_nav.core.results import Alternative, Contrast, SkipReason, Skipped, SolveStatus
+from explainable_nav.errors import ExplainableNavError, FrameError, InputError, ServiceUnavailable
+from explainable_nav.core.results import Contrast
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
-from explainable_nav.navigation.roadmap import (DEFAULT_AREA_VALUES, DEFAULT_DENSITY_VALUES, DEFAULT_MEMORY_BUDGET,
-                                               RoadmapParams, build_roadmap)
+from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
 from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Whereabouts, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
-from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, declare, failure_reason, run_main
+from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
-from explainable_nav.ros.guard import guarded, guarded_service
+from explainable_nav.ros.guard import MESSAGE_LIMIT, guarded, guarded_service
 from explainable_nav.ros.localisation import START_PARAMETER, Start
-from explainable_nav.ros.params import declare_read_only_strings, report_out_of_range
+from explainable_nav.ros.param_table import COMPUTED, PARAMETERS
+from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.plan_change import plan_change_msg
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Settings, Snapper, Solved, Superseded,
-                                          check_patrol, check_settings, default_prices, default_profile,
-                                          parameter_replan_reason, plan_change_of, roadmap_params, start_param,
-                                          user_profile)
-from explainable_nav.ros.profile_access import MAX_PROFILE_BYTES, ProfileAccess, packaged_profile_dirs
+                                          check_patrol, check_prices_fit, check_settings, default_prices,
+                                          default_profile, parameter_replan_reason, plan_change_of, roadmap_params,
+                                          start_param, user_profile)
+from explainable_nav.ros.profile_access import ProfileAccess, packaged_profile_dirs
 from explainable_nav.ros.services import SERVICE_QOS, query_group
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
@@ -117,6 +114,7 @@ class PlannerNode(Node):
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
             self._set_navmap(load_map(self._p("map_file")))
+            check_prices_fit(self.planning.settings, self._navmap, constants)  # as when set later
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
         self.recording = recording or Recording.open(self._p("record"), self._p("record_dir"), "planner")
@@ -170,69 +168,25 @@ class PlannerNode(Node):
 
     # --- parameters ---------------------------------------------------------------------
     def _declare_parameters(self) -> None:
-        ro = True
-        declare(self, "map_file", "", "Map file (our YAML or the original's JSON); empty: build a roadmap from "
-                "map_topic + the two mask topics", ro)
-        # Topic names are relative (Nav2's manner): a namespace moves them, -r remaps any one.
-        declare(self, "map_topic", names.MAP, "nav_msgs/OccupancyGrid of the floor (map_server QoS)", ro)
-        declare(self, "area_mask_topic", names.AREA_MASK,
-                "Nav2-style mask OccupancyGrid of area kinds (values: roadmap.area_values)", ro)
-        declare(self, "density_mask_topic", names.DENSITY_MASK,
-                "Nav2-style mask OccupancyGrid of obstacle density (values: roadmap.density_values)", ro)
-        declare(self, "goal_topic", names.GOAL, "geometry_msgs/PoseStamped goals (RViz 2D Goal Pose)", ro)
-        declare(self, "initialpose_topic", names.INITIALPOSE,
-                "geometry_msgs/PoseWithCovarianceStamped start (RViz 2D Pose Estimate)", ro)
-        declare(self, "pose_topic", names.POSE, "The robot's pose from its localisation, followed so that each "
-                "new goal starts where the robot is (AMCL's amcl_pose; or an odometry topic with pose_type "
-                "Odometry); empty: follow none", ro)
-        declare(self, "pose_type", "PoseWithCovarianceStamped", "Message type on pose_topic: "
-                f"{' | '.join(localisation.POSE_TYPES)}", ro)
-        declare(self, "off_route_tolerance", 0.25, "Metres: a followed pose this close to a location the announced "
-                "goal route does not pass (and this far from its corridors) re-plans the goal from there: the robot "
-                "was pushed off its route; at most snap_tolerance counts; 0: never", False, ">=0")
-        declare(self, "frame_id", "map", "Frame every pose must be in", ro)
-        declare(self, "start", "", "Start: a location id or 'x,y' in the map frame; empty: the robot's pose "
-                "(pose_topic) or initialpose, whichever came last (setting it overrides them until the next pose)")
-        # rclpy types an empty list default as a byte array: declare the type, then the empty default.
-        self.declare_parameter("patrol", Parameter.Type.STRING_ARRAY, ParameterDescriptor(description=(
-            "Patrol: location ids visited in order forever, planned under the long-run average cost and "
-            "explained per round (starts at the first; goals are refused meanwhile); empty: goal missions")))
-        try:
-            self.get_parameter("patrol").value
-        except ParameterUninitializedException:  # not set by an override or a params file
-            self.set_parameters([Parameter("patrol", Parameter.Type.STRING_ARRAY, [])])
-        declare(self, "snap_tolerance", 1.5, "Metres: farthest a pose may be from its nearest location", False, ">0")
-        declare(self, "roadmap.spacing", 1.0, "Metres between roadmap locations on the free-space lattice", False, ">0")
-        declare(self, "roadmap.occupied_threshold", 65, "Map cells >= this (1..101) are obstacles; -1 is unknown")
-        declare(self, "roadmap.diagonal", True, "Also join diagonal lattice neighbours")
-        declare(self, "roadmap.memory_budget_mb", DEFAULT_MEMORY_BUDGET // 2 ** 20,
-                "MiB a roadmap and its MDP may take; a finer lattice is refused before it is built")
-        declare(self, "roadmap.area_kinds", list(DEFAULT_AREA_VALUES), "Area kinds, in the order of area_values")
-        declare(self, "roadmap.area_values", list(DEFAULT_AREA_VALUES.values()),
-                "Area mask value (0..100) of each area kind; a cell takes the nearest; -1: the first kind")
-        declare(self, "roadmap.density_kinds", list(DEFAULT_DENSITY_VALUES), "Densities, in the order of density_values")
-        declare(self, "roadmap.density_values", list(DEFAULT_DENSITY_VALUES.values()),
-                "Density mask value (0..100) of each density; a cell takes the nearest; -1: the first")
-        declare(self, "domain_file", "", "Domain constants YAML (speeds, collision probabilities, penalties); "
-                "empty: the embedded config/domain.yaml", ro)
-        declare(self, "profile_file", "", "Cost profile file (our YAML, a mission, preference-info JSON or "
-                "simpleCostStructure.json); sets the cost.* defaults and the exploration order", ro)
-        profile = load_profile(self._p("profile_file")) if self._p("profile_file") else default_profile()
-        prices = default_prices(profile)
-        for qa in QA_NAMES:
-            declare(self, f"cost.{qa}", float(prices.get(qa, 0.0)),
-                    f"Dollars per unit of {qa} (second / expected collision / penalty point); setting it re-plans",
-                    False, ">=0")
-        declare(self, "alternatives.order", ",".join(profile.order) if profile else "",
-                "QA exploration order for alternatives, comma separated; empty: the profile's order")
-        declare(self, "alternatives.time_limit", 30.0, "Seconds per alternative's constrained solve", False, ">0")
-        self._profile_dirs = declare_read_only_strings(
-            self, "profile_dirs", "Directories (besides the package's config/profiles) from which a "
-            "CheckPreference request may name a profile_file")
-        declare(self, "profile_max_bytes", MAX_PROFILE_BYTES, "Largest profile file a CheckPreference request may "
-                "name, in bytes", ro)
-        declare(self, "record", False, "Record inputs and outputs to MCAP", ro)
-        declare(self, "record_dir", "explainable_nav_logs", "Directory of the MCAP files (one per run)", ro)
+        """Every parameter from the one table (ros/param_table.py); only the defaults that depend on
+        the installation are computed here: the profile's prices and order, the profile folders."""
+        profile: Any = None
+        self._profile_dirs: list[str] = []
+        for name, row in PARAMETERS["planner"].items():
+            if row.default is not COMPUTED:
+                declare_row(self, "planner", name)
+                continue
+            if profile is None:  # profile_file comes before these rows
+                profile = (load_profile(self._p("profile_file")) if self._p("profile_file") else default_profile()) \
+                    or False
+            if name.startswith("cost."):
+                default = float(default_prices(profile or None).get(name.split(".", 1)[1], 0.0))
+            elif name == "alternatives.order":
+                default = ",".join(profile.order) if profile else ""
+            else:  # profile_dirs: the packaged folder's path, so that a parameter dump has a value
+                self._profile_dirs = declare_row(self, "planner", name, [str(d) for d in packaged_profile_dirs()])
+                continue
+            declare_row(self, "planner", name, default)
 
     def _p(self, name: str) -> Any:
         return self.get_parameter(name).value
@@ -253,7 +207,11 @@ class PlannerNode(Node):
     def _validate_parameters(self, params: list) -> SetParametersResult:
         changes = {p.name: p.value for p in params}
         try:
-            self._settings_from_params(changes)
+            settings = self._settings_from_params(changes)
+            with self._lock:
+                nav = self._navmap
+            if nav is not None:  # the whole set of prices on this map, not each alone
+                check_prices_fit(settings, nav, self.planning.constants)
             if any(n.startswith("roadmap.") for n in changes):
                 self._roadmap_params(changes)
             if "snap_tolerance" in changes:
@@ -313,9 +271,9 @@ class PlannerNode(Node):
             try:
                 grid = convert.grid_from_msg(msg, name=key)
                 if grid.frame_id.lstrip("/") != self._p("frame_id"):
-                    raise ModelError(f"{key}: frame '{grid.frame_id}' is not '{self._p('frame_id')}'; "
+                    raise FrameError(f"{key}: frame '{clip(grid.frame_id)}' is not '{self._p('frame_id')}'; "
                                      f"publish the grid in the '{self._p('frame_id')}' frame")
-            except ModelError as exc:
+            except InputError as exc:  # a bad grid (ModelError) or one in another frame
                 self._error(str(exc))
                 return
             with self._lock:
@@ -333,7 +291,7 @@ class PlannerNode(Node):
         self.recording.record(self._topic("goal_topic"), msg, EVENTS)
         try:
             xy = convert.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
-        except ModelError as exc:
+        except InputError as exc:
             self._error(str(exc))
             return
         with self._lock:
@@ -360,7 +318,7 @@ class PlannerNode(Node):
                 snapper = self._snapper
             if snapper is not None:  # refuse a start off the roadmap now, not at the next goal
                 snapper.snap(*xy, float(self._p("snap_tolerance")), "initialpose")
-        except ModelError as exc:
+        except InputError as exc:
             self._error(str(exc))
             return
         with self._lock:
@@ -374,7 +332,10 @@ class PlannerNode(Node):
         topic = self._topic("pose_topic")
         try:
             xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
-        except ModelError as exc:
+            with self._lock:
+                snapper = self._snapper
+            localisation.on_roadmap(snapper, xy, float(self._p("snap_tolerance")), topic)  # the start stays
+        except InputError as exc:
             if self._pose_errors.first(str(exc)):
                 self._error(str(exc))
             return
@@ -554,7 +515,7 @@ class PlannerNode(Node):
     def _publish_plan(self, solved: Solved, req: Request, what: str) -> None:
         """Publish a solved request; ``req.why`` says whether it is a new goal or a re-plan, and why."""
         self._publish_context(solved)
-        self._publish(self._plan_pub, names.PLAN, self._explanation(solved, solved.contrast), LATCHED)
+        self._publish(self._plan_pub, self._explanation(solved, solved.contrast), LATCHED)
         c = solved.contrast
         replanned = f" (re-planned: {req.why.says})" if req.why.is_replan else ""
         self._status(PlannerStatus.DONE, f"{what}: {len(c.alternatives)} alternatives in "
@@ -581,7 +542,7 @@ class PlannerNode(Node):
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
         msg = plan_change_msg(change, solved.mdp.qas, announced.navmap, solved.navmap,
                               criterion=solved.mdp.criterion.value, per=solved.problem.per, header=header)
-        self._publish(self._change_pub, names.PLAN_CHANGE, msg, LATCHED)
+        self._publish(self._change_pub, msg, LATCHED)
         self._change_pub.wait_for_all_acked(Duration(seconds=2.0))
 
     @staticmethod
@@ -602,7 +563,7 @@ class PlannerNode(Node):
         if key == self._context_key:
             return
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
-        self._publish(self._context_pub, names.CONTEXT, context_msg(data, header), LATCHED)
+        self._publish(self._context_pub, context_msg(data, header), LATCHED)
         self._context_key = key
         # The plan that follows needs this context: let it reach the subscribers first.
         self._context_pub.wait_for_all_acked(Duration(seconds=2.0))
@@ -618,20 +579,7 @@ class PlannerNode(Node):
     def _on_why_not(self, request: Any, response: Any) -> Any:
         try:
             solved = self._latest()
-            result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
-            c = solved.contrast
-            theta = c.solution.qa[request.why_not_qa] - self.planning.raw_amount(solved, request.why_not_amount)
-            stated = solved.problem.values(c.solution)[0][request.why_not_qa] - float(request.why_not_amount)
-            if result.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and result.plan is not None:
-                gains, losses = differences(c.solution.qa, result.plan.qa, solved.mdp.qa_names, c.settings.tolerance)
-                proven = result.status is SolveStatus.OPTIMAL and result.proven
-                alt = Alternative(request.why_not_qa, result.plan, theta, gains, losses, proven_optimal=proven,
-                                  gap=0.0 if proven else result.gap)
-                contrast = dataclasses.replace(c, alternatives=(alt,), skipped=())
-            else:
-                reason = SkipReason.TIME_LIMIT if result.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
-                contrast = dataclasses.replace(c, alternatives=(), skipped=(Skipped(
-                    request.why_not_qa, reason, f"no plan has an expected {request.why_not_qa} <= {stated:.6g}"),))
+            contrast, result = self.planning.why_not(solved, request.why_not_qa, float(request.why_not_amount))
             response.explanation = self._explanation(solved, contrast)
             response.success = True
             response.message = f"why not {request.why_not_qa} -{request.why_not_amount:g}: {result.status.value}"
@@ -665,10 +613,11 @@ class PlannerNode(Node):
     def _on_prefer(self, request: Any, response: Any) -> Any:
         with self._lock:
             solved, earlier = self._solved, list(self._earlier)
-        return prefer.answer(solved, request, response, earlier)
+        return prefer.answer(solved, request, response, earlier, current=dict(self.planning.settings.prices),
+                             apply_allowed=bool(self._p("prefer_apply")))
 
     # --- outputs ----------------------------------------------------------------------------
-    def _publish(self, pub: Any, topic: str, msg: Any, qos: Any) -> None:
+    def _publish(self, pub: Any, msg: Any, qos: Any) -> None:
         pub.publish(msg)
         self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
 
@@ -678,7 +627,7 @@ class PlannerNode(Node):
                             plan_id=self._plan_id if plan_id is None else int(plan_id), message=message)
         with self._status_lock:  # the heartbeat must not repeat a SOLVING after its DONE
             self._last_status = msg
-            self._publish(self._status_pub, names.STATUS, msg, LATCHED)
+            self._publish(self._status_pub, msg, LATCHED)
         if state in (PlannerStatus.DONE, PlannerStatus.ERROR):
             # The latched writer keeps one sample: a client that reacts at once (the next goal's
             # SOLVING) would replace an outcome a slower reader, the explainer, has not taken yet.
@@ -692,6 +641,7 @@ class PlannerNode(Node):
                 self._status(PlannerStatus.SOLVING, last.message, last.progress, last.plan_id)
 
     def _error(self, message: str, plan_id: int | None = None) -> None:
+        message = clip(message, MESSAGE_LIMIT)  # an echoed 1 MB name is not a 1 MB status
         self.get_logger().error(message)
         self._status(PlannerStatus.ERROR, message, 0.0, plan_id)
 
