@@ -55,7 +55,7 @@ WORDS = {"location": "free (roadmap locations)", "no location": "no location (wa
 
 def is_large(navmap: Any) -> bool:
     """Whether ``navmap`` is drawn as a picture (background, lines) rather than location by location."""
-    return len(navmap.graph) > MAX_DRAWN_LOCATIONS
+    return len(navmap.locations) > MAX_DRAWN_LOCATIONS  # render's maps need only locations and corridors
 
 
 def _stride(data: np.ndarray, limit: int = MAX_MASK_SIDE) -> tuple[np.ndarray, int]:

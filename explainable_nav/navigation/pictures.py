@@ -187,7 +187,8 @@ def _check_plans(navmap, plans, start, goal, waypoints, greyed, gone) -> None:
     """The checks :func:`render` makes of its arguments, for the large-map drawing."""
     if not plans:
         raise ValueError("plans: nothing to draw; give at least one plan")
-    known = set(navmap.graph) | (set(gone.graph) if gone is not None else set())
+    here = {loc.id for loc in navmap.locations}
+    known = here | ({loc.id for loc in gone.locations} if gone is not None else set())
     for p in greyed:
         for leg in p.legs:
             for end in (leg.a, leg.b):
@@ -196,12 +197,12 @@ def _check_plans(navmap, plans, start, goal, waypoints, greyed, gone) -> None:
     starts = [start] if isinstance(start, str) else list(start or [])
     for which, ids in (("start", starts), ("goal", [goal] if goal else []), ("waypoints", list(waypoints))):
         for i in ids:
-            if i not in navmap.graph:
+            if i not in here:
                 raise ValueError(f"{which}: unknown location '{i}'")
     for p in plans:
         for leg in p.legs:
             for end in (leg.a, leg.b):
-                if end not in navmap.graph:
+                if end not in here:
                     raise ValueError(f"plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
 
 
