@@ -8,6 +8,7 @@
                                  # (relative: the planner in the explainer's namespace)
     service_timeout: 60.0        # seconds to wait for the planner's answer
     path_resolution: 0.05        # metres between the poses of explainable_nav/path (as Nav2's planners)
+    autostart: true              # configure and activate at start-up; false: wait for a lifecycle manager
     markers:
       line_width: 0.15           # metres, a full-speed leg; slower legs are thinner
       location_size: 0.3         # metres, a location's area-kind shape

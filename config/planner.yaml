@@ -27,6 +27,7 @@
                                            # goal route never passes re-plans the goal from there, once per
                                            # excursion (capped by snap_tolerance); 0 = never
     path_resolution: 0.05                  # metres between the poses of the action's path (as Nav2's planners)
+    autostart: true                        # configure and activate at start-up; false: wait for a lifecycle manager
     roadmap:
       spacing: 1.0                         # metres between roadmap locations
       occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)
