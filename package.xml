@@ -26,6 +26,7 @@
   <exec_depend>python3-networkx</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <!-- These have no rosdep key: `pip install -r requirements.txt -r requirements-test.txt`. -->
   <!-- pip-exec: highspy mcap -->
   <!-- pip-test: rosbags mcap-ros2-support vulture -->

@@ -19,7 +19,8 @@ from typing import Mapping
 REPO = Path(__file__).resolve().parents[1]
 #: PyPI distribution -> its rosdep key (what a package.xml names); the rest are pip-only.
 ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "networkx": "python3-networkx",
-               "pyyaml": "python3-yaml", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest",
+               "pyyaml": "python3-yaml", "matplotlib": "python3-matplotlib", "pillow": "python3-pil",
+               "pytest": "python3-pytest",
                "hypothesis": "python3-hypothesis", "pytest-timeout": "python3-pytest-timeout",
                "pytest-xdist": "python3-pytest-xdist"}
 #: The ROS 2 wheels of requirements.txt -> the ROS packages they bring (package.xml names those).

@@ -179,7 +179,12 @@ def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
     """:class:`RoadmapParams` from the planner's ``roadmap.*`` parameter values."""
     from explainable_nav.navigation.map import parse_area, parse_density
 
-    v = values
+    from explainable_nav.ros.param_table import PARAMETERS
+
+    # A recording made before a parameter existed has no value for it: the table's default then
+    # (the robot's size and the knight's moves keep the values their roadmaps were built with, below).
+    older = ("roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
+    v = {n: PARAMETERS["planner"][n].default for n in ROADMAP_PARAMETERS if n not in older} | dict(values)
     for kinds, vals, parse in (("area_kinds", "area_values", parse_area),
                                ("density_kinds", "density_values", parse_density)):
         _check_mask_mapping(f"roadmap.{kinds}", f"roadmap.{vals}", list(v[f"roadmap.{kinds}"]),
