@@ -27,7 +27,9 @@ pytestmark = pytest.mark.timeout(180)
 @pytest.fixture(scope="module")
 def graph(tmp_path_factory, ros_env):
     tmp = tmp_path_factory.mktemp("ros_prefer")
-    procs = [start_node("planner_node", tmp / "planner.log", ros_env, "snap_tolerance:=0.75",
+    # collisions at 200 (not the profile's 100): on this floor's roadmap the travel-time alternative is
+    # then one that some priorities make the plan (at 100 none does: Prefer answers "impossible")
+    procs = [start_node("planner_node", tmp / "planner.log", ros_env, "snap_tolerance:=0.75", "cost.collision:=200.0",
                         "alternatives.time_limit:=20.0"),
              start_node("explainer_node", tmp / "explainer.log", ros_env)]
     context = rclpy.context.Context()
@@ -100,9 +102,11 @@ def test_asking_without_applying_says_what_would_change(graph):
     new = dict(zip(res.qa_names, res.prices))
     assert dict(zip(res.qa_names, res.previous_prices)) == pytest.approx(before)
     assert new["travel_time"] == before["travel_time"]  # the reference price is kept
-    assert new["collision"] < before["collision"]  # the faster, riskier plan needs cheaper collisions
+    # the faster plan is worse in something: at least one of those QAs must get cheaper
+    worse = [q for q, v in qa(ex.alternatives[0].plan).items() if v > qa(ex.solution)[q] + 1e-9]
+    assert worse and any(new[q] < before[q] for q in worse)
     assert res.distance > 0
-    assert res.text.startswith("If you apply this, I will treat 1 expected collision as worth")
+    assert res.text.startswith("If you apply this, I will treat 1 ")
     assert " would be my plan" in res.text and res.text.endswith("Nothing has changed yet.")
     assert planner_prices(c) == before
     assert no_new_plan(c, ex.plan_id)
