@@ -107,7 +107,8 @@ def test_an_alternative_is_told_by_the_regions_it_uses_instead(north, regions):
         theirs = _collapse(room_of(*p) for p in _route(problem, alt.plan)[1])
         extra = [n for n in dict.fromkeys(theirs) if n not in sol]
         para = text.split("\n\n")[k]
-        assert extra and f"it goes through {extra[0]}" in para or f"it also goes through {extra[0]}" in para
+        # a room is told with its article where it takes one ("the kitchen", "office 2")
+        assert extra and re.search(rf"it (also )?goes through (the )?{re.escape(extra[0])}", para), para
 
 
 def test_intrusiveness_on_a_lattice_is_in_metres_both_criteria(nav):
