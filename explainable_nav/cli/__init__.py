@@ -24,6 +24,7 @@ COMMANDS = {
     "prefer": "prefer",
     "why-not": "why_not",
     "options": "options",
+    "why-unreachable": "why_unreachable",
     "render": "render",
     "replay": "replay",
     "report": "report",
