@@ -1,0 +1,118 @@
+"""Time per question of issue 25 beside one plain explanation of the same mission.
+
+Usage: python bench/bench_questions.py [--side N] [--max-points K]
+
+Two maps: the study floor (config/missions/hurry.yaml, 32 locations) and a lattice of N x N
+locations (default 100 x 100 = 10,000, a free grid at 1 m cells and a 1 m lattice with
+diagonals, start at one corner, goal at the opposite one, the diagonal band between them
+private so that the QAs trade off). On each, one plain explanation
+(``explain``: the plan, every QA's alternative and the words) is the baseline; beside it the
+time of one why-not via, one why-not avoid, one options (at most K points, default 20) and one
+why-unreachable question, each with its ratio to the baseline. why-unreachable on the floor
+takes the floor with the corridor s2-lab closed and s3 gone (config/examples/floor_lab_cut_off.yaml)
+against the floor before; on the lattice a one-cell wall is drawn across the grid and the fewest
+cells to clear are searched for (``why_unreachable_grid``). Every figure is from one run: the
+answers are exact, only the times vary between runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from explainable_nav.core.solve import optimal_plan
+from explainable_nav.navigation.builder import NavProblem, build
+from explainable_nav.navigation.domain import find_config
+from explainable_nav.navigation.explanation import explain
+from explainable_nav.navigation.formats import Mission, load_map, load_mission_and_map
+from explainable_nav.navigation.policy_io import plan_steps
+from explainable_nav.navigation.questions import Question, ask, options
+from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap, location_id
+from explainable_nav.navigation.unreachable_answer import why_unreachable_change, why_unreachable_grid
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def timed(fn: Callable[[], object]) -> tuple[float, object]:
+    t0 = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, out
+
+
+def report(title: str, problem: NavProblem, questions: list[tuple[str, Callable[[], object]]]) -> None:
+    base, _ = timed(lambda: explain(problem))
+    print(f"\n{title}: {len(problem.nav.ids):,} locations, {problem.mdp.n_rows:,} state-action rows")
+    print(f"  {'plain explanation (baseline)':<42} {base * 1000:10.1f} ms   1.00x")
+    for name, fn in questions:
+        try:
+            t, out = timed(fn)
+        except Exception as exc:  # a question the map cannot answer is reported, not fatal
+            print(f"  {name:<42} {'-':>10}      ({type(exc).__name__}: {exc})")
+            continue
+        print(f"  {name:<42} {t * 1000:10.1f} ms {t / base:6.2f}x   {summary(out)}")
+
+
+def summary(out: object) -> str:
+    status = getattr(out, "status", None)
+    if status is not None:
+        n = len(getattr(out, "elements", ()))
+        return f"status {status}" + (f", {n} element(s)" if hasattr(out, "elements") else "")
+    if isinstance(out, list):
+        return f"{len(out)} point(s)"
+    return ""
+
+
+def floor(max_points: int) -> None:
+    mission, nav = load_mission_and_map(find_config("missions/hurry.yaml"))
+    problem = build(nav, mission)
+    cut = load_map(REPO / "config" / "examples" / "floor_lab_cut_off.yaml")
+    report("study floor (hurry: elevator -> lab)", problem, [
+        ("why-not --via h3", lambda: ask(problem, Question(via=("h3",)))),
+        ("why-not --avoid s2", lambda: ask(problem, Question(avoid=("s2",)))),
+        (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
+        ("why-unreachable (s2-lab closed, s3 gone)", lambda: why_unreachable_change(nav, cut, mission)),
+    ])
+
+
+def lattice(side: int, max_points: int) -> None:
+    free = Grid(np.zeros((side, side), dtype=np.int8), 1.0)
+    rr, cc = np.mgrid[0:side, 0:side]
+    # the straight way (the diagonal band) is private, so the QAs trade off against each other
+    areas = Grid(np.where(np.abs(rr - cc) <= 2, 100, 0).astype(np.int8), 1.0)
+    params = RoadmapParams(spacing=1.0)
+    nav = build_roadmap(free, params, areas)
+    start, goal = location_id(0, 0), location_id(side - 1, side - 1)
+    mid = location_id(side - 1, 0)  # the far corner: a real detour
+    mission = Mission("goal", load_mission_and_map(find_config("missions/hurry.yaml"))[0].profile, start, goal)
+    problem = build(nav, mission)
+    steps = plan_steps(problem.mdp, optimal_plan(problem.mdp).policy)  # outside the timing: to pick a place
+    moves = [st["target"] for st in steps if st["action"] == "moveTo"]
+    avoid = moves[len(moves) // 2]  # a location the plan passes
+    walled = np.zeros((side, side), dtype=np.int8)
+    walled[:, side // 2] = 100
+    wall = Grid(walled, 1.0)
+    report(f"{side} x {side} lattice ({start} -> {goal})", problem, [
+        (f"why-not --via {mid}", lambda: ask(problem, Question(via=(mid,)))),
+        (f"why-not --avoid {avoid}", lambda: ask(problem, Question(avoid=(avoid,)))),
+        (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
+        ("why-unreachable (a wall across the grid)", lambda: why_unreachable_grid(wall, params, mission, areas)),
+    ])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--side", type=int, default=100, help="lattice side in locations (default 100: 10,000)")
+    ap.add_argument("--max-points", type=int, default=20, help="options: at most this many points (default 20)")
+    args = ap.parse_args()
+    print("Time per question beside one plain explanation of the same mission (one run).")
+    floor(args.max_points)
+    lattice(args.side, args.max_points)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

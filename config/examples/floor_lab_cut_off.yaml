@@ -1,0 +1,82 @@
+# config/maps/default_floor.yaml after a change that cuts the lab off: the corridor s2-lab is
+# closed and s3 is no longer free (the example of `explainable-nav why-unreachable`, docs/cli.md).
+name: default_floor_lab_cut_off
+locations: |
+  # id, x, y, area
+  lobby, 0.0, 10.0, public
+  reception, 2.0, 5.0, public
+  elevator, 2.0, 15.0, public
+  h1, 5.0, 10.0, public
+  h2, 10.0, 10.0, public
+  h3, 15.0, 10.0, public
+  h4, 20.0, 10.0, public
+  h5, 25.0, 10.0, public
+  h6, 30.0, 10.0, public
+  h7, 35.0, 10.0, public
+  east_stairs, 40.0, 10.0, public
+  n1, 10.0, 16.0, public
+  n2, 20.0, 16.0, public
+  n3, 30.0, 16.0, public
+  s1, 10.0, 4.0, public
+  s2, 20.0, 4.0, public
+  cafe, 15.0, 18.0, public
+  lounge, 30.0, 13.0, public
+  kitchen, 25.0, 18.0, semi-private
+  meeting_a, 5.0, 16.0, semi-private
+  meeting_b, 35.0, 16.0, semi-private
+  lab, 25.0, 1.0, semi-private
+  copy_room, 15.0, 4.0, semi-private
+  open_desks, 20.0, 13.0, semi-private
+  office_1, 6.0, 2.0, private
+  office_2, 14.0, 1.0, private
+  office_3, 34.0, 2.0, private
+  office_4, 38.0, 6.0, private
+  office_5, 12.0, 19.0, private
+  office_6, 32.0, 19.0, private
+  server_room, 40.0, 2.0, private
+corridors: |
+  # from, to, length, density
+  lobby, h1, 5.0, clear
+  lobby, elevator, 6.5, clear
+  lobby, reception, 5.385164807134504, clear
+  reception, office_1, 5.0, clear
+  reception, h1, 5.830951894845301, clear
+  elevator, meeting_a, 3.1622776601683795, clear
+  h1, h2, 5.0, sparse
+  meeting_a, h1, 6.0, sparse
+  h2, h3, 5.0, clear
+  n1, h2, 6.0, clear
+  s1, h2, 6.0, clear
+  h3, h4, 5.0, dense
+  h4, h5, 5.0, clear
+  open_desks, h4, 3.0, clear
+  s2, h4, 6.0, sparse
+  h5, h6, 5.0, sparse
+  h6, h7, 5.0, clear
+  lounge, h6, 3.0, sparse
+  h7, east_stairs, 5.0, dense
+  meeting_b, h7, 6.0, clear
+  office_4, h7, 5.0, clear
+  office_4, east_stairs, 4.47213595499958, clear
+  server_room, east_stairs, 8.0, sparse
+  meeting_a, n1, 5.0, clear
+  n1, n2, 10.0, sparse
+  n1, office_5, 3.605551275463989, clear
+  n1, cafe, 5.385164807134504, dense
+  n2, n3, 10.0, clear
+  cafe, n2, 5.385164807134504, dense
+  n2, kitchen, 5.385164807134504, clear
+  n2, open_desks, 3.0, clear
+  kitchen, n3, 5.385164807134504, sparse
+  n3, lounge, 3.0, clear
+  n3, office_6, 3.605551275463989, clear
+  n3, meeting_b, 5.0, dense
+  office_1, s1, 4.47213595499958, clear
+  s1, copy_room, 5.0, clear
+  s1, office_2, 5.0, clear
+  copy_room, s2, 5.0, sparse
+  office_5, cafe, 3.1622776601683795, clear
+  office_6, meeting_b, 4.242640687119285, clear
+  office_2, copy_room, 3.1622776601683795, clear
+  office_3, server_room, 6.0, clear
+  office_3, office_4, 5.656854249492381, clear
