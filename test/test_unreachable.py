@@ -19,7 +19,7 @@ from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_miss
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
-from explainable_nav.navigation.unreachable import UnreachableError, brute_force_blockers, change_blockers, restored
+from explainable_nav.navigation.unreachable import UnreachableError, change_blockers, restored
 from explainable_nav.navigation.unreachable_answer import (unreachable_json, unreachable_text,
                                                            why_unreachable_change, why_unreachable_grid)
 from explainable_nav.navigation.unreachable_grid import cleared, grid_blockers
@@ -44,6 +44,30 @@ def damaged(before: NavMap, rng: np.random.Generator, keep: set[str]) -> NavMap:
     others = [v for v in g.nodes if v not in keep]
     g.remove_nodes_from([others[i] for i in rng.choice(len(others), size=2, replace=False)])
     return NavMap(g, before.name)
+
+
+def brute_force_blockers(before: NavMap, after: NavMap, targets) -> int | None:
+    """The fewest removed elements by trying every subset, smallest first, each map rebuilt and
+    checked with networkx."""
+    locs = [v for v in before.graph if v not in after.graph]
+    cors = [(a, b) for a, b in before.graph.edges
+            if a in after.graph and b in after.graph and not after.graph.has_edge(a, b)]
+    cands = [("location", v) for v in locs] + [("corridor", c) for c in cors]
+    for r in range(len(cands) + 1):
+        for subset in itertools.combinations(cands, r):
+            h = after.graph.copy()
+            back = {v for k, v in subset if k == "location"}
+            h.add_nodes_from(back)
+            # a restored location brings back its corridors to locations that are there
+            h.add_edges_from((a, b) for a, b in before.graph.edges if (a in back or b in back) and a in h and b in h)
+            h.add_edges_from(c for k, c in subset if k == "corridor")
+            if _connected_graph(h, targets):
+                return r
+    return None
+
+
+def _connected_graph(h: nx.Graph, targets) -> bool:
+    return all(t in h for t in targets) and all(nx.has_path(h, targets[0], t) for t in targets[1:])
 
 
 def _connected(nav: NavMap, targets) -> bool:
@@ -245,3 +269,18 @@ def test_cli_exit_codes_and_json(tmp_path, capsys):
     assert main(["why-unreachable", "--mission", str(mission), "--map", str(after)]) == 2
     err = capsys.readouterr().err
     assert "--before" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_grid_blockers_on_a_coarse_lattice_open_the_way_and_match_brute_force(seed):
+    rng = np.random.default_rng(200 + seed)
+    data = np.zeros((5, 5), dtype=np.int8)
+    cells = rng.choice(25, size=9, replace=False)
+    data.flat[cells] = 100
+    data[0, 0] = data[4, 4] = 0
+    grid = Grid(data, 0.5)
+    params = RoadmapParams(spacing=1.0)  # lattice points every other cell: segments cross a cell between
+    found = grid_blockers(grid, params, "(0, 0)", "(2, 2)")
+    nav = build_roadmap(cleared(grid, found), params)
+    assert nx.has_path(nav.graph, "(0, 0)", "(2, 2)")
+    assert len(found.elements) == _grid_brute_force(grid, params, "(0, 0)", "(2, 2)")

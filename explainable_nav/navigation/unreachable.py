@@ -27,7 +27,6 @@ patrol every waypoint must be connected: a minimum Steiner tree over the same we
 from __future__ import annotations
 
 import heapq
-import itertools
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -214,18 +213,3 @@ def restored(before: NavMap, after: NavMap, elements: Sequence[Element]) -> NavM
     return NavMap.build([Location(l.id, l.x, l.y, l.area) for l in locs.values()],
                         [Corridor(c.a, c.b, c.length, c.density) for c in cors.values()], name=after.name)
 
-
-def brute_force_blockers(before: NavMap, after: NavMap, targets: Sequence[str]) -> int | None:
-    """The fewest elements by trying every subset, smallest first (for tests on small maps)."""
-    g, node_w, edge_w = _union(before, after)
-    cands = [Element("location", v) for v in g.nodes if node_w[v]] + [
-        Element("corridor", f"{a}-{b}", (a, b)) for a, b in g.edges if edge_w[(a, b)]]
-    for r in range(len(cands) + 1):
-        for subset in itertools.combinations(cands, r):
-            locs = {v for v in after.ids} | {e.name for e in subset if e.kind == "location"}
-            if not all(t in locs for t in targets):
-                continue
-            h = restored(before, after, subset).graph
-            if all(nx.has_path(h, targets[0], t) for t in targets[1:]):
-                return r
-    return None

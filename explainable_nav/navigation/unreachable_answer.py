@@ -24,6 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Sequence
 
+import networkx as nx
+
 from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
@@ -59,12 +61,11 @@ def targets_of(mission: Mission) -> list[str]:
     return list(dict.fromkeys([mission.start] + ([mission.goal] if mission.goal else list(mission.waypoints))))
 
 
-def _has_plan(nav: NavMap, mission: Mission, domain: DomainConstants | None) -> bool:
+def _has_plan(nav: NavMap, mission: Mission) -> bool:
+    """Whether the targets connect on ``nav`` (the builder's own check, without its error)."""
     targets = targets_of(mission)
     if any(t not in nav.graph for t in targets):
         return False
-    import networkx as nx
-
     return all(nx.has_path(nav.graph, targets[0], t) for t in targets[1:])
 
 
@@ -81,7 +82,7 @@ def why_unreachable_change(before: NavMap, after: NavMap, mission: Mission,
                            domain: DomainConstants | None = None) -> UnreachableAnswer:
     """What, of the elements removed between ``before`` and ``after``, keeps ``mission`` from a
     plan on ``after``: the fewest to restore, and the optimal plan once they are restored."""
-    if _has_plan(after, mission, domain):
+    if _has_plan(after, mission):
         return _solved(mission, "reachable", Blockers((), True), after, domain, "change")
     blockers = change_blockers(before, after, targets_of(mission))
     if not blockers.connected:
@@ -142,9 +143,7 @@ def _blocks(answer: UnreachableAnswer, regions) -> str:
     parts = []
     locs = {e.name for e in answer.elements if e.kind == "location"}
     for name in element_names(answer, regions):
-        if name in locs:
-            parts.append(f"{name} is no longer free")
-        elif regions and name in regions:
+        if name in locs or (regions and name in regions):
             parts.append(f"{name} is no longer free")
         else:
             parts.append(f"the corridor {name} is gone")

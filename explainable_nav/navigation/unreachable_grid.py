@@ -28,11 +28,11 @@ fit; clearing one means removing whatever obstacle's inflation covers it.
 
 from __future__ import annotations
 
-import heapq
 import math
-from typing import Mapping
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from explainable_nav.navigation.map import NavMap, suggest
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap, location_id
@@ -58,6 +58,21 @@ def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> list[tuple[int, int]]:
             for k in range(1, steps)]
 
 
+def _interior_blocked(blocked: np.ndarray, r1: np.ndarray, c1: np.ndarray, r2: np.ndarray,
+                      c2: np.ndarray) -> np.ndarray:
+    """Per segment, the blocked cells strictly between its ends (all segments at once, sampled as
+    :func:`_segment_cells` samples one)."""
+    steps = np.maximum(np.abs(r2 - r1), np.abs(c2 - c1))
+    out = np.zeros(steps.size, dtype=np.int64)
+    for k in range(1, int(steps.max()) if steps.size else 0):
+        on = steps > k
+        div = steps[on]
+        rr = np.rint(r1[on] + k * ((r2[on] - r1[on]) / div)).astype(np.int64)
+        cc = np.rint(c1[on] + k * ((c2[on] - c1[on]) / div)).astype(np.int64)
+        out[on] += blocked[rr, cc]
+    return out
+
+
 def full_lattice(grid: Grid, params: RoadmapParams) -> NavMap:
     """Every lattice point and segment, as on an empty grid of the same shape."""
     empty = Grid(np.zeros(grid.data.shape, dtype=np.int8), grid.resolution, grid.origin_x, grid.origin_y,
@@ -75,8 +90,27 @@ def grid_blockers(grid: Grid, params: RoadmapParams, start: str, goal: str,
             raise UnreachableError(f"mission: {what} '{v}' is not a point of the {params.spacing:g} m lattice"
                                    f"{suggest(v, lattice.ids)}; give a lattice location id '(x, y)' in metres")
     blocked = blocked_cells(grid, params)
-    g = lattice.graph
-    cell = {v: _cell_of(grid, d["location"].x, d["location"].y) for v, d in g.nodes(data=True)}
+    ar = lattice.arrays()
+    index = {v: i for i, v in enumerate(ar.ids)}
+    locs = [lattice.location(v) for v in ar.ids]
+    rows, cols = (np.array(a, dtype=np.int64) for a in zip(*(_cell_of(grid, loc.x, loc.y) for loc in locs)))
+    node_w = blocked[rows, cols].astype(np.int64)
+    src = np.repeat(np.arange(len(ar.ids)), np.diff(ar.ptr))
+    cells_w = _interior_blocked(blocked, rows[src], cols[src], rows[ar.dst], cols[ar.dst]) + node_w[ar.dst]
+    # one weight, cells first and metres to break ties: metres stay below one cell's worth
+    big = float(ar.length.sum()) + 1.0
+    n = len(ar.ids)
+    graph = csr_matrix((cells_w * big + ar.length, (src, ar.dst)), shape=(n, n))
+    s, t = index[start], index[goal]
+    dist, pred = dijkstra(graph, indices=s, return_predecessors=True)
+    if not np.isfinite(dist[t]):
+        return Blockers((), False)
+    ids = ar.ids
+    path_idx = [t]
+    while path_idx[-1] != s:
+        path_idx.append(int(pred[path_idx[-1]]))
+    path = [ids[i] for i in reversed(path_idx)]
+    cell = {v: (int(rows[index[v]]), int(cols[index[v]])) for v in path}
 
     def node_cells(v: str) -> tuple:
         return (cell[v],) if blocked[cell[v]] else ()
@@ -84,27 +118,6 @@ def grid_blockers(grid: Grid, params: RoadmapParams, start: str, goal: str,
     def edge_cells(a: str, b: str) -> tuple:
         return tuple(c for c in _segment_cells(*cell[a], *cell[b]) if blocked[c])
 
-    dist = {start: (len(node_cells(start)), 0.0)}
-    prev: dict[str, str | None] = {start: None}
-    heap = [(dist[start][0], 0.0, start)]
-    while heap:
-        k, m, v = heapq.heappop(heap)
-        if (k, m) > dist[v]:
-            continue
-        if v == goal:
-            break
-        for u, d in g[v].items():
-            cand = (k + len(edge_cells(v, u)) + len(node_cells(u)), m + d["corridor"].length)
-            if u not in dist or cand < dist[u]:
-                dist[u] = cand
-                prev[u] = v
-                heapq.heappush(heap, (cand[0], cand[1], u))
-    if goal not in dist:
-        return Blockers((), False)
-    path = [goal]
-    while prev[path[-1]] is not None:
-        path.append(prev[path[-1]])
-    path.reverse()
     cells: list[tuple[int, int]] = list(node_cells(path[0]))
     for a, b in zip(path, path[1:]):
         cells += list(edge_cells(a, b)) + list(node_cells(b))
@@ -122,6 +135,6 @@ def cleared(grid: Grid, cells: Blockers | list[tuple[int, int]]) -> Grid:
 
 def roadmap_after_clearing(grid: Grid, params: RoadmapParams, blockers: Blockers,
                            area_mask: Grid | None = None, density_mask: Grid | None = None,
-                           **kwargs: Mapping) -> NavMap:
+                           **kwargs: object) -> NavMap:
     """The roadmap rebuilt with the blocking cells cleared."""
     return build_roadmap(cleared(grid, blockers), params, area_mask, density_mask, **kwargs)
