@@ -284,3 +284,18 @@ def test_grid_blockers_on_a_coarse_lattice_open_the_way_and_match_brute_force(se
     nav = build_roadmap(cleared(grid, found), params)
     assert nx.has_path(nav.graph, "(0, 0)", "(2, 2)")
     assert len(found.elements) == _grid_brute_force(grid, params, "(0, 0)", "(2, 2)")
+
+
+def test_words_join_two_elements():
+    locs = [Location(v, 5.0 * i, 0.0) for i, v in enumerate("abcd")]
+    before = NavMap.build(locs, [Corridor("a", "b", 5.0), Corridor("b", "c", 5.0), Corridor("c", "d", 5.0)])
+    after = NavMap.build([locs[0], locs[1], locs[3]], [Corridor("a", "b", 5.0)])
+    g = after.graph.copy()
+    g.remove_edge("a", "b")
+    ans = why_unreachable_change(before, NavMap(g), Mission("goal", PROFILE, "a", "d"))
+    assert [(e.kind, e.name) for e in ans.elements] == [("location", "c"), ("corridor", "a-b")]
+    text = unreachable_text(ans)
+    assert text.startswith("I cannot get to d: c is no longer free and the corridor a-b is gone; "
+                           "if they were open again I would take a ")
+    assert ans.route.replace("=>", " ").replace("->", " ").split() == ["a", "b", "c", "d"]
+    assert f"I would take {ans.route} (travel time " in text and "seconds" in text
