@@ -299,3 +299,13 @@ def test_words_join_two_elements():
                            "if they were open again I would take a ")
     assert ans.route.replace("=>", " ").replace("->", " ").split() == ["a", "b", "c", "d"]
     assert f"I would take {ans.route} (travel time " in text and "seconds" in text
+
+
+def test_cli_unknown_goal_is_one_line_exit_2(tmp_path, capsys):
+    mission, before, after = _write_maps(tmp_path)
+    text = open(mission).read().replace("goal: lab", "goal: labb")
+    (tmp_path / "m.yaml").write_text(text)
+    assert main(["why-unreachable", "--mission", str(tmp_path / "m.yaml"), "--map", str(after),
+                 "--before", str(before)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'labb' is on neither map" in err and "did you mean 'lab'" in err and len(err.splitlines()) == 1
