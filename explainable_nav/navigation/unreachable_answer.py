@@ -103,7 +103,12 @@ def why_unreachable_grid(grid: Grid, params: RoadmapParams, mission: Mission, ar
     if not blockers.connected:
         return UnreachableAnswer(mission, "apart", source="grid")
     nav = roadmap_after_clearing(grid, params, blockers, area_mask, density_mask)
-    nav.require_path(mission.start, mission.goal, "goal")  # guaranteed by the search; checked all the same
+    if not (mission.start in nav.graph and mission.goal in nav.graph
+            and nx.has_path(nav.graph, mission.start, mission.goal)):
+        # the search reads the grid as given: a roadmap that inflates obstacles itself still blocks
+        raise MapError("grid: clearing the cells in the way did not connect start and goal on the rebuilt "
+                       "roadmap; when the roadmap inflates obstacles by a robot radius, give the inflated grid "
+                       "(and no radius) to why-unreachable")
     status = "blocked" if blockers.elements else "reachable"
     return _solved(mission, status, blockers, nav, domain, "grid",
                    cell_values={e.cell: int(grid.data[e.cell]) for e in blockers.elements})
