@@ -309,3 +309,33 @@ def test_cli_unknown_goal_is_one_line_exit_2(tmp_path, capsys):
                  "--before", str(before)]) == 2
     err = capsys.readouterr().err.strip()
     assert "'labb' is on neither map" in err and "did you mean 'lab'" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grid_blockers_with_a_robot_radius_open_the_way(seed):
+    """With a radius one obstacle cell may stop several segments of the way, so the shortest path's
+    union can be one too many (it is on seeds 0-2): the exact label search finds the fewest."""
+    rng = np.random.default_rng(300 + seed)
+    data = np.zeros((6, 6), dtype=np.int8)
+    data.flat[rng.choice(36, size=7, replace=False)] = 100
+    grid = Grid(data, 0.5)
+    params = RoadmapParams(spacing=0.5, robot_radius=0.3)
+    lattice = build_roadmap(Grid(np.zeros_like(data), 0.5), params)
+    start, goal = sorted(lattice.ids)[0], sorted(lattice.ids)[-1]
+    found = grid_blockers(grid, params, start, goal)
+    nav = build_roadmap(cleared(grid, found), params)
+    assert nx.has_path(nav.graph, start, goal)
+    best = _grid_brute_force(grid, params, start, goal)
+    assert found.exact and len(found.elements) == best
+
+
+def test_a_search_that_gives_up_says_so():
+    rng = np.random.default_rng(300)
+    data = np.zeros((6, 6), dtype=np.int8)
+    data.flat[rng.choice(36, size=7, replace=False)] = 100
+    grid = Grid(data, 0.5)
+    params = RoadmapParams(spacing=0.5, robot_radius=0.3)
+    ids = sorted(build_roadmap(Grid(np.zeros_like(data), 0.5), params).ids)
+    found = grid_blockers(grid, params, ids[0], ids[-1], label_limit=1)
+    assert not found.exact
+    assert nx.has_path(build_roadmap(cleared(grid, found), params).graph, ids[0], ids[-1])

@@ -56,10 +56,11 @@ class Element:
 class Blockers:
     """The fewest elements to change (``elements``, empty when the targets already connect),
     and ``connected``: whether the targets connect once they are changed at all (False: even
-    restoring every element leaves them apart)."""
+    restoring every element leaves them apart); ``exact``: whether they are proven the fewest."""
 
     elements: tuple[Element, ...]
     connected: bool
+    exact: bool = True  # proven the fewest (False: a grid search that gave up proving it; it still suffices)
 
 
 def _union(before: NavMap, after: NavMap) -> tuple[nx.Graph, dict[str, int], dict[tuple[str, str], int]]:

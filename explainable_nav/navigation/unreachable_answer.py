@@ -54,6 +54,7 @@ class UnreachableAnswer:
     route: str = ""
     source: str = "change"  # "change" (two maps) | "grid"
     cell_values: Mapping[tuple[int, int], int] = field(default_factory=dict)
+    exact: bool = True  # the elements are proven the fewest
 
 
 def targets_of(mission: Mission) -> list[str]:
@@ -110,7 +111,7 @@ def why_unreachable_grid(grid: Grid, params: RoadmapParams, mission: Mission, ar
                        "roadmap; when the roadmap inflates obstacles by a robot radius, give the inflated grid "
                        "(and no radius) to why-unreachable")
     status = "blocked" if blockers.elements else "reachable"
-    return _solved(mission, status, blockers, nav, domain, "grid",
+    return _solved(mission, status, blockers, nav, domain, "grid", exact=blockers.exact,
                    cell_values={e.cell: int(grid.data[e.cell]) for e in blockers.elements})
 
 
@@ -171,7 +172,8 @@ def unreachable_text(answer: UnreachableAnswer, regions: Mapping[str, Iterable[s
         opened = "it were free" if n == 1 else "they were free"
     else:
         opened = ("it were open again" if n == 1 else "they were open again")
-    return (f"I cannot {target}: {_blocks(answer, regions)}; if {opened} I would take {answer.route} "
+    hedge = "" if answer.exact else " (perhaps not the fewest that would do)"
+    return (f"I cannot {target}: {_blocks(answer, regions)}{hedge}; if {opened} I would take {answer.route} "
             f"({_caption(answer)}).")
 
 
@@ -189,11 +191,11 @@ def _caption(answer: UnreachableAnswer) -> str:
 
 
 def unreachable_json(answer: UnreachableAnswer, regions: Mapping[str, Iterable[str]] | None = None) -> dict:
-    """``{"status", "source", "elements": [{"kind", "name", "ends", "cell"}], "names", "plan",
+    """``{"status", "source", "exact", "elements": [{"kind", "name", "ends", "cell"}], "names", "plan",
     "route", "values", "text"}``."""
     from explainable_nav.navigation.explanation import plan_json
 
-    return {"status": answer.status, "source": answer.source,
+    return {"status": answer.status, "source": answer.source, "exact": answer.exact,
             "elements": [{"kind": e.kind, "name": e.name, "ends": list(e.ends),
                           "cell": list(e.cell) if e.cell is not None else None} for e in answer.elements],
             "names": element_names(answer, regions),
