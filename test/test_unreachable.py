@@ -339,3 +339,23 @@ def test_a_search_that_gives_up_says_so():
     found = grid_blockers(grid, params, ids[0], ids[-1], label_limit=1)
     assert not found.exact
     assert nx.has_path(build_roadmap(cleared(grid, found), params).graph, ids[0], ids[-1])
+
+
+def test_cli_on_a_map_server_grid_names_the_cells(tmp_path, capsys):
+    import yaml
+
+    from explainable_nav.navigation.map_server import write_map_yaml
+
+    data = np.zeros((3, 5), dtype=np.int8)
+    data[:, 2] = 100  # a wall across the middle
+    write_map_yaml(Grid(data, 1.0), tmp_path / "grid.yaml")
+    prices = {"travel_time": {"cost": 1, "per": 1}, "collision": {"cost": 10, "per": 0.1},
+              "intrusiveness": {"cost": 11, "per": 1}}
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump({"mission": "goal", "map": "grid.yaml", "start": "(0, 1)",
+                                                     "goal": "(4, 1)", "profile": {"prices": prices}}))
+    assert main(["why-unreachable", "--mission", str(tmp_path / "m.yaml"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["source"] == "grid" and out["exact"] and out["names"] == ["(2.5, 1.5)"]
+    assert out["text"].startswith("I cannot get to (4, 1): the cell at (2.5, 1.5) is occupied; if it were free")
+    assert main(["why-unreachable", "--mission", str(tmp_path / "m.yaml"), "--before", str(tmp_path / "grid.yaml")]) == 2
+    assert "--before" in capsys.readouterr().err
