@@ -74,7 +74,7 @@ def answer(args: argparse.Namespace) -> UnreachableAnswer:
         if missing:
             nav.require(missing[0], "mission")
     else:
-        before = load_map(args.before)
+        before = load_map(args.before, roadmap_of(args))
     result = why_unreachable_change(before, nav, mission, domain)
     if result.status != "reachable" and args.before is None:
         raise UserError(f"--before: '{mission.goal or ', '.join(mission.waypoints)}' is not reachable on map "

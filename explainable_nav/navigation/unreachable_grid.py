@@ -131,7 +131,8 @@ def grid_blockers(grid: Grid, params: RoadmapParams, start: str, goal: str,
     for what, v in (("start", start), ("goal", goal)):
         if v not in lattice.graph:
             raise UnreachableError(f"mission: {what} '{v}' is not a point of the {params.spacing:g} m lattice"
-                                   f"{suggest(v, lattice.ids)}; give a lattice location id '(x, y)' in metres")
+                                   f"{suggest(v, lattice.ids)}; give a lattice location id '(x, y)' in metres, farther from "
+                                   "the grid's edge than the robot's radius")
     blocked = blocked_cells(grid, params)
     reach = params.clearance
     ar = lattice.arrays()
