@@ -3,8 +3,8 @@
 Usage: python bench/bench_questions.py [--side N] [--max-points K]
 
 Two maps: the study floor (config/missions/hurry.yaml, 32 locations) and a lattice of N x N
-locations (default 100 x 100 = 10,000, a free grid at 1 m cells and a 1 m lattice with
-diagonals, start at one corner, goal at the opposite one, the diagonal band between them
+locations (default 100 x 100 = 10,000, a free grid at 1 m cells and a 1 m lattice with the
+roadmap's default moves, start at one corner, goal at the opposite one, the diagonal band between them
 private so that the QAs trade off). On each, one plain explanation
 (``explain``: the plan, every QA's alternative and the words) is the baseline; beside it the
 time of one why-not via, one why-not avoid, one options (at most K points, default 20) and one
