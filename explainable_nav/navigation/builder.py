@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
@@ -55,6 +56,9 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
 from explainable_nav.navigation.map import Area, Density, MapError, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile
+
+if TYPE_CHECKING:
+    from explainable_nav.navigation.rounds import RoundModel
 
 PER_ROUND = "patrol round"
 
@@ -110,6 +114,8 @@ class NavProblem:
     mission: Mission
     profile: CostProfile
     domain: DomainConstants
+    # a patrol on the round graph (navigation/rounds.py); then ``mdp`` is its average-criterion form
+    rounds: "RoundModel | None" = None
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -135,8 +141,14 @@ class NavProblem:
 
 
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
-def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) -> NavProblem:
-    """The :class:`NavProblem` of a mission on a map."""
+def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
+          patrol_model: str = "auto") -> NavProblem:
+    """The :class:`NavProblem` of a mission on a map. ``patrol_model``: ``"clock"`` (the padded
+    rounds below), ``"rounds"`` (the round graph of :mod:`~explainable_nav.navigation.rounds`, the
+    same answers and per-round values) or ``"auto"``: the clocked model while it has at most
+    :data:`~explainable_nav.navigation.rounds.CLOCKED_STATES` states, the round graph beyond."""
+    if patrol_model not in ("auto", "clock", "rounds"):
+        raise MapError(f"patrol_model '{patrol_model}': use auto, clock or rounds")
     domain = domain or DomainConstants()
     profile = resolve_profile(mission.profile, nav, domain)
     where = str(mission.source) if mission.source else "mission"
@@ -146,7 +158,10 @@ def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) 
             nav.require(w, f"{where}: waypoints[{i}]")
             nav.require_path(mission.waypoints[0], w, f"{where}: waypoints[{i}]")
         nav.require_path(mission.start, mission.waypoints[0], f"{where}: waypoints[0]")
-        mdp = _patrol_mdp(nav, mission, profile, domain, where)
+        model = _patrol_mdp(nav, mission, profile, domain, where, patrol_model)
+        if not isinstance(model, MDP):
+            return NavProblem(model.mdp, nav, mission, profile, domain, rounds=model)
+        mdp = model
     else:
         assert mission.goal is not None
         nav.require(mission.goal, f"{where}: goal")
@@ -303,11 +318,16 @@ def default_round_steps(nav: NavMap, waypoints: tuple[str, ...]) -> int:
     return hops + 4
 
 
-def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants, where: str) -> MDP:
+def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants, where: str,
+                patrol_model: str = "clock") -> "MDP | RoundModel":
+    from explainable_nav.navigation.rounds import CLOCKED_STATES, round_model
+
     wps = mission.waypoints
     n = len(wps)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
-    if L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
+    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * len(nav.graph) <= CLOCKED_STATES
+                                          and L <= limit("max_steps_per_round"))
+    if clocked and L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
         raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
     dist = {w: nx.single_source_shortest_path_length(nav.graph, w) for w in set(wps)}
     # rest[t]: moves from waypoint t through the remaining legs back to waypoint 0.
@@ -323,6 +343,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     if rest[1] + dist[wps[1]][wps[0]] > L:
         raise MapError(f"{where}: max_steps_per_round: {L} steps cannot complete a round (it needs at least "
                        f"{rest[1] + dist[wps[1]][wps[0]]} moves); raise it")
+    if not clocked:
+        return round_model(nav, wps, L, make_qas(profile, domain), profile, domain)
 
     def viable(loc: str, t: int, k: int) -> bool:
         return k + dist[wps[t]][loc] + rest[t] <= L

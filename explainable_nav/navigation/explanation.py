@@ -25,6 +25,10 @@ def contrast_for(problem: NavProblem, order: tuple[str, ...] | None = None) -> C
     """The solution and its alternatives, explored in ``order`` (default: the profile's)."""
     from explainable_nav.core.alternatives import find_alternatives
 
+    if problem.rounds is not None:  # a patrol on the round graph: its own exact search
+        from explainable_nav.navigation.rounds import round_contrast
+
+        return round_contrast(problem.rounds, problem.settings(order))
     return find_alternatives(problem.mdp, problem.settings(order))
 
 
