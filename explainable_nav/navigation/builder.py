@@ -343,8 +343,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     if rest[1] + dist[wps[1]][wps[0]] > L:
         raise MapError(f"{where}: max_steps_per_round: {L} steps cannot complete a round (it needs at least "
                        f"{rest[1] + dist[wps[1]][wps[0]]} moves); raise it")
-    if not clocked:
-        return round_model(nav, wps, L, make_qas(profile, domain), profile, domain)
+    if not clocked:  # the default L only bounds the clocked model's size: the round graph needs none
+        return round_model(nav, wps, mission.max_steps_per_round, make_qas(profile, domain), profile, domain)
 
     def viable(loc: str, t: int, k: int) -> bool:
         return k + dist[wps[t]][loc] + rest[t] <= L

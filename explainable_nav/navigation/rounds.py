@@ -37,8 +37,8 @@ from explainable_nav.core.alternatives import demoted_weights, differences
 from explainable_nav.core.model import MDP, Action, Criterion, State, _check_structure
 from explainable_nav.core.paths import INFEASIBLE, Cut, constrained_path
 from explainable_nav.core.policy import Policy, _evaluation
-from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason, Skipped,
-                                          relative_gap)
+from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Contrast, Plan,
+                                          SkipReason, Skipped, SolveStatus, relative_gap)
 from explainable_nav.core.solve import TimeLimitReached
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.map import Area, Density, NavMap
@@ -53,11 +53,12 @@ CLOCKED_STATES = 20_000
 @dataclass(frozen=True)
 class RoundModel:
     """The round graph of a patrol: ``paths`` for the search, ``mdp`` for the explanation (same
-    states and rows; ``mdp`` has one more row, the end's wait), ``steps`` = L."""
+    states and rows; ``mdp`` has one more row, the end's wait), ``steps`` = L, the most moves of a
+    round (None: no bound, the mission named none)."""
 
     paths: MDP
     mdp: MDP
-    steps: int
+    steps: int | None
 
     @property
     def moves(self) -> np.ndarray:
@@ -65,10 +66,10 @@ class RoundModel:
         return np.arange(self.paths.n_rows)
 
 
-def round_model(nav: NavMap, waypoints: tuple[str, ...], steps: int, qas: tuple, profile: CostProfile,
+def round_model(nav: NavMap, waypoints: tuple[str, ...], steps: int | None, qas: tuple, profile: CostProfile,
                 domain: DomainConstants) -> RoundModel:
-    """The round graph of a patrol of ``waypoints`` with at most ``steps`` moves a round, built
-    from the map's arrays (one numpy pass per field)."""
+    """The round graph of a patrol of ``waypoints`` with at most ``steps`` moves a round (None:
+    any number), built from the map's arrays (one numpy pass per field)."""
     arr = nav.arrays()
     n_all = len(arr.ids)
     where = {v: i for i, v in enumerate(arr.ids)}
@@ -166,18 +167,20 @@ def _search(rm: RoundModel, cost: np.ndarray, res: np.ndarray, theta: np.ndarray
     if isinstance(found, Cut):
         bound = found.bound
         found = found.rows
-        if found is not None and found.size <= rm.steps:
+        if found is not None and _within(rm, found):
             return _Found(found, False, bound)
     elif isinstance(found, str):
         return found
-    elif found is not None and found.size <= rm.steps:
+    elif found is not None and _within(rm, found):
         return _Found(found, True, float(cost[found].sum()))
+    if rm.steps is None:  # the label cap
+        return _Found(None, False, bound)
     # too many moves (or the label cap): the moves as one more resource
     left = max(time_limit - (time.perf_counter() - t0), 0.01)
     hops = np.ones((1, rows.size))
     again = constrained_path(rm.paths, rows, cost, np.r_[res.reshape(-1, rows.size), hops],
                              np.r_[theta, rm.steps], time_limit=left,
-                             known=[k for k in known if k.size <= rm.steps])
+                             known=[k for k in known if _within(rm, k)])
     if isinstance(again, str):
         return again
     if again is None:
@@ -186,6 +189,10 @@ def _search(rm: RoundModel, cost: np.ndarray, res: np.ndarray, theta: np.ndarray
         b = again.bound if bound is None else max(bound, again.bound)
         return _Found(again.rows, False, b)
     return _Found(again, True, float(cost[again].sum()))
+
+
+def _within(rm: RoundModel, rows: np.ndarray) -> bool:
+    return rm.steps is None or rows.size <= rm.steps
 
 
 def round_plan(rm: RoundModel, path: np.ndarray) -> Plan:
@@ -205,8 +212,9 @@ def round_plan(rm: RoundModel, path: np.ndarray) -> Plan:
 def round_contrast(rm: RoundModel, settings: AlternativeSettings) -> Contrast:
     """:func:`~explainable_nav.core.alternatives.find_alternatives` for a patrol on the round graph:
     the same rules, thresholds and tolerances on the clocked model's per-step values (a
-    round's sums / L), so the same alternatives; each search gets ``settings.time_limit``."""
-    paths, mdp, L = rm.paths, rm.mdp, float(rm.steps)
+    round's sums / L; without a bound L, per round), so the same alternatives; each search gets
+    ``settings.time_limit``."""
+    paths, mdp, L = rm.paths, rm.mdp, float(rm.steps or 1)
     qa_cols = paths.qa_values.T
     names = mdp.qa_names
     tol = settings.tolerance
@@ -260,3 +268,39 @@ def round_contrast(rm: RoundModel, settings: AlternativeSettings) -> Contrast:
                                         proven_optimal=got.proven, gap=gap))
     return Contrast(mdp, solution, tuple(alternatives), tuple(skipped), settings)
 
+
+
+def round_of(rm: RoundModel, plan: Plan) -> np.ndarray:
+    """The round (rows of ``paths`` in order) that a plan of :func:`round_plan` repeats."""
+    P, rows = rm.paths.P, plan.policy.rows
+    v, out = int(np.flatnonzero(rm.paths.initial)[0]), []
+    while not rm.paths.goal[v] and len(out) <= rm.paths.n_states:
+        out.append(int(rows[v]))
+        v = int(P.indices[P.indptr[rows[v]]])
+    return np.array(out, dtype=np.int64)
+
+
+def round_why_not(rm: RoundModel, solution: Plan, qa: str, amount: float,
+                  settings: AlternativeSettings) -> ConstrainedResult:
+    """"Why not improve ``qa`` by ``amount`` per round?" on the round graph: the cheapest round
+    under the MDP's weights with ``qa`` per round <= the solution's - ``amount`` (as
+    :func:`~explainable_nav.core.alternatives.why_not` on the clocked model)."""
+    t0 = time.perf_counter()
+    i = rm.mdp.qa_index(qa)
+    sol = round_of(rm, solution)
+    col = rm.paths.qa_values[:, i]
+    theta = float(col[sol].sum()) - float(amount)
+    cost = rm.paths.cost()
+    got = _search(rm, cost, col[None], np.array([theta]), settings.time_limit, [sol])
+    seconds = time.perf_counter() - t0
+    if isinstance(got, str):
+        return ConstrainedResult(SolveStatus.INFEASIBLE, seconds=seconds,
+                                 message="no deterministic policy meets the constraints")
+    if got.rows is None:
+        return ConstrainedResult(SolveStatus.TIME_LIMIT, seconds=seconds, proven=False, bound=got.bound,
+                                 message="path search stopped at the time limit with no feasible round")
+    value = float(cost[got.rows].sum())
+    status = SolveStatus.OPTIMAL if got.proven else SolveStatus.TIME_LIMIT
+    return ConstrainedResult(status, round_plan(rm, got.rows), value, {}, seconds, proven=got.proven,
+                             bound=value if got.proven else got.bound,
+                             gap=0.0 if got.proven else relative_gap(value, got.bound))

@@ -286,6 +286,12 @@ class Planning:
         stage(0.1, f"building the MDP for {what}")
         problem = build(navmap, mission, self.constants)
         stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
+        if problem.rounds is not None:  # a patrol on the round graph: its own exact search
+            from explainable_nav.navigation.rounds import round_contrast
+
+            contrast = round_contrast(problem.rounds, self.alternative_settings(problem))
+            stage(1.0, "done")
+            return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
         solution = optimal_plan(problem.mdp)
         stage(0.5, "computing alternatives")
         contrast = find_alternatives(problem.mdp, self.alternative_settings(problem), solution=solution)
@@ -302,6 +308,10 @@ class Planning:
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
         solution = solved.contrast.solution
+        if solved.problem.rounds is not None:  # a patrol on the round graph: the amount is per round already
+            from explainable_nav.navigation.rounds import round_why_not
+
+            return round_why_not(solved.problem.rounds, solution, qa, amount, solved.contrast.settings)
         return why_not(solved.mdp, qa, self.raw_amount(solved, amount), solved.contrast.settings, solution=solution)
 
     @staticmethod
