@@ -95,20 +95,20 @@ def test_round_graph_matches_a_brute_force_over_every_round_and_speed() -> None:
     k = mdp.weights / mdp.scales
     offset = dom.step_offset + problem.profile.moveto_offset()
     cands = []  # (QA sums per round, number of moves) of every round at every choice of speeds
+    pen = dict(dom.level_penalties())
     for r in _rounds(nav, wps, L):
-        for sp in itertools.product(dom.speeds, repeat=len(r)):
-            vals = [_move_values(nav, a, b, s, dom) for (a, b), s in zip(r, sp)]
-            pen = dict(dom.level_penalties())
-            q = np.array([sum(v["travel_time"] for v in vals), sum(v["collision"] for v in vals),
-                          sum(pen[next(iter(v["intrusiveness"]))] for v in vals)])
-            cands.append((q, len(r)))
-    qs = np.array([q for q, _ in cands])
-    moves = np.array([m for _, m in cands])
+        per = np.array([[[v["travel_time"], v["collision"], pen[next(iter(v["intrusiveness"]))]]
+                         for v in (_move_values(nav, a, b, s, dom) for s in dom.speeds)] for a, b in r])
+        pick = np.array(list(itertools.product(range(len(dom.speeds)), repeat=len(r))))  # every speed choice
+        cands.append((per[np.arange(len(r)), pick].sum(axis=1), np.full(len(pick), len(r))))
+    qs = np.concatenate([q for q, _ in cands])
+    moves = np.concatenate([m for _, m in cands])
     cost = qs @ k + offset * moves
     c = explain(problem).contrast
     sol = np.array([stated(problem, c.solution)[n] for n in names])
     assert problem.cost(c.solution) == pytest.approx(cost.min(), rel=1e-12)
     assert np.allclose(sol, qs[np.argmin(cost)])
+    assert c.alternatives, "the tiny floor has a trade-off"
     for alt in c.alternatives:
         i = names.index(alt.improves)
         theta = 0.99 * sol[i]

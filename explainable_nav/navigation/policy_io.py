@@ -12,6 +12,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
+from explainable_nav.core.cache import memo
 from explainable_nav.core.documents import read_document
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy, occupation, reachable_under
@@ -89,8 +90,8 @@ def plan_steps(mdp: MDP, policy: Policy, limit: int = 10_000) -> list[dict]:
         if r < 0:
             break
         walk.append((mdp.states[s].attrs | {"_name": mdp.states[s].name}, mdp.actions[r]))
-        row = mdp.P[r]
-        s = int(row.indices[np.argmax(row.data)])
+        lo, hi = mdp.P.indptr[r], mdp.P.indptr[r + 1]  # the row's slice: a scipy row object per step is ~1,000x slower
+        s = int(mdp.P.indices[lo + np.argmax(mdp.P.data[lo:hi])])
     move_speeds = [a.attrs["speed"] for _, a in walk if a.attrs.get("type") == "moveTo" and "speed" in a.attrs]
     current = move_speeds[-1] if move_speeds else None  # a patrol round starts at the speed the last one ended
     steps: list[dict] = []
@@ -149,12 +150,16 @@ def route_text(start: str, legs: Iterable[tuple[str, str, bool]],
     return " ".join([str(start)] + [f"{a} {t}" for a, t in told])
 
 
+def _fastest(mdp: MDP) -> float:
+    speeds = [st.attrs.get("speed") for st in mdp.states] + [a.attrs.get("speed") for a in mdp.actions]
+    return max(v for v in speeds if v is not None)
+
+
 def describe_route(mdp: MDP, policy: Policy) -> str:
     """A short route text: locations in order, full-speed legs marked ``=>``, half speed ``->``."""
     steps = plan_steps(mdp, policy)
     if not steps:
         return ""
-    speeds = [st.attrs.get("speed") for st in mdp.states] + [a.attrs.get("speed") for a in mdp.actions]
-    fastest = max(v for v in speeds if v is not None)
+    fastest = memo(mdp, "fastest_speed", lambda: _fastest(mdp))
     return route_text(str(steps[0]["location"]), [(st["location"], st["target"], st["speed"] == fastest)
                                                   for st in steps if st["action"] == "moveTo"])

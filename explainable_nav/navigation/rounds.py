@@ -199,6 +199,11 @@ def round_plan(rm: RoundModel, path: np.ndarray) -> Plan:
     """The average-criterion plan that repeats the round ``path``: its rows, the end's wait, and
     on the states it never visits their first row (never reached, so never evaluated)."""
     mdp = rm.mdp
+    st = mdp.sa_state[path]
+    nxt = mdp.P[path].indices
+    if not (np.array_equal(nxt[:-1], st[1:]) and rm.paths.goal[nxt[-1]] and rm.paths.initial[st[0]] > 0
+            and np.unique(st).size == st.size):  # a wrong path would be stated as a round: refuse it
+        raise RuntimeError("patrol: the path search returned a walk that is not one round; please report it")
     rows = mdp.sa_start[:-1].copy()
     rows[mdp.sa_state[path]] = path
     x = np.zeros(mdp.n_states)
