@@ -26,6 +26,8 @@ steps per round, minimising the average per step is minimising the cost per roun
 ``max_steps_per_round`` bounds the moves of a round (default: the fewest possible plus 4,
 room for detours). Speed is not part of a patrol state: it would double the states for a
 1e-4 tie-breaker, and the engine's average-criterion MILPs grow much harder with it.
+Past :data:`~explainable_nav.navigation.rounds.CLOCKED_STATES` states a patrol is the round graph
+of :mod:`~explainable_nav.navigation.rounds` instead (same answers and per-round values).
 
 >>> from explainable_nav.navigation.map import NavMap, Location, Corridor
 >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0)])
