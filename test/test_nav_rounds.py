@@ -200,3 +200,15 @@ def test_a_patrol_on_10000_locations_is_not_refused_and_checks_out() -> None:
     assert "Per patrol round" in ex.text
     j = explanation_json(ex)
     assert j["mission"]["criterion"] == "average" and j["solution"]["per"] == "patrol round"
+
+
+def test_best_plan_on_the_round_graph_is_the_explained_solution_and_the_clocked_optimum() -> None:
+    from explainable_nav.navigation.rounds import best_plan
+
+    nav = grid_map(4, 4, seed=0)
+    wps = ("c0_0", "c3_0", "c2_3")
+    mission = Mission("patrol", PRICES, wps[0], waypoints=wps, max_steps_per_round=default_round_steps(nav, wps))
+    clock, rounds = build(nav, mission, patrol_model="clock"), build(nav, mission, patrol_model="rounds")
+    got = best_plan(rounds)
+    assert rounds.cost(got) == pytest.approx(rounds.cost(explain(rounds).contrast.solution), rel=1e-12)
+    assert rounds.cost(got) == pytest.approx(clock.cost(best_plan(clock)), rel=1e-9)

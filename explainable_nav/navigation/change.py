@@ -400,10 +400,10 @@ def explain_change(old: NavProblem, new: NavProblem, old_plan: Plan | None = Non
     """The :class:`PlanChange` from the announced ``old_plan`` on ``old`` to ``new_plan`` on ``new``
     (either plan defaults to the problem's optimal plan). ``reason`` defaults to what the changes
     suggest (:func:`reason_of`); ``straight_runs``: routes as on a lattice (:func:`route_of`)."""
-    from explainable_nav.core.solve import optimal_plan  # lazily: HiGHS is slow to import, the nodes start without it
+    from explainable_nav.navigation.rounds import best_plan  # a patrol on the round graph: its cheapest round
 
-    old_plan = old_plan or optimal_plan(old.mdp)
-    new_plan = new_plan or optimal_plan(new.mdp)
+    old_plan = old_plan or best_plan(old)
+    new_plan = new_plan or best_plan(new)
     old_legs, new_legs = _legs(old, old_plan), _legs(new, new_plan)
     changes, elsewhere = diff_maps(old.nav, new.nav, old_legs)
     changes += price_changes(old.mdp, new.mdp)

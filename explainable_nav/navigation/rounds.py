@@ -35,7 +35,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.alternatives import demoted_weights, differences
 from explainable_nav.core.model import MDP, Action, Criterion, State, _check_structure
-from explainable_nav.core.paths import INFEASIBLE, Cut, constrained_path
+from explainable_nav.core.paths import Cut, constrained_path
 from explainable_nav.core.policy import Policy, _evaluation
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Contrast, Plan,
                                           SkipReason, Skipped, SolveStatus, relative_gap)
@@ -309,3 +309,17 @@ def round_why_not(rm: RoundModel, solution: Plan, qa: str, amount: float,
     return ConstrainedResult(status, round_plan(rm, got.rows), value, {}, seconds, proven=got.proven,
                              bound=value if got.proven else got.bound,
                              gap=0.0 if got.proven else relative_gap(value, got.bound))
+
+
+def best_plan(problem) -> Plan:
+    """The problem's optimal plan: the cheapest round on a round graph (the engine's average-cost
+    optimum would minimise the round's cost per move, not per round), else the engine's."""
+    if problem.rounds is None:
+        from explainable_nav.core.solve import optimal_plan
+
+        return optimal_plan(problem.mdp)
+    rm = problem.rounds
+    found = _search(rm, rm.paths.cost(), np.ones((0, rm.paths.n_rows)), np.zeros(0), 30.0, [])
+    if isinstance(found, str) or found.rows is None or not found.proven:
+        raise TimeLimitReached("the patrol's best round was not found within 30 s")
+    return round_plan(rm, found.rows)

@@ -323,6 +323,9 @@ class Planning:
 
     def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
         """The robot's current plan judged under a user's profile."""
+        if solved.problem.rounds is not None:  # its optimum is a round's, not the engine's per-step one
+            raise ModelError("check_preference: not available yet for a patrol solved on the round graph "
+                             "(past 20,000 clocked states); check it on a smaller map or a goal mission")
         return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)
 
 
