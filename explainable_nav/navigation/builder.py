@@ -326,6 +326,16 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
 
     wps = mission.waypoints
     n = len(wps)
+    if domain.bump.active:
+        raise MapError(f"{where}: the domain's bump applies to goal missions only; set bump.probability: 0 "
+                       "for a patrol")
+    if mission.start != wps[0]:
+        raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
+                       "or put the start first in 'waypoints'")
+    if mission.max_steps_per_round is None and (patrol_model == "rounds" or (
+            patrol_model == "auto" and (n + 4) * len(nav.graph) > CLOCKED_STATES)):  # (the default L >= n + 4)
+        # the round graph without a bound: the default L, and the breadth-first searches it takes, are not needed
+        return round_model(nav, wps, None, make_qas(profile, domain), profile, domain)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
     clocked = patrol_model == "clock" or (patrol_model == "auto" and L * len(nav.graph) <= CLOCKED_STATES
                                           and L <= limit("max_steps_per_round"))
@@ -336,12 +346,6 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
     rest = [0] * n
     for t in range(n - 1, 0, -1):
         rest[t] = dist[wps[t]][wps[(t + 1) % n]] + (rest[t + 1] if t + 1 < n else 0)
-    if domain.bump.active:
-        raise MapError(f"{where}: the domain's bump applies to goal missions only; set bump.probability: 0 "
-                       "for a patrol")
-    if mission.start != wps[0]:
-        raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
-                       "or put the start first in 'waypoints'")
     if rest[1] + dist[wps[1]][wps[0]] > L:
         raise MapError(f"{where}: max_steps_per_round: {L} steps cannot complete a round (it needs at least "
                        f"{rest[1] + dist[wps[1]][wps[0]]} moves); raise it")
