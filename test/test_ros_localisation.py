@@ -7,7 +7,7 @@ import pytest
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import OptionError
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.ros.localisation import START_PARAMETER, Start, pose_type
 from explainable_nav.ros.planner_node import PlannerNode
@@ -39,7 +39,7 @@ def test_odometry_as_the_pose_source_sets_the_next_start_and_checks_its_frame(rc
         assert len(errors) == 1 and "frame 'odom' is not 'map'" in errors[0]
         assert node._start.where == (20.2, 9.8)
         node._on_goal(_goal(35.0, 10.0))
-        request = node._request
+        request = node._requests.peek()
         assert (request.start, request.start_source) == ((20.2, 9.8), "/odometry/filtered")
         node._work()
         done = [s.message for s in statuses if s.state == 2]
@@ -56,6 +56,6 @@ def _goal(x: float, y: float):
 
 
 def test_a_bad_pose_type_is_refused_naming_the_parameter():
-    with pytest.raises(ModelError, match="pose_type: 'Twist' is not one of PoseWithCovarianceStamped, Odometry"):
+    with pytest.raises(OptionError, match="pose_type: 'Twist' is not one of PoseWithCovarianceStamped, Odometry"):
         pose_type("Twist")
     assert pose_type("nav_msgs/msg/Odometry")[0] is Odometry

@@ -23,8 +23,9 @@ def test_planning_solves_a_large_patrol_on_the_round_graph_and_answers_why_not_p
     want = ref.values(explain(ref).contrast.solution)[0]
     assert solved.problem.values(solved.contrast.solution)[0] == pytest.approx(want, rel=1e-9)
     amount = 0.02 * want["travel_time"]
-    res = planning.why_not(solved, "travel_time", amount)
-    assert res.plan is not None
+    contrast, res = planning.why_not(solved, "travel_time", amount)
+    assert res.plan is not None and [a.improves for a in contrast.alternatives] == ["travel_time"]
+    assert "travel_time" in contrast.alternatives[0].gains
     got = solved.problem.values(res.plan)[0]
     assert got["travel_time"] <= want["travel_time"] - amount + 1e-9
     with pytest.raises(ModelError, match="check_preference"):

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 from explainable_nav.core.model import QA, Criterion, QAKind
 from explainable_nav.core.results import SkipReason
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
+from explainable_nav.errors import OptionError
 
 if TYPE_CHECKING:  # the words need only a correction's fields, not the solver behind it
     from explainable_nav.core.inverse import Correction
@@ -311,6 +312,8 @@ def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
         reason = skip.reason if skip else None
         if reason is SkipReason.ALREADY_BEST:
             best.append(name)
+        elif reason is SkipReason.INFEASIBLE and _at_floor(facts.solution.qa.get(name), skip.threshold):
+            notes.append(_paper_at_floor(qa, wd))
         elif reason is SkipReason.INFEASIBLE:
             notes.append(_paper_infeasible(qa, skip.threshold, wd, per))
         elif reason is SkipReason.TIME_LIMIT:
@@ -337,6 +340,26 @@ def _paper_solution(facts: ExplanationFacts, wd, subject: str) -> str:
 def _seconds(x: float) -> str:
     text = number_text(rounded(x, 2))
     return f"{text} second" + ("" if _is_one(text) else "s")
+
+
+def _at_floor(value: float | None, threshold: float | None) -> bool:
+    """Asked for less than nothing: the plan's value is 0, the least a QA of costs >= 0 can be."""
+    return value is not None and threshold is not None and threshold < 0 and abs(value) <= 1e-12
+
+
+def _paper_at_floor(qa: QA, wd) -> str:
+    """A why-not that asks to improve a QA already at 0: say so, not "down to 0 or less".
+
+    >>> from explainable_nav.core.model import QA
+    >>> _paper_at_floor(QA("collision", "count", event="collision"), PLAIN)
+    'It already has no expected collisions, so no other policy could have fewer.'
+    """
+    w = Words.of(qa, wd)
+    if qa.kind is QAKind.COUNT:
+        return f"It already has no expected {plural(w.event)}, so no other policy could have fewer."
+    if qa.kind is QAKind.NONSTANDARD:
+        return f"It already has no expected {w.noun} penalty, so no other policy could have less."
+    return f"Its {_paper_noun(qa, wd)} is already 0, the least it can be."
 
 
 def _paper_infeasible(qa: QA, threshold: float | None, wd, per: str | None) -> str:
@@ -501,7 +524,7 @@ def verbalize(facts: ExplanationFacts, style: str = "paper", *, wording: Wording
     if style == "xplanning":
         return _xplanning(facts, wd)
     if style != "paper":
-        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+        raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
     paragraphs = [_paper_solution(facts, wd, subject)]
     paragraphs += [_paper_alternative(facts, a, wd, subject) for a in facts.alternatives]
     return "\n\n".join(paragraphs)
@@ -612,7 +635,7 @@ def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLA
     when the new plan is the old one (nothing to explain). ``wording``: the domain's numbers and
     words, its changes' templates included; ``formats`` overrides its number formats."""
     if style not in STYLES:
-        raise ValueError(f"style: '{style}' is not one of {', '.join(STYLES)}")
+        raise OptionError(f"style: '{style}' is not one of {', '.join(STYLES)}")
     if facts.same_plan:
         return ""
     wd = wording.with_formats(formats)
@@ -686,12 +709,16 @@ def prices(qas: Sequence[QA], weights: Mapping[str, float], reference: str) -> d
 
 def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str = "another plan",
                     changed: Sequence[str] | None = None, tolerance: float = 1e-9,
-                    wording: Wording = PLAIN) -> str:
+                    wording: Wording = PLAIN, rivals: Sequence[str] | None = None,
+                    nearest: str | None = None, applied: bool = True) -> str:
     """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
 
-    ``blocker``: how to name the plan that still beats the chosen one (impossible case).
+    ``blocker``: how to name the plan that still beats the chosen one (impossible case);
+    ``rivals`` and ``nearest``: how to name ``correction.rivals`` and ``correction.nearest``
+    (default: "another plan", "another plan"), each by how it differs from the chosen plan.
     ``changed``: names of earlier plans that the new priorities would change (None: not asked).
     ``wording``: the domain's words for its QAs (the navigation passes ``NAV_WORDING``).
+    ``applied`` False (a dry run): what the robot *would* change; nothing changes yet.
 
     >>> from explainable_nav.core.model import QA
     >>> from types import SimpleNamespace as NS
@@ -700,25 +727,36 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
     ...        previous={"travel_time": 1.0, "intrusiveness": 1.0}, weights={"travel_time": 1.0, "intrusiveness": 4.2})
     >>> print(correction_text(qas, c))
     From now on I will treat 1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second); with these priorities the route you chose is my plan.
+    >>> print(correction_text(qas, c, applied=False))
+    If you apply this, I will treat 1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second); with these priorities the route you chose would be my plan. Nothing has changed yet.
     """
     by = {q.name: q for q in qas}
     ref = by[correction.reference]
     if correction.status == "impossible":
-        return _impossible_text(correction, blocker)
+        return _impossible_text(qas, correction, blocker, rivals, nearest, tolerance, wording)
     if correction.status == "unchanged":
         text = "The route you chose is already my plan, so I keep my priorities."
     else:
-        old = prices(qas, correction.previous, ref.name)
-        new = prices(qas, correction.weights, ref.name)
-        parts = [f"{_quantity(by[q], '1', wording)} as worth {_quantity(ref, price_text(new[q]), wording)} "
-                 f"(it was {_short(ref, price_text(old[q]), wording)})"
-                 for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
+        parts = _price_changes(qas, correction.previous, correction.weights, ref, tolerance, wording)
         mine = "my plan" if correction.planner_agrees else "one of my best plans"
-        text = (f"From now on I will treat {_join(parts)}; with these priorities the route you chose "
-                f"is {mine}.")
+        lead, be = ("From now on I will treat", "is") if applied else ("If you apply this, I will treat", "would be")
+        text = f"{lead} {_join(parts)}; with these priorities the route you chose {be} {mine}."
+        if not applied:
+            text += " Nothing has changed yet."
     if changed is not None:
         text += " " + _changed_text(changed)
     return text
+
+
+def _price_changes(qas: Sequence[QA], previous: Mapping[str, float], weights: Mapping[str, float], ref: QA,
+                   tolerance: float, wording: Wording) -> list[str]:
+    """"1 point of intrusiveness as worth 4.2 seconds of travel time (it was 1 second)" per changed price."""
+    by = {q.name: q for q in qas}
+    old = prices(qas, previous, ref.name)
+    new = prices(qas, weights, ref.name)
+    return [f"{_quantity(by[q], '1', wording)} as worth {_quantity(ref, price_text(new[q]), wording)} "
+            f"(it was {_short(ref, price_text(old[q]), wording)})"
+            for q in new if abs(new[q] - old[q]) > tolerance * max(1.0, abs(old[q]))]
 
 
 def _short(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
@@ -729,15 +767,78 @@ def _short(qa: QA, amount: str, wd: Wording = PLAIN) -> str:
     return _quantity(qa, amount, wd)
 
 
-def _impossible_text(correction: Correction, blocker: str) -> str:
+def _difference(qa: QA, d: float, wd: Wording) -> str:
+    """A plan's value minus the chosen one's, as said: "3 seconds less travel time", "0.6 more
+    expected collisions", "the same intrusiveness" (when it rounds to 0)."""
+    w = Words.of(qa, wd)
+    amount = format_value(qa, abs(d), wd)
+    if Decimal(amount) == 0:
+        return f"as many expected {plural(w.event)}" if qa.kind is QAKind.COUNT else f"the same {w.noun}"
+    one = _is_one(amount)
+    if qa.kind is QAKind.STANDARD and w.unit:
+        return f"{amount}{w.unit_for(one)} {'less' if d < 0 else 'more'} {w.noun}"
+    if qa.kind is QAKind.COUNT:
+        return f"{amount} {'fewer' if d < 0 else 'more'} expected {w.event if one else plural(w.event)}"
+    return f"{amount} {'fewer' if d < 0 else 'more'} {'point' if one else 'points'} of {w.noun}"
+
+
+def _differences(qas: Sequence[QA], plan: Any, chosen: Any, wd: Wording) -> str:
+    """How ``plan`` differs from ``chosen`` in every QA, the changes first."""
+    parts = [(qa, plan.qa[qa.name] - chosen.qa[qa.name]) for qa in qas]
+    said = [_difference(qa, d, wd) for qa, d in parts]
+    same = [t for t in said if t.startswith(("the same", "as many"))]
+    return _join([t for t in said if t not in same] + same)
+
+
+def _figures(qas: Sequence[QA], plan: Any, wd: Wording) -> str:
+    """"603 seconds of travel time, 6.2 expected collisions and 98 points of intrusiveness"."""
+    return _join([_quantity(qa, format_value(qa, plan.qa[qa.name], wd), wd) for qa in qas])
+
+
+def _impossible_text(qas: Sequence[QA], correction: Correction, blocker: str, rivals: Sequence[str] | None,
+                     nearest: str | None, tolerance: float, wd: Wording) -> str:
+    chosen = correction.plan
+    found = tuple(getattr(correction, "rivals", ()) or ())
+    # a dominating plan is the blocker too, so it goes by the blocker's name unless named apart
+    default = blocker if correction.dominated else "another plan"
+    names = list(rivals) if rivals is not None else [default] * len(found)
+    told = [f"{n}, with {_differences(qas, r, chosen, wd)}" for n, r in zip(names, found)]
     if correction.dominated:
-        return (f"I cannot make the route you chose my plan by changing my priorities: {blocker} is no "
+        who = told[0] if told else blocker
+        text = (f"I cannot make the route you chose my plan by changing my priorities: {who}, is no "
                 "worse in any respect and better in at least one, so I would always prefer it.")
-    if correction.blocker is not None:
-        return (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
+    elif told:
+        by = {q.name: q for q in qas}
+        strengths = [_paper_noun(by[q], wd) for q in getattr(correction, "strengths", ())]
+        who = told[0] if len(told) == 1 else f"one of two others: {told[0]}, or {told[1]}"
+        if strengths:
+            text = (f"No priorities make the route you chose my plan: any priorities that make you prefer its "
+                    f"lower {_join(strengths)} also prefer {who}.")
+        else:
+            text = f"No priorities make the route you chose my plan: whatever my priorities, I would prefer {who}."
+    elif correction.blocker is not None:
+        text = (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
                 "is cheaper.")
-    return ("No priorities make the route you chose my only plan: at best it ties with another plan, "
-            "which I might take instead.")
+    else:
+        text = ("No priorities make the route you chose my only plan: at best it ties with another plan, "
+                "which I might take instead.")
+    near = getattr(correction, "nearest", None)
+    near_w = getattr(correction, "nearest_weights", None)
+    if near is not None and near_w is not None:
+        ref = {q.name: q for q in qas}[correction.reference]
+        parts = _price_changes(qas, correction.previous, near_w, ref, tolerance, wd)
+        how = f" if I treat {_join(parts)}" if parts else ""
+        same = [i for i, r in enumerate(found) if r.qa == near.qa and r.cost == near.cost]
+        if near.qa == chosen.qa and not found:  # the planner takes it where it ties
+            text += (f" If I treat {_join(parts)}, it is one of my best plans and the one I would take."
+                     if parts else "")
+        elif same:  # a rival already told: not its differences twice
+            which = "that route" if len(found) == 1 else ("the first" if same[0] == 0 else "the second")
+            text += f" I can make {which} my plan ({_figures(qas, near, wd)}){how}."
+        else:
+            text += (f" The closest route I can make my plan is {nearest or 'another plan'}, with "
+                     f"{_figures(qas, near, wd)}{how}.")
+    return text
 
 
 def _changed_text(changed: Sequence[str]) -> str:
@@ -745,3 +846,21 @@ def _changed_text(changed: Sequence[str]) -> str:
         return "None of my earlier plans in this run would change."
     which = "plan" if len(changed) == 1 else "plans"
     return f"With these priorities my earlier {which} {_join(list(changed))} would change."
+
+
+# --- for other sentence builders (explain.questions) ----------------------------------------
+
+def paper_changes(facts: ExplanationFacts, amounts: Mapping[str, float], plan: PlanFacts,
+                  wording: Wording = PLAIN, subject: str = "the robot") -> str:
+    """The paper style's list of changes: "the expected travel time by 17 seconds and ..."."""
+    return _paper_changes(facts, amounts, plan, wording, subject)
+
+
+def paper_nouns(facts: ExplanationFacts, names: Iterable[str], wording: Wording = PLAIN) -> list[str]:
+    """The paper style's nouns of ``names``, in QA order: "expected travel time"."""
+    return _paper_nouns(facts, names, wording)
+
+
+def join_words(items: Sequence[str]) -> str:
+    """Plain English lists: "a", "a and b", "a, b and c"."""
+    return _join(items)

@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.alternatives import demoted_weights, differences
-from explainable_nav.core.model import MDP, Action, Criterion, State, _check_structure
+from explainable_nav.core.model import MDP, Action, Criterion, State, check_structure
 from explainable_nav.core.paths import Cut, constrained_path
 from explainable_nav.core.policy import Policy, _evaluation
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Contrast, Plan,
@@ -143,8 +143,8 @@ def round_model(nav: NavMap, waypoints: tuple[str, ...], steps: int | None, qas:
     paths = MDP(criterion=Criterion.TOTAL, goal=goal, sa_state=src,
                 sa_start=np.searchsorted(src, np.arange(n_states + 1)), actions=tuple(acts), P=P[:m],
                 qa_values=qa[:m], events={"intrusiveness": ev[:m]}, offset=offset[:m], **common)
-    _check_structure(cyc)
-    _check_structure(paths)
+    check_structure(cyc)
+    check_structure(paths)
     return RoundModel(paths, cyc, steps)
 
 
@@ -323,3 +323,33 @@ def best_plan(problem) -> Plan:
     if isinstance(found, str) or found.rows is None or not found.proven:
         raise TimeLimitReached("the patrol's best round was not found within 30 s")
     return round_plan(rm, found.rows)
+
+
+def round_why_not_contrast(rm: RoundModel, contrast: Contrast, qa: str, amount: float,
+                           detail: str = "") -> tuple[Contrast, ConstrainedResult]:
+    """:func:`~explainable_nav.core.alternatives.why_not_contrast` on the round graph; ``amount``
+    per round. Gains and losses compare the rounds' sums (the plans' per-step averages divide by
+    different round lengths here)."""
+    import dataclasses
+
+    name = rm.mdp.qa(qa).name
+    res = round_why_not(rm, contrast.solution, name, amount, contrast.settings)
+    sol_rows = round_of(rm, contrast.solution)
+    cols = rm.paths.qa_values.T
+    names = rm.mdp.qa_names
+
+    def sums(rows: np.ndarray) -> dict[str, float]:
+        return {q: float(cols[i, rows].sum()) for i, q in enumerate(names)}
+
+    theta = sums(sol_rows)[name] - float(amount)
+    raw_theta = theta / (sol_rows.size + 1)  # in the solution plan's per-step units, as Skipped/Alternative keep
+    if res.status in (SolveStatus.OPTIMAL, SolveStatus.TIME_LIMIT) and res.plan is not None:
+        gains, losses = differences(sums(sol_rows), sums(round_of(rm, res.plan)), names, contrast.settings.tolerance)
+        proven = res.status is SolveStatus.OPTIMAL and res.proven
+        alt = Alternative(name, res.plan, raw_theta, gains, losses, proven_optimal=proven,
+                          gap=0.0 if proven else res.gap)
+        return dataclasses.replace(contrast, alternatives=(alt,), skipped=()), res
+    reason = SkipReason.TIME_LIMIT if res.status is SolveStatus.TIME_LIMIT else SkipReason.INFEASIBLE
+    skip = Skipped(name, reason, detail or f"no plan has an expected {name} <= {theta:.6g} per round",
+                   raw_theta if reason is SkipReason.INFEASIBLE else None)
+    return dataclasses.replace(contrast, alternatives=(), skipped=(skip,)), res

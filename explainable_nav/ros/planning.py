@@ -19,19 +19,25 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from explainable_nav.core.limits import check_number, check_prices
+from explainable_nav.core.figures import ContrastFigures
+from explainable_nav.core.limits import LIMITS, check_number, check_prices, clip, limit
 from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.errors import PreferenceError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
-from explainable_nav.navigation.builder import NavProblem, build, rounds_per_step
+from explainable_nav.navigation.builder import NavProblem, build, default_round_steps, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
+from explainable_nav.navigation.explanation import stated_figures
 from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference
+from explainable_nav.ros.requests import (GOAL_OUTSIDE_MAP, INVALID_REQUEST, NO_VALID_PATH, START_OUTSIDE_MAP,
+                                          failing_as)
 from explainable_nav.navigation.profiles import (QA_NAMES, CostProfile, Objective, Price, PriceProfile, Profile,
                                                  parse_order, qa_name)
 
@@ -67,6 +73,11 @@ class Solved:
     def is_patrol(self) -> bool:
         return self.mission.is_patrol
 
+    @cached_property
+    def figures(self) -> ContrastFigures:
+        """The contrast's figures in stated units, computed once for the message and every query."""
+        return stated_figures(self.problem, self.contrast)
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -81,16 +92,6 @@ class Settings:
         """The prices as a profile whose order is the exploration order."""
         order = self.order or tuple(self.prices)
         return PriceProfile({q: Price(float(self.prices.get(q, 0.0)), 1.0) for q in order}, name="planner")
-
-
-def finite(value: object) -> bool:
-    """A parameter value that is a finite number (an int or a float, not a bool)."""
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-
-
-def check_price(qa: str, value: object) -> float:
-    """A price parameter's value, or a :class:`ModelError` naming it (the rule of limits.RANGES)."""
-    return check_number("price", value, f"cost.{qa}")
 
 
 def check_settings(prices: Mapping[str, object], order: str, time_limit: object) -> Settings:
@@ -132,36 +133,69 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
     preference-info, max step values from the map)."""
     if profile_file:
         if qa_names or weights:
-            raise ModelError("check_preference: give either profile_file or qa_names + weights, not both")
+            raise PreferenceError("check_preference: give either profile_file or qa_names + weights, not both")
         return load_profile(profile_file)
     if len(qa_names) != len(weights):
-        raise ModelError(f"check_preference: {len(qa_names)} qa_names but {len(weights)} weights; "
+        raise PreferenceError(f"check_preference: {len(qa_names)} qa_names but {len(weights)} weights; "
                          "give one weight per QA name")
     objectives = []
     for name, k in zip(qa_names, weights):
         q = qa_name(name, "check_preference.qa_names")
         if not (math.isfinite(k) and k >= 0):
-            raise ModelError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
+            raise PreferenceError(f"check_preference.weights: {q} = {k!r} must be a finite number >= 0")
         objectives.append(Objective(q, float(k)))
     if not any(o.k for o in objectives):
-        raise ModelError("check_preference.weights: every weight is 0, so every plan is equally good; "
+        raise PreferenceError("check_preference.weights: every weight is 0, so every plan is equally good; "
                          "give at least one QA a weight > 0")
     return CostProfile(tuple(objectives), name="user")
 
 
 ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal", "roadmap.area_kinds",
-                      "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values")
+                      "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values",
+                      "roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
+
+
+def _check_mask_mapping(kinds_name: str, values_name: str, kinds: list, values: list, parse: Callable) -> None:
+    """A mask mapping a cell can be classified by: each kind known and given once, one value per
+    kind, and no two kinds with the same value (the nearest value would always pick the first)."""
+    if len(kinds) != len(values):
+        raise ModelError(f"{values_name}: {len(values)} values for {len(kinds)} kinds; give one value per kind")
+    seen: dict[Any, int] = {}
+    for i, k in enumerate(kinds):
+        kind = parse(k, f"{kinds_name}[{i}]")
+        if kind in seen:
+            raise ModelError(f"{kinds_name}: '{clip(k)}' (item {i}) repeats item {seen[kind]}; give each kind once")
+        seen[kind] = i
+    by_value: dict[Any, int] = {}
+    for i, v in enumerate(values):
+        if v in by_value:
+            raise ModelError(f"{values_name}: {v!r} is the value of both '{clip(kinds[by_value[v]])}' and "
+                             f"'{clip(kinds[i])}', so a cell cannot tell them apart; give each kind its own "
+                             "value in 0..100")
+        by_value[v] = i
 
 
 def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
     """:class:`RoadmapParams` from the planner's ``roadmap.*`` parameter values."""
-    v = values
-    for kinds, vals in (("area_kinds", "area_values"), ("density_kinds", "density_values")):
-        if len(v[f"roadmap.{kinds}"]) != len(v[f"roadmap.{vals}"]):
-            raise ModelError(f"roadmap.{vals}: {len(v[f'roadmap.{vals}'])} values for "
-                             f"{len(v[f'roadmap.{kinds}'])} kinds; give one value per kind")
+    from explainable_nav.navigation.map import parse_area, parse_density
+
+    from explainable_nav.ros.param_table import PARAMETERS
+
+    # A recording made before a parameter existed has no value for it: the table's default then
+    # (the robot's size and the knight's moves keep the values their roadmaps were built with, below).
+    older = ("roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
+    v = {n: PARAMETERS["planner"][n].default for n in ROADMAP_PARAMETERS if n not in older} | dict(values)
+    for kinds, vals, parse in (("area_kinds", "area_values", parse_area),
+                               ("density_kinds", "density_values", parse_density)):
+        _check_mask_mapping(f"roadmap.{kinds}", f"roadmap.{vals}", list(v[f"roadmap.{kinds}"]),
+                            list(v[f"roadmap.{vals}"]), parse)
     return RoadmapParams(spacing=float(v["roadmap.spacing"]), occupied_threshold=int(v["roadmap.occupied_threshold"]),
                          diagonal=bool(v["roadmap.diagonal"]),
+                         # absent from recordings made before the robot had a size: a point robot
+                         robot_radius=float(v.get("roadmap.robot_radius", 0.0)),
+                         inflation=float(v.get("roadmap.inflation", 0.0)),
+                         # recordings made before it: 8 directions, as their roadmap was built
+                         knight=bool(v.get("roadmap.knight", False)),
                          area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
                          density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
 
@@ -210,14 +244,17 @@ class Snapper:
                   initialpose_topic: str = "/initialpose") -> tuple[str, str]:
         """A goal request's (start, goal) location ids: the goal pose snapped, the start a location
         id (checked) or a pose (snapped); no start is an error that names ``initialpose_topic``."""
-        goal = self.snap(*goal_xy, tolerance, "goal_pose")
-        if start is None:
-            raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
-                             "the 'start' parameter")
-        if isinstance(start, str):
-            self.navmap.require(start, "start")
-            return start, goal
-        return self.snap(*start, tolerance, "initialpose"), goal
+        with failing_as(GOAL_OUTSIDE_MAP):
+            goal = self.snap(*goal_xy, tolerance, "goal_pose")
+        with failing_as(INVALID_REQUEST):
+            if start is None:
+                raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
+                                 "the 'start' parameter")
+        with failing_as(START_OUTSIDE_MAP):
+            if isinstance(start, str):
+                self.navmap.require(start, "start")
+                return start, goal
+            return self.snap(*start, tolerance, "initialpose"), goal
 
 
 def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...]:
@@ -229,7 +266,28 @@ def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...
     if navmap is not None:
         for i, w in enumerate(wps):
             navmap.require(w, f"patrol[{i}]")
+            navmap.require_path(wps[0], w, f"patrol[{i}]")
+        # the round the builder would pad to: refused here, not by every round's solve
+        steps, most = default_round_steps(navmap, wps), limit("max_steps_per_round")
+        if steps > most:
+            raise ModelError(f"patrol: a round of these {len(wps)} waypoints takes {steps} moves (the fewest plus "
+                             f"4), more than the limit of {most} ({LIMITS['max_steps_per_round'].env}); give fewer "
+                             "or closer waypoints, or raise the limit")
     return wps
+
+
+def check_prices_fit(settings: Settings, navmap: NavMap, constants: DomainConstants) -> None:
+    """Refuse prices that give no plan on ``navmap``: a move would cost more than the solvers
+    hold exactly (:func:`~explainable_nav.navigation.builder.cost_range_error`); the message
+    names the ``cost.*`` parameter and the range that works."""
+    from explainable_nav.navigation.builder import cost_range_error, max_steps
+
+    if navmap.graph.number_of_edges() == 0:
+        return  # no move at all: the map's own error says so when a goal comes
+    profile = settings.profile().to_cost_profile(max_steps(navmap, constants))
+    reason = cost_range_error(profile, lambda qa: f"cost.{qa}", per_unit=True)
+    if reason:
+        raise ModelError(reason)
 
 
 class Planning:
@@ -257,9 +315,10 @@ class Planning:
     def solve(self, navmap: NavMap, start: str, goal: str, plan_id: int = 0, progress: Progress | None = None,
               cancelled: Callable[[], bool] | None = None) -> Solved:
         """Optimal plan and alternatives; raises :class:`Superseded` between stages when ``cancelled()``."""
-        navmap.require_path(start, goal)
-        if start == goal:
-            raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
+        with failing_as(NO_VALID_PATH):
+            navmap.require_path(start, goal)
+            if start == goal:
+                raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
         return self._solve(navmap, self.mission(start, goal), f"{start} -> {goal}", plan_id, progress, cancelled)
 
     def solve_patrol(self, navmap: NavMap, waypoints: tuple[str, ...], plan_id: int = 0,
@@ -283,6 +342,7 @@ class Planning:
                 progress(fraction, text)
 
         t0 = time.perf_counter()
+        check_prices_fit(self.settings, navmap, self.constants)  # a map's longer corridor may make them too big
         stage(0.1, f"building the MDP for {what}")
         problem = build(navmap, mission, self.constants)
         stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
@@ -298,21 +358,23 @@ class Planning:
         stage(1.0, "done")
         return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
 
-    def why_not(self, solved: Solved, qa: str, amount: float) -> ConstrainedResult:
-        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount); for a
-        patrol the amount is per round, as the explanation states values."""
-        from explainable_nav.core.alternatives import why_not
+    def why_not(self, solved: Solved, qa: str, amount: float) -> tuple[Contrast, ConstrainedResult]:
+        """The best plan that improves ``qa`` by ``amount`` (θ = solution value - amount), as a
+        contrast of the solution with it (or with why there is none); for a patrol the amount is
+        per round, as the explanation states values."""
+        from explainable_nav.core.alternatives import why_not_contrast
 
         if qa not in solved.mdp.qa_names:
-            raise ModelError(f"why_not_qa: unknown QA '{qa}'; known: {', '.join(solved.mdp.qa_names)}")
+            raise ModelError(f"why_not_qa: unknown QA '{clip(qa)}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
-        solution = solved.contrast.solution
         if solved.problem.rounds is not None:  # a patrol on the round graph: the amount is per round already
-            from explainable_nav.navigation.rounds import round_why_not
+            from explainable_nav.navigation.rounds import round_why_not_contrast
 
-            return round_why_not(solved.problem.rounds, solution, qa, amount, solved.contrast.settings)
-        return why_not(solved.mdp, qa, self.raw_amount(solved, amount), solved.contrast.settings, solution=solution)
+            return round_why_not_contrast(solved.problem.rounds, solved.contrast, qa, amount)
+        stated = solved.figures.solution.qa[qa] - float(amount)
+        return why_not_contrast(solved.contrast, qa, self.raw_amount(solved, amount),
+                                detail=f"no plan has an expected {qa} <= {stated:.6g}")
 
     @staticmethod
     def raw_amount(solved: Solved, amount: float) -> float:

@@ -11,7 +11,9 @@ A refused request changes nothing.
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+import math
+import threading
+from typing import Any, Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
@@ -31,25 +33,54 @@ from explainable_nav_msgs.srv import Prefer
 # a namespace. The service traffic goes out on topics too (PreferQuery / PreferAnswer, paired by
 # query_id), so a recording sees every request and its answer, as for CheckPreference.
 PREFER_SERVICE = absolute(ros_names.PREFER_SERVICE)
-PREFER_REQUESTS_TOPIC = absolute(ros_names.PREFER_REQUESTS)
 PREFER_ANSWERS_TOPIC = absolute(ros_names.PREFER_ANSWERS)
 
 
 #: The fields of a Prefer request and of its answer, as PreferQuery and PreferAnswer record them.
 REQUEST_FIELDS = ("plan_id", "alternative", "route", "apply", "earlier")
 ANSWER_FIELDS = ("success", "message", "status", "qa_names", "prices", "previous_prices", "distance", "applied",
-                 "changed_plans", "text")
+                 "changed_plans", "text", "dominated", "strengths", "rivals", "rival_values", "nearest",
+                 "nearest_values", "nearest_prices")
 
 
 #: How many earlier plans the planner keeps for ``earlier`` (each holds its MDP: a few MB at most).
 HISTORY = 20
 
 
-def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence[Solved] = ()) -> Any:
+def planned_prices(solved: Solved) -> dict[str, float]:
+    """The prices per unit the plan was solved with."""
+    profile = solved.mission.profile
+    return {q: float(p.per_unit) for q, p in getattr(profile, "prices", {}).items()}
+
+
+def stale_prices(solved: Solved, current: Mapping[str, float]) -> str | None:
+    """Why a plan can no longer take a Prefer: ``cost.*`` changed since it was solved (by an
+    earlier Prefer that applied, or ``ros2 param set``), and its re-plan is not out yet. A second
+    change priced against the old plan would silently undo the first, whose caller was told it
+    holds; so the second is refused as stale, and the message says what holds now."""
+    planned = planned_prices(solved)
+    now = {q: float(v) for q, v in current.items()}
+    if not planned or all(math.isclose(planned.get(q, 0.0), now.get(q, 0.0), rel_tol=1e-12, abs_tol=0.0)
+                          for q in set(planned) | set(now)):
+        return None
+    holds = ", ".join(f"cost.{q} = {now[q]:.6g}" for q in sorted(now))
+    return (f"plan_id: plan {solved.plan_id} is stale: the priorities changed after it was planned (now {holds}) "
+            "and it is being re-planned; choose from the new plan's alternatives")
+
+
+APPLY_OFF = ("apply: this planner does not let Prefer change its priorities (its read-only parameter "
+             "prefer_apply is false); ask with apply: false to see what would change")
+
+
+def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence[Solved] = (),
+           current: Mapping[str, float] | None = None, apply_allowed: bool = True) -> Any:
     """The planner's half: infer the new prices for ``request`` on ``solved`` (the latest plan, or
-    None); ``earlier``: the plans solved before it, for ``request.earlier``. Never applies
-    anything; a bad request gets ``success = False`` and the reason."""
+    None); ``earlier``: the plans solved before it, for ``request.earlier``; ``current``: the
+    planner's prices now (a plan solved with others is stale); ``apply_allowed``: the planner's
+    ``prefer_apply``. Never applies anything; a bad request gets ``success = False`` and the reason."""
     try:
+        if request.apply and not apply_allowed:
+            raise ModelError(APPLY_OFF)
         if solved is None:
             raise ModelError("no plan yet; send a goal first")
         if request.plan_id != solved.plan_id:
@@ -57,6 +88,9 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
                 raise ModelError(f"plan_id: plan {request.plan_id} is stale; the latest plan is {solved.plan_id}, "
                                  "choose from its alternatives")
             raise ModelError(f"plan_id: unknown plan {request.plan_id}; the latest plan is {solved.plan_id}")
+        stale = stale_prices(solved, current) if current is not None else None
+        if stale:
+            raise ModelError(stale)
         alts = solved.contrast.alternatives
         if request.alternative:
             if request.alternative > len(alts):
@@ -69,7 +103,7 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
         else:
             raise ModelError("alternative: 0 needs a route; give an alternative's number (1 = the first) or a route")
         history = [(e.mdp, e.contrast.solution.policy) for e in earlier] if request.earlier else None
-        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier])
+        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier], applied=bool(request.apply))
         c = nc.correction
         names = list(solved.mdp.qa_names)
         new, old = prices_of(solved.problem, dict(c.weights)), prices_of(solved.problem, dict(c.previous))
@@ -80,11 +114,34 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
         response.distance = float(c.distance)
         response.text = nc.text or c.detail
         response.changed_plans = [int(earlier[i].plan_id) for i in nc.changed or ()]
+        why_not(solved, nc, response)
         response.success = True
         response.message = f"plan {solved.plan_id}: {c.status}" + (f" ({c.detail})" if c.detail else "")
     except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
         response.success, response.message = False, failure_reason(exc)
     return response
+
+
+def why_not(solved: Solved, nc: Any, response: Any) -> None:
+    """The typed fields of an impossible answer: rivals and the nearest supported plan, their values
+    (per round for a patrol, as the explanation states them) and the prices that choose the nearest."""
+    c, problem = nc.correction, solved.problem
+    if c.status != "impossible":
+        return
+    names = list(solved.mdp.qa_names)
+
+    def values(plan: Any) -> list[float]:
+        v, _ = problem.values(plan)
+        return [float(v[q]) for q in names]
+    response.dominated = bool(c.dominated)
+    response.strengths = list(c.strengths)
+    response.rivals = list(nc.rival_names)
+    response.rival_values = [x for r in c.rivals for x in values(r)]
+    if c.nearest is not None and c.nearest_weights is not None:
+        response.nearest = nc.nearest_name or ""
+        response.nearest_values = values(c.nearest)
+        prices = prices_of(problem, dict(c.nearest_weights))
+        response.nearest_prices = [float(prices[q]) for q in names]
 
 
 def price_parameters(names: list[str], prices: list[float]) -> list[Parameter]:
@@ -100,6 +157,9 @@ class PreferService:
 
     def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
         self._node, self._call = node, call
+        # From the planner's answer to the parameters set, one request at a time: the next one is
+        # then asked against the priorities the last one set (and refused as stale until the re-plan).
+        self._serial = threading.Lock()
         # Like the explainer's other queries: every request kept, one computed at a time in its own
         # group, the planner's answers taken on the caller's reentrant group (see ros/services.py).
         self._prefer = node.create_client(Prefer, f"{planner}/prefer", qos_profile=SERVICE_QOS, callback_group=group)
@@ -107,9 +167,19 @@ class PreferService:
                                        qos_profile=SERVICE_QOS, callback_group=group)
         self._requests = node.create_publisher(PreferQuery, ros_names.PREFER_REQUESTS, 10)
         self._answers = node.create_publisher(PreferAnswer, ros_names.PREFER_ANSWERS, 10)
-        node.create_service(Prefer, ros_names.PREFER_SERVICE,
-                            guarded_service(node.get_logger().warning, "prefer", self._on_prefer, node.context.ok),
-                            qos_profile=SERVICE_QOS, callback_group=query_group())
+        self._service = node.create_service(
+            Prefer, ros_names.PREFER_SERVICE,
+            guarded_service(node.get_logger().warning, "prefer", self._on_prefer, node.context.ok),
+            qos_profile=SERVICE_QOS, callback_group=query_group())
+
+    def destroy(self) -> None:
+        """Stop serving (the explainer deactivated): the service, its clients and publishers go."""
+        node = self._node
+        node.destroy_service(self._service)
+        node.destroy_client(self._prefer)
+        node.destroy_client(self._set)
+        node.destroy_publisher(self._requests)
+        node.destroy_publisher(self._answers)
 
     @staticmethod
     def _copy(into: Any, source: Any, fields: Sequence[str]) -> Any:
@@ -119,24 +189,29 @@ class PreferService:
 
     def _on_prefer(self, request: Any, response: Any) -> Any:
         query_id = self._node._next_query_id()
-        self._node._publish(self._requests, ros_names.PREFER_REQUESTS, self._copy(
+        self._node._publish(self._requests, self._copy(
             PreferQuery(header=self._node._stamp(), query_id=query_id), request, REQUEST_FIELDS), 10)
         try:
-            got = self._call(self._prefer, request)
-            self._copy(response, got, [f for f in ANSWER_FIELDS if f != "applied"])
-            response.applied = False
-            if got.success and request.apply and got.status == "changed":
-                result = self._call(self._set, SetParametersAtomically.Request(
-                    parameters=price_parameters(list(got.qa_names), list(got.prices)))).result
-                if not result.successful:
-                    raise ModelError(f"the planner refused the new prices: {result.reason}")
-                response.applied = True
-                response.message += "; cost.* set on the planner, re-planning"
+            with self._serial:
+                self._forward(request, response)
         except Exception as exc:  # noqa: BLE001 - a service must answer; the reason goes back to the caller
             response.success, response.applied, response.message = False, False, failure_reason(exc)
         if not response.success:
             self._node.get_logger().warning(f"prefer: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
-        self._node._publish(self._answers, ros_names.PREFER_ANSWERS, self._copy(
+        self._node._publish(self._answers, self._copy(
             PreferAnswer(header=self._node._stamp(), query_id=query_id), response, ANSWER_FIELDS), 10)
         return response
+
+    def _forward(self, request: Any, response: Any) -> None:
+        """Ask the planner; when asked to apply and the answer is a change, set its prices."""
+        got = self._call(self._prefer, request)
+        self._copy(response, got, [f for f in ANSWER_FIELDS if f != "applied"])
+        response.applied = False
+        if got.success and request.apply and got.status == "changed":
+            result = self._call(self._set, SetParametersAtomically.Request(
+                parameters=price_parameters(list(got.qa_names), list(got.prices)))).result
+            if not result.successful:
+                raise ModelError(f"the planner refused the new prices: {result.reason}")
+            response.applied = True
+            response.message += "; cost.* set on the planner, re-planning"
