@@ -26,6 +26,8 @@ steps per round, minimising the average per step is minimising the cost per roun
 ``max_steps_per_round`` bounds the moves of a round (default: the fewest possible plus 4,
 room for detours). Speed is not part of a patrol state: it would double the states for a
 1e-4 tie-breaker, and the engine's average-criterion MILPs grow much harder with it.
+Past :data:`~explainable_nav.navigation.rounds.CLOCKED_STATES` states a patrol is the round graph
+of :mod:`~explainable_nav.navigation.rounds` instead (same answers and per-round values).
 
 >>> from explainable_nav.navigation.map import NavMap, Location, Corridor
 >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0)])
@@ -41,7 +43,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
@@ -56,6 +58,9 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import Mission
 from explainable_nav.navigation.map import Area, Density, MapError, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile
+
+if TYPE_CHECKING:
+    from explainable_nav.navigation.rounds import RoundModel
 
 PER_ROUND = "patrol round"
 
@@ -129,6 +134,8 @@ class NavProblem:
     mission: Mission
     profile: CostProfile
     domain: DomainConstants
+    # a patrol on the round graph (navigation/rounds.py); then ``mdp`` is its average-criterion form
+    rounds: "RoundModel | None" = None
 
     @property
     def order(self) -> tuple[str, ...]:
@@ -154,8 +161,14 @@ class NavProblem:
 
 
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
-def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) -> NavProblem:
-    """The :class:`NavProblem` of a mission on a map."""
+def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
+          patrol_model: str = "auto") -> NavProblem:
+    """The :class:`NavProblem` of a mission on a map. ``patrol_model``: ``"clock"`` (the padded
+    rounds below), ``"rounds"`` (the round graph of :mod:`~explainable_nav.navigation.rounds`, the
+    same answers and per-round values) or ``"auto"``: the clocked model while it has at most
+    :data:`~explainable_nav.navigation.rounds.CLOCKED_STATES` states, the round graph beyond."""
+    if patrol_model not in ("auto", "clock", "rounds"):
+        raise MapError(f"patrol_model '{patrol_model}': use auto, clock or rounds")
     domain = domain or DomainConstants()
     where = str(mission.source) if mission.source else "mission"
     if nav.graph.number_of_edges() == 0:  # else the profile's max step of travel time, 0 s, is the error
@@ -172,7 +185,10 @@ def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None) 
             nav.require(w, f"{where}: waypoints[{i}]")
             nav.require_path(mission.waypoints[0], w, f"{where}: waypoints[{i}]")
         nav.require_path(mission.start, mission.waypoints[0], f"{where}: waypoints[0]")
-        mdp = _patrol_mdp(nav, mission, profile, domain, where)
+        model = _patrol_mdp(nav, mission, profile, domain, where, patrol_model)
+        if not isinstance(model, MDP):
+            return NavProblem(model.mdp, nav, mission, profile, domain, rounds=model)
+        mdp = model
     else:
         assert mission.goal is not None
         nav.require(mission.goal, f"{where}: goal")
@@ -329,26 +345,37 @@ def default_round_steps(nav: NavMap, waypoints: tuple[str, ...]) -> int:
     return hops + 4
 
 
-def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants, where: str) -> MDP:
+def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants, where: str,
+                patrol_model: str = "clock") -> "MDP | RoundModel":
+    from explainable_nav.navigation.rounds import CLOCKED_STATES, round_model
+
     wps = mission.waypoints
     n = len(wps)
-    L = mission.max_steps_per_round or default_round_steps(nav, wps)
-    if L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
-        raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
-    dist = {w: nx.single_source_shortest_path_length(nav.graph, w) for w in set(wps)}
-    # rest[t]: moves from waypoint t through the remaining legs back to waypoint 0.
-    rest = [0] * n
-    for t in range(n - 1, 0, -1):
-        rest[t] = dist[wps[t]][wps[(t + 1) % n]] + (rest[t + 1] if t + 1 < n else 0)
     if domain.bump.active:
         raise MapError(f"{where}: the domain's bump applies to goal missions only; set bump.probability: 0 "
                        "for a patrol")
     if mission.start != wps[0]:
         raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
                        "or put the start first in 'waypoints'")
+    if mission.max_steps_per_round is None and (patrol_model == "rounds" or (
+            patrol_model == "auto" and (n + 4) * len(nav.graph) > CLOCKED_STATES)):  # (the default L >= n + 4)
+        # the round graph without a bound: the default L, and the breadth-first searches it takes, are not needed
+        return round_model(nav, wps, None, make_qas(profile, domain), profile, domain)
+    L = mission.max_steps_per_round or default_round_steps(nav, wps)
+    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * len(nav.graph) <= CLOCKED_STATES
+                                          and L <= limit("max_steps_per_round"))
+    if clocked and L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
+        raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
+    dist = {w: nx.single_source_shortest_path_length(nav.graph, w) for w in set(wps)}
+    # rest[t]: moves from waypoint t through the remaining legs back to waypoint 0.
+    rest = [0] * n
+    for t in range(n - 1, 0, -1):
+        rest[t] = dist[wps[t]][wps[(t + 1) % n]] + (rest[t + 1] if t + 1 < n else 0)
     if rest[1] + dist[wps[1]][wps[0]] > L:
         raise MapError(f"{where}: max_steps_per_round: {L} steps cannot complete a round (it needs at least "
                        f"{rest[1] + dist[wps[1]][wps[0]]} moves); raise it")
+    if not clocked:  # the default L only bounds the clocked model's size: the round graph needs none
+        return round_model(nav, wps, mission.max_steps_per_round, make_qas(profile, domain), profile, domain)
 
     def viable(loc: str, t: int, k: int) -> bool:
         return k + dist[wps[t]][loc] + rest[t] <= L

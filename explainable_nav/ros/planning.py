@@ -346,6 +346,12 @@ class Planning:
         stage(0.1, f"building the MDP for {what}")
         problem = build(navmap, mission, self.constants)
         stage(0.3, f"solving the MDP ({problem.mdp.n_states} states)")
+        if problem.rounds is not None:  # a patrol on the round graph: its own exact search
+            from explainable_nav.navigation.rounds import round_contrast
+
+            contrast = round_contrast(problem.rounds, self.alternative_settings(problem))
+            stage(1.0, "done")
+            return Solved(plan_id, problem, contrast, time.perf_counter() - t0)
         solution = optimal_plan(problem.mdp)
         stage(0.5, "computing alternatives")
         contrast = find_alternatives(problem.mdp, self.alternative_settings(problem), solution=solution)
@@ -362,6 +368,10 @@ class Planning:
             raise ModelError(f"why_not_qa: unknown QA '{clip(qa)}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
             raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
+        if solved.problem.rounds is not None:  # a patrol on the round graph: the amount is per round already
+            from explainable_nav.navigation.rounds import round_why_not_contrast
+
+            return round_why_not_contrast(solved.problem.rounds, solved.contrast, qa, amount)
         stated = solved.figures.solution.qa[qa] - float(amount)
         return why_not_contrast(solved.contrast, qa, self.raw_amount(solved, amount),
                                 detail=f"no plan has an expected {qa} <= {stated:.6g}")
@@ -375,6 +385,9 @@ class Planning:
 
     def check_preference(self, solved: Solved, profile: Profile) -> PreferenceCheck:
         """The robot's current plan judged under a user's profile."""
+        if solved.problem.rounds is not None:  # its optimum is a round's, not the engine's per-step one
+            raise ModelError("check_preference: not available yet for a patrol solved on the round graph "
+                             "(past 20,000 clocked states); check it on a smaller map or a goal mission")
         return check_preference(solved.problem, profile, robot_policy=solved.contrast.solution.policy)
 
 
