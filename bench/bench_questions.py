@@ -9,7 +9,7 @@ private so that the QAs trade off). On each, one plain explanation
 (``explain``: the plan, every QA's alternative and the words) is the baseline; beside it the
 time of one why-not via, one why-not avoid, one options (at most K points, default 20) and one
 why-unreachable question, each with its ratio to the baseline. why-unreachable on the floor
-takes the floor with the corridor s2-lab closed and s3 gone (config/examples/floor_lab_cut_off.yaml)
+takes the floor with the corridor s2-lab closed and s3 gone (config/maps/floor_lab_cut_off.yaml)
 against the floor before; on the lattice a one-cell wall is drawn across the grid and the fewest
 cells to clear are searched for (``why_unreachable_grid``). Every figure is from one run: the
 answers are exact, only the times vary between runs.
@@ -69,7 +69,7 @@ def summary(out: object) -> str:
 def floor(max_points: int) -> None:
     mission, nav = load_mission_and_map(find_config("missions/hurry.yaml"))
     problem = build(nav, mission)
-    cut = load_map(REPO / "config" / "examples" / "floor_lab_cut_off.yaml")
+    cut = load_map(REPO / "config" / "maps" / "floor_lab_cut_off.yaml")
     report("study floor (hurry: elevator -> lab)", problem, [
         ("why-not --via h3", lambda: ask(problem, Question(via=("h3",)))),
         ("why-not --avoid s2", lambda: ask(problem, Question(avoid=("s2",)))),

@@ -238,7 +238,10 @@ def patrol(side: int, seed: int = 4):
     nav = grid_map(side, seed=seed)
     ids = nav.arrays().ids
     wps = (ids[0], ids[-1])
-    return build(nav, Mission("patrol", PROFILE, ids[0], waypoints=wps)), default_round_steps(nav, wps)
+    # the clocked model, whose average-cost solvers these tests take past their size thresholds
+    # (past 20,000 clocked states a patrol is planned on the round graph by default)
+    return (build(nav, Mission("patrol", PROFILE, ids[0], waypoints=wps), patrol_model="clock"),
+            default_round_steps(nav, wps))
 
 
 def test_patrol_past_iterate_rows_is_the_hop_limited_optimum(monkeypatch):

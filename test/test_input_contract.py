@@ -322,10 +322,20 @@ def test_soft_constraint_pieces(tmp_path, capsys, pieces, part):
 
 
 @pytest.mark.parametrize("steps", [500, 100_000])
-def test_patrol_steps_per_round_over_the_limit(tmp_path, capsys, steps):
+def test_a_long_round_bound_is_planned_on_the_round_graph_not_refused(tmp_path, capsys, steps):
+    # Past the clocked model's size a patrol is planned on the round graph (navigation/rounds.py),
+    # which honours any bound exactly: a bound the floor's round never reaches changes nothing.
     f = write(tmp_path / "pt.yaml", mission(lambda d: d.update(max_steps_per_round=steps), PATROL))
-    assert_one_line(capsys, ["explain", "--mission", f], "max_steps_per_round", str(steps),
-                    "EXPLAINABLE_NAV_MAX_STEPS_PER_ROUND")
+    code, out, err = run_cli(capsys, "explain", "--json", "--mission", f)
+    assert code == 0, err
+    plain = write(tmp_path / "plain.yaml", mission(lambda d: None, PATROL))
+    code, base, err = run_cli(capsys, "explain", "--json", "--mission", plain)
+    assert code == 0, err
+    got, want = json.loads(out), json.loads(base)
+    assert got["solution"]["qa"] == pytest.approx(want["solution"]["qa"])
+    assert len(got["alternatives"]) == len(want["alternatives"])
+    for a, b in zip(got["alternatives"], want["alternatives"]):
+        assert a["qa"] == pytest.approx(b["qa"])
 
 
 # --- exact or refused ---------------------------------------------------------------------

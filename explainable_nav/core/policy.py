@@ -245,7 +245,7 @@ STATIONARY_RESIDUAL = 1e-9
 
 def evaluate(mdp: MDP, policy: Policy, weights: Mapping[str, float] | None = None) -> Evaluation:
     """Exact QA values, event counts and scalarised cost of a deterministic policy."""
-    return _evaluation(mdp, policy, occupation(mdp, policy), weights)
+    return evaluation_of(mdp, policy, occupation(mdp, policy), weights)
 
 
 def evaluate_path(mdp: MDP, policy: Policy, path: np.ndarray,
@@ -268,7 +268,7 @@ def evaluate_path(mdp: MDP, policy: Policy, path: np.ndarray,
     if _follows_once(mdp, policy, path):
         x = np.zeros(mdp.n_states)
         x[mdp.sa_state[path]] = mdp.initial[mdp.sa_state[path[0]]]
-        return _evaluation(mdp, policy, x, weights)
+        return evaluation_of(mdp, policy, x, weights)
     return evaluate(mdp, policy, weights)
 
 
@@ -304,7 +304,7 @@ def _follows_once(mdp: MDP, policy: Policy, path: np.ndarray) -> bool:
     return taken is not None and np.array_equal(taken, path)
 
 
-def _evaluation(mdp: MDP, policy: Policy, x: np.ndarray, weights: Mapping[str, float] | None) -> Evaluation:
+def evaluation_of(mdp: MDP, policy: Policy, x: np.ndarray, weights: Mapping[str, float] | None) -> Evaluation:
     """QA values, event counts and cost from the occupation ``x`` of ``policy``."""
     active = np.flatnonzero((x > 0) & (policy.rows >= 0))
     rows = policy.rows[active]

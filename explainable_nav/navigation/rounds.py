@@ -36,7 +36,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from explainable_nav.core.alternatives import demoted_weights, differences
 from explainable_nav.core.model import MDP, Action, Criterion, State, check_structure
 from explainable_nav.core.paths import Cut, constrained_path
-from explainable_nav.core.policy import Policy, _evaluation
+from explainable_nav.core.policy import Policy, evaluation_of
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Contrast, Plan,
                                           SkipReason, Skipped, SolveStatus, relative_gap)
 from explainable_nav.core.solve import TimeLimitReached
@@ -211,7 +211,7 @@ def round_plan(rm: RoundModel, path: np.ndarray) -> Plan:
     x[-1] = 1.0  # the end's wait
     x /= path.size + 1  # one visit per state a round, a round is moves + 1 steps
     policy = Policy(rows)
-    return Plan(policy, _evaluation(mdp, policy, x, None))
+    return Plan(policy, evaluation_of(mdp, policy, x, None))
 
 
 def round_contrast(rm: RoundModel, settings: AlternativeSettings) -> Contrast:
