@@ -27,7 +27,7 @@ demo: install
 
 # Two workers (pytest-xdist), one per core; each claims its own ROS domain (test/conftest.py).
 test: install
-	$(VENV)/bin/python -m pytest -q -n 2 test
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadfile test
 
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
