@@ -224,8 +224,10 @@ def test_a_burst_of_50_goals_ends_every_one_and_only_the_last_is_sure_to_be_plan
     with running_planner(rclpy_context, Parameter("map_file", value=str(FLOOR)),
                          Parameter("start", value="lobby")) as (node, client):
         plans = []
-        publish = node._plan_pub.publish
-        node._plan_pub.publish = lambda m: (plans.append(m.plan_id), publish(m))
+        # the node's one publishing path, which looks its publisher up at each call
+        publish = node._publish
+        node._publish = lambda pub, m, qos: (plans.append(m.plan_id) if pub is node._plan_pub else None,
+                                             publish(pub, m, qos))
         targets = [loc for loc in NAV.ids if loc != "lobby"]
         futures = [client.send(*at(targets[i % len(targets)])) for i in range(50)]
         handles = [client.accepted(f) for f in futures]
