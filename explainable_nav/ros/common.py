@@ -118,10 +118,14 @@ def spin(nodes: Sequence[Node], threads: int = EXECUTOR_THREADS, on_exit: Callab
 
 
 def stop(executor: Executor, nodes: Iterable[Node]) -> None:
-    """Stop the executor, destroy the nodes and shut rclpy down (if a signal has not)."""
-    executor.shutdown(timeout_sec=1.0)
-    for n in nodes:
-        n.destroy_node()
+    """Stop the executor, destroy the nodes and shut rclpy down (if a signal has not).
+
+    A node is destroyed only once no executor thread runs its callbacks any more: destroying one
+    under a callback still blocked in a service call (the explainer asking a planner that is
+    stopping too) crashed the process at exit (SIGSEGV, seen once in CI-like runs)."""
+    if executor.shutdown(timeout_sec=5.0):
+        for n in nodes:
+            n.destroy_node()
     if rclpy.ok():
         rclpy.shutdown()
 
