@@ -31,14 +31,13 @@ is mapped by giving ``area_values`` / ``density_values``.
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 from typing import Any, Mapping
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.domain import read_data
 from explainable_nav.navigation.map import MapError, NavMap
-from explainable_nav.navigation.map_server import is_map_server_yaml, read_map_yaml
+from explainable_nav.navigation.map_server import is_map_server_yaml, named_file, read_map_yaml
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
 KEYS = ("map", "area_mask", "density_mask", "spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight",
@@ -85,12 +84,7 @@ def grids_of(path: Path, data: Mapping, params: RoadmapParams | None = None
         ref = spec.get(key)
         if ref is None:
             return None
-        if not isinstance(ref, str) or not ref.strip():
-            raise MapError(f"{path}: roadmap.{key}: {ref!r} must be a map_server map YAML's file name")
-        p = Path(os.path.expanduser(ref))
-        p = p if p.is_absolute() else path.parent / p
-        if not p.is_file():
-            raise MapError(f"{path}: roadmap.{key}: '{p}' not found; fix the path (relative to this file)")
+        p = named_file(path, f"roadmap.{key}", ref, "a map_server map YAML's file name")
         _, sub = read_data(p)
         if not is_map_server_yaml(sub):
             raise MapError(f"{p}: roadmap.{key} must be a map_server map YAML (image, resolution, origin, ...)")

@@ -38,6 +38,19 @@ def is_map_server_yaml(data: Any) -> bool:
     return isinstance(data, Mapping) and "image" in data and "resolution" in data
 
 
+def named_file(document: Path, field: str, value: Any, what: str = "a file name") -> Path:
+    """The file a map document names under ``field`` (``roadmap.map``, ``route_graph.graph``):
+    relative to the document unless absolute, ``~`` expanded; one :class:`MapError` naming the
+    document, the field and the fix when it is not a name or not a file."""
+    if not isinstance(value, str) or not value.strip():
+        raise MapError(f"{document}: {field}: {value!r} must be {what}")
+    q = Path(os.path.expanduser(value))
+    q = q if q.is_absolute() else document.parent / q
+    if not q.is_file():
+        raise MapError(f"{document}: {field}: '{q}' not found; fix the path (relative to this file)")
+    return q
+
+
 def read_map_yaml(path: str | Path, data: Mapping | None = None) -> Grid:
     """The grid map_server would publish for the map YAML at ``path`` (``data``: its parsed content,
     if already read). Every error is one :class:`MapError` naming the file, the key and the fix."""

@@ -47,7 +47,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -277,7 +276,7 @@ def load_route_graph(path: str | Path, data: Mapping | None = None, robot_radius
     """A route graph GeoJSON, or our route-graph file naming one with its map (module docstring);
     ``robot_radius`` / ``inflation``: the caller's (the file's own win)."""
     from explainable_nav.navigation.domain import read_data
-    from explainable_nav.navigation.map_server import read_map_yaml
+    from explainable_nav.navigation.map_server import named_file, read_map_yaml
 
     p = Path(path)
     if data is None:
@@ -291,15 +290,7 @@ def load_route_graph(path: str | Path, data: Mapping | None = None, robot_radius
 
     def ref(key: str) -> Path | None:
         v = spec.get(key)
-        if v is None:
-            return None
-        if not isinstance(v, str) or not v.strip():
-            raise MapError(f"{p}: route_graph.{key}: {v!r} must be a file name")
-        q = Path(os.path.expanduser(v))
-        q = q if q.is_absolute() else p.parent / q
-        if not q.is_file():
-            raise MapError(f"{p}: route_graph.{key}: '{q}' not found; fix the path (relative to this file)")
-        return q
+        return None if v is None else named_file(p, f"route_graph.{key}", v)
 
     graph = ref("graph")
     if graph is None:
