@@ -3,12 +3,14 @@ processes on the test run's isolated ROS domain, and a client node that plays ma
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import rclpy
@@ -17,7 +19,7 @@ from nav_msgs.msg import OccupancyGrid
 from nav_msgs.msg import Path as NavPath
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
@@ -36,6 +38,29 @@ ISLAND = (4.0, 2.0)
 #: A test's subscriptions: every sample kept, latched ones included.
 DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+
+
+@contextlib.contextmanager
+def spinning(context: Any, *nodes: Any, threads: int = 6) -> Iterator[MultiThreadedExecutor]:
+    """In-process ``nodes`` spun by an executor on a thread of its own until the block ends; then
+    the executor is stopped (the nodes stay, for the caller to close and destroy)."""
+    executor = MultiThreadedExecutor(num_threads=threads, context=context)
+    for n in nodes:
+        executor.add_node(n)
+    stop = threading.Event()
+
+    def spin() -> None:
+        while not stop.is_set() and context.ok():
+            executor.spin_once(timeout_sec=0.05)
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    try:
+        yield executor
+    finally:
+        stop.set()
+        thread.join(timeout=10)
+        executor.shutdown(timeout_sec=1.0)
 
 def floor() -> tuple[Grid, Grid, Grid]:
     """9 m x 5 m: a dense lower corridor y in [0, 1) from x = 0 to 9, a clear semi-private upper

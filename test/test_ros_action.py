@@ -16,10 +16,11 @@ import pytest
 from action_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert, names
@@ -37,27 +38,15 @@ NAV = load_map(FLOOR)
 @contextlib.contextmanager
 def running_planner(context: Any, *overrides: Parameter) -> Iterator[tuple[PlannerNode, "Client"]]:
     node = PlannerNode(context=context, parameter_overrides=list(overrides))
-    executor = MultiThreadedExecutor(num_threads=6, context=context)
-    executor.add_node(node)
-    stop = threading.Event()
-
-    def spin() -> None:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.05)
-
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
-    client = Client(context)
-    try:
-        assert client.action.wait_for_server(timeout_sec=20), "the planner's action server never appeared"
-        yield node, client
-    finally:
-        client.close()
-        node.close()
-        stop.set()
-        thread.join(timeout=10)
-        executor.shutdown(timeout_sec=1.0)
-        node.destroy_node()
+    with ros_graph.spinning(context, node):
+        client = Client(context)
+        try:
+            assert client.action.wait_for_server(timeout_sec=20), "the planner's action server never appeared"
+            yield node, client
+        finally:
+            client.close()
+            node.close()
+    node.destroy_node()
 
 
 class Client:

@@ -5,18 +5,18 @@ serves nothing and keeps its state; cleanup releases it; a bad configuration ref
 from __future__ import annotations
 
 import contextlib
-import threading
 import time
 from typing import Any, Callable, Iterator
 
 from geometry_msgs.msg import PoseStamped
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
+import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert, names
@@ -31,27 +31,14 @@ NAV = load_map(FLOOR)
 
 @contextlib.contextmanager
 def spinning(context: Any, nodes: list[Any]) -> Iterator[None]:
-    executor = MultiThreadedExecutor(num_threads=6, context=context)
+    with ros_graph.spinning(context, *nodes):
+        try:
+            yield
+        finally:
+            for n in nodes:
+                n.close()
     for n in nodes:
-        executor.add_node(n)
-    stop = threading.Event()
-
-    def spin() -> None:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.05)
-
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
-    try:
-        yield
-    finally:
-        for n in nodes:
-            n.close()
-        stop.set()
-        thread.join(timeout=10)
-        executor.shutdown(timeout_sec=1.0)
-        for n in nodes:
-            n.destroy_node()
+        n.destroy_node()
 
 
 class Manager:

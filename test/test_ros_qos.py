@@ -5,18 +5,18 @@ re-plan gets the plan's words and then the change's, in order."""
 from __future__ import annotations
 
 import contextlib
-import threading
 import time
 from typing import Any, Callable, Iterator
 
 import pytest
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
+import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert, names
@@ -34,18 +34,6 @@ DEFAULT = QoSProfile(depth=10)
 
 @contextlib.contextmanager
 def spinning(context: Any, *nodes: Any) -> Iterator[Callable[[Callable[[], Any], float, str], Any]]:
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
-    for n in nodes:
-        executor.add_node(n)
-    stop = threading.Event()
-
-    def spin() -> None:
-        while not stop.is_set() and context.ok():
-            executor.spin_once(timeout_sec=0.05)
-
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
-
     def wait_for(what: Callable[[], Any], timeout: float, name: str) -> Any:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
@@ -55,12 +43,8 @@ def spinning(context: Any, *nodes: Any) -> Iterator[Callable[[Callable[[], Any],
             time.sleep(0.02)
         raise AssertionError(f"no {name} within {timeout} s")
 
-    try:
+    with ros_graph.spinning(context, *nodes, threads=4):
         yield wait_for
-    finally:
-        stop.set()
-        thread.join(timeout=10)
-        executor.shutdown(timeout_sec=1.0)
 
 
 def _pose(x: float, y: float) -> PoseWithCovarianceStamped:
