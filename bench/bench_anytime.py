@@ -26,8 +26,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_scip import FILES, GENERATED, alternative_problems, models  # noqa: E402
 
-from explainable_nav.core.constrained import solve_constrained  # noqa: E402
-from explainable_nav.core.penalties import THETA_RTOL  # noqa: E402
+from explainable_nav.core.constrained.methods import solve_constrained  # noqa: E402
+from explainable_nav.core.constrained.penalties import THETA_RTOL  # noqa: E402
 
 
 def run(mdp, k, w, sol, limit: float) -> tuple[float | None, float | None, object]:

@@ -1,5 +1,5 @@
 """Bounds for deterministic policies above the randomised LP: the Lagrangian sweep against the
-Lagrangian branching of core.lagrange (prints figures, asserts nothing).
+Lagrangian branching of core.constrained.lagrange (prints figures, asserts nothing).
 
 Per shared benchmark model (../shared/benchmarks, skipped when absent) and QA: theta = 0.99 x the
 solution's value, the QA's weight demoted as for an alternative. Printed, each one run: the sweep's
@@ -20,8 +20,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_scip import FILES, GENERATED, alternative_problems, models  # noqa: E402
 
-from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep  # noqa: E402
-from explainable_nav.core.milp import base_model  # noqa: E402
+from explainable_nav.core.constrained.lagrange import lagrangian_branching, lagrangian_sweep  # noqa: E402
+from explainable_nav.core.constrained.milp import base_model  # noqa: E402
 from explainable_nav.core.results import relative_gap  # noqa: E402
 
 

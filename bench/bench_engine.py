@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from explainable_nav.core.alternatives import demoted_weights
-from explainable_nav.core.constrained import METHODS, solve_constrained, solve_relaxation
+from explainable_nav.core.constrained.methods import METHODS, solve_constrained, solve_relaxation
 from explainable_nav.core.model import MDP, QA, build_mdp
 from explainable_nav.core.results import Constraint
 from explainable_nav.core.solve import optimal_plan

@@ -18,7 +18,8 @@ import time
 from explainable_nav.navigation.builder import build
 from study import add_shared_arg, study_questions  # bench/study.py, beside this script
 from explainable_nav.navigation.explanation import explain
-from explainable_nav.navigation.formats import load_map, load_mission
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission
 
 
 def percentile(xs: list[float], q: float) -> float:

@@ -24,7 +24,7 @@ import numpy as np
 
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.explanation import explain
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 

@@ -34,13 +34,14 @@ import time
 
 import numpy as np
 
-from explainable_nav.core.inverse import infer_weights
+from explainable_nav.core.inverse.infer import infer_weights
 from explainable_nav.core.policy import evaluate
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from study import add_shared_arg, study_questions  # bench/study.py, beside this script
 from explainable_nav.navigation.explanation import contrast_for
-from explainable_nav.navigation.formats import load_map, load_mission
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.policy_io import load_original_policy
 from explainable_nav.navigation.preference import ALIGNED_TOLERANCE, transfer
 

@@ -28,7 +28,8 @@ from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.explanation import explain
-from explainable_nav.navigation.formats import Mission, load_map, load_mission_and_map
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import Mission, load_mission_and_map
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.questions import Question, ask, options
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap, location_id

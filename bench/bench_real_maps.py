@@ -38,7 +38,7 @@ from explainable_nav.navigation.builder import build  # noqa: E402
 from explainable_nav.navigation.clearance import segments_clearance  # noqa: E402
 from explainable_nav.navigation.domain import DomainConstants  # noqa: E402
 from explainable_nav.navigation.explanation import explain  # noqa: E402
-from explainable_nav.navigation.formats import Mission  # noqa: E402
+from explainable_nav.navigation.mission import Mission# noqa: E402
 from explainable_nav.navigation.map_server import read_map_yaml, write_map_yaml  # noqa: E402
 from explainable_nav.navigation.policy_io import plan_steps  # noqa: E402
 from explainable_nav.navigation.profiles import profile_from_mapping  # noqa: E402

@@ -26,7 +26,7 @@ from floor_plan import floor  # noqa: E402
 
 from explainable_nav.navigation.builder import build  # noqa: E402
 from explainable_nav.navigation.explanation import explain  # noqa: E402
-from explainable_nav.navigation.formats import Mission  # noqa: E402
+from explainable_nav.navigation.mission import Mission# noqa: E402
 from explainable_nav.navigation.pictures import drawn_plans, legs_from_steps, render, save  # noqa: E402
 from explainable_nav.navigation.policy_io import plan_steps  # noqa: E402
 from explainable_nav.navigation.profiles import Price, PriceProfile  # noqa: E402

@@ -22,8 +22,8 @@ from pathlib import Path
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.report.html import write_report
-from explainable_nav.ros.replay import read_recording
-from explainable_nav.ros.report_read import read_runs
+from explainable_nav.ros.recording.replay import read_recording
+from explainable_nav.ros.recording.report_read import read_runs
 from explainable_nav.ros.sample_run import write_sample_run
 
 ROOMS = ["lab", "cafe", "office_3", "kitchen", "meeting_a", "lounge", "server_room", "lobby"]

@@ -106,14 +106,15 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     import yaml
 
     from explainable_nav.core.alternatives import demoted_weights
-    from explainable_nav.core.constrained import solve_constrained
-    from explainable_nav.core.paths import ReverseGraph
+    from explainable_nav.core.constrained.methods import solve_constrained
+    from explainable_nav.core.constrained.paths import ReverseGraph
     from explainable_nav.core.results import Constraint
     from explainable_nav.core.solve import optimal_plan
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.domain import read_data
     from explainable_nav.navigation.explanation import explain
-    from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map, yaml_map
+    from explainable_nav.navigation.formats import dump_yaml_map, load_map, yaml_map
+    from explainable_nav.navigation.mission import Mission
     from explainable_nav.navigation.profiles import Price, PriceProfile
     from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
     from explainable_nav.core.alternatives import find_alternatives
@@ -223,7 +224,7 @@ def one_grid(label: str, time_limit: float) -> dict:
     from explainable_nav.core.solve import optimal_plan
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.explanation import explain
-    from explainable_nav.navigation.formats import Mission
+    from explainable_nav.navigation.mission import Mission
     from explainable_nav.navigation.profiles import Price, PriceProfile
     from scale_maps import check_contrast, grid_map
 

@@ -37,14 +37,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_engine import patrol_ring, slippery_grid  # noqa: E402
 
 from explainable_nav.core.alternatives import demoted_weights  # noqa: E402
-from explainable_nav.core.constrained import solve_constrained, solve_relaxation  # noqa: E402
+from explainable_nav.core.constrained.methods import solve_constrained, solve_relaxation  # noqa: E402
 from explainable_nav.core.mdp_file import load_mdp  # noqa: E402
-from explainable_nav.core.milp import MILPModel, base_model, recover_policy  # noqa: E402
-from explainable_nav.core.penalties import meets_hard, objective_of  # noqa: E402
+from explainable_nav.core.constrained.milp import MILPModel, base_model, recover_policy  # noqa: E402
+from explainable_nav.core.constrained.penalties import meets_hard, objective_of  # noqa: E402
 from explainable_nav.core.policy import PolicyError, evaluate  # noqa: E402
 from explainable_nav.core.results import Constraint, relative_gap  # noqa: E402
 from explainable_nav.core.solve import optimal_plan  # noqa: E402
-from explainable_nav.core.starts import prepare_milp  # noqa: E402
+from explainable_nav.core.constrained.starts import prepare_milp  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "benchmarks"
 FILES = {"pow": "pow_q50_k1_average.json", "rov": "rov_b500_total.json", "wlan": "wlan2_total.json"}
@@ -147,7 +147,7 @@ def run_method(mdp, k, w, sol, method: str, limit: float) -> tuple[float | None,
         val = objective_of(mdp, model.vmax, k, pol, c_obj, ev)
         ok = meets_hard(mdp, k, ev.qa)
         # SCIP's bound holds for the model it was given; with a clipped big-M
-        # (core.milp.M_CAP) that is no bound for the MDP: marked "clipped"
+        # (core.constrained.milp.M_CAP) that is no bound for the MDP: marked "clipped"
         gap = relative_gap(val, dual)
         g = "?" if gap is None else f"{100 * gap:.2g}%" + (" clipped" if model.capped else "")
         return (val if ok else None), (f"scip {val:.6g} [{status}{'' if ok else ' BREAKS theta'}] {secs:.1f}s "

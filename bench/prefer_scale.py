@@ -59,7 +59,7 @@ def in_process(mission: Path) -> dict:
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.correction import choose, correct
     from explainable_nav.navigation.explanation import contrast_for, explain
-    from explainable_nav.navigation.formats import load_mission_and_map
+    from explainable_nav.navigation.mission import load_mission_and_map
 
     m, nav = load_mission_and_map(mission)
     problem = build(nav, m)
@@ -102,7 +102,7 @@ def over_ros(mission: Path, tmp: Path) -> dict:
     import rclpy
     from ros_graph import Client, kill, start_node, stop_node
 
-    from explainable_nav.navigation.formats import load_mission_and_map
+    from explainable_nav.navigation.mission import load_mission_and_map
     from explainable_nav.ros.prefer import PREFER_SERVICE
     from explainable_nav_msgs.srv import Prefer
 

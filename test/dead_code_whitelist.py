@@ -12,7 +12,7 @@ fontsize  # noqa
 _.map_load_time  # noqa
 # rclpy.lifecycle's transition callbacks, called by name (ros/lifecycle.py)
 _.on_configure, _.on_cleanup, _.on_shutdown  # noqa
-# the report reader dispatches on a topic's name: getattr(self, "_on_" + topic) (ros/report_read.py)
+# the report reader dispatches on a topic's name: getattr(self, "_on_" + topic) (ros/recording/report_read.py)
 _._on_explainable_nav_context, _._on_explainable_nav_explanation, _._on_explainable_nav_answers  # noqa
 _._on_explainable_nav_change_explanation, _._on_explainable_nav_plan_change, _._on_planner_requests  # noqa
 _._on_planner_parameter_changes, _._on_explainable_nav_status, _._on_explainable_nav_preference_requests  # noqa

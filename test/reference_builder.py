@@ -8,7 +8,7 @@ import networkx as nx
 from explainable_nav.core.model import MDP, Criterion, build_mdp
 from explainable_nav.navigation.builder import _move_values, make_qas, move_name, speed_name, state_name
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import CostProfile
 

@@ -1,4 +1,4 @@
-"""The label search of core/paths.py before issue 9 (pure-Python labels, A* on cost with Dijkstra
+"""The label search of core/constrained/paths.py before issue 9 (pure-Python labels, A* on cost with Dijkstra
 bounds, no Lagrangian bound): the reference the new search must agree with on random graphs."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import heapq
 import numpy as np
 
 from explainable_nav.core.model import MDP
-from explainable_nav.core.paths import to_goal
+from explainable_nav.core.constrained.paths import to_goal
 
 INFEASIBLE = "infeasible"
 LABEL_CAP = 200_000

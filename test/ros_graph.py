@@ -104,8 +104,7 @@ def start_recording_nodes(tmp_path: Path, env: dict) -> dict[str, subprocess.Pop
 
 def recorded(tmp_path: Path) -> Any:
     """The two recordings of :func:`start_recording_nodes` (after the nodes stopped), merged."""
-    from explainable_nav.ros import replay
-
+    from explainable_nav.ros.recording import replay
     files = sorted((tmp_path / "mcap").glob("*.mcap"))
     assert len(files) == 2, files
     return replay.merge([replay.read_recording(f) for f in files])
@@ -113,8 +112,7 @@ def recorded(tmp_path: Path) -> Any:
 
 def assert_replan_reproduces(rec: Any, explanations: int) -> None:
     """``replay --replan`` re-solves the recording into the same ``explanations`` texts."""
-    from explainable_nav.ros import replay
-
+    from explainable_nav.ros.recording import replay
     compared, differences = replay.replan_differences(rec)
     assert compared == explanations and differences == [], replay.format_differences(rec, compared, differences)
 

@@ -1,4 +1,4 @@
-"""The branch-and-bound of core.branch, on its own (the MDP-level checks against brute force
+"""The branch-and-bound of core.constrained.branch, on its own (the MDP-level checks against brute force
 are in test_engine_properties.py, with method='branch')."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import MIN_GAP, OccupationLP, branch_and_bound, mixed_states
+from explainable_nav.core.constrained.branch import MIN_GAP, OccupationLP, branch_and_bound, mixed_states
 
 
 def one_state(c, q, theta):

@@ -1,4 +1,4 @@
-"""Inverse planning (core.inverse) against brute force over every deterministic policy.
+"""Inverse planning (core.inverse.infer) against brute force over every deterministic policy.
 
 On random small MDPs (both criteria, stochastic, traps, zero-cost rows, zero weights), for a chosen
 policy pi: the returned weights make pi optimal among all enumerated policies (under ``total`` the
@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from brute_force import policies, weighted_cost
-from explainable_nav.core.inverse import infer_weights, margin_for, plans_that_change, relative_distance
+from explainable_nav.core.inverse.infer import infer_weights, margin_for, plans_that_change, relative_distance
 from explainable_nav.core.model import QA, ModelError, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan
@@ -102,7 +102,7 @@ def test_inferred_weights_make_the_chosen_policy_optimal_and_are_the_closest(m, 
     if corr.status == "impossible":
         # exact when no cycle can be free under every weighting; with rows that cost nothing
         # whatever the weights, the per-state margin is sufficient but may be conservative
-        # (core.inverse._rivals), so there only the certificate is checked
+        # (core.inverse.infer._rivals), so there only the certificate is checked
         if not free_rows(m):
             assert strict is None, f"enumeration finds weights at distance {strict}"
         assert corr.closest is not None

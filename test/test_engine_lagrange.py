@@ -1,4 +1,4 @@
-"""The Lagrangian sweep (core.lagrange): its policies meet every hard bound by exact evaluation,
+"""The Lagrangian sweep (core.constrained.lagrange): its policies meet every hard bound by exact evaluation,
 and its bound is never above the cheapest deterministic policy that meets them (brute force on
 the random small MDPs of test_engine_properties)."""
 
@@ -11,10 +11,10 @@ from hypothesis import strategies as st
 
 from brute_force import policies
 from explainable_nav.core.alternatives import demoted_weights
-from explainable_nav.core.constrained import solve_constrained
-from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
+from explainable_nav.core.constrained.methods import solve_constrained
+from explainable_nav.core.constrained.lagrange import lagrangian_branching, lagrangian_sweep
 from explainable_nav.core.model import QA, build_mdp
-from explainable_nav.core.penalties import THETA_RTOL, cost_under, meets_hard
+from explainable_nav.core.constrained.penalties import THETA_RTOL, cost_under, meets_hard
 from explainable_nav.core.results import Constraint
 from test_engine_properties import QA_NAMES, SETTINGS, mdps
 from test_engine_theta import lossy_pair
@@ -147,7 +147,7 @@ def test_auto_with_the_lagrangian_branching_is_exact_or_says_its_gap(monkeypatch
 
 @pytest.fixture(scope="module")
 def monkeypatch_rows():
-    import explainable_nav.core.constrained as constrained
+    import explainable_nav.core.constrained.methods as constrained
     saved = constrained.LAGRANGE_BRANCH_ROWS
     constrained.LAGRANGE_BRANCH_ROWS = 0
     yield

@@ -1,4 +1,4 @@
-"""The constrained path search (core/paths.py): equal to the pre-issue-9 label search and to brute
+"""The constrained path search (core/constrained/paths.py): equal to the pre-issue-9 label search and to brute
 force over every simple path on random graphs, and its time limit stops it with what it found."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 import reference_paths
 from explainable_nav.core.model import QA, build_mdp
-from explainable_nav.core.paths import INFEASIBLE, Cut, constrained_path, to_goal
+from explainable_nav.core.constrained.paths import INFEASIBLE, Cut, constrained_path, to_goal
 import explainable_nav.core.policy as policy_module
 from explainable_nav.core.policy import Policy, evaluate, evaluate_path
 

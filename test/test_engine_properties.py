@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from brute_force import Candidate, policies, weighted_cost
 from explainable_nav.core.alternatives import demoted_weights, find_alternatives
-from explainable_nav.core.constrained import METHODS, solve_constrained
+from explainable_nav.core.constrained.methods import METHODS, solve_constrained
 from explainable_nav.core.model import MDP, QA, ModelError, build_mdp
-from explainable_nav.core.penalties import max_violation, penalty_value
+from explainable_nav.core.constrained.penalties import max_violation, penalty_value
 from explainable_nav.core.results import (AlternativeSettings, Constraint, SkipReason, SoftPenalty,
                                           SolveStatus)
 from explainable_nav.core.solve import best_value, optimal_plan

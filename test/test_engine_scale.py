@@ -23,13 +23,16 @@ import scipy.sparse as sp
 import yaml
 from scipy.sparse.csgraph import dijkstra
 
-from explainable_nav.core import constrained, milp, paths, solve, starts
+from explainable_nav.core import solve
+
+from explainable_nav.core.constrained import methods as constrained, milp, paths, starts
 from explainable_nav.core.alternatives import find_alternatives
-from explainable_nav.core.paths import ReverseGraph, to_goal
+from explainable_nav.core.constrained.paths import ReverseGraph, to_goal
 from explainable_nav.core.solve import REVALUE_SHARE
 from explainable_nav.navigation.domain import Bump, DomainConstants
 from explainable_nav.navigation.builder import build, default_round_steps
-from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_map
+from explainable_nav.navigation.formats import dump_yaml_map, load_map
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Density, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile

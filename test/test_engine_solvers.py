@@ -14,9 +14,9 @@ import pytest
 from brute_force import policies, weighted_cost
 from explainable_nav.core import alternatives as alt_mod
 from explainable_nav.core.alternatives import demoted_weights, find_alternatives, why_not
-from explainable_nav.core.constrained import solve_constrained, solve_relaxation
+from explainable_nav.core.constrained.methods import solve_constrained, solve_relaxation
 from explainable_nav.core.model import QA, ModelError, build_mdp
-from explainable_nav.core.penalties import max_violation, penalty_pieces, penalty_value
+from explainable_nav.core.constrained.penalties import max_violation, penalty_pieces, penalty_value
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.core.results import (AlternativeSettings, ConstrainedResult, Constraint, Improvement,
                                           Plan, SkipReason, SoftPenalty, SolveStatus)
@@ -258,7 +258,7 @@ def test_time_limit_is_reported_and_keeps_an_incumbent():
 
 
 def test_solvers_print_nothing_on_stdout():
-    code = ("from explainable_nav.core.constrained import solve_constrained;"
+    code = ("from explainable_nav.core.constrained.methods import solve_constrained;"
             "from explainable_nav.core.results import Constraint;"
             "from explainable_nav.core.model import QA, build_mdp;"
             "m = build_mdp('total', {'s': 1.0}, [QA('t', 'count')], goals=['g'],"

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from explainable_nav.core.alternatives import find_alternatives
-from explainable_nav.core.constrained import solve_constrained
+from explainable_nav.core.constrained.methods import solve_constrained
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.results import (METHODS, AlternativeSettings, Constraint, Improvement, SolveStatus,
                                           optimality_phrase, relative_gap)

@@ -30,7 +30,7 @@ from explainable_nav.core.alternatives import differences
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
 from explainable_nav.explain.verbalize import format_event, format_value, verbalize
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.policy_io import load_original_policy
 from explainable_nav.navigation.wording import NAV_WORDING
 from nav_helpers import TIE_MISSIONS, explanation_file, explanation_folders, folder_id, needs_shared

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from explainable_nav.core.inverse import infer_weights, plans_that_change
+from explainable_nav.core.inverse.infer import infer_weights, plans_that_change
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan

@@ -24,7 +24,7 @@ from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.results import Plan, SkipReason
 from explainable_nav.navigation.builder import build, round_starts
 from explainable_nav.navigation.explanation import explain, stated_figures
-from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.ros import convert
 from explainable_nav_msgs.msg import Explanation
 

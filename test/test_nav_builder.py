@@ -12,7 +12,7 @@ from explainable_nav.core.model import Criterion, ModelError
 from explainable_nav.core.policy import Policy, evaluate
 from explainable_nav.navigation.builder import build, max_steps, per_round, rounds_per_step
 from explainable_nav.navigation.domain import Bump, DomainConstants, find_config
-from explainable_nav.navigation.formats import Mission, load_mission_and_map
+from explainable_nav.navigation.mission import Mission, load_mission_and_map
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, MapError, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 

@@ -9,7 +9,7 @@ import pytest
 import reference_builder
 from explainable_nav.navigation.builder import build, resolve_profile
 from explainable_nav.navigation.domain import Bump, DomainConstants
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 

@@ -20,7 +20,7 @@ from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.change import (ChangeKind, MapChange, NotExecutable, ReplanReason, carry_over,
                                                diff_maps, explain_change)
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 

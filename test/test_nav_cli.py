@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.preference import check_preference
 from explainable_nav.navigation.profiles import PriceProfile, Price
 

@@ -12,7 +12,7 @@ from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.correction import choose, route_policy
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.explanation import contrast_for
-from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.policy_io import plan_steps
 from nav_helpers import XPLANNING, needs_shared
 
@@ -74,9 +74,10 @@ def test_an_alternative_no_weighting_prefers_exits_1_and_names_the_plan_that_bea
     assert data["nearest"]["policy"] == data["rivals"][0]["policy"]
     assert data["blocker"]["policy"] != data["chosen"]["policy"]
     # the blocker is at least as cheap as the chosen plan where that one comes closest
-    from explainable_nav.core.inverse import infer_weights
+    from explainable_nav.core.inverse.infer import infer_weights
     from explainable_nav.core.policy import evaluate
-    from explainable_nav.navigation.formats import load_map, load_mission
+    from explainable_nav.navigation.formats import load_map
+    from explainable_nav.navigation.mission import load_mission
     m = load_mission(mission)
     problem = build(load_map(m.map_path), m)
     corr = infer_weights(problem.mdp, choose(contrast_for(problem), 1).policy)

@@ -16,7 +16,8 @@ import pytest
 
 from explainable_nav.core.policy import evaluate
 from explainable_nav.navigation.builder import NavProblem, build
-from explainable_nav.navigation.formats import load_map, load_mission
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.policy_io import load_original_policy
 from explainable_nav.navigation.profiles import QA_NAMES
 from nav_helpers import (TIE_MISSIONS, explanation_file, explanation_folders, folder_id, load_json, needs_shared, our_rounded,

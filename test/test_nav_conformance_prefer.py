@@ -8,10 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from explainable_nav.core.inverse import infer_weights
+from explainable_nav.core.inverse.infer import infer_weights
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.formats import load_map, load_mission
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.policy_io import load_original_policy
 from nav_helpers import explanation_file, load_json, needs_shared, study_questions
 

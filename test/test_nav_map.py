@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.formats import dump_yaml_map, load_map, load_mission, load_mission_and_map, load_profile
+from explainable_nav.navigation.formats import dump_yaml_map, load_map
+from explainable_nav.navigation.mission import load_mission, load_mission_and_map, load_profile
 from explainable_nav.navigation.map import Area, Density, MapError
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile
 

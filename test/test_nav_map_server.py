@@ -123,7 +123,7 @@ def test_map_yaml_from_file_and_as_a_map_message_give_one_roadmap_and_one_explan
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.domain import DomainConstants
     from explainable_nav.navigation.explanation import explain
-    from explainable_nav.navigation.formats import load_mission
+    from explainable_nav.navigation.mission import load_mission
 
     path = write_map_yaml(floor_grid(), tmp_path / "floor.yaml")
     params = RoadmapParams(spacing=0.5, robot_radius=0.15)

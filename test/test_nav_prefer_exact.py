@@ -18,12 +18,12 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from explainable_nav.core.inverse import relative_distance
+from explainable_nav.core.inverse.infer import relative_distance
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.correction import _legs, choose, correct, route_policy
 from explainable_nav.navigation.explanation import contrast_for
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile

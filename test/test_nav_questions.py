@@ -16,7 +16,7 @@ from explainable_nav.core.restrict import RestrictionError, via_product, without
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.explanation import contrast_for
-from explainable_nav.navigation.formats import Mission, load_mission_and_map
+from explainable_nav.navigation.mission import Mission, load_mission_and_map
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.questions import (Question, QuestionError, answer_json, answer_text, ask,

@@ -14,7 +14,7 @@ from explainable_nav.core.alternatives import demoted_weights, why_not
 from explainable_nav.navigation.builder import _move_values, build, default_round_steps
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.explanation import explain, explanation_json
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile

@@ -19,7 +19,7 @@ import yaml
 from explainable_nav.navigation import route_words as rw
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.explanation import explain
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.lattice_facts import is_lattice, route_ids
 from explainable_nav.navigation.map import MapError
 from explainable_nav.navigation.profiles import Price, PriceProfile

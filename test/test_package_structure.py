@@ -53,9 +53,9 @@ def test_every_module_imports_in_one_fresh_interpreter() -> None:
 
 def test_the_modules_list_is_the_package() -> None:
     # the walk finds the split constrained solve and the error module (a rename would drop them)
-    for name in ("explainable_nav.errors", "explainable_nav.core.constrained", "explainable_nav.core.milp",
-                 "explainable_nav.core.penalties", "explainable_nav.core.starts",
-                 "explainable_nav.core.branch_search", "explainable_nav.core.graph"):
+    for name in ("explainable_nav.errors", "explainable_nav.core.constrained.methods", "explainable_nav.core.constrained.milp",
+                 "explainable_nav.core.constrained.penalties", "explainable_nav.core.constrained.starts",
+                 "explainable_nav.core.constrained.branch_search", "explainable_nav.core.graph"):
         assert name in MODULES
 
 
@@ -80,7 +80,7 @@ def test_one_error_family_with_the_old_names_in_it() -> None:
     assert issubclass(ModelError, ValueError) and issubclass(PolicyError, ValueError)
     assert not issubclass(ServiceUnavailable, InputError)
     if HAS_RCLPY:
-        from explainable_nav.ros.replay import ReplayError
+        from explainable_nav.ros.recording.replay import ReplayError
 
         assert issubclass(ReplayError, InputError)
 
@@ -90,7 +90,7 @@ def test_every_solver_reports_the_one_status_enum() -> None:
     import scipy.sparse as sp
 
     from explainable_nav.core import lp
-    from explainable_nav.core.branch import OccupationLP, branch_and_bound
+    from explainable_nav.core.constrained.branch import OccupationLP, branch_and_bound
     from explainable_nav.core.results import SolveStatus
 
     A = sp.csc_matrix([[1.0, 1.0]])

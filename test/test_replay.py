@@ -18,8 +18,8 @@ from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from std_msgs.msg import String
 
 from explainable_nav.cli import main
-from explainable_nav.ros import replay
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording import replay
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import Explanation
 
 SECOND = 1_000_000_000
@@ -277,7 +277,7 @@ def test_publish_republishes_every_topic_with_recorded_qos_and_timing(
 KILLED_RECORDER = """
 import sys, time
 from std_msgs.msg import String
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 recorder = McapRecorder(sys.argv[1], flush_interval=0.1)
 i = 0
 while True:
@@ -335,7 +335,7 @@ def test_replay_of_a_demo_recording_prints_its_explanation_and_replans_identical
 @pytest.mark.timeout(300)
 def test_replan_detects_an_explanation_that_differs_from_what_the_inputs_give(
         demo_recording, tmp_path: Path, capsys) -> None:
-    from explainable_nav.ros.schemas import qos_from_yaml
+    from explainable_nav.ros.recording.schemas import qos_from_yaml
 
     log, _ = demo_recording
     original = replay.explanations(replay.read_recording(log))[0].text

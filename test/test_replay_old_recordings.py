@@ -13,11 +13,12 @@ from std_msgs.msg import Header, String
 from explainable_nav.cli import main
 from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert, replay
+from explainable_nav.ros import convert
+from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import LATCHED
 from explainable_nav.ros.context import context_data, context_msg
 from explainable_nav.ros.planning import Planning, check_settings
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlannerStatus
 
 SECOND = 1_000_000_000

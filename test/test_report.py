@@ -24,9 +24,9 @@ from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadma
 from explainable_nav.report.html import write_report
 from explainable_nav.report.maps import draw
 from explainable_nav.report.model import MapData
-from explainable_nav.ros.recorder import McapRecorder
-from explainable_nav.ros.recover import recover
-from explainable_nav.ros.report_read import read_runs
+from explainable_nav.ros.recording.recorder import McapRecorder
+from explainable_nav.ros.recording.recover import recover
+from explainable_nav.ros.recording.report_read import read_runs
 from explainable_nav.ros.sample_run import SampleRun, write_sample_run
 from nav_helpers import XPLANNING, needs_shared
 
@@ -132,7 +132,7 @@ def test_the_planner_and_explainer_files_of_one_run_are_one_robot(tmp_path) -> N
     planner, explainer = tmp_path / "planner.mcap", tmp_path / "explainer.mcap"
     kept = {"planner": ("/planner/", "/explainable_nav/plan", "/explainable_nav/context", "/explainable_nav/status"),
             "explainer": ("/explainable_nav/explanation", "/explainable_nav/plan", "/explainable_nav/context")}
-    from explainable_nav.ros.replay import read_recording
+    from explainable_nav.ros.recording.replay import read_recording
 
     full = read_recording(run.path)
     for path, prefixes in ((planner, kept["planner"]), (explainer, kept["explainer"])):

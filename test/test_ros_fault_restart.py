@@ -21,7 +21,7 @@ import rclpy
 
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import replay
+from explainable_nav.ros.recording import replay
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import Explain
 from ros_graph import Client, kill, start_node, stop_node

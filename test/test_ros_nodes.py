@@ -256,8 +256,7 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
 
 def test_replay_replans_the_two_files_of_separately_started_nodes(graph, capsys):
     from explainable_nav.cli import main
-    from explainable_nav.ros import replay
-
+    from explainable_nav.ros.recording import replay
     files = sorted((graph["tmp"] / "mcap").glob("*.mcap"))  # explainer_..., planner_... (nodes stopped above)
     planner_file = next(str(f) for f in files if f.name.startswith("planner"))
     # The planner's file alone has the inputs but not the explainer's words: every re-plan is "extra".

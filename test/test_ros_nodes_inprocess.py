@@ -208,11 +208,11 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
     from ros_graph import GOAL
 
     from explainable_nav.navigation.change import ReplanReason, route_locations
-    from explainable_nav.ros import replay
+    from explainable_nav.ros.recording import replay
     from explainable_nav.ros.common import CHANGE_EXPLANATION_TOPIC, REQUESTS_TOPIC, Recording
     from explainable_nav.ros.explainer_node import ExplainerNode
     from explainable_nav.ros.plan_change import change_text
-    from explainable_nav.ros.recorder import McapRecorder
+    from explainable_nav.ros.recording.recorder import McapRecorder
     from explainable_nav_msgs.msg import PlanChange
 
     recording = Recording(McapRecorder(tmp_path / "pushed.mcap"))

@@ -17,7 +17,9 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 
-from explainable_nav.ros import names, replay
+from explainable_nav.ros import names
+
+from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import CHANGE_EXPLANATION_TOPIC, REQUESTS_TOPIC
 from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute

@@ -14,11 +14,11 @@ from explainable_nav.navigation.builder import build, per_round
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import replay
+from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import Recording
 from explainable_nav.ros.explainer_node import ExplainerNode
 from explainable_nav.ros.planner_node import PlannerNode
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlannerStatus
 from ros_graph import Client, qa, start_node, stop_node
 

@@ -17,12 +17,13 @@ from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
 
 from explainable_nav.navigation.roadmap import Grid
-from explainable_nav.ros import convert, names, replay
+from explainable_nav.ros import convert, names
+from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import (CHANGE_EXPLANATION_TOPIC, MARKERS_TOPIC, PLAN_CHANGE_TOPIC, Recording)
 from explainable_nav.ros.explainer_node import ExplainerNode
 from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
 from explainable_nav.ros.planner_node import PlannerNode
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlanChange
 from ros_graph import (GOAL, Client, assert_replan_reproduces, floor, hear_all, qa, recorded,
                        start_recording_nodes, stop_node, tear_down)

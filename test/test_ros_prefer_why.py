@@ -11,7 +11,7 @@ from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.correction import correct, route_policy
 from explainable_nav.navigation.explanation import contrast_for
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.ros.planning import Solved
 from explainable_nav.ros.prefer import ANSWER_FIELDS, answer
 from explainable_nav_msgs.msg import PreferAnswer

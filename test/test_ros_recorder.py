@@ -25,8 +25,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
-from explainable_nav.ros.recorder import McapRecorder, RecorderError
-from explainable_nav.ros.schemas import message_class
+from explainable_nav.ros.recording.recorder import McapRecorder, RecorderError
+from explainable_nav.ros.recording.schemas import message_class
 
 MAP_QOS = QoSProfile(depth=1, durability=QoSDurabilityPolicy.TRANSIENT_LOCAL,
                      reliability=QoSReliabilityPolicy.RELIABLE)
@@ -248,7 +248,7 @@ def test_a_signal_while_the_lock_is_taken_or_given_back_is_handled_after_it(tmp_
 RECORDING_PROCESS = textwrap.dedent("""
     import sys, time
     from std_msgs.msg import String
-    from explainable_nav.ros.recorder import McapRecorder
+    from explainable_nav.ros.recording.recorder import McapRecorder
     use_rclpy = sys.argv[2] == "rclpy"
     if use_rclpy:
         import rclpy
@@ -310,7 +310,7 @@ def test_schemas_are_found_in_the_venv_whatever_ament_prefix_path_says(
     script = textwrap.dedent("""
         import os, sys
         from explainable_nav_msgs.msg import Explanation
-        from explainable_nav.ros.recorder import McapRecorder
+        from explainable_nav.ros.recording.recorder import McapRecorder
         with McapRecorder(sys.argv[1]) as recorder:
             recorder.record("/explanation", Explanation(text="found"))
         assert os.environ.get("AMENT_PREFIX_PATH") == (sys.argv[2] or None)  # the env is left alone

@@ -22,8 +22,8 @@ from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
 from explainable_nav.cli import main
-from explainable_nav.ros.recorder import McapRecorder
-from explainable_nav.ros.recover import complete_records, has_summary, recover
+from explainable_nav.ros.recording.recorder import McapRecorder
+from explainable_nav.ros.recording.recover import complete_records, has_summary, recover
 from explainable_nav_msgs.msg import PlannerStatus
 from ros_graph import GOAL, START, Client, floor, kill
 

@@ -23,7 +23,7 @@ from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert
 from explainable_nav.ros.common import EVENTS
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 
 pytestmark = pytest.mark.timeout(240)
 REPO = Path(__file__).resolve().parents[1]

@@ -15,7 +15,8 @@ from explainable_nav.cli import main
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.domain import find_config
-from explainable_nav.navigation.formats import Mission, dump_yaml_map, load_mission_and_map
+from explainable_nav.navigation.formats import dump_yaml_map
+from explainable_nav.navigation.mission import Mission, load_mission_and_map
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap

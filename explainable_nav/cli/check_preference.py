@@ -16,7 +16,7 @@ import json
 from typing import Any
 
 from explainable_nav.cli.nav_args import add_problem_args, load_problem
-from explainable_nav.navigation.formats import load_profile
+from explainable_nav.navigation.mission import load_profile
 from explainable_nav.navigation.policy_io import describe_route
 from explainable_nav.navigation.preference import check_preference
 from explainable_nav.navigation.explanation import plan_json

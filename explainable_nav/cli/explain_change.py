@@ -23,7 +23,7 @@ from explainable_nav.cli.nav_args import add_problem_args, roadmap_of
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.change import PlanChange, explain_change
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import load_mission_and_map, load_profile
+from explainable_nav.navigation.mission import load_mission_and_map, load_profile
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:

@@ -8,7 +8,7 @@ from typing import Any
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.core.model import ModelError
-from explainable_nav.navigation.formats import load_mission_and_map
+from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.roadmap import RoadmapParams
 
 

@@ -23,7 +23,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from explainable_nav.ros.recover import RecoverError, recover
+    from explainable_nav.ros.recording.recover import RecoverError, recover
 
     try:
         print(recover(args.source, args.output))

@@ -37,8 +37,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from explainable_nav.ros import replay
-
+    from explainable_nav.ros.recording import replay
     if not args.rate > 0:
         raise UserError(f"--rate {args.rate}: must be > 0 (1 = recorded speed, 2 = twice as fast)")
     if (args.topics or args.wait) and not args.publish:
@@ -72,8 +71,7 @@ def run(args: argparse.Namespace) -> int:
 def _publish(recording: Any, args: argparse.Namespace) -> int:
     import rclpy
 
-    from explainable_nav.ros import replay
-
+    from explainable_nav.ros.recording import replay
     rclpy.init(args=[sys.argv[0]])
     try:
         return replay.publish(recording, rate=args.rate, topics=args.topics, wait_for_subscribers=args.wait)

@@ -37,8 +37,8 @@ def run(args: argparse.Namespace) -> int:
     if not is_dir(out.parent):
         raise UserError(f"--out: folder '{out.parent}' does not exist; create it or choose another path")
     from explainable_nav.report.html import write_report
-    from explainable_nav.ros import replay
-    from explainable_nav.ros.report_read import read_runs
+    from explainable_nav.ros.recording import replay
+    from explainable_nav.ros.recording.report_read import read_runs
 
     try:
         runs = read_runs(args.logs)

@@ -30,7 +30,7 @@ from explainable_nav.core.alternatives import find_alternatives
 from explainable_nav.core.figures import contrast_figures, contrast_json
 from explainable_nav.core.limits import check_number
 from explainable_nav.core.mdp_file import MdpFile, dump_constraint, load_mdp
-from explainable_nav.core.constrained import solve_constrained
+from explainable_nav.core.constrained.methods import solve_constrained
 from explainable_nav.core.model import MDP, QAKind
 from explainable_nav.core.results import METHODS, AlternativeSettings, Contrast, Plan, SkipReason, SolveStatus
 from explainable_nav.core.solve import optimal_plan

@@ -27,7 +27,8 @@ from pathlib import Path
 
 from explainable_nav.cli.nav_args import add_problem_args, roadmap_of
 from explainable_nav.navigation.domain import DomainConstants, read_data
-from explainable_nav.navigation.formats import load_map, load_mission, load_mission_and_map
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission, load_mission_and_map
 from explainable_nav.navigation.grid_maps import grids_of, is_grid_map
 from explainable_nav.navigation.unreachable_answer import (UnreachableAnswer, targets_of, unreachable_json,
                                                            unreachable_text, why_unreachable_change,

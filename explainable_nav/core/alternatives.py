@@ -29,7 +29,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from explainable_nav.core.constrained import solve_constrained
+from explainable_nav.core.constrained.methods import solve_constrained
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Constraint,
                                           Contrast, Plan, SkipReason, Skipped, SolveStatus)

@@ -72,7 +72,7 @@ class Constraint:
 class SolveStatus(str, Enum):
     """How a solve ended, for every solver of the engine: a :class:`ConstrainedResult` is one of
     the first four; an LP (:class:`~explainable_nav.core.lp.LPResult`) may also be UNBOUNDED or
-    CUTOFF, the branch-and-bound (:class:`~explainable_nav.core.branch.BranchResult`) NODE_LIMIT."""
+    CUTOFF, the branch-and-bound (:class:`~explainable_nav.core.constrained.branch.BranchResult`) NODE_LIMIT."""
 
     OPTIMAL = "optimal"
     INFEASIBLE = "infeasible"
@@ -90,7 +90,7 @@ class SolveStatus(str, Enum):
 @dataclass(frozen=True)
 class ConstrainedResult:
     """Outcome of one constrained solve (MILP, branch-and-bound or path search, see
-    :func:`~explainable_nav.core.constrained.solve_constrained`). ``plan`` is evaluated exactly
+    :func:`~explainable_nav.core.constrained.methods.solve_constrained`). ``plan`` is evaluated exactly
     (not the solver's objective)."""
 
     status: SolveStatus
@@ -99,7 +99,7 @@ class ConstrainedResult:
     violation: Mapping[str, float] = field(default_factory=dict)  # soft constraints: E[QA] - θ if > 0
     seconds: float = 0.0
     message: str = ""
-    # False when the status rests on a big-M that had to be clipped (see core.milp.M_CAP): the
+    # False when the status rests on a big-M that had to be clipped (see core.constrained.milp.M_CAP): the
     # answer is then the best found under the clipped bounds, not a proof.
     proven: bool = True
     # A lower bound on every deterministic policy's objective that a method proved (None: none),
@@ -177,7 +177,7 @@ def optimality_phrase(proven: bool, gap: float | None) -> str:
     return f"within {math.ceil(pct / step - 1e-9) * step:.4g} % of the best possible"
 
 
-# How a constrained problem is solved (core.constrained.solve_constrained): "milp", HiGHS on eq. 1/2;
+# How a constrained problem is solved (core.constrained.methods.solve_constrained): "milp", HiGHS on eq. 1/2;
 # "branch", branch-and-bound on the occupation LP; "auto", the faster of them per model class.
 METHODS = ("auto", "branch", "milp")
 
@@ -191,7 +191,7 @@ class AlternativeSettings:
     ``improvement``: per-QA θ rule; QAs not named use ``default_improvement``.
     ``time_limit``: seconds per constrained solve. ``tolerance``: a difference counts as a gain or
     a loss only when larger than this. ``method``: how each constrained problem is solved
-    (``auto``, ``branch`` or ``milp``; see :func:`explainable_nav.core.constrained.solve_constrained`).
+    (``auto``, ``branch`` or ``milp``; see :func:`explainable_nav.core.constrained.methods.solve_constrained`).
     """
 
     order: tuple[str, ...] | None = None

@@ -35,7 +35,7 @@ from explainable_nav.core.chain import solve_transient
 from explainable_nav.core.graph import hop_distances, proper_rows, reach
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.errors import ExplainableNavError
-from explainable_nav.core.paths import ReverseGraph
+from explainable_nav.core.constrained.paths import ReverseGraph
 from explainable_nav.core.policy import Policy, chain_matrix, evaluate
 from explainable_nav.core.results import Plan
 

@@ -41,7 +41,7 @@ from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, Pl
 from explainable_nav.errors import OptionError
 
 if TYPE_CHECKING:  # the words need only a correction's fields, not the solver behind it
-    from explainable_nav.core.inverse import Correction
+    from explainable_nav.core.inverse.infer import Correction
 
 STYLES = ("paper", "xplanning")
 
@@ -677,7 +677,7 @@ def verbalize_change(facts: Any, style: str = "paper", *, wording: Wording = PLA
 
 
 # --- corrections: "I would rather you took that one" ------------------------------------------
-# What the robot says after the user picks a plan and core.inverse.infer_weights changed its
+# What the robot says after the user picks a plan and core.inverse.infer.infer_weights changed its
 # priorities. Prices are in units of the reference QA (the one whose weight is kept), so each
 # changed weight is one "1 <unit> of <QA> is worth <price> of <reference>" phrase.
 
@@ -711,7 +711,7 @@ def correction_text(qas: Sequence[QA], correction: Correction, *, blocker: str =
                     changed: Sequence[str] | None = None, tolerance: float = 1e-9,
                     wording: Wording = PLAIN, rivals: Sequence[str] | None = None,
                     nearest: str | None = None, applied: bool = True) -> str:
-    """What the robot says about a :class:`~explainable_nav.core.inverse.Correction`.
+    """What the robot says about a :class:`~explainable_nav.core.inverse.infer.Correction`.
 
     ``blocker``: how to name the plan that still beats the chosen one (impossible case);
     ``rivals`` and ``nearest``: how to name ``correction.rivals`` and ``correction.nearest``

@@ -31,7 +31,7 @@ of :mod:`~explainable_nav.navigation.rounds` instead (same answers and per-round
 
 >>> from explainable_nav.navigation.map import NavMap, Location, Corridor
 >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 7, 0)], [Corridor("a", "b", 7.0)])
->>> from explainable_nav.navigation.formats import Mission
+>>> from explainable_nav.navigation.mission import Mission
 >>> from explainable_nav.navigation.profiles import PriceProfile, Price
 >>> prof = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
 >>> p = build(nav, Mission("goal", prof, "a", "b"))
@@ -55,7 +55,7 @@ from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterio
                                         build_mdp, check_probability)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Density, MapError, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile, Profile
 

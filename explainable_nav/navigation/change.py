@@ -13,7 +13,7 @@ density changed or that vanished, locations whose area kind changed or that vani
 QAs whose price per unit changed.
 
 >>> from explainable_nav.navigation.map import Corridor, Density, Location, NavMap
->>> from explainable_nav.navigation.formats import Mission
+>>> from explainable_nav.navigation.mission import Mission
 >>> from explainable_nav.navigation.profiles import Price, PriceProfile
 >>> prof = PriceProfile({"travel_time": Price(1), "collision": Price(100), "intrusiveness": Price(11)})
 >>> locs = [Location("a", 0, 0), Location("b", 7, 0), Location("c", 0, 7)]
@@ -325,7 +325,7 @@ class AnnouncedRoute:
     location off both means the robot was pushed or driven off the route it announced.
 
     >>> from explainable_nav.navigation.map import Corridor, Location, NavMap
-    >>> from explainable_nav.navigation.formats import Mission
+    >>> from explainable_nav.navigation.mission import Mission
     >>> from explainable_nav.navigation.profiles import Price, PriceProfile
     >>> prof = PriceProfile({"travel_time": Price(1), "collision": Price(100), "intrusiveness": Price(11)})
     >>> nav = NavMap.build([Location("a", 0, 0), Location("b", 4, 0), Location("c", 0, 3)],

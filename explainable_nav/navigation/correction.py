@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from explainable_nav.core.cache import memo
-from explainable_nav.core.inverse import Correction, infer_weights, plans_that_change
+from explainable_nav.core.inverse.infer import Correction, infer_weights, plans_that_change
 from explainable_nav.core.limits import clip
 from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy

@@ -13,7 +13,7 @@ A *place* is a location id, an area kind (``public``, ``semi-private``, ``privat
 location of that kind), a name of ``regions`` (a mapping name -> location ids), or, to avoid, a
 corridor written ``a-b``.
 
->>> from explainable_nav.navigation.formats import load_mission_and_map
+>>> from explainable_nav.navigation.mission import load_mission_and_map
 >>> from explainable_nav.navigation.builder import build
 >>> from explainable_nav.navigation.domain import find_config
 >>> mission, nav = load_mission_and_map(find_config("missions/hurry.yaml"))

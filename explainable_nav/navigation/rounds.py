@@ -35,7 +35,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.alternatives import demoted_weights, differences
 from explainable_nav.core.model import MDP, Action, Criterion, State, check_structure
-from explainable_nav.core.paths import Cut, constrained_path
+from explainable_nav.core.constrained.paths import Cut, constrained_path
 from explainable_nav.core.policy import Policy, evaluation_of
 from explainable_nav.core.results import (Alternative, AlternativeSettings, ConstrainedResult, Contrast, Plan,
                                           SkipReason, Skipped, SolveStatus, relative_gap)

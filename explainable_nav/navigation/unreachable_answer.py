@@ -9,7 +9,7 @@ changed), ``reachable`` (the mission has a plan as the map is: nothing blocks it
 :mod:`~explainable_nav.navigation.unreachable` and
 :mod:`~explainable_nav.navigation.unreachable_grid`; this module solves and words it.
 
->>> from explainable_nav.navigation.formats import load_mission_and_map
+>>> from explainable_nav.navigation.mission import load_mission_and_map
 >>> from explainable_nav.navigation.domain import find_config
 >>> from explainable_nav.navigation.map import NavMap
 >>> mission, before = load_mission_and_map(find_config("missions/hurry.yaml"))
@@ -30,7 +30,7 @@ from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import Mission
+from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import MapError, NavMap
 from explainable_nav.navigation.policy_io import describe_route
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams

@@ -19,7 +19,7 @@ from explainable_nav.ros import names
 from explainable_nav.ros.guard import failure_reason  # noqa: F401 - the nodes import it from here
 from explainable_nav.ros.names import absolute
 from explainable_nav.ros.params import descriptor, range_text
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav.ros.services import EXECUTOR_THREADS
 
 RCLError = _rclpy.RCLError

@@ -23,7 +23,8 @@ from std_msgs.msg import String
 
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ServiceUnavailable
-from explainable_nav.navigation.formats import load_map, load_mission
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import rasterize
 from explainable_nav.ros import convert

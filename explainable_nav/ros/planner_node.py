@@ -45,7 +45,8 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.errors import ExplainableNavError, FrameError, InputError, ServiceUnavailable
 from explainable_nav.core.results import Contrast
 from explainable_nav.navigation.domain import DomainConstants
-from explainable_nav.navigation.formats import load_map, load_profile
+from explainable_nav.navigation.formats import load_map
+from explainable_nav.navigation.mission import load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap

@@ -32,7 +32,7 @@ from explainable_nav.core.results import AlternativeSettings, ConstrainedResult,
 from explainable_nav.navigation.builder import NavProblem, build, default_round_steps, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.explanation import stated_figures
-from explainable_nav.navigation.formats import DEFAULT_MISSION, Mission, check_waypoints, load_profile
+from explainable_nav.navigation.mission import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference

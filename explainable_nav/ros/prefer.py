@@ -1,7 +1,7 @@
 """The ``Prefer`` service: the user picks an alternative (or a route), the robot adopts priorities.
 
 Two halves, like ``why_not`` and ``check_preference``: the planner answers ``~/prefer`` on its
-latest solved plan (:func:`answer`, the inference of :mod:`explainable_nav.core.inverse`), and the
+latest solved plan (:func:`answer`, the inference of :mod:`explainable_nav.core.inverse.infer`), and the
 explainer serves :data:`PREFER_SERVICE` (:class:`PreferService`), forwards the request and, when
 asked to apply, sets the planner's ``cost.*`` parameters through its ``set_parameters_atomically``
 service: the change is then visible with ``ros2 param``, recorded by the planner as a parameter

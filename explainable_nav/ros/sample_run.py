@@ -28,7 +28,7 @@ from explainable_nav.ros.common import LATCHED
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.plan_change import change_text, plan_change_msg
 from explainable_nav.ros.planning import Planning, Solved, plan_change_of, user_profile
-from explainable_nav.ros.recorder import McapRecorder
+from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlannerStatus, PreferAnswer, PreferenceAnswer, PreferenceQuery, PreferQuery
 from explainable_nav_msgs.srv import Prefer
 

@@ -30,7 +30,7 @@ Tightness, pruning and starts (a textbook big-M model is hopeless on HiGHS):
   (:func:`_reduced_cost_bounds`, which also bounds y);
 - deterministic moves from one start under eq. (1): x is itself the 0/1 path indicator,
   and with hard constraints and positive weights an exact label-setting search
-  (:mod:`~explainable_nav.core.paths`) replaces HiGHS altogether;
+  (:mod:`~explainable_nav.core.constrained.paths`) replaces HiGHS altogether;
 - a MIP start: the cheapest feasible deterministic rounding of the LP optimum (or of a
   Lagrangian search), which also yields the incumbent for the reduced-cost bounds.
 
@@ -40,9 +40,9 @@ those values, not the MILP objective, are what a
 
 This module is the model and the HiGHS driver (:func:`solve_milp`); the entry point that
 chooses between HiGHS, the branch-and-bound and the path search is
-:func:`~explainable_nav.core.constrained.solve_constrained`. Penalties live in
-:mod:`~explainable_nav.core.penalties`, MIP starts and the incumbent's bounds in
-:mod:`~explainable_nav.core.starts`.
+:func:`~explainable_nav.core.constrained.methods.solve_constrained`. Penalties live in
+:mod:`~explainable_nav.core.constrained.penalties`, MIP starts and the incumbent's bounds in
+:mod:`~explainable_nav.core.constrained.starts`.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ from scipy.sparse.csgraph import shortest_path
 from explainable_nav.core import lp
 from explainable_nav.core.graph import reachable_states
 from explainable_nav.core.model import MDP, Criterion
-from explainable_nav.core.penalties import (chord_ranges, constraint_bounds, hard_excess, meets_hard, objective_of,
+from explainable_nav.core.constrained.penalties import (chord_ranges, constraint_bounds, hard_excess, meets_hard, objective_of,
                                             penalty_pieces, soft_violations)
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import ConstrainedResult, Constraint, Plan, SolveStatus
@@ -603,7 +603,7 @@ TIGHTEN_ROUNDS = 3
 def solve_milp(model: MILPModel, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
                start: Policy | None, fallback: Policy | None, t0: float, time_limit: float,
                mip_gap: float) -> ConstrainedResult:
-    """HiGHS on ``model`` (from :func:`~explainable_nav.core.starts.prepare_milp`) with the MIP
+    """HiGHS on ``model`` (from :func:`~explainable_nav.core.constrained.starts.prepare_milp`) with the MIP
     start ``start``, the tie-break where a weight is zero, and every answer verified; states
     without flow take ``fallback``'s rows. ``t0``: when the constrained solve began (the time
     limit counts from there). An answer that breaks a hard bound by exact evaluation is never

@@ -36,7 +36,7 @@ as few weights as possible, which is what can be said in one sentence.
 
 Under ``total`` the LPs are not built whole (a value variable per state): their projection onto
 the weights is generated a few inequalities at a time, one per policy the planner finds beating
-pi (:mod:`~explainable_nav.core.inverse_cuts`), which gives the same optimum for a few planner runs
+pi (:mod:`~explainable_nav.core.inverse.cuts`), which gives the same optimum for a few planner runs
 (10,000 locations: ~1 s instead of ~30 s). The average criterion solves the multichain LP whole.
 
 When no weights work (the LP is infeasible), :func:`infer_weights` says why: it finds the
@@ -44,7 +44,7 @@ weights at which pi comes closest (the least *regret*, J_pi,w - J*_w, another LP
 that is optimal there, the one that still beats pi; if some plan the inference met (or, on small
 models, the exact constrained search) is no worse than pi in every QA, pi is *dominated* by it and
 no weighting can ever prefer pi. And in the terms of the explanation
-(:mod:`~explainable_nav.core.inverse_why`): the QAs pi is better in than the current plan, the plan
+(:mod:`~explainable_nav.core.inverse.why`): the QAs pi is better in than the current plan, the plan
 (or two) beating pi at every weighting that favours them, and the nearest plan that can be chosen,
 with the closest weights that choose it.
 
@@ -67,8 +67,10 @@ from typing import Mapping, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from explainable_nav.core import inverse_cuts, inverse_why, lp
-from explainable_nav.core.constrained import solve_constrained
+from explainable_nav.core import lp
+
+from explainable_nav.core.inverse import cuts as inverse_cuts, why as inverse_why
+from explainable_nav.core.constrained.methods import solve_constrained
 from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
 from explainable_nav.core.results import Constraint, Plan, SolveStatus
@@ -114,7 +116,7 @@ class Correction:
     dominated: bool = False
     closest: Mapping[str, float] | None = None
     detail: str = ""
-    # impossible only (core.inverse_why): the QAs pi is better in than the current plan, that
+    # impossible only (core.inverse.why): the QAs pi is better in than the current plan, that
     # plan, a plan (or two) beating pi at every weighting under which pi beats the current plan,
     # and the supported plan most like pi with the closest weights that make it the planner's plan
     strengths: tuple[str, ...] = ()
@@ -213,7 +215,7 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
 
     See the module docstring for the conditions, the margin, the normalisation (``reference``
     keeps its weight) and the distance (L1 of relative changes). ``why``: when impossible, also
-    the rival and the nearest supported plan (:mod:`~explainable_nav.core.inverse_why`). ``seed``:
+    the rival and the nearest supported plan (:mod:`~explainable_nav.core.inverse.why`). ``seed``:
     proper policies of the same MDP to start the constraint generation from (total criterion;
     they change how fast, not what is found). Raises :class:`ModelError` on a
     policy that does not fit the MDP or cannot be evaluated (improper under ``total``).
@@ -285,7 +287,7 @@ def _found(model: "_Model", w: np.ndarray, answer: inverse_cuts.Terms | None = N
 
 
 def _cuts(mdp: MDP, w0: np.ndarray, ref: int, policy: Policy, cost_pi: float) -> inverse_cuts.Cuts:
-    """The constraint-generation form of the total-cost LPs (:mod:`~explainable_nav.core.inverse_cuts`):
+    """The constraint-generation form of the total-cost LPs (:mod:`~explainable_nav.core.inverse.cuts`):
     the rival rows are the other rows at the states pi reaches."""
     reach = reachable_under(mdp, policy)
     rival = reach[mdp.sa_state] & (policy.rows[mdp.sa_state] != np.arange(mdp.n_rows))
@@ -374,7 +376,7 @@ def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: 
 
 def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_cuts.Cuts | None,
          blocker: Plan | None, dominated: bool, closest: np.ndarray | None = None) -> dict:
-    """The :class:`Correction` fields of :func:`~explainable_nav.core.inverse_why.explain_impossible`,
+    """The :class:`Correction` fields of :func:`~explainable_nav.core.inverse.why.explain_impossible`,
     from the planner's answers of the inference (the blocker too)."""
     pi = cuts.pi if cuts is not None else inverse_cuts.terms(mdp, policy)
     answers = list(cuts.answers) if cuts is not None else []

@@ -1,9 +1,9 @@
 """Soft-constraint penalties (paper eq. 3) and the constrained objective every method shares.
 
 A soft constraint E[QA] <= theta charges a convex piecewise-linear penalty on its violation
-instead of forbidding it. The MILP (:mod:`~explainable_nav.core.milp`), the branch-and-bound
-driver (:mod:`~explainable_nav.core.branch_search`) and the MIP starts
-(:mod:`~explainable_nav.core.starts`) all value a policy the same way, exactly: its cost under
+instead of forbidding it. The MILP (:mod:`~explainable_nav.core.constrained.milp`), the branch-and-bound
+driver (:mod:`~explainable_nav.core.constrained.branch_search`) and the MIP starts
+(:mod:`~explainable_nav.core.constrained.starts`) all value a policy the same way, exactly: its cost under
 the objective's weights plus these penalties (:func:`objective_of`), and they check hard
 constraints with :func:`meets_hard`.
 """

@@ -1,11 +1,11 @@
-"""The inverse LPs of :mod:`explainable_nav.core.inverse` under ``total`` by constraint generation.
+"""The inverse LPs of :mod:`explainable_nav.core.inverse.infer` under ``total`` by constraint generation.
 
 The Bellman form of those LPs has a value variable per state and a row per state-action: at
 10,000 locations HiGHS needed ~30 s for it. Its projection onto the weights is simple, though.
 At weights w, let J* be the optimal values under c_w (the planner's). The Bellman LP has a
 solution v at w iff J* itself is one: any solution has v <= J* and v = J_pi on the states pi
 reaches, so (i) pi is optimal, alpha.J* = J_pi,w(alpha), and (ii) every rival row r of a state s
-that pi reaches (another usable row, :func:`explainable_nav.core.inverse._rivals`) has the
+that pi reaches (another usable row, :func:`explainable_nav.core.inverse.infer._rivals`) has the
 margin, c_w(r) + P_r J* >= J*(s) + margin. Both fail only because of a policy mu: the planner's,
 or pi with r at s, and then
 

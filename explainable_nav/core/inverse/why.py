@@ -1,6 +1,6 @@
 """Why no weights make a chosen plan optimal, in terms a person can check.
 
-When :func:`explainable_nav.core.inverse.infer_weights` answers "impossible", the chosen plan pi
+When :func:`explainable_nav.core.inverse.infer.infer_weights` answers "impossible", the chosen plan pi
 sits in a dent of the trade-off curve (or behind a plan that dominates it). Two facts say why:
 
 - ``strengths``: the QAs in which pi is better than the robot's current plan S, what the user
@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from explainable_nav.core import lp
-from explainable_nav.core.inverse_cuts import Terms
+from explainable_nav.core.inverse.cuts import Terms
 from explainable_nav.core.model import MDP
 
 

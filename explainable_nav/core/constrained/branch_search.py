@@ -1,8 +1,8 @@
-"""The branch-and-bound of :mod:`~explainable_nav.core.branch` applied to a constrained problem.
+"""The branch-and-bound of :mod:`~explainable_nav.core.constrained.branch` applied to a constrained problem.
 
-:mod:`~explainable_nav.core.branch` knows nothing about MDPs; this module hands it the
+:mod:`~explainable_nav.core.constrained.branch` knows nothing about MDPs; this module hands it the
 occupation LP inside the MILP model (no binaries, no big-M rows), turns each node's LP optimum
-into deterministic candidates (:func:`~explainable_nav.core.starts.lp_roundings`), values
+into deterministic candidates (:func:`~explainable_nav.core.constrained.starts.lp_roundings`), values
 them exactly (a lean sparse solve under ``total``, else
 :func:`~explainable_nav.core.policy.evaluate`), and breaks ties towards a non-dominated
 policy when a weight is zero.
@@ -17,21 +17,21 @@ from typing import Sequence
 import numpy as np
 from scipy.sparse.linalg import MatrixRankWarning, splu
 
-from explainable_nav.core.branch import OccupationLP, branch_and_bound
-from explainable_nav.core.milp import MILPModel, face_problem, pure_parts, skeleton
+from explainable_nav.core.constrained.branch import OccupationLP, branch_and_bound
+from explainable_nav.core.constrained.milp import MILPModel, face_problem, pure_parts, skeleton
 from explainable_nav.core.model import MDP, Criterion
-from explainable_nav.core.penalties import cost_under, meets_hard, objective_of, penalised, soft_violations
+from explainable_nav.core.constrained.penalties import cost_under, meets_hard, objective_of, penalised, soft_violations
 from explainable_nav.core.policy import Policy, PolicyError, evaluate, reachable_under
 from explainable_nav.core.results import ConstrainedResult, Constraint, Plan, SolveStatus
 from explainable_nav.core.solve import Weights, memo
-from explainable_nav.core.starts import lp_roundings
+from explainable_nav.core.constrained.starts import lp_roundings
 
 
 def branch_search(model: MILPModel, constraints: Sequence[Constraint], weights: Weights, c_obj: np.ndarray,
                   t0: float, time_limit: float, mip_start: Policy | None, mip_gap: float,
                   node_limit: int | None = None, incumbents: Sequence[Policy] = ()
                   ) -> tuple[ConstrainedResult | None, Policy | None, float | None]:
-    """The branch-and-bound of :mod:`~explainable_nav.core.branch` over the model's occupation
+    """The branch-and-bound of :mod:`~explainable_nav.core.constrained.branch` over the model's occupation
     LP, for at most ``node_limit`` node LPs (None: to the end). The first incumbent is the
     cheapest of ``mip_start`` and ``incumbents`` that meets the hard bounds. A None result means "use the
     MILP" (the search used up its node budget, or the LP failed numerically), with the

@@ -24,8 +24,7 @@ from mcap.writer import CompressionType, Writer
 
 from explainable_nav.core.documents import is_file
 from explainable_nav.errors import InputError
-from explainable_nav.ros import schemas
-
+from explainable_nav.ros.recording import schemas
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 

@@ -2,9 +2,9 @@
 
 :func:`solve_constrained` is the entry point the alternatives (and the CLI's ``solve``) call,
 and it chooses among three exact methods, two of which use no MILP: the label-setting path
-search of :mod:`~explainable_nav.core.paths` (deterministic moves, hard constraints), the
-branch-and-bound over the occupation LP (:mod:`~explainable_nav.core.branch_search`), and
-HiGHS on eq. (1)/(2) (:mod:`~explainable_nav.core.milp`). Its docstring says which runs when.
+search of :mod:`~explainable_nav.core.constrained.paths` (deterministic moves, hard constraints), the
+branch-and-bound over the occupation LP (:mod:`~explainable_nav.core.constrained.branch_search`), and
+HiGHS on eq. (1)/(2) (:mod:`~explainable_nav.core.constrained.milp`). Its docstring says which runs when.
 """
 
 from __future__ import annotations
@@ -16,17 +16,17 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from explainable_nav.core import lp
-from explainable_nav.core.branch import MIN_GAP
-from explainable_nav.core.branch_search import branch_search
-from explainable_nav.core.milp import base_model, is_binary_x, pure_lp, skeleton, solve_milp
+from explainable_nav.core.constrained.branch import MIN_GAP
+from explainable_nav.core.constrained.branch_search import branch_search
+from explainable_nav.core.constrained.milp import base_model, is_binary_x, pure_lp, skeleton, solve_milp
 from explainable_nav.core.model import MDP, Criterion, ModelError
-from explainable_nav.core.paths import Cut, constrained_path
-from explainable_nav.core.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
+from explainable_nav.core.constrained.paths import Cut, constrained_path
+from explainable_nav.core.constrained.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
 from explainable_nav.core.policy import Policy, PolicyError, evaluate, evaluate_path, path_of
 from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint, Plan, SolveStatus, relative_gap
 from explainable_nav.core.solve import Weights
-from explainable_nav.core.lagrange import lagrangian_branching, lagrangian_sweep
-from explainable_nav.core.starts import prepare_milp
+from explainable_nav.core.constrained.lagrange import lagrangian_branching, lagrangian_sweep
+from explainable_nav.core.constrained.starts import prepare_milp
 
 __all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "LAGRANGE_BRANCH_ROWS", "METHODS", "SWEEP_SHARE", "solve_constrained", "solve_relaxation"]
 
@@ -49,11 +49,11 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     ``objective`` is its exact value under ``weights`` (plus soft penalties). With zero
     weights, ties are broken towards a non-dominated policy (a second MILP over the optimal face). ``mip_gap``: the
     relative optimality gap at which the search stops (default: HiGHS exact up to round-off;
-    the branch-and-bound never finer than :data:`~explainable_nav.core.branch.MIN_GAP`, 1e-6);
+    the branch-and-bound never finer than :data:`~explainable_nav.core.constrained.branch.MIN_GAP`, 1e-6);
     OPTIMAL then means "within that gap".
 
     ``method``: ``"milp"`` hands eq. (1)/(2) to HiGHS; ``"branch"`` runs
-    :func:`~explainable_nav.core.branch.branch_and_bound` on the occupation LP (no big-M,
+    :func:`~explainable_nav.core.constrained.branch.branch_and_bound` on the occupation LP (no big-M,
     so always a proof); ``"auto"`` takes the exact path search where it applies (deterministic
     moves), else runs a portfolio within the time limit: the branch-and-bound (unless a weight
     is zero: HiGHS's tie-break is a second MILP) for :data:`AUTO_BRANCH_SHARE` of the time (under
@@ -66,7 +66,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     clipped big-M leaves HiGHS's answer unproven.
 
     Whatever the method, the answer is the cheapest policy found by any method run that meets
-    every hard bound by exact evaluation (:data:`~explainable_nav.core.penalties.THETA_RTOL`),
+    every hard bound by exact evaluation (:data:`~explainable_nav.core.constrained.penalties.THETA_RTOL`),
     never one only a solver's tolerance lets through; ``objective`` is its exact objective,
     ``bound`` the best proven lower bound and ``gap`` the relative gap between them.
 
@@ -150,7 +150,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     return out
 
 
-# Under ``auto`` the Lagrangian sweep (:func:`~explainable_nav.core.lagrange.lagrangian_sweep`) runs
+# Under ``auto`` the Lagrangian sweep (:func:`~explainable_nav.core.constrained.lagrange.lagrangian_sweep`) runs
 # first, for at most this share of the time limit: its policies are the search's first incumbents
 # and HiGHS's starts, its bound joins the others. Why: an LP-free answer with a gap on models
 # whose occupation LP alone outlasts the limit (pow, 10,812 states: ~1.5 s against ~50 s); on
@@ -158,7 +158,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
 SWEEP_SHARE = 0.25
 
 # Above this many rows ``auto`` follows the sweep with the Lagrangian branching
-# (:func:`~explainable_nav.core.lagrange.lagrangian_branching`) until AUTO_BRANCH_SHARE of the
+# (:func:`~explainable_nav.core.constrained.lagrange.lagrangian_branching`) until AUTO_BRANCH_SHARE of the
 # time, then the LP methods as usual. Measured (bench/bench_bounds.py, one run): on pow (31,620
 # rows) 60 s of it find 0.13578 for `power` against the LP search's 0.13900 in 120 s, whose
 # root LP alone takes ~50 s; on the generated grids (<= 4,000 rows) the LP search proves in a
@@ -182,7 +182,7 @@ def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float]
     solver's tolerance lets through), with the best proven bound and its gap.
 
     OPTIMAL when a method proved it (and the policy is that method's) or the gap is below
-    ``mip_gap`` (at least :data:`~explainable_nav.core.branch.MIN_GAP`). Without any such
+    ``mip_gap`` (at least :data:`~explainable_nav.core.constrained.branch.MIN_GAP`). Without any such
     policy: the proof of infeasibility if a method has one, else the first method's failure."""
     best: tuple[float, int, ConstrainedResult] | None = None
     for i, r in enumerate(runs):
@@ -229,7 +229,7 @@ def _best(mdp: MDP, constraints: Sequence[Constraint], vmax: Mapping[str, float]
 
 def _path_search(mdp: MDP, constraints: Sequence[Constraint], weights: Weights, t0: float,
                  fallback: Policy | None, time_limit: float | None = None) -> ConstrainedResult | None:
-    """The exact label-setting search of :mod:`~explainable_nav.core.paths` where the MILP
+    """The exact label-setting search of :mod:`~explainable_nav.core.constrained.paths` where the MILP
     would be its 0/1-path form (deterministic moves, one start), the constraints are hard
     and no weight is zero (no tie-break needed); None means "use the MILP"."""
     if mdp.criterion is not Criterion.TOTAL or any(k.soft is not None for k in constraints):

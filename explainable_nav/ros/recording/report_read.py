@@ -1,6 +1,6 @@
 """Recordings -> the run report's data (:mod:`explainable_nav.report.model`), one run per robot.
 
-The files are read as ``replay`` reads them (:func:`~explainable_nav.ros.replay.read_recording`:
+The files are read as ``replay`` reads them (:func:`~explainable_nav.ros.recording.replay.read_recording`:
 a cut-off file gives the messages written before the cut). Files of one robot (the planner's and
 the explainer's) are merged; each namespace is a robot: ``/robot1/explainable_nav/plan`` is robot
 ``/robot1``'s. Two files that both hold a planner's requests under the same namespace are two
@@ -22,7 +22,7 @@ from explainable_nav.report.model import (ANSWER, END, ERROR, GOAL, PLAN, PREFER
                                           ChangeView, Event, MapData, PlanView, RouteView, Run, Segment, Summary)
 from explainable_nav.ros import names
 from explainable_nav.ros.context import context_data
-from explainable_nav.ros.replay import Recorded, Recording, ReplayError, format_stamp, merge, read_recording
+from explainable_nav.ros.recording.replay import Recorded, Recording, ReplayError, format_stamp, merge, read_recording
 
 #: Our topics, relative to a robot's namespace: what makes a recording one of ours.
 EXPLANATION = names.EXPLANATION

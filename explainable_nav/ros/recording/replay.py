@@ -1,13 +1,13 @@
 """Read an MCAP recording back: the explanations in time order, republishing, re-planning.
 
-A recording is what :class:`~explainable_nav.ros.recorder.McapRecorder` (or ``ros2 bag record -s
+A recording is what :class:`~explainable_nav.ros.recording.recorder.McapRecorder` (or ``ros2 bag record -s
 mcap``) wrote: ``cdr`` messages with ``ros2msg`` schemas and per-channel ``offered_qos_profiles``.
 Messages are decoded with ``rclpy.serialization`` into the installed Python classes, looked up by
 type name with ``importlib`` (``pkg/msg/Type`` -> ``pkg.msg.Type``).
 
 >>> import tempfile
 >>> from std_msgs.msg import String
->>> from explainable_nav.ros.recorder import McapRecorder
+>>> from explainable_nav.ros.recording.recorder import McapRecorder
 >>> with McapRecorder(tempfile.mkdtemp()) as rec:
 ...     _ = rec.record("/explainable_nav/explanation_text", String(data="Fast."), stamp_ns=2_000_000_000)
 >>> [e.text for e in explanations(read_recording(rec.path))]
@@ -31,8 +31,8 @@ from mcap.records import Channel, Message, Schema
 
 from explainable_nav.core.documents import is_dir, is_file
 from explainable_nav.errors import InputError
-from explainable_nav.ros import schemas
-from explainable_nav.ros.recover import MCAP_MAGIC, complete_records
+from explainable_nav.ros.recording import schemas
+from explainable_nav.ros.recording.recover import MCAP_MAGIC, complete_records
 
 EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
 PLAN_CHANGE_TYPE = "explainable_nav_msgs/msg/PlanChange"  # why a re-plan changed the plan (with words: the explainer's)

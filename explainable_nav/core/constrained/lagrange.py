@@ -30,7 +30,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from explainable_nav.core.model import MDP
-from explainable_nav.core.penalties import cost_under, meets_hard, objective_of
+from explainable_nav.core.constrained.penalties import cost_under, meets_hard, objective_of
 from explainable_nav.core.policy import Evaluation, Policy, PolicyError, evaluate
 from explainable_nav.core.results import Constraint
 from explainable_nav.core.solve import TimeLimitReached, optimal_policy
@@ -39,7 +39,7 @@ __all__ = ["LagrangeResult", "lagrangian_branching", "lagrangian_sweep"]
 
 # Solves made whatever the time limit: a limit shorter than one MDP solve still gets the
 # unconstrained optimum and a few multiples of lam (a feasible policy where one is easy to find),
-# as HiGHS gets at least 0.01 s (core.milp).
+# as HiGHS gets at least 0.01 s (core.constrained.milp).
 MIN_SOLVES = 4
 
 # The unconstrained solves are exact to the policy iteration's switching margin (relative 1e-9,
@@ -75,7 +75,7 @@ def lagrangian_sweep(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndar
     (>= 0) and ``constraints``, within ``time_limit`` seconds (beyond it by at most
     :data:`MIN_SOLVES` solves) and ``max_solves`` MDP solves.
     ``first``: the unconstrained optimum for ``c_obj`` if already at hand (saves one solve).
-    ``vmax``: the soft constraints' chord ranges (:func:`~explainable_nav.core.penalties.chord_ranges`).
+    ``vmax``: the soft constraints' chord ranges (:func:`~explainable_nav.core.constrained.penalties.chord_ranges`).
     ``forbid``: rows (a mask) that the bound is for policies without; each solve charges them a
     large cost M, and the bound stays valid for any M >= 0 (a policy avoiding them pays none,
     a row it never reaches carries no occupation), so it is a bound on those policies only.

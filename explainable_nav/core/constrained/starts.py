@@ -1,7 +1,7 @@
 """MIP starts and incumbents for the constrained solve: a feasible deterministic policy early.
 
 A start helps twice: HiGHS begins from it, and its objective U bounds every better solution,
-which tightens the big-M of the MILP (:func:`~explainable_nav.core.milp.reduced_cost_bounds`).
+which tightens the big-M of the MILP (:func:`~explainable_nav.core.constrained.milp.reduced_cost_bounds`).
 Candidates are the deterministic roundings of the occupation LP's optimum
 (:func:`lp_roundings`, also the branch-and-bound's incumbents), the caller's policy, and, when
 none is feasible, a Lagrangian search (:func:`heuristic_start`).
@@ -14,11 +14,11 @@ from typing import Sequence
 
 import numpy as np
 
-from explainable_nav.core.branch import mixed_states
-from explainable_nav.core.milp import (FLOW_TOL, MILPModel, build_model, pure_lp, recover_policy,
+from explainable_nav.core.constrained.branch import mixed_states
+from explainable_nav.core.constrained.milp import (FLOW_TOL, MILPModel, build_model, pure_lp, recover_policy,
                                        reduced_cost_bounds)
 from explainable_nav.core.model import MDP, Criterion
-from explainable_nav.core.penalties import cost_under, meets_hard, objective_of
+from explainable_nav.core.constrained.penalties import cost_under, meets_hard, objective_of
 from explainable_nav.core.policy import Policy, PolicyError, evaluate
 from explainable_nav.core.results import Constraint, SolveStatus
 from explainable_nav.core.solve import optimal_policy
@@ -73,7 +73,7 @@ def heuristic_start(mdp: MDP, constraints: Sequence[Constraint], c_obj: np.ndarr
 def lp_roundings(model: MILPModel, x_lp: np.ndarray | None, cols: np.ndarray, max_mixed: int = 3) -> list[Policy]:
     """Deterministic roundings of the pure LP's (randomised) optimum: the largest row per
     state, and every choice among the positive rows at up to ``max_mixed`` mixing states
-    (the most significant, :func:`~explainable_nav.core.branch.mixed_states`).
+    (the most significant, :func:`~explainable_nav.core.constrained.branch.mixed_states`).
     With k constraints a vertex mixes at most k states, and along one state's mix E[QA] is
     monotone (a ratio of linear functions), so one rounding meets each bound."""
     if x_lp is None:

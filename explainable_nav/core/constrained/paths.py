@@ -4,7 +4,7 @@ With deterministic transitions and one start state, a deterministic proper polic
 simple path to a goal and its expected totals are the path's sums, so the constrained
 problem "min cost s.t. sum of QA_i <= theta_i" is a resource-constrained shortest path.
 Cycles never help (costs and resources are >= 0; an equal label is dominated), so the path
-found is simple. :func:`~explainable_nav.core.constrained.solve_constrained` uses it for hard
+found is simple. :func:`~explainable_nav.core.constrained.methods.solve_constrained` uses it for hard
 constraints with positive weights and falls back to the MILP otherwise or when the label
 count exceeds a cap.
 

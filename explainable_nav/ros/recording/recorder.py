@@ -1,7 +1,7 @@
 """Record ROS 2 messages to an MCAP file that rosbag2, rosbags, mcap_ros2 and Foxglove read.
 
 The file follows rosbag2's MCAP storage (Jazzy): profile ``ros2``, one ``ros2msg`` schema per type
-built from the installed ``.msg`` files, ``cdr`` messages (``rclpy.serialization``, cut to their exact size: :mod:`explainable_nav.ros.cdr`), and per channel
+built from the installed ``.msg`` files, ``cdr`` messages (``rclpy.serialization``, cut to their exact size: :mod:`explainable_nav.ros.recording.cdr`), and per channel
 the ``offered_qos_profiles`` metadata that ``ros2 bag play`` uses to re-create the publisher.
 
 >>> import tempfile
@@ -20,7 +20,7 @@ Create the recorder after ``rclpy.init()`` in a node.
 A failing disk (full, removed, read-only) never raises into the caller: the first ``OSError``
 stops the recording, keeps what was written, and is handed once to ``on_error`` (the nodes put
 it on their status topic); ``record()`` then returns False. A file cut off by SIGKILL or a
-crash lacks its summary; ``explainable-nav recover`` (:mod:`explainable_nav.ros.recover`)
+crash lacks its summary; ``explainable-nav recover`` (:mod:`explainable_nav.ros.recording.recover`)
 rewrites it whole.
 """
 
@@ -38,8 +38,7 @@ from typing import Any, BinaryIO, Callable, Iterator
 
 from mcap.writer import CompressionType, Writer
 
-from explainable_nav.ros import cdr, schemas
-
+from explainable_nav.ros.recording import cdr, schemas
 __all__ = ["McapRecorder", "RecorderError"]
 
 LIBRARY = "explainable_nav recorder"
@@ -143,7 +142,7 @@ class McapRecorder:
         from rclpy.serialization import serialize_message
 
         name = schemas.type_name(msg)
-        # the exact bytes: rmw's estimate may end in stray bytes that rosbags refuses (ros/cdr.py)
+        # the exact bytes: rmw's estimate may end in stray bytes that rosbags refuses (ros/recording/cdr.py)
         return self.record_serialized(topic, name, cdr.exact(msg, serialize_message(msg)), qos_profile, stamp_ns)
 
     def record_serialized(self, topic: str, type_name: str, data: bytes, qos_profile: Any = None,
