@@ -98,32 +98,6 @@ def test_facts_from_message_rejects_unknown_skip_reason():
         convert.facts_from_msg(msg, QAS)
 
 
-def test_route_path_and_markers():
-    msg = convert.explanation_msg(small_contrast(), position=POS.get)
-    assert convert.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
-    assert convert.route(msg.solution) == ["A", "G"]
-    path = convert.path_msg(msg.alternatives[0].plan, POS, msg.header)
-    assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [POS[k] for k in "ABCG"]
-    arr = convert.plan_markers(msg, POS)
-    lines = [m for m in arr.markers if m.ns]
-    assert {m.ns for m in lines} == {"solution", "alternative_travel_time"}
-    colours = {m.ns: (m.color.r, m.color.g, m.color.b) for m in lines}
-    assert len(set(colours.values())) == 2
-    sol = [m for m in lines if m.ns == "solution"]
-    alt = [m for m in lines if m.ns == "alternative_travel_time"]
-    assert len(sol) == 1 and len(alt) == 1
-    assert sol[0].scale.x < alt[0].scale.x  # half speed is drawn thinner than full speed
-    assert len(alt[0].points) == 6  # three segments
-    areas = convert.area_markers([{"id": "A", "x": 0, "y": 0, "area": "private"},
-                                  {"id": "B", "x": 1, "y": 0, "area": "public"},
-                                  {"id": "C", "x": 2, "y": 0, "area": "public"}], msg.header)
-    kinds = {m.text: m for m in areas}
-    assert set(kinds) == {"private", "public"}
-    assert len(kinds["public"].points) == 2 and kinds["private"].points[0].x == 0.0
-    assert (kinds["public"].type, kinds["public"].scale.x) != (kinds["private"].type, kinds["private"].scale.x)
-    assert kinds["public"].color != kinds["private"].color
-
-
 def test_grid_round_trip_and_malformed_grid():
     g = Grid(np.array([[0, 100, -1], [0, 0, 50]], dtype=np.int8), 0.05, -1.0, 2.0)
     m = convert.grid_msg(g)

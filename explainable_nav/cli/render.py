@@ -1,8 +1,12 @@
 """`explainable-nav render`: a picture of the robot's plan and each alternative on the map.
 
 One panel per plan (``--overlay``: all on one map, a colour each), PNG or SVG by the
-suffix of ``--out``. Full-speed legs are blue, slower legs light blue; circles, squares and
-pentagons are public, semi-private and private areas; bars beside a corridor are obstacles.
+suffix of ``--out``. On a hand-made map (the study floor): full-speed legs are blue, slower legs
+light blue; circles, squares and pentagons are public, semi-private and private areas; bars
+beside a corridor are obstacles. On an occupancy-grid map (a map_server YAML, our roadmap file,
+a route-graph file naming its map) the grid is the background, its masks translucent overlays,
+each plan one line (alternatives dashed) and no location is drawn one by one
+(:mod:`~explainable_nav.navigation.lattice_pictures`).
 
 A change of plan (``--new-map``, ``--new-mission``, ``--new-profile`` or ``--start``, as
 ``explain-change`` takes them): one panel on the new map, the old route grey and dashed, the
@@ -18,11 +22,13 @@ from typing import Any
 from explainable_nav.cli import UserError
 from explainable_nav.core.documents import exists, is_dir, is_file
 from explainable_nav.core.limits import check_number
-from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, add_regions_arg, load_problem, load_regions_arg
+from explainable_nav.cli.nav_args import (add_order_arg, add_problem_args, add_regions_arg, load_problem,
+                                          load_regions_arg, roadmap_of)
 from explainable_nav.navigation.pictures import FORMATS, DrawnPlan, Leg, drawn_plans, legs_from_steps, render, save
 from explainable_nav.navigation.explanation import explain
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import parse_order
+from explainable_nav.navigation.roadmap import RoadmapParams
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -84,8 +90,36 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def floor_of(map_path: Any, roadmap: RoadmapParams) -> dict[str, Any]:
+    """What a map file is drawn on: ``grid``, ``area_mask``, ``density_mask`` and ``roadmap`` (the
+    threshold and class values they are read with) of an occupancy-grid map or of a route-graph
+    file naming its map; empty for a map of hand-placed locations (drawn location by location).
+    ``roadmap``: the caller's settings, which a roadmap file's own values override (as the map
+    was built)."""
+    from collections.abc import Mapping
+
+    from explainable_nav.navigation.domain import read_data
+    from explainable_nav.navigation.grid_maps import grids_of, is_grid_map
+    from explainable_nav.navigation.map_server import named_file, read_map_yaml
+
+    p, data = read_data(map_path)
+    if is_grid_map(data):
+        occ, area, dens, params, _ = grids_of(p, data, roadmap)
+        return dict(grid=occ, area_mask=area, density_mask=dens, roadmap=params)
+    spec = data.get("route_graph") if isinstance(data, Mapping) else None
+    if not (isinstance(spec, Mapping) and spec.get("map")):
+        return {}
+    grids = {k: read_map_yaml(named_file(p, f"route_graph.{k}", spec[k])) if spec.get(k) else None
+             for k in ("map", "area_mask", "density_mask")}
+    params = RoadmapParams(**{k: spec[k] for k in ("occupied_threshold", "area_values", "density_values")
+                              if k in spec})
+    return dict(grid=grids["map"], area_mask=grids["area_mask"], density_mask=grids["density_mask"], roadmap=params)
+
+
 def _plans_figure(args: argparse.Namespace) -> Any:
     problem = load_problem(args)
+    # the map file was read and checked by load_problem; read again for its grids, which the roadmap does not keep
+    floor = floor_of(args.map or problem.mission.map_path, roadmap_of(args))
     regions = load_regions_arg(args)
     ex = explain(problem, parse_order(args.order) if args.order else None, regions=regions)
     contrast, mission = ex.contrast, problem.mission
@@ -97,9 +131,9 @@ def _plans_figure(args: argparse.Namespace) -> Any:
         loop = " → ".join(mission.waypoints + mission.waypoints[:1])
         title = f"{mission.name or 'patrol'}: {loop}, repeated"
         fig = render(problem.nav, panels, waypoints=mission.waypoints, overlay=args.overlay, title=title,
-                     regions=regions)
+                     regions=regions, **floor)
     else:
         title = f"{mission.name or 'mission'}: {mission.start} → {mission.goal}"
         fig = render(problem.nav, panels, start=mission.start, goal=mission.goal, overlay=args.overlay,
-                     title=title, regions=regions)
+                     title=title, regions=regions, **floor)
     return fig

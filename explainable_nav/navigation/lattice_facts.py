@@ -57,30 +57,37 @@ def _box(navmap: Any) -> tuple[float, float, float, float]:
     return (min(xs), min(ys), max(xs), max(ys))
 
 
-def describer(problem: Any, contrast: Any, regions: Any = None) -> Callable[[Any], str]:
-    """How the text refers to a plan: its route in words; an alternative also by how it differs
-    from the solution's route."""
-    nav = problem.nav
-    box = _box(nav)
-    routes: dict[int, list[str]] = {}
+def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = None) -> list[str]:
+    """How the paper-style text refers to each plan on a lattice map (or with a regions layer):
+    ``routes`` are the plans' location ids in order, the solution's first; each is told in words
+    (:func:`~explainable_nav.navigation.route_words.route_words`), each alternative also by how it
+    differs from the solution's (the regions it uses instead, where it leaves and rejoins the
+    route, the metres of private areas and obstacles it drives more or less).
 
-    def ids_of(plan: Any) -> list[str]:
-        if id(plan) not in routes:
-            routes[id(plan)] = route_ids(problem.mdp, plan.policy)
-        return routes[id(plan)]
+    Needs no MDP and no ROS: the ROS explainer can call it with the routes of an ``Explanation``
+    message (``ros.convert.route``) and a :class:`~explainable_nav.navigation.map.NavMap` of the
+    context's roadmap."""
+    box = _box(navmap)
 
     def pos(i: str) -> tuple[float, float]:
-        loc = nav.location(i)
+        loc = navmap.location(i)
         return (loc.x, loc.y)
 
-    def describe(plan: Any) -> str:
-        ids = ids_of(plan)
+    out = []
+    for k, ids in enumerate(routes):
         text = route_words([pos(i) for i in ids], box, regions)
-        if plan is not contrast.solution:
-            text += "; " + difference_words(ids_of(contrast.solution), ids, pos, regions)
-        return text
+        if k:
+            text += "; " + difference_words(routes[0], ids, pos, regions, navmap)
+        out.append(text)
+    return out
 
-    return describe
+
+def describer(problem: Any, contrast: Any, regions: Any = None) -> Callable[[Any], str]:
+    """How the text refers to a plan of ``contrast``: :func:`route_texts` of the plans' routes."""
+    plans = [contrast.solution] + [a.plan for a in contrast.alternatives]
+    texts = route_texts(problem.nav, [route_ids(problem.mdp, p.policy) for p in plans], regions)
+    by = {id(p): t for p, t in zip(plans, texts)}
+    return lambda plan: by[id(plan)]
 
 
 def avoided_sentence(problem: Any, contrast: Any, regions: Any = None) -> str | None:
@@ -100,5 +107,5 @@ def with_sentence(text: str, sentence: str | None) -> str:
     return f"{first} {sentence}{sep}{rest}"
 
 
-__all__: Sequence[str] = ("is_lattice", "route_ids", "metre_events", "describer", "avoided_sentence",
-                          "with_sentence")
+__all__: Sequence[str] = ("is_lattice", "route_ids", "metre_events", "route_texts", "describer",
+                          "avoided_sentence", "with_sentence")

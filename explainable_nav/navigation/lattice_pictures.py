@@ -122,7 +122,7 @@ class Layer:
 def background_layer(grid: Any, occupied_threshold: int,
                      masks: Sequence[tuple[Any, Mapping[str, int], Mapping[str, str]]] = ()) -> Layer:
     """The occupancy grid as one 8-bit RGB image, each mask ``(grid, class values, palette)`` blended
-    in translucently: a mask is read at the centre of each drawn pixel, as the roadmap reads it at
+    in translucently on the free pixels: a mask is read at the centre of each drawn pixel, as the roadmap reads it at
     a location (:meth:`~explainable_nav.navigation.roadmap.Grid.values_at`). One image for all keeps
     a 1,700-cell map quick to draw; ``shows`` names the mask classes that appear."""
     from explainable_nav.navigation.roadmap import classify
@@ -141,14 +141,15 @@ def background_layer(grid: Any, occupied_threshold: int,
         xs = left + (np.arange(codes.shape[1]) + 0.5) * step
         ys = bottom + (np.arange(codes.shape[0]) + 0.5) * step
         X, Y = np.meshgrid(xs, ys)
-    for mask, classes, palette in masks:
+    free = codes == 1  # a mask is drawn on free space only: walls stay black, and the legend names
+    for mask, classes, palette in masks:  # only classes a route could meet (a speed mask marks walls too)
         names = list(classes)
         idx = classify(mask.values_at(X, Y), classes)
-        shows |= {names[i] for i in np.flatnonzero(np.bincount(idx.ravel(), minlength=len(names)))
+        shows |= {names[i] for i in np.flatnonzero(np.bincount(idx[free], minlength=len(names)))
                   if names[i] in palette}
         for i, name in enumerate(names):
             if name in palette:
-                on = idx == i
+                on = (idx == i) & free
                 rgb[on] = rgb[on] * (1 - OVERLAY_ALPHA) + np.array(to_rgba(palette[name])[:3]) * 255 * OVERLAY_ALPHA
     return Layer(np.round(rgb).astype(np.uint8), extent, "background", frozenset(shows))
 
@@ -333,14 +334,20 @@ def legend_handles(background: bool, areas: set[str], densities: set[str], plans
     return [g for g in (key, lines) if g]
 
 
-def scale_bar(ax, box: tuple[float, float, float, float]) -> None:
-    """A bar of a round length (1, 2, 5 x 10^k m) about a fifth of the map's width, lower left."""
-    width = box[1] - box[0]
+def scale_bar(ax, box: tuple[float, float, float, float], clear_of: Sequence[tuple[float, float]] = ()) -> None:
+    """A bar of a round length (1, 2, 5 x 10^k m) about a fifth of the map's width, in the lower
+    corner farther from the points ``clear_of`` (start, goal: their labels would overlap it)."""
+    width, height = box[1] - box[0], box[3] - box[2]
     raw = width / 5
     mag = 10 ** math.floor(math.log10(raw))
     length = max(m * mag for m in (1, 2, 5) if m * mag <= raw)
-    x0 = box[0] + width * 0.04
-    y0 = box[2] + (box[3] - box[2]) * 0.04
+    y0 = box[2] + height * 0.04
+    corners = (box[0] + width * 0.04, box[1] - width * 0.04 - length)
+
+    def room(x: float) -> float:
+        return min((math.hypot(px - (x + length / 2), py - y0) for px, py in clear_of), default=math.inf)
+
+    x0 = max(corners, key=room) if clear_of and room(corners[0]) < 0.1 * width else corners[0]
     ax.plot([x0, x0 + length], [y0, y0], color="black", lw=3, solid_capstyle="butt", zorder=8, gid="scale-bar")
     ax.annotate(f"{length:g} m", (x0 + length / 2, y0), xytext=(0, 4), textcoords="offset points", ha="center",
                 fontsize=8, zorder=8, bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.7))

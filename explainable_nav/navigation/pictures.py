@@ -242,7 +242,7 @@ def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints,
     shown = {c for layer in layers for c in layer.shows} | set(segments)
     areas = {a for a in shown if a in lp.AREA_OVERLAY}
     densities = {d for d in shown if d in lp.DENSITY_OVERLAY}
-    groups = lp.legend_handles(grid is not None, areas, densities, plans, slow, overlay or len(plans) == 1)
+    groups = lp.legend_handles(grid is not None, areas, densities, plans, slow, overlay)
     if greyed or highlight:
         groups.append(_change_legend(bool(greyed), bool(highlight)))
     n = 1 if overlay else len(plans)
@@ -274,7 +274,7 @@ def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints,
         for k, p in shown:
             lp.draw_route(ax, p, locs, k, full=full)
         lp.draw_ends(ax, locs, starts, goal, list(waypoints))
-        lp.scale_bar(ax, box)
+        lp.scale_bar(ax, box, [(locs[i].x, locs[i].y) for i in [*starts, *([goal] if goal else []), *waypoints]])
         if not overlay:
             ax.set_title(titles[i], fontsize=9.5, loc="left")
         ax.set_xlim(box[0], box[1])

@@ -167,21 +167,35 @@ def route_length(points: Sequence[Point]) -> float:
     return sum(math.hypot(q[0] - p[0], q[1] - p[1]) for p, q in zip(points, points[1:]))
 
 
-def region_sequence(points: Sequence[Point], regions: Any) -> list[tuple[str, int]]:
+def region_sequence(points: Sequence[Point], regions: Any, min_length: float = 0.0) -> list[tuple[str, int]]:
     """The regions a route passes, in order, each with the index of the point where it is entered
-    (points in no region are skipped; a region left and re-entered counts again)."""
+    (points in no region are skipped; a region left and re-entered counts again). A region
+    passed for less than ``min_length`` metres between the first and the last is left out: a
+    route that clips a room's corner on a lattice does not go "into" it."""
     names = regions.names_at([p[0] for p in points], [p[1] for p in points])
-    seq: list[tuple[str, int]] = []
+    runs_: list[tuple[str | None, int]] = []
     for i, n in enumerate(names):
-        if n is not None and (not seq or seq[-1][0] != n):
+        if not runs_ or runs_[-1][0] != n:
+            runs_.append((n, i))
+    ends = [i for _, i in runs_[1:]] + [len(points) - 1]
+    named = [(n, i, e) for (n, i), e in zip(runs_, ends) if n is not None]
+    kept = [(n, i) for k, (n, i, e) in enumerate(named)
+            if k in (0, len(named) - 1) or route_length(points[i:e + 1]) >= min_length]
+    seq: list[tuple[str, int]] = []
+    for n, i in kept:
+        if not seq or seq[-1][0] != n:
             seq.append((n, i))
     return seq
+
+
+#: A region passed for less than this many metres between others is not told (see region_sequence).
+MIN_REGION_M = 2.0
 
 
 def region_words(points: Sequence[Point], regions: Any) -> str | None:
     """"from office 1, right into the west corridor, through the middle corridor, left into office 4";
     None when the route touches no region."""
-    seq = region_sequence(points, regions)
+    seq = region_sequence(points, regions, MIN_REGION_M)
     if not seq:
         return None
     if len(seq) == 1:
@@ -232,18 +246,30 @@ def _diverge(a: Sequence[str], b: Sequence[str]) -> tuple[int, int, int]:
     return i, ja, jb
 
 
-def difference_words(plan_ids: Sequence[str], alt_ids: Sequence[str], pos: Any, regions: Any = None) -> str:
+def difference_words(plan_ids: Sequence[str], alt_ids: Sequence[str], pos: Any, regions: Any = None,
+                     navmap: Any = None) -> str:
     """How an alternative's route differs from the plan's: the regions it uses instead, else where it
     leaves and rejoins the plan's route and on which side it keeps ("it leaves my route at (53, 21),
-    keeps about 2 m north of it for 12 m and rejoins it at (64, 27)")."""
+    keeps about 2 m north of it for 12 m and rejoins it at (64, 27)"); with ``navmap``, also the
+    metres of private areas and obstacles it drives more or less than the plan
+    (:func:`exposure_words`), which is what its tradeoff is made of."""
+    told = _where_words(plan_ids, alt_ids, pos, regions)
+    if navmap is not None and (more := exposure_words(exposure(navmap, plan_ids), exposure(navmap, alt_ids))):
+        told += f", {more}"
+    return told
+
+
+def _where_words(plan_ids: Sequence[str], alt_ids: Sequence[str], pos: Any, regions: Any) -> str:
     def pts(ids):
         return [pos(i) for i in ids]
 
     if regions is not None:
-        mine = [n for n, _ in region_sequence(pts(plan_ids), regions)]
-        theirs = [n for n, _ in region_sequence(pts(alt_ids), regions)]
-        extra = [n for n in dict.fromkeys(theirs) if n not in mine]
-        skipped = [n for n in dict.fromkeys(mine) if n not in theirs]
+        # told: the regions one passes for a while that the other does not touch at all
+        mine, theirs = (region_sequence(pts(ids), regions, MIN_REGION_M) for ids in (plan_ids, alt_ids))
+        touched_mine, touched_theirs = ({n for n, _ in region_sequence(pts(ids), regions)}
+                                        for ids in (plan_ids, alt_ids))
+        extra = [n for n in dict.fromkeys(n for n, _ in theirs) if n not in touched_mine]
+        skipped = [n for n in dict.fromkeys(n for n, _ in mine) if n not in touched_theirs]
         if extra and skipped:
             return f"it goes through {_join([_the(n) for n in extra])} instead of {_join([_the(n) for n in skipped])}"
         if extra:
@@ -279,6 +305,39 @@ def _centre(points: Sequence[Point]) -> Point:
     return cx, cy
 
 
+#: What a route may drive through that a person minds, worst first: (kind, value) -> words.
+EXPOSURE_WORDS = {"area:private": "private area", "area:semi-private": "semi-private area",
+                  "density:dense": "corridor dense with obstacles",
+                  "density:sparse": "corridor partly blocked by obstacles"}
+
+
+def exposure(navmap: Any, ids: Sequence[str]) -> dict[str, float]:
+    """Metres of the route ``ids`` in each :data:`EXPOSURE_WORDS` kind: a move counts in the area it
+    arrives in (as the planner's intrusiveness counts it) and in its corridor's density."""
+    out: dict[str, float] = {}
+    for a, b in zip(ids, ids[1:]):
+        c = navmap.corridor(a, b)
+        area = str(navmap.location(b).area.value)
+        if area != "public":
+            out[f"area:{area}"] = out.get(f"area:{area}", 0.0) + c.length
+        if c.density.value != "clear":
+            out[f"density:{c.density.value}"] = out.get(f"density:{c.density.value}", 0.0) + c.length
+    return out
+
+
+def exposure_words(mine: dict[str, float], theirs: dict[str, float], tol: float = 0.5) -> str | None:
+    """"driving 5.1 m more of corridor partly blocked by obstacles and 2 m less of private area"
+    than ``mine`` (differences under ``tol`` metres are not told); None when nothing differs.
+
+    >>> exposure_words({"area:private": 2.0}, {"density:sparse": 5.1})
+    'driving 5.1 m more of corridor partly blocked by obstacles and 2 m less of private area'
+    """
+    more = [(k, theirs.get(k, 0.0) - mine.get(k, 0.0)) for k in EXPOSURE_WORDS]
+    told = [f"{metres(d)} more of {EXPOSURE_WORDS[k]}" for k, d in more if d >= tol] + \
+        [f"{metres(-d)} less of {EXPOSURE_WORDS[k]}" for k, d in more if d <= -tol]
+    return f"driving {_join(told)}" if told else None
+
+
 def shortest_way(navmap: Any, start: str, goal: str) -> list[str]:
     """The shortest route by length alone (what the robot would drive if nothing else counted)."""
     return nx.shortest_path(navmap.graph, start, goal, weight=lambda u, v, d: d["corridor"].length)
@@ -296,31 +355,15 @@ def avoided_words(navmap: Any, plan_ids: Sequence[str], regions: Any = None) -> 
     if plan_len - short_len < 0.5:
         return None
 
-    def exposure(ids: Sequence[str]) -> dict[str, float]:
-        out: dict[str, float] = {}
-        for a, b in zip(ids, ids[1:]):
-            c = navmap.corridor(a, b)
-            area = str(navmap.location(b).area.value)
-            if area != "public":
-                out[f"area:{area}"] = out.get(f"area:{area}", 0.0) + c.length
-            if c.density.value != "clear":
-                out[f"density:{c.density.value}"] = out.get(f"density:{c.density.value}", 0.0) + c.length
-        return out
-
-    mine, theirs = exposure(plan_ids), exposure(short)
-    amounts = []
-    for key in ("area:private", "area:semi-private", "density:dense", "density:sparse"):
-        extra = theirs.get(key, 0.0) - mine.get(key, 0.0)
-        if extra >= 0.5:
-            kind, value = key.split(":")
-            what = f"{value} area" if kind == "area" else \
-                ("corridor dense with obstacles" if value == "dense" else "corridor partly blocked by obstacles")
-            amounts.append(f"{metres(extra)} of {what}")
+    mine, theirs = exposure(navmap, plan_ids), exposure(navmap, short)
+    amounts = [f"{metres(theirs.get(k, 0.0) - mine.get(k, 0.0))} of {EXPOSURE_WORDS[k]}" for k in EXPOSURE_WORDS
+               if theirs.get(k, 0.0) - mine.get(k, 0.0) >= 0.5]
     names: list[str] = []
     if regions is not None:
         pos = _pos(navmap)
         used = {n for n, _ in region_sequence([pos(i) for i in plan_ids], regions)}
-        names = list(dict.fromkeys(n for n, _ in region_sequence([pos(i) for i in short], regions) if n not in used))
+        names = list(dict.fromkeys(n for n, _ in region_sequence([pos(i) for i in short], regions, MIN_REGION_M)
+                                   if n not in used))
     if not amounts and not names:
         return None
     what = _join([_the(n) for n in names]) + (f" ({_join(amounts)})" if amounts else "") if names else _join(amounts)

@@ -35,6 +35,7 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.errors import OptionError, ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import convert, names
+from explainable_nav.ros.markers import clear_markers, explanation_markers
 from explainable_nav.ros.common import LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_data
 from explainable_nav.ros.guard import guarded, guarded_service
@@ -198,7 +199,7 @@ class ExplainerNode(ManagedNode):
         if stale:
             header = Header(frame_id=shown.header.frame_id or "map", stamp=msg.header.stamp)
             self._publish(self._path_pub, Path(header=header), LATCHED)
-            self._publish(self._markers_pub, convert.clear_markers(header), LATCHED)
+            self._publish(self._markers_pub, clear_markers(header), LATCHED)
             self.get_logger().info(f"plan {shown.plan_id} cleared: plan {msg.plan_id} failed: {msg.message}")
 
     def _on_plan(self, msg: Explanation) -> None:
@@ -265,14 +266,10 @@ class ExplainerNode(ManagedNode):
         """The plans and area kinds; with a change of plan, the old route greyed and the corridors
         that changed on it highlighted (one array: the plan markers start with DELETEALL)."""
         with self._lock:
-            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
-            locations = self._problem.get("locations", ())
+            locations = list(self._problem.get("locations", ()))
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
         width = float(self._p("markers.line_width"))
-        markers = convert.plan_markers(out, positions, width)
-        markers.markers += convert.route_markers(out, positions, width)
-        if len(locations) <= convert.MAX_MARKED_LOCATIONS:  # a lattice's areas show in its mask's Map display
-            markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
+        markers = explanation_markers(out, locations, header, width, float(self._p("markers.location_size")))
         if change is not None and not change.same_plan:
             markers.markers += change_markers(change, width, lambda: header).markers
         self._publish(self._markers_pub, markers, LATCHED)
