@@ -177,6 +177,69 @@ def test_no_avoid_sentence_when_the_plan_is_the_shortest_way(nav, regions):
     assert "from the store room, through the kitchen and the loading dock" in text
 
 
+def _obstacle_metres(problem, plan) -> dict[str, float]:
+    """Summed here from the plan's own steps: metres per density, and at full speed (0.7 m/s)."""
+    from explainable_nav.navigation.policy_io import plan_steps
+
+    out: dict[str, float] = {}
+    for st in plan_steps(problem.mdp, plan.policy):
+        if st["action"] != "moveTo":
+            continue
+        c = problem.nav.corridor(st["location"], st["target"])
+        d = c.density.value
+        if d != "clear":
+            out[d] = out.get(d, 0.0) + c.length
+            if st["speed"] >= max(problem.domain.speeds):
+                out[f"fast {d}"] = out.get(f"fast {d}", 0.0) + c.length
+    return out
+
+
+def test_an_alternative_is_told_by_the_obstacles_it_drives_at_full_speed(north, regions):
+    """The floor's alternative avoids most of the dense stretch but drives some of it at full speed:
+    that is where its collisions come from, and both are said, with or without regions."""
+    problem, contrast = north
+    mine, theirs = (_obstacle_metres(problem, p) for p in (contrast.solution, contrast.alternatives[0].plan))
+    fast = theirs.get("fast dense", 0.0) - mine.get("fast dense", 0.0)
+    dense = theirs.get("dense", 0.0) - mine.get("dense", 0.0)
+    assert fast >= 0.5 and dense <= -0.5  # the case this test is about
+    for r in (None, regions):
+        para = explain(problem, contrast=contrast, regions=r).text.split("\n\n")[1]
+        assert f"driving {rw.metres(fast)} more at full speed through dense obstacles" in para, para
+        assert f"{rw.metres(-dense)} less of corridor dense with obstacles" in para, para
+        assert "increase the expected number of collisions" in para
+
+
+def test_a_region_clipped_for_under_two_metres_is_not_told():
+    pts = [(float(x), 0.5) for x in range(21)]
+    for nook, told in ((11, "from the hall, into the lab"), (13, "from the hall, through the nook, into the lab")):
+        r = Regions.from_data({"regions": [
+            {"name": "hall", "polygon": [[-0.5, 0], [9.5, 0], [9.5, 1], [-0.5, 1]]},
+            {"name": "nook", "polygon": [[9.5, 0], [nook - 0.5, 0], [nook - 0.5, 1], [9.5, 1]]},
+            {"name": "lab", "polygon": [[nook - 0.5, 0], [21, 0], [21, 1], [nook - 0.5, 1]]}]})
+        # independent: the metres the route spends in the nook
+        inside = [p for p in pts if 9.5 <= p[0] < nook - 0.5]
+        assert (len(inside) < rw.MIN_REGION_M + 1) == (nook == 11)
+        assert rw.region_words(pts, r) == told
+
+
+def test_a_patrol_with_regions_names_its_rooms_per_round(nav, regions):
+    problem = build(nav, Mission("patrol", PROFILE, "(5, 10)", None, ("(5, 10)", "(80, 40)")))
+    ex = explain(problem, regions=regions)
+    first = ex.text.split("\n\n")[0]
+    _, pts = _route(problem, ex.contrast.solution)
+    expected = _collapse(room_of(x, y) for x, y in pts)
+    assert expected[0] == "store room" and "office 4" in expected
+    told = first[first.index("policy (") + 8:first.index(" m))")]
+    assert "Per patrol round" in first and "=>" not in first
+    for name in ("store room", "office 4"):
+        assert name in told
+    # the metres said are the round's: the corridors along one round, summed here
+    ids, _ = _route(problem, ex.contrast.solution)
+    assert f"({sum(nav.corridor(a, b).length for a, b in zip(ids, ids[1:])):.0f} m)" in first
+    for k, alt in enumerate(ex.contrast.alternatives, start=1):
+        assert "per patrol round" in ex.text.split("\n\n")[k]
+
+
 def test_turns_and_headings():
     assert rw.compass(1, 0) == "east" and rw.compass(-1, 1) == "north-west" and rw.compass(0, -2) == "south"
     assert rw.turn(0.0, math.pi / 2) == "left" and rw.turn(0.0, -math.pi / 2) == "right"

@@ -29,12 +29,18 @@ def is_lattice(navmap: Any) -> bool:
     return all(loc.id == location_id(loc.x, loc.y) for loc in navmap.locations)
 
 
-def route_ids(mdp: Any, policy: Any) -> list[str]:
-    """The locations a plan passes in order (a patrol: one round), the first included."""
+def route_moves(mdp: Any, policy: Any) -> tuple[list[str], list[float]]:
+    """The locations a plan passes in order (a patrol: one round), the first included, and the
+    speed of each move between them."""
     steps = [st for st in plan_steps(mdp, policy) if st["action"] == "moveTo"]
     if not steps:
-        return []
-    return [str(steps[0]["location"])] + [str(st["target"]) for st in steps]
+        return [], []
+    return [str(steps[0]["location"])] + [str(st["target"]) for st in steps], [float(st["speed"]) for st in steps]
+
+
+def route_ids(mdp: Any, policy: Any) -> list[str]:
+    """The locations a plan passes in order (a patrol: one round), the first included."""
+    return route_moves(mdp, policy)[0]
 
 
 def metre_events(problem: Any, plan: Any, events: dict) -> dict:
@@ -57,17 +63,21 @@ def _box(navmap: Any) -> tuple[float, float, float, float]:
     return (min(xs), min(ys), max(xs), max(ys))
 
 
-def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = None) -> list[str]:
+def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = None,
+                speeds: Sequence[Sequence[float]] | None = None) -> list[str]:
     """How the paper-style text refers to each plan on a lattice map (or with a regions layer):
-    ``routes`` are the plans' location ids in order, the solution's first; each is told in words
+    ``routes`` are the plans' location ids in order, the solution's first, ``speeds`` (optional)
+    each move's speed along them; each route is told in words
     (:func:`~explainable_nav.navigation.route_words.route_words`), each alternative also by how it
     differs from the solution's (the regions it uses instead, where it leaves and rejoins the
-    route, the metres of private areas and obstacles it drives more or less).
+    route, the metres of private areas and obstacles, and at full speed through obstacles, it
+    drives more or less).
 
     Needs no MDP and no ROS: the ROS explainer can call it with the routes of an ``Explanation``
-    message (``ros.convert.route``) and a :class:`~explainable_nav.navigation.map.NavMap` of the
-    context's roadmap."""
+    message (``ros.convert.route``, each move's ``PolicyStep.speed``) and a
+    :class:`~explainable_nav.navigation.map.NavMap` of the context's roadmap."""
     box = _box(navmap)
+    full = max((v for sp in speeds for v in sp), default=None) if speeds else None
 
     def pos(i: str) -> tuple[float, float]:
         loc = navmap.location(i)
@@ -77,7 +87,8 @@ def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = Non
     for k, ids in enumerate(routes):
         text = route_words([pos(i) for i in ids], box, regions)
         if k:
-            text += "; " + difference_words(routes[0], ids, pos, regions, navmap)
+            pair = (speeds[0], speeds[k]) if speeds else None
+            text += "; " + difference_words(routes[0], ids, pos, regions, navmap, pair, full)
         out.append(text)
     return out
 
@@ -85,7 +96,8 @@ def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = Non
 def describer(problem: Any, contrast: Any, regions: Any = None) -> Callable[[Any], str]:
     """How the text refers to a plan of ``contrast``: :func:`route_texts` of the plans' routes."""
     plans = [contrast.solution] + [a.plan for a in contrast.alternatives]
-    texts = route_texts(problem.nav, [route_ids(problem.mdp, p.policy) for p in plans], regions)
+    moves = [route_moves(problem.mdp, p.policy) for p in plans]
+    texts = route_texts(problem.nav, [ids for ids, _ in moves], regions, [sp for _, sp in moves])
     by = {id(p): t for p, t in zip(plans, texts)}
     return lambda plan: by[id(plan)]
 
@@ -107,5 +119,5 @@ def with_sentence(text: str, sentence: str | None) -> str:
     return f"{first} {sentence}{sep}{rest}"
 
 
-__all__: Sequence[str] = ("is_lattice", "route_ids", "metre_events", "route_texts", "describer",
+__all__: Sequence[str] = ("is_lattice", "route_moves", "route_ids", "metre_events", "route_texts", "describer",
                           "avoided_sentence", "with_sentence")

@@ -155,7 +155,7 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     w, h = _panel_size((box[1] - box[0]) / (box[3] - box[2]))
     titles = [] if overlay else [_panel_title(p, w) for p in plans]
     title_lines = max((t.count("\n") + 1 for t in titles), default=0)
-    legend_lines = max(sum(_label(hd).count("\n") + 1 for hd in g) for g in groups)
+    legend_lines = _legend_lines(groups)
     fig, axes = _layout(n, w, h, len(groups), legend_lines, title_lines, bool(title))
     full = speeds[-1] if speeds else None
     for i, ax in enumerate(axes):
@@ -249,7 +249,7 @@ def _render_large(navmap, plans: Sequence[DrawnPlan], *, start, goal, waypoints,
     w, h = _panel_size((box[1] - box[0]) / (box[3] - box[2]))
     titles = [] if overlay else [_panel_title(p, w) for p in plans]
     title_lines = max((t.count("\n") + 1 for t in titles), default=0)
-    legend_lines = max(sum(_label(hd).count("\n") + 1 for hd in g) for g in groups)
+    legend_lines = _legend_lines(groups)
     fig, axes = _layout(n, w, h, len(groups), legend_lines, title_lines, bool(title))
     for i, ax in enumerate(axes):
         for layer in layers:
@@ -353,6 +353,13 @@ def save(fig: Figure, path: str | Path, dpi: float = 100) -> Path:
 
 def _label(handle: Any) -> str:
     return handle.get_label()
+
+
+def _legend_lines(groups: Sequence[Sequence[Any]]) -> int:
+    """Text lines the legend takes: its columns are filled side by side, so each row is as tall as
+    its tallest entry (a plan's caption beside a one-line key entry makes the row three lines)."""
+    rows = max(map(len, groups))
+    return sum(max(_label(g[r]).count("\n") + 1 if r < len(g) else 1 for g in groups) for r in range(rows))
 
 
 def _panel_title(p: DrawnPlan, width_in: float) -> str:

@@ -247,15 +247,20 @@ def _diverge(a: Sequence[str], b: Sequence[str]) -> tuple[int, int, int]:
 
 
 def difference_words(plan_ids: Sequence[str], alt_ids: Sequence[str], pos: Any, regions: Any = None,
-                     navmap: Any = None) -> str:
+                     navmap: Any = None, speeds: tuple[Sequence[float], Sequence[float]] | None = None,
+                     full: float | None = None) -> str:
     """How an alternative's route differs from the plan's: the regions it uses instead, else where it
     leaves and rejoins the plan's route and on which side it keeps ("it leaves my route at (53, 21),
     keeps about 2 m north of it for 12 m and rejoins it at (64, 27)"); with ``navmap``, also the
-    metres of private areas and obstacles it drives more or less than the plan
-    (:func:`exposure_words`), which is what its tradeoff is made of."""
+    metres of private areas and obstacles it drives more or less than the plan, and with the
+    moves' ``speeds`` (plan's, alternative's) the metres at ``full`` speed through obstacles
+    (:func:`exposure_words`): what its tradeoff is made of."""
     told = _where_words(plan_ids, alt_ids, pos, regions)
-    if navmap is not None and (more := exposure_words(exposure(navmap, plan_ids), exposure(navmap, alt_ids))):
-        told += f", {more}"
+    if navmap is not None:
+        mine, theirs = (exposure(navmap, ids, sp, full)
+                        for ids, sp in zip((plan_ids, alt_ids), speeds or (None, None)))
+        if more := exposure_words(mine, theirs):
+            told += f", {more}"
     return told
 
 
@@ -305,36 +310,52 @@ def _centre(points: Sequence[Point]) -> Point:
     return cx, cy
 
 
-#: What a route may drive through that a person minds, worst first: (kind, value) -> words.
-EXPOSURE_WORDS = {"area:private": "private area", "area:semi-private": "semi-private area",
-                  "density:dense": "corridor dense with obstacles",
-                  "density:sparse": "corridor partly blocked by obstacles"}
+#: What a route may drive through that a person minds, the cause of collisions first: key -> how
+#: its metres read after "5 m more" / "5 m less".
+EXPOSURE_WORDS = {"fast:dense": "at full speed through dense obstacles",
+                  "fast:sparse": "at full speed through sparse obstacles",
+                  "area:private": "of private area", "area:semi-private": "of semi-private area",
+                  "density:dense": "of corridor dense with obstacles",
+                  "density:sparse": "of corridor partly blocked by obstacles"}
 
 
-def exposure(navmap: Any, ids: Sequence[str]) -> dict[str, float]:
+def exposure(navmap: Any, ids: Sequence[str], speeds: Sequence[float] | None = None,
+             full: float | None = None) -> dict[str, float]:
     """Metres of the route ``ids`` in each :data:`EXPOSURE_WORDS` kind: a move counts in the area it
-    arrives in (as the planner's intrusiveness counts it) and in its corridor's density."""
+    arrives in (as the planner's intrusiveness counts it) and in its corridor's density; given the
+    moves' ``speeds``, a move at ``full`` speed through obstacles also counts as ``fast:``, which
+    is where collisions come from."""
     out: dict[str, float] = {}
-    for a, b in zip(ids, ids[1:]):
+
+    def add(key: str, metres_: float) -> None:
+        out[key] = out.get(key, 0.0) + metres_
+
+    for k, (a, b) in enumerate(zip(ids, ids[1:])):
         c = navmap.corridor(a, b)
         area = str(navmap.location(b).area.value)
         if area != "public":
-            out[f"area:{area}"] = out.get(f"area:{area}", 0.0) + c.length
+            add(f"area:{area}", c.length)
         if c.density.value != "clear":
-            out[f"density:{c.density.value}"] = out.get(f"density:{c.density.value}", 0.0) + c.length
+            add(f"density:{c.density.value}", c.length)
+            if speeds is not None and full is not None and speeds[k] >= full:
+                add(f"fast:{c.density.value}", c.length)
     return out
 
 
 def exposure_words(mine: dict[str, float], theirs: dict[str, float], tol: float = 0.5) -> str | None:
-    """"driving 5.1 m more of corridor partly blocked by obstacles and 2 m less of private area"
-    than ``mine`` (differences under ``tol`` metres are not told); None when nothing differs.
+    """"driving 2.2 m more at full speed through dense obstacles and 20 m less of corridor dense
+    with obstacles" than ``mine`` (differences under ``tol`` metres are not told); None when
+    nothing differs.
 
     >>> exposure_words({"area:private": 2.0}, {"density:sparse": 5.1})
     'driving 5.1 m more of corridor partly blocked by obstacles and 2 m less of private area'
     """
-    more = [(k, theirs.get(k, 0.0) - mine.get(k, 0.0)) for k in EXPOSURE_WORDS]
-    told = [f"{metres(d)} more of {EXPOSURE_WORDS[k]}" for k, d in more if d >= tol] + \
-        [f"{metres(-d)} less of {EXPOSURE_WORDS[k]}" for k, d in more if d <= -tol]
+    diff = {k: theirs.get(k, 0.0) - mine.get(k, 0.0) for k in EXPOSURE_WORDS}
+    # all the extra obstacle metres at full speed: said once, as full speed
+    more = [(k, d) for k, d in diff.items() if not (k.startswith("density:") and abs(d) >= tol
+                                                      and abs(diff["fast:" + k.split(":")[1]] - d) < tol)]
+    told = [f"{metres(d)} more {EXPOSURE_WORDS[k]}" for k, d in more if d >= tol] + \
+        [f"{metres(-d)} less {EXPOSURE_WORDS[k]}" for k, d in more if d <= -tol]
     return f"driving {_join(told)}" if told else None
 
 
@@ -356,7 +377,7 @@ def avoided_words(navmap: Any, plan_ids: Sequence[str], regions: Any = None) -> 
         return None
 
     mine, theirs = exposure(navmap, plan_ids), exposure(navmap, short)
-    amounts = [f"{metres(theirs.get(k, 0.0) - mine.get(k, 0.0))} of {EXPOSURE_WORDS[k]}" for k in EXPOSURE_WORDS
+    amounts = [f"{metres(theirs.get(k, 0.0) - mine.get(k, 0.0))} {EXPOSURE_WORDS[k]}" for k in EXPOSURE_WORDS
                if theirs.get(k, 0.0) - mine.get(k, 0.0) >= 0.5]
     names: list[str] = []
     if regions is not None:
