@@ -43,18 +43,26 @@ def route_ids(mdp: Any, policy: Any) -> list[str]:
     return route_moves(mdp, policy)[0]
 
 
+def level_metres(navmap: Any, ids: Sequence[str], levels: Any) -> dict[str, float]:
+    """Metres driven into each intrusiveness level along the route ``ids``: a move counts in the
+    level of the area it arrives in (``levels``: area kind -> (level name, penalty), the domain's
+    :attr:`~explainable_nav.navigation.domain.DomainConstants.levels`). ROS-free, like
+    :func:`route_texts`."""
+    out: dict[str, float] = {}
+    for a, b in zip(ids, ids[1:]):
+        level = levels[navmap.location(b).area][0]
+        out[level] = out.get(level, 0.0) + navmap.corridor(a, b).length
+    return out
+
+
 def metre_events(problem: Any, plan: Any, events: dict) -> dict:
     """``events`` with the intrusiveness levels as metres driven into each kind of area along the
     plan's route (per round for a patrol, whose :func:`route_ids` are one round)."""
     if "intrusiveness" not in events:
         return events
-    nav, levels = problem.nav, problem.domain.levels
     ids = route_ids(problem.mdp, plan.policy)
-    out = {lv: 0.0 for lv in events["intrusiveness"]}
-    for a, b in zip(ids, ids[1:]):
-        level = levels[nav.location(b).area][0]
-        out[level] = out.get(level, 0.0) + nav.corridor(a, b).length
-    return {**events, "intrusiveness": out}
+    metres = level_metres(problem.nav, ids, problem.domain.levels)
+    return {**events, "intrusiveness": {**{lv: 0.0 for lv in events["intrusiveness"]}, **metres}}
 
 
 def _box(navmap: Any) -> tuple[float, float, float, float]:
@@ -119,5 +127,5 @@ def with_sentence(text: str, sentence: str | None) -> str:
     return f"{first} {sentence}{sep}{rest}"
 
 
-__all__: Sequence[str] = ("is_lattice", "route_moves", "route_ids", "metre_events", "route_texts", "describer",
+__all__: Sequence[str] = ("is_lattice", "route_moves", "route_ids", "level_metres", "metre_events", "route_texts", "describer",
                           "avoided_sentence", "with_sentence")
