@@ -37,7 +37,7 @@ MAX_DRAWN_LOCATIONS = 150
 #: The background is reduced to about this many pixels along its longer side before drawing: a
 #: 1,700-cell map in a 7-inch panel shows at most ~700 pixels, and occupied wins in a reduced block
 #: so that thin walls stay visible.
-MAX_IMAGE_SIDE = 1000
+MAX_IMAGE_SIDE = 800
 #: The masks are wide regions, read at every k-th cell (no block reduction) to about this many pixels.
 MAX_MASK_SIDE = 500
 ROUTE_COLOURS = ("#1f4fe0", "#e66100", "#7b2cbf", "#1b9e77", "#d01c8b", "#555555")
