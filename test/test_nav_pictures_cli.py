@@ -123,3 +123,28 @@ def test_floor_of_reads_a_grid_map_and_nothing_for_a_map_of_named_locations(file
     assert render_cli.floor_of(d / "floor.yaml", RoadmapParams())["area_mask"] is None
     default_map = load_mission(None).map_path
     assert render_cli.floor_of(default_map, RoadmapParams()) == {}
+
+
+def test_render_on_a_route_graph_file_draws_its_map_behind_the_named_route(files, monkeypatch, tmp_path):
+    import json
+
+    d, occ = files
+    nodes = {"office 1": (10.5, 40.0), "west": (10.5, 25.0), "east": (73.5, 25.0), "office 4": (73.5, 40.0)}
+    ids = list(nodes)
+    feats = [{"type": "Feature", "properties": {"id": k, "name": n},
+              "geometry": {"type": "Point", "coordinates": list(nodes[n])}} for k, n in enumerate(ids)]
+    for k, (a, b) in enumerate(zip(range(3), range(1, 4))):
+        for s, e in ((a, b), (b, a)):
+            feats.append({"type": "Feature", "properties": {"id": 10 + 2 * k + (s > e), "startid": s, "endid": e},
+                          "geometry": {"type": "LineString", "coordinates": [list(nodes[ids[s]]), list(nodes[ids[e]])]}})
+    (d / "graph.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    (d / "graph.yaml").write_text("route_graph:\n  graph: graph.geojson\n  map: floor.yaml\n  area_mask: keepout.yaml\n")
+    (d / "graph_mission.yaml").write_text(MISSION.format(map="graph.yaml").replace('"(5, 40)"', '"office 1"')
+                                          .replace('"(80, 40)"', '"office 4"'))
+    fig = _saved(monkeypatch, ["render", "--mission", str(d / "graph_mission.yaml"), "--solution-only",
+                               "--out", str(tmp_path / "graph.png")])
+    (ax,) = fig.axes
+    (bg,) = _gid(ax, "background")
+    assert bg.get_extent()[0] == occ.origin_x and np.allclose(_pixel(bg, 0.05, 10.5), [26, 26, 26], atol=1)
+    (line,) = _gid(ax, "route-0")
+    assert list(zip(*line.get_data())) == [nodes[n] for n in ids]  # the only way: through the corridor
