@@ -73,6 +73,12 @@ def _pixel(img: AxesImage, x: float, y: float) -> np.ndarray:
     return arr[int((y - bottom) / (top - bottom) * arr.shape[0]), int((x - left) / (right - left) * arr.shape[1]), :3]
 
 
+def _on_leg(pt, a, b, tol=1e-9) -> bool:
+    cross = (b[0] - a[0]) * (pt[1] - a[1]) - (b[1] - a[1]) * (pt[0] - a[0])
+    dot = (pt[0] - a[0]) * (b[0] - a[0]) + (pt[1] - a[1]) * (b[1] - a[1])
+    return abs(cross) <= tol and -tol <= dot <= (b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2 + tol
+
+
 def test_render_on_a_roadmap_file_draws_the_grid_the_masks_and_each_route(files, monkeypatch, tmp_path, capsys):
     d, occ = files
     png = tmp_path / "plans.png"
@@ -100,6 +106,11 @@ def test_render_on_a_roadmap_file_draws_the_grid_the_masks_and_each_route(files,
         want = [(problem.nav.location(i).x, problem.nav.location(i).y) for i in route_ids(problem.mdp, plan.policy)]
         assert list(zip(*line.get_data())) == want
         assert (line.get_linestyle() == "-") == (k == 0)  # the solution solid, each alternative dashed
+        # which way it goes: arrowheads on the route, each pointing along the leg it sits on
+        (arrows,) = _gid(ax, f"direction-{k}")
+        for (x, y), u, v in zip(arrows.get_offsets(), arrows.U, arrows.V):
+            assert any(_on_leg((x, y), p, q) and np.isclose(u * (q[1] - p[1]) - v * (q[0] - p[0]), 0, atol=1e-9)
+                       and u * (q[0] - p[0]) + v * (q[1] - p[1]) > 0 for p, q in zip(want, want[1:]))
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "private area" in labels and "dense obstacles" in labels and "semi-private area" not in labels
     assert any(t.startswith("solution") for t in labels) and any(t.startswith("alternative 1") for t in labels)

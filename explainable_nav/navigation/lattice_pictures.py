@@ -286,12 +286,50 @@ def draw_route(ax, plan: Any, locs: Mapping[str, Any], k: int, *, reference: boo
         style = dict(color=ROUTE_COLOURS[k % len(ROUTE_COLOURS)], lw=3.2 if k == 0 else 2.6,
                      ls="-" if k == 0 else (0, (4.0, 2.0)), zorder=3 + 0.1 * k, label=plan.name)
     (line,) = ax.plot(xs, ys, solid_capstyle="round", dash_capstyle="round", gid=f"route-{k}", **style)
+    if not reference:
+        draw_direction(ax, xs, ys, style["color"], style["zorder"], k)
     if not reference and full is not None:
         slow = [((locs[g.a].x, locs[g.a].y), (locs[g.b].x, locs[g.b].y)) for g in plan.legs if g.speed < full]
         if slow:
             ax.add_collection(LineCollection(slow, colors=style["color"], linewidths=10, alpha=0.22, zorder=2.5,
                                              capstyle="round", gid=f"slow-{k}"))
     return line
+
+
+DIRECTION_MARKS = 5  # arrowheads along each route, evenly spaced: which way it is driven (a patrol's loop)
+
+
+def direction_marks(xs: np.ndarray, ys: np.ndarray, count: int = DIRECTION_MARKS
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x, y, dx, dy) of ``count`` points evenly spaced along a polyline (NaN breaks its pieces),
+    each with the unit heading of the leg it lies on.
+
+    >>> [np.round(v, 9).tolist() for v in direction_marks(np.array([0.0, 10.0]), np.array([0.0, 0.0]), 2)]
+    [[1.5, 6.5], [0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]
+    """
+    pts = np.column_stack([xs, ys])
+    legs = [(p, q) for p, q in zip(pts, pts[1:]) if np.all(np.isfinite(p)) and np.all(np.isfinite(q))
+            and np.hypot(*(q - p)) > 1e-9]
+    if not legs:
+        return (np.zeros(0),) * 4
+    lengths = np.array([np.hypot(*(q - p)) for p, q in legs])
+    ends = np.cumsum(lengths)
+    # off the middle of each share: a loop that comes back the way it went (a patrol) gets no two
+    # opposite heads on one spot
+    at = (np.arange(count) + 0.3) / count * ends[-1]
+    i = np.minimum(np.searchsorted(ends, at), len(legs) - 1)
+    out = np.array([legs[j][0] + (legs[j][1] - legs[j][0]) * (1 - (ends[j] - s) / lengths[j]) for j, s in zip(i, at)])
+    head = np.array([(legs[j][1] - legs[j][0]) / lengths[j] for j in i])
+    return out[:, 0], out[:, 1], head[:, 0], head[:, 1]
+
+
+def draw_direction(ax, xs: np.ndarray, ys: np.ndarray, colour: str, zorder: float, k: int) -> None:
+    """Arrowheads along a route (one quiver artist), a fixed size on the page whatever the map's scale."""
+    x, y, u, v = direction_marks(xs, ys)
+    if x.size:
+        ax.quiver(x, y, u, v, color=colour, angles="xy", scale_units="inches", scale=1 / 0.22, units="inches",
+                  width=0.06, headwidth=3.0, headlength=3.6, headaxislength=3.6, pivot="mid",
+                  zorder=zorder + 0.05, edgecolor="white", linewidth=0.5, gid=f"direction-{k}")
 
 
 def draw_ends(ax, locs: Mapping[str, Any], starts: Sequence[str], goal: str | None, waypoints: Sequence[str]) -> None:
