@@ -240,6 +240,29 @@ def test_a_patrol_with_regions_names_its_rooms_per_round(nav, regions):
         assert "per patrol round" in ex.text.split("\n\n")[k]
 
 
+def test_the_masks_moving_the_route_at_no_cost_are_said():
+    """A 3 x 3 lattice whose centre is private: every way from corner to corner is 4 m, so the plan
+    keeps out of the centre at no cost and there is no tradeoff; the text still says what it avoids."""
+    from explainable_nav.navigation.map import Area, Corridor, Location, NavMap
+    from explainable_nav.navigation.roadmap import location_id
+
+    locs = [Location(location_id(x, y), x, y, Area.PRIVATE if (x, y) == (1, 1) else Area.PUBLIC)
+            for x in range(3) for y in range(3)]
+    cors = [Corridor(location_id(x, y), location_id(x + dx, y + dy), 1.0)
+            for x in range(3) for y in range(3) for dx, dy in ((1, 0), (0, 1)) if x + dx < 3 and y + dy < 3]
+    nav = NavMap.build(locs, cors)
+    assert is_lattice(nav)
+    problem = build(nav, Mission("goal", PROFILE, "(0, 0)", "(2, 2)"))
+    ex = explain(problem)
+    ids, _ = _route(problem, ex.contrast.solution)
+    assert "(1, 1)" not in ids and len(ids) == 5  # 4 m, around the centre
+    # independent: some 4 m way passes the centre, one metre of it arriving in private area
+    ways = list(nx.all_shortest_paths(nav.graph, "(0, 0)", "(2, 2)"))
+    assert any("(1, 1)" in w for w in ways) and all(len(w) == 5 for w in ways)
+    assert "no tradeoff to explain" in ex.text
+    assert "My route keeps out of 1 m of private area, which a way just as short passes through." in ex.text
+
+
 def test_turns_and_headings():
     assert rw.compass(1, 0) == "east" and rw.compass(-1, 1) == "north-west" and rw.compass(0, -2) == "south"
     assert rw.turn(0.0, math.pi / 2) == "left" and rw.turn(0.0, -math.pi / 2) == "right"

@@ -360,22 +360,29 @@ def exposure_words(mine: dict[str, float], theirs: dict[str, float], tol: float 
 
 
 def shortest_way(navmap: Any, start: str, goal: str) -> list[str]:
-    """The shortest route by length alone (what the robot would drive if nothing else counted)."""
-    return nx.shortest_path(navmap.graph, start, goal, weight=lambda u, v, d: d["corridor"].length)
+    """The shortest route by length alone (what the robot would drive if nothing else counted); of
+    routes equally short, one through private areas and obstacles (a millionth off their length),
+    so that a plan the masks moved at no cost is compared with the way they moved it from."""
+    def weight(u: str, v: str, d: Any) -> float:
+        c = d["corridor"]
+        exposed = navmap.location(v).area.value != "public" or c.density.value != "clear"
+        return c.length * (1 - 1e-6) if exposed else c.length
+
+    return nx.shortest_path(navmap.graph, start, goal, weight=weight)
 
 
 def avoided_words(navmap: Any, plan_ids: Sequence[str], regions: Any = None) -> str | None:
     """"My route keeps out of lab 3 (private) and 10 m of corridor dense with obstacles, which the
-    shortest way, 12 m shorter, passes through." None when the plan is the shortest way or the
-    shortest way passes nothing the plan keeps out of."""
+    shortest way, 12 m shorter, passes through." ("... which a way just as short passes through":
+    the masks moved the route at no cost.) None when the shortest ways pass nothing the plan keeps
+    out of."""
     if len(plan_ids) < 2:
         return None
     short = shortest_way(navmap, plan_ids[0], plan_ids[-1])
     plan_len = sum(navmap.corridor(a, b).length for a, b in zip(plan_ids, plan_ids[1:]))
     short_len = sum(navmap.corridor(a, b).length for a, b in zip(short, short[1:]))
-    if plan_len - short_len < 0.5:
+    if plan_len - short_len < -1e-6:  # a plan shorter than the shortest way: not a road map's path
         return None
-
     mine, theirs = exposure(navmap, plan_ids), exposure(navmap, short)
     amounts = [f"{metres(theirs.get(k, 0.0) - mine.get(k, 0.0))} {EXPOSURE_WORDS[k]}" for k in EXPOSURE_WORDS
                if theirs.get(k, 0.0) - mine.get(k, 0.0) >= 0.5]
@@ -388,6 +395,8 @@ def avoided_words(navmap: Any, plan_ids: Sequence[str], regions: Any = None) -> 
     if not amounts and not names:
         return None
     what = _join([_the(n) for n in names]) + (f" ({_join(amounts)})" if amounts else "") if names else _join(amounts)
+    if plan_len - short_len < 0.5:  # the masks moved the route at no cost
+        return f"My route keeps out of {what}, which a way just as short passes through."
     return (f"My route keeps out of {what}, which the shortest way, {metres(plan_len - short_len)} "
             f"shorter, passes through.")
 
