@@ -91,10 +91,10 @@ def generated(out: Path) -> list[tuple[str, Path]]:
             ("generated pillars", write_map_yaml(Grid(p, 0.05), out / "pillars.yaml"))]
 
 
-def measure(name: str, path: Path, spacing: float, radius: float, constants: DomainConstants) -> str:
+def measure(name: str, path: Path, spacing: float, radius: float, refine: int, constants: DomainConstants) -> str:
     grid = read_map_yaml(path)
     t0 = time.perf_counter()
-    nav = build_roadmap(grid, RoadmapParams(spacing=spacing, robot_radius=radius))
+    nav = build_roadmap(grid, RoadmapParams(spacing=spacing, robot_radius=radius, refine=refine))
     t_build = time.perf_counter() - t0
     comp = max(nx.connected_components(nav.graph), key=len)
     # the two ends of the largest part: farthest from a corner, then farthest from that
@@ -116,7 +116,7 @@ def measure(name: str, path: Path, spacing: float, radius: float, constants: Dom
     a, b = nav.location(first), nav.location(last)
     ref = shortest_length(free, grid.resolution, grid.origin_x, grid.origin_y, (a.x, a.y), (b.x, b.y), radius)
     ratio = length / ref if ref > 0 and math.isfinite(ref) else float("nan")
-    return (f"{name:<18} {grid.width:>5}x{grid.height:<5} {spacing:>5.2f} {len(nav.ids):>7,} {len(nav.corridors):>8,} "
+    return (f"{name:<18} {grid.width:>5}x{grid.height:<5} {spacing:>5.2f} {refine:>3} {len(nav.ids):>7,} {len(nav.corridors):>8,} "
             f"{t_build:>7.2f} {t_explain:>8.2f} {clear:>9.3f} {length:>8.1f} {ref:>8.1f} {ratio:>6.3f}")
 
 
@@ -124,6 +124,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--spacing", type=float, nargs="+", default=[1.0, 0.5])
     ap.add_argument("--radius", type=float, default=0.2)
+    ap.add_argument("--refine", type=int, nargs="+", default=[RoadmapParams().refine, 1],
+                    help="roadmap.refine values (the default first; 1: the plain lattice, the baseline)")
     ap.add_argument("--nav2-git", type=Path, default=MIRROR / "ros-navigation+navigation2" / "repo")
     ap.add_argument("--tb3-git", type=Path, default=MIRROR / "ROBOTIS-GIT+turtlebot3" / "repo")
     ap.add_argument("--tb4-git", type=Path, default=MIRROR / "turtlebot+turtlebot4" / "repo")
@@ -132,7 +134,7 @@ def main() -> int:
     constants = DomainConstants.load(None)
     print(f"# one run; robot radius {args.radius} m; clearance must be >= the radius; ratio = solution route "
           "length / independent grid path")
-    print(f"{'map':<18} {'cells':>11} {'space':>5} {'locs':>7} {'corrid.':>8} {'build s':>7} {'explain s':>8} "
+    print(f"{'map':<18} {'cells':>11} {'space':>5} {'ref':>3} {'locs':>7} {'corrid.':>8} {'build s':>7} {'explain s':>8} "
           f"{'clear m':>9} {'route m':>8} {'grid m':>8} {'ratio':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
@@ -145,9 +147,9 @@ def main() -> int:
                 maps.append((name, p))
         maps += generated(out)
         for name, p in maps:
-            for spacing in args.spacing:
+            for spacing, refine in ((s, r) for s in args.spacing for r in args.refine):
                 try:
-                    print(measure(name, p, spacing, args.radius, constants), flush=True)
+                    print(measure(name, p, spacing, args.radius, refine, constants), flush=True)
                 except Exception as exc:  # one map's failure is a line of the table, not the end of the run
                     print(f"{name:<18} {spacing:>5.2f} failed: {type(exc).__name__}: {exc}", flush=True)
     return 0

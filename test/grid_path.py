@@ -34,7 +34,7 @@ def inflated_free(free: np.ndarray, res: float, radius: float) -> np.ndarray:
 def shortest_length(free: np.ndarray, res: float, ox: float, oy: float, start: tuple[float, float],
                     goal: tuple[float, float], radius: float) -> float:
     """Metres of the shortest collision-free path from start to goal (map frame): start and goal
-    joined straight to their cells' centres; inf when there is none."""
+    joined straight to their cells' centres (or a neighbour's, see ``entry``); inf when there is none."""
     ok = inflated_free(free, res, radius)
     h, w = ok.shape
     idx = np.arange(h * w).reshape(h, w)
@@ -54,9 +54,20 @@ def shortest_length(free: np.ndarray, res: float, ox: float, oy: float, start: t
         c, r = int((p[0] - ox) // res), int((p[1] - oy) // res)
         return r, c
 
-    (rs, cs), (rg, cg) = cell(start), cell(goal)
-    if not (ok[rs, cs] and ok[rg, cg]):
+    def entry(p):
+        """The point's own cell when its centre is inflated-free, else the nearest of its 8 neighbours
+        that is: a point on a cell's edge or corner (a lattice point) may fit while the centre of
+        the cell ``floor`` gives it is nearer than the radius to an obstacle."""
+        r0, c0 = cell(p)
+        near = [(math.hypot(ox + (c + 0.5) * res - p[0], oy + (r + 0.5) * res - p[1]), r, c)
+                for r in range(r0 - 1, r0 + 2) for c in range(c0 - 1, c0 + 2)
+                if 0 <= r < h and 0 <= c < w and ok[r, c]]
+        return min(near)[1:] if near else None
+
+    ends = entry(start), entry(goal)
+    if None in ends:
         return math.inf
+    (rs, cs), (rg, cg) = ends
     dist, pred = dijkstra(g.tocsr(), directed=False, indices=idx[rs, cs], return_predecessors=True)
     if not math.isfinite(dist[idx[rg, cg]]):
         return math.inf

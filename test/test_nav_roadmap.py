@@ -23,7 +23,8 @@ def free_grid(h: int, w: int, res: float = 0.5, ox: float = 0.0, oy: float = 0.0
 
 
 def test_lattice_positions_follow_origin_and_resolution():
-    g = lattice_graph(free_grid(5, 5, res=0.5, ox=-2.0, oy=10.0), RoadmapParams(spacing=1.0, diagonal=False, knight=False))
+    g = lattice_graph(free_grid(5, 5, res=0.5, ox=-2.0, oy=10.0),
+                      RoadmapParams(spacing=1.0, diagonal=False, knight=False, refine=1))
     xs = sorted({d["x"] for _, d in g.nodes(data=True)})
     ys = sorted({d["y"] for _, d in g.nodes(data=True)})
     # the whole metres inside the grid (columns/rows 0, 2, 4 at 0.5 m per cell)
@@ -107,7 +108,7 @@ def test_malformed_grid_is_one_clear_error():
 
 
 def test_build_roadmap_is_a_valid_navmap():
-    nav = build_roadmap(free_grid(10, 10, res=0.25), RoadmapParams(spacing=0.5))
+    nav = build_roadmap(free_grid(10, 10, res=0.25), RoadmapParams(spacing=0.5, refine=1))
     assert len(nav.ids) == 25
     assert all(c.length > 0 for c in nav.corridors)
     nav.require_path(nav.ids[0], nav.ids[-1])
@@ -153,5 +154,5 @@ def test_every_corridor_runs_over_free_cells(h, w, res, spacing_cells):
 def test_float32_resolution_keeps_the_lattice_on_whole_multiples():
     # OccupancyGrid.resolution is a float32: 0.1 arrives as 0.10000000149...
     res = float(np.float32(0.1))
-    g = lattice_graph(Grid(np.zeros((21, 21), dtype=np.int8), res), RoadmapParams(spacing=1.0, diagonal=False, knight=False))
+    g = lattice_graph(Grid(np.zeros((21, 21), dtype=np.int8), res), RoadmapParams(spacing=1.0, diagonal=False, knight=False, refine=1))
     assert sorted({d["cell"][1] for _, d in g.nodes(data=True)}) == list(range(0, 21, 10))

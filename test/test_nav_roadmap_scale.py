@@ -22,16 +22,44 @@ def floor(n: int, seed: int):
 
 
 # the reference checks each segment by brute-force geometry in Python: a fine lattice on two floors only
-@pytest.mark.parametrize("seed,spacing,diagonal", [(s, 1.0, True) for s in range(4)] + [(s, 0.7, False) for s in range(4)]
-                         + [(s, 0.33, True) for s in range(2)])
-def test_vectorised_roadmap_equals_per_segment(seed, spacing, diagonal):
+def boxes(seed: int):
+    """20 x 20 m at 0.1 m with a few boxes: lattice squares far from them stay coarse, so the
+    refined lattice has borders between the two spacings."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((200, 200), dtype=np.int8)
+    for _ in range(4):
+        r, c = rng.integers(5, 180, size=2)
+        occ[r:r + rng.integers(2, 15), c:c + rng.integers(2, 15)] = 100
+    occ[rng.integers(0, 200, 30), rng.integers(0, 200, 30)] = -1
+    dens = rng.choice(np.array([-1, 0, 50, 100], dtype=np.int8), size=(200, 200))
+    return Grid(occ, 0.1, -0.33, 0.41), None, Grid(dens, 0.1, -0.33, 0.41)
+
+
+@pytest.mark.parametrize("seed,spacing,diagonal,refine", [(s, 1.0, True, 1) for s in range(4)]
+                         + [(s, 0.7, False, 1) for s in range(4)] + [(s, 0.33, True, 1) for s in range(2)]
+                         + [(s, 1.0, True, 3) for s in range(2)] + [(4, 0.5, False, 2)])
+def test_vectorised_roadmap_equals_per_segment(seed, spacing, diagonal, refine):
     occ, area, dens = floor(120, seed)
-    p = RoadmapParams(spacing=spacing, diagonal=diagonal)
+    p = RoadmapParams(spacing=spacing, diagonal=diagonal, refine=refine)
     got = lattice_graph(occ, p, area, dens)
     want = reference_roadmap.lattice_graph(occ, p, area, dens)
     assert list(got.nodes(data=True)) == list(want.nodes(data=True))
     assert list(got.edges(data=True)) == list(want.edges(data=True))
     assert all(list(got.adj[v]) == list(want.adj[v]) for v in got)  # neighbour order: the MDP's row order
+
+
+@pytest.mark.parametrize("seed,radius", [(0, 0.0), (1, 0.25)])
+def test_refined_lattice_equals_per_segment_where_it_has_borders(seed, radius):
+    occ, area, dens = boxes(seed)
+    p = RoadmapParams(spacing=2.0, robot_radius=radius)  # the default refine: a 0.5 m fine lattice
+    got = lattice_graph(occ, p, area, dens)
+    want = reference_roadmap.lattice_graph(occ, p, area, dens)
+    coarse = [n for n, d in got.nodes(data=True) if abs(d["x"] / 2 - round(d["x"] / 2)) < 1e-9
+              and abs(d["y"] / 2 - round(d["y"] / 2)) < 1e-9]
+    assert 0 < len(coarse) < got.number_of_nodes() < 41 * 41  # both spacings are there
+    assert list(got.nodes(data=True)) == list(want.nodes(data=True))
+    assert list(got.edges(data=True)) == list(want.edges(data=True))
+    assert all(list(got.adj[v]) == list(want.adj[v]) for v in got)
 
 
 def test_navmap_from_arrays_equals_graph_view():
@@ -69,5 +97,9 @@ def test_lattice_over_budget_is_refused_before_it_is_built(monkeypatch):
 
 def test_lattice_within_budget_is_built():
     occ = Grid(np.zeros((40, 40), np.int8), 0.05)
-    nav = build_roadmap(occ, RoadmapParams(spacing=0.5), memory_budget=10 * 1024 ** 2)
+    nav = build_roadmap(occ, RoadmapParams(spacing=0.5, refine=1), memory_budget=10 * 1024 ** 2)
     assert len(nav.ids) == 16
+    # refined: the 0.125 m lattice on the squares within 0.5 m of the edge; the centre 1 m square
+    # (7 x 7 fine points inside it, one of them its lattice point) is not
+    nav = build_roadmap(occ, RoadmapParams(spacing=0.5), memory_budget=10 * 1024 ** 2)
+    assert len(nav.ids) == 16 * 16 - (7 * 7 - 1)

@@ -44,8 +44,9 @@ def pillars() -> Grid:
 @pytest.mark.parametrize("floor", [rooms(0), rooms(1), pillars()], ids=["rooms0", "rooms1", "pillars"])
 def test_routes_are_within_5_percent_of_the_shortest_free_path(floor):
     radius = 0.2
-    # at 1 m (the default) routes run 6-47 % long here and at 0.5 m up to 7 % (bench/bench_real_maps.py)
-    nav = build_roadmap(floor, RoadmapParams(spacing=0.25, robot_radius=radius))
+    # the default settings (a 1 m lattice refined to 0.25 m near obstacles); the plain 1 m lattice
+    # ran 6-47 % long here (bench/bench_real_maps.py prints both)
+    nav = build_roadmap(floor, RoadmapParams(robot_radius=radius))
     free = (floor.data >= 0) & (floor.data < 65)
     comp = max(nx.connected_components(nav.graph), key=len)
     ids = sorted(comp, key=lambda n: (nav.location(n).x + nav.location(n).y, n))
@@ -66,9 +67,13 @@ def test_a_passage_the_robot_fits_is_kept_and_one_it_does_not_is_not():
     d[:, 50:52] = 100
     d[44:56, 50:52] = 0  # a 0.6 m gap from y = 2.2 to 2.8, centred on y = 2.5
     grid = Grid(d, 0.05)
-    for radius, passes in ((0.25, True), (0.31, False)):
-        nav = build_roadmap(grid, RoadmapParams(spacing=0.5, robot_radius=radius))
+    for radius, passes in ((0.25, True), (0.31, False)):  # at the default 1 m lattice, refined near the wall
+        nav = build_roadmap(grid, RoadmapParams(robot_radius=radius))
         west = [n for n in nav.ids if nav.location(n).x < 2.5]
         east = [n for n in nav.ids if nav.location(n).x > 2.6]
         joined = any(nx.has_path(nav.graph, west[0], e) for e in east[:1])
         assert joined == passes, radius
+    # the plain lattice has no point in the gap's line (y = 2.5 is no whole metre) and loses it
+    nav = build_roadmap(grid, RoadmapParams(robot_radius=0.25, refine=1))
+    west = [n for n in nav.ids if nav.location(n).x < 2.5]
+    assert not any(nx.has_path(nav.graph, west[0], n) for n in nav.ids if nav.location(n).x > 2.6)

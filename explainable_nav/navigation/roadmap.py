@@ -20,7 +20,13 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   non-free cell, cells taken half-open as ``floor`` assigns points
   (:mod:`~explainable_nav.navigation.clearance`: exact, not sampled).
 - Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
-  square lattice) where the disc fits; a corridor joins two lattice neighbours
+  square lattice) where the disc fits, and near obstacles those of a lattice ``refine`` times
+  finer (default 4: 0.25 m at the default 1 m): on every lattice square that holds a free cell and
+  comes within ``spacing`` + clearance (in x and in y) of a cell that is not free or of the grid's
+  edge, so that passages narrower than the spacing are kept and routes bend where they must
+  (measured in bench/bench_real_maps.py: within 5 % of the shortest free path, against 13-49 %
+  on the plain lattice). A corridor joins two neighbours of the fine lattice, and two of the
+  lattice itself (so the open floor stays sparse), when the disc fits along it: lattice neighbours
   (4-neighbourhood, plus diagonals when ``diagonal`` and the knight's moves (1, 2) when
   ``knight``: 16 directions) when the disc swept along the whole
   straight segment between them fits. Its length is the distance between the two
@@ -31,9 +37,11 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
 
 >>> import numpy as np
 >>> free = Grid(np.zeros((5, 9), dtype=np.int8), resolution=0.5)
->>> g = lattice_graph(free, RoadmapParams(spacing=1.0))
+>>> g = lattice_graph(free, RoadmapParams(spacing=1.0, refine=1))
 >>> g.number_of_nodes(), g.number_of_edges()   # a 3 x 5 lattice (4-neighbours + diagonals + knight's moves)
 (15, 58)
+>>> lattice_graph(free, RoadmapParams(spacing=1.0)).number_of_nodes()  # near the edge: the 0.5 m lattice
+45
 """
 
 from __future__ import annotations
@@ -140,6 +148,10 @@ class RoadmapParams:
     # also join points a knight's move apart, (1, 2) lattice steps: 16 directions, so a route in the
     # open is at most 2.7 % longer than the straight line instead of 8.2 % with 8 directions
     knight: bool = True
+    # a finer lattice, spacing / refine, on and in every lattice square within spacing + clearance of a
+    # cell that is not free, so that passages between lattice points are kept and routes near
+    # obstacles bend where they must (1: one lattice; capped so that the fine spacing >= a cell)
+    refine: int = 4
     robot_radius: float = 0.0  # metres: the disc swept along a corridor must stay on free cells
     inflation: float = 0.0  # metres of margin beyond the radius (Nav2's inflation layer, as a hard clearance)
     area_values: Mapping[str, int] = field(default_factory=lambda: dict(DEFAULT_AREA_VALUES))
@@ -157,6 +169,8 @@ class RoadmapParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ModelError(f"roadmap.{name}: {v!r} must be a finite number of metres >= 0")
+        if isinstance(self.refine, bool) or not (isinstance(self.refine, (int, np.integer)) and 1 <= self.refine <= 16):
+            raise ModelError(f"roadmap.refine: {self.refine!r} must be a whole number in 1..16 (1: no finer lattice)")
         if not 1 <= int(self.occupied_threshold) <= 101:
             raise ModelError(f"roadmap.occupied_threshold: {self.occupied_threshold!r} must be in 1..101")
         for name, values, parse in (("area_values", self.area_values, parse_area),
@@ -198,6 +212,62 @@ def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, 
     return rows, ys, cols, xs
 
 
+def refine_factor(grid: Grid, params: RoadmapParams) -> int:
+    """How many fine lattice steps make one lattice step: ``params.refine``, but no finer than a cell."""
+    return max(1, min(int(params.refine), int(math.floor(params.spacing / grid.resolution + 1e-6))))
+
+
+def coarse_points(ys: np.ndarray, xs: np.ndarray, fine: float, k: int) -> np.ndarray:
+    """Which points of a fine lattice (coordinates ``ys`` x ``xs``, ``fine`` apart) are on the lattice
+    ``k`` times coarser: both coordinates whole multiples of ``k * fine``."""
+    gi, gj = np.rint(ys / fine).astype(np.int64), np.rint(xs / fine).astype(np.int64)
+    return (gi % k == 0)[:, None] & (gj % k == 0)[None, :]
+
+
+def lattice_points(grid: Grid, params: RoadmapParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                                np.ndarray, int]:
+    """(rows, ys, cols, xs, exists, k): the fine lattice (spacing / k) and its cells, ``exists[i, j]``
+    where a point is a lattice point or lies on a refined lattice square: one within
+    ``spacing + clearance`` of a cell that is not free (or of the grid's edge) that holds a free cell.
+    Refining only there keeps the open floor's lattice sparse; the margin of one spacing lets a
+    route leave the coarse lattice before an obstacle rather than at it."""
+    k = refine_factor(grid, params)
+    fine = params.spacing / k
+    rows, ys, cols, xs = _lattice_cells(grid, fine)
+    if k == 1:
+        return rows, ys, cols, xs, np.ones((rows.size, cols.size), dtype=bool), 1
+    gi, gj = np.rint(ys / fine).astype(np.int64), np.rint(xs / fine).astype(np.int64)  # global fine indices
+    coarse = coarse_points(ys, xs, fine, k)
+    free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
+    blocked_sat, free_sat = summed_area(~free), summed_area(free)
+    qi = np.arange(gi.min() // k - 1, gi.max() // k + 1) if gi.size else np.zeros(0, dtype=np.int64)
+    qj = np.arange(gj.min() // k - 1, gj.max() // k + 1) if gj.size else np.zeros(0, dtype=np.int64)
+    s, res, h, w = params.spacing, grid.resolution, grid.height, grid.width
+    margin = s + params.clearance
+
+    def span(q: np.ndarray, origin: float, n: int, grow: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        lo = np.floor((q * s - grow - origin) / res).astype(np.int64)
+        hi = np.floor(((q + 1) * s + grow - origin) / res).astype(np.int64)
+        return np.clip(lo, 0, n - 1), np.clip(hi, 0, n - 1), (lo < 0) | (hi > n - 1)
+
+    def count(sat: np.ndarray, r: tuple, c: tuple) -> np.ndarray:
+        (r0, r1), (c0, c1) = (r[0][:, None], r[1][:, None]), (c[0][None, :], c[1][None, :])
+        return sat[r1 + 1, c1 + 1] - sat[r0, c1 + 1] - sat[r1 + 1, c0] + sat[r0, c0]
+
+    r_out, c_out = span(qi, grid.origin_y, h, margin), span(qj, grid.origin_x, w, margin)
+    r_in, c_in = span(qi, grid.origin_y, h, 0.0), span(qj, grid.origin_x, w, 0.0)
+    near = (count(blocked_sat, r_out[:2], c_out[:2]) > 0) | r_out[2][:, None] | c_out[2][None, :]
+    refined = near & (count(free_sat, r_in[:2], c_in[:2]) > 0)
+    # a point is on the squares below/left of it too when it sits on their edge
+    si0, sj0 = gi // k - qi[0], gj // k - qj[0]
+    si1, sj1 = si0 - (gi % k == 0), sj0 - (gj % k == 0)
+    on = np.zeros(coarse.shape, dtype=bool)
+    for a in (si0, si1):
+        for b in (sj0, sj1):
+            on |= refined[np.ix_(a, b)]
+    return rows, ys, cols, xs, coarse | on, k
+
+
 def lattice_offsets(params: RoadmapParams) -> list[tuple[int, int]]:
     """The (row, col) lattice steps a corridor may take from a location, one of each opposite pair."""
     return ([(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
@@ -224,8 +294,7 @@ def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY
     it fit ``budget`` bytes; otherwise a :class:`ModelError` naming ``roadmap.spacing`` and the budget,
     raised before anything is built. ``budget_name``: how the user raises the budget (the planner
     node says its parameter, ``roadmap.memory_budget_mb``)."""
-    rows, _, cols, _ = _lattice_cells(grid, params.spacing)
-    n = int(rows.size) * int(cols.size)
+    n = int(lattice_points(grid, params)[4].sum())
     need = n * BYTES_PER_LOCATION
     if need > budget:
         coarser = params.spacing * math.sqrt(need / budget) * 1.01
@@ -256,7 +325,7 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         if mask is not None:
             check_mask_values(mask, what)
     free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
-    rows, ys, cols, xs = _lattice_cells(grid, params.spacing)
+    rows, ys, cols, xs, exists, refine = lattice_points(grid, params)
     area_codes = np.array([list(Area).index(parse_area(k)) for k in params.area_values], dtype=np.int64)
     dens_codes = np.array([list(Density).index(parse_density(k)) for k in params.density_values], dtype=np.int64)
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
@@ -264,8 +333,9 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
     reach = params.clearance
     sat = summed_area(blocked)  # once for the points and every offset's segments
     gx, gy = np.meshgrid(xs, ys)
-    ok = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, gx, gy, gx, gy,
-                        reach, sat).reshape(rr.shape)
+    ok = np.zeros(rr.shape, dtype=bool)
+    ok[exists] = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, gx[exists], gy[exists],
+                                gx[exists], gy[exists], reach, sat)
     node = np.full(ok.shape, -1, dtype=np.int64)
     ii, jj = np.nonzero(ok)
     node[ii, jj] = np.arange(ii.size)
@@ -273,10 +343,15 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         area = np.full(ii.size, area_codes[0])
     else:
         area = area_codes[classify(area_mask.values_at(*grid.position(rr[ii, jj], cc[ii, jj])), params.area_values)]
+    # fine steps where the fine lattice is, and the lattice's own steps between its points everywhere
     offsets = lattice_offsets(params)
+    if refine > 1:
+        offsets = offsets + [(di * refine, dj * refine) for di, dj in offsets]
     a_all, b_all, len_all, den_all = [], [], [], []
-    for di, dj in offsets:
-        i1, j1 = ii, jj
+    on_coarse = coarse_points(ys, xs, params.spacing / refine, refine)[ii, jj]
+    fine_steps = len(lattice_offsets(params))
+    for t, (di, dj) in enumerate(offsets):
+        i1, j1 = (ii, jj) if t < fine_steps or refine == 1 else (ii[on_coarse], jj[on_coarse])
         i2, j2 = i1 + di, j1 + dj
         inside = (i2 >= 0) & (i2 < ok.shape[0]) & (j2 >= 0) & (j2 < ok.shape[1])
         i1, j1, i2, j2 = i1[inside], j1[inside], i2[inside], j2[inside]
