@@ -25,6 +25,8 @@ def add_problem_args(p: argparse.ArgumentParser, mission_help: str = "mission fi
     grid.add_argument("--inflation", type=float, metavar="M", help="metres of margin kept beyond the radius, as "
                       "Nav2's inflation layer (default 0)")
     grid.add_argument("--spacing", type=float, metavar="M", help="metres between lattice locations (default 1)")
+    grid.add_argument("--refine", type=int, metavar="N", help="near obstacles the lattice is N times finer, so "
+                      "narrow passages are kept and routes stay near the shortest (default 4; 1: one lattice)")
 
 
 def add_regions_arg(p: argparse.ArgumentParser) -> None:
@@ -47,12 +49,12 @@ def add_order_arg(p: argparse.ArgumentParser) -> None:
 
 
 def roadmap_of(args: argparse.Namespace) -> RoadmapParams:
-    """How a grid map becomes a roadmap, from --robot-radius, --inflation and --spacing."""
+    """How a grid map becomes a roadmap, from --robot-radius, --inflation, --spacing and --refine."""
     from explainable_nav.cli import UserError
 
-    given = {k: getattr(args, k, None) for k in ("robot_radius", "inflation", "spacing")}
+    given = {k: getattr(args, k, None) for k in ("robot_radius", "inflation", "spacing", "refine")}
     try:
-        return RoadmapParams(**{k: float(v) for k, v in given.items() if v is not None})
+        return RoadmapParams(**{k: (v if k == "refine" else float(v)) for k, v in given.items() if v is not None})
     except ModelError as exc:
         flag = str(exc).split(":")[0].replace("roadmap.", "--").replace("_", "-")
         raise UserError(f"{flag}: {str(exc).split(': ', 1)[1]}") from None

@@ -12,6 +12,7 @@ overrides the caller's value; paths are relative to the file::
       area_mask: keepout_mask.yaml    # Nav2 costmap-filter mask as map_server YAML: area kinds
       density_mask: speed_mask.yaml   # ... obstacle density
       spacing: 0.5                    # metres between lattice locations
+      refine: 4                       # near obstacles a lattice 4 times finer (1: one lattice)
       robot_radius: 0.22              # metres
       inflation: 0.05                 # metres of margin beyond the radius
       occupied_threshold: 65
@@ -40,9 +41,9 @@ from explainable_nav.navigation.map import MapError, NavMap
 from explainable_nav.navigation.map_server import is_map_server_yaml, named_file, read_map_yaml
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
-KEYS = ("map", "area_mask", "density_mask", "spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight",
-        "area_values", "density_values", "name")
-PARAMS = ("spacing", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight", "area_values",
+KEYS = ("map", "area_mask", "density_mask", "spacing", "refine", "robot_radius", "inflation", "occupied_threshold",
+        "diagonal", "knight", "area_values", "density_values", "name")
+PARAMS = ("spacing", "refine", "robot_radius", "inflation", "occupied_threshold", "diagonal", "knight", "area_values",
           "density_values")
 
 

@@ -118,6 +118,10 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         Param('roadmap.knight', 'bool', True,
               "Also join lattice points a knight's move (1, 2) apart: 16 directions, routes in the open within "
               '2.7 % of the straight line (8 directions: 8.2 %)', replans=True),
+        Param('roadmap.refine', 'int', 4,
+              'Near obstacles the lattice is this many times finer (4: 0.25 m at a 1 m spacing), so passages '
+              'narrower than the spacing are kept and routes stay within 5 % of the shortest; 1: one lattice',
+              replans=True, range=(1, 16)),
         Param('roadmap.robot_radius', 'double', 0.0,
               "Metres: a corridor exists only where the robot's disc swept along it stays on free cells (unknown "
               'is not free)', replans=True, range=(0.0, 100.0)),

@@ -152,7 +152,7 @@ def user_profile(qa_names: list[str], weights: list[float], profile_file: str = 
 
 ROADMAP_PARAMETERS = ("roadmap.spacing", "roadmap.occupied_threshold", "roadmap.diagonal", "roadmap.area_kinds",
                       "roadmap.area_values", "roadmap.density_kinds", "roadmap.density_values",
-                      "roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
+                      "roadmap.robot_radius", "roadmap.inflation", "roadmap.knight", "roadmap.refine")
 
 
 def _check_mask_mapping(kinds_name: str, values_name: str, kinds: list, values: list, parse: Callable) -> None:
@@ -183,7 +183,7 @@ def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
 
     # A recording made before a parameter existed has no value for it: the table's default then
     # (the robot's size and the knight's moves keep the values their roadmaps were built with, below).
-    older = ("roadmap.robot_radius", "roadmap.inflation", "roadmap.knight")
+    older = ("roadmap.robot_radius", "roadmap.inflation", "roadmap.knight", "roadmap.refine")
     v = {n: PARAMETERS["planner"][n].default for n in ROADMAP_PARAMETERS if n not in older} | dict(values)
     for kinds, vals, parse in (("area_kinds", "area_values", parse_area),
                                ("density_kinds", "density_values", parse_density)):
@@ -196,6 +196,7 @@ def roadmap_params(values: Mapping[str, Any]) -> RoadmapParams:
                          inflation=float(v.get("roadmap.inflation", 0.0)),
                          # recordings made before it: 8 directions, as their roadmap was built
                          knight=bool(v.get("roadmap.knight", False)),
+                         refine=int(v.get("roadmap.refine", 1)),  # before it: one lattice
                          area_values=dict(zip(v["roadmap.area_kinds"], v["roadmap.area_values"])),
                          density_values=dict(zip(v["roadmap.density_kinds"], v["roadmap.density_values"])))
 
