@@ -79,6 +79,25 @@ def dense_route(moves: Sequence[Move], resolution: float = DEFAULT_RESOLUTION) -
     return DenseRoute(tuple(poses), tuple(legs))
 
 
+def joined_moves(moves: Sequence[Move], start: Point | None = None, goal: Point | None = None) -> list[Move]:
+    """``moves`` with a first leg from the ``start`` pose and a last one to the ``goal`` pose (each at
+    the speed of the leg it joins; none where the pose is the location): the route as driven from
+    where the robot is to where it was sent (navigation/poses.py checked the joins are free).
+
+    >>> [m[:2] for m in joined_moves([((0, 0), (1, 0), 0.7, "a", "b")], (0, 0.2), (1.1, 0))]
+    [((0, 0.2), (0, 0)), ((0, 0), (1, 0)), ((1, 0), (1.1, 0))]
+    """
+    out = list(moves)
+    if not out:
+        return out
+    first, last = out[0], out[-1]
+    if start is not None and (float(start[0]), float(start[1])) != (float(first[0][0]), float(first[0][1])):
+        out.insert(0, (start, first[0], first[2], "start pose", first[3]))
+    if goal is not None and (float(goal[0]), float(goal[1])) != (float(last[1][0]), float(last[1][1])):
+        out.append((last[1], goal, last[2], last[4], "goal pose"))
+    return out
+
+
 def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     """(x, y, z, w) of a rotation by ``yaw`` about the z axis."""
     return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)

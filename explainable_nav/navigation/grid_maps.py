@@ -39,6 +39,7 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.domain import read_data
 from explainable_nav.navigation.map import MapError, NavMap
 from explainable_nav.navigation.map_server import is_map_server_yaml, named_file, read_map_yaml
+from explainable_nav.navigation.poses import FreeSpace
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
 KEYS = ("map", "area_mask", "density_mask", "spacing", "refine", "robot_radius", "inflation", "occupied_threshold",
@@ -104,3 +105,13 @@ def load_grid_map(path: str | Path, data: Mapping, params: RoadmapParams | None 
         raise
     except ModelError as exc:  # the roadmap's own message, naming the field; say which file
         raise MapError(f"{p}: {exc}") from None
+
+
+def free_space_of(path: str | Path, params: RoadmapParams | None = None) -> FreeSpace | None:
+    """Where the robot fits on a grid map file's occupancy grid (the file's own robot size winning,
+    as for its roadmap), for joining poses to its roadmap; None for a map file that is no grid."""
+    p, data = read_data(path)
+    if not is_grid_map(data):
+        return None
+    occ, _, _, params, _ = grids_of(p, data, params)
+    return FreeSpace.of(occ, params)

@@ -12,7 +12,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from std_msgs.msg import Header
 
-from explainable_nav.navigation.drive import DEFAULT_RESOLUTION, Move, dense_route, yaw_quaternion
+from explainable_nav.navigation.drive import DEFAULT_RESOLUTION, Move, dense_route, joined_moves, yaw_quaternion
 from explainable_nav_msgs.msg import LegSpeeds, PolicyStep
 
 
@@ -29,9 +29,11 @@ def moves(plan: Any, positions: Mapping[str, Sequence[float]]) -> list[Move]:
 
 
 def route_msgs(plan: Any, positions: Mapping[str, Sequence[float]], header: Header, plan_id: int = 0,
-               resolution: float = DEFAULT_RESOLUTION) -> tuple[Path, LegSpeeds]:
-    """The plan's route, a pose every ``resolution`` m facing along it, and each leg's speed."""
-    route = dense_route(moves(plan, positions), resolution)
+               resolution: float = DEFAULT_RESOLUTION, start: Sequence[float] | None = None,
+               goal: Sequence[float] | None = None) -> tuple[Path, LegSpeeds]:
+    """The plan's route, a pose every ``resolution`` m facing along it, and each leg's speed; from the
+    ``start`` pose and to the ``goal`` pose when given (the joins the planner checked)."""
+    route = dense_route(joined_moves(moves(plan, positions), start, goal), resolution)
     path = Path(header=header)
     for x, y, yaw in route.poses:
         p = PoseStamped(header=header)

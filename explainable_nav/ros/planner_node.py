@@ -60,6 +60,8 @@ from explainable_nav.ros.lifecycle import ManagedNode
 from explainable_nav.ros.localisation import START_PARAMETER, Start
 from explainable_nav.ros.param_table import COMPUTED, PARAMETERS
 from explainable_nav.ros.params import declare_row, report_out_of_range
+from explainable_nav.navigation.grid_maps import free_space_of
+from explainable_nav.navigation.poses import FreeSpace
 from explainable_nav.ros.action import ExplainedPathServer, check_action_goal
 from explainable_nav.ros.path import positions_of, route_msgs
 from explainable_nav.ros.plan_change import plan_change_msg
@@ -144,7 +146,8 @@ class PlannerNode(ManagedNode):
         self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
-            self._set_navmap(load_map(self._p("map_file"), self._roadmap_params()))
+            self._set_navmap(load_map(self._p("map_file"), self._roadmap_params()),
+                             free_space_of(self._p("map_file"), self._roadmap_params()))
             check_prices_fit(self.planning.settings, self._navmap, constants)  # as when set later
         self._patrol = check_patrol(self._patrol, self._navmap)  # a bad value at start-up: the node does not start
         # Opened once the configuration is known to be good: a bad file leaves no empty recording.
@@ -448,7 +451,7 @@ class PlannerNode(ManagedNode):
         solved, msg = outcome.solved, outcome.explanation
         header = msg.header
         result.path, result.speeds = route_msgs(msg.solution, positions_of(solved.navmap), header, msg.plan_id,
-                                                float(self._p("path_resolution")))
+                                                float(self._p("path_resolution")), solved.start_pose, solved.goal_pose)
         if goal.style:
             context = convert.parse_context(json.loads(convert.context_of(solved, self._p("frame_id"),
                                                                           lattice=not self._p("map_file"))))
@@ -580,21 +583,22 @@ class PlannerNode(ManagedNode):
 
     def _rebuild(self, grids: dict[str, Any]) -> bool:
         try:
-            nav = build_roadmap(grids["map"], self._roadmap_params(), grids.get("area_mask"), grids.get("density_mask"),
+            params = self._roadmap_params()
+            nav = build_roadmap(grids["map"], params, grids.get("area_mask"), grids.get("density_mask"),
                                 name="roadmap", memory_budget=int(self._p("roadmap.memory_budget_mb")) * 2 ** 20,
                                 budget_name="roadmap.memory_budget_mb")
         except Exception as exc:  # noqa: BLE001 - an absurd grid (resolution 1e30) is an ERROR status, not an exit
             self._error(failure_reason(exc) if isinstance(exc, ExplainableNavError) else f"roadmap: {failure_reason(exc)}")
             return False
-        self._set_navmap(nav)
+        self._set_navmap(nav, FreeSpace.of(grids["map"], params))
         masks = ", ".join(k for k in ("area_mask", "density_mask") if k in grids) or "no masks"
         self._status(PlannerStatus.IDLE, f"roadmap ready: {len(nav.ids)} locations, "
                      f"{nav.graph.number_of_edges()} corridors ({masks})", 0.0, self._requests.plan_id)
         return True
 
-    def _set_navmap(self, nav: NavMap) -> None:
+    def _set_navmap(self, nav: NavMap, space: FreeSpace | None = None) -> None:
         with self._lock:
-            self._navmap, self._snapper = nav, Snapper(nav)
+            self._navmap, self._snapper = nav, Snapper(nav, space)
         self._health.map_set(self._now(), self._map_source())
 
     def _current(self, plan_id: int) -> bool:
@@ -686,9 +690,8 @@ class PlannerNode(ManagedNode):
         return msg
 
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
-        start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
-                                        self._topic("initialpose_topic"))
-        return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
+        return self.planning.solve_joined(snapper, req.start, req.goal_xy, float(self._p("snap_tolerance")),
+                                          self._topic("initialpose_topic"), req.plan_id, progress, cancelled)
 
     def _publish_change(self, announced: Solved, solved: Solved, reason: ReplanReason) -> None:
         """Why the plan changed, when the same mission was re-planned (a new goal is explained anew).

@@ -22,8 +22,6 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any, Callable, Mapping
 
-import numpy as np
-
 from explainable_nav.core.figures import ContrastFigures
 from explainable_nav.core.limits import LIMITS, check_number, check_prices, clip, limit
 from explainable_nav.core.model import MDP, ModelError
@@ -34,6 +32,7 @@ from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.explanation import stated_figures
 from explainable_nav.navigation.mission import DEFAULT_MISSION, Mission, check_waypoints, load_profile
 from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.poses import FreeSpace, Joined, PoseJoiner
 from explainable_nav.navigation.roadmap import RoadmapParams
 from explainable_nav.navigation.preference import PreferenceCheck, check_preference
 from explainable_nav.ros.requests import (GOAL_OUTSIDE_MAP, INVALID_REQUEST, NO_VALID_PATH, START_OUTSIDE_MAP,
@@ -56,6 +55,9 @@ class Solved:
     problem: NavProblem
     contrast: Contrast
     seconds: float
+    # the poses the route is joined to at its ends (navigation/poses.py); None: it starts / ends at a location
+    start_pose: tuple[float, float] | None = None
+    goal_pose: tuple[float, float] | None = None
 
     @property
     def navmap(self) -> NavMap:
@@ -215,38 +217,29 @@ def start_param(text: Any) -> str | tuple[float, float] | None:
     return text
 
 
-def _metres(v: float) -> str:
-    """Centimetres as usual; an absurd coordinate (1e308) in a few digits, not 309."""
-    return f"{v:.2f}" if abs(v) < 1e9 else f"{v:.3g}"
-
-
 class Snapper:
-    """Nearest location of a map to a point, with a tolerance."""
+    """Poses joined to a map's locations, with a tolerance: by a free segment for the robot's disc
+    when the roadmap's free space is given (:mod:`~explainable_nav.navigation.poses`)."""
 
-    def __init__(self, navmap: NavMap) -> None:
+    def __init__(self, navmap: NavMap, space: FreeSpace | None = None) -> None:
         self.navmap = navmap
-        locs = navmap.locations
-        self._ids = [loc.id for loc in locs]
-        self._xy = np.array([(loc.x, loc.y) for loc in locs], dtype=float).reshape(-1, 2)
+        self.joiner = PoseJoiner(navmap, space)
 
     def snap(self, x: float, y: float, tolerance: float, name: str = "goal_pose") -> str:
-        if not (math.isfinite(x) and math.isfinite(y)):
-            raise ModelError(f"{name}: position ({x}, {y}) is not finite; send a real position")
-        with np.errstate(over="ignore"):  # a pose at 1e308 is inf metres away: refused below
-            d = np.hypot(self._xy[:, 0] - x, self._xy[:, 1] - y)
-        i = int(np.argmin(d))
-        if d[i] > tolerance:
-            raise ModelError(f"{name}: ({_metres(x)}, {_metres(y)}) is {_metres(d[i])} m from the nearest location "
-                             f"'{self._ids[i]}', more than snap_tolerance = {tolerance:g} m; send a pose on the "
-                             "roadmap (inside the map's free space) or raise snap_tolerance")
-        return self._ids[i]
+        return self.joiner.join(x, y, tolerance, name).location
 
     def endpoints(self, start: str | tuple[float, float] | None, goal_xy: tuple[float, float], tolerance: float,
                   initialpose_topic: str = "/initialpose") -> tuple[str, str]:
-        """A goal request's (start, goal) location ids: the goal pose snapped, the start a location
-        id (checked) or a pose (snapped); no start is an error that names ``initialpose_topic``."""
+        """A goal request's (start, goal) location ids (see :meth:`joins`)."""
+        s, g = self.joins(start, goal_xy, tolerance, initialpose_topic)
+        return (s if isinstance(s, str) else s.location), g.location
+
+    def joins(self, start: str | tuple[float, float] | None, goal_xy: tuple[float, float], tolerance: float,
+              initialpose_topic: str = "/initialpose") -> tuple[str | Joined, Joined]:
+        """A goal request's start (a location id, checked, or a pose joined) and goal pose joined;
+        no start is an error that names ``initialpose_topic``."""
         with failing_as(GOAL_OUTSIDE_MAP):
-            goal = self.snap(*goal_xy, tolerance, "goal_pose")
+            goal = self.joiner.join(*goal_xy, tolerance, "goal_pose")
         with failing_as(INVALID_REQUEST):
             if start is None:
                 raise ModelError(f"no start: send {initialpose_topic} (RViz 2D Pose Estimate) or set "
@@ -255,7 +248,7 @@ class Snapper:
             if isinstance(start, str):
                 self.navmap.require(start, "start")
                 return start, goal
-            return self.snap(*start, tolerance, "initialpose"), goal
+            return self.joiner.join(*start, tolerance, "initialpose"), goal
 
 
 def check_patrol(waypoints: Any, navmap: NavMap | None = None) -> tuple[str, ...]:
@@ -321,6 +314,16 @@ class Planning:
             if start == goal:
                 raise ModelError(f"goal_pose: snaps to '{goal}', the robot's start; send a goal elsewhere")
         return self._solve(navmap, self.mission(start, goal), f"{start} -> {goal}", plan_id, progress, cancelled)
+
+    def solve_joined(self, snapper: Snapper, start: str | tuple[float, float] | None, goal_xy: tuple[float, float],
+                     tolerance: float, initialpose_topic: str, plan_id: int = 0, progress: Progress | None = None,
+                     cancelled: Callable[[], bool] | None = None) -> Solved:
+        """:meth:`solve` between the locations the start and goal poses join, the poses kept with the
+        plan so that its path starts at the robot and ends at the goal."""
+        s, g = snapper.joins(start, goal_xy, tolerance, initialpose_topic)
+        solved = self.solve(snapper.navmap, s if isinstance(s, str) else s.location, g.location, plan_id, progress,
+                            cancelled)
+        return replace(solved, start_pose=None if isinstance(s, str) else (s.x, s.y), goal_pose=(g.x, g.y))
 
     def solve_patrol(self, navmap: NavMap, waypoints: tuple[str, ...], plan_id: int = 0,
                      progress: Progress | None = None, cancelled: Callable[[], bool] | None = None) -> Solved:
