@@ -98,7 +98,9 @@ def start_recording_nodes(tmp_path: Path, env: dict) -> dict[str, subprocess.Pop
     """A planner (``snap_tolerance`` 0.75 for the lattice of :func:`floor`) and an explainer, each
     recording to ``tmp_path/mcap``; their logs ``planner.log`` and ``explainer.log`` beside it."""
     record = ("record:=true", f"record_dir:={tmp_path / 'mcap'}")
-    return {"planner": start_node("planner_node", tmp_path / "planner.log", env, *record, "snap_tolerance:=0.75"),
+    # one lattice (roadmap.refine 1): the tests' routes and words are those of floor()'s plain lattice
+    return {"planner": start_node("planner_node", tmp_path / "planner.log", env, *record, "snap_tolerance:=0.75",
+                                  "roadmap.refine:=1"),
             "explainer": start_node("explainer_node", tmp_path / "explainer.log", env, *record)}
 
 

@@ -29,7 +29,7 @@ SCALE = 0.25  # 0.2 m cells: 425 x 250, quick to build and draw
 @pytest.fixture(scope="module")
 def world():
     occ, area, dens = floor(SCALE)
-    nav = build_roadmap(occ, RoadmapParams(spacing=1.0), area, dens)
+    nav = build_roadmap(occ, RoadmapParams(spacing=1.0, refine=1), area, dens)  # the words / pictures of one lattice
     return nav, occ, area, dens
 
 

@@ -34,7 +34,7 @@ PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "i
 @pytest.fixture(scope="module")
 def nav():
     occ, area, dens = floor(0.25)
-    return build_roadmap(occ, RoadmapParams(spacing=1.0), area, dens)
+    return build_roadmap(occ, RoadmapParams(spacing=1.0, refine=1), area, dens)  # the words / pictures of one lattice
 
 
 @pytest.fixture(scope="module")

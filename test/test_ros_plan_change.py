@@ -62,7 +62,7 @@ WORDS = ("I changed my route from ((0, 0) => (8, 0)) to ((0, 0) => (2, 0) -> (5,
 def test_in_process_a_mask_change_is_explained_recorded_and_replanned(rclpy_context, tmp_path):
     recording = Recording(McapRecorder(tmp_path / "change.mcap"))
     planner = PlannerNode(recording, context=rclpy_context, parameter_overrides=[
-        Parameter("start", value="0,0"), Parameter("snap_tolerance", value=0.75)])
+        Parameter("start", value="0,0"), Parameter("snap_tolerance", value=0.75), Parameter("roadmap.refine", value=1)])
     explainer = ExplainerNode(recording, record_inputs=False, context=rclpy_context)
     try:
         changes, texts = [], []

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from typing import Any
 
 from explainable_nav.cli.nav_args import add_problem_args, load_problem
@@ -22,7 +23,8 @@ from explainable_nav.navigation.questions import Question, answer_json, answer_t
 
 
 def _names(text: str | None) -> tuple[str, ...]:
-    return tuple(t.strip() for t in (text or "").split(",") if t.strip())
+    # a comma inside parentheses is part of a lattice location's id, "(43, 36)"
+    return tuple(t.strip() for t in re.split(r",(?![^()]*\))", text or "") if t.strip())
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
