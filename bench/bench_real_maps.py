@@ -20,6 +20,7 @@ missing one is said and skipped. Figures are one run on a shared machine.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import subprocess
 import sys
@@ -43,6 +44,7 @@ from explainable_nav.navigation.map_server import read_map_yaml, write_map_yaml 
 from explainable_nav.navigation.policy_io import plan_steps  # noqa: E402
 from explainable_nav.navigation.profiles import profile_from_mapping  # noqa: E402
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap  # noqa: E402
+from explainable_nav.navigation.route_graph import load_route_graph  # noqa: E402
 
 MIRROR = Path("/work/.mirror")
 REAL = [  # (name, git option, path of the map YAML and its image in that repository)
@@ -51,6 +53,12 @@ REAL = [  # (name, git option, path of the map YAML and its image in that reposi
     ("nav2 tb3_sandbox", "nav2", "nav2_bringup/maps/tb3_sandbox"),
     ("turtlebot3 world", "tb3", "turtlebot3_navigation2/map/map"),
     ("turtlebot4 maze", "tb4", "turtlebot4_navigation/maps/maze"),
+]
+GRAPHS = [  # (name, its graph and the map_server map it was drawn on, in Nav2's repository)
+    ("route depot", "nav2_bringup/graphs/depot_graph.geojson", "nav2_bringup/maps/depot"),
+    ("route warehouse", "nav2_bringup/graphs/warehouse_graph.geojson", "nav2_bringup/maps/warehouse"),
+    ("route tb3", "nav2_bringup/graphs/turtlebot3_graph.geojson", "nav2_bringup/maps/tb3_sandbox"),
+    ("route sample", "nav2_route/graphs/sample_graph.geojson", None),
 ]
 PRICES = {"prices": {"travel_time": {"cost": 1, "per": 1}, "collision": {"cost": 10, "per": 0.1},
                      "intrusiveness": {"cost": 11, "per": 1}}}
@@ -91,11 +99,44 @@ def generated(out: Path) -> list[tuple[str, Path]]:
             ("generated pillars", write_map_yaml(Grid(p, 0.05), out / "pillars.yaml"))]
 
 
+def route_graph_file(git: Path, graph: str, stem: str | None, radius: float, out: Path) -> Path | None:
+    """Our route-graph file naming the fetched graph and its map (None: not in the repository)."""
+    blob = subprocess.run(["git", "--git-dir", str(git), "show", f"HEAD:{graph}"], capture_output=True)
+    if blob.returncode:
+        return None
+    (out / Path(graph).name).write_bytes(blob.stdout)
+    spec = {"graph": Path(graph).name, "robot_radius": radius}
+    if stem is not None:
+        map_yaml = fetched(git, stem, out)
+        if map_yaml is None:
+            return None
+        spec["map"] = map_yaml.name
+    path = out / (Path(graph).stem + "_route.yaml")
+    path.write_text(json.dumps({"route_graph": spec}))
+    return path
+
+
+def measure_graph(name: str, path: Path, radius: float, constants: DomainConstants) -> str:
+    """A Nav2 route graph on its map: its nodes, corridors kept, edges dropped (the disc does not fit),
+    and the explained mission's route between its two farthest nodes, as for a lattice."""
+    t0 = time.perf_counter()
+    r = load_route_graph(path, robot_radius=radius)
+    t_build = time.perf_counter() - t0
+    spec = json.loads(path.read_text())["route_graph"]
+    grid = read_map_yaml(path.parent / spec["map"]) if "map" in spec else None
+    return measure_nav(name, r.nav, grid, radius, t_build, constants, f"{'drop':>5} {len(r.dropped):>3}")
+
+
 def measure(name: str, path: Path, spacing: float, radius: float, refine: int, constants: DomainConstants) -> str:
     grid = read_map_yaml(path)
     t0 = time.perf_counter()
     nav = build_roadmap(grid, RoadmapParams(spacing=spacing, robot_radius=radius, refine=refine))
     t_build = time.perf_counter() - t0
+    return measure_nav(name, nav, grid, radius, t_build, constants, f"{spacing:>5.2f} {refine:>3}")
+
+
+def measure_nav(name: str, nav, grid: Grid | None, radius: float, t_build: float, constants: DomainConstants,
+                how: str) -> str:
     comp = max(nx.connected_components(nav.graph), key=len)
     # the two ends of the largest part: farthest from a corner, then farthest from that
     first = max(comp, key=lambda n: nav.location(n).x + nav.location(n).y)
@@ -109,6 +150,9 @@ def measure(name: str, path: Path, spacing: float, radius: float, refine: int, c
     steps = plan_steps(problem.mdp, ex.contrast.solution.policy)
     route = [first] + [s["target"] for s in steps if s["action"] == "moveTo"]
     length = sum(nav.corridor(u, v).length for u, v in zip(route, route[1:]))
+    if grid is None:  # a graph without a map: nothing to measure clearance or a free path on
+        return (f"{name:<18} {'no map':>11} {how} {len(nav.ids):>7,} {len(nav.corridors):>8,} "
+                f"{t_build:>7.2f} {t_explain:>8.2f} {'-':>9} {length:>8.1f} {'-':>8} {'-':>6}")
     xy = np.array([(nav.location(n).x, nav.location(n).y) for n in route])
     free = (grid.data >= 0) & (grid.data < 65)
     clear = segments_clearance(~free, grid.resolution, grid.origin_x, grid.origin_y, xy[:-1, 0], xy[:-1, 1],
@@ -116,7 +160,7 @@ def measure(name: str, path: Path, spacing: float, radius: float, refine: int, c
     a, b = nav.location(first), nav.location(last)
     ref = shortest_length(free, grid.resolution, grid.origin_x, grid.origin_y, (a.x, a.y), (b.x, b.y), radius)
     ratio = length / ref if ref > 0 and math.isfinite(ref) else float("nan")
-    return (f"{name:<18} {grid.width:>5}x{grid.height:<5} {spacing:>5.2f} {refine:>3} {len(nav.ids):>7,} {len(nav.corridors):>8,} "
+    return (f"{name:<18} {grid.width:>5}x{grid.height:<5} {how} {len(nav.ids):>7,} {len(nav.corridors):>8,} "
             f"{t_build:>7.2f} {t_explain:>8.2f} {clear:>9.3f} {length:>8.1f} {ref:>8.1f} {ratio:>6.3f}")
 
 
@@ -152,6 +196,17 @@ def main() -> int:
                     print(measure(name, p, spacing, args.radius, refine, constants), flush=True)
                 except Exception as exc:  # one map's failure is a line of the table, not the end of the run
                     print(f"{name:<18} {spacing:>5.2f} failed: {type(exc).__name__}: {exc}", flush=True)
+        print("# Nav2 route graphs on their maps: 'drop' = edges reported and not used (the disc does not fit); "
+              "the ratio is against the free path, which a sparse graph need not follow")
+        for name, graph, stem in GRAPHS:
+            p = route_graph_file(gits["nav2"], graph, stem, args.radius, out)
+            if p is None:
+                print(f"{name:<18} skipped: {graph} not in {gits['nav2']} (fetch the repository first)")
+                continue
+            try:
+                print(measure_graph(name, p, args.radius, constants), flush=True)
+            except Exception as exc:  # noqa: BLE001 - as above
+                print(f"{name:<18} failed: {type(exc).__name__}: {exc}", flush=True)
     return 0
 
 
