@@ -3,7 +3,10 @@
 For each map -- Nav2's depot, warehouse and TurtleBot3 sandbox (nav2_bringup/maps), the TurtleBot3
 world (turtlebot3_navigation2/map), the TurtleBot4 maze, and two generated floors -- the map is read
 from its map_server YAML, its lattice roadmap built for a robot of radius ``--radius`` at each
-``--spacing``, and a mission from one end of its largest connected part to the other explained.
+``--spacing`` and ``--refine`` (the default settings first, then the plain lattice as the baseline),
+and a mission from one end of its largest connected part to the other explained. Then Nav2's
+bringup route graphs on their maps (and the route server's sample graph, which has no map): the
+edges dropped because the disc does not fit them, and the same figures for a mission across each.
 Printed per map and spacing: locations, corridors, the build's seconds, the explain's seconds
 (MDP + solution + alternatives + words), the solution route's clearance (exact distance from
 its corridors to the nearest non-free cell, by navigation/clearance.py, which must be >= the radius)
@@ -14,7 +17,7 @@ Real maps are read from git directories made by the `fetch` tool (never committe
 are public): --nav2-git, --tb3-git, --tb4-git (defaults: /work/.mirror/<owner>+<name>/repo); a
 missing one is said and skipped. Figures are one run on a shared machine.
 
-    .venv/bin/python bench/bench_real_maps.py [--spacing 1.0 0.5] [--radius 0.2]
+    .venv/bin/python bench/bench_real_maps.py [--spacing 1.0] [--refine 4 1] [--radius 0.2]
 """
 
 from __future__ import annotations
@@ -166,7 +169,7 @@ def measure_nav(name: str, nav, grid: Grid | None, radius: float, t_build: float
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--spacing", type=float, nargs="+", default=[1.0, 0.5])
+    ap.add_argument("--spacing", type=float, nargs="+", default=[RoadmapParams().spacing])
     ap.add_argument("--radius", type=float, default=0.2)
     ap.add_argument("--refine", type=int, nargs="+", default=[RoadmapParams().refine, 1],
                     help="roadmap.refine values (the default first; 1: the plain lattice, the baseline)")
