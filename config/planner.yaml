@@ -33,6 +33,7 @@
       occupied_threshold: 65               # map cells >= this are obstacles (-1 unknown: too)
       diagonal: true
       knight: true                         # also (1, 2) lattice steps: 16 directions, straighter routes
+      refine: 4                            # near obstacles a lattice 4 times finer: narrow passages kept
       robot_radius: 0.0                    # metres: the disc swept along a corridor stays on free cells
       inflation: 0.0                       # metres of margin beyond robot_radius (Nav2's inflation layer)
       memory_budget_mb: 2048                 # MiB for a roadmap + MDP; a finer lattice is refused first

@@ -27,7 +27,8 @@ def graph(tmp_path_factory, ros_env):
     logs = {"planner": tmp / "planner.log", "explainer": tmp / "explainer.log"}
     procs = {
         "planner": start_node("planner_node", logs["planner"], ros_env, "record:=true", f"record_dir:={tmp / 'mcap'}",
-                              "snap_tolerance:=0.75", "alternatives.time_limit:=20.0"),
+                              "snap_tolerance:=0.75", "alternatives.time_limit:=20.0",
+                              "roadmap.refine:=1"),  # the routes and figures of floor()'s plain lattice
         "explainer": start_node("explainer_node", logs["explainer"], ros_env, "record:=true",
                                 f"record_dir:={tmp / 'mcap'}"),
     }

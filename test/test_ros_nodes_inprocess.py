@@ -155,7 +155,8 @@ def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_t
     from ros_graph import floor
 
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
-            Parameter("roadmap.spacing", value=0.5), Parameter("roadmap.memory_budget_mb", value=1)])) as node:
+            Parameter("roadmap.spacing", value=0.5), Parameter("roadmap.memory_budget_mb", value=1),
+            Parameter("roadmap.refine", value=1)])) as node:  # the counts below are the plain lattice's
         statuses: list[PlannerStatus] = []
         node._status_pub.publish = statuses.append
         occ, area, dens = floor()
@@ -198,7 +199,8 @@ def _on_the_floor(node: PlannerNode) -> None:
 def _lattice_planner(rclpy_context, recording=None, **params) -> PlannerNode:
     from ros_graph import START
 
-    overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)]
+    overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75),
+                 Parameter("roadmap.refine", value=1)]  # the tests' routes: floor()'s plain lattice
     overrides += [Parameter(k, value=v) for k, v in params.items()]
     return PlannerNode(recording, context=rclpy_context, parameter_overrides=overrides)
 

@@ -30,7 +30,7 @@ def graph(tmp_path_factory, ros_env):
     # collisions at 200 (not the profile's 100): on this floor's roadmap the travel-time alternative is
     # then one that some priorities make the plan (at 100 none does: Prefer answers "impossible")
     procs = [start_node("planner_node", tmp / "planner.log", ros_env, "snap_tolerance:=0.75", "cost.collision:=200.0",
-                        "alternatives.time_limit:=20.0"),
+                        "alternatives.time_limit:=20.0", "roadmap.refine:=1"),  # floor()'s plain lattice
              start_node("explainer_node", tmp / "explainer.log", ros_env)]
     context = rclpy.context.Context()
     rclpy.init(context=context)

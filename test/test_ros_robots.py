@@ -40,7 +40,8 @@ def _xy(nav, loc: str) -> tuple[float, float]:
 def robots(tmp_path_factory, ros_env):
     tmp = tmp_path_factory.mktemp("robots")
     procs, logs = {}, {}
-    for ns, planner_params in (("/robot1", ["snap_tolerance:=0.75"]), ("/robot2", [f"map_file:={FLOOR}"])):
+    # robot1's roadmap: floor()'s plain lattice (roadmap.refine 1), whose routes the tests name
+    for ns, planner_params in (("/robot1", ["snap_tolerance:=0.75", "roadmap.refine:=1"]), ("/robot2", [f"map_file:={FLOOR}"])):
         for module in ("planner_node", "explainer_node"):
             key = f"{ns}/{module.split('_')[0]}"
             logs[key] = tmp / f"{key.strip('/').replace('/', '_')}.log"
