@@ -212,6 +212,13 @@ def _lattice_cells(grid: Grid, spacing: float) -> tuple[np.ndarray, np.ndarray, 
     return rows, ys, cols, xs
 
 
+#: How far (in lattice spacings, beyond the clearance) from a cell that is not free a lattice square
+#: is refined: one spacing lets a route leave the coarse lattice before an obstacle, not at it.
+#: Half a spacing has 0.6x the locations on Nav2's warehouse and the same route lengths on
+#: bench_real_maps' maps (one run), but a route 6 % long on test_nav_route_quality's rooms1.
+REFINE_MARGIN = 1.0
+
+
 def refine_factor(grid: Grid, params: RoadmapParams) -> int:
     """How many fine lattice steps make one lattice step: ``params.refine``, but no finer than a cell."""
     return max(1, min(int(params.refine), int(math.floor(params.spacing / grid.resolution + 1e-6))))
@@ -243,7 +250,7 @@ def lattice_points(grid: Grid, params: RoadmapParams) -> tuple[np.ndarray, np.nd
     qi = np.arange(gi.min() // k - 1, gi.max() // k + 1) if gi.size else np.zeros(0, dtype=np.int64)
     qj = np.arange(gj.min() // k - 1, gj.max() // k + 1) if gj.size else np.zeros(0, dtype=np.int64)
     s, res, h, w = params.spacing, grid.resolution, grid.height, grid.width
-    margin = s + params.clearance
+    margin = REFINE_MARGIN * s + params.clearance
 
     def span(q: np.ndarray, origin: float, n: int, grow: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         lo = np.floor((q * s - grow - origin) / res).astype(np.int64)
