@@ -236,15 +236,16 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         planner._on_pose(_amcl(3.0, 0.1))  # on its route
         planner._on_pose(_amcl(3.5, 0.0))  # between two route locations
         assert planner._requests.peek() is None and not changes
+        # (on the upper corridor's free cells: a pose where the robot does not fit is refused, not joined)
         for _ in range(20):  # AMCL at 20 Hz while the re-plan waits for the solver: one request
-            planner._on_pose(_amcl(4.1, 3.9))
+            planner._on_pose(_amcl(4.1, 4.1))
         request = planner._requests.peek()
-        assert request is not None and request.why is ReplanReason.POSE and request.start == (4.1, 3.9)
+        assert request is not None and request.why is ReplanReason.POSE and request.start == (4.1, 4.1)
         assert request.plan_id == announced.plan_id + 1
         planner._work()
         assert planner._solved.problem.mission.start == "(4, 4)" and planner._solved.mission.goal == "(8, 0)"
         for _ in range(20):  # the re-plan's route starts here: the stream goes on, nothing re-plans
-            planner._on_pose(_amcl(4.1, 3.9))
+            planner._on_pose(_amcl(4.1, 4.1))
         planner._on_pose(_amcl(5.0, 4.0))  # and on along the new route
         assert planner._requests.peek() is None
         [change] = changes
@@ -252,7 +253,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         assert (change.previous_plan_id, change.new_plan_id) == (announced.plan_id, announced.plan_id + 1)
         assert [(c.kind, c.before, c.after) for c in change.changes] == [("start", "(0, 0)", "(4, 4)")]
         done = [s.message for s in statuses if s.state == PlannerStatus.DONE]
-        assert done[-1].endswith("start: (4.10, 3.90) from /amcl_pose (re-planned: the start changed)")
+        assert done[-1].endswith("start: (4.10, 4.10) from /amcl_pose (re-planned: the start changed)")
         said = ("I changed my route from ((0, 0) -> (8, 0)) to ((4, 4) => (8, 4) => (8, 0)): I am now at (4, 4), "
                 "off the route I announced. Compared with following my old plan from here, the new route is as good "
                 "on every count.")  # not "instead of (0, 0)": the robot had driven on from there
@@ -260,7 +261,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         assert change_text(change, explainer._problem, "xplanning") == said  # xplanning has no such sentence
     rec = replay.read_recording(tmp_path / "pushed.mcap")
     requests = [json.loads(m.message().data) for m in rec.on(REQUESTS_TOPIC)]
-    assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 3.9])]
+    assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 4.1])]
     told = replay.explanations(rec)
     assert [e.topic for e in told][-1] == CHANGE_EXPLANATION_TOPIC and told[-1].text == said
     compared, differences = replay.replan_differences(rec)
