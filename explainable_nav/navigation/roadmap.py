@@ -24,8 +24,8 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   finer (default 4: 0.25 m at the default 1 m): on every lattice square that holds a free cell and
   comes within ``spacing`` + clearance (in x and in y) of a cell that is not free or of the grid's
   edge, so that passages narrower than the spacing are kept and routes bend where they must
-  (measured in bench/bench_real_maps.py: within 5 % of the shortest free path, against 13-49 %
-  on the plain lattice). A corridor joins two neighbours of the fine lattice, and two of the
+  (bench/bench_real_maps.py on Nav2's and the TurtleBots' maps: routes 0.99-1.04x the shortest
+  free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two neighbours of the fine lattice, and two of the
   lattice itself (so the open floor stays sparse), when the disc fits along it: lattice neighbours
   (4-neighbourhood, plus diagonals when ``diagonal`` and the knight's moves (1, 2) when
   ``knight``: 16 directions) when the disc swept along the whole
