@@ -113,6 +113,11 @@ def test_every_corridor_and_location_is_exactly_the_brute_force_disc(h, w, res, 
                     continue
                 built = g.has_edge(where[(round(x, 9), round(y, 9))], where[(round(q[0], 9), round(q[1], 9))])
                 assert built == brute_clearance.fits(free, res, ox, oy, p, q, r), (p, q)
+    for a, b in g.edges():  # every corridor, the refined lattice's near obstacles too, fits its disc
+        pa, pb = (g.nodes[a]["x"], g.nodes[a]["y"]), (g.nodes[b]["x"], g.nodes[b]["y"])
+        assert brute_clearance.fits(free, res, ox, oy, pa, pb, r), (pa, pb)
+    for n, d in g.nodes(data=True):
+        assert brute_clearance.fits(free, res, ox, oy, (d["x"], d["y"]), (d["x"], d["y"]), r), n
 
 
 @settings(max_examples=8, deadline=None)
