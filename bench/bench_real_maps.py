@@ -181,7 +181,8 @@ def main() -> int:
     constants = DomainConstants.load(None)
     print(f"# one run; robot radius {args.radius} m; clearance must be >= the radius; ratio = solution route "
           "length / independent grid path")
-    print(f"{'map':<18} {'cells':>11} {'space':>5} {'ref':>3} {'locs':>7} {'corrid.':>8} {'build s':>7} {'explain s':>8} "
+    print(f"{'map':<18} {'cells':>11} {'space':>5} {'ref':>3} {'locs':>7} {'corrid.':>8} {'build s':>7} "
+          f"{'explain s':>8} "
           f"{'clear m':>9} {'route m':>8} {'grid m':>8} {'ratio':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)

@@ -25,11 +25,11 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   comes within ``spacing`` + clearance (in x and in y) of a cell that is not free or of the grid's
   edge, so that passages narrower than the spacing are kept and routes bend where they must
   (bench/bench_real_maps.py on Nav2's and the TurtleBots' maps: routes 0.99-1.04x the shortest
-  free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two neighbours of the fine lattice, and two of the
-  lattice itself (so the open floor stays sparse), when the disc fits along it: lattice neighbours
-  (4-neighbourhood, plus diagonals when ``diagonal`` and the knight's moves (1, 2) when
-  ``knight``: 16 directions) when the disc swept along the whole
-  straight segment between them fits. Its length is the distance between the two
+  free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two
+  neighbours of the fine lattice, or two of the lattice itself (so the open floor stays sparse)
+  -- neighbours in the 4-neighbourhood, plus diagonals when ``diagonal`` and the knight's moves
+  (1, 2) when ``knight``: 16 directions -- when the disc swept along the whole straight segment
+  between them fits. Its length is the distance between the two
   positions, its density the densest class (clear < sparse < dense) met on the cells the
   segment's centre line crosses. A location's area kind is the mask's kind at its cell.
 - The resolution is taken as the float32 an OccupancyGrid carries
