@@ -27,7 +27,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from explainable_nav.navigation.map_server import read_map_yaml
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.planner_node import PlannerNode
 
 NAV2_GIT = Path("/work/.mirror/ros-navigation+navigation2/repo")
@@ -54,7 +54,7 @@ def through_node(grids: dict[str, Grid], wait: float) -> tuple[float, int]:
     builds = []
     real = node._rebuild
     node._rebuild = lambda g: builds.append(1) or real(g)
-    msgs = {k: convert.grid_msg(g) for k, g in grids.items()}
+    msgs = {k: messages.grid_msg(g) for k, g in grids.items()}
     t0 = time.perf_counter()
     for key in ("map", "area_mask", "density_mask"):
         wire = deserialize_message(serialize_message(msgs[key]), OccupancyGrid)

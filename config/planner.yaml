@@ -40,6 +40,7 @@
       area_values: [0, 50, 100]            # mask value of each kind; -1 = no information = public
       density_kinds: [clear, sparse, dense]
       density_values: [0, 50, 100]         # -1 = no information = clear
+    regions_file: ""                       # named regions (docs/regions.md): lattice routes told by them
     domain_file: ""                        # empty: the embedded config/domain.yaml
     profile_file: ""                       # empty: the embedded default mission's profile
     profile_dirs: []                       # folders (besides config/profiles) a CheckPreference request

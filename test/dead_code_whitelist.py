@@ -8,7 +8,7 @@ _.format_, _.start_, _.index_, _.value_, _.integrality_  # noqa
 # matplotlib's legend handler protocol (navigation/pictures.py)
 _.legend_artist  # noqa
 fontsize  # noqa
-# ROS message fields, sent on the wire (ros/convert.py)
+# ROS message fields, sent on the wire (ros/messages.py)
 _.map_load_time  # noqa
 # rclpy.lifecycle's transition callbacks, called by name (ros/lifecycle.py)
 _.on_configure, _.on_cleanup, _.on_shutdown  # noqa

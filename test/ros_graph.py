@@ -24,7 +24,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from explainable_nav.navigation.roadmap import Grid
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros import names
 from explainable_nav.ros.common import LATCHED
 from explainable_nav.ros.names import absolute
@@ -196,7 +196,7 @@ class Client:
     # --- like map_server and RViz --------------------------------------------------------
     def publish_floor(self, grids: tuple[Grid, Grid, Grid]) -> None:
         for pub, grid in zip(self.grid_pubs.values(), grids):
-            pub.publish(convert.grid_msg(grid, self.node.get_clock().now().to_msg()))
+            pub.publish(messages.grid_msg(grid, self.node.get_clock().now().to_msg()))
 
     def wait_roadmap(self, mark: int = 0, timeout: float = 30.0) -> PlannerStatus:
         """The first "roadmap ready" status after ``mark`` built from the map and both masks."""
@@ -233,7 +233,7 @@ class Client:
     def send_goal(self, xy: tuple[float, float], frame: str = "map") -> int:
         """Send a goal and return the index of the first status that follows it."""
         mark = len(self.statuses)
-        self.goal_pub.publish(convert.goal_pose(*xy, frame_id=frame, stamp=self.node.get_clock().now().to_msg()))
+        self.goal_pub.publish(messages.goal_pose(*xy, frame_id=frame, stamp=self.node.get_clock().now().to_msg()))
         return mark
 
     def next_error(self, mark: int, timeout: float = 20.0) -> PlannerStatus:

@@ -25,7 +25,8 @@ from explainable_nav.core.results import Plan, SkipReason
 from explainable_nav.navigation.builder import build, round_starts
 from explainable_nav.navigation.explanation import explain, stated_figures
 from explainable_nav.navigation.mission import load_mission_and_map
-from explainable_nav.ros import convert
+from explainable_nav.navigation.problem_context import ProblemContext
+from explainable_nav.ros import messages, words
 from explainable_nav_msgs.msg import Explanation
 
 MISSIONS = sorted((Path(__file__).resolve().parents[1] / "config" / "missions").glob("*.yaml"))
@@ -73,8 +74,8 @@ def test_json_message_and_words_state_the_same_figures(mission: Path, capsys: py
     ex = explain(problem, style="paper")
     figures = stated_figures(problem, ex.contrast)
     msg = deserialize_message(serialize_message(
-        convert.explanation_msg(ex.contrast, values=problem.values, cost=problem.cost)), Explanation)
-    facts = convert.facts_from_msg(msg, problem.mdp.qas, tolerance=ex.contrast.settings.tolerance, per=problem.per)
+        messages.explanation_msg(ex.contrast, values=problem.values, cost=problem.cost)), Explanation)
+    facts = words.facts_from_msg(msg, problem.mdp.qas, tolerance=ex.contrast.settings.tolerance, per=problem.per)
 
     assert len(out["alternatives"]) == len(msg.alternatives) == len(facts.alternatives) == len(ex.contrast.alternatives)
     sol = {v.name: v.value for v in msg.solution.qa}
@@ -103,10 +104,9 @@ def test_json_message_and_words_state_the_same_figures(mission: Path, capsys: py
         else:
             assert js["threshold"] is None and ws.threshold == 0.0
     # the words: from the message as the explainer says them, the same as the CLI's text
-    ctx = convert.parse_context(convert.context_json(
-        plan_id=0, qas=problem.mdp.qas, locations=[], corridors=[], tolerance=ex.contrast.settings.tolerance,
-        fastest=max(problem.domain.speeds), per=problem.per))
-    assert convert.explanation_text(msg, ctx, "paper") == out["explanation"] == ex.text
+    ctx = ProblemContext(plan_id=0, qas=problem.mdp.qas, tolerance=ex.contrast.settings.tolerance,
+                         fastest=max(problem.domain.speeds), per=problem.per)
+    assert words.explanation_text(msg, ctx, "paper") == out["explanation"] == ex.text
     # every "reduce the expected travel time by N" states the JSON's gain, rounded to a second
     if "travel_time" in {a.improves for a in ex.contrast.alternatives}:
         j = next(j for j in out["alternatives"] if j["improves"] == "travel_time")

@@ -119,7 +119,7 @@ def mission(tmp: Path, nav, name: str = "m.yaml", map_ref: str = "floor.yaml") -
 
 
 def test_map_yaml_from_file_and_as_a_map_message_give_one_roadmap_and_one_explanation(tmp_path):
-    convert = pytest.importorskip("explainable_nav.ros.convert")
+    messages = pytest.importorskip("explainable_nav.ros.messages")
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.domain import DomainConstants
     from explainable_nav.navigation.explanation import explain
@@ -128,8 +128,8 @@ def test_map_yaml_from_file_and_as_a_map_message_give_one_roadmap_and_one_explan
     path = write_map_yaml(floor_grid(), tmp_path / "floor.yaml")
     params = RoadmapParams(spacing=0.5, robot_radius=0.15)
     from_file = load_map(path, params)
-    msg = convert.grid_msg(read_map_yaml(path))  # what map_server publishes: resolution as float32
-    received = convert.grid_from_msg(msg)
+    msg = messages.grid_msg(read_map_yaml(path))  # what map_server publishes: resolution as float32
+    received = messages.grid_from_msg(msg)
     assert msg.info.resolution != 0.05 and received.resolution == msg.info.resolution
     over_ros = build_roadmap(received, params, name=from_file.name)
     assert from_file.ids == over_ros.ids

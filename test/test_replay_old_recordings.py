@@ -13,10 +13,10 @@ from std_msgs.msg import Header, String
 from explainable_nav.cli import main
 from explainable_nav.navigation.domain import DomainConstants, find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages, words
 from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import LATCHED
-from explainable_nav.ros.context import context_data, context_msg
+from explainable_nav.ros.context import context_of, from_msg, to_msg
 from explainable_nav.ros.planning import Planning, check_settings
 from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlannerStatus
@@ -34,10 +34,10 @@ def _old_recording(path: Path) -> tuple[Path, str]:
     settings = check_settings({q: PARAMETERS[f"cost.{q}"] for q in ("travel_time", "collision", "intrusiveness")},
                               PARAMETERS["alternatives.order"], PARAMETERS["alternatives.time_limit"])
     solved = Planning(DomainConstants.load(None), settings).solve(nav, "lobby", "lab", plan_id=1)
-    context_json = convert.context_of(solved)
-    explanation = convert.solved_msg(solved, header=Header(frame_id="map"))
+    context_json = json.dumps(context_of(solved).to_json())  # the JSON form old recordings hold
+    explanation = messages.solved_msg(solved, header=Header(frame_id="map"))
     explanation.style = "paper"
-    explanation.text = convert.explanation_text(explanation, convert.parse_context(context_json), "paper")
+    explanation.text = words.explanation_text(explanation, context_of(solved), "paper")
     lab = nav.location("lab")
     request = {"plan_id": 1, "goal": [lab.x, lab.y], "start": "lobby", "patrol": [], "reason": "goal"}
     with McapRecorder(path) as rec:
@@ -45,7 +45,7 @@ def _old_recording(path: Path) -> tuple[Path, str]:
                    10, stamp_ns=T0)
         rec.record("/planner/requests", String(data=json.dumps(request)), 10, stamp_ns=T0 + 1)
         rec.record("/explainable_nav/context", String(data=context_json), LATCHED, stamp_ns=T0 + 2)
-        rec.record("/explainable_nav/plan", convert.solved_msg(solved), LATCHED, stamp_ns=T0 + 3)
+        rec.record("/explainable_nav/plan", messages.solved_msg(solved), LATCHED, stamp_ns=T0 + 3)
         rec.record("/explainable_nav/status", PlannerStatus(state=PlannerStatus.DONE, plan_id=1), LATCHED,
                    stamp_ns=T0 + 4)
         rec.record(replay.EXPLANATION_TOPIC, explanation, LATCHED, stamp_ns=T0 + SECOND)
@@ -68,6 +68,7 @@ def test_an_old_json_recording_is_printed_and_replanned_identically(tmp_path, ca
 def test_the_typed_context_carries_what_the_old_json_did(tmp_path):
     log, _ = _old_recording(tmp_path / "old.mcap")
     [(_, old)] = replay.ReplanInputs(replay.read_recording(log)).decoded("/explainable_nav/context")
-    data = context_data(old)  # the old String
-    assert context_data(context_msg(data)) == data  # ... and the typed message hold the same
-    assert len(data["locations"]) == len(load_map(find_config("maps/default_floor.yaml")).locations)
+    context = from_msg(old)  # the old String
+    assert from_msg(to_msg(context)) == context  # ... and the typed message hold the same
+    assert context.to_json() == json.loads(old.data)  # one JSON form: the old recordings' own
+    assert len(context.locations) == len(load_map(find_config("maps/default_floor.yaml")).locations)

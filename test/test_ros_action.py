@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert, names
+from explainable_nav.ros import messages, names
 from explainable_nav.ros.common import EVENTS
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.planning import Superseded
@@ -71,7 +71,7 @@ class Client:
         raise AssertionError(f"no {name} within {timeout} s")
 
     def send(self, x: float, y: float, **fields: Any) -> Any:
-        goal = ComputeExplainedPath.Goal(goal=convert.goal_pose(x, y))
+        goal = ComputeExplainedPath.Goal(goal=messages.goal_pose(x, y))
         for k, v in fields.items():
             setattr(goal, k, v)
         return self.action.send_goal_async(goal, feedback_callback=self.feedback.append)
@@ -105,7 +105,7 @@ def test_a_goal_returns_the_dense_path_its_leg_speeds_and_the_explanation(rclpy_
         assert (r.explanation.start, r.explanation.goal) == ("lobby", "lab")
         assert r.explanation.style == "paper" and r.explanation.text.strip()
         # the route recomputed from the plan's own steps, independently of the path
-        route = convert.route(r.explanation.solution)
+        route = messages.route(r.explanation.solution)
         assert route[0] == "lobby" and route[-1] == "lab"
         xy = [(p.pose.position.x, p.pose.position.y) for p in r.path.poses]
         assert xy[0] == pytest.approx(at("lobby")) and xy[-1] == pytest.approx(at("lab"))
@@ -125,7 +125,7 @@ def test_a_goal_returns_the_dense_path_its_leg_speeds_and_the_explanation(rclpy_
 
 @pytest.mark.parametrize("goal, fields, code, words", [
     ((80.0, 80.0), {}, Result.GOAL_OUTSIDE_MAP, "goal_pose: .* more than snap_tolerance"),
-    ("lab", {"use_start": True, "start": convert.goal_pose(80.0, 80.0)}, Result.START_OUTSIDE_MAP, "initialpose"),
+    ("lab", {"use_start": True, "start": messages.goal_pose(80.0, 80.0)}, Result.START_OUTSIDE_MAP, "initialpose"),
     ("lab", {"planner_id": "GridBased"}, Result.INVALID_REQUEST, "planner_id: 'GridBased'"),
     ("lab", {"style": "haiku"}, Result.INVALID_REQUEST, "style: 'haiku'"),
     ("lab", {"time_limit": -1.0}, Result.INVALID_REQUEST, "time_limit"),
@@ -149,7 +149,7 @@ def test_no_map_and_a_wrong_frame(rclpy_context):
         res = client.result(client.accepted(client.send(1.0, 1.0)))
         assert (res.status, res.result.error_code) == (GoalStatus.STATUS_ABORTED, Result.NO_MAP)
         assert res.result.error_msg.startswith("plan 1: no map yet: publish /map")
-        goal = ComputeExplainedPath.Goal(goal=convert.goal_pose(1.0, 1.0))
+        goal = ComputeExplainedPath.Goal(goal=messages.goal_pose(1.0, 1.0))
         goal.goal.header.frame_id = "odom"
         res = client.result(client.accepted(client.action.send_goal_async(goal)))
         assert res.result.error_code == Result.INVALID_REQUEST and "'odom'" in res.result.error_msg
@@ -203,7 +203,7 @@ def test_goal_pose_preempts_an_action_goal(rclpy_context):
         client.spin_until(started.is_set, 20, "the solve")
         node.planning.solve = node._real_solve
         client.spin_until(lambda: client.goal_pub.get_subscription_count(), 20, "the planner on goal_pose")
-        client.goal_pub.publish(convert.goal_pose(*at("server_room")))
+        client.goal_pub.publish(messages.goal_pose(*at("server_room")))
         res = client.result(handle, 20)
         assert (res.status, res.result.error_code) == (GoalStatus.STATUS_ABORTED, Result.PREEMPTED)
         assert "plan 1" in res.result.error_msg and "plan 2 replaced it" in res.result.error_msg

@@ -17,7 +17,7 @@ from explainable_nav.core.limits import limit
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.builder import max_steps
 from explainable_nav.navigation.domain import find_config
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import Prefer
@@ -47,7 +47,7 @@ def planner(rclpy_context):
 
 def _solve_goal(node: PlannerNode, loc: str):
     nav = node._navmap
-    node._on_goal(convert.goal_pose(nav.location(loc).x, nav.location(loc).y))
+    node._on_goal(messages.goal_pose(nav.location(loc).x, nav.location(loc).y))
     node._work()
     assert node._solved is not None, [s.message for s in node.statuses][-3:]
     return node._solved
@@ -179,7 +179,7 @@ def test_a_megabyte_frame_id_comes_back_cut_with_its_length(planner):
 
 
 def _pose_in(frame: str):
-    msg = convert.goal_pose(0.0, 0.0)
+    msg = messages.goal_pose(0.0, 0.0)
     msg.header.frame_id = frame
     return msg
 

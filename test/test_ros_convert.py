@@ -1,4 +1,4 @@
-"""Core results <-> ROS messages (ros/convert.py), without DDS."""
+"""Core results <-> ROS messages (ros/messages.py, ros/words.py, ros/context.py; markers: ros/convert.py), without DDS."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from explainable_nav.explain.facts import ExplanationFacts
 from explainable_nav.explain.verbalize import verbalize
 from explainable_nav.navigation.roadmap import Grid
 from explainable_nav.navigation.wording import NAV_WORDING
-from explainable_nav.ros import convert
+from explainable_nav.ros import convert, messages, words
 from explainable_nav_msgs.msg import Explanation, PolicyStep
 
 QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count", event="collision"),
@@ -56,7 +56,7 @@ def small_contrast() -> Contrast:
 
 def test_explanation_message_carries_the_contrast():
     c = small_contrast()
-    msg = convert.explanation_msg(c, start="A", goal="G", plan_id=7, position=POS.get)
+    msg = messages.explanation_msg(c, start="A", goal="G", plan_id=7, position=POS.get)
     assert msg.plan_id == 7 and msg.criterion == "total" and (msg.start, msg.goal) == ("A", "G")
     assert msg.text == "" and msg.style == ""
     alt = msg.alternatives[0]
@@ -84,24 +84,24 @@ def test_explanation_message_carries_the_contrast():
 @pytest.mark.parametrize("style", ["paper", "xplanning"])
 def test_facts_from_message_give_the_same_words_as_from_the_contrast(style):
     c = small_contrast()
-    msg = convert.explanation_msg(c, position=POS.get)
+    msg = messages.explanation_msg(c, position=POS.get)
     direct = verbalize(ExplanationFacts.from_contrast(c), style, wording=NAV_WORDING)
-    via_msg = verbalize(convert.facts_from_msg(msg, c.mdp.qas), style, wording=NAV_WORDING)
+    via_msg = verbalize(words.facts_from_msg(msg, c.mdp.qas), style, wording=NAV_WORDING)
     assert via_msg == direct
     assert "travel time" in direct
 
 
 def test_facts_from_message_rejects_unknown_skip_reason():
-    msg = convert.explanation_msg(small_contrast())
+    msg = messages.explanation_msg(small_contrast())
     msg.skipped[0].reason = "bored"
     with pytest.raises(ModelError, match="unknown reason 'bored'"):
-        convert.facts_from_msg(msg, QAS)
+        words.facts_from_msg(msg, QAS)
 
 
 def test_route_path_and_markers():
-    msg = convert.explanation_msg(small_contrast(), position=POS.get)
-    assert convert.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
-    assert convert.route(msg.solution) == ["A", "G"]
+    msg = messages.explanation_msg(small_contrast(), position=POS.get)
+    assert messages.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
+    assert messages.route(msg.solution) == ["A", "G"]
     path = convert.path_msg(msg.alternatives[0].plan, POS, msg.header)
     assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [POS[k] for k in "ABCG"]
     arr = convert.plan_markers(msg, POS)
@@ -126,42 +126,55 @@ def test_route_path_and_markers():
 
 def test_grid_round_trip_and_malformed_grid():
     g = Grid(np.array([[0, 100, -1], [0, 0, 50]], dtype=np.int8), 0.05, -1.0, 2.0)
-    m = convert.grid_msg(g)
-    back = convert.grid_from_msg(m)
+    m = messages.grid_msg(g)
+    back = messages.grid_from_msg(m)
     assert np.array_equal(back.data, g.data) and back.resolution == pytest.approx(0.05)
     assert (back.origin_x, back.origin_y, back.frame_id) == (-1.0, 2.0, "map")
     m.data = m.data[:-1]
     with pytest.raises(ModelError, match="^map: data has 5 cells"):
-        convert.grid_from_msg(m)
-    m = convert.grid_msg(g)
+        messages.grid_from_msg(m)
+    m = messages.grid_msg(g)
     m.info.origin.orientation.z, m.info.origin.orientation.w = math.sin(0.5), math.cos(0.5)
     with pytest.raises(ModelError, match="yaw"):
-        convert.grid_from_msg(m, "area_mask")
+        messages.grid_from_msg(m, "area_mask")
 
 
 def test_pose_checks_frame_and_finiteness():
     p = Pose()
     p.position.x, p.position.y = 1.5, -2.0
-    assert convert.pose_xy(p, "map") == (1.5, -2.0)
-    assert convert.pose_xy(p, "/map") == (1.5, -2.0)
+    assert messages.pose_xy(p, "map") == (1.5, -2.0)
+    assert messages.pose_xy(p, "/map") == (1.5, -2.0)
     with pytest.raises(FrameError, match="frame 'odom' is not 'map'"):
-        convert.pose_xy(p, "odom", name="goal_pose")
+        messages.pose_xy(p, "odom", name="goal_pose")
     p.position.x = float("nan")
     with pytest.raises(ModelError, match="not finite"):
-        convert.pose_xy(p, "map")
-    g = convert.goal_pose(1.0, 2.0)
+        messages.pose_xy(p, "map")
+    g = messages.goal_pose(1.0, 2.0)
     assert g.header.frame_id == "map" and g.pose.orientation.w == 1.0
 
 
-def test_context_round_trip():
-    text = convert.context_json(plan_id=3, qas=QAS, locations=[{"id": "A", "x": 0.0, "y": 1.0, "area": "public"}],
-                                corridors=[{"a": "A", "b": "B", "density": "dense"}],
-                                improvement={"collision": (0.01, 0.0), "travel_time": (0.0, 2.0)})
-    ctx = convert.parse_context(text)
-    assert ctx["qas"] == QAS
-    assert ctx["plan_id"] == 3
-    assert ctx["improvement"] == {"collision": [0.01, 0.0], "travel_time": [0.0, 2.0]}
-    assert ctx["locations"][0]["id"] == "A"
+def test_context_round_trip_through_the_message_and_json():
+    from explainable_nav.navigation.map import Area, Corridor, Density, Location
+    from explainable_nav.navigation.problem_context import ProblemContext
+    from explainable_nav.ros.context import from_msg, to_msg
+    from explainable_nav_msgs.msg import Context
+    from std_msgs.msg import String
+    import json
+
+    ctx = ProblemContext(plan_id=3, qas=QAS, fastest=0.7, per="patrol round", time_limit=None,
+                         locations=(Location("A", 0.0, 1.0, Area.PUBLIC), Location("B", 2.0, 1.0, Area.PRIVATE)),
+                         corridors=(Corridor("A", "B", 2.0, Density.DENSE),),
+                         improvement={"collision": (0.01, 0.0), "travel_time": (0.0, 2.0)}, regions={"B": "lab 3"})
+    wire = deserialize_message(serialize_message(to_msg(ctx)), Context)
+    assert from_msg(wire) == ctx
+    assert list(wire.location_regions) == ["", "lab 3"]
+    # an old recording's std_msgs/String holds the JSON form; it reads back the same
+    assert from_msg(String(data=json.dumps(ctx.to_json()))) == ctx
+    assert ProblemContext.from_json(json.loads(json.dumps(ctx.to_json()))).to_json() == ctx.to_json()
+    # no regions layer: no field on the wire, and the JSON of before the field
+    plain = ProblemContext(plan_id=1, qas=QAS)
+    assert list(to_msg(plain).location_regions) == [] and "regions" not in plain.to_json()
+    assert plain.same_as(ProblemContext(plan_id=9, qas=QAS)) and not plain.same_as(ctx)
 
 
 @pytest.mark.parametrize("proven, gap, wire", [(True, 0.0, 0.0), (False, 0.031, 0.031), (False, None, math.inf)])
@@ -170,7 +183,7 @@ def test_alternative_message_carries_its_gap(proven, gap, wire):
 
     c = small_contrast()
     alt = dataclasses.replace(c.alternatives[0], proven_optimal=proven, gap=gap)
-    msg = convert.explanation_msg(dataclasses.replace(c, alternatives=(alt,)))
+    msg = messages.explanation_msg(dataclasses.replace(c, alternatives=(alt,)))
     back = deserialize_message(serialize_message(msg), Explanation)
     assert back.alternatives[0].proven_optimal is proven
     assert back.alternatives[0].gap == wire
@@ -183,7 +196,7 @@ def test_an_unproven_alternative_reads_the_same_through_the_message(gap):
 
     c = small_contrast()
     c = dataclasses.replace(c, alternatives=(dataclasses.replace(c.alternatives[0], proven_optimal=False, gap=gap),))
-    msg = deserialize_message(serialize_message(convert.explanation_msg(c, position=POS.get)), Explanation)
+    msg = deserialize_message(serialize_message(messages.explanation_msg(c, position=POS.get)), Explanation)
     direct = verbalize(ExplanationFacts.from_contrast(c), "paper", wording=NAV_WORDING)
     assert "I stopped searching at my time limit" in direct
-    assert verbalize(convert.facts_from_msg(msg, c.mdp.qas), "paper", wording=NAV_WORDING) == direct
+    assert verbalize(words.facts_from_msg(msg, c.mdp.qas), "paper", wording=NAV_WORDING) == direct

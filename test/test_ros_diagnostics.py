@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.diagnostics import DIAGNOSTICS
 from explainable_nav.ros.planner_node import PlannerNode
 
@@ -54,13 +54,13 @@ def test_diagnostics_say_the_map_the_last_solve_and_the_last_error(rclpy_context
         assert values["map"] == str(FLOOR) and float(values["map age (s)"]) >= 0
         assert first.message == "map ready, no plan yet" and values["last solve time (s)"] == ""
         lab = load_map(FLOOR).location("lab")
-        planner._on_goal(convert.goal_pose(lab.x, lab.y))
+        planner._on_goal(messages.goal_pose(lab.x, lab.y))
         solved = next_status(lambda s: s.message.startswith("plan 1 solved"), 60)
         values = {v.key: v.value for v in solved.values}
         alternatives = planner._solved.contrast.alternatives  # recomputed from the plan the node kept
         assert values["proven optimal"] == str(all(a.proven_optimal for a in alternatives)).lower()
         assert float(values["last solve time (s)"]) == pytest.approx(planner._solved.seconds, abs=1e-3)
-        planner._on_goal(convert.goal_pose(500.0, 500.0))  # off the map
+        planner._on_goal(messages.goal_pose(500.0, 500.0))  # off the map
         failed = next_status(lambda s: s.level == DiagnosticStatus.ERROR, 60)
         assert "snap_tolerance" in failed.message and {v.key: v.value for v in failed.values}["last error"]
     finally:

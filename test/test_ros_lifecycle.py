@@ -19,7 +19,7 @@ from std_msgs.msg import String
 import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert, names
+from explainable_nav.ros import messages, names
 from explainable_nav.ros.common import EVENTS
 from explainable_nav.ros.explainer_node import TEXT_QOS, ExplainerNode
 from explainable_nav.ros.planner_node import PlannerNode
@@ -109,7 +109,7 @@ def test_every_transition_of_both_nodes_through_the_lifecycle_services(rclpy_con
             pub = m.node.create_publisher(PoseStamped, goal, EVENTS)
             m.count(lambda: pub.get_subscription_count(), 1, "the planner on goal_pose")
             lab = NAV.location("lab")
-            pub.publish(convert.goal_pose(lab.x, lab.y))
+            pub.publish(messages.goal_pose(lab.x, lab.y))
             first = m.spin_until(lambda: texts[:1], 60, "the plan's words")[0]
             for node in ("explainer", "planner"):
                 assert m.change(node, Transition.TRANSITION_DEACTIVATE) and m.state(node) == "inactive"

@@ -50,9 +50,9 @@ def test_odometry_as_the_pose_source_sets_the_next_start_and_checks_its_frame(rc
 
 
 def _goal(x: float, y: float):
-    from explainable_nav.ros import convert
+    from explainable_nav.ros import messages
 
-    return convert.goal_pose(x, y, frame_id="map")
+    return messages.goal_pose(x, y, frame_id="map")
 
 
 def test_a_bad_pose_type_is_refused_naming_the_parameter():

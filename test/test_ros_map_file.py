@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.map_server import write_map_yaml
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.planner_node import PlannerNode
 from test_ros_nodes_inprocess import closing
 
@@ -31,7 +31,7 @@ def test_map_file_map_server_yaml_equals_the_cli_and_the_map_topic(rclpy_context
         nav = from_file._navmap
     cli = load_map(path, RoadmapParams(spacing=0.5, robot_radius=0.2))
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params)) as over_ros:
-        over_ros._grid_callback("map", "map")(convert.grid_msg(floor()))
+        over_ros._grid_callback("map", "map")(messages.grid_msg(floor()))
         over_ros._work()
         topic = over_ros._navmap
     for other in (cli, topic):

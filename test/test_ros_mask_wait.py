@@ -7,7 +7,7 @@ import time
 
 from rclpy.parameter import Parameter
 
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from ros_graph import floor
@@ -27,18 +27,18 @@ def test_goal_waits_for_both_masks_and_the_roadmap_is_built_once_with_them(rclpy
         node._status_pub.publish = statuses.append
         real = node._rebuild
         monkeypatch.setattr(node, "_rebuild", lambda grids: builds.append(sorted(grids)) or real(grids))
-        node._grid_callback("map", "map")(convert.grid_msg(occ))
+        node._grid_callback("map", "map")(messages.grid_msg(occ))
         node._work()
-        node._on_goal(convert.goal_pose(8.0, 4.0))
+        node._on_goal(messages.goal_pose(8.0, 4.0))
         node._work()
         assert builds == [] and published == []  # the goal waits
         node._mask_wait_status()
         assert "area_mask" in statuses[-1].message and "density_mask" in statuses[-1].message
-        node._grid_callback("area_mask", "area_mask")(convert.grid_msg(area))
+        node._grid_callback("area_mask", "area_mask")(messages.grid_msg(area))
         node._work()
         node._mask_wait_status()
         assert builds == [] and "density_mask" in statuses[-1].message and "area_mask on" not in statuses[-1].message
-        node._grid_callback("density_mask", "density_mask")(convert.grid_msg(dens))
+        node._grid_callback("density_mask", "density_mask")(messages.grid_msg(dens))
         node._work()
         assert builds == [["area_mask", "density_mask", "map"]]
         assert [m.plan_id for m in published] == [1]
@@ -51,8 +51,8 @@ def test_the_wait_is_bounded_and_then_builds_without_the_mask(rclpy_context):
     with closing(planner(rclpy_context, 0.2)) as node:
         statuses = []
         node._status_pub.publish = statuses.append
-        node._grid_callback("map", "map")(convert.grid_msg(occ))
-        node._grid_callback("area_mask", "area_mask")(convert.grid_msg(area))
+        node._grid_callback("map", "map")(messages.grid_msg(occ))
+        node._grid_callback("area_mask", "area_mask")(messages.grid_msg(area))
         node._work()
         assert node._navmap is None
         time.sleep(0.25)
@@ -66,6 +66,6 @@ def test_the_wait_is_bounded_and_then_builds_without_the_mask(rclpy_context):
 def test_no_wait_by_default_builds_on_the_map_alone(rclpy_context):
     occ, _, _ = floor()
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])) as node:
-        node._grid_callback("map", "map")(convert.grid_msg(occ))
+        node._grid_callback("map", "map")(messages.grid_msg(occ))
         node._work()
         assert node._navmap is not None

@@ -7,13 +7,14 @@ The tests share one pair of node processes and run in file order (the last one s
 
 from __future__ import annotations
 
+import json
 import math
 
 import pytest
 import rclpy
 from rosbags.highlevel import AnyReader
 
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
 from ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node, tear_down
@@ -130,7 +131,7 @@ def test_bad_input_gives_error_status_and_the_nodes_keep_serving(graph, case):
     c = graph["client"]
     mark, paths = len(c.statuses), len(c.paths)
     if case == "malformed grid":
-        bad = convert.grid_msg(floor()[0])
+        bad = messages.grid_msg(floor()[0])
         bad.data = bad.data[:-3]
         c.publish_map(bad)
         expected = "map: data has 177 cells"
@@ -227,7 +228,7 @@ def test_stop_with_ctrl_c_and_read_every_recorded_topic(graph):
     goals = topics["/goal_pose"]
     assert math.isnan(goals[[i for i, g in enumerate(goals) if math.isnan(g.pose.position.x)][0]].pose.position.x)
     assert {g.header.frame_id for g in goals} == {"map", "odom"}
-    params = [convert.json.loads(m.data) for m in topics["/planner/parameter_changes"]]
+    params = [json.loads(m.data) for m in topics["/planner/parameter_changes"]]
     assert params[0]["initial"] and params[0]["parameters"]["cost.collision"] == 100.0
     assert [p["parameters"] for p in params[1:]] == [{"cost.collision": 0.0}, {"cost.collision": 100.0}]
     statuses = topics["/explainable_nav/status"]

@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 
@@ -38,7 +38,7 @@ def test_newer_goal_supersedes_the_running_solve(rclpy_context):
         published, statuses = [], []
         node._plan_pub.publish = published.append
         node._status_pub.publish = statuses.append
-        second = convert.goal_pose(nav.location("lab").x, nav.location("lab").y)
+        second = messages.goal_pose(nav.location("lab").x, nav.location("lab").y)
 
         def progress_then_new_goal(status):
             statuses.append(status)
@@ -47,7 +47,7 @@ def test_newer_goal_supersedes_the_running_solve(rclpy_context):
                 node._on_goal(second)  # arrives while plan 1 is being solved
 
         node._status_pub.publish = progress_then_new_goal
-        node._on_goal(convert.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
+        node._on_goal(messages.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
         node._work()  # solves plan 1 until it sees plan 2, then drops it
         assert published == []
         node._work()  # solves plan 2
@@ -60,7 +60,7 @@ def test_goal_before_any_map_is_an_error_and_the_node_keeps_going(rclpy_context)
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])) as node:
         statuses = []
         node._status_pub.publish = statuses.append
-        node._on_goal(convert.goal_pose(1.0, 1.0))
+        node._on_goal(messages.goal_pose(1.0, 1.0))
         node._work()
         [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
         assert err.message.startswith("no map yet: publish /map")
@@ -87,6 +87,7 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
 
     from explainable_nav.navigation.map import NavMap
     from explainable_nav.ros.explainer_node import ExplainerNode
+    from explainable_nav.ros.context import context_of, to_msg
     from explainable_nav.ros.planning import Planning
 
     with closing(ExplainerNode(context=rclpy_context)) as node:
@@ -96,16 +97,16 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
         assert node._problem is None
         nav: NavMap = load_map(find_config("maps/default_floor.yaml"))
         solved = Planning().solve(nav, "lobby", "lab", plan_id=1)
-        good = convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=1)
+        good = messages.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=1)
         node._on_plan(good)  # held until the context arrives
         assert texts == []
-        node._on_context(String(data=convert.context_of(solved)))
+        node._on_context(to_msg(context_of(solved)))
         assert len(texts) == 1 and texts[0].startswith("I'm planning to follow this policy (lobby")
-        bad = convert.explanation_msg(solved.contrast, plan_id=2)
+        bad = messages.explanation_msg(solved.contrast, plan_id=2)
         bad.solution.qa = bad.solution.qa[:1]  # values missing for two QAs
         node._on_plan(bad)
         assert len(texts) == 1 and node._latest.plan_id == 1
-        node._on_plan(convert.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=3))
+        node._on_plan(messages.explanation_msg(solved.contrast, start="lobby", goal="lab", plan_id=3))
         assert len(texts) == 2 and node._latest.plan_id == 3
 
 
@@ -122,7 +123,7 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
         node._grids.update(map=occ, area_mask=area, density_mask=dens)
         node._roadmap_dirty = True
         node._work()  # the first roadmap: no goal yet, nothing to re-plan
-        node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
+        node._on_goal(messages.goal_pose(*GOAL, frame_id="map"))
         node._work()
         assert node._requests.peek() is None and done[-1].plan_id == 1
         node._roadmap_dirty = True  # the same map again: the roadmap does not differ, nothing is re-planned
@@ -137,7 +138,7 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
         rebuild = node._rebuild
 
         def goal_meanwhile(grids):  # a goal arrives while the roadmap is being rebuilt
-            node._on_goal(convert.goal_pose(4.0, 4.0, frame_id="map"))
+            node._on_goal(messages.goal_pose(4.0, 4.0, frame_id="map"))
             return rebuild(grids)
         node._rebuild = goal_meanwhile
         node._roadmap_dirty = True
@@ -191,7 +192,7 @@ def _on_the_floor(node: PlannerNode) -> None:
     occ, area, dens = floor()
     for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
                           ("density_mask", "/explainable_nav/density_mask", dens)):
-        node._grid_callback(key, topic)(convert.grid_msg(g))
+        node._grid_callback(key, topic)(messages.grid_msg(g))
     node._work()
 
 
@@ -226,7 +227,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         planner._status_pub.publish = statuses.append
         explainer._text_pub.publish = lambda m: texts.append(m.data)
         _on_the_floor(planner)
-        planner._on_goal(convert.goal_pose(*GOAL))
+        planner._on_goal(messages.goal_pose(*GOAL))
         planner._work()
         announced = planner._solved
         assert announced.contrast.solution and "(4, 4)" not in route_locations(announced.problem,
@@ -277,7 +278,7 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
         assert node._requests.peek() is None and node._start.where == (4.0, 4.0)
         node.set_parameters([Parameter("start", value="0,0")])
         node._work()
-        node._on_goal(convert.goal_pose(*GOAL))
+        node._on_goal(messages.goal_pose(*GOAL))
         node._on_pose(_amcl(4.0, 4.0))  # the goal is not solved yet: its route is not announced
         assert node._requests.peek().why is ReplanReason.GOAL
         node._work()
@@ -294,7 +295,7 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
         node._on_pose(_amcl(8.0, 0.1))  # arrived at the goal: the mission is done
         node._on_pose(_amcl(0.0, 0.0))  # then driven away by hand: not a reason to go back
         assert node._requests.peek() is None
-        node._on_goal(convert.goal_pose(8.0, 4.0))  # a new goal: its route counts again
+        node._on_goal(messages.goal_pose(8.0, 4.0))  # a new goal: its route counts again
         node._work()
         node._on_pose(_amcl(0.0, 4.0))  # its route: from (0, 0) along the lower corridor and up
         assert node._requests.peek() is not None and node._requests.peek().why is ReplanReason.POSE
@@ -313,7 +314,7 @@ def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rc
         statuses = []
         node._publish = lambda pub, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
         _on_the_floor(node)
-        node._on_goal(convert.goal_pose(*GOAL))
+        node._on_goal(messages.goal_pose(*GOAL))
         node._work()
         for _ in range(3):
             node._on_pose(_amcl(*ISLAND))

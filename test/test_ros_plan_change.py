@@ -17,7 +17,7 @@ from rclpy.parameter import Parameter
 from visualization_msgs.msg import MarkerArray
 
 from explainable_nav.navigation.roadmap import Grid
-from explainable_nav.ros import convert, names
+from explainable_nav.ros import messages, names
 from explainable_nav.ros.recording import replay
 from explainable_nav.ros.common import (CHANGE_EXPLANATION_TOPIC, MARKERS_TOPIC, PLAN_CHANGE_TOPIC, Recording)
 from explainable_nav.ros.explainer_node import ExplainerNode
@@ -73,15 +73,15 @@ def test_in_process_a_mask_change_is_explained_recorded_and_replanned(rclpy_cont
         occ, area, clear, dense = grids()
         for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
                               ("density_mask", "/explainable_nav/density_mask", clear)):
-            planner._grid_callback(key, topic)(convert.grid_msg(g))
+            planner._grid_callback(key, topic)(messages.grid_msg(g))
         planner._work()
-        planner._on_goal(convert.goal_pose(*GOAL))
+        planner._on_goal(messages.goal_pose(*GOAL))
         planner._work()
         assert not changes  # a new goal is explained as a plan, not as a change
-        planner._grid_callback("density_mask", "/explainable_nav/density_mask")(convert.grid_msg(clear))
+        planner._grid_callback("density_mask", "/explainable_nav/density_mask")(messages.grid_msg(clear))
         planner._work()
         assert not changes  # the same mask again: the roadmap did not change, no re-plan
-        planner._grid_callback("density_mask", "/explainable_nav/density_mask")(convert.grid_msg(dense))
+        planner._grid_callback("density_mask", "/explainable_nav/density_mask")(messages.grid_msg(dense))
         planner._work()
         [change] = changes
         check_change(change)
@@ -117,7 +117,7 @@ def test_over_dds_a_mask_change_on_a_goal_in_flight_gives_the_change_explanation
         first = client.first_plan(GOAL, (occ, area, clear))
         assert qa(first.solution)["travel_time"] == pytest.approx(8 / FAST)  # full speed on the clear corridor
         mark = len(client.statuses)
-        client.grid_pubs[names.DENSITY_MASK].publish(convert.grid_msg(dense))
+        client.grid_pubs[names.DENSITY_MASK].publish(messages.grid_msg(dense))
         client.wait_roadmap(mark)
         change = client.spin_until(lambda: next((c for c in changes if c.text), None), 60, "the change explanation")
         check_change(change)

@@ -19,7 +19,7 @@ from std_msgs.msg import String
 import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert, names
+from explainable_nav.ros import messages, names
 from explainable_nav.ros.explainer_node import ExplainerNode
 from explainable_nav.ros.planner_node import PlannerNode
 
@@ -50,7 +50,7 @@ def spinning(context: Any, *nodes: Any) -> Iterator[Callable[[Callable[[], Any],
 def _pose(x: float, y: float) -> PoseWithCovarianceStamped:
     msg = PoseWithCovarianceStamped()
     msg.header.frame_id = "map"
-    msg.pose.pose = convert.goal_pose(x, y).pose
+    msg.pose.pose = messages.goal_pose(x, y).pose
     return msg
 
 
@@ -95,7 +95,7 @@ def test_a_late_joiner_gets_the_replans_words_and_then_its_change(rclpy_context)
     try:
         with spinning(rclpy_context, planner, explainer) as wait_for:
             lab = NAV.location("lab")
-            planner._on_goal(convert.goal_pose(lab.x, lab.y))
+            planner._on_goal(messages.goal_pose(lab.x, lab.y))
             wait_for(lambda: explainer._latest is not None, 60, "the first plan's explanation")
             first = explainer._latest.plan_id
             # cheap collisions: the same goal re-planned to another route, with why it changed

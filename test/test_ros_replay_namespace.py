@@ -21,7 +21,7 @@ from std_msgs.msg import String
 
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.common import EVENTS
 from explainable_nav.ros.recording.recorder import McapRecorder
 
@@ -73,10 +73,10 @@ def test_the_readme_bringup_in_a_namespace_records_and_replan_reproduces_it(tmp_
         lobby, lab = nav.location("lobby"), nav.location("lab")
         msg = PoseWithCovarianceStamped()
         msg.header.frame_id = "map"
-        msg.pose.pose = convert.goal_pose(lobby.x, lobby.y).pose
+        msg.pose.pose = messages.goal_pose(lobby.x, lobby.y).pose
         start.publish(msg)
         time.sleep(0.5)  # the start before the goal: two topics, no order between them
-        goal.publish(convert.goal_pose(lab.x, lab.y))
+        goal.publish(messages.goal_pose(lab.x, lab.y))
         spin_until(lambda: texts, 60, "explanation")
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)

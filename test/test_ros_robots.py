@@ -19,7 +19,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.ros import convert, names
+from explainable_nav.ros import messages, names
 from explainable_nav.ros.common import LATCHED
 from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute
@@ -171,7 +171,7 @@ def test_a_new_map_replans_the_active_goal_and_an_unreachable_goal_clears_the_pa
     assert qa(before.solution)["travel_time"] == pytest.approx(8 / 0.35)  # the dense lower corridor
     occ = floor()[0]
     lower_blocked = blocked(occ, slice(0, 2), slice(6, 8))
-    r1.publish_map(convert.grid_msg(lower_blocked, r1.node.get_clock().now().to_msg()))
+    r1.publish_map(messages.grid_msg(lower_blocked, r1.node.get_clock().now().to_msg()))
     after = r1.next_explanation(before.plan_id)
     assert (after.start, after.goal) == ("(0, 0)", "(8, 0)")
     route = [s.location for s in after.solution.policy]
@@ -189,7 +189,7 @@ def test_a_new_map_replans_the_active_goal_and_an_unreachable_goal_clears_the_pa
               "the new path's markers")  # the explainer sends them in pairs
     n_paths, n_markers = len(seen[("/robot1", "path")]), len(seen[("/robot1", "markers")])
     both_blocked = blocked(lower_blocked, slice(8, 10), slice(6, 8))
-    r1.publish_map(convert.grid_msg(both_blocked, r1.node.get_clock().now().to_msg()))
+    r1.publish_map(messages.grid_msg(both_blocked, r1.node.get_clock().now().to_msg()))
     err = r1.next_error(mark)
     assert "goal (8.00, 0.00) on the new roadmap" in err.message and "is not reachable" in err.message
     cleared = _spin_all(robots, lambda: len(seen[("/robot1", "path")]) > n_paths and seen[("/robot1", "path")][-1],
@@ -203,7 +203,7 @@ def test_a_new_map_replans_the_active_goal_and_an_unreachable_goal_clears_the_pa
     stale = r1.call(r1.explain, Explain.Request(why_not_qa="travel_time", why_not_amount=1.0))
     assert not stale.success and "no plan yet" in stale.message
     # the map opens again: the goal is re-planned
-    r1.publish_map(convert.grid_msg(occ, r1.node.get_clock().now().to_msg()))
+    r1.publish_map(messages.grid_msg(occ, r1.node.get_clock().now().to_msg()))
     back = r1.next_explanation(after.plan_id)
     assert qa(back.solution)["travel_time"] == pytest.approx(8 / 0.35)
 

@@ -29,7 +29,7 @@ from explainable_nav.errors import ModelError
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES, range_error
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
@@ -84,7 +84,7 @@ def _still_serving(graph) -> None:
 def test_a_map_of_resolution_1e30_is_an_error_status_and_the_planner_lives(graph):
     c = graph["client"]
     mark = len(c.statuses)
-    c.publish_map(convert.grid_msg(Grid(np.zeros((10, 10), dtype=np.int8), 1e30)))
+    c.publish_map(messages.grid_msg(Grid(np.zeros((10, 10), dtype=np.int8), 1e30)))
     err = c.next_error(mark)
     assert err.message.startswith("roadmap: ") or "resolution" in err.message
     c.publish_floor(floor())  # the good map again
@@ -272,14 +272,14 @@ def test_a_goal_replacing_an_unpublished_plan_says_so(rclpy_context):
         statuses = []
         node._status_pub.publish = statuses.append
         for loc in ("server_room", "lab", "lab"):  # three goals before the solver runs once
-            node._on_goal(convert.goal_pose(nav.location(loc).x, nav.location(loc).y))
+            node._on_goal(messages.goal_pose(nav.location(loc).x, nav.location(loc).y))
         received = [s.message for s in statuses if s.message.startswith("received")]
         assert "supersedes" not in received[0]
         assert received[1].endswith("; supersedes plan 1 (not published)")
         assert received[2].endswith("; supersedes plan 2 (not published)")
         node._work()
         assert [s.plan_id for s in statuses if s.state == PlannerStatus.DONE] == [3]
-        node._on_goal(convert.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
+        node._on_goal(messages.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
         last = [s.message for s in statuses if s.message.startswith("received")][-1]
         assert "supersedes" not in last  # plan 3 was published: nothing replaced
     finally:

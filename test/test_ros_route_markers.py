@@ -10,7 +10,7 @@ import math
 
 from visualization_msgs.msg import Marker
 
-from explainable_nav.ros import convert
+from explainable_nav.ros import convert, messages
 from test_ros_convert import POS, small_contrast
 
 
@@ -21,7 +21,7 @@ def _on_segment(p, a, b, tol=1e-9) -> bool:
 
 
 def test_alternatives_are_dashed_labelled_and_the_ends_marked():
-    msg = convert.explanation_msg(small_contrast(), start="A", goal="G", position=POS.get)
+    msg = messages.explanation_msg(small_contrast(), start="A", goal="G", position=POS.get)
     out = convert.route_markers(msg, POS, base_width=0.05)
     by = {}
     for m in out:

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import rclpy
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -27,8 +28,8 @@ from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.roadmap import rasterize
-from explainable_nav.ros import convert
 from explainable_nav.ros.common import EVENTS, LATCHED, STATUS_TOPIC, TEXT_TOPIC, Recording, stop
+from explainable_nav.ros.messages import goal_pose, grid_msg
 from explainable_nav_msgs.msg import PlannerStatus
 
 
@@ -64,11 +65,11 @@ class Environment(Node):
             stamp = self.get_clock().now().to_msg()
             for topic, grid in (("/map", occ), ("/explainable_nav/area_mask", area),
                                 ("/explainable_nav/density_mask", dens)):
-                pub = self.create_publisher(convert.OccupancyGrid, topic, LATCHED)
-                pub.publish(convert.grid_msg(grid, stamp))
+                pub = self.create_publisher(OccupancyGrid, topic, LATCHED)
+                pub.publish(grid_msg(grid, stamp))
                 setattr(self, f"_pub{topic.replace('/', '_')}", pub)  # keep the latched publisher alive
         self.initialpose = self.create_publisher(PoseWithCovarianceStamped, "/initialpose", EVENTS)
-        self.goal = self.create_publisher(convert.PoseStamped, "/goal_pose", EVENTS)
+        self.goal = self.create_publisher(PoseStamped, "/goal_pose", EVENTS)
         self.create_subscription(String, TEXT_TOPIC, self._on_text, LATCHED)
         self.create_subscription(PlannerStatus, STATUS_TOPIC, self._on_status, LATCHED)
         self.goal_id = 0
@@ -97,7 +98,7 @@ class Environment(Node):
 
     def send_goal(self, xy: tuple[float, float]) -> None:
         self.goal_id += 1
-        self.goal.publish(convert.goal_pose(*xy, stamp=self.get_clock().now().to_msg()))
+        self.goal.publish(goal_pose(*xy, stamp=self.get_clock().now().to_msg()))
 
 
 def run_demo(mission_path: str | Path | None = None, source: str = "file", style: str = "paper",

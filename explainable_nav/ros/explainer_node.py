@@ -34,17 +34,20 @@ from explainable_nav.core.limits import clip
 from explainable_nav.core.model import ModelError
 from explainable_nav.errors import OptionError, ServiceUnavailable
 from explainable_nav.explain.verbalize import STYLES
+from explainable_nav.navigation.problem_context import ProblemContext
 from explainable_nav.ros import convert, names
 from explainable_nav.ros.common import LATCHED, Recording, failure_reason, run_main
-from explainable_nav.ros.context import context_data
+from explainable_nav.ros.context import from_msg
 from explainable_nav.ros.guard import guarded, guarded_service
 from explainable_nav.ros.lifecycle import ManagedNode
+from explainable_nav.ros.outputs import Outputs, explanation_markers
 from explainable_nav.ros.param_table import PARAMETERS
 from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.path import route_msgs
 from explainable_nav.ros.plan_change import change_markers, change_text
 from explainable_nav.ros.prefer import PreferService
 from explainable_nav.ros.services import SERVICE_QOS, call, query_group
+from explainable_nav.ros.words import explanation_text
 from explainable_nav_msgs.msg import Context, Explanation, LegSpeeds, PlanChange, PlannerStatus, PreferenceAnswer, PreferenceQuery
 from explainable_nav_msgs.srv import CheckPreference, Explain
 
@@ -71,7 +74,7 @@ class ExplainerNode(ManagedNode):
         self.recording = Recording(None)  # nothing is recorded until configured
         self._record_inputs = record_inputs
         self._lock = threading.Lock()
-        self._query_id = 0
+        self.outputs = Outputs(self)  # the door PreferService publishes through too
         self._forget()
         self.add_pre_set_parameters_callback(report_out_of_range(self.get_logger().error))
         self.add_on_set_parameters_callback(self._validate)
@@ -80,7 +83,7 @@ class ExplainerNode(ManagedNode):
     def _forget(self) -> None:
         """The state a configure starts from (and a cleanup returns to)."""
         # the planner's problem context (not _context: that is rclpy's Node.context)
-        self._problem: dict[str, Any] | None = None
+        self._problem: ProblemContext | None = None
         self._pending: Explanation | None = None
         self._latest: Explanation | None = None
         self._changes: dict[int, PlanChange] = {}  # re-plan contrasts by new plan id, said after that plan's words
@@ -143,7 +146,7 @@ class ExplainerNode(ManagedNode):
         self.serve(self.create_service(CheckPreference, names.CHECK_PREFERENCE_SERVICE,
                                        guarded_service(warn, "check_preference", self._on_check_preference, alive),
                                        qos_profile=SERVICE_QOS, callback_group=query_group()))
-        self._prefer = self.serve(PreferService(self, planner, group, self._call))
+        self._prefer = self.serve(PreferService(self, planner, group, self._call, self.outputs))
         self.announce(
             f"active: explaining the plans of {self.resolve_topic_name(names.PLAN)} in style "
             f"'{self._p('style')}' on {self.resolve_topic_name(names.TEXT)}, {self.resolve_topic_name(names.PATH)}, "
@@ -174,7 +177,7 @@ class ExplainerNode(ManagedNode):
         if self._record_inputs:
             self.recording.record(self._context_sub.topic_name, msg, LATCHED)
         try:
-            context = convert.parse_context(context_data(msg))
+            context = from_msg(msg)
         except Exception as exc:  # noqa: BLE001 - a bad message is one log line; the node keeps serving
             self.get_logger().error(f"context: not a planner context ({type(exc).__name__}: {exc}); ignored")
             return
@@ -207,7 +210,7 @@ class ExplainerNode(ManagedNode):
         with self._lock:
             # No context yet, or the last one is of the other criterion (a patrol's plan overtook its
             # new context, which comes on another topic): the fitting context is on its way.
-            if self._problem is None or (msg.criterion == "average") != bool(self._problem.get("per")):
+            if self._problem is None or (msg.criterion == "average") != bool(self._problem.per):
                 self._pending = msg
                 return
         self._explain_and_publish(msg)
@@ -228,7 +231,7 @@ class ExplainerNode(ManagedNode):
             ctx = self._problem
         if ctx is None:
             raise ServiceUnavailable("no problem context from the planner yet; is the planner running?")
-        return convert.explanation_text(msg, ctx, style)
+        return explanation_text(msg, ctx, style)
 
     def _explain_and_publish(self, msg: Explanation) -> None:
         with self._lock:
@@ -245,7 +248,7 @@ class ExplainerNode(ManagedNode):
             return
         with self._lock:
             self._latest = out
-            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
+            positions = self._problem.positions
         self._publish(self._explanation_pub, out, LATCHED)
         self._publish(self._text_pub, String(data=out.text), TEXT_QOS)
         header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
@@ -262,20 +265,10 @@ class ExplainerNode(ManagedNode):
             self._say_change(change, markers=False)
 
     def _publish_markers(self, out: Explanation, change: PlanChange | None) -> None:
-        """The plans and area kinds; with a change of plan, the old route greyed and the corridors
-        that changed on it highlighted (one array: the plan markers start with DELETEALL)."""
         with self._lock:
-            positions = {loc["id"]: (loc["x"], loc["y"]) for loc in self._problem.get("locations", ())}
-            locations = self._problem.get("locations", ())
-        header = Header(frame_id=out.header.frame_id or "map", stamp=out.header.stamp)
-        width = float(self._p("markers.line_width"))
-        markers = convert.plan_markers(out, positions, width)
-        markers.markers += convert.route_markers(out, positions, width)
-        if len(locations) <= convert.MAX_MARKED_LOCATIONS:  # a lattice's areas show in its mask's Map display
-            markers.markers += convert.area_markers(locations, header, float(self._p("markers.location_size")))
-        if change is not None and not change.same_plan:
-            markers.markers += change_markers(change, width, lambda: header).markers
-        self._publish(self._markers_pub, markers, LATCHED)
+            context = self._problem
+        self._publish(self._markers_pub, explanation_markers(out, context, change, float(self._p("markers.line_width")),
+                                                             float(self._p("markers.location_size"))), LATCHED)
 
     def _say_change(self, msg: PlanChange, markers: bool = True) -> None:
         """Why the plan changed, after the new plan's own explanation; nothing when it stayed the same."""
@@ -306,8 +299,7 @@ class ExplainerNode(ManagedNode):
             self._publish_markers(latest, msg)
 
     def _publish(self, pub: Any, msg: Any, qos: Any) -> None:
-        pub.publish(msg)
-        self.recording.record(pub.topic_name, msg, qos)  # resolved: the namespace is in the recording
+        self.outputs.publish(pub, msg, qos)
 
     # --- services --------------------------------------------------------------------------------
     def _call(self, client: Any, request: Any) -> Any:
@@ -341,16 +333,10 @@ class ExplainerNode(ManagedNode):
             self.get_logger().warning(f"explain: {response.message}")
         return response
 
-    def _next_query_id(self) -> int:
-        """The id that pairs a recorded request with its answer (CheckPreference and Prefer)."""
-        with self._lock:
-            self._query_id += 1
-            return self._query_id
-
     def _on_check_preference(self, request: Any, response: Any) -> Any:
-        query_id = self._next_query_id()
+        query_id = self.outputs.next_query_id()
         self._publish(self._preference_requests_pub, PreferenceQuery(
-            header=self._stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
+            header=self.outputs.stamp(), query_id=query_id, qa_names=list(request.qa_names), weights=list(request.weights),
             profile_file=request.profile_file), 10)
         try:
             answer = self._call(self._check, request)
@@ -360,14 +346,11 @@ class ExplainerNode(ManagedNode):
             response.success, response.message = False, failure_reason(exc)
             self.get_logger().warning(f"check_preference: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
-        record = PreferenceAnswer(header=self._stamp(), query_id=query_id)
+        record = PreferenceAnswer(header=self.outputs.stamp(), query_id=query_id)
         for field in ("success", "message", "aligned", "score", "best", "robot", "gain"):
             setattr(record, field, getattr(response, field))
         self._publish(self._preference_answers_pub, record, 10)
         return response
-
-    def _stamp(self) -> Header:
-        return Header(stamp=self.get_clock().now().to_msg())
 
     def close(self) -> None:
         self.recording.close()

@@ -139,6 +139,10 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         Param('roadmap.density_values', 'int[]', list(DEFAULT_DENSITY_VALUES.values()),
               'Density mask value (0..100) of each density; a cell takes the nearest; -1: the first',
               replans=True),
+        Param('regions_file', 'string', '',
+              'Regions file (named polygons or a label mask, docs/regions.md): routes on a lattice told by the regions '
+              'they pass; empty: none',
+              read_only=True),
         Param('domain_file', 'string', '',
               'Domain constants YAML (speeds, collision probabilities, penalties); empty: the embedded '
               'config/domain.yaml',

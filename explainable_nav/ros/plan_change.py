@@ -16,9 +16,10 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from explainable_nav.core.model import QA
+from explainable_nav.navigation.problem_context import ProblemContext
 from explainable_nav.explain.change import ChangedElement, ChangeFacts
 from explainable_nav.navigation.map import NavMap
-from explainable_nav.ros.convert import qa_value_msg
+from explainable_nav.ros.messages import qa_value_msg
 from explainable_nav_msgs import msg as xmsg
 
 if TYPE_CHECKING:
@@ -85,12 +86,12 @@ def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: 
                        off_route=bool(msg.off_route))
 
 
-def change_text(msg: "xmsg.PlanChange", context: Mapping[str, Any], style: str = "paper") -> str:
+def change_text(msg: "xmsg.PlanChange", context: ProblemContext, style: str = "paper") -> str:
     """The words of a re-plan; empty when the plan stayed the same."""
     from explainable_nav.explain.verbalize import verbalize_change
     from explainable_nav.navigation.wording import NAV_WORDING
 
-    facts = facts_from_change_msg(msg, context["qas"], context.get("tolerance", 1e-6))
+    facts = facts_from_change_msg(msg, context.qas, context.tolerance)
     return verbalize_change(facts, style, wording=NAV_WORDING)
 
 

@@ -49,11 +49,12 @@ from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.mission import load_profile
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import QA_NAMES
+from explainable_nav.navigation.regions import load_regions
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
 from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Whereabouts, same_map
-from explainable_nav.ros import convert, localisation, names, prefer
+from explainable_nav.ros import localisation, messages, names, prefer
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, failure_reason, run_main
-from explainable_nav.ros.context import context_msg
+from explainable_nav.ros.context import context_of, to_msg
 from explainable_nav.ros.diagnostics import DIAGNOSTICS, Health, status_of
 from explainable_nav.ros.guard import MESSAGE_LIMIT, guarded, guarded_service
 from explainable_nav.ros.lifecycle import ManagedNode
@@ -71,6 +72,7 @@ from explainable_nav.ros.profile_access import ProfileAccess, packaged_profile_d
 from explainable_nav.ros.requests import (DONE, FAILED, INVALID_REQUEST, PREEMPTED, UNKNOWN, Outcome, Requests,
                                           failing_as, kind_of)
 from explainable_nav.ros.services import SERVICE_QOS, query_group
+from explainable_nav.ros.words import explanation_text
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain, Prefer
 
@@ -141,6 +143,7 @@ class PlannerNode(ManagedNode):
     def _configure(self) -> None:
         self._forget()
         constants = DomainConstants.load(self._p("domain_file") or None)
+        self._regions = load_regions(self._p("regions_file"), "regions_file") if self._p("regions_file") else None
         self._profiles = ProfileAccess(packaged_profile_dirs() + self._profile_dirs, self._p("profile_max_bytes"))
         self.planning = Planning(constants, self._settings_from_params())
         if self._p("map_file"):
@@ -154,9 +157,9 @@ class PlannerNode(ManagedNode):
         self._io = ReentrantCallbackGroup()
         self._solver = MutuallyExclusiveCallbackGroup()
         self._status_pub = self.create_publisher(PlannerStatus, names.STATUS, LATCHED)
-        self._plan_pub = self.create_publisher(convert.xmsg.Explanation, names.PLAN, LATCHED)
-        self._change_pub = self.create_publisher(convert.xmsg.PlanChange, names.PLAN_CHANGE, LATCHED)
-        self._context_pub = self.create_publisher(convert.xmsg.Context, names.CONTEXT, LATCHED)
+        self._plan_pub = self.create_publisher(messages.xmsg.Explanation, names.PLAN, LATCHED)
+        self._change_pub = self.create_publisher(messages.xmsg.PlanChange, names.PLAN_CHANGE, LATCHED)
+        self._context_pub = self.create_publisher(messages.xmsg.Context, names.CONTEXT, LATCHED)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         self._wake = self.create_guard_condition(self._guard(self._work, "planning"), callback_group=self._solver)
         # Made here, served only while active (Nav2's planner server does the same): goals sent
@@ -344,7 +347,7 @@ class PlannerNode(ManagedNode):
         def callback(msg: OccupancyGrid) -> None:
             self.recording.record(topic, msg, LATCHED)
             try:
-                grid = convert.grid_from_msg(msg, name=key)
+                grid = messages.grid_from_msg(msg, name=key)
                 if grid.frame_id.lstrip("/") != self._p("frame_id"):
                     raise FrameError(f"{key}: frame '{clip(grid.frame_id)}' is not '{self._p('frame_id')}'; "
                                      f"publish the grid in the '{self._p('frame_id')}' frame")
@@ -402,7 +405,7 @@ class PlannerNode(ManagedNode):
     def _on_goal(self, msg: PoseStamped) -> None:
         self.recording.record(self._topic("goal_topic"), msg, EVENTS)
         try:
-            xy = convert.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
+            xy = messages.pose_xy(msg.pose, msg.header.frame_id, self._p("frame_id"), "goal_pose")
         except InputError as exc:
             self._error(str(exc))
             return
@@ -437,8 +440,8 @@ class PlannerNode(ManagedNode):
         frame = self._p("frame_id")
         with failing_as(INVALID_REQUEST):
             check_action_goal(goal)
-            xy = convert.pose_xy(goal.goal.pose, goal.goal.header.frame_id, frame, "goal")
-            start = convert.pose_xy(goal.start.pose, goal.start.header.frame_id, frame, "start") \
+            xy = messages.pose_xy(goal.goal.pose, goal.goal.header.frame_id, frame, "goal")
+            start = messages.pose_xy(goal.start.pose, goal.start.header.frame_id, frame, "start") \
                 if goal.use_start else None
         return self._accept_goal(xy, start, on_end, on_progress).plan_id
 
@@ -450,17 +453,16 @@ class PlannerNode(ManagedNode):
         result.path, result.speeds = route_msgs(msg.solution, positions_of(solved.navmap), header, msg.plan_id,
                                                 float(self._p("path_resolution")))
         if goal.style:
-            context = convert.parse_context(json.loads(convert.context_of(solved, self._p("frame_id"),
-                                                                          lattice=not self._p("map_file"))))
+            context = self._problem_context(solved)
             msg = copy.copy(msg)
-            msg.style, msg.text = goal.style, convert.explanation_text(msg, context, goal.style)
+            msg.style, msg.text = goal.style, explanation_text(msg, context, goal.style)
         result.explanation = msg
 
     def _on_initialpose(self, msg: PoseWithCovarianceStamped) -> None:
         topic = self._topic("initialpose_topic")
         self.recording.record(topic, msg, EVENTS)
         try:
-            xy = convert.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
+            xy = messages.pose_xy(msg.pose.pose, msg.header.frame_id, self._p("frame_id"), "initialpose")
             with self._lock:
                 snapper = self._snapper
             if snapper is not None:  # refuse a start off the roadmap now, not at the next goal
@@ -480,7 +482,7 @@ class PlannerNode(ManagedNode):
             return
         topic = self._topic("pose_topic")
         try:
-            xy = convert.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
+            xy = messages.pose_xy(*localisation.pose_of(msg), self._p("frame_id"), topic.lstrip("/"))
             with self._lock:
                 snapper = self._snapper
             localisation.on_roadmap(snapper, xy, float(self._p("snap_tolerance")), topic)  # the start stays
@@ -717,17 +719,19 @@ class PlannerNode(ManagedNode):
     def _explanation(self, solved: Solved, contrast: Contrast) -> Any:
         position = self._position(solved.navmap)
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
-        return convert.solved_msg(solved, contrast, header=header, position=position)
+        return messages.solved_msg(solved, contrast, header=header, position=position)
+
+    def _problem_context(self, solved: Solved) -> Any:
+        return context_of(solved, self._p("frame_id"), lattice=not self._p("map_file"), regions=self._regions)
 
     def _publish_context(self, solved: Solved) -> None:
         """Publish the context when it differs from the last one (it changes with the map or settings)."""
-        data = json.loads(convert.context_of(solved, self._p("frame_id"), lattice=not self._p("map_file")))
-        key = {k: v for k, v in data.items() if k != "plan_id"}
-        if key == self._context_key:
+        context = self._problem_context(solved)
+        if context.same_as(self._context_key):
             return
         header = Header(frame_id=self._p("frame_id"), stamp=self.get_clock().now().to_msg())
-        self._publish(self._context_pub, context_msg(data, header), LATCHED)
-        self._context_key = key
+        self._publish(self._context_pub, to_msg(context, header), LATCHED)
+        self._context_key = context
         # The plan that follows needs this context: let it reach the subscribers first.
         self._context_pub.wait_for_all_acked(Duration(seconds=2.0))
 
@@ -764,8 +768,8 @@ class PlannerNode(ManagedNode):
             response.aligned = bool(check.aligned)
             response.score = float(user.cost(check.robot))
             response.gain = max(0.0, float(check.gain["cost"]))
-            response.best = convert.plan_msg(user.mdp, check.best, position, user.values, user.cost)
-            response.robot = convert.plan_msg(user.mdp, check.robot, position, user.values, user.cost)
+            response.best = messages.plan_msg(user.mdp, check.best, position, user.values, user.cost)
+            response.robot = messages.plan_msg(user.mdp, check.robot, position, user.values, user.cost)
             response.success = True
             response.message = (f"{'aligned' if check.aligned else 'not aligned'}: best cost / robot plan's cost "
                                 f"= {check.score:.6g} under the user's profile")

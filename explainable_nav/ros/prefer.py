@@ -153,10 +153,11 @@ def price_parameters(names: list[str], prices: list[float]) -> list[Parameter]:
 class PreferService:
     """The explainer's half: serves :data:`PREFER_SERVICE` on ``node``; ``call(client, request)``
     calls a planner service from inside a callback (the explainer's own helper). Requests and answers
-    are published (and recorded) with the node's ``_publish``."""
+    are published (and recorded) through ``outputs``, the explainer's
+    :class:`~explainable_nav.ros.outputs.Outputs`."""
 
-    def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any]) -> None:
-        self._node, self._call = node, call
+    def __init__(self, node: Any, planner: str, group: Any, call: Callable[[Any, Any], Any], outputs: Any) -> None:
+        self._node, self._call, self._outputs = node, call, outputs
         # From the planner's answer to the parameters set, one request at a time: the next one is
         # then asked against the priorities the last one set (and refused as stale until the re-plan).
         self._serial = threading.Lock()
@@ -188,9 +189,10 @@ class PreferService:
         return into
 
     def _on_prefer(self, request: Any, response: Any) -> Any:
-        query_id = self._node._next_query_id()
-        self._node._publish(self._requests, self._copy(
-            PreferQuery(header=self._node._stamp(), query_id=query_id), request, REQUEST_FIELDS), 10)
+        out = self._outputs
+        query_id = out.next_query_id()
+        out.publish(self._requests, self._copy(PreferQuery(header=out.stamp(), query_id=query_id), request,
+                                               REQUEST_FIELDS), 10)
         try:
             with self._serial:
                 self._forward(request, response)
@@ -199,8 +201,8 @@ class PreferService:
         if not response.success:
             self._node.get_logger().warning(f"prefer: {response.message}")
         # Every answer, a refusal too: its message says why, and it pairs with the recorded request.
-        self._node._publish(self._answers, self._copy(
-            PreferAnswer(header=self._node._stamp(), query_id=query_id), response, ANSWER_FIELDS), 10)
+        out.publish(self._answers, self._copy(PreferAnswer(header=out.stamp(), query_id=query_id), response,
+                                              ANSWER_FIELDS), 10)
         return response
 
     def _forward(self, request: Any, response: Any) -> None:

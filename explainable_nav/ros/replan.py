@@ -4,7 +4,7 @@ The planner records everything a re-plan needs (see :mod:`~explainable_nav.ros.p
 all its parameters at start-up and each accepted change (``/planner/parameter_changes``), the
 grids it received, and each request it took on (``/planner/requests``: plan id, goal, start).
 This hook feeds them through the same :class:`~explainable_nav.ros.planning.Planning` and the
-same words (:func:`~explainable_nav.ros.convert.explanation_text`) as the nodes. A request
+same words (:func:`~explainable_nav.ros.words.explanation_text`) as the nodes. A request
 the recording never finished (superseded by a newer goal, or stopped) is skipped: its status
 stream has no DONE or ERROR for that plan id. A request that re-planned the same mission (its
 ``replan`` reason set) is followed by why the plan changed, as the explainer says it.
@@ -20,31 +20,32 @@ from explainable_nav.core.documents import is_file
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map
-from explainable_nav.navigation.map import Corridor, Location, NavMap, parse_area, parse_density
+from explainable_nav.navigation.map import NavMap
+from explainable_nav.navigation.problem_context import ProblemContext
+from explainable_nav.navigation.regions import load_regions
 from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import build_roadmap
-from explainable_nav.ros import convert
+from explainable_nav.ros.messages import grid_from_msg, solved_msg
 from explainable_nav.ros.common import (CONTEXT_TOPIC, EXPLANATION_TOPIC, PARAMETERS_TOPIC, PLAN_TOPIC,
                                         REQUESTS_TOPIC, STATUS_TOPIC)
 from explainable_nav.navigation.change import ReplanReason
-from explainable_nav.ros.context import context_data
+from explainable_nav.ros.context import context_of, from_msg
 from explainable_nav.ros.names import absolute
 from explainable_nav.ros.plan_change import change_text, plan_change_msg
+from explainable_nav.ros.words import explanation_text
 from explainable_nav.ros.planning import (ROADMAP_PARAMETERS, Planning, Snapper, Solved, check_settings,
                                           plan_change_of, roadmap_params)
 
 GRIDS = (("map_topic", "map"), ("area_mask_topic", "area_mask"), ("density_mask_topic", "density_mask"))
 
 
-def navmap_from_context(context: dict[str, Any]) -> NavMap:
+def navmap_from_context(context: ProblemContext) -> NavMap:
     """The roadmap a planner published in its context (used when its map file is gone)."""
-    locs = [Location(d["id"], float(d["x"]), float(d["y"]), parse_area(d["area"])) for d in context["locations"]]
-    cors = [Corridor(d["a"], d["b"], float(d["length"]), parse_density(d["density"])) for d in context["corridors"]]
-    return NavMap.build(locs, cors, name="recorded")
+    return NavMap.build(context.locations, context.corridors, name="recorded")
 
 
 class _Replanner:
-    def __init__(self, parameters: dict[str, Any], contexts: list[dict[str, Any]]) -> None:
+    def __init__(self, parameters: dict[str, Any], contexts: list[ProblemContext]) -> None:
         self.p = dict(parameters)
         self.grids: dict[str, Any] = {}
         self.nav: NavMap | None = None
@@ -73,7 +74,14 @@ class _Replanner:
             self.dirty = False
         return self.nav
 
-    def _context(self) -> dict[str, Any]:
+    def regions(self) -> Any:
+        """The planner's regions layer: its file, or (the file gone) the regions its context carried."""
+        path = self.p.get("regions_file") or ""
+        if path and is_file(Path(path)):
+            return load_regions(path, "regions_file")
+        return self.contexts[0].region_lookup() if path and self.contexts else None
+
+    def _context(self) -> ProblemContext:
         if not self.contexts:
             raise ModelError(f"map file '{self.p['map_file']}' is gone and the recording has no context")
         return self.contexts[0]
@@ -88,8 +96,8 @@ class _Replanner:
                                                  absolute(self.p.get("initialpose_topic", "initialpose")))
             solved = self.planning().solve(nav, start, goal, int(request["plan_id"]))
         lattice = not self.p.get("map_file")
-        context = convert.parse_context(convert.context_of(solved, self.p.get("frame_id", "map"), lattice=lattice))
-        texts = [convert.explanation_text(convert.solved_msg(solved), context, style)]
+        context = context_of(solved, self.p.get("frame_id", "map"), lattice=lattice, regions=self.regions())
+        texts = [explanation_text(solved_msg(solved), context, style)]
         announced, self.announced = self.announced, solved
         change = plan_change_of(announced, solved, ReplanReason(request["replan"]), lattice) \
             if request.get("replan") and announced is not None else None
@@ -107,7 +115,7 @@ def replan(inputs: Any) -> list[str]:
     # recorded its DONE status yet (seen under load: the explainer's explanation, no DONE).
     finished |= {m.plan_id for _, m in inputs.decoded(PLAN_TOPIC)}
     styles = [m.style or "paper" for _, m in inputs.decoded(EXPLANATION_TOPIC) if m.text]
-    contexts = [context_data(m) for _, m in inputs.decoded(CONTEXT_TOPIC)]  # typed, or an old recording's JSON
+    contexts = [from_msg(m) for _, m in inputs.decoded(CONTEXT_TOPIC)]  # typed, or an old recording's JSON
     r: _Replanner | None = None
     texts: list[str] = []
     explained = 0  # plans explained so far: the index of the next one's recorded style
@@ -126,7 +134,7 @@ def replan(inputs: Any) -> list[str]:
             for param, key in GRIDS:
                 if param in r.p and rec.topic == absolute(r.p[param]):
                     try:
-                        r.grids[key] = convert.grid_from_msg(msg, key)
+                        r.grids[key] = grid_from_msg(msg, key)
                         r.dirty = True
                     except ModelError:
                         pass  # the planner rejected it too

@@ -2,7 +2,7 @@
 benchmark and its documentation.
 
 Each goal is solved by :class:`~explainable_nav.ros.planning.Planning` (as the planner node does),
-put in messages by :mod:`~explainable_nav.ros.convert` and worded as the explainer words it; a
+put in messages by :mod:`~explainable_nav.ros.messages` and worded as the explainer words it; a
 re-plan after a corridor's obstacles change goes through
 :func:`~explainable_nav.ros.planning.plan_change_of` and
 :func:`~explainable_nav.ros.plan_change.change_text`; a Prefer question is answered by
@@ -23,9 +23,12 @@ from std_msgs.msg import Header, String
 
 from explainable_nav.navigation.change import ReplanReason
 from explainable_nav.navigation.map import Density, NavMap
-from explainable_nav.ros import convert, names
+from explainable_nav.navigation.problem_context import ProblemContext
+from explainable_nav.ros import names
 from explainable_nav.ros.common import LATCHED
-from explainable_nav.ros.context import context_msg
+from explainable_nav.ros.context import context_of, to_msg
+from explainable_nav.ros.messages import solved_msg
+from explainable_nav.ros.words import explanation_text
 from explainable_nav.ros.plan_change import change_text, plan_change_msg
 from explainable_nav.ros.planning import Planning, Solved, plan_change_of, user_profile
 from explainable_nav.ros.recording.recorder import McapRecorder
@@ -79,7 +82,7 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
     cache: dict[tuple[int, str, str], Solved] = {}
     plan_id = 0
     here = start
-    last_context: str | None = None
+    last_context: ProblemContext | None = None
     t = stamp0
 
     def record(name: str, msg: object, qos: object, at: int) -> None:
@@ -87,19 +90,17 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
 
     def announce(solved: Solved, at: int) -> None:
         nonlocal last_context
-        context_text = convert.context_of(solved, lattice=lattice)
-        context = convert.parse_context(context_text)
+        context = context_of(solved, lattice=lattice)
         # As the planner does: the context again only when the map or the settings changed
-        same = json.dumps({k: v for k, v in json.loads(context_text).items() if k != "plan_id"}, sort_keys=True)
-        if same != last_context:
-            last_context = same
-            record(names.CONTEXT, context_msg(json.loads(context_text), Header(frame_id="map")), LATCHED, at + 2)
-        plan = convert.solved_msg(solved, header=Header(frame_id="map"))
+        if not context.same_as(last_context):
+            last_context = context
+            record(names.CONTEXT, to_msg(context, Header(frame_id="map")), LATCHED, at + 2)
+        plan = solved_msg(solved, header=Header(frame_id="map"))
         record(names.PLAN, plan, LATCHED, at + 3)
         record(names.STATUS, PlannerStatus(state=PlannerStatus.DONE, plan_id=solved.plan_id, progress=1.0,
                                            message=f"plan {solved.plan_id} done"), LATCHED, at + 4)
         plan.style = "paper"
-        plan.text = convert.explanation_text(plan, context, "paper")
+        plan.text = explanation_text(plan, context, "paper")
         record(names.EXPLANATION, plan, LATCHED, at + SECOND // 5)
         record(names.TEXT, String(data=plan.text), 10, at + SECOND // 5 + 1)
         out.solved.append(solved)
@@ -145,9 +146,9 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
             solved = solve(current, here, goal, plan_id)
             announce(solved, t)
             if i in explain_at:
-                answered = convert.solved_msg(solved, header=Header(frame_id="map"))
-                context = convert.parse_context(convert.context_of(solved, lattice=lattice))
-                answered.style, answered.text = "paper", convert.explanation_text(answered, context, "paper")
+                answered = solved_msg(solved, header=Header(frame_id="map"))
+                context = context_of(solved, lattice=lattice)
+                answered.style, answered.text = "paper", explanation_text(answered, context, "paper")
                 record(names.ANSWERS, answered, 10, t + 2 * SECOND)
                 out.answers.append(answered.text)
             if i in check_at:
@@ -188,7 +189,7 @@ def write_sample_run(path: str | Path, nav: NavMap, start: str, goals: Sequence[
                         msg = plan_change_msg(change, again.mdp.qas, solved.navmap, again.navmap,
                                               criterion=again.mdp.criterion.value, per=again.problem.per)
                         record(names.PLAN_CHANGE, msg, LATCHED, t2 + 5)
-                        context = convert.parse_context(convert.context_of(again, lattice=lattice))
+                        context = context_of(again, lattice=lattice)
                         msg.style, msg.text = "paper", change_text(msg, context, "paper")
                         record(names.CHANGE_EXPLANATION, msg, LATCHED, t2 + SECOND // 5 + 2)
                         out.change_texts.append(msg.text)

@@ -12,3 +12,4 @@ float64 time_limit         # seconds per alternative; NaN: not given
 QADefinition[] qas
 Location[] locations
 Corridor[] corridors
+string[] location_regions  # the named region of each location (same order; "" none); empty: no regions layer

@@ -21,7 +21,7 @@ from typing import Any, Iterable, Sequence
 from explainable_nav.report.model import (ANSWER, END, ERROR, GOAL, PLAN, PREFERENCE, QUESTION, REPLAN, STATUS,
                                           ChangeView, Event, MapData, PlanView, RouteView, Run, Segment, Summary)
 from explainable_nav.ros import names
-from explainable_nav.ros.context import context_data
+from explainable_nav.ros.context import from_msg
 from explainable_nav.ros.recording.replay import Recorded, Recording, ReplayError, format_stamp, merge, read_recording
 
 #: Our topics, relative to a robot's namespace: what makes a recording one of ours.
@@ -171,7 +171,7 @@ class _Reader:
 
     # --- contexts and plans ------------------------------------------------------------------
     def _on_explainable_nav_context(self, rec: Recorded, msg: Any) -> None:
-        data = context_data(msg)
+        data = from_msg(msg).to_json()
         self.contexts.append(_Context(rec.stamp_ns, int(data.get("plan_id", 0)), data, _map_of(data)))
 
     def context_for(self, plan_id: int) -> _Context | None:

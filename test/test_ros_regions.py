@@ -1,0 +1,139 @@
+"""The planner's ``regions_file`` reaches the explainer's words on a lattice map (issue 21): routes
+told by the regions they pass and their turns, as the CLI's ``--regions`` tells them, not as
+lattice coordinates; a goal and a patrol (the long-run average criterion).
+
+In-process nodes (no DDS): the planner's publishers hand their messages to the explainer's
+callbacks, through a serialise / deserialise round trip, as the wire would. The regions each
+location is in are checked against the floor's own layout (``room_of``: no polygon code), and the
+route words against the CLI's functions on the planner's own solved plans.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message, serialize_message
+
+import floor_plan
+from floor_plan import floor, regions_yaml
+
+from explainable_nav.navigation.lattice_facts import describer
+from explainable_nav.navigation.regions import load_regions
+from explainable_nav.ros import messages, words
+from explainable_nav.ros.context import from_msg
+from explainable_nav.ros.explainer_node import ExplainerNode
+from explainable_nav.ros.planner_node import PlannerNode
+
+START, GOAL = (5.0, 40.0), (80.0, 40.0)
+COORDINATES = re.compile(r"\(\d+(\.\d+)?, \d+(\.\d+)?\)")  # a lattice location's id
+
+
+def room_of(x: float, y: float) -> str | None:
+    """The floor's own layout, independent of the polygon code."""
+    lo, hi = floor_plan.CORRIDOR
+    if lo < y < hi:
+        return "west corridor" if x < 30 else "middle corridor" if x < 55 else "east corridor"
+    names = floor_plan.NORTH if y >= hi else floor_plan.SOUTH
+    for name, x0, x1 in zip(names, floor_plan.ROOM_XS, floor_plan.ROOM_XS[1:]):
+        if x0 <= x < x1:
+            return name
+    return None
+
+
+def _wire(msg):
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def _run(rclpy_context, tmp_path, **params):
+    """Plan on the generated floor with the regions file; the explainer's texts, the context on the
+    wire, the planner's solved plan and the regions file's path."""
+    path = tmp_path / "regions.yaml"
+    path.write_text(regions_yaml())
+    overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=1.0),
+                 Parameter("regions_file", value=str(path)), Parameter("roadmap.spacing", value=1.0)]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    planner = PlannerNode(context=rclpy_context, parameter_overrides=overrides)
+    explainer = ExplainerNode(record_inputs=False, context=rclpy_context)
+    texts, contexts = [], []
+    try:
+        planner._plan_pub.publish = lambda m: explainer._on_plan(_wire(m))
+        planner._context_pub.publish = lambda m: (contexts.append(_wire(m)), explainer._on_context(contexts[-1]))
+        explainer._text_pub.publish = lambda m: texts.append(m.data)
+        occ, area, dens = floor(0.25)
+        for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
+                              ("density_mask", "/explainable_nav/density_mask", dens)):
+            planner._grid_callback(key, topic)(messages.grid_msg(g))
+        planner._work()
+        if "patrol" not in params:
+            planner._on_goal(messages.goal_pose(*GOAL))
+            planner._work()
+        solved = planner._solved
+        latest = explainer._latest
+    finally:
+        for node in (planner, explainer):
+            node.close()
+            node.destroy_node()
+    return texts, contexts, solved, latest, load_regions(path)
+
+
+def _check_words(text: str, solved, latest, regions) -> None:
+    # the CLI's route words (navigation.lattice_facts) on the planner's own plans, said by the explainer
+    describe = describer(solved.problem, solved.contrast, regions)
+    for plan in [solved.contrast.solution] + [a.plan for a in solved.contrast.alternatives]:
+        told = describe(plan)
+        assert told in text, (told, text)
+    # the regions the route passes, in order, by the floor's layout: each named, in that order
+    nav = solved.navmap
+    on_route = [room_of(nav.location(i).x, nav.location(i).y) for i in words.route_ids(latest.solution)]
+    passed = [n for k, n in enumerate(on_route) if n is not None and (k == 0 or on_route[k - 1] != n)]
+    first = text.split("\n\n")[0]
+    at = 0
+    for name in passed:
+        hit = re.search(re.escape(name), first[at:])
+        assert hit, (name, first)
+        at += hit.end()
+
+
+def test_a_goal_on_a_lattice_is_told_by_regions_and_turns(rclpy_context, tmp_path):
+    texts, contexts, solved, latest, regions = _run(rclpy_context, tmp_path)
+    assert solved is not None and latest is not None and texts
+    [wire] = contexts[-1:]
+    context = from_msg(wire)
+    # the planner computed each location's region once; the wire carries them, checked by the layout
+    assert context.lattice and len(wire.location_regions) == len(wire.locations)
+    for loc in context.locations:
+        assert context.regions.get(loc.id) == room_of(loc.x, loc.y), loc
+    text = texts[-1]
+    _check_words(text, solved, latest, regions)
+    first = text.split("\n\n")[0]
+    assert "from office 1" in first and "office 4" in first
+    # the route is not a list of lattice coordinates any more
+    assert " => " not in first and not COORDINATES.search(first), first
+
+
+def test_a_patrol_on_a_lattice_is_told_by_regions(rclpy_context, tmp_path):
+    texts, contexts, solved, latest, regions = _run(rclpy_context, tmp_path, patrol=["(5, 40)", "(80, 40)"])
+    assert solved is not None and latest is not None and texts
+    assert latest.criterion == "average" and from_msg(contexts[-1]).per == "patrol round"
+    text = texts[-1]
+    assert text.startswith("Per patrol round")
+    _check_words(text, solved, latest, regions)
+
+
+def test_a_bad_regions_file_refuses_to_start_in_one_line(rclpy_context, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("regions: [{name: lab, polygon: [[0, 0], [1, 1]]}]\n")
+    for path, says in ((bad, "regions_file.regions[0].polygon: 'lab' needs a list of at least three"),
+                       (tmp_path / "gone.yaml", "regions_file: no regions file")):
+        with pytest.raises(Exception) as refused:
+            PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("regions_file", value=str(path))])
+        assert str(refused.value).startswith(says) and "\n" not in str(refused.value), refused.value
+
+
+@pytest.mark.parametrize("style", ["xplanning"])
+def test_the_xplanning_style_keeps_the_original_s_file_names(rclpy_context, tmp_path, style):
+    texts, contexts, solved, latest, _ = _run(rclpy_context, tmp_path)
+    text = words.explanation_text(latest, from_msg(contexts[-1]), style)
+    assert "solnPolicy.json" in text and "office" not in text
