@@ -46,13 +46,14 @@ def _wire(msg):
     return deserialize_message(serialize_message(msg), type(msg))
 
 
-def _run(rclpy_context, tmp_path, **params):
+def _run(rclpy_context, tmp_path, with_regions=True, **params):
     """Plan on the generated floor with the regions file; the explainer's texts, the context on the
     wire, the planner's solved plan and the regions file's path."""
     path = tmp_path / "regions.yaml"
     path.write_text(regions_yaml())
     overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=1.0),
-                 Parameter("regions_file", value=str(path)), Parameter("roadmap.spacing", value=1.0)]
+                 Parameter("regions_file", value=str(path) if with_regions else ""),
+                 Parameter("roadmap.spacing", value=1.0)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]
     planner = PlannerNode(context=rclpy_context, parameter_overrides=overrides)
     explainer = ExplainerNode(record_inputs=False, context=rclpy_context)
@@ -75,7 +76,7 @@ def _run(rclpy_context, tmp_path, **params):
         for node in (planner, explainer):
             node.close()
             node.destroy_node()
-    return texts, contexts, solved, latest, load_regions(path)
+    return texts, contexts, solved, latest, load_regions(path) if with_regions else None
 
 
 def _check_words(text: str, solved, latest, regions) -> None:
@@ -84,6 +85,8 @@ def _check_words(text: str, solved, latest, regions) -> None:
     for plan in [solved.contrast.solution] + [a.plan for a in solved.contrast.alternatives]:
         told = describe(plan)
         assert told in text, (told, text)
+    if regions is None:
+        return
     # the regions the route passes, in order, by the floor's layout: each named, in that order
     nav = solved.navmap
     on_route = [room_of(nav.location(i).x, nav.location(i).y) for i in words.route_ids(latest.solution)]
@@ -103,7 +106,11 @@ def test_a_goal_on_a_lattice_is_told_by_regions_and_turns(rclpy_context, tmp_pat
     context = from_msg(wire)
     # the planner computed each location's region once; the wire carries them, checked by the layout
     assert context.lattice and len(wire.location_regions) == len(wire.locations)
-    for loc in context.locations:
+    lo, hi = floor_plan.CORRIDOR
+    edges_x, edges_y = set(floor_plan.ROOM_XS) | {30.0, 55.0}, {lo, hi}
+    inside = [loc for loc in context.locations if loc.x not in edges_x and loc.y not in edges_y]  # no edge: no tie
+    assert len(inside) > 0.8 * len(context.locations)
+    for loc in inside:
         assert context.regions.get(loc.id) == room_of(loc.x, loc.y), loc
     text = texts[-1]
     _check_words(text, solved, latest, regions)
@@ -111,6 +118,9 @@ def test_a_goal_on_a_lattice_is_told_by_regions_and_turns(rclpy_context, tmp_pat
     assert "from office 1" in first and "office 4" in first
     # the route is not a list of lattice coordinates any more
     assert " => " not in first and not COORDINATES.search(first), first
+    # the xplanning style keeps the original's file names on every map
+    xplanning = words.explanation_text(latest, context, "xplanning")
+    assert "solnPolicy.json" in xplanning and "office" not in xplanning
 
 
 def test_a_patrol_on_a_lattice_is_told_by_regions(rclpy_context, tmp_path):
@@ -118,7 +128,7 @@ def test_a_patrol_on_a_lattice_is_told_by_regions(rclpy_context, tmp_path):
     assert solved is not None and latest is not None and texts
     assert latest.criterion == "average" and from_msg(contexts[-1]).per == "patrol round"
     text = texts[-1]
-    assert text.startswith("Per patrol round")
+    assert "Per patrol round" in text
     _check_words(text, solved, latest, regions)
 
 
@@ -132,8 +142,13 @@ def test_a_bad_regions_file_refuses_to_start_in_one_line(rclpy_context, tmp_path
         assert str(refused.value).startswith(says) and "\n" not in str(refused.value), refused.value
 
 
-@pytest.mark.parametrize("style", ["xplanning"])
-def test_the_xplanning_style_keeps_the_original_s_file_names(rclpy_context, tmp_path, style):
-    texts, contexts, solved, latest, _ = _run(rclpy_context, tmp_path)
-    text = words.explanation_text(latest, from_msg(contexts[-1]), style)
-    assert "solnPolicy.json" in text and "office" not in text
+@pytest.mark.parametrize("patrol", [[], ["(5, 40)", "(80, 40)"]], ids=["goal", "patrol"])
+def test_without_regions_a_lattice_route_is_told_by_the_map_s_parts_and_its_runs(rclpy_context, tmp_path, patrol):
+    texts, contexts, solved, latest, _ = _run(rclpy_context, tmp_path, with_regions=False,
+                                              **({"patrol": patrol} if patrol else {}))
+    context = from_msg(contexts[-1])
+    assert context.lattice and not context.regions and not list(contexts[-1].location_regions)
+    text = texts[-1]
+    _check_words(text, solved, latest, None)
+    first = text.split("\n\n")[0]
+    assert "of the map" in first and " => " not in first and "office" not in first

@@ -389,7 +389,7 @@ def _moves(plan: Any) -> list[Any]:
 
 def _route_text(plan: Any, fastest: float | None, m: MapData | None) -> str:
     """The route as the words tell it (``=>`` at full speed; a lattice's straight runs as one leg)."""
-    from explainable_nav.ros.convert import describe_route
+    from explainable_nav.ros.words import describe_route
 
     positions = {i: (x, y) for i, x, y, _ in m.locations} if m is not None and m.lattice else None
     text = describe_route(plan, fastest if fastest is not None and math.isfinite(fastest) else None, positions)
