@@ -200,3 +200,22 @@ def test_an_unproven_alternative_reads_the_same_through_the_message(gap):
     direct = verbalize(ExplanationFacts.from_contrast(c), "paper", wording=NAV_WORDING)
     assert "I stopped searching at my time limit" in direct
     assert verbalize(words.facts_from_msg(msg, c.mdp.qas), "paper", wording=NAV_WORDING) == direct
+
+
+@pytest.mark.parametrize("off", [True, False])
+def test_a_change_s_off_route_is_the_message_s_flag_not_derived_again(off):
+    # starts_off is computed once, by the planner (navigation.change); the explainer says what the
+    # message carries: the same points and routes give either sentence, by the flag alone.
+    from explainable_nav.navigation.problem_context import ProblemContext
+    from explainable_nav.ros.plan_change import change_text
+    from explainable_nav_msgs.msg import ChangedElement, PlanChange, QAValue
+
+    values = [QAValue(name="travel_time", kind="standard", value=10.0), QAValue(name="collision", kind="count"),
+              QAValue(name="intrusiveness", kind="nonstandard")]
+    msg = PlanChange(previous_plan_id=1, new_plan_id=2, reason="pose", criterion="total",
+                     changes=[ChangedElement(kind="start", element="start", before="A", after="C")],
+                     old_route="A => B => G", new_route="C => G", old_before=values, old_executable=True,
+                     old_after=values, new_values=values, off_route=off)
+    text = change_text(deserialize_message(serialize_message(msg), PlanChange), ProblemContext(plan_id=1, qas=QAS))
+    assert ("off the route I announced" in text) is off, text
+    assert ("instead of A" in text) is not off, text
