@@ -75,7 +75,9 @@ def from_msg(msg: Any) -> ProblemContext:
     """The context of a typed ``Context`` or of an old recording's ``std_msgs/String`` JSON."""
     if isinstance(getattr(msg, "data", None), str):  # std_msgs/String: a recording from before the type
         return ProblemContext.from_json(json.loads(msg.data))
-    locations = tuple(Location(d.id, float(d.x), float(d.y), parse_area(d.area)) for d in msg.locations)
+    areas = {a: parse_area(a) for a in {d.area for d in msg.locations}}  # each kind parsed once, not per location
+    densities = {k: parse_density(k) for k in {d.density for d in msg.corridors}}
+    locations = tuple(Location(d.id, float(d.x), float(d.y), areas[d.area]) for d in msg.locations)
     named = list(getattr(msg, "location_regions", ()) or ())  # a recording made before the field: none
     return ProblemContext(
         plan_id=int(msg.plan_id), frame_id=msg.header.frame_id or "map", fastest=_maybe(msg.fastest),
@@ -88,7 +90,7 @@ def from_msg(msg: Any) -> ProblemContext:
         improvement={q.name: (float(q.improvement_relative), float(q.improvement_absolute))
                      for q in msg.qas if q.has_improvement},
         locations=locations,
-        corridors=tuple(Corridor(d.a, d.b, float(d.length), parse_density(d.density)) for d in msg.corridors),
+        corridors=tuple(Corridor(d.a, d.b, float(d.length), densities[d.density]) for d in msg.corridors),
         regions={loc.id: str(n) for loc, n in zip(locations, named) if n})
 
 
