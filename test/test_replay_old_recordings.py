@@ -8,6 +8,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from std_msgs.msg import Header, String
 
 from explainable_nav.cli import main
@@ -72,3 +75,41 @@ def test_the_typed_context_carries_what_the_old_json_did(tmp_path):
     assert from_msg(to_msg(context)) == context  # ... and the typed message hold the same
     assert context.to_json() == json.loads(old.data)  # one JSON form: the old recordings' own
     assert len(context.locations) == len(load_map(find_config("maps/default_floor.yaml")).locations)
+
+
+def test_a_typed_context_recorded_before_its_regions_field_still_decodes():
+    # The CDR of a Context as recorded before location_regions, written by an independent encoder
+    # (rosbags, from the message definitions of then: the Context without its last field).
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+
+    msg_dir = Path(__file__).resolve().parents[1] / "msg_defs" / "msg"
+    then = "\n".join(line for line in (msg_dir / "Context.msg").read_text().splitlines()
+                     if not line.startswith("string[] location_regions"))
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = get_types_from_msg(then, "explainable_nav_msgs/msg/Context")
+    for name in ("QADefinition", "Location", "Corridor"):
+        types.update(get_types_from_msg((msg_dir / f"{name}.msg").read_text(), f"explainable_nav_msgs/msg/{name}"))
+    store.register(types)
+    T = {n: store.types[f"explainable_nav_msgs/msg/{n}"] for n in ("Context", "QADefinition", "Location", "Corridor")}
+    header = store.types["std_msgs/msg/Header"](stamp=store.types["builtin_interfaces/msg/Time"](sec=1, nanosec=2),
+                                                  frame_id="map")
+    qa = T["QADefinition"](name="travel_time", kind="standard", unit="second", unit_plural="seconds",
+                           noun="travel time", event="", level_names=[], level_penalties=np.zeros(0), scale=1.0,
+                           has_improvement=True, improvement_relative=0.01, improvement_absolute=0.0)
+    old = T["Context"](header=header, plan_id=7, fastest=0.7, lattice=True, per="", tolerance=1e-6, time_limit=30.0,
+                       qas=[qa], locations=[T["Location"](id="(0, 0)", x=0.0, y=0.0, area="public"),
+                                            T["Location"](id="(1, 0)", x=1.0, y=0.0, area="private")],
+                       corridors=[T["Corridor"](a="(0, 0)", b="(1, 0)", length=1.0, density="dense")])
+    data = bytes(store.serialize_cdr(old, "explainable_nav_msgs/msg/Context"))
+    from rclpy.serialization import deserialize_message
+
+    from explainable_nav_msgs.msg import Context
+
+    with pytest.raises(Exception):  # the type of now cannot read it as it is: the field is missing
+        deserialize_message(data, Context)
+    got = from_msg(replay.Recorded("/explainable_nav/context", "explainable_nav_msgs/msg/Context", T0, data,
+                                   "").message())
+    assert (got.plan_id, got.lattice, got.fastest, got.frame_id, got.regions) == (7, True, 0.7, "map", {})
+    assert [(loc.id, loc.area.value) for loc in got.locations] == [("(0, 0)", "public"), ("(1, 0)", "private")]
+    assert [q.name for q in got.qas] == ["travel_time"] and got.improvement == {"travel_time": (0.01, 0.0)}
+    assert [(c.a, c.b, c.density.value) for c in got.corridors] == [("(0, 0)", "(1, 0)", "dense")]

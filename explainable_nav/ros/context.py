@@ -99,3 +99,15 @@ def context_of(solved: Any, frame_id: str = "map", lattice: bool = False, region
     planner's regions layer, each location's region computed once here)."""
     return problem_context(plan_id=solved.plan_id, problem=solved.problem, settings=solved.contrast.settings,
                            frame_id=frame_id, lattice=lattice, regions=regions)
+
+
+#: The type name recordings hold the typed context under.
+CONTEXT_TYPE = "explainable_nav_msgs/msg/Context"
+
+
+def cdr_before_regions(data: bytes) -> bytes:
+    """A ``Context``'s CDR recorded before ``location_regions`` existed, as the type is now: the same
+    bytes with that list empty. A CDR sequence is its uint32 length, aligned to 4 within the body
+    (after the 4-byte encapsulation header), and the field is the last one."""
+    body = len(data) - 4
+    return data + b"\0" * (-body % 4) + b"\0" * 4

@@ -16,6 +16,7 @@ type name with ``importlib`` (``pkg/msg/Type`` -> ``pkg.msg.Type``).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import heapq
 import importlib
@@ -64,6 +65,11 @@ class Recorded:
         try:
             return deserialize_message(self.data, cls)
         except Exception as exc:  # rclpy raises a bare RuntimeError-like error on bad CDR
+            if self.type_name.endswith("/Context"):  # recorded before Context.location_regions: none then
+                from explainable_nav.ros.context import CONTEXT_TYPE, cdr_before_regions
+                with contextlib.suppress(Exception):
+                    if self.type_name == CONTEXT_TYPE:
+                        return deserialize_message(cdr_before_regions(self.data), cls)
             raise ReplayError(f"cannot decode a {self.type_name} on {self.topic} at {self.stamp_ns} ns: {exc}") from None
 
 
