@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 import brute_clearance
 from explainable_nav.navigation.map_server import write_map_yaml
 from explainable_nav.navigation.roadmap import Grid
-from explainable_nav.ros import convert
+from explainable_nav.ros import messages
 from test_ros_action import Result, running_planner
 
 RADIUS = 0.2
@@ -43,7 +43,7 @@ def test_the_path_runs_from_the_robot_to_the_goal_and_is_free_all_along(rclpy_co
     start, goal = (40.63, 36.41), (45.37, 38.12)  # neither on the lattice
     with running_planner(rclpy_context, Parameter("map_file", value=str(path)),
                          Parameter("roadmap.robot_radius", value=RADIUS)) as (node, client):
-        sent = client.send(*goal, use_start=True, start=convert.goal_pose(*start))
+        sent = client.send(*goal, use_start=True, start=messages.goal_pose(*start))
         res = client.result(client.accepted(sent))
         assert res.status == GoalStatus.STATUS_SUCCEEDED, res.result.error_msg
         r = res.result
@@ -66,7 +66,7 @@ def test_a_goal_that_cannot_be_joined_is_refused_saying_why(rclpy_context, tmp_p
     path = write_map_yaml(floor(), tmp_path / "floor.yaml")
     with running_planner(rclpy_context, Parameter("map_file", value=str(path)),
                          Parameter("roadmap.robot_radius", value=RADIUS)) as (node, client):
-        sent = client.send(*goal, use_start=True, start=convert.goal_pose(40.63, 36.41))
+        sent = client.send(*goal, use_start=True, start=messages.goal_pose(40.63, 36.41))
         res = client.result(client.accepted(sent))
         assert res.result.error_code == Result.GOAL_OUTSIDE_MAP
         assert "goal_pose: (" in res.result.error_msg and words in res.result.error_msg

@@ -13,7 +13,8 @@ import math
 from visualization_msgs.msg import Marker
 
 from explainable_nav.navigation.lattice_pictures import MAX_DRAWN_LOCATIONS
-from explainable_nav.ros import convert, markers
+from explainable_nav.navigation.map import Area, Location
+from explainable_nav.ros import markers, messages
 from test_ros_convert import POS, small_contrast
 
 LEGS = list(zip("ABC", "BCG"))  # the alternative's route; the solution is A -> G
@@ -26,13 +27,13 @@ def _on_segment(p, a, b, tol=1e-9) -> bool:
 
 
 def _msg():
-    return convert.explanation_msg(small_contrast(), start="A", goal="G", position=POS.get)
+    return messages.explanation_msg(small_contrast(), start="A", goal="G", position=POS.get)
 
 
-def _locations(n: int) -> list[dict]:
+def _locations(n: int) -> list[Location]:
     """The four named locations and n - 4 more along a line, half of them private."""
-    out = [{"id": k, "x": x, "y": y, "area": "public"} for k, (x, y) in POS.items()]
-    out += [{"id": f"p{i}", "x": 10.0 + i, "y": -5.0, "area": "private" if i % 2 else "semi-private"}
+    out = [Location(k, x, y, Area.PUBLIC) for k, (x, y) in POS.items()]
+    out += [Location(f"p{i}", 10.0 + i, -5.0, Area.PRIVATE if i % 2 else Area.SEMI_PRIVATE)
             for i in range(n - len(out))]
     return out
 
@@ -43,7 +44,7 @@ def _pairs(m: Marker) -> list[tuple[tuple[float, float], tuple[float, float]]]:
 
 def test_the_solution_is_solid_and_each_alternative_dashed_along_its_own_legs():
     msg = _msg()
-    assert convert.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
+    assert messages.route(msg.alternatives[0].plan) == ["A", "B", "C", "G"]
     arr = markers.plan_markers(msg, POS, base_width=0.05)
     assert arr.markers[0].action == Marker.DELETEALL
     by = {}
@@ -87,7 +88,7 @@ def test_no_marker_per_location_above_the_threshold():
     msg = _msg()
     for n, marked in ((MAX_DRAWN_LOCATIONS, True), (MAX_DRAWN_LOCATIONS + 1, False), (5000, False)):
         locs = _locations(n)
-        arr = markers.explanation_markers(msg, locs, msg.header, 0.05, 0.3)
+        arr = markers.explanation_markers(msg, {loc.id: (loc.x, loc.y) for loc in locs}, locs, msg.header, 0.05, 0.3)
         ns = {m.ns for m in arr.markers if m.action == Marker.ADD}
         assert {"solution", "alternative_travel_time", "labels", "ends"} <= ns
         assert ("areas" in ns) is marked

@@ -82,7 +82,7 @@ def route_texts(navmap: Any, routes: Sequence[Sequence[str]], regions: Any = Non
     drives more or less).
 
     Needs no MDP and no ROS: the ROS explainer can call it with the routes of an ``Explanation``
-    message (``ros.convert.route``, each move's ``PolicyStep.speed``) and a
+    message (``ros.messages.route``, each move's ``PolicyStep.speed``) and a
     :class:`~explainable_nav.navigation.map.NavMap` of the context's roadmap."""
     box = _box(navmap)
     full = max((v for sp in speeds for v in sp), default=None) if speeds else None

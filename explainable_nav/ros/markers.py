@@ -20,7 +20,7 @@ Drawn as :mod:`~explainable_nav.navigation.lattice_pictures` draws a picture, so
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Iterable, Mapping, Sequence
 
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point, PoseStamped
@@ -28,7 +28,8 @@ from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from explainable_nav.ros.convert import route
+from explainable_nav.navigation.map import Location
+from explainable_nav.ros.messages import route
 from explainable_nav_msgs import msg as xmsg
 
 #: One colour per plan: the solution first, then each alternative (RGB 0..1).
@@ -127,11 +128,11 @@ def plan_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[float
     return arr
 
 
-def area_markers(locations: Iterable[Mapping[str, Any]], header: Header, size: float = 0.3) -> list[Marker]:
+def area_markers(locations: Iterable[Location], header: Header, size: float = 0.3) -> list[Marker]:
     """One list marker per area kind (namespace ``areas``), each location a coloured shape."""
     by_kind: dict[str, list[Point]] = {}
     for loc in locations:
-        by_kind.setdefault(str(loc.get("area", "public")), []).append(Point(x=float(loc["x"]), y=float(loc["y"])))
+        by_kind.setdefault(loc.area.value, []).append(Point(x=float(loc.x), y=float(loc.y)))
     out = []
     for i, (area, points) in enumerate(sorted(by_kind.items())):
         shape, grow = AREA_SHAPES.get(area, (Marker.SPHERE_LIST, 1.0))
@@ -189,13 +190,13 @@ def route_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[floa
     return out
 
 
-def explanation_markers(msg: "xmsg.Explanation", locations: Sequence[Mapping[str, Any]], header: Header,
-                        base_width: float = 0.15, location_size: float = 0.3) -> MarkerArray:
+def explanation_markers(msg: "xmsg.Explanation", positions: Mapping[str, Sequence[float]],
+                        locations: Sequence[Location], header: Header, base_width: float = 0.15,
+                        location_size: float = 0.3) -> MarkerArray:
     """Everything RViz draws of one explanation, in one array (it starts with DELETEALL): the
     plans (:func:`plan_markers`), their labels and the ends (:func:`route_markers`), and on a
-    small map the area kind of each location (:func:`area_markers`; ``locations``: ``{"id",
-    "x", "y", "area"}`` as the problem context holds them)."""
-    positions = {loc["id"]: (loc["x"], loc["y"]) for loc in locations}
+    small map the area kind of each location (:func:`area_markers`): above
+    :data:`MAX_MARKED_LOCATIONS` a lattice's areas show in its mask's Map display instead."""
     arr = plan_markers(msg, positions, base_width)
     arr.markers += route_markers(msg, positions, base_width)
     if len(locations) <= MAX_MARKED_LOCATIONS:
