@@ -99,3 +99,21 @@ def test_failure_kinds():
     with pytest.raises(ZeroDivisionError):  # not input: not tagged, not swallowed
         with failing_as(rq.NO_VALID_PATH):
             raise ZeroDivisionError
+
+
+def test_a_claimed_request_is_not_preempted_or_cancelled_while_its_plan_is_published():
+    """The race a burst of goals hit: a newer goal came between the solver's "still current?" and
+    its publish, so the older goal heard PREEMPTED while its plan went out. A claim is one step."""
+    q: Requests = Requests()
+    heard = []
+    q.submit(make, on_end=heard.append)
+    q.take()
+    assert q.claim(1)  # the solver publishes plan 1 from here
+    q.submit(make, on_end=heard.append)  # a newer goal meanwhile: plan 1's waiter keeps waiting
+    assert not q.cancel(1) and heard == []
+    q.finish(1, Outcome(rq.DONE, 1))
+    assert [(o.code, o.plan_id) for o in heard] == [(rq.DONE, 1)]
+    assert not q.claim(1)  # superseded before its claim: nothing to publish
+    q.take()
+    assert q.cancel(2) and not q.claim(2)  # cancelled before its claim: nothing to publish either
+    assert [(o.code, o.plan_id) for o in heard] == [(rq.DONE, 1), (rq.CANCELLED, 2)]

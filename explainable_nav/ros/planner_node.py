@@ -639,7 +639,7 @@ class PlannerNode(ManagedNode):
             message = f"internal error while planning: {type(exc).__name__}: {exc}"
             self._failed(req, message)
             return Outcome(FAILED, req.plan_id, message, UNKNOWN)
-        if not self._current(req.plan_id):
+        if not self._requests.claim(req.plan_id):  # from here its waiter hears how the publish went
             return stopped
         route = None if req.patrol else self._announced_route(solved)
         with self._lock:

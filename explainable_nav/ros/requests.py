@@ -4,10 +4,12 @@ Every way in — an action goal, a ``goal_pose`` message, a re-plan (map, mask, 
 — becomes one :class:`Request` through :meth:`Requests.submit`, which gives it the next plan id
 and supersedes the request before it (as Nav2's planner server aborts an older goal for a newer
 one). The solver thread :meth:`~Requests.take`\\ s the pending request, asks
-:meth:`~Requests.stopped` between stages (superseded, cancelled or closing) and ends it with
-:meth:`~Requests.finish`. A caller that wants the outcome (an action goal) passes ``on_end``:
+:meth:`~Requests.stopped` between stages (superseded, cancelled or closing), :meth:`~Requests.claim`\ s
+it before it publishes the plan, and ends it with :meth:`~Requests.finish`. A caller that wants the outcome (an action goal) passes ``on_end``:
 it is called exactly once, with the :class:`Outcome`, when the request is solved, fails, is
-superseded or is cancelled, whichever comes first.
+superseded or is cancelled, whichever comes first. Once claimed, a request's plan is being
+published: a newer request or a cancel no longer ends its waiter, which hears DONE (a goal
+succeeds exactly when its plan is published, never "preempted" beside a published plan).
 
 >>> q = Requests()
 >>> ends = []
@@ -98,6 +100,7 @@ class Requests(Generic[R]):
         self._waiting: dict[int, Callable[[Outcome], Any]] = {}
         self._progress: dict[int, Callable[[float, str], Any]] = {}
         self._cancelled: set[int] = set()
+        self._claimed: set[int] = set()  # being published: no newer request or cancel ends its waiter
         self._closing = False
 
     @property
@@ -171,10 +174,23 @@ class Requests(Generic[R]):
     def stopped(self, plan_id: int) -> bool:
         return not self.current(plan_id)
 
+    def claim(self, plan_id: int) -> bool:
+        """The solver is about to publish ``plan_id``'s plan: True if it still is the latest (then
+        its waiter is kept for :meth:`finish` and hears the outcome of the publish), False if it was
+        stopped meanwhile (publish nothing). One step under the lock: a newer request that came
+        between a check and the publish would tell the waiter PREEMPTED while its plan went out."""
+        with self._lock:
+            if self._plan_id != plan_id or plan_id in self._cancelled or self._closing:
+                return False
+            self._claimed.add(plan_id)
+            return True
+
     def cancel(self, plan_id: int) -> bool:
         """Stop ``plan_id`` (its solve stops at its next stage and publishes nothing); its waiter
         hears CANCELLED now. False if it had already ended."""
         with self._lock:
+            if plan_id in self._claimed:  # its plan is going out: it ends DONE
+                return False
             on_end = self._waiting.pop(plan_id, None)
             self._progress.pop(plan_id, None)
             if on_end is None:
@@ -194,6 +210,7 @@ class Requests(Generic[R]):
             on_end = self._waiting.pop(plan_id, None)
             self._progress.pop(plan_id, None)
             self._cancelled.discard(plan_id)
+            self._claimed.discard(plan_id)
         if on_end is not None:
             on_end(outcome)
 
@@ -208,7 +225,7 @@ class Requests(Generic[R]):
 
     # --- caller holds the lock ---------------------------------------------------------------
     def _drop_waiting_below(self, plan_id: int) -> list[tuple[int, Callable[[Outcome], Any]]]:
-        ended = [(i, cb) for i, cb in self._waiting.items() if i < plan_id]
+        ended = [(i, cb) for i, cb in self._waiting.items() if i < plan_id and i not in self._claimed]
         for i, _ in ended:
             del self._waiting[i]
             self._progress.pop(i, None)
