@@ -52,8 +52,8 @@ def through_node(grids: dict[str, Grid], wait: float) -> tuple[float, int]:
     """Seconds from the first message to the roadmap with every mask, and the number of builds."""
     node = PlannerNode(parameter_overrides=[Parameter("start", value="0,0"), Parameter("mask_wait", value=wait)])
     builds = []
-    real = node._rebuild
-    node._rebuild = lambda g: builds.append(1) or real(g)
+    real = node.maps.rebuild
+    node.maps.rebuild = lambda g: builds.append(1) or real(g)
     msgs = {k: convert.grid_msg(g) for k, g in grids.items()}
     t0 = time.perf_counter()
     for key in ("map", "area_mask", "density_mask"):

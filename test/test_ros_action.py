@@ -174,7 +174,7 @@ def test_cancel_during_a_long_solve_and_a_new_goal_after_it(rclpy_context):
     with running_planner(rclpy_context, Parameter("map_file", value=str(FLOOR)),
                          Parameter("start", value="lobby")) as (node, client):
         plans = []
-        node._plan_pub.publish = plans.append
+        node.outputs.plan_pub.publish = plans.append
         started = threading.Event()
         slow_solves(node, started)
         handle = client.accepted(client.send(*at("lab")))
@@ -214,8 +214,8 @@ def test_a_burst_of_50_goals_ends_every_one_and_only_the_last_is_sure_to_be_plan
                          Parameter("start", value="lobby")) as (node, client):
         plans = []
         # the node's one publishing path, which looks its publisher up at each call
-        publish = node._publish
-        node._publish = lambda pub, m, qos: (plans.append(m.plan_id) if pub is node._plan_pub else None,
+        publish = node.outputs.publish
+        node.outputs.publish = lambda pub, m, qos: (plans.append(m.plan_id) if pub is node.outputs.plan_pub else None,
                                              publish(pub, m, qos))
         targets = [loc for loc in NAV.ids if loc != "lobby"]
         futures = [client.send(*at(targets[i % len(targets)])) for i in range(50)]

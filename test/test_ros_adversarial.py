@@ -35,7 +35,7 @@ def planner(rclpy_context):
         node = PlannerNode(context=rclpy_context, parameter_overrides=[
             Parameter("map_file", value=str(FLOOR)), Parameter("start", value="lobby"), *overrides])
         node.statuses = []
-        node._status_pub.publish = node.statuses.append
+        node.outputs.status_pub.publish = node.statuses.append
         made.append(node)
         return node
 
@@ -46,11 +46,11 @@ def planner(rclpy_context):
 
 
 def _solve_goal(node: PlannerNode, loc: str):
-    nav = node._navmap
+    nav = node.maps.navmap
     node._on_goal(convert.goal_pose(nav.location(loc).x, nav.location(loc).y))
     node._work()
-    assert node._solved is not None, [s.message for s in node.statuses][-3:]
-    return node._solved
+    assert node.missions.solved is not None, [s.message for s in node.statuses][-3:]
+    return node.missions.solved
 
 
 def _errors(node: PlannerNode) -> list[str]:
@@ -67,13 +67,13 @@ def test_a_second_prefer_on_a_plan_whose_priorities_changed_is_refused_as_stale(
     node = planner()
     solved = _solve_goal(node, "lab")
     assert solved.contrast.alternatives, "the test needs a plan with an alternative"
-    first = node._on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
+    first = node.queries.on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
     assert first.success and first.status == "changed", first.message
     # what the explainer does with a "changed" answer: set the prices on the planner
     results = node.set_parameters([Parameter(f"cost.{q}", value=float(p)) for q, p in zip(first.qa_names,
                                                                                        first.prices)])
     assert all(r.successful for r in results)
-    second = node._on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
+    second = node.queries.on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
     assert not second.success and "stale" in second.message, second.message
     # the message says what holds now: the first request's prices
     for q, p in zip(first.qa_names, first.prices):
@@ -85,9 +85,9 @@ def test_prefer_apply_off_refuses_applying_and_still_answers_asking(planner):
     node = planner(Parameter("prefer_apply", value=False))
     assert node.describe_parameter("prefer_apply").read_only
     solved = _solve_goal(node, "lab")
-    refused = node._on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
+    refused = node.queries.on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=True), Prefer.Response())
     assert not refused.success and "prefer_apply" in refused.message
-    asked = node._on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=False), Prefer.Response())
+    asked = node.queries.on_prefer(Prefer.Request(plan_id=solved.plan_id, alternative=1, apply=False), Prefer.Response())
     assert asked.success, asked.message
 
 
@@ -96,14 +96,14 @@ def test_prefer_apply_off_refuses_applying_and_still_answers_asking(planner):
 @pytest.mark.parametrize("x, y", [(200.0, 200.0), (1e308, 1e308)])
 def test_an_amcl_pose_off_the_roadmap_is_refused_on_its_topic_and_the_start_stays(planner, x, y):
     node = planner()
-    before = node._start
+    before = node.missions.start
     msg = PoseWithCovarianceStamped()
     msg.header.frame_id = "map"
     msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
     node._on_pose(msg)
     [error] = _errors(node)
     assert error.startswith("amcl_pose:") and "snap_tolerance" in error
-    assert node._start == before
+    assert node.missions.start == before
     solved = _solve_goal(node, "lab")  # the next goal plans from the start that stayed
     assert solved.mission.start == "lobby"
 
@@ -112,7 +112,7 @@ def test_an_amcl_pose_off_the_roadmap_is_refused_on_its_topic_and_the_start_stay
 
 def _move_cost_bound(node: PlannerNode, prices: dict[str, float]) -> float:
     """Independently: the costliest move is at most sum(price x max step value) on this map."""
-    hi = max_steps(node._navmap, node.planning.constants)
+    hi = max_steps(node.maps.navmap, node.planning.constants)
     return sum(prices[q] * hi[q] for q in prices)
 
 
@@ -143,7 +143,7 @@ def test_prices_that_overflow_every_plan_stop_the_planner_at_start_up_naming_the
 
 def test_a_patrol_whose_round_exceeds_the_limit_is_refused_when_set(planner):
     node = planner()
-    nav = node._navmap
+    nav = node.maps.navmap
     # a round visiting every location there and back: far more moves than the limit allows
     wps = sorted(nav.ids)
     hops = sum(nx.shortest_path_length(nav.graph, wps[i], wps[(i + 1) % len(wps)]) for i in range(len(wps)))
@@ -189,7 +189,7 @@ def test_a_megabyte_qa_name_in_why_not_is_cut(planner):
 
     node = planner()
     _solve_goal(node, "lab")
-    out = node._on_why_not(Explain.Request(why_not_qa="q" * 1_000_000, why_not_amount=1.0), Explain.Response())
+    out = node.queries.on_why_not(Explain.Request(why_not_qa="q" * 1_000_000, why_not_amount=1.0), Explain.Response())
     assert not out.success and len(out.message) < 600 and "(1000000 characters in all)" in out.message
 
 

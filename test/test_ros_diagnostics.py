@@ -57,9 +57,9 @@ def test_diagnostics_say_the_map_the_last_solve_and_the_last_error(rclpy_context
         planner._on_goal(convert.goal_pose(lab.x, lab.y))
         solved = next_status(lambda s: s.message.startswith("plan 1 solved"), 60)
         values = {v.key: v.value for v in solved.values}
-        alternatives = planner._solved.contrast.alternatives  # recomputed from the plan the node kept
+        alternatives = planner.missions.solved.contrast.alternatives  # recomputed from the plan the node kept
         assert values["proven optimal"] == str(all(a.proven_optimal for a in alternatives)).lower()
-        assert float(values["last solve time (s)"]) == pytest.approx(planner._solved.seconds, abs=1e-3)
+        assert float(values["last solve time (s)"]) == pytest.approx(planner.missions.solved.seconds, abs=1e-3)
         planner._on_goal(convert.goal_pose(500.0, 500.0))  # off the map
         failed = next_status(lambda s: s.level == DiagnosticStatus.ERROR, 60)
         assert "snap_tolerance" in failed.message and {v.key: v.value for v in failed.values}["last error"]

@@ -114,7 +114,7 @@ def test_every_transition_of_both_nodes_through_the_lifecycle_services(rclpy_con
             for node in ("explainer", "planner"):
                 assert m.change(node, Transition.TRANSITION_DEACTIVATE) and m.state(node) == "inactive"
             m.count(lambda: m.node.count_subscribers(goal), 0, "goal_pose subscriptions")
-            assert planner._solved is not None and explainer._latest is not None  # state kept
+            assert planner.missions.solved is not None and explainer._latest is not None  # state kept
             for node in ("planner", "explainer"):
                 assert m.change(node, Transition.TRANSITION_ACTIVATE) and m.state(node) == "active"
             answer = m.call(Explain, "/" + names.EXPLAIN_SERVICE, Explain.Request())
@@ -122,11 +122,11 @@ def test_every_transition_of_both_nodes_through_the_lifecycle_services(rclpy_con
             for node in ("explainer", "planner"):
                 assert m.change(node, Transition.TRANSITION_DEACTIVATE)
                 assert m.change(node, Transition.TRANSITION_CLEANUP) and m.state(node) == "unconfigured"
-            assert planner._solved is None and planner.planning is None and explainer._latest is None
+            assert planner.missions.solved is None and planner.planning is None and explainer._latest is None
             m.count(lambda: m.node.count_publishers("/" + names.PLAN), 0, "plan publishers")
             # configured again, from scratch
             assert m.change("planner", Transition.TRANSITION_CONFIGURE) and m.state("planner") == "inactive"
-            assert planner._navmap is not None
+            assert planner.maps.navmap is not None
             for node, t in (("planner", Transition.TRANSITION_INACTIVE_SHUTDOWN),
                             ("explainer", Transition.TRANSITION_UNCONFIGURED_SHUTDOWN)):
                 assert m.change(node, t) and m.state(node) == "finalized"

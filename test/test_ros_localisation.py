@@ -29,15 +29,15 @@ def test_odometry_as_the_pose_source_sets_the_next_start_and_checks_its_frame(rc
         Parameter("pose_topic", value="odometry/filtered"), Parameter("pose_type", value="Odometry")])
     try:
         statuses = []
-        node._status_pub.publish = statuses.append
-        assert node._start == Start("lobby", START_PARAMETER)
+        node.outputs.status_pub.publish = statuses.append
+        assert node.missions.start == Start("lobby", START_PARAMETER)
         node._on_pose(_odometry(20.2, 9.8))
-        assert node._start == Start((20.2, 9.8), "/odometry/filtered")
+        assert node.missions.start == Start((20.2, 9.8), "/odometry/filtered")
         for _ in range(3):  # a stream in the wrong frame: one ERROR, and the start stays
             node._on_pose(_odometry(0.0, 0.0, frame="odom"))
         errors = [s.message for s in statuses if s.state == 3]
         assert len(errors) == 1 and "frame 'odom' is not 'map'" in errors[0]
-        assert node._start.where == (20.2, 9.8)
+        assert node.missions.start.where == (20.2, 9.8)
         node._on_goal(_goal(35.0, 10.0))
         request = node._requests.peek()
         assert (request.start, request.start_source) == ((20.2, 9.8), "/odometry/filtered")

@@ -28,12 +28,12 @@ def test_map_file_map_server_yaml_equals_the_cli_and_the_map_topic(rclpy_context
               Parameter("roadmap.spacing", value=0.5)]
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params + [
             Parameter("map_file", value=str(path))])) as from_file:
-        nav = from_file._navmap
+        nav = from_file.maps.navmap
     cli = load_map(path, RoadmapParams(spacing=0.5, robot_radius=0.2))
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params)) as over_ros:
         over_ros._grid_callback("map", "map")(convert.grid_msg(floor()))
         over_ros._work()
-        topic = over_ros._navmap
+        topic = over_ros.maps.navmap
     for other in (cli, topic):
         assert nav.ids == other.ids
         assert [(c.a, c.b, c.length, c.density) for c in nav.corridors] == \

@@ -23,20 +23,20 @@ def test_goal_waits_for_both_masks_and_the_roadmap_is_built_once_with_them(rclpy
     occ, area, dens = floor()
     with closing(planner(rclpy_context, 60.0)) as node:
         published, statuses, builds = [], [], []
-        node._plan_pub.publish = published.append
-        node._status_pub.publish = statuses.append
-        real = node._rebuild
-        monkeypatch.setattr(node, "_rebuild", lambda grids: builds.append(sorted(grids)) or real(grids))
+        node.outputs.plan_pub.publish = published.append
+        node.outputs.status_pub.publish = statuses.append
+        real = node.maps.rebuild
+        monkeypatch.setattr(node.maps, "rebuild", lambda grids: builds.append(sorted(grids)) or real(grids))
         node._grid_callback("map", "map")(convert.grid_msg(occ))
         node._work()
         node._on_goal(convert.goal_pose(8.0, 4.0))
         node._work()
         assert builds == [] and published == []  # the goal waits
-        node._mask_wait_status()
+        node._heartbeat()
         assert "area_mask" in statuses[-1].message and "density_mask" in statuses[-1].message
         node._grid_callback("area_mask", "area_mask")(convert.grid_msg(area))
         node._work()
-        node._mask_wait_status()
+        node._heartbeat()
         assert builds == [] and "density_mask" in statuses[-1].message and "area_mask on" not in statuses[-1].message
         node._grid_callback("density_mask", "density_mask")(convert.grid_msg(dens))
         node._work()
@@ -50,15 +50,15 @@ def test_the_wait_is_bounded_and_then_builds_without_the_mask(rclpy_context):
     occ, area, _ = floor()
     with closing(planner(rclpy_context, 0.2)) as node:
         statuses = []
-        node._status_pub.publish = statuses.append
+        node.outputs.status_pub.publish = statuses.append
         node._grid_callback("map", "map")(convert.grid_msg(occ))
         node._grid_callback("area_mask", "area_mask")(convert.grid_msg(area))
         node._work()
-        assert node._navmap is None
+        assert node.maps.navmap is None
         time.sleep(0.25)
-        node._mask_wait_status()  # the heartbeat: the wait is over
+        node._heartbeat()  # the heartbeat: the wait is over
         node._work()
-        assert node._navmap is not None
+        assert node.maps.navmap is not None
         assert any("roadmap ready" in s.message and "(area_mask)" in s.message for s in statuses)
         assert all(s.state != PlannerStatus.ERROR for s in statuses)
 
@@ -68,4 +68,4 @@ def test_no_wait_by_default_builds_on_the_map_alone(rclpy_context):
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])) as node:
         node._grid_callback("map", "map")(convert.grid_msg(occ))
         node._work()
-        assert node._navmap is not None
+        assert node.maps.navmap is not None

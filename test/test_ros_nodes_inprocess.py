@@ -36,17 +36,17 @@ def test_newer_goal_supersedes_the_running_solve(rclpy_context):
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
             Parameter("map_file", value=str(floor)), Parameter("start", value="lobby")])) as node:
         published, statuses = [], []
-        node._plan_pub.publish = published.append
-        node._status_pub.publish = statuses.append
+        node.outputs.plan_pub.publish = published.append
+        node.outputs.status_pub.publish = statuses.append
         second = convert.goal_pose(nav.location("lab").x, nav.location("lab").y)
 
         def progress_then_new_goal(status):
             statuses.append(status)
             if status.state == PlannerStatus.SOLVING and status.plan_id == 1 and status.progress > 0:
-                node._status_pub.publish = statuses.append
+                node.outputs.status_pub.publish = statuses.append
                 node._on_goal(second)  # arrives while plan 1 is being solved
 
-        node._status_pub.publish = progress_then_new_goal
+        node.outputs.status_pub.publish = progress_then_new_goal
         node._on_goal(convert.goal_pose(nav.location("server_room").x, nav.location("server_room").y))
         node._work()  # solves plan 1 until it sees plan 2, then drops it
         assert published == []
@@ -59,7 +59,7 @@ def test_newer_goal_supersedes_the_running_solve(rclpy_context):
 def test_goal_before_any_map_is_an_error_and_the_node_keeps_going(rclpy_context):
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[Parameter("start", value="0,0")])) as node:
         statuses = []
-        node._status_pub.publish = statuses.append
+        node.outputs.status_pub.publish = statuses.append
         node._on_goal(convert.goal_pose(1.0, 1.0))
         node._work()
         [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
@@ -69,14 +69,14 @@ def test_goal_before_any_map_is_an_error_and_the_node_keeps_going(rclpy_context)
 def test_heartbeat_repeats_solving_but_never_after_done(rclpy_context):
     with closing(PlannerNode(context=rclpy_context)) as node:
         statuses = []
-        node._status_pub.publish = statuses.append
+        node.outputs.status_pub.publish = statuses.append
         for _ in range(3):
             node._requests.next_id()  # plan 3 is the latest
-        node._status(PlannerStatus.SOLVING, "computing alternatives", 0.5, 3)
+        node.outputs.status(PlannerStatus.SOLVING, "computing alternatives", 0.5, 3)
         node._heartbeat()
         assert [(s.state, s.plan_id, s.message) for s in statuses[-2:]] == [
             (PlannerStatus.SOLVING, 3, "computing alternatives")] * 2
-        node._status(PlannerStatus.DONE, "done", 1.0, 3)
+        node.outputs.status(PlannerStatus.DONE, "done", 1.0, 3)
         before = len(statuses)
         node._heartbeat()
         assert len(statuses) == before
@@ -117,34 +117,34 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
             Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)])) as node:
         done: list[PlannerStatus] = []
-        node._status_pub.publish = lambda m: done.append(m) if m.state == PlannerStatus.DONE else None
+        node.outputs.status_pub.publish = lambda m: done.append(m) if m.state == PlannerStatus.DONE else None
         occ, area, dens = floor()
-        node._grids.update(map=occ, area_mask=area, density_mask=dens)
-        node._roadmap_dirty = True
+        node.maps.grids.update(map=occ, area_mask=area, density_mask=dens)
+        node.maps.dirty = True
         node._work()  # the first roadmap: no goal yet, nothing to re-plan
         node._on_goal(convert.goal_pose(*GOAL, frame_id="map"))
         node._work()
         assert node._requests.peek() is None and done[-1].plan_id == 1
-        node._roadmap_dirty = True  # the same map again: the roadmap does not differ, nothing is re-planned
+        node.maps.dirty = True  # the same map again: the roadmap does not differ, nothing is re-planned
         node._work()
         assert done[-1].plan_id == 1 and node._requests.plan_id == 1
         # a new map (the lower corridor closed) while the goal is active: re-planned
-        node._grids["map"], node._changed_grids = blocked(occ, slice(0, 2), slice(6, 8)), {"map"}
-        node._roadmap_dirty = True
+        node.maps.grids["map"], node.maps.changed = blocked(occ, slice(0, 2), slice(6, 8)), {"map"}
+        node.maps.dirty = True
         node._work()
         assert done[-1].plan_id == 2 and done[-1].message.endswith("(re-planned: the map changed)")
 
-        rebuild = node._rebuild
+        rebuild = node.maps.rebuild
 
         def goal_meanwhile(grids):  # a goal arrives while the roadmap is being rebuilt
             node._on_goal(convert.goal_pose(4.0, 4.0, frame_id="map"))
             return rebuild(grids)
-        node._rebuild = goal_meanwhile
-        node._roadmap_dirty = True
+        node.maps.rebuild = goal_meanwhile
+        node.maps.dirty = True
         node._work()
         pending = node._requests.peek()
         assert pending is not None and pending.why is ReplanReason.GOAL  # kept for the next _work
-        node._rebuild = rebuild
+        node.maps.rebuild = rebuild
         node._work()
         assert done[-1].plan_id == node._requests.plan_id and done[-1].message.startswith("(0, 0) -> (4, 4)")
 
@@ -157,18 +157,18 @@ def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_t
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
             Parameter("roadmap.spacing", value=0.5), Parameter("roadmap.memory_budget_mb", value=1)])) as node:
         statuses: list[PlannerStatus] = []
-        node._status_pub.publish = statuses.append
+        node.outputs.status_pub.publish = statuses.append
         occ, area, dens = floor()
-        node._grids.update(map=occ, area_mask=area, density_mask=dens)
-        node._roadmap_dirty = True
+        node.maps.grids.update(map=occ, area_mask=area, density_mask=dens)
+        node.maps.dirty = True
         node._work()
         [err] = [s for s in statuses if s.state == PlannerStatus.ERROR]
         assert "roadmap.memory_budget_mb" in err.message and "raise roadmap.spacing to >=" in err.message
-        assert node._navmap is None  # the 9 m x 5 m floor at 0.5 m: 180 lattice points > 1 MiB's ~65
+        assert node.maps.navmap is None  # the 9 m x 5 m floor at 0.5 m: 180 lattice points > 1 MiB's ~65
         node.set_parameters([Parameter("roadmap.spacing", value=1.0)])  # 45 points fit
-        node._roadmap_dirty = True
+        node.maps.dirty = True
         node._work()
-        assert node._navmap is not None and node._navmap.graph.number_of_nodes() > 0
+        assert node.maps.navmap is not None and node.maps.navmap.graph.number_of_nodes() > 0
 
 
 # --- issue 11: a robot pushed off its announced route -------------------------------------------
@@ -220,15 +220,15 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
     explainer = ExplainerNode(recording, record_inputs=False, context=rclpy_context)
     with closing(planner), closing(explainer):
         changes, texts, statuses = [], [], []
-        planner._plan_pub.publish = explainer._on_plan
-        planner._change_pub.publish = lambda m: (changes.append(m), explainer._on_change(m))
-        planner._context_pub.publish = explainer._on_context
-        planner._status_pub.publish = statuses.append
+        planner.outputs.plan_pub.publish = explainer._on_plan
+        planner.outputs.change_pub.publish = lambda m: (changes.append(m), explainer._on_change(m))
+        planner.outputs.context_pub.publish = explainer._on_context
+        planner.outputs.status_pub.publish = statuses.append
         explainer._text_pub.publish = lambda m: texts.append(m.data)
         _on_the_floor(planner)
         planner._on_goal(convert.goal_pose(*GOAL))
         planner._work()
-        announced = planner._solved
+        announced = planner.missions.solved
         assert announced.contrast.solution and "(4, 4)" not in route_locations(announced.problem,
                                                                                announced.contrast.solution)
         planner._on_pose(_amcl(3.0, 0.1))  # on its route
@@ -240,7 +240,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
         assert request is not None and request.why is ReplanReason.POSE and request.start == (4.1, 3.9)
         assert request.plan_id == announced.plan_id + 1
         planner._work()
-        assert planner._solved.problem.mission.start == "(4, 4)" and planner._solved.mission.goal == "(8, 0)"
+        assert planner.missions.solved.problem.mission.start == "(4, 4)" and planner.missions.solved.mission.goal == "(8, 0)"
         for _ in range(20):  # the re-plan's route starts here: the stream goes on, nothing re-plans
             planner._on_pose(_amcl(4.1, 3.9))
         planner._on_pose(_amcl(5.0, 4.0))  # and on along the new route
@@ -271,10 +271,10 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
     from explainable_nav.navigation.change import ReplanReason
 
     with closing(_lattice_planner(rclpy_context)) as node:
-        node._publish = lambda pub, msg, qos: None
+        node.outputs.publish = lambda pub, msg, qos: None
         _on_the_floor(node)
         node._on_pose(_amcl(4.0, 4.0))  # no goal yet: only the next start
-        assert node._requests.peek() is None and node._start.where == (4.0, 4.0)
+        assert node._requests.peek() is None and node.missions.start.where == (4.0, 4.0)
         node.set_parameters([Parameter("start", value="0,0")])
         node._work()
         node._on_goal(convert.goal_pose(*GOAL))
@@ -301,7 +301,7 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
         node._work()
         node.set_parameters([Parameter("patrol", value=["(0, 0)", "(8, 0)"])])
         node._work()
-        assert node._solved.is_patrol
+        assert node.missions.solved.is_patrol
         node._on_pose(_amcl(4.0, 4.0))  # a patrol is not re-planned on a pose
         assert node._requests.peek() is None
 
@@ -311,7 +311,7 @@ def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rc
 
     with closing(_lattice_planner(rclpy_context)) as node:
         statuses = []
-        node._publish = lambda pub, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
+        node.outputs.publish = lambda pub, msg, qos: statuses.append(msg) if isinstance(msg, PlannerStatus) else None
         _on_the_floor(node)
         node._on_goal(convert.goal_pose(*GOAL))
         node._work()
@@ -320,4 +320,4 @@ def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rc
             node._work()
         errors = [s.message for s in statuses if s.state == PlannerStatus.ERROR]
         assert len(errors) == 1 and "not reachable" in errors[0], errors
-        assert node._solved is None  # the stale plan is gone; the explainer clears its path on the ERROR
+        assert node.missions.solved is None  # the stale plan is gone; the explainer clears its path on the ERROR

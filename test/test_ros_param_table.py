@@ -49,10 +49,13 @@ def test_each_node_declares_exactly_its_rows(nodes):
 
 
 def test_the_replans_column_is_the_planner_s_rule():
-    from explainable_nav.ros.planner_node import REPLAN_PREFIXES
+    from explainable_nav.ros.planner_params import replans
 
+    # what changes a plan: its prices and alternatives, the roadmap, how poses snap, the start, the patrol
+    rule = ("cost.", "alternatives.", "roadmap.", "snap_tolerance")
     for name, row in PARAMETERS["planner"].items():
-        assert row.replans == (name.startswith(REPLAN_PREFIXES) or name in ("start", "patrol")), name
+        assert row.replans == (name.startswith(rule) or name in ("start", "patrol")), name
+        assert replans({name: None}) == row.replans, name  # the planner reads the column itself
     assert not any(r.replans for r in PARAMETERS["explainer"].values())
 
 

@@ -33,9 +33,9 @@ def test_patrol_at_start_up_is_explained_per_round_with_the_round_as_path(rclpy_
     explainer = ExplainerNode(recording, record_inputs=False, context=rclpy_context)
     try:
         plans, statuses, paths = [], [], []
-        planner._plan_pub.publish = plans.append
-        planner._status_pub.publish = statuses.append
-        planner._context_pub.publish = lambda m: explainer._on_context(m)
+        planner.outputs.plan_pub.publish = plans.append
+        planner.outputs.status_pub.publish = statuses.append
+        planner.outputs.context_pub.publish = lambda m: explainer._on_context(m)
         explainer._path_pub.publish = paths.append
         planner._work()  # the patrol was queued at start-up: no goal needed
         [msg] = plans
@@ -45,7 +45,7 @@ def test_patrol_at_start_up_is_explained_per_round_with_the_round_as_path(rclpy_
 
         # The navigation domain's own explanation of the same patrol (values per round, its route words).
         problem = build(load_map(FLOOR), planner.planning.patrol_mission(tuple(ROUND)), planner.planning.constants)
-        contrast = planner._solved.contrast
+        contrast = planner.missions.solved.contrast
         assert text == explain(problem, contrast=contrast).text
         assert "Per patrol round, the expected travel time is" in text
         per_round_qa, _ = per_round(problem.mdp, contrast.solution)

@@ -66,9 +66,9 @@ def test_in_process_a_mask_change_is_explained_recorded_and_replanned(rclpy_cont
     explainer = ExplainerNode(recording, record_inputs=False, context=rclpy_context)
     try:
         changes, texts = [], []
-        planner._plan_pub.publish = explainer._on_plan
-        planner._change_pub.publish = lambda m: (changes.append(m), explainer._on_change(m))
-        planner._context_pub.publish = explainer._on_context
+        planner.outputs.plan_pub.publish = explainer._on_plan
+        planner.outputs.change_pub.publish = lambda m: (changes.append(m), explainer._on_change(m))
+        planner.outputs.context_pub.publish = explainer._on_context
         explainer._text_pub.publish = lambda m: texts.append(m.data)
         occ, area, clear, dense = grids()
         for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),

@@ -65,9 +65,9 @@ def test_the_pose_subscription_matches_amcl_and_a_default_publisher(rclpy_contex
         with spinning(rclpy_context, planner, robot) as wait_for:
             wait_for(lambda: pub.get_subscription_count() >= 1, 20, "a matched pose subscription")
             if qos is AMCL:  # both subscriptions match AMCL's publisher; the latched pose came
-                wait_for(lambda: planner._start.where == (lab.x, lab.y), 20, "the latched pose as the start")
+                wait_for(lambda: planner.missions.start.where == (lab.x, lab.y), 20, "the latched pose as the start")
             pub.publish(_pose(lobby.x, lobby.y))
-            wait_for(lambda: planner._start.where == (lobby.x, lobby.y), 20, "the pose as the next start")
+            wait_for(lambda: planner.missions.start.where == (lobby.x, lobby.y), 20, "the pose as the next start")
     finally:
         planner.close()
         planner.destroy_node()

@@ -270,7 +270,7 @@ def test_a_goal_replacing_an_unpublished_plan_says_so(rclpy_context):
                                                                    Parameter("start", value="lobby")])
     try:
         statuses = []
-        node._status_pub.publish = statuses.append
+        node.outputs.status_pub.publish = statuses.append
         for loc in ("server_room", "lab", "lab"):  # three goals before the solver runs once
             node._on_goal(convert.goal_pose(nav.location(loc).x, nav.location(loc).y))
         received = [s.message for s in statuses if s.message.startswith("received")]
