@@ -7,7 +7,7 @@ import math
 import pytest
 
 from explainable_nav.core.model import ModelError
-from explainable_nav.errors import PreferenceError
+from explainable_nav.errors import OptionError, PreferenceError
 from explainable_nav.core.results import SolveStatus
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
 from explainable_nav.navigation.profiles import CostProfile, PriceProfile
@@ -69,7 +69,7 @@ def test_start_and_roadmap_parameters():
               "roadmap.density_kinds": ["clear"], "roadmap.density_values": [0]}
     rp = roadmap_params(values)
     assert rp.spacing == 0.5 and rp.area_values == {"public": 0, "private": 90} and not rp.diagonal
-    with pytest.raises(ModelError, match=r"roadmap\.area_values: 1 values for 2 kinds"):
+    with pytest.raises(OptionError, match=r"roadmap\.area_values: 1 values for 2 kinds"):
         roadmap_params({**values, "roadmap.area_values": [0]})
 
 
@@ -111,9 +111,9 @@ def test_solve_reports_progress_can_be_superseded_and_answers_queries():
     contrast, none = p.why_not(solved, "collision", 0.5)
     assert none.status is SolveStatus.INFEASIBLE and contrast.alternatives == ()
     assert [(s.qa, s.reason.value, s.threshold) for s in contrast.skipped] == [("collision", "infeasible", -0.5)]
-    with pytest.raises(ModelError, match="unknown QA 'speed'"):
+    with pytest.raises(OptionError, match="unknown QA 'speed'"):
         p.why_not(solved, "speed", 1.0)
-    with pytest.raises(ModelError, match="why_not_amount"):
+    with pytest.raises(OptionError, match="why_not_amount"):
         p.why_not(solved, "travel_time", -1.0)
     only_time = p.check_preference(solved, user_profile(["travel_time", "collision", "intrusiveness"], [1.0, 0, 0]))
     assert not only_time.aligned and only_time.best.qa["travel_time"] == pytest.approx(10.0)

@@ -74,6 +74,12 @@ def _flat(tree: dict, prefix: str = "") -> dict:
     return out
 
 
+def test_every_parameter_file_in_config_is_one_of_the_two_checked_here():
+    holding = sorted(p.relative_to(REPO).as_posix() for p in (REPO / "config").rglob("*.yaml")
+                     if "ros__parameters" in p.read_text())
+    assert holding == ["config/explainer.yaml", "config/planner.yaml"], holding
+
+
 @pytest.mark.parametrize("kind", ["planner", "explainer"])
 def test_the_config_yaml_holds_every_parameter_with_a_value_the_table_accepts(kind):
     data = yaml.safe_load((REPO / "config" / f"{kind}.yaml").read_text())

@@ -18,7 +18,7 @@ from typing import Any, Callable
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import OptionError
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.ros import names, requests
 from explainable_nav.ros.guard import failure_reason
@@ -45,11 +45,11 @@ PLANNER_IDS = ("", "explainable")
 def check_action_goal(goal: Any) -> None:
     """Refuse a goal whose planner_id, style or time_limit is not one this planner knows."""
     if goal.planner_id not in PLANNER_IDS:
-        raise ModelError(f"planner_id: '{goal.planner_id}' is not a planner here; use '' or 'explainable'")
+        raise OptionError(f"planner_id: '{goal.planner_id}' is not a planner here; use '' or 'explainable'")
     if goal.style and goal.style not in STYLES:
-        raise ModelError(f"style: '{goal.style}' is not one of {', '.join(STYLES)}; or '' for no words")
+        raise OptionError(f"style: '{goal.style}' is not one of {', '.join(STYLES)}; or '' for no words")
     if not (math.isfinite(goal.time_limit) and goal.time_limit >= 0):
-        raise ModelError(f"time_limit: {goal.time_limit!r} must be a number of seconds >= 0 (0: no limit)")
+        raise OptionError(f"time_limit: {goal.time_limit!r} must be a number of seconds >= 0 (0: no limit)")
 
 
 #: How often a waiting goal looks at its cancel flag and its time limit (seconds).

@@ -234,8 +234,17 @@ def check_value(node: str, name: str, value: Any) -> str | None:
         ok = all(isinstance(v, item) and not isinstance(v, bool) for v in value)
     if not ok:
         return f"{name}: {value!r} is a {type(value).__name__}; give a {row.type}"
-    if row.range is not None:
-        lo, hi = row.range
-        if not (math.isfinite(value) and lo <= value <= hi):
-            return f"{name}: {value!r} must be a finite number >= {lo:g} and <= {hi:g}"
-    return None
+    return out_of_range(row, value)
+
+
+def out_of_range(row: Param, value: Any) -> str | None:
+    """Why the number ``value`` is outside ``row``'s range, or None (also for a row without one,
+    or a value that is no number: its type is refused elsewhere). The one wording of a range
+    refusal, for a yaml file, a start-up value and a value set at run time alike."""
+    if row.range is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    lo, hi = row.range
+    # a bound written in decimal may come back from a yaml or a CLI a rounding away from itself
+    if math.isfinite(value) and (lo <= value <= hi or math.isclose(value, lo) or math.isclose(value, hi)):
+        return None
+    return f"{row.name}: {value!r} must be a finite number >= {lo:g} and <= {hi:g}"

@@ -10,14 +10,13 @@ attaches the range of every name listed here.
 
 from __future__ import annotations
 
-import math
 from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.parameter import Parameter
 
-from explainable_nav.ros.param_table import COMPUTED, PARAMETERS, ranges
+from explainable_nav.ros.param_table import COMPUTED, PARAMETERS, out_of_range, ranges
 
 
 #: name -> (lowest, highest), from the one table (:mod:`~explainable_nav.ros.param_table`). Floats
@@ -42,14 +41,14 @@ def range_text(name: str) -> str:
 
 
 def range_error(name: str, value: Any) -> str | None:
-    """Why ``value`` is outside the range of parameter ``name``, or None (also for unranged names)."""
-    bounds = FLOAT_RANGES.get(name) or INTEGER_RANGES.get(name)
-    if bounds is None or isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None  # no range, or a wrong type: rclpy refuses the type itself
-    lo, hi = bounds
-    if math.isfinite(value) and (lo <= value <= hi or math.isclose(value, lo) or math.isclose(value, hi)):
-        return None
-    return f"{name}: {value!r} must be a finite number >= {lo:g} and <= {hi:g}"
+    """Why ``value`` is outside the range of parameter ``name`` of either node, or None (also for
+    unranged names), in the table's one wording (:func:`~explainable_nav.ros.param_table.out_of_range`)."""
+    for rows in PARAMETERS.values():
+        if name in rows:
+            reason = out_of_range(rows[name], value)
+            if reason:
+                return reason
+    return None
 
 
 def report_out_of_range(report: Callable[[str], Any]) -> Callable[[list], list]:

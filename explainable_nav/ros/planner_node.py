@@ -216,7 +216,7 @@ class PlannerNode(ManagedNode):
         try:
             check_changes({p.name: p.value for p in params}, self._p, nav, snapper,
                           self.planning.constants if self.planning is not None else None)
-        except InputError as exc:  # a bad value is a rejection with its reason, never a crash
+        except Exception as exc:  # noqa: BLE001 - this callback's one guard: a rejection with its reason, never a crash
             self.outputs.error(failure_reason(exc))
             return SetParametersResult(successful=False, reason=failure_reason(exc))
         return SetParametersResult(successful=True)

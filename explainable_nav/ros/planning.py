@@ -27,7 +27,7 @@ import numpy as np
 from explainable_nav.core.figures import ContrastFigures
 from explainable_nav.core.limits import LIMITS, check_number, check_prices, clip, limit
 from explainable_nav.core.model import MDP, ModelError
-from explainable_nav.errors import PreferenceError
+from explainable_nav.errors import OptionError, PreferenceError
 from explainable_nav.core.results import AlternativeSettings, ConstrainedResult, Contrast, Improvement
 from explainable_nav.navigation.builder import NavProblem, build, default_round_steps, rounds_per_step
 from explainable_nav.navigation.domain import DomainConstants, find_config
@@ -159,17 +159,17 @@ def _check_mask_mapping(kinds_name: str, values_name: str, kinds: list, values: 
     """A mask mapping a cell can be classified by: each kind known and given once, one value per
     kind, and no two kinds with the same value (the nearest value would always pick the first)."""
     if len(kinds) != len(values):
-        raise ModelError(f"{values_name}: {len(values)} values for {len(kinds)} kinds; give one value per kind")
+        raise OptionError(f"{values_name}: {len(values)} values for {len(kinds)} kinds; give one value per kind")
     seen: dict[Any, int] = {}
     for i, k in enumerate(kinds):
         kind = parse(k, f"{kinds_name}[{i}]")
         if kind in seen:
-            raise ModelError(f"{kinds_name}: '{clip(k)}' (item {i}) repeats item {seen[kind]}; give each kind once")
+            raise OptionError(f"{kinds_name}: '{clip(k)}' (item {i}) repeats item {seen[kind]}; give each kind once")
         seen[kind] = i
     by_value: dict[Any, int] = {}
     for i, v in enumerate(values):
         if v in by_value:
-            raise ModelError(f"{values_name}: {v!r} is the value of both '{clip(kinds[by_value[v]])}' and "
+            raise OptionError(f"{values_name}: {v!r} is the value of both '{clip(kinds[by_value[v]])}' and "
                              f"'{clip(kinds[i])}', so a cell cannot tell them apart; give each kind its own "
                              "value in 0..100")
         by_value[v] = i
@@ -365,9 +365,9 @@ class Planning:
         from explainable_nav.core.alternatives import why_not_contrast
 
         if qa not in solved.mdp.qa_names:
-            raise ModelError(f"why_not_qa: unknown QA '{clip(qa)}'; known: {', '.join(solved.mdp.qa_names)}")
+            raise OptionError(f"why_not_qa: unknown QA '{clip(qa)}'; known: {', '.join(solved.mdp.qa_names)}")
         if not (math.isfinite(amount) and amount > 0):
-            raise ModelError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
+            raise OptionError(f"why_not_amount: {amount!r} must be a number > 0 (in the QA's unit)")
         if solved.problem.rounds is not None:  # a patrol on the round graph: the amount is per round already
             from explainable_nav.navigation.rounds import round_why_not_contrast
 

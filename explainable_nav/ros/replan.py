@@ -18,6 +18,7 @@ from typing import Any
 
 from explainable_nav.core.documents import is_file
 from explainable_nav.core.model import ModelError
+from explainable_nav.errors import InputError
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.map import Corridor, Location, NavMap, parse_area, parse_density
@@ -137,6 +138,6 @@ def replan(inputs: Any) -> list[str]:
             try:
                 texts += r.solve(request, styles[explained] if explained < len(styles) else "paper")
                 explained += 1
-            except ModelError:
+            except InputError:  # a model, a setting or a pose refused
                 continue  # an error then (recorded as an ERROR status), an error now: no explanation either way
     return texts
