@@ -6,11 +6,15 @@ path ``goal_pose`` takes, :class:`~explainable_nav.ros.requests.Requests` holds 
 the request's stages become feedback, and its :class:`~explainable_nav.ros.requests.Outcome`
 becomes the result (``fill`` puts the path and the explanation in). A newer goal, from the
 action or from ``goal_pose``, aborts the older one with ``PREEMPTED``, as Nav2's planner server
-does; a cancel stops the solve at its next stage and the goal ends ``CANCELED``.
+does; a cancel stops the solve at its next stage and the goal ends ``CANCELED``. "Newer" is the
+order the goals arrived in: the executor runs each goal on a thread of its own, so two goals of
+a burst could otherwise reach ``submit`` the other way round and the older one preempt the newer.
 """
 
 from __future__ import annotations
 
+import collections
+import itertools
 import math
 import threading
 import time
@@ -59,6 +63,27 @@ Submit = Callable[[Any, Callable[[requests.Outcome], Any], Callable[[float, str]
 Fill = Callable[[requests.Outcome, Any, Any], None]
 
 
+class ArrivalOrderServer(ActionServer):
+    """rclpy's action server, numbering each goal request as it is taken from DDS (one take at a
+    time, in the order the requests came), so a goal's handler can tell whether a newer one
+    overtook it on its way to ``submit``."""
+
+    KEEP = 10_000  # numbers of goals refused before their handler ran (the planner inactive) are dropped
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        self.arrival: collections.OrderedDict[bytes, int] = collections.OrderedDict()
+        self._taken = itertools.count(1)
+        super().__init__(*args, **kwargs)
+
+    def take_data(self) -> Any:
+        data = super().take_data()
+        if "goal" in data:
+            self.arrival[bytes(data["goal"][1].goal_id.uuid)] = next(self._taken)
+            while len(self.arrival) > self.KEEP:
+                self.arrival.popitem(last=False)
+        return data
+
+
 class ExplainedPathServer:
     """``submit(goal, on_end, on_progress) -> plan id`` (raises a refusal), ``cancel(plan_id)``,
     ``fill(outcome, goal, result)`` for a solved goal; ``alive()`` False: the node is not serving
@@ -67,7 +92,9 @@ class ExplainedPathServer:
     def __init__(self, node: Any, submit: Submit, cancel: Callable[[int], Any], fill: Fill,
                  alive: Callable[[], bool], callback_group: Any) -> None:
         self._submit, self._cancel, self._fill, self._alive = submit, cancel, fill, alive
-        self._server = ActionServer(node, ComputeExplainedPath, names.COMPUTE_EXPLAINED_PATH,
+        self._order_lock = threading.Lock()
+        self._newest = 0  # the arrival number of the newest goal submitted
+        self._server = ArrivalOrderServer(node, ComputeExplainedPath, names.COMPUTE_EXPLAINED_PATH,
                                     execute_callback=self._execute, goal_callback=self._accept,
                                     cancel_callback=lambda handle: CancelResponse.ACCEPT,
                                     callback_group=callback_group,
@@ -99,11 +126,17 @@ class ExplainedPathServer:
 
         if handle.is_cancel_requested:
             return self._end(handle, requests.Outcome(requests.CANCELLED, 0, "cancelled before it started"), goal, t0)
-        try:
-            plan_id = self._submit(goal, on_end, on_progress)
-        except Exception as exc:  # noqa: BLE001 - a refused goal is a result with its code, never a crash
-            return self._end(handle, requests.Outcome(requests.FAILED, 0, failure_reason(exc),
-                                                      requests.kind_of(exc)), goal, t0)
+        arrived = self._server.arrival.pop(bytes(handle.goal_id.uuid), None)
+        with self._order_lock:  # submitted in the order the goals came
+            if arrived is not None and arrived < self._newest:
+                return self._end(handle, requests.Outcome(requests.PREEMPTED, 0, "a newer goal came before it "
+                                                          "was taken on"), goal, t0)
+            self._newest = max(self._newest, arrived or 0)
+            try:
+                plan_id = self._submit(goal, on_end, on_progress)
+            except Exception as exc:  # noqa: BLE001 - a refused goal is a result with its code, never a crash
+                return self._end(handle, requests.Outcome(requests.FAILED, 0, failure_reason(exc),
+                                                          requests.kind_of(exc)), goal, t0)
         limit = float(goal.time_limit) if goal.time_limit > 0 else None
         timed_out = False
         while not ended.wait(POLL):
