@@ -59,8 +59,8 @@ def _run(rclpy_context, tmp_path, with_regions=True, **params):
     explainer = ExplainerNode(record_inputs=False, context=rclpy_context)
     texts, contexts = [], []
     try:
-        planner._plan_pub.publish = lambda m: explainer._on_plan(_wire(m))
-        planner._context_pub.publish = lambda m: (contexts.append(_wire(m)), explainer._on_context(contexts[-1]))
+        planner.outputs.plan_pub.publish = lambda m: explainer._on_plan(_wire(m))
+        planner.outputs.context_pub.publish = lambda m: (contexts.append(_wire(m)), explainer._on_context(contexts[-1]))
         explainer._text_pub.publish = lambda m: texts.append(m.data)
         occ, area, dens = floor(0.25)
         for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
@@ -70,7 +70,7 @@ def _run(rclpy_context, tmp_path, with_regions=True, **params):
         if "patrol" not in params:
             planner._on_goal(messages.goal_pose(*GOAL))
             planner._work()
-        solved = planner._solved
+        solved = planner.missions.solved
         latest = explainer._latest
     finally:
         for node in (planner, explainer):
