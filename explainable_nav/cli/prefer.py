@@ -51,14 +51,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     order = parse_order(args.order) if args.order else None
     problem = load_problem(args)
+    planned = None
     try:
         if args.route:
             policy = route_policy(problem.mdp, [r.strip() for r in args.route.split(",") if r.strip()])
         else:
-            policy = choose(contrast_for(problem, order), args.choose).policy
+            contrast = contrast_for(problem, order)
+            policy, planned = choose(contrast, args.choose).policy, contrast.solution.policy
     except ModelError as exc:
         raise UserError(f"--{exc}") from None
-    nc = correct(problem, policy)
+    nc = correct(problem, policy, planned=planned)
     if args.json:
         print(json.dumps(correction_json(problem, nc), indent=2, allow_nan=False))
         return 0 if nc.correction.ok else 1

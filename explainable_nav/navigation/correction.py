@@ -82,17 +82,21 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
 
 
 def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Policy]] | None = None,
-            history_names: Sequence[str] | None = None, applied: bool = True) -> NavCorrection:
+            history_names: Sequence[str] | None = None, applied: bool = True,
+            planned: Policy | None = None) -> NavCorrection:
     """Infer the new weights that make ``policy`` the plan and say what changed; with ``history``
     (earlier plans of this run), also which of them the new weights would change; ``applied``
-    False (a dry run): the words say what would change."""
-    corr = infer_weights(problem.mdp, policy)
+    False (a dry run): the words say what would change. ``planned``: the planner's plan under the
+    problem's own weights when already solved (the explanation's), so it is not solved again."""
+    corr = infer_weights(problem.mdp, policy, known=[(planned, None)] if planned is not None else ())
     chosen = corr.plan
     changed = None
     if history is not None and corr.ok:
         prices = prices_of(problem, dict(corr.weights))
         changed = tuple(plans_that_change(history, prices, per_unit=True))
     mdp = problem.mdp
+    # the builder's top speed, rather than _legs' scan of a million actions' attributes (1 s at 100k)
+    memo(mdp, FASTEST, lambda: max(problem.domain.speeds))
     mine = _legs(mdp, policy) if corr.status == "impossible" else None
     blocker = "another plan"
     if corr.blocker is not None and not corr.rivals:  # said only when no rival is
@@ -107,6 +111,8 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     return NavCorrection(corr, chosen, text, changed, tuple(rivals), nearest)
 
 
+# The memo key of the MDP's top speed (a move at it is written "=>").
+FASTEST = "fastest_speed"
 # Up to this many locations where two routes differ are named; more are counted.
 _NAMED = 3
 
@@ -151,7 +157,7 @@ def _legs(mdp: MDP, policy: Policy) -> list[tuple[str, str, bool]]:
     """(from, to, at the fastest speed) per move of the plan from its most likely start, following
     each step's most likely outcome until a goal or a repeated state (plan_steps' walk, on the
     CSR arrays: a route of hundreds of moves without a sparse row slice each)."""
-    fastest = memo(mdp, "fastest_speed", lambda: max(
+    fastest = memo(mdp, FASTEST, lambda: max(
         [x.attrs["speed"] for x in (*mdp.actions, *mdp.states) if x.attrs.get("speed") is not None], default=None))
     P, rows = mdp.P, policy.rows
     s, seen, out = int(np.argmax(mdp.initial)), set(), []

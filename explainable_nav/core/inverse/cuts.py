@@ -34,6 +34,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core import lp
+from explainable_nav.core.cache import memo
+from explainable_nav.core.graph import hop_distances
 from explainable_nav.core.model import MDP
 from explainable_nav.core.policy import Policy, PolicyError, occupation, path_of
 from explainable_nav.core.solve import cached_proper_rows, optimal_policy, policy_values
@@ -85,6 +87,9 @@ class Cuts:
     rows: list[Terms] = field(default_factory=list)
     answers: list[Terms] = field(default_factory=list)  # the planner's plans, each with its weights
     rounds: int = 0
+    # the planner's plans already known, each with the weights it was returned at (e.g. the
+    # explanation's own plan at the current weights): a best response there is not solved again
+    given: list[tuple[Policy, np.ndarray]] = field(default_factory=list)
     _rivals: np.ndarray | None = None
 
     def _bounds(self, regret: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -128,7 +133,10 @@ class Cuts:
 
     def best_response(self, w: np.ndarray) -> Terms:
         """The planner's policy under c_w (its values per state, J*, by :meth:`values` when needed)."""
-        mu = optimal_policy(self.mdp, self.mdp.cost(w))
+        mu = next((p for p, at in self.given if np.array_equal(at, w)), None)
+        if mu is None:
+            mu = optimal_policy(self.mdp, self.mdp.cost(w))
+            self.given.append((mu, w.copy()))
         t = dataclasses.replace(terms(self.mdp, mu, self.rival_rows), at=w)
         self.answers.append(t)
         return t
@@ -170,8 +178,13 @@ class Cuts:
         slack = q - J[self.mdp.sa_state[rr]]
         bad = np.flatnonzero(slack < self.margin - tol)
         bad = bad[np.argsort(slack[bad], kind="stable")]
-        out = [int(rr[i]) for i in bad if self._usable(int(rr[i]))]
-        return np.array(out[:_CUTS_PER_ROUND], dtype=np.int64)
+        out: list[int] = []
+        for i in bad:  # the worst few usable ones (a test each, so no more than needed)
+            if self._usable(int(rr[i])):
+                out.append(int(rr[i]))
+                if len(out) == _CUTS_PER_ROUND:
+                    break
+        return np.array(out, dtype=np.int64)
 
     @property
     def _rival_list(self) -> np.ndarray:
@@ -217,21 +230,36 @@ _CUTS_PER_ROUND = 8
 
 
 def _usable(mdp: MDP, r: int) -> bool:
-    """:meth:`Cuts._usable`: one breadth-first search from the goals over the reversed proper
-    rows, with r's state removed (only for rows that miss the margin: rare)."""
+    """:meth:`Cuts._usable`. A successor t no more hops from a goal than r's state s is usable by
+    a shortest way from t (one through s would be longer); only for the others one breadth-first
+    search from the goals over the reversed proper rows, s removed. At 100,000 locations a round
+    tests tens of rows: a search each took 0.2 s, the hop test takes microseconds."""
     s = int(mdp.sa_state[r])
-    rows = cached_proper_rows(mdp)
-    S = mdp.P[rows].tocoo()
-    src, dst = mdp.sa_state[rows][S.row], S.col
-    keep = (src != s) & (dst != s)
+    succ = mdp.P.indices[mdp.P.indptr[r]:mdp.P.indptr[r + 1]]
+    src, dst, hops = memo(mdp, "inverse_reversed_proper", lambda: _reversed_proper(mdp))
+    h = hops[succ]
+    if np.any((succ != s) & np.isfinite(h) & (h <= hops[s])):
+        return True
     n = mdp.n_states
-    goals = np.flatnonzero(mdp.goal)
-    # reversed edges dst -> src, and a super-goal n -> every goal
-    G = sp.csr_matrix((np.ones(int(keep.sum()) + goals.size), (np.r_[dst[keep], np.full(goals.size, n)],
-                       np.r_[src[keep], goals])), shape=(n + 1, n + 1))
+    keep = (src != s) & (dst != s)
+    G = sp.csr_matrix((np.ones(int(keep.sum())), (dst[keep], src[keep])), shape=(n + 1, n + 1))
     seen = np.zeros(n + 1, dtype=bool)
     seen[breadth_first_order(G, n, directed=True, return_predecessors=False)] = True
-    return bool(seen[mdp.P[r].indices].any())
+    return bool(seen[succ].any())
+
+
+def _reversed_proper(mdp: MDP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(src, dst, hops): the proper rows' edges src -> dst, with a super-goal n -> every goal as
+    extra edges (src n), and each state's hops to a goal over them (inf: none)."""
+    rows = cached_proper_rows(mdp)
+    S = mdp.P[rows].tocoo()
+    n = mdp.n_states
+    goals = np.flatnonzero(mdp.goal)
+    # a goal's own edge from the super-goal: listed as n -> goal, i.e. reversed goal -> n
+    src = np.r_[mdp.sa_state[rows][S.row], goals]
+    dst = np.r_[S.col, np.full(goals.size, n)]
+    G = sp.csr_matrix((np.ones(src.size), (dst, src)), shape=(n + 1, n + 1))
+    return src, dst, hop_distances(G, n)
 
 
 class NoConvergence(RuntimeError):

@@ -210,14 +210,17 @@ class _Model:
 
 
 def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Sequence[float] | None = None,
-                  reference: str | None = None, *, why: bool = True, seed: Sequence[Policy] = ()) -> Correction:
+                  reference: str | None = None, *, why: bool = True, seed: Sequence[Policy] = (),
+                  known: Sequence[tuple[Policy, Mapping[str, float] | Sequence[float] | None]] = ()) -> Correction:
     """The weights closest to ``weights`` (default: the MDP's) under which ``policy`` is optimal.
 
     See the module docstring for the conditions, the margin, the normalisation (``reference``
     keeps its weight) and the distance (L1 of relative changes). ``why``: when impossible, also
     the rival and the nearest supported plan (:mod:`~explainable_nav.core.inverse.why`). ``seed``:
     proper policies of the same MDP to start the constraint generation from (total criterion;
-    they change how fast, not what is found). Raises :class:`ModelError` on a
+    they change how fast, not what is found). ``known``: plans the planner already returned, each
+    with the weights it returned it at (None: the MDP's), e.g. the explanation's own plan: a
+    planner's run at those weights is not repeated (total criterion). Raises :class:`ModelError` on a
     policy that does not fit the MDP or cannot be evaluated (improper under ``total``).
     """
     check_policy_covers(mdp, policy)
@@ -242,6 +245,7 @@ def infer_weights(mdp: MDP, policy: Policy, weights: Mapping[str, float] | Seque
     else:
         cuts = _cuts(mdp, w0, ref, policy, ev0.cost)
         cuts.seed(seed)
+        cuts.given.extend((p, mdp.weight_vector(at)) for p, at in known)
         try:
             w = cuts.closest(_denominators(w0))
             found = None if w is None else _found(model, w, cuts.answers[-1])
@@ -282,8 +286,8 @@ def _found(model: "_Model", w: np.ndarray, answer: inverse_cuts.Terms | None = N
     planner's plan at ``w`` if known, used when cleaning did not move w)."""
     wc = _clean(w, model.w0)
     if answer is not None and np.array_equal(wc, w) and np.array_equal(answer.at, w):
-        return wc, answer.policy.same_as(model.mdp, model.policy)
-    return wc, optimal_plan(model.mdp, wc).policy.same_as(model.mdp, model.policy)
+        return wc, same_plan(model.mdp, answer.policy, model.policy)
+    return wc, same_plan(model.mdp, optimal_plan(model.mdp, wc).policy, model.policy)
 
 
 def _cuts(mdp: MDP, w0: np.ndarray, ref: int, policy: Policy, cost_pi: float) -> inverse_cuts.Cuts:
@@ -293,6 +297,13 @@ def _cuts(mdp: MDP, w0: np.ndarray, ref: int, policy: Policy, cost_pi: float) ->
     rival = reach[mdp.sa_state] & (policy.rows[mdp.sa_state] != np.arange(mdp.n_rows))
     pi = inverse_cuts.terms(mdp, policy, rival)
     return inverse_cuts.Cuts(mdp, w0, ref, pi, rival.astype(float), margin_for(cost_pi))
+
+
+def same_plan(mdp: MDP, a: Policy, b: Policy) -> bool:
+    """:meth:`Policy.same_as` (the same row at every state either reaches) on the arrays: at
+    100,000 locations the name dictionaries it compares took 0.2 s a call."""
+    ra, rb = reachable_under(mdp, a) & (a.rows >= 0), reachable_under(mdp, b) & (b.rows >= 0)
+    return bool(np.array_equal(ra, rb) and np.array_equal(a.rows[ra], b.rows[rb]))
 
 
 def margin_for(cost: float) -> float:
@@ -363,7 +374,7 @@ def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: 
     dominated = blocker is not None
     if blocker is None:
         best = best if best is not None else optimal_plan(mdp, wc).policy
-        if not best.same_as(mdp, policy):
+        if not same_plan(mdp, best, policy):
             blocker = Plan(best, evaluate(mdp, best, w0))
     detail = ("every weighting prefers another plan: it is no worse in any QA" if dominated else
               "at every weighting some other plan is cheaper" if blocker is not None else
@@ -382,8 +393,9 @@ def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_
     answers = list(cuts.answers) if cuts is not None else []
     others = list(cuts.rows) if cuts is not None else []
     at_w0 = [a for a in answers if a.at is not None and np.array_equal(a.at, w0)]
+    given = [p for p, at in (cuts.given if cuts is not None else ()) if np.array_equal(at, w0)]
     current = at_w0[0] if at_w0 else dataclasses.replace(
-        inverse_cuts.terms(mdp, optimal_plan(mdp, w0).policy), at=w0)
+        inverse_cuts.terms(mdp, given[0] if given else optimal_plan(mdp, w0).policy), at=w0)
     if blocker is not None:
         others.append(inverse_cuts.terms(mdp, blocker.policy))
     found = inverse_why.explain_impossible(mdp, model.ref, w0, pi, current, answers, others)
@@ -400,7 +412,8 @@ def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_
         nearest, nearest_w = Plan(policy, evaluate(mdp, policy, w0)), _as_dict(mdp, closest)
     elif nearest is not None:
         c = infer_weights(mdp, nearest.policy, w0, mdp.qa_names[model.ref], why=False,
-                          seed=[a.policy for a in answers if a.at is not None])
+                          seed=[a.policy for a in answers if a.at is not None],
+                          known=[(p, at) for p, at in cuts.given] if cuts is not None else ())
         if c.ok:
             nearest_w = dict(c.weights)
         elif found.nearest.at is not None:  # tied where the planner returned it: those weights
@@ -436,7 +449,7 @@ def _dominating(mdp: MDP, policy: Policy, qa_pi: np.ndarray, w0: np.ndarray,
         return None
     bounds = [Constraint(q, float(v) * (1 + 1e-9) + 1e-12) for q, v in zip(mdp.qa_names, qa_pi)]
     res = solve_constrained(mdp, bounds, w0 + (w0 == 0))  # positive weights: no tie-break MILP
-    if res.status is not SolveStatus.OPTIMAL or res.plan.policy.same_as(mdp, policy):
+    if res.status is not SolveStatus.OPTIMAL or same_plan(mdp, res.plan.policy, policy):
         return None
     qa_b = np.array([res.plan.qa[q] for q in mdp.qa_names])
     better_b = qa_b < qa_pi - tol
