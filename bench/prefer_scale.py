@@ -5,12 +5,14 @@ random areas and densities, start and goal in opposite corners), written in the 
 
 - CLI: ``explainable-nav explain --mission M`` and ``explainable-nav prefer --mission M --choose 1``,
   each a fresh process (load, plan, alternatives; prefer then infers), and their ratio;
-- in-process: the explanation (contrast_for + words) and the inference with its words (correct, what
-  both the CLI and the Prefer service run after the explanation), and their ratio; the answer is
-  checked independently: under the returned weights one plain Dijkstra (scipy.csgraph on the state
-  graph) from the start costs exactly the chosen plan's cost (changed), or less than it at the
-  weights where it comes closest, with the nearest offered plan's cost equal to the Dijkstra
-  optimum at the weights offered for it (impossible);
+- in-process: the explanation (contrast_for + words) and the inference with its words (correct,
+  given the explanation's plan, what both the CLI and the Prefer service run after the
+  explanation), timed apart, and their ratio; for alternative 1 and for a plan the planner returns
+  at other weights (2.7x or 0.37x one price: the "changed" side). Each answer is checked
+  independently: under the returned weights one plain Dijkstra (scipy.csgraph on the state graph)
+  from the start costs exactly the chosen plan's cost and the planner returns it (changed), or
+  Dijkstra ties or beats it at the weights where it comes closest, with the nearest offered plan's
+  cost equal to the Dijkstra optimum at the weights offered for it (impossible);
 - service (--ros): planner and explainer nodes with the map file; a goal at the far corner -> its
   Explanation, then one Prefer call (dry run) on alternative 1, and their ratio.
 
@@ -54,8 +56,55 @@ def timed_cli(*args: str) -> tuple[float, int, str]:
     return time.perf_counter() - t0, p.returncode, p.stdout
 
 
-def in_process(mission: Path) -> dict:
+def _tied(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * (1 + abs(b))
+
+
+def check_changed(mdp, pi, c) -> bool:
+    """Under the returned weights the chosen plan costs the Dijkstra optimum, and the planner
+    returns it (planner_agrees, recomputed here with optimal_plan)."""
+    from explainable_nav.core.inverse.infer import same_plan
+    from explainable_nav.core.policy import evaluate
     from explainable_nav.core.solve import optimal_plan
+
+    own = evaluate(mdp, pi, c.weights).cost
+    return _tied(dijkstra_cost(mdp, c.weights), own) and same_plan(mdp, optimal_plan(mdp, c.weights).policy, pi)
+
+
+def check_impossible(mdp, pi, c) -> bool:
+    """Where the chosen plan comes closest, Dijkstra ties or beats it; the nearest offered plan is
+    the Dijkstra optimum (and the planner's plan) under the weights offered for it."""
+    from explainable_nav.core.inverse.infer import same_plan
+    from explainable_nav.core.policy import evaluate
+    from explainable_nav.core.solve import optimal_plan
+
+    own = evaluate(mdp, pi, c.closest).cost
+    ok = dijkstra_cost(mdp, c.closest) <= own + 1e-9 * (1 + abs(own))
+    if c.nearest is not None and c.nearest_weights is not None:
+        ok = ok and _tied(dijkstra_cost(mdp, c.nearest_weights), evaluate(mdp, c.nearest.policy, c.nearest_weights).cost)
+        ok = ok and same_plan(mdp, optimal_plan(mdp, c.nearest_weights).policy, c.nearest.policy)
+    return ok
+
+
+def supported_other(mdp, current):
+    """A plan the planner returns at other weights (collision or intrusiveness priced 2.7x or 0.37x, off
+    the round ratios at which speeds tie):
+    a choice that some weights make the plan, for the "changed" side of the inference."""
+    from explainable_nav.core.inverse.infer import same_plan
+    from explainable_nav.core.solve import optimal_plan
+
+    w0 = mdp.weight_vector(None)
+    for i in range(1, w0.size):
+        for f in (2.7, 0.37):
+            w = w0.copy()
+            w[i] *= f
+            p = optimal_plan(mdp, w).policy
+            if not same_plan(mdp, p, current):
+                return p
+    return None
+
+
+def in_process(mission: Path) -> dict:
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.correction import choose, correct
     from explainable_nav.navigation.explanation import contrast_for, explain
@@ -68,29 +117,26 @@ def in_process(mission: Path) -> dict:
     contrast = contrast_for(problem)
     explain(problem, contrast=contrast)
     t_explain = time.perf_counter() - t0
+    planned = contrast.solution.policy
     pi = choose(contrast, 1).policy
     t0 = time.perf_counter()
-    nc = correct(problem, pi)
+    nc = correct(problem, pi, planned=planned)  # what the CLI and the service run after the explanation
     t_prefer = time.perf_counter() - t0
     c = nc.correction
     out = {"states": mdp.n_states, "rows": mdp.n_rows, "explain": t_explain, "prefer": t_prefer,
-           "status": c.status, "text": nc.text}
-    if c.ok:
-        best = dijkstra_cost(mdp, c.weights)
-        out["check"] = abs(best - c.plan.cost) <= 1e-9 * (1 + abs(best))
-        out["check_what"] = "Dijkstra optimum = chosen plan's cost under the new weights"
-    else:
-        at = mdp.weight_vector(c.closest)
-        from explainable_nav.core.policy import evaluate
-        own = evaluate(mdp, pi, at).cost
-        ok = dijkstra_cost(mdp, at) <= own + 1e-9 * (1 + abs(own))  # no better than tied there
-        if c.nearest is not None and c.nearest_weights is not None:
-            near = evaluate(mdp, c.nearest.policy, c.nearest_weights).cost
-            ok = ok and abs(dijkstra_cost(mdp, c.nearest_weights) - near) <= 1e-9 * (1 + abs(near))
-            ok = ok and optimal_plan(mdp, c.nearest_weights).policy.same_as(mdp, c.nearest.policy)
-        out["check"] = ok
-        out["check_what"] = ("Dijkstra ties or beats the chosen plan where it comes closest; the nearest offered "
-                             "plan is the Dijkstra optimum (and the planner's) under its weights")
+           "status": c.status, "text": nc.text,
+           "check": check_changed(mdp, pi, c) if c.ok else check_impossible(mdp, pi, c)}
+    # the other side, a plan some weights make the planner's: the nearest plan offered for
+    # alternative 1, else one the planner returns at other prices (it may still only tie there)
+    other = c.nearest.policy if not c.ok and c.nearest is not None else supported_other(mdp, planned)
+    if other is not None:
+        t0 = time.perf_counter()
+        c2 = correct(problem, other, planned=planned).correction
+        out["prefer2"] = time.perf_counter() - t0
+        out["which2"] = "the nearest plan offered for alternative 1" if other is not None and not c.ok and \
+            c.nearest is not None else "a plan optimal at other prices"
+        out["status2"] = c2.status + (f" ({c2.detail})" if c2.detail else "")
+        out["check2"] = check_changed(mdp, other, c2) if c2.ok else check_impossible(mdp, other, c2)
     return out
 
 
@@ -142,16 +188,25 @@ def run(sizes: list[str], ros: bool) -> int:
     for label in sizes:
         tmp = Path(tempfile.mkdtemp(prefix=f"bench_prefer_{label}_"))
         mission = write_mission(tmp, SIDES[label])
+        load = os.getloadavg()[0]
         ip = in_process(mission)
-        print(f"\n{label} ({SIDES[label]} x {SIDES[label]} grid, {ip['states']} states, {ip['rows']} rows), one run:")
-        print(f"  in-process: explanation {ip['explain']:.2f} s, prefer (inference + words) {ip['prefer']:.2f} s, "
-              f"ratio {ip['prefer'] / ip['explain']:.2f}; {ip['status']}; independent check "
-              f"({ip['check_what']}): {'ok' if ip['check'] else 'FAILED'}")
+        print(f"\n{label} ({SIDES[label]} x {SIDES[label]} grid, {ip['states']} states, {ip['rows']} rows), one run, "
+              f"load average {load:.1f} on {os.cpu_count()} cores:")
+        print(f"  in-process: explanation (alternatives + words) {ip['explain']:.2f} s; the inference with its words "
+              f"(alternative 1) {ip['prefer']:.2f} s, ratio {ip['prefer'] / ip['explain']:.2f}; {ip['status']}; "
+              f"independent check (plain Dijkstra on the state graph): {'ok' if ip['check'] else 'FAILED'}")
         failures += not ip["check"]
+        if "prefer2" in ip:
+            print(f"  in-process, {ip['which2']}: the inference {ip['prefer2']:.2f} s, ratio "
+                  f"{ip['prefer2'] / ip['explain']:.2f} to the explanation; {ip['status2']}; independent check "
+                  f"(changed: Dijkstra optimum = its cost under the new weights, and the planner returns it): "
+                  f"{'ok' if ip['check2'] else 'FAILED'}")
+            failures += not ip["check2"]
         te, ce, _ = timed_cli("explain", "--mission", str(mission))
         tp, cp, _ = timed_cli("prefer", "--mission", str(mission), "--choose", "1")
         print(f"  CLI (fresh processes): explain {te:.2f} s (exit {ce}), prefer --choose 1 {tp:.2f} s (exit {cp}), "
-              f"ratio {tp / te:.2f}; prefer - explain {tp - te:.2f} s")
+              f"ratio {tp / te:.2f}; prefer - explain {tp - te:.2f} s (prefer plans and finds the alternatives as "
+              "explain does, then infers)")
         if ros:
             r = over_ros(mission, tmp)
             print(f"  service: goal -> Explanation {r['goal']:.2f} s, Prefer (dry run) {r['prefer']:.2f} s, ratio "

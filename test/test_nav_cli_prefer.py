@@ -121,3 +121,109 @@ def test_a_route_instead_of_an_alternative(capsys):
     assert data["status"] == "changed" and data["planner_agrees"]
     code, out, err = run(capsys, "--route", moves[0]["location"] + ",nowhere")
     assert code == 2 and "--route: unknown location 'nowhere'" in err
+
+
+# --- check-preference on a patrol solved on the round graph (navigation/rounds.py) -------------
+
+ROBOT_PRICES = {"travel_time": {"cost": 1, "per": 1}, "collision": {"cost": 10, "per": 0.1},
+                "intrusiveness": {"cost": 11, "per": 1}}
+# collisions free, so the fastest round is best for this user, whatever it passes
+USER_PRICES = {"travel_time": {"cost": 1, "per": 1}, "collision": {"cost": 0, "per": 0.1},
+               "intrusiveness": {"cost": 0.1, "per": 1}}
+
+
+def patrol_files(tmp_path, side: int):
+    """A side x side grid floor (random areas, densities and corridor lengths) in the compact
+    layout, a patrol between two far corners on it, and a user profile."""
+    import numpy as np
+    import yaml
+
+    from explainable_nav.navigation.formats import dump_yaml_map
+    from explainable_nav.navigation.map import NavMap
+
+    rng = np.random.default_rng(5)
+    idx = np.arange(side * side).reshape(side, side)
+    a = np.r_[idx[:, :-1].ravel(), idx[:-1, :].ravel()]
+    b = np.r_[idx[:, 1:].ravel(), idx[1:, :].ravel()]
+    rows, cols = np.divmod(np.arange(side * side), side)
+    nav = NavMap.from_arrays([f"l{r}_{c}" for r, c in zip(rows, cols)], cols * 2.0, rows * 2.0,
+                             rng.choice([0, 0, 1, 2], size=side * side), a, b,
+                             rng.uniform(2.0, 3.0, size=a.size), rng.choice([0, 0, 1, 2], size=a.size), name="grid")
+    (tmp_path / "map.yaml").write_text(dump_yaml_map(nav))
+    far = f"l{side - 1}_{side - 1}"
+    (tmp_path / "patrol.yaml").write_text(yaml.safe_dump(
+        {"mission": "patrol", "map": "map.yaml", "waypoints": ["l0_0", far], "profile": {"prices": ROBOT_PRICES}}))
+    (tmp_path / "user.yaml").write_text(yaml.safe_dump({"prices": USER_PRICES}))
+    return tmp_path / "patrol.yaml", tmp_path / "user.yaml"
+
+
+def cheapest_round(problem) -> float:
+    """The cheapest round's cost by networkx's Dijkstra on the round graph's states (a move's
+    cheapest row per pair of states), from the round's start to its end: no engine solver."""
+    import networkx as nx
+    import numpy as np
+
+    paths = problem.rounds.paths
+    cost = paths.cost()
+    g = nx.DiGraph()
+    for r in range(paths.n_rows):
+        s, t = int(paths.sa_state[r]), int(paths.P.indices[paths.P.indptr[r]])
+        if not g.has_edge(s, t) or g[s][t]["weight"] > cost[r]:
+            g.add_edge(s, t, weight=float(cost[r]))
+    start = int(np.argmax(paths.initial))
+    d = nx.single_source_dijkstra_path_length(g, start)
+    return min(d[int(t)] for t in np.flatnonzero(paths.goal) if int(t) in d)
+
+
+def test_check_preference_on_a_round_graph_patrol_answers_with_the_cheapest_round(tmp_path, capsys):
+    from explainable_nav.navigation.mission import load_profile
+    from explainable_nav.navigation.preference import user_problem
+
+    mission_file, user_file = patrol_files(tmp_path, 60)  # 3,600 locations: past the clocked model's 20,000 states
+    code = main(["check-preference", "--mission", str(mission_file), "--profile", str(user_file), "--json"])
+    out, _ = capsys.readouterr()
+    assert code == 0
+    data = json.loads(out)
+    m, nav = load_mission_and_map(mission_file)
+    robot = build(nav, m)
+    assert robot.rounds is not None and robot.mission.is_patrol
+    user = user_problem(robot, load_profile(str(user_file)))
+    assert user.rounds is not None
+    best = cheapest_round(user)  # per round, under the user's prices
+    assert data["best"]["cost"] == pytest.approx(best, rel=1e-9)
+    # the robot's plan is its own cheapest round; under the user's prices it costs no less than the best
+    assert data["robot"]["cost"] >= best - 1e-9
+    assert data["score"] == pytest.approx(best / data["robot"]["cost"], rel=1e-12)
+    assert data["aligned"] == (abs(data["robot"]["cost"] - best) <= 1e-5)
+    assert not data["aligned"], "collisions free: a faster round is best for this user"
+    assert data["gain"]["cost"] == pytest.approx(data["robot"]["cost"] - best, rel=1e-9)
+    code = main(["check-preference", "--mission", str(mission_file), "--profile", str(user_file)])
+    out, _ = capsys.readouterr()
+    assert code == 0 and out.startswith("Not aligned: the robot's plan costs you $") and " per patrol round" in out
+
+
+def test_check_preference_on_the_round_graph_agrees_with_the_clocked_model():
+    from explainable_nav.navigation.builder import default_round_steps
+    from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
+    from explainable_nav.navigation.mission import Mission
+    from explainable_nav.navigation.preference import check_preference
+    from explainable_nav.navigation.profiles import Price, PriceProfile
+
+    import numpy as np
+    rng = np.random.default_rng(3)
+    locs = [Location(f"c{i}_{j}", float(i), float(j), list(Area)[rng.integers(3)]) for i in range(4) for j in range(4)]
+    cors = [Corridor(f"c{i}_{j}", f"c{i + di}_{j + dj}", float(rng.choice([1.0, 1.5, 2.0])), list(Density)[rng.integers(3)])
+            for i in range(4) for j in range(4) for di, dj in ((1, 0), (0, 1)) if i + di < 4 and j + dj < 4]
+    nav = NavMap.build(locs, cors)
+    wps = ("c0_0", "c3_0", "c2_3")
+    robot = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
+    mission = Mission("patrol", robot, wps[0], waypoints=wps, max_steps_per_round=default_round_steps(nav, wps))
+    for user in (robot, PriceProfile({"travel_time": Price(1), "collision": Price(0, 0.1), "intrusiveness": Price(0.1)})):
+        clock = check_preference(build(nav, mission, patrol_model="clock"), user)
+        rounds = check_preference(build(nav, mission, patrol_model="rounds"), user)
+        assert rounds.user.rounds is not None and clock.user.rounds is None
+        assert rounds.aligned == clock.aligned and rounds.score == pytest.approx(clock.score, rel=1e-9)
+        for a, b in ((rounds.robot, clock.robot), (rounds.best, clock.best)):
+            assert rounds.user.cost(a) == pytest.approx(clock.user.cost(b), rel=1e-9)
+        assert rounds.gain == pytest.approx(clock.gain, rel=1e-9, abs=1e-9)
+    assert not rounds.aligned  # the last user's best round differs

@@ -816,6 +816,9 @@ def _impossible_text(qas: Sequence[QA], correction: Correction, blocker: str, ri
                     f"lower {_join(strengths)} also prefer {who}.")
         else:
             text = f"No priorities make the route you chose my plan: whatever my priorities, I would prefer {who}."
+    elif correction.blocker is not None and getattr(correction, "tied", False):
+        text = (f"No priorities make the route you chose my only plan: at best it ties with {blocker}, "
+                "which I would take instead.")
     elif correction.blocker is not None:
         text = (f"No priorities make the route you chose my plan: even where it comes closest, {blocker} "
                 "is cheaper.")

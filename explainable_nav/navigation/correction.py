@@ -8,7 +8,7 @@ A choice is an alternative of the last explanation, by the QA it improves or by 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from explainable_nav.explain.verbalize import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.navigation.policy_io import plan_steps
+from explainable_nav.navigation.route_words import difference_words
 
 
 @dataclass(frozen=True)
@@ -98,17 +99,28 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     # the builder's top speed, rather than _legs' scan of a million actions' attributes (1 s at 100k)
     memo(mdp, FASTEST, lambda: max(problem.domain.speeds))
     mine = _legs(mdp, policy) if corr.status == "impossible" else None
+    pos = location_position(problem)
     blocker = "another plan"
     if corr.blocker is not None and not corr.rivals:  # said only when no rival is
-        blocker = route_difference(mdp, corr.blocker.policy, policy, mine)
+        blocker = route_difference(mdp, corr.blocker.policy, policy, mine, pos)
     names = None
     if changed is not None:
         names = [history_names[i] if history_names else str(i + 1) for i in changed]
-    rivals = [route_difference(mdp, r.policy, policy, mine) for r in corr.rivals]
-    nearest = route_difference(mdp, corr.nearest.policy, policy, mine) if corr.nearest is not None else None
+    rivals = [route_difference(mdp, r.policy, policy, mine, pos) for r in corr.rivals]
+    nearest = route_difference(mdp, corr.nearest.policy, policy, mine, pos) if corr.nearest is not None else None
     text = correction_text(mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING, rivals=rivals,
                            nearest=nearest, applied=applied)
     return NavCorrection(corr, chosen, text, changed, tuple(rivals), nearest)
+
+
+def location_position(problem: NavProblem) -> Callable[[str], tuple[float, float]]:
+    """A location id's map position (m)."""
+    nav = problem.nav
+
+    def pos(i: str) -> tuple[float, float]:
+        loc = nav.location(i)
+        return (loc.x, loc.y)
+    return pos
 
 
 # The memo key of the MDP's top speed (a move at it is written "=>").
@@ -117,11 +129,16 @@ FASTEST = "fastest_speed"
 _NAMED = 3
 
 
-def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list | None = None) -> str:
+def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list | None = None,
+                     pos: Callable[[str], tuple[float, float]] | None = None) -> str:
     """A plan named by how its route differs from the chosen one's, not by its hundreds of
     locations: "the route that leaves yours after l5_3 and rejoins it at l9_8, through l6_3 and
     l7_3 instead of l5_4, l5_5 and l6_5", "your route at other speeds (full speed on 3 more
-    corridors)". ``chosen_legs``: the chosen plan's :func:`_legs`, if already known."""
+    corridors)". ``chosen_legs``: the chosen plan's :func:`_legs`, if already known. ``pos``: a
+    location's position (m); with it a difference of more than a few locations is told as the
+    explanation tells an alternative on a large map (route_words.difference_words): "the route
+    that leaves yours at (84, 74), keeps about 6 m north-east of it for 182 m and rejoins it at
+    (170, 172)"."""
     a, b = chosen_legs if chosen_legs is not None else _legs(mdp, chosen), _legs(mdp, policy)
     la, lb = [a[0][0], *(t for _, t, _ in a)] if a else [], [b[0][0], *(t for _, t, _ in b)] if b else []
     if la == lb:
@@ -144,6 +161,9 @@ def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list
 
     def some(locs: list[str]) -> str:
         return ", ".join(locs[:-1]) + (" and " if len(locs) > 1 else "") + locs[-1]
+    if pos is not None and (len(mid_a) > _NAMED or len(mid_b) > _NAMED):
+        words = difference_words(la, lb, pos)
+        return "the route that " + words.removeprefix("it ").replace("my route", "yours")
     if len(mid_a) <= _NAMED and len(mid_b) <= _NAMED:
         via = (f"through {some(mid_b)}" if mid_b else "directly") + (f" instead of {some(mid_a)}" if mid_a else "")
     elif len(mid_a) == len(mid_b):

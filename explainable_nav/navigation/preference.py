@@ -44,8 +44,10 @@ class PreferenceCheck:
 
 
 def user_problem(robot: NavProblem, profile: Profile) -> NavProblem:
-    """The robot's mission and map with the user's profile."""
-    return build(robot.nav, dataclasses.replace(robot.mission, profile=profile), robot.domain)
+    """The robot's mission and map with the user's profile (a patrol in the robot's model, the
+    round graph or the clocked one, so its plans transfer state by state)."""
+    model = "rounds" if robot.rounds is not None else "clock"
+    return build(robot.nav, dataclasses.replace(robot.mission, profile=profile), robot.domain, patrol_model=model)
 
 
 def transfer(policy: Policy, source: NavProblem, target: NavProblem) -> Policy:
@@ -58,19 +60,22 @@ def check_preference(robot: NavProblem, profile: Profile, robot_policy: Policy |
     """Compare the robot's plan (default: optimal for its own profile) with the user's optimum.
 
     ``best_policy``: a known user-optimal policy in the user's problem (e.g. a stored one);
-    default: solve.
+    default: solve. A patrol on the round graph (:mod:`~explainable_nav.navigation.rounds`) is
+    solved as its explanation is, for the cheapest round (the engine's average-cost optimum there
+    would be the cheapest per move), and its costs are compared per round.
     """
-    from explainable_nav.core.solve import optimal_plan
+    from explainable_nav.navigation.rounds import best_plan
 
     user = user_problem(robot, profile)
     if robot_policy is None:
-        robot_policy = optimal_plan(robot.mdp).policy
+        robot_policy = best_plan(robot).policy
     mine = transfer(robot_policy, robot, user)
     robot_plan = Plan(mine, evaluate(user.mdp, mine))
-    if best_policy is None:
-        best = optimal_plan(user.mdp)
-    else:
-        best = Plan(best_policy, evaluate(user.mdp, best_policy))
-    aligned = mine.same_as(user.mdp, best.policy) or abs(robot_plan.cost - best.cost) <= ALIGNED_TOLERANCE
-    score = best.cost / robot_plan.cost if robot_plan.cost > 0 else 1.0
+    best = best_plan(user) if best_policy is None else Plan(best_policy, evaluate(user.mdp, best_policy))
+    if user.rounds is not None:  # per step, rounds of other lengths are not comparable: per round
+        mine_cost, best_cost = user.cost(robot_plan), user.cost(best)
+    else:  # the study's answer key compares the engine's costs (per step for its clocked patrols)
+        mine_cost, best_cost = robot_plan.cost, best.cost
+    aligned = mine.same_as(user.mdp, best.policy) or abs(mine_cost - best_cost) <= ALIGNED_TOLERANCE
+    score = best_cost / mine_cost if mine_cost > 0 else 1.0
     return PreferenceCheck(user, robot_plan, best, aligned, score)

@@ -103,7 +103,8 @@ def answer(solved: Solved | None, request: Any, response: Any, earlier: Sequence
         else:
             raise ModelError("alternative: 0 needs a route; give an alternative's number (1 = the first) or a route")
         history = [(e.mdp, e.contrast.solution.policy) for e in earlier] if request.earlier else None
-        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier], applied=bool(request.apply))
+        nc = correct(solved.problem, policy, history, [str(e.plan_id) for e in earlier], applied=bool(request.apply),
+                     planned=solved.contrast.solution.policy)
         c = nc.correction
         names = list(solved.mdp.qa_names)
         new, old = prices_of(solved.problem, dict(c.weights)), prices_of(solved.problem, dict(c.previous))

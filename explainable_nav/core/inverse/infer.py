@@ -99,7 +99,8 @@ class Correction:
     ``status``: ``"unchanged"`` (pi is already the optimal plan under the current weights),
     ``"changed"`` (``weights`` make it optimal) or ``"impossible"`` (no weights with the reference
     kept do; ``blocker`` is the plan that still beats pi where it comes closest, at
-    ``closest`` weights, and ``dominated`` says whether it is no worse than pi in every QA).
+    ``closest`` weights, or only ties with it there (``tied``) but is the planner's pick, and
+    ``dominated`` says whether it is no worse than pi in every QA).
     ``distance`` is the L1 norm of relative changes (module docstring). ``plan`` is pi evaluated
     under ``weights`` (the new ones, or the current ones if impossible). ``planner_agrees``: the
     planner, run with ``weights``, returns pi itself (on the states pi reaches).
@@ -116,6 +117,8 @@ class Correction:
     dominated: bool = False
     closest: Mapping[str, float] | None = None
     detail: str = ""
+    # impossible only: at ``closest`` the blocker ties with pi (no cheaper), and the planner takes it
+    tied: bool = False
     # impossible only (core.inverse.why): the QAs pi is better in than the current plan, that
     # plan, a plan (or two) beating pi at every weighting under which pi beats the current plan,
     # and the supported plan most like pi with the closest weights that make it the planner's plan
@@ -372,17 +375,23 @@ def _impossible(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, qa_pi: 
         wc = _least_regret_lp(model, w0, qa_pi)
     blocker = _dominating(mdp, policy, qa_pi, w0, cuts.answers if cuts is not None else ())
     dominated = blocker is not None
+    tied = False
     if blocker is None:
         best = best if best is not None else optimal_plan(mdp, wc).policy
         if not same_plan(mdp, best, policy):
             blocker = Plan(best, evaluate(mdp, best, w0))
+            # the planner's plan there may only tie with pi (pi optimal but never uniquely, e.g. a
+            # route with another's QA totals, or a speed mix on a hull edge): then it is not cheaper
+            own = evaluate(mdp, policy, wc).cost
+            tied = own <= evaluate(mdp, best, wc).cost + 1e-9 * (1.0 + abs(own))
     detail = ("every weighting prefers another plan: it is no worse in any QA" if dominated else
+              "at best it ties with another plan, which the planner picks instead" if tied else
               "at every weighting some other plan is cheaper" if blocker is not None else
               "at best it ties with another plan, which the planner would pick instead")
     told = _why(mdp, policy, model, w0, cuts, blocker, dominated, wc) if why else {}
     return Correction("impossible", names[model.ref], _as_dict(mdp, w0), _as_dict(mdp, w0), 0.0, plan0,
                       False, blocker=blocker, dominated=dominated, closest=_as_dict(mdp, wc),
-                      detail=detail, **told)
+                      detail=detail, tied=tied, **told)
 
 
 def _why(mdp: MDP, policy: Policy, model: _Model, w0: np.ndarray, cuts: inverse_cuts.Cuts | None,
