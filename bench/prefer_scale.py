@@ -22,6 +22,7 @@ Figures are one run each (the machine is shared: compare the ratios measured in 
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -49,11 +50,17 @@ def dijkstra_cost(mdp, weights) -> float:
     return float(d[mdp.goal].min())
 
 
-def timed_cli(*args: str) -> tuple[float, int, str]:
+def timed_cli(*args: str) -> tuple[float, float, int]:
+    """(wall s, CPU s of the process, exit status): on a shared machine the wall time is mostly the
+    wait for a core, so its CPU time (user + system, from the children's rusage) is printed too."""
     exe = Path(sys.executable).with_name("explainable-nav")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     p = subprocess.run([str(exe), *args], capture_output=True, text=True)
-    return time.perf_counter() - t0, p.returncode, p.stdout
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, p.returncode
 
 
 def _tied(a: float, b: float) -> bool:
@@ -104,6 +111,56 @@ def supported_other(mdp, current):
     return None
 
 
+def jittered_mission(folder: Path, side: int) -> Path:
+    """grid_map's floor with each corridor 0-10 % longer (random): on the 2 m lattice many routes
+    have the same totals, so a plan is rarely the only optimum at any weights and the answer is
+    "impossible (a tie)"; here optima are unique, so the inference's "changed" side is measured."""
+    import yaml
+
+    from explainable_nav.navigation.formats import dump_yaml_map
+    from explainable_nav.navigation.map import NavMap
+    from grid_map import PRICES, grid_map
+
+    nav, start, goal = grid_map(side)
+    ar = nav.arrays()
+    src = np.repeat(np.arange(len(ar.ids)), np.diff(ar.ptr))
+    one = src < ar.dst  # each corridor once
+    xy = np.array([(nav.location(i).x, nav.location(i).y) for i in ar.ids])
+    rng = np.random.default_rng(1)
+    jit = NavMap.from_arrays(ar.ids, xy[:, 0], xy[:, 1], ar.area, src[one], ar.dst[one],
+                             ar.length[one] * rng.uniform(1.0, 1.1, int(one.sum())), ar.density[one], name=nav.name)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "map.yaml").write_text(dump_yaml_map(jit))
+    path = folder / "mission.yaml"
+    path.write_text(yaml.safe_dump({"mission": "goal", "map": "map.yaml", "start": start, "goal": goal,
+                                    "profile": {"prices": PRICES}}, sort_keys=False))
+    return path
+
+
+def changed_side(mission: Path) -> dict:
+    """On a floor with unique optima: a plan the planner returns at other prices, chosen; the
+    inference's time beside the explanation's, and the answer checked (changed) by Dijkstra."""
+    from explainable_nav.navigation.builder import build
+    from explainable_nav.navigation.correction import correct
+    from explainable_nav.navigation.explanation import contrast_for, explain
+    from explainable_nav.navigation.mission import load_mission_and_map
+
+    m, nav = load_mission_and_map(mission)
+    problem = build(nav, m)
+    t0 = time.perf_counter()
+    contrast = contrast_for(problem)
+    explain(problem, contrast=contrast)
+    t_explain = time.perf_counter() - t0
+    planned = contrast.solution.policy
+    other = supported_other(problem.mdp, planned)
+    t0 = time.perf_counter()
+    c = correct(problem, other, planned=planned).correction
+    t = time.perf_counter() - t0
+    ok = check_changed(problem.mdp, other, c) if c.ok else check_impossible(problem.mdp, other, c)
+    return {"explain": t_explain, "prefer": t, "status": c.status + (f" ({c.detail})" if c.detail else ""),
+            "check": ok, "distance": c.distance}
+
+
 def in_process(mission: Path) -> dict:
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.correction import choose, correct
@@ -113,17 +170,18 @@ def in_process(mission: Path) -> dict:
     m, nav = load_mission_and_map(mission)
     problem = build(nav, m)
     mdp = problem.mdp
-    t0 = time.perf_counter()
+    t0, u0 = time.perf_counter(), time.process_time()
     contrast = contrast_for(problem)
     explain(problem, contrast=contrast)
-    t_explain = time.perf_counter() - t0
+    t_explain, u_explain = time.perf_counter() - t0, time.process_time() - u0
     planned = contrast.solution.policy
     pi = choose(contrast, 1).policy
-    t0 = time.perf_counter()
+    t0, u0 = time.perf_counter(), time.process_time()
     nc = correct(problem, pi, planned=planned)  # what the CLI and the service run after the explanation
-    t_prefer = time.perf_counter() - t0
+    t_prefer, u_prefer = time.perf_counter() - t0, time.process_time() - u0
     c = nc.correction
     out = {"states": mdp.n_states, "rows": mdp.n_rows, "explain": t_explain, "prefer": t_prefer,
+           "explain_cpu": u_explain, "prefer_cpu": u_prefer,
            "status": c.status, "text": nc.text,
            "check": check_changed(mdp, pi, c) if c.ok else check_impossible(mdp, pi, c)}
     # the other side, a plan some weights make the planner's: the nearest plan offered for
@@ -192,21 +250,28 @@ def run(sizes: list[str], ros: bool) -> int:
         ip = in_process(mission)
         print(f"\n{label} ({SIDES[label]} x {SIDES[label]} grid, {ip['states']} states, {ip['rows']} rows), one run, "
               f"load average {load:.1f} on {os.cpu_count()} cores:")
-        print(f"  in-process: explanation (alternatives + words) {ip['explain']:.2f} s; the inference with its words "
-              f"(alternative 1) {ip['prefer']:.2f} s, ratio {ip['prefer'] / ip['explain']:.2f}; {ip['status']}; "
+        print(f"  in-process: explanation (alternatives + words) {ip['explain']:.2f} s ({ip['explain_cpu']:.2f} s CPU); "
+              f"the inference with its words (alternative 1) {ip['prefer']:.2f} s ({ip['prefer_cpu']:.2f} s CPU), ratio "
+              f"{ip['prefer'] / ip['explain']:.2f}; {ip['status']}; "
               f"independent check (plain Dijkstra on the state graph): {'ok' if ip['check'] else 'FAILED'}")
         failures += not ip["check"]
         if "prefer2" in ip:
             print(f"  in-process, {ip['which2']}: the inference {ip['prefer2']:.2f} s, ratio "
                   f"{ip['prefer2'] / ip['explain']:.2f} to the explanation; {ip['status2']}; independent check "
-                  f"(changed: Dijkstra optimum = its cost under the new weights, and the planner returns it): "
-                  f"{'ok' if ip['check2'] else 'FAILED'}")
+                  f"(plain Dijkstra, as for alternative 1): {'ok' if ip['check2'] else 'FAILED'}")
             failures += not ip["check2"]
-        te, ce, _ = timed_cli("explain", "--mission", str(mission))
-        tp, cp, _ = timed_cli("prefer", "--mission", str(mission), "--choose", "1")
-        print(f"  CLI (fresh processes): explain {te:.2f} s (exit {ce}), prefer --choose 1 {tp:.2f} s (exit {cp}), "
-              f"ratio {tp / te:.2f}; prefer - explain {tp - te:.2f} s (prefer plans and finds the alternatives as "
-              "explain does, then infers)")
+        ch = changed_side(jittered_mission(tmp / "jittered", SIDES[label]))
+        print(f"  in-process, the same floor with corridors 0-10 % longer (unique optima), a plan optimal at other "
+              f"prices chosen: explanation {ch['explain']:.2f} s, the inference {ch['prefer']:.2f} s, ratio "
+              f"{ch['prefer'] / ch['explain']:.2f}; {ch['status']}, relative change {ch['distance']:.3g}; independent "
+              f"check (Dijkstra optimum = its cost under the new weights, and the planner returns it): "
+              f"{'ok' if ch['check'] else 'FAILED'}")
+        failures += not ch["check"]
+        te, ue, ce = timed_cli("explain", "--mission", str(mission))
+        tp, up, cp = timed_cli("prefer", "--mission", str(mission), "--choose", "1")
+        print(f"  CLI (fresh processes): explain {te:.2f} s wall / {ue:.2f} s CPU (exit {ce}), prefer --choose 1 "
+              f"{tp:.2f} s wall / {up:.2f} s CPU (exit {cp}); ratio {tp / te:.2f} wall, {up / ue:.2f} CPU; prefer - "
+              f"explain {up - ue:.2f} s CPU (prefer plans and finds the alternatives as explain does, then infers)")
         if ros:
             r = over_ros(mission, tmp)
             print(f"  service: goal -> Explanation {r['goal']:.2f} s, Prefer (dry run) {r['prefer']:.2f} s, ratio "

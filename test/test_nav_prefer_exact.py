@@ -172,3 +172,64 @@ def test_the_middle_way_gets_a_no_that_names_the_plan_beating_it_and_the_nearest
             favoured += 1
             assert at[hall_rows] < at[mine]
     assert favoured > 0
+
+
+def twin_ways() -> NavMap:
+    """Start to goal by two public rooms with the same corridors: two routes with the same totals."""
+    locs = [Location("start", 0, 0), Location("goal", 20, 0), Location("left", 10, 5), Location("right", 10, -5)]
+    cors = [Corridor("start", "left", 10.0), Corridor("left", "goal", 10.0),
+            Corridor("start", "right", 10.0), Corridor("right", "goal", 10.0)]
+    return NavMap.build(locs, cors)
+
+
+def test_a_route_that_only_ties_with_the_plan_gets_a_no_that_says_it_ties():
+    problem = build(twin_ways(), Mission("goal", PROFILE, "start", "goal"))
+    mdp = problem.mdp
+    mine = optimal_plan(mdp).policy
+    via = "left" if route_policy(mdp, ["start", "right", "goal"]).same_as(mdp, mine) else "right"
+    other = "right" if via == "left" else "left"
+    pi = route_policy(mdp, ["start", via, "goal"])
+    nc = correct(problem, pi)
+    c = nc.correction
+    assert c.status == "impossible" and c.tied and not c.dominated
+    assert c.blocker.policy.same_as(mdp, mine)
+    assert nc.text.startswith(f"No priorities make the route you chose my only plan: at best it ties with the route "
+                              f"that leaves yours after start and rejoins it at goal, through {other} instead of "
+                              f"{via}, which I would take instead.")
+    # independently: the two routes cost the same at every grid weighting, so neither is ever the only optimum
+    vectors = plan_vectors(mdp)
+    a, b = path_rows(mdp, pi), path_rows(mdp, mine)
+    for w in grid_weights(mdp.weight_vector(None), mdp.qa_index("travel_time")):
+        at = {rows: x for (rows, _, _), x in zip(vectors, costs(vectors, w))}
+        assert at[a] == pytest.approx(at[b], rel=1e-12) and gap(vectors, a, w) <= 1e-9
+
+
+def long_ways() -> tuple[NavMap, dict[str, list[str]]]:
+    """three_ways with each way a chain of four rooms, the locations named by their positions as on a
+    lattice roadmap (whose routes are told by positions): the rival differs in more than three."""
+    from explainable_nav.navigation.roadmap import location_id
+
+    start, goal = location_id(0, 0), location_id(20, 0)
+    locs, cors, ways = [Location(start, 0, 0), Location(goal, 20, 0)], [], {}
+    for name, area, y, step in (("p", Area.PRIVATE, 5, 2.5), ("s", Area.SEMI_PRIVATE, 10, 3.75),
+                                ("h", Area.PUBLIC, 15, 4.0)):
+        ids = [location_id(4.0 * (i + 1), y) for i in range(4)]
+        locs += [Location(n, 4.0 * (i + 1), y, area) for i, n in enumerate(ids)]
+        ways[name] = chain = [start, *ids, goal]
+        cors += [Corridor(u, v, step * (2 if u == start or v == goal else 1)) for u, v in zip(chain, chain[1:])]
+    return NavMap.build(locs, cors), ways
+
+
+def test_a_rival_that_differs_in_many_locations_is_told_by_where_it_leaves_and_rejoins():
+    nav, ways = long_ways()
+    problem = build(nav, Mission("goal", PROFILE, ways["s"][0], ways["s"][-1]))
+    mdp = problem.mdp
+    pi = route_policy(mdp, ways["s"])
+    nc = correct(problem, pi)
+    c = nc.correction
+    assert c.status == "impossible" and c.strengths == ("intrusiveness",) and len(c.rivals) == 1
+    assert c.rivals[0].policy.same_as(mdp, route_policy(mdp, ways["h"]))
+    # the hall way keeps north of the chosen one, from the start (0, 0) to the goal (20, 0)
+    assert nc.rival_names[0].startswith("the route that leaves yours at (0, 0), keeps about ")
+    assert " north of it for " in nc.rival_names[0] and nc.rival_names[0].endswith("rejoins it at (20, 0)")
+    assert f"also prefer {nc.rival_names[0]}, with " in nc.text

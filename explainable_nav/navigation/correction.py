@@ -23,6 +23,8 @@ from explainable_nav.explain.verbalize import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.navigation.policy_io import plan_steps
+from explainable_nav.navigation.lattice_facts import is_lattice
+from explainable_nav.navigation.lattice_pictures import is_large
 from explainable_nav.navigation.route_words import difference_words
 
 
@@ -99,7 +101,8 @@ def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Po
     # the builder's top speed, rather than _legs' scan of a million actions' attributes (1 s at 100k)
     memo(mdp, FASTEST, lambda: max(problem.domain.speeds))
     mine = _legs(mdp, policy) if corr.status == "impossible" else None
-    pos = location_position(problem)
+    # a map read by its names keeps them; one drawn as a picture (or a lattice) is told by positions
+    pos = location_position(problem) if is_large(problem.nav) or is_lattice(problem.nav) else None
     blocker = "another plan"
     if corr.blocker is not None and not corr.rivals:  # said only when no rival is
         blocker = route_difference(mdp, corr.blocker.policy, policy, mine, pos)
