@@ -153,11 +153,11 @@ def changed_side(mission: Path) -> dict:
     t_explain = time.perf_counter() - t0
     planned = contrast.solution.policy
     other = supported_other(problem.mdp, planned)
-    t0 = time.perf_counter()
+    t0, u0 = time.perf_counter(), time.process_time()
     c = correct(problem, other, planned=planned).correction
-    t = time.perf_counter() - t0
+    t, u = time.perf_counter() - t0, time.process_time() - u0
     ok = check_changed(problem.mdp, other, c) if c.ok else check_impossible(problem.mdp, other, c)
-    return {"explain": t_explain, "prefer": t, "status": c.status + (f" ({c.detail})" if c.detail else ""),
+    return {"explain": t_explain, "prefer": t, "prefer_cpu": u, "status": c.status + (f" ({c.detail})" if c.detail else ""),
             "check": ok, "distance": c.distance}
 
 
@@ -262,7 +262,7 @@ def run(sizes: list[str], ros: bool) -> int:
             failures += not ip["check2"]
         ch = changed_side(jittered_mission(tmp / "jittered", SIDES[label]))
         print(f"  in-process, the same floor with corridors 0-10 % longer (unique optima), a plan optimal at other "
-              f"prices chosen: explanation {ch['explain']:.2f} s, the inference {ch['prefer']:.2f} s, ratio "
+              f"prices chosen: explanation {ch['explain']:.2f} s, the inference {ch['prefer']:.2f} s ({ch['prefer_cpu']:.2f} s CPU), ratio "
               f"{ch['prefer'] / ch['explain']:.2f}; {ch['status']}, relative change {ch['distance']:.3g}; independent "
               f"check (Dijkstra optimum = its cost under the new weights, and the planner returns it): "
               f"{'ok' if ch['check'] else 'FAILED'}")

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import pytest
 
+from explainable_nav.core.policy import evaluate
+from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.correction import correct, route_policy
@@ -46,3 +48,19 @@ def test_a_possible_choice_leaves_the_why_fields_empty():
     res = answer(solved, Prefer.Request(plan_id=1, route=["start", "hall", "goal"]), Prefer.Response())
     assert res.success and res.status == "changed", res.message
     assert (list(res.strengths), list(res.rivals), res.nearest, list(res.nearest_prices)) == ([], [], "", [])
+
+
+def test_on_a_map_told_by_positions_the_typed_rival_is_the_detour_in_words():
+    from test_nav_prefer_exact import long_ways
+
+    nav, ways = long_ways()
+    problem = build(nav, Mission("goal", PROFILE, ways["s"][0], ways["s"][-1]))
+    solved = Solved(3, problem, contrast_for(problem), 0.0)
+    res = answer(solved, Prefer.Request(plan_id=3, route=ways["s"]), Prefer.Response())
+    assert res.success and res.status == "impossible", res.message
+    assert len(res.rivals) == 1 and res.rivals[0].startswith("the route that leaves yours at (0, 0), keeps about ")
+    assert res.rivals[0].endswith("rejoins it at (20, 0)") and "(4, 15)" not in res.rivals[0]
+    hall = route_policy(problem.mdp, ways["h"])
+    want, _ = problem.values(Plan(hall, evaluate(problem.mdp, hall)))
+    assert list(res.rival_values) == pytest.approx([want[q] for q in res.qa_names])
+    assert res.text == correct(problem, route_policy(problem.mdp, ways["s"])).text
