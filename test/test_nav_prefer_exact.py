@@ -233,3 +233,26 @@ def test_a_rival_that_differs_in_many_locations_is_told_by_where_it_leaves_and_r
     assert nc.rival_names[0].startswith("the route that leaves yours at (0, 0), keeps about ")
     assert " north of it for " in nc.rival_names[0] and nc.rival_names[0].endswith("rejoins it at (20, 0)")
     assert f"also prefer {nc.rival_names[0]}, with " in nc.text
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_explanations_plan_passed_on_is_not_solved_again_and_changes_no_answer(seed, monkeypatch):
+    from explainable_nav.core.inverse import cuts
+
+    problem = build(grid_floor(3, seed), Mission("goal", PROFILE, "l0_0", "l2_2"))
+    contrast = contrast_for(problem)
+    solves = []
+    real = cuts.optimal_policy
+    monkeypatch.setattr(cuts, "optimal_policy", lambda mdp, cost, *a, **k: solves.append(1) or real(mdp, cost, *a, **k))
+    for k in range(1, len(contrast.alternatives) + 1):
+        pi = choose(contrast, k).policy
+        solves.clear()
+        alone = correct(problem, pi)
+        n_alone = len(solves)
+        solves.clear()
+        passed = correct(problem, pi, planned=contrast.solution.policy)
+        assert len(solves) == n_alone - 1  # the planner's run at the current weights is the explanation's
+        a, b = alone.correction, passed.correction
+        assert (a.status, a.weights, a.distance, a.planner_agrees, a.closest, a.nearest_weights) == \
+               (b.status, b.weights, b.distance, b.planner_agrees, b.closest, b.nearest_weights)
+        assert alone.text == passed.text
