@@ -198,6 +198,16 @@ def in_process(mission: Path) -> dict:
     return out
 
 
+def nodes_cpu(procs) -> float:
+    """CPU seconds (user + system) the node processes have used so far (/proc/<pid>/stat)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for p in procs:
+        fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += (int(fields[11]) + int(fields[12])) / tick  # utime, stime (fields 14, 15 of stat)
+    return total
+
+
 def over_ros(mission: Path, tmp: Path) -> dict:
     sys.path.insert(0, str(ROOT / "test"))  # the node tests' client
     from explainable_nav.ros.demo import isolate_ros_environment
@@ -221,18 +231,18 @@ def over_ros(mission: Path, tmp: Path) -> dict:
     c = Client(context)
     try:
         c.wait_for_subscribers(300, grids=False)
-        t0 = time.perf_counter()
+        t0, u0 = time.perf_counter(), nodes_cpu(procs)
         c.send_goal((goal.x, goal.y))
         ex = c.next_explanation(0, timeout=900)
-        t_goal = time.perf_counter() - t0
+        t_goal, u_goal = time.perf_counter() - t0, nodes_cpu(procs) - u0
         cli = c.node.create_client(Prefer, PREFER_SERVICE)
-        t0 = time.perf_counter()
+        t0, u0 = time.perf_counter(), nodes_cpu(procs)
         res = c.call(cli, Prefer.Request(plan_id=ex.plan_id, alternative=1), timeout=600)
-        t_prefer = time.perf_counter() - t0
+        t_prefer, u_prefer = time.perf_counter() - t0, nodes_cpu(procs) - u0
         for p in procs:
             stop_node(p)
-        return {"goal": t_goal, "prefer": t_prefer, "status": res.status, "success": res.success,
-                "rivals": list(res.rivals), "nearest": res.nearest}
+        return {"goal": t_goal, "prefer": t_prefer, "goal_cpu": u_goal, "prefer_cpu": u_prefer, "status": res.status,
+                "success": res.success, "rivals": list(res.rivals), "nearest": res.nearest}
     finally:
         kill(procs)
         c.close()
@@ -274,8 +284,9 @@ def run(sizes: list[str], ros: bool) -> int:
               f"explain {up - ue:.2f} s CPU (prefer plans and finds the alternatives as explain does, then infers)")
         if ros:
             r = over_ros(mission, tmp)
-            print(f"  service: goal -> Explanation {r['goal']:.2f} s, Prefer (dry run) {r['prefer']:.2f} s, ratio "
-                  f"{r['prefer'] / r['goal']:.2f}; {r['status']} (success {r['success']}), "
+            print(f"  service: goal -> Explanation {r['goal']:.2f} s wall / {r['goal_cpu']:.2f} s CPU of the nodes, "
+                  f"Prefer (dry run) {r['prefer']:.2f} s wall / {r['prefer_cpu']:.2f} s CPU, ratio "
+                  f"{r['prefer'] / r['goal']:.2f} wall; {r['status']} (success {r['success']}), "
                   f"{len(r['rivals'])} rival(s), nearest {'given' if r['nearest'] else 'none'}")
         print(f"  says: {ip['text']}")
     return 1 if failures else 0
