@@ -21,7 +21,7 @@ import pytest
 from explainable_nav.core.inverse.infer import relative_distance
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import build
-from explainable_nav.navigation.correction import _legs, choose, correct, route_policy
+from explainable_nav.navigation.correction import _legs, choose, correct, correction_json, route_policy
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
@@ -193,6 +193,7 @@ def test_a_route_that_only_ties_with_the_plan_gets_a_no_that_says_it_ties():
     c = nc.correction
     assert c.status == "impossible" and c.tied and not c.dominated
     assert c.blocker.policy.same_as(mdp, mine)
+    assert correction_json(problem, nc)["tied"] is True
     assert nc.text.startswith(f"No priorities make the route you chose my only plan: at best it ties with the route "
                               f"that leaves yours after start and rejoins it at goal, through {other} instead of "
                               f"{via}, which I would take instead.")

@@ -11,6 +11,9 @@ would say. With ``--json``::
      "prices": {...}, "planner_agrees": bool, "chosen": plan, "blocker": plan | null,
      "dominated": bool, "detail": str, "text": str}
 
+and when impossible also ``"tied"`` (the blocker only ties with it where it comes closest),
+``"strengths"``, ``"rivals"`` and ``"nearest"`` (docs/cli.md).
+
 Exit status 1 when no weights make the alternative the plan (the text says why).
 Weights are the profile's scaling constants k (the cost adds k x value / scale); prices are
 cost units per unit of a QA, what the planner node's ``cost.*`` parameters hold.

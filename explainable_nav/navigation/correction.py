@@ -213,6 +213,7 @@ def correction_json(problem: NavProblem, nc: NavCorrection) -> dict[str, Any]:
         "blocker": plan_json(problem, c.blocker) if c.blocker else None, "dominated": c.dominated,
         "detail": c.detail}
     if c.status == "impossible":
+        out["tied"] = c.tied
         out["strengths"] = list(c.strengths)
         out["rivals"] = [dict(plan_json(problem, r), differs=n) for r, n in zip(c.rivals, nc.rival_names)]
         out["nearest"] = (dict(plan_json(problem, c.nearest), differs=nc.nearest_name,
