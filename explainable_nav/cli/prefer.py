@@ -11,6 +11,9 @@ would say. With ``--json``::
      "prices": {...}, "planner_agrees": bool, "chosen": plan, "blocker": plan | null,
      "dominated": bool, "detail": str, "text": str}
 
+and when impossible also ``"tied"`` (the blocker only ties with it where it comes closest),
+``"strengths"``, ``"rivals"`` and ``"nearest"`` (docs/cli.md).
+
 Exit status 1 when no weights make the alternative the plan (the text says why).
 Weights are the profile's scaling constants k (the cost adds k x value / scale); prices are
 cost units per unit of a QA, what the planner node's ``cost.*`` parameters hold.
@@ -51,14 +54,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     order = parse_order(args.order) if args.order else None
     problem = load_problem(args)
+    planned = None
     try:
         if args.route:
             policy = route_policy(problem.mdp, [r.strip() for r in args.route.split(",") if r.strip()])
         else:
-            policy = choose(contrast_for(problem, order), args.choose).policy
+            contrast = contrast_for(problem, order)
+            policy, planned = choose(contrast, args.choose).policy, contrast.solution.policy
     except ModelError as exc:
         raise UserError(f"--{exc}") from None
-    nc = correct(problem, policy)
+    nc = correct(problem, policy, planned=planned)
     if args.json:
         print(json.dumps(correction_json(problem, nc), indent=2, allow_nan=False))
         return 0 if nc.correction.ok else 1

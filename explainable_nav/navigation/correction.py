@@ -8,7 +8,7 @@ A choice is an alternative of the last explanation, by the QA it improves or by 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -23,6 +23,9 @@ from explainable_nav.explain.verbalize import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.navigation.policy_io import plan_steps
+from explainable_nav.navigation.lattice_facts import is_lattice
+from explainable_nav.navigation.lattice_pictures import is_large
+from explainable_nav.navigation.route_words import difference_words
 
 
 @dataclass(frozen=True)
@@ -82,40 +85,63 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
 
 
 def correct(problem: NavProblem, policy: Policy, history: Sequence[tuple[MDP, Policy]] | None = None,
-            history_names: Sequence[str] | None = None, applied: bool = True) -> NavCorrection:
+            history_names: Sequence[str] | None = None, applied: bool = True,
+            planned: Policy | None = None) -> NavCorrection:
     """Infer the new weights that make ``policy`` the plan and say what changed; with ``history``
     (earlier plans of this run), also which of them the new weights would change; ``applied``
-    False (a dry run): the words say what would change."""
-    corr = infer_weights(problem.mdp, policy)
+    False (a dry run): the words say what would change. ``planned``: the planner's plan under the
+    problem's own weights when already solved (the explanation's), so it is not solved again."""
+    corr = infer_weights(problem.mdp, policy, known=[(planned, None)] if planned is not None else ())
     chosen = corr.plan
     changed = None
     if history is not None and corr.ok:
         prices = prices_of(problem, dict(corr.weights))
         changed = tuple(plans_that_change(history, prices, per_unit=True))
     mdp = problem.mdp
+    # the builder's top speed, rather than _legs' scan of a million actions' attributes (1 s at 100k)
+    memo(mdp, FASTEST, lambda: max(problem.domain.speeds))
     mine = _legs(mdp, policy) if corr.status == "impossible" else None
+    # a map read by its names keeps them; one drawn as a picture (or a lattice) is told by positions
+    pos = location_position(problem) if is_large(problem.nav) or is_lattice(problem.nav) else None
     blocker = "another plan"
     if corr.blocker is not None and not corr.rivals:  # said only when no rival is
-        blocker = route_difference(mdp, corr.blocker.policy, policy, mine)
+        blocker = route_difference(mdp, corr.blocker.policy, policy, mine, pos)
     names = None
     if changed is not None:
         names = [history_names[i] if history_names else str(i + 1) for i in changed]
-    rivals = [route_difference(mdp, r.policy, policy, mine) for r in corr.rivals]
-    nearest = route_difference(mdp, corr.nearest.policy, policy, mine) if corr.nearest is not None else None
+    rivals = [route_difference(mdp, r.policy, policy, mine, pos) for r in corr.rivals]
+    nearest = route_difference(mdp, corr.nearest.policy, policy, mine, pos) if corr.nearest is not None else None
     text = correction_text(mdp.qas, corr, blocker=blocker, changed=names, wording=NAV_WORDING, rivals=rivals,
                            nearest=nearest, applied=applied)
     return NavCorrection(corr, chosen, text, changed, tuple(rivals), nearest)
 
 
+def location_position(problem: NavProblem) -> Callable[[str], tuple[float, float]]:
+    """A location id's map position (m)."""
+    nav = problem.nav
+
+    def pos(i: str) -> tuple[float, float]:
+        loc = nav.location(i)
+        return (loc.x, loc.y)
+    return pos
+
+
+# The memo key of the MDP's top speed (a move at it is written "=>").
+FASTEST = "fastest_speed"
 # Up to this many locations where two routes differ are named; more are counted.
 _NAMED = 3
 
 
-def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list | None = None) -> str:
+def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list | None = None,
+                     pos: Callable[[str], tuple[float, float]] | None = None) -> str:
     """A plan named by how its route differs from the chosen one's, not by its hundreds of
     locations: "the route that leaves yours after l5_3 and rejoins it at l9_8, through l6_3 and
     l7_3 instead of l5_4, l5_5 and l6_5", "your route at other speeds (full speed on 3 more
-    corridors)". ``chosen_legs``: the chosen plan's :func:`_legs`, if already known."""
+    corridors)". ``chosen_legs``: the chosen plan's :func:`_legs`, if already known. ``pos``: a
+    location's position (m); with it a difference of more than a few locations is told as the
+    explanation tells an alternative on a large map (route_words.difference_words): "the route
+    that leaves yours at (84, 74), keeps about 6 m north-east of it for 182 m and rejoins it at
+    (170, 172)"."""
     a, b = chosen_legs if chosen_legs is not None else _legs(mdp, chosen), _legs(mdp, policy)
     la, lb = [a[0][0], *(t for _, t, _ in a)] if a else [], [b[0][0], *(t for _, t, _ in b)] if b else []
     if la == lb:
@@ -138,6 +164,9 @@ def route_difference(mdp: MDP, policy: Policy, chosen: Policy, chosen_legs: list
 
     def some(locs: list[str]) -> str:
         return ", ".join(locs[:-1]) + (" and " if len(locs) > 1 else "") + locs[-1]
+    if pos is not None and (len(mid_a) > _NAMED or len(mid_b) > _NAMED):
+        words = difference_words(la, lb, pos)
+        return "the route that " + words.removeprefix("it ").replace("my route", "yours")
     if len(mid_a) <= _NAMED and len(mid_b) <= _NAMED:
         via = (f"through {some(mid_b)}" if mid_b else "directly") + (f" instead of {some(mid_a)}" if mid_a else "")
     elif len(mid_a) == len(mid_b):
@@ -151,7 +180,7 @@ def _legs(mdp: MDP, policy: Policy) -> list[tuple[str, str, bool]]:
     """(from, to, at the fastest speed) per move of the plan from its most likely start, following
     each step's most likely outcome until a goal or a repeated state (plan_steps' walk, on the
     CSR arrays: a route of hundreds of moves without a sparse row slice each)."""
-    fastest = memo(mdp, "fastest_speed", lambda: max(
+    fastest = memo(mdp, FASTEST, lambda: max(
         [x.attrs["speed"] for x in (*mdp.actions, *mdp.states) if x.attrs.get("speed") is not None], default=None))
     P, rows = mdp.P, policy.rows
     s, seen, out = int(np.argmax(mdp.initial)), set(), []
@@ -184,6 +213,7 @@ def correction_json(problem: NavProblem, nc: NavCorrection) -> dict[str, Any]:
         "blocker": plan_json(problem, c.blocker) if c.blocker else None, "dominated": c.dominated,
         "detail": c.detail}
     if c.status == "impossible":
+        out["tied"] = c.tied
         out["strengths"] = list(c.strengths)
         out["rivals"] = [dict(plan_json(problem, r), differs=n) for r, n in zip(c.rivals, nc.rival_names)]
         out["nearest"] = (dict(plan_json(problem, c.nearest), differs=nc.nearest_name,
