@@ -6,8 +6,9 @@ from __future__ import annotations
 import pytest
 
 from explainable_nav.core.model import QA
-from explainable_nav.explain.change import ChangedElement, ChangeFacts
-from explainable_nav.explain.verbalize import PLAIN, change_phrase, verbalize_change
+from explainable_nav.explain.facts import ChangedElement, ChangeFacts
+from explainable_nav.explain.change_words import change_phrase, verbalize_change
+from explainable_nav.explain.words import PLAIN
 from explainable_nav.navigation.builder import make_qas, resolve_profile
 from explainable_nav.navigation.change import explain_change
 from explainable_nav.navigation.domain import DomainConstants

@@ -28,7 +28,8 @@ from explainable_nav.core.policy import evaluate
 from explainable_nav.core.results import Plan
 from explainable_nav.core.alternatives import differences
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
-from explainable_nav.explain.verbalize import format_event, format_value, verbalize
+from explainable_nav.explain.verbalize import verbalize
+from explainable_nav.explain.words import format_event, format_value
 from explainable_nav.navigation.builder import build
 from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.policy_io import load_original_policy

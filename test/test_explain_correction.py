@@ -6,7 +6,8 @@ from explainable_nav.core.inverse.infer import infer_weights, plans_that_change
 from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan
-from explainable_nav.explain.verbalize import correction_text, price_text, prices
+from explainable_nav.explain.correction_words import correction_text, prices
+from explainable_nav.explain.numbers import price_text
 
 QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count"),
        QA("intrusiveness", "nonstandard", levels={"public": 0, "semi-private": 1, "private": 3}))

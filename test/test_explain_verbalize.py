@@ -16,8 +16,10 @@ from explainable_nav.core.policy import Evaluation, Policy, evaluate
 from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason,
                                           Skipped)
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
-from explainable_nav.explain.verbalize import (NumberFormat, format_value, objective, rounded, value,
-                                               verbalize)
+from explainable_nav.explain.numbers import NumberFormat, rounded
+from explainable_nav.explain.paper import objective, value
+from explainable_nav.explain.verbalize import verbalize
+from explainable_nav.explain.words import format_value
 from explainable_nav.navigation.wording import NAV_WORDING
 
 LEVELS = (("non-intrusive", 0.0), ("somewhat-intrusive", 1.0), ("very-intrusive", 3.0))

@@ -76,8 +76,8 @@ def change_json(change: PlanChange, text: str) -> dict:
 
 
 def words(change: PlanChange, new: NavProblem, style: str) -> str:
-    from explainable_nav.explain.change import ChangeFacts
-    from explainable_nav.explain.verbalize import verbalize_change
+    from explainable_nav.explain.change_words import verbalize_change
+    from explainable_nav.explain.facts import ChangeFacts
     from explainable_nav.navigation.wording import NAV_WORDING
 
     return verbalize_change(ChangeFacts.of(change, new.mdp.qas, new.mdp.criterion, new.per), style,

@@ -19,7 +19,7 @@ from explainable_nav.core.model import MDP, ModelError
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan
 from explainable_nav.core.solve import optimal_policy
-from explainable_nav.explain.verbalize import correction_text
+from explainable_nav.explain.correction_words import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
 from explainable_nav.navigation.policy_io import plan_steps

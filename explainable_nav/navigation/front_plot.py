@@ -43,7 +43,7 @@ def plot_front(problem: NavProblem, opts: Sequence[Option], axes: tuple[str, str
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from explainable_nav.explain.verbalize import Words
+    from explainable_nav.explain.words import Words
     from explainable_nav.navigation.wording import NAV_WORDING
 
     qx, qy = (problem.mdp.qa(a) for a in axes)

@@ -2,7 +2,7 @@
 
 Part of the navigation domain (areas, obstacle densities and speeds are its words); the
 panel names and captions come from the domain-free verbaliser
-(:func:`~explainable_nav.explain.verbalize.plan_caption`).
+(:func:`~explainable_nav.explain.captions.plan_caption`).
 
 Drawn like the original study's pictures: locations as circles / squares / pentagons for
 public / semi-private / private areas, bars beside a corridor for its obstacle density (two
@@ -37,7 +37,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from explainable_nav.explain.verbalize import plan_caption, plan_names  # noqa: E402
+from explainable_nav.explain.captions import plan_caption, plan_names  # noqa: E402
 from explainable_nav.navigation import lattice_pictures as lp  # noqa: E402
 from explainable_nav.navigation.lattice_pictures import is_large  # noqa: E402
 from explainable_nav.navigation.wording import NAV_WORDING  # noqa: E402

@@ -343,7 +343,7 @@ def _visits(problem: NavProblem, plan: Plan) -> list[str]:
 def answer_text(problem: NavProblem, answer: Answer) -> str:
     """The answer in words (the paper's style: what it would gain and lose, and why not)."""
     from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
-    from explainable_nav.explain.questions import question_text
+    from explainable_nav.explain.question_words import question_text
     from explainable_nav.navigation.wording import NAV_WORDING
 
     def facts_of(prob: NavProblem, plan: Plan, route: str) -> PlanFacts:

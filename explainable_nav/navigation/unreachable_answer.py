@@ -179,7 +179,7 @@ def unreachable_text(answer: UnreachableAnswer, regions: Mapping[str, Iterable[s
 
 def _caption(answer: UnreachableAnswer) -> str:
     from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
-    from explainable_nav.explain.verbalize import plan_caption
+    from explainable_nav.explain.captions import plan_caption
     from explainable_nav.navigation.wording import NAV_WORDING
 
     problem = answer.problem

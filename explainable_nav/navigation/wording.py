@@ -6,14 +6,15 @@ collisions, whole penalty points); the vocabulary gives the words the QA definit
 "takes" seconds).
 
 >>> from explainable_nav.core.model import QA
->>> from explainable_nav.explain.verbalize import format_value
+>>> from explainable_nav.explain.words import format_value
 >>> format_value(QA("travel_time", "standard", unit="second"), 165.5, NAV_WORDING)
 '166'
 """
 
 from __future__ import annotations
 
-from explainable_nav.explain.verbalize import NumberFormat, Wording
+from explainable_nav.explain.numbers import NumberFormat
+from explainable_nav.explain.words import Wording
 
 # The original's rounding for the navigation QAs; any other QA gets the verbaliser's default.
 NUMBER_FORMATS: dict[str, NumberFormat] = {

@@ -16,7 +16,7 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from explainable_nav.core.model import QA
-from explainable_nav.explain.change import ChangedElement, ChangeFacts
+from explainable_nav.explain.facts import ChangedElement, ChangeFacts
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.ros.convert import qa_value_msg
 from explainable_nav_msgs import msg as xmsg
@@ -70,7 +70,7 @@ def plan_change_msg(change: "PlanChange", qas: Sequence[QA], old_nav: NavMap, ne
 
 
 def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: float = 1e-6) -> ChangeFacts:
-    """What :func:`~explainable_nav.explain.verbalize.verbalize_change` needs, from the message."""
+    """What :func:`~explainable_nav.explain.change_words.verbalize_change` needs, from the message."""
     def values(items: Sequence[Any]) -> dict[str, float]:
         return {v.name: float(v.value) for v in items}
 
@@ -87,7 +87,7 @@ def facts_from_change_msg(msg: "xmsg.PlanChange", qas: Sequence[QA], tolerance: 
 
 def change_text(msg: "xmsg.PlanChange", context: Mapping[str, Any], style: str = "paper") -> str:
     """The words of a re-plan; empty when the plan stayed the same."""
-    from explainable_nav.explain.verbalize import verbalize_change
+    from explainable_nav.explain.change_words import verbalize_change
     from explainable_nav.navigation.wording import NAV_WORDING
 
     facts = facts_from_change_msg(msg, context["qas"], context.get("tolerance", 1e-6))

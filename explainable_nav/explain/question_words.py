@@ -14,8 +14,10 @@ from __future__ import annotations
 
 from typing import Callable, Mapping
 
+from explainable_nav.explain.english import join_words
 from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
-from explainable_nav.explain.verbalize import PLAIN, Wording, join_words, paper_changes, paper_nouns
+from explainable_nav.explain.paper import changes, nouns
+from explainable_nav.explain.words import PLAIN, Wording
 
 
 def question_text(facts: ExplanationFacts, status: str, asked: Callable[[str], str], plan: PlanFacts | None = None,
@@ -40,12 +42,12 @@ def question_text(facts: ExplanationFacts, status: str, asked: Callable[[str], s
                 "more under my priorities.")
     if not gains:
         return (f"{going}{ref} would not improve anything: it would increase "
-                f"{paper_changes(facts, losses, plan, wording, subject)}.")
-    first = f"{going}{ref} would reduce {paper_changes(facts, gains, plan, wording, subject)}."
+                f"{changes(facts, losses, plan, wording, subject)}.")
+    first = f"{going}{ref} would reduce {changes(facts, gains, plan, wording, subject)}."
     if not losses:
         return f"{first} It would not make anything else worse, but it would not lower the overall cost of my plan."
-    gain_nouns = join_words([f"the decrease in the {n}" for n in paper_nouns(facts, gains, wording)])
-    loss_nouns = join_words([f"the increase in the {n}" for n in paper_nouns(facts, losses, wording)])
+    gain_nouns = join_words([f"the decrease in the {n}" for n in nouns(facts, gains, wording)])
+    loss_nouns = join_words([f"the increase in the {n}" for n in nouns(facts, losses, wording)])
     verb = "is" if len(gains) == 1 else "are"
-    return (f"{first} However, it would increase {paper_changes(facts, losses, plan, wording, subject)}. "
+    return (f"{first} However, it would increase {changes(facts, losses, plan, wording, subject)}. "
             f"I decided not to do that because {gain_nouns} {verb} not worth {loss_nouns}.")
