@@ -30,10 +30,6 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # the independent grid path
-
-from grid_path import shortest_length  # noqa: E402
-
 from explainable_nav.navigation.builder import build  # noqa: E402
 from explainable_nav.navigation.clearance import segments_clearance  # noqa: E402
 from explainable_nav.navigation.domain import DomainConstants  # noqa: E402
@@ -43,6 +39,7 @@ from explainable_nav.navigation.map_server import read_map_yaml, write_map_yaml 
 from explainable_nav.navigation.policy_io import plan_steps  # noqa: E402
 from explainable_nav.navigation.profiles import profile_from_mapping  # noqa: E402
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap  # noqa: E402
+from explainable_nav.testing.grid_path import shortest_length  # noqa: E402
 
 MIRROR = Path("/work/.mirror")
 REAL = [  # (name, git option, path of the map YAML and its image in that repository)

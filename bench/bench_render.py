@@ -15,14 +15,9 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # floor_plan.py, the tests' floor
-
-from floor_plan import floor  # noqa: E402
 
 from explainable_nav.navigation.builder import build  # noqa: E402
 from explainable_nav.navigation.explanation import explain  # noqa: E402
@@ -31,6 +26,7 @@ from explainable_nav.navigation.pictures import drawn_plans, legs_from_steps, re
 from explainable_nav.navigation.policy_io import plan_steps  # noqa: E402
 from explainable_nav.navigation.profiles import Price, PriceProfile  # noqa: E402
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap  # noqa: E402
+from explainable_nav.testing.floor_plan import floor  # noqa: E402
 
 
 def median_time(fn, repeat: int) -> tuple[float, object]:

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))  # the node tests' client (map_server + RViz + services)
 
 
 def large_floor(n: int = 200, res: float = 0.1):
@@ -52,7 +51,7 @@ def large_floor(n: int = 200, res: float = 0.1):
 
 def measure(name: str, params: list[str], grids, start, goals, repeats: int, warmup: int = 1) -> list[float]:
     import rclpy
-    from ros_graph import Client, start_node, stop_node
+    from explainable_nav.testing.ros_graph import Client, start_node, stop_node
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_ros_"))
     env = dict(os.environ)

@@ -14,15 +14,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))  # the node tests' client (map_server + RViz + services)
 CLIENTS = 5
 
 
@@ -36,7 +33,7 @@ def main() -> int:
 
     print(isolate_ros_environment())
     import rclpy
-    from ros_graph import Client, kill, start_node, stop_node
+    from explainable_nav.testing.ros_graph import Client, kill, start_node, stop_node
 
     from explainable_nav.navigation.domain import find_config
     from explainable_nav.navigation.formats import load_map

@@ -60,7 +60,6 @@ import numpy as np
 SIZES = {"1k": 600, "10k": 2000, "100k": 6400}
 GRIDS = {"10k": 100, "100k": 316, "1m": 1000}  # locations per side of the checked grids
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))  # scale_maps: the tests' grid maps and their check
 
 
 def building(n_cells: int, res: float = 0.05, seed: int = 0):
@@ -226,7 +225,7 @@ def one_grid(label: str, time_limit: float) -> dict:
     from explainable_nav.navigation.explanation import explain
     from explainable_nav.navigation.mission import Mission
     from explainable_nav.navigation.profiles import Price, PriceProfile
-    from scale_maps import check_contrast, grid_map
+    from explainable_nav.testing.scale_maps import check_contrast, grid_map
 
     out: dict = {"grid": label, "side": GRIDS[label]}
     clock = time.perf_counter()

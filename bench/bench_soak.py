@@ -16,13 +16,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))  # the node tests' client (map_server + RViz + services), as bench_ros_services
 FLAT = 0.05
 
 
@@ -47,7 +44,7 @@ def main() -> int:
 
     print(isolate_ros_environment())
     import rclpy
-    from ros_graph import Client, kill, start_node, stop_node
+    from explainable_nav.testing.ros_graph import Client, kill, start_node, stop_node
 
     from explainable_nav.navigation.domain import find_config
     from explainable_nav.navigation.formats import load_map

@@ -95,12 +95,11 @@ def in_process(mission: Path) -> dict:
 
 
 def over_ros(mission: Path, tmp: Path) -> dict:
-    sys.path.insert(0, str(ROOT / "test"))  # the node tests' client
     from explainable_nav.ros.demo import isolate_ros_environment
 
     isolate_ros_environment()
     import rclpy
-    from ros_graph import Client, kill, start_node, stop_node
+    from explainable_nav.testing.ros_graph import Client, kill, start_node, stop_node
 
     from explainable_nav.navigation.mission import load_mission_and_map
     from explainable_nav.ros.prefer import PREFER_SERVICE

@@ -2,7 +2,7 @@
 ~46k states, n * n > 2^31, an int32 key in the path search wrapped and a plan jumped along a
 corridor that does not exist).
 
-Each map is a random 4-connected grid (test/scale_maps.py); the solution and every alternative
+Each map is a random 4-connected grid (explainable_nav/testing/scale_maps.py); the solution and every alternative
 are walked on the map, their QAs recomputed from its lengths, densities and areas, and the
 solution's cost compared with a plain csgraph Dijkstra over the (location, speed) graph built
 from the map's arrays, not from the MDP. The same check covers the solver's other size-dependent
@@ -36,7 +36,7 @@ from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import Density, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile
-from scale_maps import check_contrast, check_patrol, grid_map, route_values, shortest_cost, state_graph
+from explainable_nav.testing.scale_maps import check_contrast, check_patrol, grid_map, route_values, shortest_cost, state_graph
 
 
 def random_graph(n: int, degree: int, seed: int):
@@ -84,7 +84,7 @@ def test_to_goal_predecessors_are_int64():
     assert pred.dtype == np.int64
 
 
-# --- whole plans on random grid maps (test/scale_maps.py) ---------------------------------------
+# --- whole plans on random grid maps (explainable_nav/testing/scale_maps.py) ---------------------------------------
 
 PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
 

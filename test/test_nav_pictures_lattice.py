@@ -1,6 +1,6 @@
 """Pictures of a large map (a lattice roadmap of an occupancy grid): what is drawn, by its artists.
 
-The floor is test/floor_plan.py's (an office floor with a corridor, rooms, a private lab and a
+The floor is explainable_nav/testing/floor_plan.py's (an office floor with a corridor, rooms, a private lab and a
 dense stretch); routes are shortest paths found here by networkx, so the test does not depend on
 the planner. Not pixels: the background image's extent, its colour where a mask says private, the
 absence of per-location markers, each route as one line through its waypoints.
@@ -21,7 +21,7 @@ from matplotlib.lines import Line2D
 from explainable_nav.navigation import lattice_pictures as lp
 from explainable_nav.navigation.pictures import DrawnPlan, Leg, render, render_png
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
-from floor_plan import floor
+from explainable_nav.testing.floor_plan import floor
 
 SCALE = 0.25  # 0.2 m cells: 425 x 250, quick to build and draw
 

@@ -1,5 +1,5 @@
 """Route quality on generated floors like the issue's (rooms with doors and boxes, a pillar hall):
-the roadmap's shortest route against an independent grid path (test/grid_path.py) for the same radius.
+the roadmap's shortest route against an independent grid path (explainable_nav/testing/grid_path.py) for the same radius.
 
 On a floor with no masks every corridor is clear and public, so the solution is the time-optimal
 route: the roadmap's shortest one, measured here with networkx."""
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import brute_clearance
-from grid_path import shortest_length
+from explainable_nav.testing.grid_path import shortest_length
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 
 

@@ -25,8 +25,8 @@ from explainable_nav.navigation.map import MapError
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.regions import Regions, load_regions
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
-import floor_plan
-from floor_plan import floor, regions_yaml
+from explainable_nav.testing import floor_plan
+from explainable_nav.testing.floor_plan import floor, regions_yaml
 
 PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(3)})
 

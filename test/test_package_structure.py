@@ -20,7 +20,7 @@ import explainable_nav
 MODULES = sorted(m.name for m in pkgutil.walk_packages(explainable_nav.__path__, "explainable_nav."))
 HAS_RCLPY = importlib.util.find_spec("rclpy") is not None
 ROS_FREE = ("explainable_nav.core", "explainable_nav.navigation", "explainable_nav.explain",
-            "explainable_nav.errors")
+            "explainable_nav.errors", "explainable_nav.report")
 
 
 def _needs_ros(name: str) -> bool:

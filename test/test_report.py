@@ -23,7 +23,7 @@ from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams, build_roadmap
 from explainable_nav.report.html import write_report
 from explainable_nav.report.maps import draw
-from explainable_nav.report.model import MapData
+from explainable_nav.report.data import MapData
 from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav.ros.recording.recover import recover
 from explainable_nav.ros.recording.report_read import read_runs
@@ -326,7 +326,7 @@ def test_the_page_writer_imports_no_ros() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, explainable_nav.report.html, explainable_nav.report.maps, explainable_nav.report.model; "
+    code = ("import sys, explainable_nav.report.html, explainable_nav.report.maps, explainable_nav.report.data; "
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py', 'std_msgs')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == "[]", out.stderr[-2000:] + out.stdout

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-import ros_graph
+from explainable_nav.testing import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert, names

@@ -24,7 +24,7 @@ from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros.recording import replay
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import Explain
-from ros_graph import Client, kill, start_node, stop_node
+from explainable_nav.testing.ros_graph import Client, kill, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(420)
 FLOOR = find_config("maps/default_floor.yaml")

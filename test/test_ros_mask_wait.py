@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from explainable_nav.ros import convert
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
-from ros_graph import floor
+from explainable_nav.testing.ros_graph import floor
 from test_ros_nodes_inprocess import closing
 
 

@@ -16,7 +16,7 @@ from rosbags.highlevel import AnyReader
 from explainable_nav.ros import convert
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node, tear_down
+from explainable_nav.testing.ros_graph import GOAL, ISLAND, START, Client, floor, qa, start_node, stop_node, tear_down
 
 pytestmark = pytest.mark.timeout(120)
 

@@ -110,7 +110,7 @@ def test_explainer_survives_bad_context_and_bad_plan(rclpy_context):
 
 
 def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclpy_context):
-    from ros_graph import GOAL, START, blocked, floor
+    from explainable_nav.testing.ros_graph import GOAL, START, blocked, floor
 
     from explainable_nav.navigation.change import ReplanReason
 
@@ -152,7 +152,7 @@ def test_a_new_map_replans_the_goal_but_a_goal_sent_during_the_rebuild_wins(rclp
 def test_a_roadmap_over_the_memory_budget_is_refused_before_it_is_built_naming_the_parameter(rclpy_context):
     # Issue 13: the budget is the planner's parameter; the refusal names it and a spacing that fits,
     # and the node keeps serving (a later roadmap within the budget is built).
-    from ros_graph import floor
+    from explainable_nav.testing.ros_graph import floor
 
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
             Parameter("roadmap.spacing", value=0.5), Parameter("roadmap.memory_budget_mb", value=1)])) as node:
@@ -186,7 +186,7 @@ def _amcl(x: float, y: float, frame: str = "map"):
 
 
 def _on_the_floor(node: PlannerNode) -> None:
-    from ros_graph import floor
+    from explainable_nav.testing.ros_graph import floor
 
     occ, area, dens = floor()
     for key, topic, g in (("map", "/map", occ), ("area_mask", "/explainable_nav/area_mask", area),
@@ -196,7 +196,7 @@ def _on_the_floor(node: PlannerNode) -> None:
 
 
 def _lattice_planner(rclpy_context, recording=None, **params) -> PlannerNode:
-    from ros_graph import START
+    from explainable_nav.testing.ros_graph import START
 
     overrides = [Parameter("start", value=f"{START[0]},{START[1]}"), Parameter("snap_tolerance", value=0.75)]
     overrides += [Parameter(k, value=v) for k, v in params.items()]
@@ -205,7 +205,7 @@ def _lattice_planner(rclpy_context, recording=None, **params) -> PlannerNode:
 
 def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_recorded_and_replayed(
         rclpy_context, tmp_path):
-    from ros_graph import GOAL
+    from explainable_nav.testing.ros_graph import GOAL
 
     from explainable_nav.navigation.change import ReplanReason, route_locations
     from explainable_nav.ros.recording import replay
@@ -266,7 +266,7 @@ def test_a_robot_pushed_off_its_route_replans_once_from_where_it_is_explained_re
 
 
 def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_after_the_goal(rclpy_context):
-    from ros_graph import GOAL
+    from explainable_nav.testing.ros_graph import GOAL
 
     from explainable_nav.navigation.change import ReplanReason
 
@@ -307,7 +307,7 @@ def test_a_pose_replans_nothing_in_transit_on_a_patrol_mid_solve_when_off_or_aft
 
 
 def test_a_pose_on_an_island_nothing_reaches_is_one_error_not_one_per_message(rclpy_context):
-    from ros_graph import GOAL, ISLAND
+    from explainable_nav.testing.ros_graph import GOAL, ISLAND
 
     with closing(_lattice_planner(rclpy_context)) as node:
         statuses = []

@@ -24,7 +24,7 @@ from explainable_nav.ros.common import CHANGE_EXPLANATION_TOPIC, REQUESTS_TOPIC
 from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute
 from explainable_nav_msgs.msg import PlanChange, PlannerStatus
-from ros_graph import (GOAL, Client, assert_replan_reproduces, hear_all, recorded, start_recording_nodes,
+from explainable_nav.testing.ros_graph import (GOAL, Client, assert_replan_reproduces, hear_all, recorded, start_recording_nodes,
                        stop_node, tear_down)
 
 pytestmark = pytest.mark.timeout(150)

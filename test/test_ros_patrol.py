@@ -20,7 +20,7 @@ from explainable_nav.ros.explainer_node import ExplainerNode
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlannerStatus
-from ros_graph import Client, qa, start_node, stop_node
+from explainable_nav.testing.ros_graph import Client, qa, start_node, stop_node
 
 FLOOR = find_config("maps/default_floor.yaml")
 ROUND = ["h2", "copy_room", "lab", "open_desks"]

@@ -25,7 +25,7 @@ from explainable_nav.ros.plan_change import CHANGED_NS, OLD_ROUTE_NS
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav_msgs.msg import PlanChange
-from ros_graph import (GOAL, Client, assert_replan_reproduces, floor, hear_all, qa, recorded,
+from explainable_nav.testing.ros_graph import (GOAL, Client, assert_replan_reproduces, floor, hear_all, qa, recorded,
                        start_recording_nodes, stop_node, tear_down)
 
 FAST, SLOW = 0.7, 0.35

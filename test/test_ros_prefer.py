@@ -14,7 +14,7 @@ from rcl_interfaces.srv import GetParameters
 from explainable_nav.ros.prefer import PREFER_ANSWERS_TOPIC, PREFER_SERVICE
 from explainable_nav_msgs.msg import PreferAnswer
 from explainable_nav_msgs.srv import Prefer
-from ros_graph import Client, kill, qa, start_node, stop_node
+from explainable_nav.testing.ros_graph import Client, kill, qa, start_node, stop_node
 
 # The upper right corner: the plan creeps along the dense lower corridor at half speed; its one
 # alternative (full speed on the last dense leg) is optimal once collisions are cheap enough.

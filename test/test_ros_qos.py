@@ -16,7 +16,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-import ros_graph
+from explainable_nav.testing import ros_graph
 from explainable_nav.navigation.domain import find_config
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.ros import convert, names

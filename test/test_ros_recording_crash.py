@@ -25,7 +25,7 @@ from explainable_nav.cli import main
 from explainable_nav.ros.recording.recorder import McapRecorder
 from explainable_nav.ros.recording.recover import complete_records, has_summary, recover
 from explainable_nav_msgs.msg import PlannerStatus
-from ros_graph import GOAL, START, Client, floor, kill
+from explainable_nav.testing.ros_graph import GOAL, START, Client, floor, kill
 
 pytestmark = pytest.mark.timeout(180)
 CLI = [sys.executable, "-c", "import sys; from explainable_nav.cli import main; sys.exit(main())"]

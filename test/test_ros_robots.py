@@ -25,7 +25,7 @@ from explainable_nav.ros.localisation import AMCL_POSE_QOS
 from explainable_nav.ros.names import absolute
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, START, Client, blocked, floor, kill, qa, start_node, stop_node
+from explainable_nav.testing.ros_graph import GOAL, START, Client, blocked, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(180)
 FLOOR = find_config("maps/default_floor.yaml")

@@ -34,7 +34,7 @@ from explainable_nav.ros.params import FLOAT_RANGES, INTEGER_RANGES, range_error
 from explainable_nav.ros.planner_node import PlannerNode
 from explainable_nav_msgs.msg import PlannerStatus
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, Client, floor, kill, qa, start_node, stop_node
+from explainable_nav.testing.ros_graph import GOAL, Client, floor, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(180)
 QAS = ["travel_time", "collision", "intrusiveness"]

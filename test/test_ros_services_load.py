@@ -18,7 +18,7 @@ import rclpy
 from explainable_nav.ros.common import CHECK_PREFERENCE_SERVICE, EXPLAIN_SERVICE
 from explainable_nav.ros.services import SERVICE_QOS
 from explainable_nav_msgs.srv import CheckPreference, Explain
-from ros_graph import GOAL, Client, kill, qa, start_node, stop_node
+from explainable_nav.testing.ros_graph import GOAL, Client, kill, qa, start_node, stop_node
 
 pytestmark = pytest.mark.timeout(240)
 

@@ -2,6 +2,8 @@
 
 It takes the arguments of ``launch/explainable_nav.launch.py`` (as options: ``params_file`` is
 ``--params-file``, ...) and ROS arguments after ``--ros-args``, as any ROS 2 executable does.
+
+Named like ros/bringup.py: the same bringup at two levels, this the command, that the nodes it starts.
 """
 
 from __future__ import annotations

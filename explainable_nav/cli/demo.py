@@ -1,4 +1,7 @@
-"""`explainable-nav demo`: both ROS nodes on the embedded default floor, one goal, the explanation."""
+"""`explainable-nav demo`: both ROS nodes on the embedded default floor, one goal, the explanation.
+
+Named like ros/demo.py: the same demo at two levels, this the command, that the nodes it runs.
+"""
 
 from __future__ import annotations
 

@@ -3,6 +3,8 @@ recorder was killed) into a file with summary and indexes that `mcap`, `rosbags`
 
 Every message that was on disk when the recorder stopped is kept (the recorder flushes every
 second); the input is never changed. OUT defaults to IN.recovered.mcap beside it and must not exist.
+
+Named like ros/recording/recover.py: the same recovery at two levels, this the command, that the rewrite it runs.
 """
 
 from __future__ import annotations

@@ -7,6 +7,8 @@ input) taken once.
 ``--publish`` republishes every recorded topic (or ``--topic`` ones) at the recorded rate, times
 ``--rate``, with each topic's recorded QoS — for RViz or Foxglove. ``--replan`` solves the recorded
 inputs again and reports any explanation that differs from the recorded one (exit status 1 then).
+
+Named like ros/recording/replay.py: the same replay at two levels, this the command, that the reader it runs.
 """
 
 from __future__ import annotations

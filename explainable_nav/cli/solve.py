@@ -15,6 +15,9 @@ policy lists only the states it reaches. An alternative that is not proven optim
 ``gap``, how far its constrained objective may be above the best possible, relative (null
 when no bound was proven), and ``optimality``, that in words ("within 3 % of the best
 possible"); so has ``constrained`` when its plan is not proven optimal. Without ``--json``: a table.
+
+Named like core/solve.py: the same solve at two levels, this the command (with the
+alternatives), that the engine.
 """
 
 from __future__ import annotations

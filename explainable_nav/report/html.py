@@ -16,7 +16,7 @@ from typing import Callable, Iterable, Sequence
 
 from explainable_nav.navigation.pictures import FULL_SPEED, GREYED, HIGHLIGHT, SLOW_SPEED
 from explainable_nav.report.maps import MapPicture, draw
-from explainable_nav.report.model import ChangeView, Event, PlanView, Run, Segment, Summary
+from explainable_nav.report.data import ChangeView, Event, PlanView, Run, Segment, Summary
 
 PLANS_PER_PAGE = 25
 EVENTS_PER_PAGE = 200

@@ -2,7 +2,7 @@
 coordinates to the picture's pixels, so that routes are drawn over it as SVG (a few hundred
 bytes a route instead of a picture per plan).
 
->>> from explainable_nav.report.model import MapData
+>>> from explainable_nav.report.data import MapData
 >>> m = MapData((("a", 0.0, 0.0, "public"), ("b", 4.0, 2.0, "private")), (("a", "b", 4.5, "dense"),))
 >>> p = draw(m)
 >>> p.png[:4] == b"\\x89PNG" and p.width > 0 and p.height > 0
@@ -19,7 +19,7 @@ from collections import namedtuple
 from dataclasses import dataclass
 
 from explainable_nav.navigation.pictures import AREA_STYLE, BAR_COLOURS, PICTURE_WORDS, DrawnPlan, render
-from explainable_nav.report.model import MapData
+from explainable_nav.report.data import MapData
 
 #: Pictures stay small: the report holds one per distinct map, and a page may hold many maps.
 MAX_WIDTH_PX, MAX_HEIGHT_PX, MAX_DPI = 900.0, 620.0, 100.0

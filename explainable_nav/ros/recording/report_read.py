@@ -1,4 +1,4 @@
-"""Recordings -> the run report's data (:mod:`explainable_nav.report.model`), one run per robot.
+"""Recordings -> the run report's data (:mod:`explainable_nav.report.data`), one run per robot.
 
 The files are read as ``replay`` reads them (:func:`~explainable_nav.ros.recording.replay.read_recording`:
 a cut-off file gives the messages written before the cut). Files of one robot (the planner's and
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from explainable_nav.report.model import (ANSWER, END, ERROR, GOAL, PLAN, PREFERENCE, QUESTION, REPLAN, STATUS,
+from explainable_nav.report.data import (ANSWER, END, ERROR, GOAL, PLAN, PREFERENCE, QUESTION, REPLAN, STATUS,
                                           ChangeView, Event, MapData, PlanView, RouteView, Run, Segment, Summary)
 from explainable_nav.ros import names
 from explainable_nav.ros.context import context_data

@@ -97,7 +97,6 @@ def state_graph(problem: NavProblem) -> StateGraph:
             if k2 != k:
                 ch_src.append(others * S + k)
                 ch_dst.append(others * S + k2)
-    n_mv = sum(x.size for x in move_src)
     n_ch = sum(x.size for x in ch_src)
     move_offset = dom.step_offset + problem.profile.moveto_offset() + np.tile(bumped, S) * dom.step_offset
     offset = np.r_[move_offset, np.full(n_ch, dom.step_offset)]
