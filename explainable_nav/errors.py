@@ -6,10 +6,11 @@ Every message names the place (a file and field, a parameter, a topic) and the f
   and exit 2, and a ROS service answers with its message instead of crashing.
 - :class:`InputError`: input that cannot be used (a file, a message, a parameter, a map).
   :class:`ModelError` is the kind where the input cannot become an MDP;
-  :class:`~explainable_nav.navigation.map.MapError` (a map or mission) is one of those.
+  :class:`~explainable_nav.navigation.map.MapError` (a map, a grid, a mask or a mission) is one of those.
   Input that is no model has its own kinds: :class:`OptionError` (a setting outside its allowed
   values, e.g. a style), :class:`FrameError` (a pose or grid in another frame than the planner's),
-  :class:`PreferenceError` (a user's weights or profile that no plan can be judged by).
+  :class:`PreferenceError` (a user's weights or profile that no plan can be judged by, or a
+  chosen plan or route that is not there).
 - :class:`ServiceUnavailable`: the input may be fine, but what answers it is not there yet:
   no map received, the planner not running or not answering in time.
 
@@ -43,7 +44,7 @@ class FrameError(InputError):
 
 
 class PreferenceError(InputError):
-    """A user's preference (weights, a profile) that plans cannot be judged by."""
+    """A user's preference (weights, a profile, a chosen plan or route) that plans cannot be judged by."""
 
 
 class ServiceUnavailable(ExplainableNavError, RuntimeError):

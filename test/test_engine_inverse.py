@@ -23,6 +23,7 @@ from explainable_nav.core.inverse.infer import infer_weights, margin_for, plans_
 from explainable_nav.core.model import QA, ModelError, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan
+from explainable_nav.errors import PreferenceError
 from test_engine_properties import mdps
 
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -189,7 +190,7 @@ def test_reference_fixes_the_scale_and_must_have_a_positive_weight():
     quiet = Policy.from_actions(m, {"s": "quiet"})
     corr = infer_weights(m, quiet, reference="noise")
     assert corr.weights["noise"] == 1.0 and corr.weights["time"] < 1.0 / 3.0
-    with pytest.raises(ModelError, match="reference: QA 'time' has weight 0"):
+    with pytest.raises(PreferenceError, match="reference: QA 'time' has weight 0"):
         infer_weights(m, quiet, weights={"time": 0.0}, reference="time")
     with pytest.raises(ModelError, match="unknown QA"):
         infer_weights(m, quiet, reference="speed")

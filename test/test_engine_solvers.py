@@ -22,6 +22,7 @@ from explainable_nav.core.results import (AlternativeSettings, ConstrainedResult
                                           Plan, SkipReason, SoftPenalty, SolveStatus)
 from explainable_nav.core.solve import (_policy_iteration_total, _shortest_paths_total, best_value,
                                         optimal_plan)
+from explainable_nav.errors import OptionError
 
 T = QA("time", "standard", weight=1.0, unit="second")
 R = QA("risk", "count", weight=10.0)
@@ -437,7 +438,7 @@ def test_branch_and_bound_proves_what_a_clipped_big_m_cannot():
 
 
 def test_unknown_method_is_a_model_error():
-    with pytest.raises(ModelError, match="method 'simplex': use one of auto, branch, milp"):
+    with pytest.raises(OptionError, match="method 'simplex': use one of auto, branch, milp"):
         solve_constrained(_stochastic_ring(4), [Constraint("risk", 0.1)], method="simplex")
 
 

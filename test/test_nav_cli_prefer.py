@@ -14,6 +14,7 @@ from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.mission import load_mission_and_map
 from explainable_nav.navigation.policy_io import plan_steps
+from explainable_nav.errors import PreferenceError
 from nav_helpers import XPLANNING, needs_shared
 
 
@@ -103,7 +104,7 @@ def test_a_route_names_the_cheapest_plan_along_it():
     got_steps = [s for s in plan_steps(problem.mdp, got) if s["action"] == "moveTo"]
     assert [got_steps[0]["location"], *(s["target"] for s in got_steps)] == route
     from explainable_nav.core.model import ModelError
-    with pytest.raises(ModelError, match="route: unknown location 'nowhere'"):
+    with pytest.raises(PreferenceError, match="route: unknown location 'nowhere'"):
         route_policy(problem.mdp, [route[0], "nowhere"])
     with pytest.raises(ModelError, match="is not a way from the start to the goal"):
         route_policy(problem.mdp, route[:-1])

@@ -14,6 +14,8 @@ would say. With ``--json``::
 Exit status 1 when no weights make the alternative the plan (the text says why).
 Weights are the profile's scaling constants k (the cost adds k x value / scale); prices are
 cost units per unit of a QA, what the planner node's ``cost.*`` parameters hold.
+
+Named like ros/prefer.py: the same Prefer at two levels, this the command, that the service.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from typing import Any
 
 from explainable_nav.cli import UserError
 from explainable_nav.cli.nav_args import add_order_arg, add_problem_args, load_problem
-from explainable_nav.core.model import ModelError
+from explainable_nav.errors import PreferenceError
 from explainable_nav.navigation.correction import choose, correct, correction_json, route_policy
 from explainable_nav.navigation.explanation import contrast_for
 from explainable_nav.navigation.profiles import parse_order
@@ -56,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
             policy = route_policy(problem.mdp, [r.strip() for r in args.route.split(",") if r.strip()])
         else:
             policy = choose(contrast_for(problem, order), args.choose).policy
-    except ModelError as exc:
+    except PreferenceError as exc:  # the plan --choose or --route names is not there: say which flag
         raise UserError(f"--{exc}") from None
     nc = correct(problem, policy)
     if args.json:

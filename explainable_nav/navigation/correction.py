@@ -15,10 +15,11 @@ import numpy as np
 from explainable_nav.core.cache import memo
 from explainable_nav.core.inverse.infer import Correction, infer_weights, plans_that_change
 from explainable_nav.core.limits import clip
-from explainable_nav.core.model import MDP, ModelError
+from explainable_nav.core.model import MDP
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.results import Contrast, Plan
 from explainable_nav.core.solve import optimal_policy
+from explainable_nav.errors import PreferenceError
 from explainable_nav.explain.correction_words import correction_text
 from explainable_nav.navigation.builder import NavProblem
 from explainable_nav.navigation.wording import NAV_WORDING
@@ -40,19 +41,19 @@ def choose(contrast: Contrast, choice: str | int) -> Plan:
     """The alternative named by ``choice``: a QA it improves ("intrusiveness") or its number (1-based)."""
     alts = contrast.alternatives
     if not alts:
-        raise ModelError("choose: the plan has no alternatives to choose from")
+        raise PreferenceError("choose: the plan has no alternatives to choose from")
     text = str(choice).strip()
     if text.lstrip("-").isdigit():
         # int() refuses 4,300 digits and more; any number that long is out of range anyway
         n = int(text) if len(text) <= 20 else None
         if n is None or not 1 <= n <= len(alts):
-            raise ModelError(f"choose: alternative {clip(text)} does not exist; give 1..{len(alts)} or a QA in "
+            raise PreferenceError(f"choose: alternative {clip(text)} does not exist; give 1..{len(alts)} or a QA in "
                              f"{', '.join(a.improves for a in alts)}")
         return alts[n - 1].plan
     for a in alts:
         if a.improves == text:
             return a.plan
-    raise ModelError(f"choose: no alternative improves '{clip(text)}'; give one of "
+    raise PreferenceError(f"choose: no alternative improves '{clip(text)}'; give one of "
                      f"{', '.join(a.improves for a in alts)} or a number 1..{len(alts)}")
 
 
@@ -60,14 +61,14 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
     """The cheapest plan (under the MDP's weights) that visits exactly ``route``'s locations in order."""
     route = [str(r) for r in route]
     if len(route) < 2:
-        raise ModelError("route: give at least two locations, the start first")
+        raise PreferenceError("route: give at least two locations, the start first")
     if len(set(route)) != len(route):
-        raise ModelError("route: a location repeats; a plan passes each location once")
+        raise PreferenceError("route: a location repeats; a plan passes each location once")
     legs = set(zip(route, route[1:]))
     locs = {s.attrs.get("location") for s in mdp.states}
     unknown = [r for r in route if r not in locs]
     if unknown:
-        raise ModelError(f"route: unknown location '{unknown[0]}'")
+        raise PreferenceError(f"route: unknown location '{unknown[0]}'")
     cost = mdp.cost()
     off_route = np.array([a.attrs.get("type") == "moveTo" and
                           (mdp.states[s].attrs.get("location"), a.attrs.get("target")) not in legs
@@ -77,7 +78,7 @@ def route_policy(mdp: MDP, route: Sequence[str]) -> Policy:
     visited = [st["location"] for st in plan_steps(mdp, policy) if st["action"] == "moveTo"]
     targets = [st["target"] for st in plan_steps(mdp, policy) if st["action"] == "moveTo"]
     if not visited or [visited[0], *targets] != route:
-        raise ModelError(f"route: {' -> '.join(route)} is not a way from the start to the goal along corridors")
+        raise PreferenceError(f"route: {' -> '.join(route)} is not a way from the start to the goal along corridors")
     return policy
 
 

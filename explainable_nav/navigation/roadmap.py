@@ -48,7 +48,7 @@ import numpy as np
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.model import ModelError
 from explainable_nav.navigation.clearance import TOUCH, TOUCH_Y, segments_clear, summed_area
-from explainable_nav.navigation.map import Area, Density, NavMap, parse_area, parse_density
+from explainable_nav.navigation.map import Area, Density, MapError, NavMap, parse_area, parse_density
 
 #: Default mask values per class, in the Nav2 costmap-filter style (0..100, -1 no information).
 DEFAULT_AREA_VALUES: Mapping[str, int] = {"public": 0, "semi-private": 50, "private": 100}
@@ -88,11 +88,11 @@ class Grid:
                   frame_id: str = "map", name: str = "grid") -> "Grid":
         """Build from an OccupancyGrid's flat ``data`` (row-major), checking its shape."""
         if width <= 0 or height <= 0:
-            raise ModelError(f"{name}: width {width} x height {height} must both be > 0")
+            raise MapError(f"{name}: width {width} x height {height} must both be > 0")
         flat = np.asarray(data, dtype=np.int16)
         if flat.size != width * height:
-            raise ModelError(f"{name}: data has {flat.size} cells but width x height = {width} x {height} "
-                             f"= {width * height}; send a complete grid")
+            raise MapError(f"{name}: data has {flat.size} cells but width x height = {width} x {height} "
+                           f"= {width * height}; send a complete grid")
         return cls(flat.reshape(height, width), resolution, origin_x, origin_y, origin_yaw, frame_id)
 
     def __post_init__(self) -> None:
@@ -100,13 +100,13 @@ class Grid:
         object.__setattr__(self, "data", arr)
         object.__setattr__(self, "resolution", canonical_resolution(self.resolution))
         if arr.ndim != 2 or arr.size == 0:
-            raise ModelError(f"grid: data must be a non-empty 2-D array, got shape {arr.shape}")
+            raise MapError(f"grid: data must be a non-empty 2-D array, got shape {arr.shape}")
         if not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise ModelError(f"grid: resolution {self.resolution!r} must be a finite number > 0 (metres per cell)")
+            raise MapError(f"grid: resolution {self.resolution!r} must be a finite number > 0 (metres per cell)")
         if not all(math.isfinite(v) for v in (self.origin_x, self.origin_y, self.origin_yaw)):
-            raise ModelError("grid: origin must be finite numbers")
+            raise MapError("grid: origin must be finite numbers")
         if abs(self.origin_yaw) > 1e-9:
-            raise ModelError(f"grid: origin yaw {self.origin_yaw!r} is not 0; rotated grids are not supported")
+            raise MapError(f"grid: origin yaw {self.origin_yaw!r} is not 0; rotated grids are not supported")
 
     @property
     def height(self) -> int:
@@ -241,8 +241,8 @@ def check_mask_values(mask: Grid, what: str) -> None:
     lo, hi = int(mask.data.min()), int(mask.data.max())
     if lo < -1 or hi > 100:
         bad = lo if lo < -1 else hi
-        raise ModelError(f"{what}: cell value {bad} is outside -1..100 (-1 no information, 0..100 the "
-                         f"class value); publish the mask as an OccupancyGrid of -1..100")
+        raise MapError(f"{what}: cell value {bad} is outside -1..100 (-1 no information, 0..100 the "
+                       f"class value); publish the mask as an OccupancyGrid of -1..100")
 
 
 def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask: Grid | None = None,

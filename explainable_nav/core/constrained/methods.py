@@ -19,7 +19,7 @@ from explainable_nav.core import lp
 from explainable_nav.core.constrained.branch import MIN_GAP
 from explainable_nav.core.constrained.branch_search import branch_search
 from explainable_nav.core.constrained.milp import base_model, is_binary_x, pure_lp, skeleton, solve_milp
-from explainable_nav.core.model import MDP, Criterion, ModelError
+from explainable_nav.core.model import MDP, Criterion
 from explainable_nav.core.constrained.paths import Cut, constrained_path
 from explainable_nav.core.constrained.penalties import constraint_bounds, meets_hard, objective_of, soft_violations
 from explainable_nav.core.policy import Policy, PolicyError, evaluate, evaluate_path, path_of
@@ -27,6 +27,7 @@ from explainable_nav.core.results import METHODS, ConstrainedResult, Constraint,
 from explainable_nav.core.solve import Weights
 from explainable_nav.core.constrained.lagrange import lagrangian_branching, lagrangian_sweep
 from explainable_nav.core.constrained.starts import prepare_milp
+from explainable_nav.errors import OptionError
 
 __all__ = ["AUTO_BRANCH_SHARE", "AVERAGE_NODE_BUDGET", "LAGRANGE_BRANCH_ROWS", "METHODS", "SWEEP_SHARE", "solve_constrained", "solve_relaxation"]
 
@@ -80,7 +81,7 @@ def solve_constrained(mdp: MDP, constraints: Sequence[Constraint], weights: Weig
     """
     t0 = time.perf_counter()
     if method not in METHODS:
-        raise ModelError(f"method '{method}': use one of {', '.join(METHODS)}")
+        raise OptionError(f"method '{method}': use one of {', '.join(METHODS)}")
     constraints = list(constraints)
     if method == "auto":
         fast = _path_search(mdp, constraints, weights, t0, mip_start, time_limit)

@@ -75,6 +75,7 @@ from explainable_nav.core.model import MDP, Criterion, ModelError
 from explainable_nav.core.policy import Policy, check_policy_covers, evaluate, reachable_under
 from explainable_nav.core.results import Constraint, Plan, SolveStatus
 from explainable_nav.core.solve import cached_proper_rows, optimal_plan
+from explainable_nav.errors import PreferenceError
 
 # The margin by which pi must beat every other action at the states it reaches, in cost units:
 # max(MARGIN, MARGIN_REL x |J_pi|). Above HiGHS's feasibility tolerance (1e-7) and 10x the
@@ -149,11 +150,11 @@ def _reference(mdp: MDP, w0: np.ndarray, reference: str | None) -> int:
     if reference is None:
         pos = np.flatnonzero(w0 > 0)
         if not pos.size:
-            raise ModelError("weights: every weight is 0; give at least one QA a positive weight")
+            raise PreferenceError("weights: every weight is 0; give at least one QA a positive weight")
         return int(pos[0])
     i = mdp.qa_index(reference)
     if w0[i] <= 0:
-        raise ModelError(f"reference: QA '{reference}' has weight 0, so it cannot fix the scale; "
+        raise PreferenceError(f"reference: QA '{reference}' has weight 0, so it cannot fix the scale; "
                          "choose a QA with a positive weight")
     return i
 
