@@ -7,7 +7,7 @@ from explainable_nav.core.model import QA, build_mdp
 from explainable_nav.core.policy import Policy
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.explain.correction_words import correction_text, prices
-from explainable_nav.explain.numbers import price_text
+from explainable_nav.explain.number_format import price_text
 
 QAS = (QA("travel_time", "standard", unit="second"), QA("collision", "count"),
        QA("intrusiveness", "nonstandard", levels={"public": 0, "semi-private": 1, "private": 3}))

@@ -16,7 +16,7 @@ from explainable_nav.core.policy import Evaluation, Policy, evaluate
 from explainable_nav.core.results import (Alternative, AlternativeSettings, Contrast, Plan, SkipReason,
                                           Skipped)
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
-from explainable_nav.explain.numbers import NumberFormat, rounded
+from explainable_nav.explain.number_format import NumberFormat, rounded
 from explainable_nav.explain.paper import objective, value
 from explainable_nav.explain.verbalize import verbalize
 from explainable_nav.explain.words import format_value

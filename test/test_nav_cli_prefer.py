@@ -103,10 +103,9 @@ def test_a_route_names_the_cheapest_plan_along_it():
     got = route_policy(problem.mdp, route)
     got_steps = [s for s in plan_steps(problem.mdp, got) if s["action"] == "moveTo"]
     assert [got_steps[0]["location"], *(s["target"] for s in got_steps)] == route
-    from explainable_nav.core.model import ModelError
     with pytest.raises(PreferenceError, match="route: unknown location 'nowhere'"):
         route_policy(problem.mdp, [route[0], "nowhere"])
-    with pytest.raises(ModelError, match="is not a way from the start to the goal"):
+    with pytest.raises(PreferenceError, match="is not a way from the start to the goal"):
         route_policy(problem.mdp, route[:-1])
 
 

@@ -14,7 +14,7 @@ from decimal import Decimal
 from explainable_nav.core.model import QAKind
 from explainable_nav.explain.english import level_prose, plural
 from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
-from explainable_nav.explain.numbers import is_one
+from explainable_nav.explain.number_format import is_one
 from explainable_nav.explain.paper import amount, noun
 from explainable_nav.explain.words import PLAIN, Wording, Words, format_event, format_value
 

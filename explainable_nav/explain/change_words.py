@@ -19,7 +19,7 @@ from explainable_nav.core.model import QA, QAKind
 from explainable_nav.errors import OptionError
 from explainable_nav.explain.english import article, join_words
 from explainable_nav.explain.facts import ChangedElement, ChangeFacts
-from explainable_nav.explain.numbers import NumberFormat, number_text, rounded
+from explainable_nav.explain.number_format import NumberFormat, number_text, rounded
 from explainable_nav.explain.paper import amount, noun
 from explainable_nav.explain.verbalize import STYLES
 from explainable_nav.explain.words import PLAIN, Wording, Words

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Mapping, Sequence
 
 from explainable_nav.core.model import QA, QAKind
 from explainable_nav.explain.english import join_words, plural
-from explainable_nav.explain.numbers import is_one, price_text
+from explainable_nav.explain.number_format import is_one, price_text
 from explainable_nav.explain.paper import noun
 from explainable_nav.explain.words import PLAIN, Wording, Words, format_value
 

@@ -26,7 +26,7 @@ not executable, and why), the new plan's values; unrounded, in stated units too.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol, Sequence
+from typing import Callable, Mapping, Protocol, Sequence
 
 from explainable_nav.core.alternatives import differences
 from explainable_nav.core.figures import ContrastFigures, PlanFigures, ValuesFn, contrast_figures
@@ -164,11 +164,21 @@ class ChangedElement:
     ends: tuple[str, ...] = ()  # a corridor's two location ids, in travel order
 
 
+class ChangeItem(Protocol):
+    """One changed element of a domain's change of plan, as :meth:`ChangeFacts.of` reads it."""
+
+    kind: object  # an enum whose value is the kind, or the kind itself
+    element: str
+    before: str
+    after: str
+    ends: Sequence[str]
+
+
 class ChangeRecord(Protocol):
     """What :meth:`ChangeFacts.of` reads of a domain's change of plan (the navigation's
     :class:`~explainable_nav.navigation.change.PlanChange`): explain/ cannot import the domain."""
 
-    changes: Sequence[Any]  # each with kind (an enum or its value), element, before, after, ends
+    changes: Sequence[ChangeItem]
     old_route: str
     new_route: str
     old_before: Mapping[str, float]

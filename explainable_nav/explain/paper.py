@@ -20,7 +20,7 @@ from explainable_nav.core.model import QA, QAKind
 from explainable_nav.core.results import SkipReason
 from explainable_nav.explain.english import article, join_words, level_prose, plural, sentence
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts
-from explainable_nav.explain.numbers import is_one, number_text, rounded, seconds_text
+from explainable_nav.explain.number_format import is_one, number_text, rounded, seconds_text
 from explainable_nav.explain.words import PLAIN, Wording, Words, format_event, format_of, format_value
 
 

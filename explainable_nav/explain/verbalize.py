@@ -11,20 +11,20 @@ changed (:mod:`~explainable_nav.explain.change_words`), a correction of the robo
 (:mod:`~explainable_nav.explain.correction_words`), a why-not answer
 (:mod:`~explainable_nav.explain.question_words`). The numbers they state are typed facts
 (:mod:`~explainable_nav.explain.facts`); how numbers are written is in
-:mod:`~explainable_nav.explain.numbers`, a QA's words in :mod:`~explainable_nav.explain.words`.
+:mod:`~explainable_nav.explain.number_format`, a QA's words in :mod:`~explainable_nav.explain.words`.
 
 No domain lives here: a domain passes its number formats and the words its QA definitions
 leave out as a :class:`~explainable_nav.explain.words.Wording` (the navigation domain's:
 :mod:`explainable_nav.navigation.wording`).
 
 Numbers are rounded half-up per QA (the domain's ``Wording``, else
-:data:`~explainable_nav.explain.numbers.DEFAULT_FORMAT`), and a difference is rounded after
+:data:`~explainable_nav.explain.number_format.DEFAULT_FORMAT`), and a difference is rounded after
 subtracting the unrounded values, like the original.
 
 >>> from explainable_nav.core.model import QA
 >>> from explainable_nav.core.results import SkipReason
 >>> from explainable_nav.explain.facts import ExplanationFacts, PlanFacts, SkippedFacts
->>> from explainable_nav.explain.numbers import NumberFormat
+>>> from explainable_nav.explain.number_format import NumberFormat
 >>> from explainable_nav.explain.words import Wording
 >>> t = QA("travel_time", "standard", unit="second")
 >>> best = (SkippedFacts("travel_time", SkipReason.ALREADY_BEST),)
@@ -40,7 +40,7 @@ from typing import Mapping
 
 from explainable_nav.errors import OptionError
 from explainable_nav.explain.facts import ExplanationFacts
-from explainable_nav.explain.numbers import NumberFormat
+from explainable_nav.explain.number_format import NumberFormat
 from explainable_nav.explain.paper import alternative_text, solution_text
 from explainable_nav.explain.words import PLAIN, Wording
 from explainable_nav.explain.xplanning import xplanning_text

@@ -18,7 +18,7 @@ from typing import Mapping
 
 from explainable_nav.core.model import QA, QAKind
 from explainable_nav.explain.english import plural
-from explainable_nav.explain.numbers import DEFAULT_FORMAT, NumberFormat, number_text, rounded
+from explainable_nav.explain.number_format import DEFAULT_FORMAT, NumberFormat, number_text, rounded
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from explainable_nav.core.model import QA, QAKind
 from explainable_nav.explain.english import join_xplanning, plural, sentence
 from explainable_nav.explain.facts import ExplanationFacts, PlanFacts
-from explainable_nav.explain.numbers import at_most_one
+from explainable_nav.explain.number_format import at_most_one
 from explainable_nav.explain.paper import optimality_note
 from explainable_nav.explain.words import PLAIN, Wording, Words, format_event, format_value
 

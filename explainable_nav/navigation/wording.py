@@ -13,7 +13,7 @@ collisions, whole penalty points); the vocabulary gives the words the QA definit
 
 from __future__ import annotations
 
-from explainable_nav.explain.numbers import NumberFormat
+from explainable_nav.explain.number_format import NumberFormat
 from explainable_nav.explain.words import Wording
 
 # The original's rounding for the navigation QAs; any other QA gets the verbaliser's default.
