@@ -6,14 +6,24 @@ from __future__ import annotations
 import networkx as nx
 
 from explainable_nav.core.model import MDP, Criterion, build_mdp
-from explainable_nav.navigation.builder import _move_values, make_qas, move_name, speed_name, state_name
+from explainable_nav.navigation.builder import make_qas, move_name, speed_name, state_name
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.mission import Mission
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.profiles import CostProfile
 
 
-def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants) -> MDP:
+def move_values(nav: NavMap, a: str, b: str, speed: float, domain: DomainConstants) -> dict:
+    """One move's QA values, written out here rather than taken from the builder it checks: the
+    corridor's length over the speed, its density's collision probability above the safe speed,
+    and one visit of the target's intrusiveness level."""
+    c = nav.corridor(a, b)
+    collision = domain.collision_probability[c.density] if speed > domain.collision_above else 0.0
+    return {"travel_time": c.length / speed, "collision": collision,
+            "intrusiveness": {domain.levels[nav.location(b).area][0]: 1.0}}
+
+
+def goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: DomainConstants) -> MDP:
     goal = mission.goal
     step, move_extra = domain.step_offset, profile.moveto_offset()
     start = state_name(mission.start, domain.start_speed)
@@ -35,7 +45,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
                 if bump.active and nav.corridor(loc, nb).density is bump.density:
                     bumped = _bumped(nb, v, attrs)
                     nxt = {state_name(nb, v): 1.0 - bump.probability, bumped: bump.probability}
-                transitions.append((s, a, nxt, _move_values(nav, loc, nb, v, domain),
+                transitions.append((s, a, nxt, move_values(nav, loc, nb, v, domain),
                                     {"type": "moveTo", "target": nb}))
                 offset[(s, a)] = step + move_extra
             for w in domain.speeds:

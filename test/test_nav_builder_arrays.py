@@ -52,5 +52,5 @@ def test_array_builder_equals_transition_list(seed, domain):
     nav = random_map(12 + 3 * seed, seed)
     mission = Mission("goal", PROFILE, "L0", f"L{5 + seed}")
     got = build(nav, mission, domain).mdp
-    want = reference_builder._goal_mdp(nav, mission, resolve_profile(PROFILE, nav, domain), domain)
+    want = reference_builder.goal_mdp(nav, mission, resolve_profile(PROFILE, nav, domain), domain)
     same(got, want)

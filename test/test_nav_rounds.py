@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from explainable_nav.core.alternatives import demoted_weights, why_not
-from explainable_nav.navigation.builder import _move_values, build, default_round_steps
+from explainable_nav.navigation.builder import build, default_round_steps
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.explanation import explain, explanation_json
 from explainable_nav.navigation.mission import Mission
@@ -19,6 +19,7 @@ from explainable_nav.navigation.map import Area, Corridor, Density, Location, Na
 from explainable_nav.navigation.policy_io import plan_steps
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.rounds import round_of, round_why_not
+from reference_builder import move_values
 
 PRICES = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
 
@@ -98,7 +99,7 @@ def test_round_graph_matches_a_brute_force_over_every_round_and_speed() -> None:
     pen = dict(dom.level_penalties())
     for r in _rounds(nav, wps, L):
         per = np.array([[[v["travel_time"], v["collision"], pen[next(iter(v["intrusiveness"]))]]
-                         for v in (_move_values(nav, a, b, s, dom) for s in dom.speeds)] for a, b in r])
+                         for v in (move_values(nav, a, b, s, dom) for s in dom.speeds)] for a, b in r])
         pick = np.array(list(itertools.product(range(len(dom.speeds)), repeat=len(r))))  # every speed choice
         cands.append((per[np.arange(len(r)), pick].sum(axis=1), np.full(len(pick), len(r))))
     qs = np.concatenate([q for q, _ in cands])
@@ -149,7 +150,7 @@ def _leg_dijkstra_cost(problem) -> float:
     def w(a: str, b: str, _d=None) -> float:
         best = np.inf
         for s in dom.speeds:
-            v = _move_values(nav, a, b, s, dom)
+            v = move_values(nav, a, b, s, dom)
             best = min(best, k[0] * v["travel_time"] + k[1] * v["collision"]
                        + k[2] * pen[next(iter(v["intrusiveness"]))] + extra)
         return best
@@ -171,7 +172,7 @@ def _along(problem, plan) -> dict[str, float]:
     for r in rows:
         a = mdp.states[mdp.sa_state[r]].attrs["location"]
         act = mdp.actions[r].attrs
-        v = _move_values(problem.nav, a, act["target"], act["speed"], dom)
+        v = move_values(problem.nav, a, act["target"], act["speed"], dom)
         out["travel_time"] += v["travel_time"]
         out["collision"] += v["collision"]
         out["intrusiveness"] += pen[next(iter(v["intrusiveness"]))]
