@@ -25,7 +25,7 @@ from explainable_nav.navigation.lattice_facts import route_ids
 from explainable_nav.navigation.map_server import write_map_yaml
 from explainable_nav.navigation.mission import load_mission
 from explainable_nav.navigation.roadmap import Grid, RoadmapParams
-from floor_plan import floor
+from explainable_nav.testing.floor_plan import floor
 
 MISSION = ('mission: goal\nmap: {map}\nstart: "(5, 40)"\ngoal: "(80, 40)"\nprofile:\n  prices:\n'
            "    travel_time: {{cost: 1, per: 1}}\n    collision: {{cost: 10, per: 0.1}}\n"

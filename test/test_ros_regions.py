@@ -16,8 +16,8 @@ import pytest
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 
-import floor_plan
-from floor_plan import floor, regions_yaml
+from explainable_nav.testing import floor_plan
+from explainable_nav.testing.floor_plan import floor, regions_yaml
 
 from explainable_nav.navigation.lattice_facts import describer
 from explainable_nav.navigation.regions import load_regions
