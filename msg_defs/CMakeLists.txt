@@ -67,9 +67,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PreferQuery.msg"
   "msg/PreferAnswer.msg"
   "msg/LegSpeeds.msg"
+  "msg/OptionPoint.msg"
+  "msg/QuestionAnswer.msg"
   "srv/Explain.srv"
   "srv/CheckPreference.srv"
   "srv/Prefer.srv"
+  "srv/Ask.srv"
   "action/ComputeExplainedPath.action"
   DEPENDENCIES std_msgs geometry_msgs nav_msgs builtin_interfaces action_msgs
 )

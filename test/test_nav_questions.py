@@ -336,3 +336,22 @@ def test_cli_why_not_and_options(tmp_path, capsys) -> None:
     assert code == 0 and out.count("<- my plan") == 1
     code, _, err = run("options", "--mission", "config/missions/hurry.yaml", "--qa", "travel_time")
     assert code == 2 and "name two different QAs" in err
+
+
+def test_a_region_of_a_regions_file_is_a_place(tmp_path, hurry, capsys) -> None:
+    from explainable_nav.cli import main
+    from explainable_nav.navigation.questions import region_locations
+    from explainable_nav.navigation.regions import load_regions
+
+    f = tmp_path / "regions.yaml"
+    f.write_text("regions:\n  - {name: middle corridor, polygon: [[13, 8], [22, 8], [22, 12], [13, 12]]}\n")
+    places = region_locations(hurry.nav, load_regions(f))
+    assert places == {"middle corridor": ["h3", "h4"]}
+    a = ask(hurry, Question(via=("middle corridor",)), places)
+    # passing the region is passing any one of its locations: the cheaper of the two questions
+    one_by_one = [ask(hurry, Question(via=(v,))) for v in ("h3", "h4")]
+    assert a.status == "answered"
+    assert a.extra_cost == pytest.approx(min(b.extra_cost for b in one_by_one))
+    assert main(["why-not", "--mission", "config/missions/hurry.yaml", "--regions", str(f),
+                 "--via", "middle corridor"]) == 0
+    assert capsys.readouterr().out.startswith("Going through middle corridor (elevator => ")

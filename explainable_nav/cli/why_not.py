@@ -3,7 +3,8 @@
 The question is compiled as a restriction of the model and solved exactly under the robot's
 own prices (explainable_nav.navigation.questions); the answer contrasts that plan with the
 robot's, QA by QA, or says which part of the question no plan can meet. Places: location ids,
-area kinds (public, semi-private, private), corridors ``a-b`` (avoid only). With ``--json``::
+region names of ``--regions`` (every location inside), area kinds (public, semi-private,
+private), corridors ``a-b`` (avoid only). With ``--json``::
 
     {"question": {"via", "avoid", "route", "words"}, "status": "answered" | "already" | "impossible",
      "reason", "solution": plan, "plan": plan | null, "gains", "losses", "extra_cost", "text"}
@@ -17,8 +18,8 @@ import argparse
 import json
 from typing import Any
 
-from explainable_nav.cli.nav_args import add_problem_args, load_problem
-from explainable_nav.navigation.questions import Question, answer_json, answer_text, ask
+from explainable_nav.cli.nav_args import add_problem_args, add_regions_arg, load_problem, load_regions_arg
+from explainable_nav.navigation.questions import Question, answer_json, answer_text, ask, region_locations
 
 
 def _names(text: str | None) -> tuple[str, ...]:
@@ -36,6 +37,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--avoid", metavar="PLACE,...", help="places never to enter (locations, area kinds, "
                                                          "corridors written a-b)")
     p.add_argument("--route", metavar="LOC,LOC,...", help="a whole route, start first, goal last")
+    add_regions_arg(p)
     p.add_argument("--json", action="store_true", help="print the answer as JSON")
     return p
 
@@ -43,7 +45,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     question = Question(via=_names(args.via), avoid=_names(args.avoid), route=_names(args.route))
     problem = load_problem(args)
-    answer = ask(problem, question)
+    regions = load_regions_arg(args)
+    answer = ask(problem, question, region_locations(problem.nav, regions) if regions is not None else None)
     if args.json:
         print(json.dumps(answer_json(problem, answer), indent=2, allow_nan=False))
     else:

@@ -34,6 +34,12 @@ from explainable_nav.errors import ExplainableNavError
 MAX_VIA = 4
 
 
+#: Why "via" is refused on a patrol: under the long-run average criterion passing a place once
+#: changes no figure per round, and "every round passes it" needs a per-round automaton.
+PATROL_VIA = ("via: a patrol is judged per round in the long run, where passing a place once changes nothing, "
+              "and 'every round passes it' is not compiled; ask with avoid, or give the round as a route")
+
+
 class RestrictionError(ExplainableNavError, ValueError):
     """A restriction that cannot be compiled (too many places to pass)."""
 
@@ -90,8 +96,7 @@ def via_product(mdp: MDP, groups: Sequence[np.ndarray]) -> MDP:
     if k > MAX_VIA:
         raise RestrictionError(f"via: at most {MAX_VIA} places to pass at once ({k} given); ask about fewer")
     if mdp.criterion is not Criterion.TOTAL:
-        raise RestrictionError("via: a patrol repeats its round forever, so 'pass through' is not a "
-                               "restriction of it yet; ask with avoid instead")
+        raise RestrictionError(PATROL_VIA)
     B = 1 << k
     full = B - 1
     n = mdp.n_states

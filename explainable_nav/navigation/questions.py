@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Iterable, Mapping, Sequence
+from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -101,6 +101,18 @@ class Answer:
     route: str = ""
 
 
+def region_locations(nav: NavMap, regions: Any) -> dict[str, list[str]]:
+    """The locations of the map in each named region of a regions file (a
+    :class:`~explainable_nav.navigation.regions.Regions`), for the ``regions`` of a question."""
+    locs = nav.locations
+    names = regions.names_at([v.x for v in locs], [v.y for v in locs])
+    out: dict[str, list[str]] = {}
+    for loc, name in zip(locs, names):
+        if name is not None:
+            out.setdefault(name, []).append(loc.id)
+    return out
+
+
 def place_locations(nav: NavMap, name: str, regions: Mapping[str, Iterable[str]] | None = None,
                     where: str = "place") -> frozenset[str]:
     """The locations a place name stands for (see the module docstring)."""
@@ -119,6 +131,39 @@ def place_locations(nav: NavMap, name: str, regions: Mapping[str, Iterable[str]]
     known = list(nav.ids) + list(regions or ()) + list(kinds)
     raise QuestionError(f"{where}: unknown place '{name}'{suggest(name, known)}; name a location, a region "
                         "or an area kind (public, semi-private, private)")
+
+
+def match_route(nav: NavMap, snapped: Sequence[str]) -> tuple[str, ...]:
+    """A drawn route as a route of the roadmap: ``snapped`` are the nearest locations of its poses
+    in order; repeats are dropped and two that no corridor joins are joined by the shortest way
+    between them (a path drawn in RViz has a pose every few metres, not one per location).
+
+    >>> from explainable_nav.navigation.map import Corridor, Location, NavMap
+    >>> nav = NavMap.build([Location(v, i, 0) for i, v in enumerate("abc")],
+    ...                    [Corridor("a", "b", 1.0), Corridor("b", "c", 1.0)])
+    >>> match_route(nav, ["a", "a", "c"])
+    ('a', 'b', 'c')
+    """
+    import networkx as nx
+
+    out: list[str] = []
+    for v in snapped:
+        if v not in nav.graph:
+            raise QuestionError(f"path: '{v}' is not a location of the map")
+        if out and v == out[-1]:
+            continue
+        if out and not nav.graph.has_edge(out[-1], v):
+            try:
+                way = nx.shortest_path(nav.graph, out[-1], v, weight=lambda a, b, d: d["corridor"].length)
+            except nx.NetworkXNoPath:
+                raise QuestionError(f"path: no corridor leads from {out[-1]} to {v}; draw the path along the "
+                                    "roadmap") from None
+            out.extend(way[1:])
+        else:
+            out.append(v)
+    if len(out) < 2:
+        raise QuestionError("path: the drawn path stays at one location; draw it from the start to the goal")
+    return tuple(out)
 
 
 def _corridor(nav: NavMap, name: str) -> tuple[str, str] | None:

@@ -25,9 +25,11 @@ from dataclasses import dataclass, field
 from typing import Iterable, Mapping, Sequence
 
 import networkx as nx
+import numpy as np
 
 from explainable_nav.core.results import Plan
 from explainable_nav.core.solve import optimal_plan
+from explainable_nav.errors import InputError
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.mission import Mission
@@ -201,3 +203,23 @@ def unreachable_json(answer: UnreachableAnswer, regions: Mapping[str, Iterable[s
             "names": element_names(answer, regions),
             "plan": plan_json(answer.problem, answer.plan) if answer.plan is not None else None,
             "route": answer.route, "values": dict(answer.values), "text": unreachable_text(answer, regions)}
+
+
+#: The largest grid (cells) searched for what blocks a failed goal before its error goes out: the
+#: search runs in the solve, and past this size it would hold the ERROR back for seconds.
+FAILED_GOAL_CELLS = 250_000
+
+
+def failed_goal_words(grid: Grid | None, params: RoadmapParams | None, mission: Mission,
+                      area_mask: Grid | None = None, density_mask: Grid | None = None,
+                      domain: DomainConstants | None = None) -> str:
+    """What to add to the error of a goal with no plan: the fewest cells in the way and the plan
+    once they are free, in words; "" when there is no grid to search (a map file), it is too
+    large (:data:`FAILED_GOAL_CELLS`) or the search cannot say (it never hides the error itself)."""
+    if grid is None or params is None or np.asarray(grid.data).size > FAILED_GOAL_CELLS:
+        return ""
+    try:
+        got = why_unreachable_grid(grid, params, mission, area_mask, density_mask, domain)
+    except InputError:
+        return ""
+    return unreachable_text(got) if got.status in ("blocked", "apart") else ""

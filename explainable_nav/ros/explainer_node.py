@@ -44,6 +44,7 @@ from explainable_nav.ros.params import declare_row, report_out_of_range
 from explainable_nav.ros.path import route_msgs
 from explainable_nav.ros.plan_change import change_markers, change_text
 from explainable_nav.ros.prefer import PreferService
+from explainable_nav.ros.questions import AskService
 from explainable_nav.ros.services import SERVICE_QOS, call, query_group
 from explainable_nav_msgs.msg import Context, Explanation, LegSpeeds, PlanChange, PlannerStatus, PreferenceAnswer, PreferenceQuery
 from explainable_nav_msgs.srv import CheckPreference, Explain
@@ -144,11 +145,12 @@ class ExplainerNode(ManagedNode):
                                        guarded_service(warn, "check_preference", self._on_check_preference, alive),
                                        qos_profile=SERVICE_QOS, callback_group=query_group()))
         self._prefer = self.serve(PreferService(self, planner, group, self._call))
+        self.serve(AskService(self, planner, group, self._call, self._publish, self._stamp, self._next_query_id))
         self.announce(
             f"active: explaining the plans of {self.resolve_topic_name(names.PLAN)} in style "
             f"'{self._p('style')}' on {self.resolve_topic_name(names.TEXT)}, {self.resolve_topic_name(names.PATH)}, "
             f"{self.resolve_topic_name(names.MARKERS)}; services {self.resolve_service_name(names.EXPLAIN_SERVICE)}, "
-            f"check_preference, prefer (solved by {planner})")
+            f"check_preference, prefer, ask (solved by {planner})")
 
     def _cleanup(self) -> None:
         for pub in getattr(self, "_outputs", {}).values():

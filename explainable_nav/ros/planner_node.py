@@ -52,6 +52,7 @@ from explainable_nav.navigation.profiles import QA_NAMES
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
 from explainable_nav.navigation.change import AnnouncedRoute, ReplanReason, Whereabouts, same_map
 from explainable_nav.ros import convert, localisation, names, prefer
+from explainable_nav.ros.questions import PlannerAsk, PlannerView, saying_why_unreachable
 from explainable_nav.ros.common import EVENTS, GOALS, LATCHED, Recording, failure_reason, run_main
 from explainable_nav.ros.context import context_msg
 from explainable_nav.ros.diagnostics import DIAGNOSTICS, Health, status_of
@@ -199,6 +200,9 @@ class PlannerNode(ManagedNode):
                                          (Prefer, names.PLANNER_PREFER, "prefer", self._on_prefer)):
             self.serve(self.create_service(srv, name, guarded_service(warn, what, handler, alive),
                                            qos_profile=SERVICE_QOS, callback_group=queries))
+        self.serve(PlannerAsk(self, queries, lambda: PlannerView(
+            self._solved, dict(self._grids), self._roadmap_params(), self.planning, float(self._p("snap_tolerance")),
+            self._p("frame_id"), f"send a goal on {self._topic('goal_topic')} first")))
         self.serve(self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io))
         self.serve(self.create_timer(1.0, self._guard(self._publish_diagnostics, "diagnostics"),
                                      callback_group=self._io))
@@ -207,7 +211,7 @@ class PlannerNode(ManagedNode):
         self.announce(
             f"active: goals on {self._topic('goal_topic')} and the action "
             f"{self.resolve_topic_name(names.COMPUTE_EXPLAINED_PATH)}; plans on {self._topic(names.PLAN)}; "
-            f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer; "
+            f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer, ~/ask; "
             f"map: {self._map_source()}")
         if self._patrol and self._navmap is not None:
             with self._lock:
@@ -688,7 +692,8 @@ class PlannerNode(ManagedNode):
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
         start, goal = snapper.endpoints(req.start, req.goal_xy, float(self._p("snap_tolerance")),
                                         self._topic("initialpose_topic"))
-        return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
+        with saying_why_unreachable(dict(self._grids), self._roadmap_params(), self.planning, start, goal):
+            return self.planning.solve(nav, start, goal, req.plan_id, progress, cancelled=cancelled)
 
     def _publish_change(self, announced: Solved, solved: Solved, reason: ReplanReason) -> None:
         """Why the plan changed, when the same mission was re-planned (a new goal is explained anew).

@@ -37,6 +37,7 @@ from explainable_nav.ros.recording.recover import MCAP_MAGIC, complete_records
 EXPLANATION_TYPE = "explainable_nav_msgs/msg/Explanation"
 PLAN_CHANGE_TYPE = "explainable_nav_msgs/msg/PlanChange"  # why a re-plan changed the plan (with words: the explainer's)
 STRING_TYPE = "std_msgs/msg/String"
+QUESTION_ANSWER_TYPE = "explainable_nav_msgs/msg/QuestionAnswer"  # an Ask answer with its question
 #: The explainer's typed explanations and their text twin (see ``explainable_nav.ros.common``).
 EXPLANATION_TOPIC = "/explainable_nav/explanation"
 CHANGE_EXPLANATION_TOPIC = "/explainable_nav/change_explanation"
@@ -203,8 +204,9 @@ class RecordedExplanation:
 
 
 def explanations(recording: Recording, text_topic: str = TEXT_TOPIC) -> list[RecordedExplanation]:
-    """The recorded explanations in time order: every Explanation message with a text, and every
-    PlanChange with a text (why a re-plan changed the plan, under its new plan's id); the String
+    """The recorded explanations in time order: every Explanation message with a text, every
+    PlanChange with a text (why a re-plan changed the plan, under its new plan's id), and every
+    answer of the Ask service with its question (:func:`question_answer_text`); the String
     messages on ``text_topic`` only when the recording has no typed explanation (they are the same
     words twice otherwise)."""
     typed = [m for m in recording.messages if m.type_name in (EXPLANATION_TYPE, PLAN_CHANGE_TYPE)]
@@ -214,10 +216,29 @@ def explanations(recording: Recording, text_topic: str = TEXT_TOPIC) -> list[Rec
         if msg.text:  # the planner's result for the explainer has no words yet
             plan_id = msg.plan_id if recorded.type_name == EXPLANATION_TYPE else msg.new_plan_id
             found.append(RecordedExplanation(recorded.stamp_ns, recorded.topic, msg.text, int(plan_id)))
-    if found:
-        return found
-    return [RecordedExplanation(m.stamp_ns, m.topic, m.message().data, None)
-            for m in recording.messages if m.topic == text_topic and m.type_name == STRING_TYPE]
+    if not found:
+        found = [RecordedExplanation(m.stamp_ns, m.topic, m.message().data, None)
+                 for m in recording.messages if m.topic == text_topic and m.type_name == STRING_TYPE]
+    answers = []
+    for recorded in recording.messages:
+        if recorded.type_name == QUESTION_ANSWER_TYPE:
+            msg = recorded.message()
+            answers.append(RecordedExplanation(recorded.stamp_ns, recorded.topic, question_answer_text(msg),
+                                               int(msg.plan_id) or None))
+    # the messages are in time order; sorted() is stable, so equal stamps keep their recorded order
+    return sorted(found + answers, key=lambda e: e.stamp_ns) if answers else found
+
+
+def question_answer_text(msg: Any) -> str:
+    """A recorded Ask answer as replay shows it: the question on the first line, then what was said
+    (or why it was refused)."""
+    parts = [f"{name} {', '.join(values)}" for name, values in
+             (("via", msg.via), ("avoid", msg.avoid), ("route", msg.route)) if values]
+    if msg.goal:
+        parts.append(f"goal {msg.goal}")
+    asked = f"asked {msg.kind or '(no kind)'}" + (f": {'; '.join(parts)}" if parts else "")
+    said = msg.text if msg.success else f"refused: {msg.message}"
+    return f"{asked}\n{said}"
 
 
 def format_stamp(stamp_ns: int, start_ns: int) -> str:
