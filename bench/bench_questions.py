@@ -11,8 +11,12 @@ time of one why-not via, one why-not avoid, one options (at most K points, defau
 why-unreachable question, each with its ratio to the baseline. why-unreachable on the floor
 takes the floor with the corridor s2-lab closed and s3 gone (config/maps/floor_lab_cut_off.yaml)
 against the floor before; on the lattice a one-cell wall is drawn across the grid and the fewest
-cells to clear are searched for (``why_unreachable_grid``). Every figure is from one run: the
-answers are exact, only the times vary between runs.
+cells to clear are searched for (``why_unreachable_grid``). On each map the why-not --avoid
+answer is checked against an independent computation: its extra cost equals the difference of two
+plain Dijkstras over the model's state graph (scipy), with and without the place (the bench stops
+if not). Every figure is from one run: the answers are exact, only the times vary between runs.
+The ROS service adds only the translation into messages on top of these (test_ros_questions.py
+checks it over DDS; it is not timed here).
 """
 
 from __future__ import annotations
@@ -57,6 +61,42 @@ def report(title: str, problem: NavProblem, questions: list[tuple[str, Callable[
         print(f"  {name:<42} {t * 1000:10.1f} ms {t / base:6.2f}x   {summary(out)}")
 
 
+def dijkstra_cost(problem: NavProblem, banned: frozenset[str] = frozenset()) -> float:
+    """The cheapest start-to-goal cost over the model's state graph without moves into or out of
+    ``banned``, by scipy's Dijkstra (the moves are deterministic: one successor per row): the
+    independent check of a why-not --avoid answer."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    mdp = problem.mdp
+    loc = np.array([str(s.attrs.get("location", s.name)) for s in mdp.states], dtype=object)
+    succ = mdp.P.indices
+    frm = mdp.sa_state
+    ok = ~(np.isin(loc[frm], list(banned)) | np.isin(loc[succ], list(banned)))
+    # parallel rows between two states: keep the cheapest (csr would sum them); +1e-12 keeps 0-cost edges
+    cost = mdp.cost()[ok] + 1e-12
+    order = np.lexsort((cost, succ[ok], frm[ok]))
+    f, t, c = frm[ok][order], succ[ok][order], cost[order]
+    first = np.ones(f.size, dtype=bool)
+    first[1:] = (f[1:] != f[:-1]) | (t[1:] != t[:-1])
+    g = csr_matrix((c[first], (f[first], t[first])), shape=(mdp.n_states, mdp.n_states))
+    start = int(np.flatnonzero(mdp.initial > 0)[0])
+    dist = dijkstra(g, indices=start)
+    return float(dist[np.asarray(mdp.goal, dtype=bool)].min())
+
+
+def check_avoid(problem: NavProblem, place: str) -> str:
+    """The why-not --avoid answer's extra cost against two Dijkstras (with and without the place)."""
+    got = ask(problem, Question(avoid=(place,)))
+    want = dijkstra_cost(problem, frozenset([place])) - dijkstra_cost(problem)
+    ok = abs(got.extra_cost - want) <= 1e-6 * (1 + abs(want))
+    print(f"  check: why-not --avoid {place}: extra cost {got.extra_cost:.6g}, Dijkstra {want:.6g} "
+          f"({'agrees' if ok else 'DIFFERS'})")
+    if not ok:
+        raise SystemExit(f"why-not --avoid {place}: the answer is not the restricted optimum")
+    return place
+
+
 def summary(out: object) -> str:
     status = getattr(out, "status", None)
     if status is not None:
@@ -77,6 +117,7 @@ def floor(max_points: int) -> None:
         (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
         ("why-unreachable (s2-lab closed, s3 gone)", lambda: why_unreachable_change(nav, cut, mission)),
     ])
+    check_avoid(problem, "s2")
 
 
 def lattice(side: int, max_points: int) -> None:
@@ -102,6 +143,7 @@ def lattice(side: int, max_points: int) -> None:
         (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
         ("why-unreachable (a wall across the grid)", lambda: why_unreachable_grid(wall, params, mission, areas)),
     ])
+    check_avoid(problem, avoid)
 
 
 def main() -> int:
