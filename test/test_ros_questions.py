@@ -129,7 +129,7 @@ def test_bad_questions_are_refused_with_the_field_and_the_fix(floor_plan, patrol
         (dict(kind="why_not"), "name a place to pass (via), one to avoid, or a route"),
         (dict(kind="why_not", via=["nowhere"]), "unknown place 'nowhere'"),
         (dict(kind="why_not", route=["elevator", "lab"], path=path), "not both"),
-        (dict(kind="why_not", path=path), "path.poses[0]: (500, 0) is"),
+        (dict(kind="why_not", path=path), "path.poses[0]: (500.00, 0.00) is 460.00 m from"),
         (dict(kind="options", axes=["travel_time"]), "axes: name two different QAs"),
         (dict(kind="options", axes=["travel_time", "speed"]), "axes: unknown QA 'speed'"),
         (dict(kind="options", max_points=5000), "max_points: 5000 is more than 1000"),
@@ -143,7 +143,9 @@ def test_bad_questions_are_refused_with_the_field_and_the_fix(floor_plan, patrol
     empty = PlannerView(None, {}, None, floor_plan.planning, 0.5)
     assert "no plan yet; send a goal first" in asked(empty, kind="options").message
     # "via" on a patrol is refused with why; "avoid" is answered per round
-    via = asked(patrol_plan, kind="why_not", via=["h4"])
+    on_round = visited(asked(patrol_plan, kind="why_not", avoid=["h4"]).plan)
+    elsewhere = next(v for v in patrol_plan.solved.navmap.ids if v not in on_round)
+    via = asked(patrol_plan, kind="why_not", via=[elsewhere])
     assert not via.success and via.message == PATROL_VIA
 
 
