@@ -27,7 +27,7 @@ from explainable_nav.ros.questions import (ASK_SERVICE, QUESTION_ANSWERS_TOPIC, 
 from explainable_nav.ros.requests import NO_VALID_PATH, kind_of
 from explainable_nav_msgs.msg import QuestionAnswer
 from explainable_nav_msgs.srv import Ask
-from ros_graph import GOAL, ISLAND, Client, floor, hear_all, kill, recorded, start_recording_nodes, stop_node
+from ros_graph import GOAL, ISLAND, Client, floor, kill, recorded, start_recording_nodes, stop_node
 
 HURRY = {"travel_time": 3.0, "collision": 50.0, "intrusiveness": 2.0}  # missions/hurry.yaml, per unit
 
@@ -238,7 +238,8 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
         ex = c.first_plan(GOAL)
         on_route = visited(ex.solution)
         middle = on_route[len(on_route) // 2]
-        answers = hear_all(c.node, QuestionAnswer, QUESTION_ANSWERS_TOPIC)
+        answers: list[QuestionAnswer] = []
+        c.node.create_subscription(QuestionAnswer, QUESTION_ANSWERS_TOPIC, answers.append, 100)
         client = c.node.create_client(Ask, ASK_SERVICE)
         c.spin_until(client.service_is_ready, 20, ASK_SERVICE)
         island = Ask.Request(kind="why_unreachable")
@@ -253,7 +254,13 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
         why_not, front, blocked = got[0].answer, got[1].answer, got[2].answer
         assert why_not.status == "answered" and middle not in visited(why_not.asked)
         assert why_not.plan_id == ex.plan_id and qa(why_not.plan) == pytest.approx(qa(ex.solution))
-        assert any(p.is_plan for p in front.points) and len(front.points) <= 10
+        # the first 10 points of the front in lexicographic order: none dominates another or the plan
+        assert 0 < len(front.points) <= 10 and front.status == "front"
+        plan_values = np.array([qa(ex.solution)[q] for q in front.qa_names])
+        vals = [np.array(p.values) for p in front.points]
+        for v in vals:
+            assert not (np.all(v <= plan_values + 1e-9) and np.any(v < plan_values - 1e-9))
+            assert not any(np.all(w <= v + 1e-9) and np.any(w < v - 1e-9) for w in vals)
         assert blocked.status == "blocked" and blocked.blocking
         assert got[5].answer.status == "already"
         assert "kind: 'nonsense' is not one of" in got[3].message
