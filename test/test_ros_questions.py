@@ -14,6 +14,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as NavPath
+from rclpy.action import ActionClient
 
 from explainable_nav.core.restrict import PATROL_VIA
 from explainable_nav.navigation.domain import find_config
@@ -25,6 +26,8 @@ from explainable_nav.navigation.map import MapError
 from explainable_nav.ros.questions import (ASK_SERVICE, QUESTION_ANSWERS_TOPIC, PlannerView, answer,
                                            saying_why_unreachable)
 from explainable_nav.ros.requests import NO_VALID_PATH, kind_of
+from explainable_nav.ros import convert, names
+from explainable_nav_msgs.action import ComputeExplainedPath
 from explainable_nav_msgs.msg import QuestionAnswer
 from explainable_nav_msgs.srv import Ask
 from ros_graph import GOAL, ISLAND, Client, floor, kill, recorded, start_recording_nodes, stop_node
@@ -274,6 +277,16 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
         # a goal with no plan: the ERROR status says what blocks it
         err = c.next_error(c.send_goal(ISLAND))
         assert "is not reachable from" in err.message and f"I cannot get to {blocked.goal}: " in err.message
+        # and so does the action's result
+        action = ActionClient(c.node, ComputeExplainedPath, names.COMPUTE_EXPLAINED_PATH)
+        c.spin_until(action.server_is_ready, 20, "the action server")
+        sent = action.send_goal_async(ComputeExplainedPath.Goal(goal=convert.goal_pose(*ISLAND)))
+        c.spin_until(sent.done, 20, "the goal to be accepted")
+        result = sent.result().get_result_async()
+        c.spin_until(result.done, 60, "the action's result")
+        res = result.result().result
+        assert res.error_code == ComputeExplainedPath.Result.NO_VALID_PATH
+        assert f"I cannot get to {blocked.goal}: " in res.error_msg and blocked.text in res.error_msg
         assert [stop_node(p) for p in procs.values()] == [0, 0]
     finally:
         kill(procs.values())
