@@ -11,12 +11,13 @@ time of one why-not via, one why-not avoid, one options (at most K points, defau
 why-unreachable question, each with its ratio to the baseline. why-unreachable on the floor
 takes the floor with the corridor s2-lab closed and s3 gone (config/maps/floor_lab_cut_off.yaml)
 against the floor before; on the lattice a one-cell wall is drawn across the grid and the fewest
-cells to clear are searched for (``why_unreachable_grid``). On each map the why-not --avoid
-answer is checked against an independent computation: its extra cost equals the difference of two
-plain Dijkstras over the model's state graph (scipy), with and without the place (the bench stops
-if not). Every figure is from one run: the answers are exact, only the times vary between runs.
-The ROS service adds only the translation into messages on top of these (test_ros_questions.py
-checks it over DDS; it is not timed here).
+cells to clear are searched for (``why_unreachable_grid``). On each map the why-not --via and
+--avoid answers are checked against an independent computation: their extra cost equals that of
+plain Dijkstras over the model's state graph (scipy): without the place, or to it and on to the
+goal, less the plain optimum (the bench stops if not). Every figure is from one run: the answers are exact, only the times vary between runs.
+The last row on each map is the same why-not --avoid through the Ask service's planner half (the
+answer and its messages, in process; the DDS round trip is not timed here, test_ros_questions.py
+checks it).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 from explainable_nav.core.solve import optimal_plan
 from explainable_nav.navigation.builder import NavProblem, build
 from explainable_nav.navigation.domain import find_config
-from explainable_nav.navigation.explanation import explain
+from explainable_nav.navigation.explanation import contrast_for, explain
 from explainable_nav.navigation.formats import load_map
 from explainable_nav.navigation.mission import Mission, load_mission_and_map
 from explainable_nav.navigation.policy_io import plan_steps
@@ -48,41 +49,162 @@ def timed(fn: Callable[[], object]) -> tuple[float, object]:
     return time.perf_counter() - t0, out
 
 
-def report(title: str, problem: NavProblem, questions: list[tuple[str, Callable[[], object]]]) -> None:
+def over_ask(problem: NavProblem, contrast: object, place: str) -> Callable[[], object] | None:
+    """The same why-not --avoid through the Ask service's planner half (the answer and its
+    translation into messages, in process: no DDS), or None without the ROS messages."""
+    try:
+        from explainable_nav.ros.planning import Planning, Solved
+        from explainable_nav.ros.questions import PlannerView, answer
+        from explainable_nav_msgs.srv import Ask
+    except ImportError:
+        return None
+    view = PlannerView(Solved(1, problem, contrast, 0.0), {}, None, Planning(), 1.0)
+
+    def run() -> object:
+        out = answer(view, Ask.Request(kind="why_not", avoid=[place]), Ask.Response())
+        if not out.success:
+            raise RuntimeError(out.message)
+        return out.answer
+    return run
+
+
+def report(title: str, problem: NavProblem, questions: list[tuple[str, Callable[[], object] | None]]) -> None:
     base, _ = timed(lambda: explain(problem))
     print(f"\n{title}: {len(problem.nav.ids):,} locations, {problem.mdp.n_rows:,} state-action rows")
-    print(f"  {'plain explanation (baseline)':<42} {base * 1000:10.1f} ms   1.00x")
+    print(f"  {'plain explanation (baseline)':<48} {base * 1000:10.1f} ms   1.00x")
     for name, fn in questions:
+        if fn is None:
+            print(f"  {name:<48} {'-':>10}      (no ROS messages installed)")
+            continue
         try:
             t, out = timed(fn)
         except Exception as exc:  # a question the map cannot answer is reported, not fatal
-            print(f"  {name:<42} {'-':>10}      ({type(exc).__name__}: {exc})")
+            print(f"  {name:<48} {'-':>10}      ({type(exc).__name__}: {exc})")
             continue
-        print(f"  {name:<42} {t * 1000:10.1f} ms {t / base:6.2f}x   {summary(out)}")
+        print(f"  {name:<48} {t * 1000:10.1f} ms {t / base:6.2f}x   {summary(out)}")
 
 
-def dijkstra_cost(problem: NavProblem, banned: frozenset[str] = frozenset()) -> float:
-    """The cheapest start-to-goal cost over the model's state graph without moves into or out of
-    ``banned``, by scipy's Dijkstra (the moves are deterministic: one successor per row): the
-    independent check of a why-not --avoid answer."""
+def state_graph(problem: NavProblem, banned: frozenset[str] = frozenset()):
+    """The model's state graph (one edge per row: the moves are deterministic, the cheapest of
+    parallel rows kept) without moves into or out of ``banned``; with each state's location."""
     from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
 
     mdp = problem.mdp
     loc = np.array([str(s.attrs.get("location", s.name)) for s in mdp.states], dtype=object)
     succ = mdp.P.indices
     frm = mdp.sa_state
     ok = ~(np.isin(loc[frm], list(banned)) | np.isin(loc[succ], list(banned)))
-    # parallel rows between two states: keep the cheapest (csr would sum them); +1e-12 keeps 0-cost edges
-    cost = mdp.cost()[ok] + 1e-12
+    cost = mdp.cost()[ok] + 1e-12  # a 0-cost edge would vanish from the sparse matrix
     order = np.lexsort((cost, succ[ok], frm[ok]))
     f, t, c = frm[ok][order], succ[ok][order], cost[order]
     first = np.ones(f.size, dtype=bool)
     first[1:] = (f[1:] != f[:-1]) | (t[1:] != t[:-1])
-    g = csr_matrix((c[first], (f[first], t[first])), shape=(mdp.n_states, mdp.n_states))
+    return csr_matrix((c[first], (f[first], t[first])), shape=(mdp.n_states, mdp.n_states)), loc
+
+
+def dijkstra_cost(problem: NavProblem, banned: frozenset[str] = frozenset(), via: str | None = None) -> float:
+    """The cheapest start-to-goal cost over the state graph (scipy's Dijkstra), avoiding ``banned``
+    or passing a state at ``via`` (from the start to it, then from it to a goal): the independent
+    check of a why-not answer."""
+    from scipy.sparse.csgraph import dijkstra
+
+    mdp = problem.mdp
+    g, loc = state_graph(problem, banned)
     start = int(np.flatnonzero(mdp.initial > 0)[0])
-    dist = dijkstra(g, indices=start)
-    return float(dist[np.asarray(mdp.goal, dtype=bool)].min())
+    goal = np.asarray(mdp.goal, dtype=bool)
+    to = dijkstra(g, indices=start)
+    if via is None:
+        return float(to[goal].min())
+    back = dijkstra(g.T.tocsr(), indices=np.flatnonzero(goal)).min(axis=0)  # from each state to a goal
+    at = loc == via
+    return float((to[at] + back[at]).min())
+
+
+def check(problem: NavProblem, question: Question, want_cost: float) -> None:
+    """A why-not answer's extra cost against the Dijkstras' (the bench stops if they differ)."""
+    got = ask(problem, question)
+    want = want_cost - dijkstra_cost(problem)
+    ok = abs(got.extra_cost - want) <= 1e-6 * (1 + abs(want))
+    print(f"  check: why-not {question.words()}: extra cost {got.extra_cost:.6g}, Dijkstra {want:.6g} "
+          f"({'agrees' if ok else 'DIFFERS'})")
+    if not ok:
+        raise SystemExit(f"why-not {question.words()}: the answer is not the restricted optimum")
+
+
+def check_both(problem: NavProblem, via: str, avoid: str) -> None:
+    check(problem, Question(via=(via,)), dijkstra_cost(problem, via=via))
+    check(problem, Question(avoid=(avoid,)), dijkstra_cost(problem, frozenset([avoid])))
+
+
+def over_ask(problem: NavProblem, contrast: object, place: str) -> Callable[[], object] | None:
+    """The same why-not --avoid through the Ask service's planner half (the answer and its
+    translation into messages, in process: no DDS), or None without the ROS messages."""
+    try:
+        from explainable_nav.ros.planning import Planning, Solved
+        from explainable_nav.ros.questions import PlannerView, answer
+        from explainable_nav_msgs.srv import Ask
+    except ImportError:
+        return None
+    view = PlannerView(Solved(1, problem, contrast, 0.0), {}, None, Planning(), 1.0)
+
+    def run() -> object:
+        out = answer(view, Ask.Request(kind="why_not", avoid=[place]), Ask.Response())
+        if not out.success:
+            raise RuntimeError(out.message)
+        return out.answer
+    return run
+
+
+def report(title: str, problem: NavProblem, questions: list[tuple[str, Callable[[], object] | None]]) -> None:
+    base, _ = timed(lambda: explain(problem))
+    print(f"\n{title}: {len(problem.nav.ids):,} locations, {problem.mdp.n_rows:,} state-action rows")
+    print(f"  {'plain explanation (baseline)':<48} {base * 1000:10.1f} ms   1.00x")
+    for name, fn in questions:
+        if fn is None:
+            print(f"  {name:<48} {'-':>10}      (no ROS messages installed)")
+            continue
+        try:
+            t, out = timed(fn)
+        except Exception as exc:  # a question the map cannot answer is reported, not fatal
+            print(f"  {name:<48} {'-':>10}      ({type(exc).__name__}: {exc})")
+            continue
+        print(f"  {name:<48} {t * 1000:10.1f} ms {t / base:6.2f}x   {summary(out)}")
+
+
+def state_graph(problem: NavProblem, banned: frozenset[str] = frozenset()):
+    """The model's state graph (one edge per row: the moves are deterministic, the cheapest of
+    parallel rows kept) without moves into or out of ``banned``; with each state's location."""
+    from scipy.sparse import csr_matrix
+
+    mdp = problem.mdp
+    loc = np.array([str(s.attrs.get("location", s.name)) for s in mdp.states], dtype=object)
+    succ = mdp.P.indices
+    frm = mdp.sa_state
+    ok = ~(np.isin(loc[frm], list(banned)) | np.isin(loc[succ], list(banned)))
+    cost = mdp.cost()[ok] + 1e-12  # a 0-cost edge would vanish from the sparse matrix
+    order = np.lexsort((cost, succ[ok], frm[ok]))
+    f, t, c = frm[ok][order], succ[ok][order], cost[order]
+    first = np.ones(f.size, dtype=bool)
+    first[1:] = (f[1:] != f[:-1]) | (t[1:] != t[:-1])
+    return csr_matrix((c[first], (f[first], t[first])), shape=(mdp.n_states, mdp.n_states)), loc
+
+
+def dijkstra_cost(problem: NavProblem, banned: frozenset[str] = frozenset(), via: str | None = None) -> float:
+    """The cheapest start-to-goal cost over the state graph (scipy's Dijkstra), avoiding ``banned``
+    or passing a state at ``via`` (from the start to it, then from it to a goal): the independent
+    check of a why-not answer."""
+    from scipy.sparse.csgraph import dijkstra
+
+    mdp = problem.mdp
+    g, loc = state_graph(problem, banned)
+    start = int(np.flatnonzero(mdp.initial > 0)[0])
+    goal = np.asarray(mdp.goal, dtype=bool)
+    to = dijkstra(g, indices=start)
+    if via is None:
+        return float(to[goal].min())
+    back = dijkstra(g.T.tocsr(), indices=np.flatnonzero(goal)).min(axis=0)  # from each state to a goal
+    at = loc == via
+    return float((to[at] + back[at]).min())
 
 
 def check_avoid(problem: NavProblem, place: str) -> str:
@@ -116,8 +238,9 @@ def floor(max_points: int) -> None:
         ("why-not --avoid s2", lambda: ask(problem, Question(avoid=("s2",)))),
         (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
         ("why-unreachable (s2-lab closed, s3 gone)", lambda: why_unreachable_change(nav, cut, mission)),
+        ("Ask why_not avoid s2 (planner half, no DDS)", over_ask(problem, contrast_for(problem), "s2")),
     ])
-    check_avoid(problem, "s2")
+    check_both(problem, "h3", "s2")
 
 
 def lattice(side: int, max_points: int) -> None:
@@ -142,8 +265,9 @@ def lattice(side: int, max_points: int) -> None:
         (f"why-not --avoid {avoid}", lambda: ask(problem, Question(avoid=(avoid,)))),
         (f"options (at most {max_points})", lambda: options(problem, max_points=max_points)),
         ("why-unreachable (a wall across the grid)", lambda: why_unreachable_grid(wall, params, mission, areas)),
+        (f"Ask why_not avoid {avoid} (planner half, no DDS)", over_ask(problem, contrast_for(problem), avoid)),
     ])
-    check_avoid(problem, avoid)
+    check_both(problem, mid, avoid)
 
 
 def main() -> int:

@@ -207,7 +207,7 @@ def unreachable_json(answer: UnreachableAnswer, regions: Mapping[str, Iterable[s
 
 #: The largest grid (cells) searched for what blocks a failed goal before its error goes out: the
 #: search runs in the solve, and past this size it would hold the ERROR back for seconds.
-FAILED_GOAL_CELLS = 20_000
+FAILED_GOAL_CELLS = 2_500
 
 
 def failed_goal_words(grid: Grid | None, params: RoadmapParams | None, mission: Mission,
