@@ -287,6 +287,9 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
         res = result.result().result
         assert res.error_code == ComputeExplainedPath.Result.NO_VALID_PATH
         assert f"I cannot get to {blocked.goal}: " in res.error_msg and blocked.text in res.error_msg
+        # the failed goal left no plan; "why can't you get there?" is still answered, the same way
+        late = c.call(client, island)
+        assert late.success and late.answer.plan_id == 0 and late.answer.text == blocked.text, late.message
         assert [stop_node(p) for p in procs.values()] == [0, 0]
     finally:
         kill(procs.values())
@@ -294,7 +297,7 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
     from explainable_nav.ros.recording import replay
     rec = recorded(tmp_path)
     shown = [e for e in replay.explanations(rec) if e.topic == QUESTION_ANSWERS_TOPIC]
-    assert len(shown) == len(requests) + 1
+    assert len(shown) == len(requests) + 2
     assert shown[0].text.startswith("asked ") and why_not.text in "\n".join(e.text for e in shown)
     assert any("refused: kind: 'nonsense'" in e.text for e in shown)
     from explainable_nav.cli import main

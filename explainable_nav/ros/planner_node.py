@@ -202,7 +202,7 @@ class PlannerNode(ManagedNode):
                                            qos_profile=SERVICE_QOS, callback_group=queries))
         self.serve(PlannerAsk(self, queries, lambda: PlannerView(
             self._solved, dict(self._grids), self._roadmap_params(), self.planning, float(self._p("snap_tolerance")),
-            self._p("frame_id"), f"send a goal on {self._topic('goal_topic')} first")))
+            self._p("frame_id"), f"send a goal on {self._topic('goal_topic')} first", self._navmap, self._start.where)))
         self.serve(self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io))
         self.serve(self.create_timer(1.0, self._guard(self._publish_diagnostics, "diagnostics"),
                                      callback_group=self._io))

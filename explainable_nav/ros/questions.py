@@ -23,6 +23,7 @@ from explainable_nav.core.model import ModelError
 from explainable_nav.core.results import Plan
 from explainable_nav.errors import ServiceUnavailable
 from explainable_nav.navigation.builder import NavProblem
+from explainable_nav.navigation.map import NavMap
 from explainable_nav.navigation.questions import (Question, answer_text, ask, match_route, matching_options,
                                                   options)
 from explainable_nav.navigation.roadmap import RoadmapParams
@@ -54,7 +55,8 @@ DEFAULT_POINTS, MAX_POINTS = 50, 1000
 class PlannerView:
     """What the planner holds that a question needs, read once per request: the latest plan, the
     occupancy grids it built its roadmap from (empty for a map file), its roadmap parameters and
-    snap tolerance, and its planning (prices and domain constants)."""
+    snap tolerance, its planning (prices and domain constants), and for "why can't you get there?"
+    after a goal failed (which leaves no plan) the roadmap and the start as they are now."""
 
     solved: Solved | None
     grids: Mapping[str, Any]
@@ -63,6 +65,8 @@ class PlannerView:
     tolerance: float
     frame_id: str = "map"
     no_plan_hint: str = "send a goal first"
+    navmap: NavMap | None = None  # the roadmap now (a failed goal leaves no plan, the roadmap stays)
+    start: str | tuple[float, float] | None = None  # the robot's start now: a location id or a pose
 
 
 def _latest(view: PlannerView) -> Solved:
@@ -121,15 +125,19 @@ def _unreachable(view: PlannerView, request: Any, out: Any) -> None:
         raise ModelError("why_unreachable: this planner's map is a file, with no occupancy grid to search; ask "
                          "`explainable-nav why-unreachable --map MAP --before OLD_MAP`")
     solved = view.solved
-    start = request.start or (solved.mission.start if solved is not None else "")
+    nav = view.navmap if view.navmap is not None else (solved.navmap if solved is not None else None)
+    if nav is None:
+        raise ModelError("why_unreachable: no roadmap yet; publish the map first")
+    snapper = Snapper(nav)
+    start = request.start or view.start or (solved.mission.start if solved is not None else "")
+    if isinstance(start, tuple):
+        start = snapper.snap(float(start[0]), float(start[1]), view.tolerance, "start")
     if not start:
-        raise ModelError("start: no plan yet to take the start from; give start (a location id)")
+        raise ModelError("start: no start yet; give start (a location id) or send initialpose")
     goal = request.goal
     if not goal:
         p = request.goal_position
-        if solved is None:
-            raise ModelError("goal: no roadmap yet to snap goal_position to; give goal (a location id)")
-        goal = Snapper(solved.navmap).snap(float(p.x), float(p.y), view.tolerance, "goal_position")
+        goal = snapper.snap(float(p.x), float(p.y), view.tolerance, "goal_position")
     got = why_unreachable_grid(grid, view.params, view.planning.mission(start, goal), view.grids.get("area_mask"),
                                view.grids.get("density_mask"), view.planning.constants)
     fill_unreachable(got, out)
