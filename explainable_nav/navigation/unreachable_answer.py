@@ -45,7 +45,7 @@ CELLS_NAMED = 4
 
 @dataclass(frozen=True)
 class UnreachableAnswer:
-    """The answer as plain data (for the CLI, JSON and, later, a ROS service)."""
+    """The answer as plain data (for the CLI, JSON and the ROS Ask service)."""
 
     mission: Mission
     status: str  # "blocked" | "reachable" | "apart"
