@@ -26,6 +26,7 @@ from explainable_nav.navigation.map import MapError
 from explainable_nav.ros.questions import (ASK_SERVICE, QUESTION_ANSWERS_TOPIC, PlannerView, answer,
                                            saying_why_unreachable)
 from explainable_nav.ros.requests import NO_VALID_PATH, kind_of
+from explainable_nav.ros.services import SERVICE_QOS
 from explainable_nav.ros import convert, names
 from explainable_nav_msgs.action import ComputeExplainedPath
 from explainable_nav_msgs.msg import QuestionAnswer
@@ -243,7 +244,8 @@ def test_concurrent_questions_over_dds_are_all_answered_recorded_and_replayed(tm
         middle = on_route[len(on_route) // 2]
         answers: list[QuestionAnswer] = []
         c.node.create_subscription(QuestionAnswer, QUESTION_ANSWERS_TOPIC, answers.append, 100)
-        client = c.node.create_client(Ask, ASK_SERVICE)
+        # 12 calls in flight: a client with rclpy's default QoS keeps only the last 10 answers
+        client = c.node.create_client(Ask, ASK_SERVICE, qos_profile=SERVICE_QOS)
         c.spin_until(client.service_is_ready, 20, ASK_SERVICE)
         island = Ask.Request(kind="why_unreachable")
         island.goal_position.x, island.goal_position.y = ISLAND
