@@ -28,6 +28,8 @@ from explainable_nav.ros.localisation import START_PARAMETER, Start
 from explainable_nav.ros.planner_map import MapInputs
 from explainable_nav.ros.planner_outputs import PlannerOutputs
 from explainable_nav.ros.planner_params import replans
+from explainable_nav.ros.planner_params import roadmap_of
+from explainable_nav.ros.questions import saying_why_unreachable
 from explainable_nav.ros.planning import Planning, Snapper, Solved, Superseded, parameter_replan_reason, start_param
 from explainable_nav.ros.requests import (DONE, FAILED, INVALID_REQUEST, PREEMPTED, UNKNOWN, Outcome, Requests,
                                           failing_as, kind_of)
@@ -269,8 +271,11 @@ class Missions:
         return Outcome(DONE, req.plan_id, solved=solved, explanation=msg)
 
     def _solve_goal(self, nav: NavMap, snapper: Snapper, req: Request, progress: Any, cancelled: Any) -> Solved:
+        def around(start: str, goal: str) -> Any:
+            return saying_why_unreachable(dict(self.maps.grids), roadmap_of(self._p), self.planning, start, goal)
+
         return self.planning.solve_joined(snapper, req.start, req.goal_xy, float(self._p("snap_tolerance")),
-                                          self._topic("initialpose_topic"), req.plan_id, progress, cancelled)
+                                          self._topic("initialpose_topic"), req.plan_id, progress, cancelled, around)
 
     def _announced_route(self, solved: Solved) -> AnnouncedRoute | None:
         """Where the plan may take the robot, for :meth:`off_route`; None (no pose re-plans) if it

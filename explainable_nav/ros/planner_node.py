@@ -57,6 +57,7 @@ from explainable_nav.ros.lifecycle import ManagedNode
 from explainable_nav.ros.missions import Missions, Request
 from explainable_nav.ros.params import report_out_of_range
 from explainable_nav.ros.path import positions_of, route_msgs
+from explainable_nav.ros.questions import PlannerAsk, PlannerView
 from explainable_nav.ros.words import explanation_text
 from explainable_nav.ros.planner_map import MapInputs
 from explainable_nav.ros.planner_outputs import PlannerOutputs
@@ -162,6 +163,10 @@ class PlannerNode(ManagedNode):
                                                     self._guard(self._on_pose, "pose"), qos,
                                                     callback_group=self._io, event_callbacks=quiet))
         self.queries.serve(self)
+        self.serve(PlannerAsk(self, self.queries.group, lambda: PlannerView(
+            self.missions.solved, dict(self.maps.grids), roadmap_of(self._p), self.planning,
+            float(self._p("snap_tolerance")), self._p("frame_id"), f"send a goal on {self._topic('goal_topic')} first",
+            self.maps.navmap, self.missions.start.where)))
         self.serve(self.create_timer(1.0, self._guard(self._heartbeat, "heartbeat"), callback_group=self._io))
         self.serve(self.create_timer(1.0, self._guard(self.outputs.diagnostics, "diagnostics"),
                                      callback_group=self._io))
@@ -171,7 +176,7 @@ class PlannerNode(ManagedNode):
         self.announce(
             f"active: goals on {self._topic('goal_topic')} and the action "
             f"{self.resolve_topic_name(names.COMPUTE_EXPLAINED_PATH)}; plans on {self._topic(names.PLAN)}; "
-            f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer; "
+            f"services {self.resolve_service_name(names.WHY_NOT)}, ~/check_preference, ~/prefer, ~/ask; "
             f"map: {self._map_source()}")
         patrol = self.missions.patrol
         if patrol and self.maps.navmap is not None:

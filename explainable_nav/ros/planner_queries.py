@@ -37,7 +37,7 @@ class PlannerQueries:
 
     def serve(self, node: Any) -> None:
         """Create the three services on ``node`` (served while it is active)."""
-        queries = query_group()  # one query computes at a time; the others wait their turn, none is dropped
+        queries = self.group = query_group()  # one query computes at a time; the others wait their turn, none is dropped
         for srv, name, handler in ((Explain, names.WHY_NOT, self.on_why_not),
                                    (CheckPreference, names.PLANNER_CHECK_PREFERENCE, self.on_check_preference),
                                    (Prefer, names.PLANNER_PREFER, self.on_prefer)):

@@ -16,11 +16,12 @@ this one class, so a recorded run and its re-plan take the same path.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, replace
 from functools import cached_property
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, ContextManager, Mapping
 
 from explainable_nav.core.figures import ContrastFigures
 from explainable_nav.core.limits import LIMITS, check_number, check_prices, clip, limit
@@ -317,12 +318,15 @@ class Planning:
 
     def solve_joined(self, snapper: Snapper, start: str | tuple[float, float] | None, goal_xy: tuple[float, float],
                      tolerance: float, initialpose_topic: str, plan_id: int = 0, progress: Progress | None = None,
-                     cancelled: Callable[[], bool] | None = None) -> Solved:
+                     cancelled: Callable[[], bool] | None = None,
+                     around: Callable[[str, str], ContextManager[None]] | None = None) -> Solved:
         """:meth:`solve` between the locations the start and goal poses join, the poses kept with the
-        plan so that its path starts at the robot and ends at the goal."""
+        plan so that its path starts at the robot and ends at the goal; ``around(start, goal)``: a
+        context the solve runs in (the node's: a failure for want of a path says what blocks it)."""
         s, g = snapper.joins(start, goal_xy, tolerance, initialpose_topic)
-        solved = self.solve(snapper.navmap, s if isinstance(s, str) else s.location, g.location, plan_id, progress,
-                            cancelled)
+        start_id = s if isinstance(s, str) else s.location
+        with around(start_id, g.location) if around is not None else contextlib.nullcontext():
+            solved = self.solve(snapper.navmap, start_id, g.location, plan_id, progress, cancelled)
         return replace(solved, start_pose=None if isinstance(s, str) else (s.x, s.y), goal_pose=(g.x, g.y))
 
     def solve_patrol(self, navmap: NavMap, waypoints: tuple[str, ...], plan_id: int = 0,
