@@ -27,7 +27,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from explainable_nav.core.alternatives import demoted_weights
 from explainable_nav.core.results import Contrast, Plan
 from explainable_nav.navigation.builder import NavProblem
-from explainable_nav.navigation.map import Area, Density, NavMap
+from explainable_nav.navigation.map import Area, Density, MapError, NavMap
 from explainable_nav.navigation.policy_io import plan_steps
 
 SPACING = 2.0
@@ -133,7 +133,7 @@ def route_values(problem: NavProblem, plan: Plan) -> tuple[dict[str, float], flo
     the route starts at the start at the start speed, every move is a corridor, every step starts
     where the last ended, and it ends at the goal."""
     nav, dom, mission, mdp = problem.nav, problem.domain, problem.mission, problem.mdp
-    steps = plan_steps(mdp, plan.policy, limit=10 * len(nav.graph))
+    steps = plan_steps(mdp, plan.policy, limit=10 * nav.n_locations)
     assert steps, "an empty plan"
     p_bump = bump_probability(dom)
     assert p_bump < 0.5, "the walk follows the most likely outcome: a bump must be the less likely one"
@@ -144,9 +144,10 @@ def route_values(problem: NavProblem, plan: Plan) -> tuple[dict[str, float], flo
         assert (st["location"], st["speed"]) == (loc, speed), f"step {i} {st} does not start at {loc}@{speed}"
         offsets += dom.step_offset
         if st["action"] == "moveTo":
-            c = nav.graph.edges.get((loc, st["target"]))
-            assert c is not None, f"step {i}: no corridor {loc} - {st['target']} in the map"
-            c = c["corridor"]
+            try:
+                c = nav.corridor(loc, st["target"])
+            except MapError:
+                raise AssertionError(f"step {i}: no corridor {loc} - {st['target']} in the map") from None
             qa["travel_time"] += c.length / speed
             if p_bump and c.density is dom.bump.density:  # expected: the recover step's seconds and offset
                 qa["travel_time"] += p_bump * dom.bump.seconds

@@ -171,7 +171,7 @@ def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
         raise MapError(f"patrol_model '{patrol_model}': use auto, clock or rounds")
     domain = domain or DomainConstants()
     where = str(mission.source) if mission.source else "mission"
-    if nav.graph.number_of_edges() == 0:  # else the profile's max step of travel time, 0 s, is the error
+    if nav.n_corridors == 0:  # else the profile's max step of travel time, 0 s, is the error
         raise MapError(f"{where}: map '{nav.name}' has no corridors, so the robot cannot move; give the map "
                        "corridors between its locations")
     profile = resolve_profile(mission.profile, nav, domain)
@@ -217,7 +217,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     arr = nav.arrays()
     n_all = len(arr.ids)
     G = sp.csr_matrix((np.ones(arr.dst.size), arr.dst, arr.ptr), shape=(n_all, n_all))
-    where_all = {v: i for i, v in enumerate(arr.ids)}
+    where_all = nav.index
     comp = np.sort(breadth_first_order(G, where_all[mission.start], directed=False, return_predecessors=False))
     # the reachable locations in map order, renumbered 0..L-1
     L = comp.size
@@ -358,11 +358,11 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
         raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
                        "or put the start first in 'waypoints'")
     if mission.max_steps_per_round is None and (patrol_model == "rounds" or (
-            patrol_model == "auto" and (n + 4) * len(nav.graph) > CLOCKED_STATES)):  # (the default L >= n + 4)
+            patrol_model == "auto" and (n + 4) * nav.n_locations > CLOCKED_STATES)):  # (the default L >= n + 4)
         # the round graph without a bound: the default L, and the breadth-first searches it takes, are not needed
         return round_model(nav, wps, None, make_qas(profile, domain), profile, domain)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
-    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * len(nav.graph) <= CLOCKED_STATES
+    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * nav.n_locations <= CLOCKED_STATES
                                           and L <= limit("max_steps_per_round"))
     if clocked and L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
         raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
