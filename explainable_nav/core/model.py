@@ -20,7 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Mapping as MappingABC, Sequence as SequenceABC
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -144,6 +145,51 @@ class Action:
     attrs: Mapping[str, Any] = field(default_factory=dict)
 
 
+class RowActions(SequenceABC):
+    """The per-row actions of a large model, each drawn from a small pool: ``pool[kind[r]]`` for
+    row ``r``, read on demand. Why: a tuple of a million references costs a Python loop to build
+    and tens of MB to hold, and only the rows of a route are ever read."""
+
+    def __init__(self, pool: Sequence[Action], kind: np.ndarray) -> None:
+        self.pool = tuple(pool)
+        self.kind = np.asarray(kind, dtype=np.int64)
+
+    def __len__(self) -> int:
+        return int(self.kind.size)
+
+    def __getitem__(self, r):  # type: ignore[override]
+        if isinstance(r, slice):
+            return tuple(self.pool[k] for k in self.kind[r].tolist())
+        return self.pool[self.kind[r]]
+
+    def __iter__(self) -> Iterator[Action]:
+        pool = self.pool
+        return (pool[k] for k in self.kind.tolist())
+
+
+class NameIndex(MappingABC):
+    """State name -> index of a state sequence, built on the first look-up (most runs of a large
+    model never look a state up by name)."""
+
+    def __init__(self, states: Sequence[State]) -> None:
+        self.states = states
+        self._map: dict[str, int] | None = None
+
+    def _names(self) -> dict[str, int]:
+        if self._map is None:
+            self._map = {st.name: i for i, st in enumerate(self.states)}
+        return self._map
+
+    def __getitem__(self, name: str) -> int:
+        return self._names()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+
 @dataclass(frozen=True, eq=False)
 class MDP:
     """An immutable multi-objective MDP with QA-grounded costs.
@@ -163,13 +209,13 @@ class MDP:
     """
 
     criterion: Criterion
-    states: tuple[State, ...]
+    states: Sequence[State]
     qas: tuple[QA, ...]
     initial: np.ndarray
     goal: np.ndarray
     sa_state: np.ndarray
     sa_start: np.ndarray
-    actions: tuple[Action, ...]
+    actions: Sequence[Action]
     P: sp.csr_matrix
     qa_values: np.ndarray
     events: Mapping[str, np.ndarray]

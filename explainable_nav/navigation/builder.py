@@ -41,9 +41,12 @@ of :mod:`~explainable_nav.navigation.rounds` instead (same answers and per-round
 
 from __future__ import annotations
 
+import operator
 from collections import deque
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
+
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
@@ -51,8 +54,8 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.limits import limit, over_limit
-from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterion, QAKind, State, check_structure,
-                                        build_mdp, check_probability)
+from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterion, NameIndex, QAKind, RowActions, State,
+                                        build_mdp, check_probability, check_structure)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.mission import Mission
@@ -158,6 +161,38 @@ class NavProblem:
         if self.mission.is_patrol:
             return per_round(self.mdp, plan)
         return dict(plan.qa), {k: dict(v) for k, v in plan.events.items()}
+
+
+class GoalStates(Sequence):
+    """A goal mission's states (location, speed, bumped), each :class:`State` made when read:
+    the same names and attributes as a tuple of them, without building a million objects that
+    only a route's few hundred are ever asked for."""
+
+    def __init__(self, locs: list[str], speeds: Sequence[float], loc: np.ndarray, speed: np.ndarray,
+                 bumped: np.ndarray) -> None:
+        self.locs, self.speeds = locs, tuple(speeds)
+        self.keys = [speed_key(v) for v in self.speeds]
+        self.loc, self.speed, self.bumped = loc, speed, bumped
+
+    def __len__(self) -> int:
+        return int(self.loc.size)
+
+    def _make(self, a: int, b: int, c: int) -> State:
+        loc = self.locs[a]
+        return State(f"{loc}@{self.keys[b]}" + ("!bumped" if c else ""),
+                     {"location": loc, "speed": self.speeds[b], **({"bumped": True} if c else {})})
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return tuple(self[j] for j in range(*i.indices(len(self))))
+        i = operator.index(i)
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"state {i} out of range")
+        return self._make(int(self.loc[i]), int(self.speed[i]), int(self.bumped[i]))
+
+    def __iter__(self) -> Iterator[State]:
+        make = self._make
+        return (make(a, b, c) for a, b, c in zip(self.loc.tolist(), self.speed.tolist(), self.bumped.tolist()))
 
 
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
@@ -315,14 +350,9 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     changes = [Action(speed_name(w), {"type": "setSpeed", "speed": w}) for w in domain.speeds]
     recover = Action("recover", {"type": "recover"})
     kind = np.r_[np.where(move, dst_loc, L + dst_v), np.full(n_rec, L + S)]
-    pool = moves + changes + [recover]
-    actions = tuple(pool[i] for i in kind[order].tolist())
+    actions = RowActions(moves + changes + [recover], kind[order])
 
-    k_loc, k_v, k_b = keys // 2 // S, keys // 2 % S, keys % 2
-    vkey = [speed_key(v) for v in domain.speeds]
-    states = tuple(State(f"{locs[a]}@{vkey[b]}" + ("!bumped" if c else ""),
-                         {"location": locs[a], "speed": domain.speeds[b], **({"bumped": True} if c else {})})
-                   for a, b, c in zip(k_loc.tolist(), k_v.tolist(), k_b.tolist()))
+    states = GoalStates(locs, domain.speeds, keys // 2 // S, keys // 2 % S, keys % 2)
     n = len(states)
     initial = np.zeros(n)
     initial[state(key(int(new_of[where_all[mission.start]]), s0, 0))] = 1.0
@@ -332,7 +362,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     mdp = MDP(criterion=Criterion.TOTAL, states=states, qas=make_qas(profile, domain), initial=initial,
               goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
               actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
-              _index={st.name: i for i, st in enumerate(states)})
+              _index=NameIndex(states))
     check_structure(mdp)  # the checks build_mdp makes on a finished model (proper start, cost magnitudes)
     return mdp
 
