@@ -26,6 +26,14 @@ is a comment). A building of 10,000 locations is then a handful of YAML values i
       lobby, office, -, sparse
       office, lab, 7.5
 
+The binary layout (a ``.npz`` file, :func:`dump_npz_map`): the same map as numpy arrays, for
+maps of 10^5-10^6 locations, which it loads in a fraction of a second (no text to parse, no
+object per location): ``format`` ("explainable_nav map 1"), ``name``, ``ids`` (the ids' UTF-8,
+one per line), ``x``, ``y``, ``area`` (codes: 0 public, 1 semi-private, 2 private), ``a``, ``b``
+(corridor ends, indices into the ids), ``length`` (metres) and ``density`` (0 clear, 1 sparse,
+2 dense). It is read with numpy's loader without pickles, and is refused up front, before any
+member is read, if its members would unpack to more than ``EXPLAINABLE_NAV_MAX_FILE_MB``.
+
 Every error is one :class:`~explainable_nav.navigation.map.MapError` line naming the
 file, the field and the fix.
 """
@@ -33,15 +41,19 @@ file, the field and the fix.
 from __future__ import annotations
 
 import csv
+import io
 import math
 import re
+import zipfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 import yaml
 
+from explainable_nav.core.documents import read_bytes
 from explainable_nav.core.gcpause import paused_gc
+from explainable_nav.core.limits import clip, limit, over_limit
 from explainable_nav.core.model import MAX_MAGNITUDE
 from explainable_nav.navigation.domain import read_data
 from explainable_nav.navigation.grid_maps import is_grid_map, load_grid_map
@@ -86,7 +98,10 @@ def load_map(path: str | Path, roadmap: RoadmapParams | None = None) -> NavMap:
     """A map in the original's JSON (``"map"`` + ``"obstacles"``), our YAML (``locations``), or an
     occupancy grid (a map_server map YAML, or our roadmap file: :mod:`.grid_maps`), whose lattice
     roadmap is built with ``roadmap`` (default :class:`RoadmapParams`), or a Nav2 route graph
-    (GeoJSON, or our route-graph file with its map: :mod:`.route_graph`)."""
+    (GeoJSON, or our route-graph file with its map: :mod:`.route_graph`), or our binary map
+    (``.npz``: :func:`dump_npz_map`)."""
+    if Path(path).suffix.lower() == ".npz":
+        return npz_map(path)
     p, data = read_data(path)
     if not isinstance(data, Mapping):
         raise MapError(f"{p}: expected a mapping at the top; see the map format in the README")
@@ -348,4 +363,79 @@ def dump_yaml_map(nav: NavMap) -> str:
     return "\n".join(out) + "\n"
 
 
-__all__ = ["dump_yaml_map", "load_map", "require"]
+NPZ_FORMAT = "explainable_nav map 1"
+_NPZ_MEMBERS = {"format": "U", "name": "U", "ids": "u", "x": "f", "y": "f", "area": "iu", "a": "iu", "b": "iu",
+                "length": "f", "density": "iu"}
+
+
+def dump_npz_map(nav: NavMap, path: str | Path) -> None:
+    """Write ``nav`` in the binary layout (see the module docstring), uncompressed: loading it is
+    then a copy of each member, with no inflating."""
+    ids = nav.arrays().ids
+    if not all(v and "\n" not in v and "\r" not in v for v in ids):
+        raise MapError(f"{nav.name}: a location id is empty or holds a line break, which the binary layout "
+                       "cannot store; rename it or write the YAML map (dump_yaml_map)")
+    x, y = nav.coordinates()
+    a, b, length, density = nav.corridor_arrays()
+    small = np.int32 if len(ids) < 2**31 else np.int64
+    with open(path, "wb") as f:
+        np.savez(f, format=np.array(NPZ_FORMAT), name=np.array(nav.name),
+                 ids=np.frombuffer("\n".join(ids).encode(), dtype=np.uint8), x=x, y=y,
+                 area=nav.arrays().area.astype(np.uint8), a=a.astype(small), b=b.astype(small),
+                 length=length, density=density.astype(np.uint8))
+
+
+@paused_gc()  # a million id strings: see core/gcpause.py
+def npz_map(path: str | Path) -> NavMap:
+    """A map in the binary layout; every problem is one MapError line naming the file and the member."""
+    p = Path(path)
+    data = read_bytes(p, error=MapError)  # the file's own size limit, regular files only
+    max_bytes = limit("max_file_mb") * 1024 * 1024
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            unpacked = sum(i.file_size for i in z.infolist())
+        if unpacked > max_bytes:  # a compressed member may unpack to far more than the file: refuse before
+            raise MapError(f"{p}: its members unpack to {unpacked / 2**20:.1f} MB: "
+                           + over_limit("max_file_mb", "the map"))
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            missing = [k for k in _NPZ_MEMBERS if k not in z.files]
+            if missing:
+                raise MapError(f"{p}: missing member '{missing[0]}'; write the map with dump_npz_map")
+            m = {k: z[k] for k in _NPZ_MEMBERS}
+    except MapError:
+        raise
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise MapError(f"{p}: not a binary map ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__}); "
+                       "write the map with dump_npz_map") from None
+    if str(m["format"]) != NPZ_FORMAT:
+        raise MapError(f"{p}: format {clip(str(m['format']))!r} is not '{NPZ_FORMAT}'; write the map with dump_npz_map")
+    for k, kinds in _NPZ_MEMBERS.items():
+        if m[k].dtype.kind not in kinds or m[k].ndim != (0 if k in ("format", "name") else 1):
+            raise MapError(f"{p}: member '{k}' is {m[k].dtype} with {m[k].ndim} dimensions; expected a "
+                           f"{'string' if kinds == 'U' else 'one-dimensional array'}; write the map with dump_npz_map")
+    raw = m["ids"].tobytes()
+    try:
+        ids = raw.decode().split("\n") if raw else []
+    except UnicodeDecodeError:
+        raise MapError(f"{p}: member 'ids' is not UTF-8 text; write the map with dump_npz_map") from None
+    if raw.startswith(b"\n") or raw.endswith(b"\n") or b"\n\n" in raw:
+        raise MapError(f"{p}: location {ids.index('')} has an empty id; give every location an id")
+    n, n_c = len(ids), m["a"].size
+    for k, size in (("x", n), ("y", n), ("area", n), ("b", n_c), ("length", n_c), ("density", n_c)):
+        if m[k].size != size:
+            raise MapError(f"{p}: member '{k}' has {m[k].size} entries, not {size} (one per "
+                           f"{'location' if size == n and k in ('x', 'y', 'area') else 'corridor'})")
+    for k in ("x", "y", "length"):
+        bad = np.flatnonzero(~(np.abs(m[k]) <= MAX_MAGNITUDE))
+        if bad.size:
+            raise MapError(f"{p}: {k}[{int(bad[0])}] = {float(m[k][bad[0]])!r} must be a finite number between "
+                           f"-{MAX_MAGNITUDE:g} and {MAX_MAGNITUDE:g}")
+    name = str(m["name"]) or p.stem
+    try:
+        return NavMap.from_arrays(ids, m["x"], m["y"], m["area"].astype(np.int64), m["a"], m["b"], m["length"],
+                                  m["density"].astype(np.int64), name=name)
+    except MapError as exc:  # the same check as for a roadmap's arrays, named by the file
+        raise MapError(f"{p}: {str(exc)[len(name) + 2:]}") from None
+
+
+__all__ = ["NPZ_FORMAT", "dump_npz_map", "dump_yaml_map", "load_map", "npz_map", "require"]

@@ -144,17 +144,24 @@ class NavMap:
             g = nx.Graph()
             g.add_nodes_from((v, {"location": Location(v, xx, yy, _AREAS[k])})
                              for v, xx, yy, k in zip(ids, x.tolist(), y.tolist(), arr.area.tolist()))
-            a, b, ln, dn = self._corridor_arrays()
+            a, b, ln, dn = self.corridor_arrays()
             g.add_edges_from((ids[i], ids[j], {"corridor": Corridor(ids[i], ids[j], w, _DENSITIES[d])})
                              for i, j, w, d in zip(a.tolist(), b.tolist(), ln.tolist(), dn.tolist()))
             self._graph = g
         return self._graph
 
-    def _corridor_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(a, b, length, density) per corridor in the order given to :meth:`from_arrays`."""
+    def corridor_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(a, b, length, density code) per corridor, ends as indices into :meth:`arrays`' ids: in
+        the order given to :meth:`from_arrays`, or the graph's edge order for a built map."""
         arr = self.arrays()
+        if self._edges is None:
+            pos = self.index
+            cs = self.corridors
+            return (np.array([pos[c.a] for c in cs], dtype=np.int64), np.array([pos[c.b] for c in cs], dtype=np.int64),
+                    np.array([c.length for c in cs], dtype=float),
+                    np.array([_DENSITIES.index(c.density) for c in cs], dtype=np.int64))
         src = np.repeat(np.arange(len(arr.ids), dtype=np.int64), np.diff(arr.ptr))
-        n_c = self.n_corridors
+        n_c = int(arr.dst.size // 2)
         a = np.empty(n_c, dtype=np.int64)
         b = np.empty(n_c, dtype=np.int64)
         ln = np.empty(n_c)
@@ -163,6 +170,13 @@ class NavMap:
         e = self._edges[fwd]
         a[e], b[e], ln[e], dn[e] = src[fwd], arr.dst[fwd], arr.length[fwd], arr.density[fwd]
         return a, b, ln, dn
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(x, y) per location, in :meth:`arrays`' order."""
+        if self._xy is None:
+            locs = [self._graph.nodes[v]["location"] for v in self.arrays().ids]
+            self._xy = (np.array([c.x for c in locs], dtype=float), np.array([c.y for c in locs], dtype=float))
+        return self._xy
 
     def arrays(self) -> MapArrays:
         """The :class:`MapArrays` view (computed once; the map is not changed after building)."""
@@ -212,7 +226,8 @@ class NavMap:
         index = {v: i for i, v in enumerate(ids)}
         if len(index) != n:
             raise MapError(f"{name}: duplicate location ids; give every location its own id")
-        if np.unique(np.minimum(a, b) * n + np.maximum(a, b)).size != a.size:
+        pair = np.sort(np.minimum(a, b) * n + np.maximum(a, b))  # (a sort: np.unique hashes, ~10x slower here)
+        if np.any(pair[1:] == pair[:-1]):
             raise MapError(f"{name}: a corridor is given twice; list each corridor once")
         # networkx lists a node's neighbours in the order its edges were added: the same here
         src, dst = np.r_[a, b], np.r_[b, a]
