@@ -238,3 +238,16 @@ def test_path_of_follows_sure_moves_only():
     assert policy_module.path_of(m, sure).tolist() == [m.row_of("s", "sure"), m.row_of("a", "go")]
     assert policy_module.path_of(m, Policy.from_actions(m, {"s": "risky", "a": "go"})) is None
     assert policy_module.path_of(m, Policy.from_actions(m, {"s": "sure", "a": "back"})) is None  # a loop
+
+
+def test_every_phase_looks_at_the_clock():
+    # One constraint: the bounds and the hull search come before any label. A limit already
+    # spent stops right after the first tree, with a valid bound (the unconstrained optimum).
+    mdp, rows, cost, res = lattice(12)
+    lo = to_goal(mdp, mdp.sa_state, mdp.P.indices, res[0])[mdp.state_index("0,0")]
+    theta = np.array([lo * 1.05])
+    best = path_value(mdp, constrained_path(mdp, rows, cost, res, theta), cost, res, theta)
+    cut = constrained_path(mdp, rows, cost, res, theta, time_limit=0.0)
+    assert isinstance(cut, Cut) and cut.rows is None
+    assert cut.bound == pytest.approx(to_goal(mdp, mdp.sa_state, mdp.P.indices, cost)[mdp.state_index("0,0")])
+    assert cut.bound <= best + 1e-9

@@ -189,6 +189,11 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     theta = np.asarray(theta, dtype=float)
     k = res.shape[0]
     tol = 1e-9 * (1.0 + np.abs(theta))
+    deadline = None if time_limit is None else t0 + float(time_limit)
+
+    def late() -> bool:  # every phase looks at the clock: a time limit is a time limit
+        return deadline is not None and time.perf_counter() > deadline
+
     # the layouts depend on the usable rows only, the same for every QA's alternative
 
     def layouts():
@@ -201,6 +206,8 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     cheapest = _tree(g, cost)
     if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
+    if late():
+        return Cut(None, float(cheapest.dist[start]))
     lowest = [_tree(g, res[i]) for i in range(k)]
     h_res = np.array([t.dist for t in lowest]).reshape(k, mdp.n_states)
     if np.any(h_res[:, start] > theta + tol):
@@ -217,14 +224,24 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
         if np.all(r <= theta + tol) and c < best_cost:
             best_cost, best_path = c, p
     lam, guide = np.zeros(k), cheapest
+
+    def cut(lower: float) -> Cut:
+        if best_path is None:
+            return Cut(None, lower)
+        return Cut(rows[np.array(best_path, dtype=np.int64)], min(lower, best_cost))
+
+    if late():
+        return cut(float(cheapest.dist[start]))
     if k == 1:
-        lam, guide, hull_best = _hull(g, cost, res, theta, tol, start, *_first_pair(lines, float(theta[0] + tol[0])))
+        lam, guide, hull_best = _hull(g, cost, res, theta, tol, start, *_first_pair(lines, float(theta[0] + tol[0])),
+                                      deadline=deadline)
         if hull_best is not None and hull_best[0] < best_cost:
             best_cost, best_path = hull_best
     lower = max(float(cheapest.dist[start]), float(guide.dist[start] - lam @ theta))
     if best_cost <= lower + 1e-12 * (1.0 + abs(lower)):
         return rows[np.array(best_path, dtype=np.int64)]
-    deadline = None if time_limit is None else t0 + float(time_limit)
+    if late():  # (the hull's multiplier, if it stopped early, still gives a valid bound)
+        return cut(lower)
     found = _labels(mdp, start, src, dst, cost, res, theta, tol, cheapest.dist, h_res, lam, guide,
                     best_cost, best_path, deadline, fwd)
     if found is None or isinstance(found, str):
@@ -293,17 +310,18 @@ def _first_pair(lines: list[tuple], lim: float) -> tuple[tuple, tuple]:
 
 
 def _hull(g: ReverseGraph, cost: np.ndarray, res: np.ndarray, theta: np.ndarray, tol: np.ndarray,
-          start: int, infeasible: tuple, feasible: tuple):
+          start: int, infeasible: tuple, feasible: tuple, deadline: float | None = None):
     """One constraint: the optimal Lagrange multiplier, its tree, and the best feasible path met
     (cost, edges) or None. ``infeasible`` and ``feasible``: (cost, resources) of a path over
-    and one within the bound (the first pair of lines)."""
+    and one within the bound (the first pair of lines). Past ``deadline`` it stops at the last
+    multiplier tried: any multiplier >= 0 gives a valid lower bound, only a weaker one."""
     th = float(theta[0])
     ic, ir = infeasible[0], float(infeasible[1][0])
     fc, fr = feasible[0], float(feasible[1][0])
     best = None
     lam, tree = 0.0, None
     for _ in range(HULL_STEPS):
-        if ir - fr <= 0:
+        if ir - fr <= 0 or (tree is not None and deadline is not None and time.perf_counter() > deadline):
             break
         lam = max((fc - ic) / (ir - fr), 0.0)
         tree = _tree(g, cost + lam * res[0])
