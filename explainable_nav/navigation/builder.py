@@ -177,6 +177,11 @@ class GoalStates(Sequence):
     def __len__(self) -> int:
         return int(self.loc.size)
 
+    @property
+    def fastest(self) -> float:
+        """The fastest speed of any state (every speed is some state's: a speed change reaches it)."""
+        return max(self.speeds[int(b)] for b in np.unique(self.speed))
+
     def _make(self, a: int, b: int, c: int) -> State:
         loc = self.locs[a]
         return State(f"{loc}@{self.keys[b]}" + ("!bumped" if c else ""),
@@ -456,6 +461,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
 
 def round_starts(mdp: MDP) -> np.ndarray:
     """Per state: is it the first step of a patrol round? All False in a goal mission."""
+    if isinstance(mdp.states, GoalStates):  # no walk over a million states made on demand
+        return np.zeros(mdp.n_states, dtype=bool)
     return np.array([s.attrs.get("clock") == 0 and s.attrs.get("leg") == 1 for s in mdp.states], dtype=bool)
 
 

@@ -26,7 +26,8 @@ from explainable_nav.navigation.route_words import avoided_words, difference_wor
 
 def is_lattice(navmap: Any) -> bool:
     """Whether every location of ``navmap`` is an unnamed lattice point (its id is its position)."""
-    return all(loc.id == location_id(loc.x, loc.y) for loc in navmap.locations)
+    x, y = navmap.coordinates()  # the arrays: stops at the first named location without a Location per place
+    return all(v == location_id(a, b) for v, a, b in zip(navmap.arrays().ids, x.tolist(), y.tolist()))
 
 
 def route_ids(mdp: Any, policy: Any) -> list[str]:

@@ -151,6 +151,9 @@ def route_text(start: str, legs: Iterable[tuple[str, str, bool]],
 
 
 def _fastest(mdp: MDP) -> float:
+    known = getattr(mdp.states, "fastest", None)  # a goal mission's states made on demand know it
+    if known is not None:
+        return known
     speeds = [st.attrs.get("speed") for st in mdp.states] + [a.attrs.get("speed") for a in mdp.actions]
     return max(v for v in speeds if v is not None)
 
