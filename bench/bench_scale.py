@@ -216,46 +216,90 @@ def one_size(label: str, repeat: int, time_limit: float, milp: bool, yaml_stage:
     return out
 
 
+GRID_PRICES = {"travel_time": (1.0, 1.0), "collision": (1.0, 0.1), "intrusiveness": (1.0, 1.0)}  # (price, scale)
+
+
+@contextlib.contextmanager
+def _timed_per_qa(seconds: dict) -> Iterator[None]:
+    """Each QA's share of find_alternatives (its best-value LP and its constrained solve), timed
+    inside the one call the stage makes: no second solve just to time it."""
+    from explainable_nav.core import alternatives
+
+    def wrap(fn, qa_of):
+        def timed_fn(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                q = qa_of(*a)
+                seconds[q] = seconds.get(q, 0.0) + time.perf_counter() - t0
+        return timed_fn
+
+    with mock.patch.object(alternatives, "best_value", wrap(alternatives.best_value, lambda m, qa: qa)), \
+            mock.patch.object(alternatives, "solve_constrained",
+                              wrap(alternatives.solve_constrained, lambda m, cons, *_: cons[0].qa)):
+        yield
+
+
 def one_grid(label: str, time_limit: float) -> dict:
-    """A checked grid (see the module's doc): seconds per stage, and what the check found."""
+    """A checked grid (see the module's doc): seconds per stage, each alternative against one
+    Dijkstra on the same graph, and what the check found."""
     import dataclasses
 
     from explainable_nav.core.alternatives import find_alternatives
+    from explainable_nav.core.constrained.paths import ReverseGraph
     from explainable_nav.core.solve import optimal_plan
     from explainable_nav.navigation.builder import build
     from explainable_nav.navigation.explanation import explain
+    from explainable_nav.navigation.formats import dump_npz_map, load_map
     from explainable_nav.navigation.mission import Mission
     from explainable_nav.navigation.profiles import Price, PriceProfile
     from scale_maps import check_contrast, grid_map
 
     out: dict = {"grid": label, "side": GRIDS[label]}
-    clock = time.perf_counter()
+    with tempfile.TemporaryDirectory() as d:  # the map as a file: the explanation starts from it
+        path = Path(d) / "grid.npz"
+        dump_npz_map(grid_map(GRIDS[label]), path)
+        out["map_mb"] = path.stat().st_size / 2**20
+        clock = time.perf_counter()
 
-    def lap(name: str) -> None:
-        nonlocal clock
-        now = time.perf_counter()
-        out[name], clock = now - clock, now
+        def lap(name: str) -> None:
+            nonlocal clock
+            now = time.perf_counter()
+            out[name], clock = now - clock, now
 
-    nav = grid_map(GRIDS[label])
-    lap("map")
+        nav = load_map(path)
+        lap("map")
     ids = nav.arrays().ids
-    prof = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(11)})
+    prof = PriceProfile({q: Price(p, sc) for q, (p, sc) in GRID_PRICES.items()})
     problem = build(nav, Mission("goal", prof, ids[0], ids[-1]))
     lap("build")
-    out["locations"], out["corridors"] = len(ids), nav.graph.number_of_edges()
-    out["states"], out["rows"] = problem.mdp.n_states, problem.mdp.n_rows
+    out["locations"], out["corridors"] = len(ids), nav.n_corridors
+    mdp = problem.mdp
+    out["states"], out["rows"] = mdp.n_states, mdp.n_rows
     settings = dataclasses.replace(problem.settings(), time_limit=time_limit)
-    solution = optimal_plan(problem.mdp, time_limit=time_limit)
+    solution = optimal_plan(mdp, time_limit=time_limit)
     lap("solution")
-    contrast = find_alternatives(problem.mdp, settings, solution=solution)
+    per_qa: dict = {}
+    with _timed_per_qa(per_qa):
+        contrast = find_alternatives(mdp, settings, solution=solution)
     lap("alternatives")
     explain(problem, contrast=contrast)
     lap("text")
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # the pipeline's, not the check's
+    # the baseline: one csgraph Dijkstra from the start over the same graph (the MDP's sure moves)
+    rows = np.flatnonzero(np.diff(mdp.P.indptr) == 1)
+    g = ReverseGraph(mdp.n_states, np.array([int(np.flatnonzero(mdp.initial)[0])]),
+                     mdp.P[rows].indices.astype(np.int64), mdp.sa_state[rows])
+    w = mdp.cost()[rows]
+    out["dijkstra"] = timed(lambda: g.dijkstra(w), 5)[0]
+    out["per_qa"] = {q: {"seconds": t, "ratio_dijkstra": t / out["dijkstra"]} for q, t in per_qa.items()}
+    lap("baseline")
     out["checked"] = check_contrast(problem, contrast)  # raises on any wrong figure
     lap("check")
     out["skipped"] = [(s.qa, s.reason.value) for s in contrast.skipped]
     out["proven"] = {a.improves: a.proven_optimal for a in contrast.alternatives}
-    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out["gap"] = {a.improves: a.gap for a in contrast.alternatives}
     return out
 
 
@@ -265,15 +309,20 @@ def print_grid(r: dict) -> None:
           f"{r['corridors']:,} corridors; MDP {r['states']:,} states, {r['rows']:,} rows; "
           f"peak RSS {r['peak_rss_mb']:,.0f} MB (one run)")
     total = sum(r[k] for k in ("map", "build", "solution", "alternatives", "text"))
-    print(f"  map {r['map']:.2f}s  build {r['build']:.2f}s  solution {r['solution']:.2f}s  "
+    print(f"  map file ({r['map_mb']:.1f} MB .npz) {r['map']:.2f}s  build {r['build']:.2f}s  solution {r['solution']:.2f}s  "
           f"alternatives {r['alternatives']:.2f}s  text {r['text']:.2f}s  = total {total:.2f}s; check {r['check']:.2f}s")
     print(f"  solution: {c['moves']} moves, cost {c['optimum']:.10g} = a plain csgraph Dijkstra's; every move a "
           f"corridor, QAs recomputed along the route equal the reported ones")
+    print(f"  one csgraph dijkstra from the start on the same graph: {r['dijkstra'] * 1e3:.1f} ms (median of 5, after the stages)")
     for qa, a in c["alternatives"].items():
-        print(f"  alternative {qa:14s} {a['moves']} moves, cost {a['cost']:.10g} >= {c['optimum']:.10g}, "
-              f"{qa} {a[qa]:.10g} <= bound {a['threshold']:.10g}, {'proven optimal' if r['proven'][qa] else 'NOT proven'}")
-    if r["skipped"]:
-        print(f"  skipped: {r['skipped']}")
+        t = r["per_qa"].get(qa, {"seconds": float("nan"), "ratio_dijkstra": float("nan")})
+        gap = "" if r["proven"][qa] else f" (gap {r['gap'][qa]:.2%})" if r["gap"][qa] is not None else ""
+        print(f"  alternative {qa:14s} {t['seconds']:.2f}s = {t['ratio_dijkstra']:5.1f}x dijkstra; {a['moves']} moves, "
+              f"cost {a['cost']:.10g} >= {c['optimum']:.10g}, {qa} {a[qa]:.10g} <= bound {a['threshold']:.10g}, "
+              f"{'proven optimal' if r['proven'][qa] else 'NOT proven' + gap}")
+    for qa, reason in r["skipped"]:
+        t = r["per_qa"].get(qa, {"seconds": 0.0})
+        print(f"  no alternative for {qa}: {reason} ({t['seconds']:.2f}s)")
 
 
 def storm_table(shared: Path) -> dict[str, tuple[float, float]]:
