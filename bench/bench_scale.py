@@ -23,11 +23,15 @@ so that every QA gets an alternative. Per size (1k: 600 x 600 cells, 10k: 2,000 
 
 Checked grids (--grids; 1m, 1000 x 1000 locations, only when asked: minutes and ~GBs): the random
 4-connected grid maps of test/scale_maps.py (2 m apart, each corridor kept with p = 0.85, random
-areas and densities, corner to corner), in a fresh process each: map, MDP build, solution,
-alternatives, text, then the check that does not use the engine (every move a corridor, start to
-goal, QAs recomputed along the route, the solution's cost = a plain csgraph Dijkstra over the
-(location, speed) graph built from the map's arrays, every alternative within its bound and not
-cheaper than the optimum), printed beside the times. One run per size.
+areas and densities, corner to corner), written as a binary .npz map file, in a fresh process
+each: map (load_map of that file), MDP build, solution, alternatives, text (prices travel time 1,
+collision 1 at scale 0.1, intrusiveness 1: every QA's constrained problem is active), peak RSS,
+each alternative's share of the alternatives stage (its best-value LP and its constrained solve,
+timed inside that one call) against one csgraph Dijkstra from the start on the same graph, then
+the check that does not use the engine (every move a corridor, start to goal, QAs recomputed
+along the route, the solution's cost = a plain csgraph Dijkstra over the (location, speed) graph
+built from the map's arrays, every alternative within its bound and not cheaper than the
+optimum), printed beside the times. One run per size.
 
 Benchmarks (../shared/benchmarks, skipped when absent): load, the weighted optimum's time and
 value beside Storm's (read from that folder's README at run time), relative difference, and for

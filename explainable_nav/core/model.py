@@ -151,7 +151,7 @@ class RowActions(SequenceABC):
     and tens of MB to hold, and only the rows of a route are ever read."""
 
     def __init__(self, pool: Sequence[Action], kind: np.ndarray) -> None:
-        self.pool = tuple(pool)
+        self.pool = pool  # any sequence: it may make its actions when read
         self.kind = np.asarray(kind, dtype=np.int64)
 
     def __len__(self) -> int:

@@ -200,6 +200,24 @@ class GoalStates(Sequence):
         return (make(a, b, c) for a, b, c in zip(self.loc.tolist(), self.speed.tolist(), self.bumped.tolist()))
 
 
+class GoalActions(Sequence):
+    """A goal mission's distinct actions: ``moveTo`` each location (made when read), then the
+    speed changes and ``recover``."""
+
+    def __init__(self, locs: list[str], others: list[Action]) -> None:
+        self.locs, self.others = locs, others
+
+    def __len__(self) -> int:
+        return len(self.locs) + len(self.others)
+
+    def __getitem__(self, k):  # type: ignore[override]
+        k = operator.index(k)
+        if 0 <= k < len(self.locs):
+            loc = self.locs[k]
+            return Action(move_name(loc), {"type": "moveTo", "target": loc})
+        return self.others[k - len(self.locs)]
+
+
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
 def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
           patrol_model: str = "auto") -> NavProblem:
@@ -351,11 +369,10 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     offset = np.full(m, domain.step_offset)
     offset[tr_rows[mv]] += profile.moveto_offset()
 
-    moves = [Action(move_name(loc), {"type": "moveTo", "target": loc}) for loc in locs]
     changes = [Action(speed_name(w), {"type": "setSpeed", "speed": w}) for w in domain.speeds]
     recover = Action("recover", {"type": "recover"})
     kind = np.r_[np.where(move, dst_loc, L + dst_v), np.full(n_rec, L + S)]
-    actions = RowActions(moves + changes + [recover], kind[order])
+    actions = RowActions(GoalActions(locs, changes + [recover]), kind[order])
 
     states = GoalStates(locs, domain.speeds, keys // 2 // S, keys // 2 % S, keys % 2)
     n = len(states)
