@@ -242,12 +242,15 @@ def test_path_of_follows_sure_moves_only():
 
 def test_every_phase_looks_at_the_clock():
     # One constraint: the bounds and the hull search come before any label. A limit already
-    # spent stops right after the first tree, with a valid bound (the unconstrained optimum).
+    # spent stops right after the least-resource tree, with its path (feasible, no better than
+    # the optimum) and a valid bound (the unconstrained optimum).
     mdp, rows, cost, res = lattice(12)
     lo = to_goal(mdp, mdp.sa_state, mdp.P.indices, res[0])[mdp.state_index("0,0")]
     theta = np.array([lo * 1.05])
     best = path_value(mdp, constrained_path(mdp, rows, cost, res, theta), cost, res, theta)
     cut = constrained_path(mdp, rows, cost, res, theta, time_limit=0.0)
-    assert isinstance(cut, Cut) and cut.rows is None
+    assert isinstance(cut, Cut) and cut.rows is not None
+    assert res[0, cut.rows].sum() == pytest.approx(lo)  # the least-resource path
+    assert path_value(mdp, cut.rows, cost, res, theta) >= best - 1e-9
     assert cut.bound == pytest.approx(to_goal(mdp, mdp.sa_state, mdp.P.indices, cost)[mdp.state_index("0,0")])
     assert cut.bound <= best + 1e-9

@@ -206,8 +206,8 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     cheapest = _tree(g, cost)
     if not np.isfinite(cheapest.dist[start]):
         return INFEASIBLE
-    if late():
-        return Cut(None, float(cheapest.dist[start]))
+    # the clock is first read after the least-resource trees: with one bound, the least-resource
+    # path is then a feasible answer to stop with (one Dijkstra per bound past the limit at most)
     lowest = [_tree(g, res[i]) for i in range(k)]
     h_res = np.array([t.dist for t in lowest]).reshape(k, mdp.n_states)
     if np.any(h_res[:, start] > theta + tol):
@@ -217,7 +217,7 @@ def constrained_path(mdp: MDP, rows: np.ndarray, cost: np.ndarray, res: np.ndarr
     if np.all(res[:, paths[0]].sum(axis=1) <= theta + tol):  # the cheapest path is within the bounds
         return rows[np.array(paths[0], dtype=np.int64)]
     known = [np.asarray(p, dtype=np.int64) for p in known]
-    paths += [p.tolist() for p in known] + _splices(known, lowest, src, cost, res, theta + tol)
+    paths += [p.tolist() for p in known] + ([] if late() else _splices(known, lowest, src, cost, res, theta + tol))
     lines = [(float(cost[p].sum()), res[:, p].sum(axis=1)) for p in paths]
     best_cost, best_path = np.inf, None
     for (c, r), p in zip(lines, paths):
