@@ -128,6 +128,7 @@ class NavMap:
         self._graph = graph
         self.name = name
         self._arrays = arrays
+        self._source = arrays  # what the graph is built from (kept if the view is recomputed from it)
         self._xy = xy
         # per directed entry of the arrays, its corridor (index into the corridors as given)
         self._edges = edges
@@ -139,7 +140,7 @@ class NavMap:
         """The map as an undirected networkx graph (built on first use for a map made from arrays:
         the same graph :meth:`build` makes, nodes and each node's neighbours in the arrays' order)."""
         if self._graph is None:
-            arr, (x, y) = self.arrays(), self._xy
+            arr, (x, y) = self._source, self._xy
             ids = arr.ids
             g = nx.Graph()
             g.add_nodes_from((v, {"location": Location(v, xx, yy, _AREAS[k])})
@@ -153,7 +154,7 @@ class NavMap:
     def corridor_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(a, b, length, density code) per corridor, ends as indices into :meth:`arrays`' ids: in
         the order given to :meth:`from_arrays`, or the graph's edge order for a built map."""
-        arr = self.arrays()
+        arr = self.arrays() if self._edges is None else self._source
         if self._edges is None:
             pos = self.index
             cs = self.corridors
