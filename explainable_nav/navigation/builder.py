@@ -41,9 +41,12 @@ of :mod:`~explainable_nav.navigation.rounds` instead (same answers and per-round
 
 from __future__ import annotations
 
+import operator
 from collections import deque
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable
+
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
@@ -51,8 +54,8 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from explainable_nav.core.gcpause import paused_gc
 from explainable_nav.core.limits import limit, over_limit
-from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterion, QAKind, State, check_structure,
-                                        build_mdp, check_probability)
+from explainable_nav.core.model import (MAX_MAGNITUDE, MDP, QA, Action, Criterion, NameIndex, QAKind, RowActions, State,
+                                        build_mdp, check_probability, check_structure)
 from explainable_nav.core.results import AlternativeSettings, Plan
 from explainable_nav.navigation.domain import DomainConstants
 from explainable_nav.navigation.mission import Mission
@@ -160,6 +163,61 @@ class NavProblem:
         return dict(plan.qa), {k: dict(v) for k, v in plan.events.items()}
 
 
+class GoalStates(Sequence):
+    """A goal mission's states (location, speed, bumped), each :class:`State` made when read:
+    the same names and attributes as a tuple of them, without building a million objects that
+    only a route's few hundred are ever asked for."""
+
+    def __init__(self, locs: list[str], speeds: Sequence[float], loc: np.ndarray, speed: np.ndarray,
+                 bumped: np.ndarray) -> None:
+        self.locs, self.speeds = locs, tuple(speeds)
+        self.keys = [speed_key(v) for v in self.speeds]
+        self.loc, self.speed, self.bumped = loc, speed, bumped
+
+    def __len__(self) -> int:
+        return int(self.loc.size)
+
+    @property
+    def fastest(self) -> float:
+        """The fastest speed of any state (every speed is some state's: a speed change reaches it)."""
+        return max(self.speeds[int(b)] for b in np.unique(self.speed))
+
+    def _make(self, a: int, b: int, c: int) -> State:
+        loc = self.locs[a]
+        return State(f"{loc}@{self.keys[b]}" + ("!bumped" if c else ""),
+                     {"location": loc, "speed": self.speeds[b], **({"bumped": True} if c else {})})
+
+    def __getitem__(self, i):  # type: ignore[override]
+        if isinstance(i, slice):
+            return tuple(self[j] for j in range(*i.indices(len(self))))
+        i = operator.index(i)
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"state {i} out of range")
+        return self._make(int(self.loc[i]), int(self.speed[i]), int(self.bumped[i]))
+
+    def __iter__(self) -> Iterator[State]:
+        make = self._make
+        return (make(a, b, c) for a, b, c in zip(self.loc.tolist(), self.speed.tolist(), self.bumped.tolist()))
+
+
+class GoalActions(Sequence):
+    """A goal mission's distinct actions: ``moveTo`` each location (made when read), then the
+    speed changes and ``recover``."""
+
+    def __init__(self, locs: list[str], others: list[Action]) -> None:
+        self.locs, self.others = locs, others
+
+    def __len__(self) -> int:
+        return len(self.locs) + len(self.others)
+
+    def __getitem__(self, k):  # type: ignore[override]
+        k = operator.index(k)
+        if 0 <= k < len(self.locs):
+            loc = self.locs[k]
+            return Action(move_name(loc), {"type": "moveTo", "target": loc})
+        return self.others[k - len(self.locs)]
+
+
 @paused_gc()  # many small acyclic objects: see core/gcpause.py
 def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
           patrol_model: str = "auto") -> NavProblem:
@@ -171,7 +229,7 @@ def build(nav: NavMap, mission: Mission, domain: DomainConstants | None = None,
         raise MapError(f"patrol_model '{patrol_model}': use auto, clock or rounds")
     domain = domain or DomainConstants()
     where = str(mission.source) if mission.source else "mission"
-    if nav.graph.number_of_edges() == 0:  # else the profile's max step of travel time, 0 s, is the error
+    if nav.n_corridors == 0:  # else the profile's max step of travel time, 0 s, is the error
         raise MapError(f"{where}: map '{nav.name}' has no corridors, so the robot cannot move; give the map "
                        "corridors between its locations")
     profile = resolve_profile(mission.profile, nav, domain)
@@ -217,7 +275,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     arr = nav.arrays()
     n_all = len(arr.ids)
     G = sp.csr_matrix((np.ones(arr.dst.size), arr.dst, arr.ptr), shape=(n_all, n_all))
-    where_all = {v: i for i, v in enumerate(arr.ids)}
+    where_all = nav.index
     comp = np.sort(breadth_first_order(G, where_all[mission.start], directed=False, return_predecessors=False))
     # the reachable locations in map order, renumbered 0..L-1
     L = comp.size
@@ -311,18 +369,12 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     offset = np.full(m, domain.step_offset)
     offset[tr_rows[mv]] += profile.moveto_offset()
 
-    moves = [Action(move_name(loc), {"type": "moveTo", "target": loc}) for loc in locs]
     changes = [Action(speed_name(w), {"type": "setSpeed", "speed": w}) for w in domain.speeds]
     recover = Action("recover", {"type": "recover"})
     kind = np.r_[np.where(move, dst_loc, L + dst_v), np.full(n_rec, L + S)]
-    pool = moves + changes + [recover]
-    actions = tuple(pool[i] for i in kind[order].tolist())
+    actions = RowActions(GoalActions(locs, changes + [recover]), kind[order])
 
-    k_loc, k_v, k_b = keys // 2 // S, keys // 2 % S, keys % 2
-    vkey = [speed_key(v) for v in domain.speeds]
-    states = tuple(State(f"{locs[a]}@{vkey[b]}" + ("!bumped" if c else ""),
-                         {"location": locs[a], "speed": domain.speeds[b], **({"bumped": True} if c else {})})
-                   for a, b, c in zip(k_loc.tolist(), k_v.tolist(), k_b.tolist()))
+    states = GoalStates(locs, domain.speeds, keys // 2 // S, keys // 2 % S, keys % 2)
     n = len(states)
     initial = np.zeros(n)
     initial[state(key(int(new_of[where_all[mission.start]]), s0, 0))] = 1.0
@@ -332,7 +384,7 @@ def _goal_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Domai
     mdp = MDP(criterion=Criterion.TOTAL, states=states, qas=make_qas(profile, domain), initial=initial,
               goal=goal_mask, sa_state=sa_state, sa_start=np.searchsorted(sa_state, np.arange(n + 1)),
               actions=actions, P=P, qa_values=qa, events={"intrusiveness": ev}, offset=offset,
-              _index={st.name: i for i, st in enumerate(states)})
+              _index=NameIndex(states))
     check_structure(mdp)  # the checks build_mdp makes on a finished model (proper start, cost magnitudes)
     return mdp
 
@@ -358,11 +410,11 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
         raise MapError(f"{where}: start: a patrol starts at its first waypoint '{wps[0]}'; remove 'start' "
                        "or put the start first in 'waypoints'")
     if mission.max_steps_per_round is None and (patrol_model == "rounds" or (
-            patrol_model == "auto" and (n + 4) * len(nav.graph) > CLOCKED_STATES)):  # (the default L >= n + 4)
+            patrol_model == "auto" and (n + 4) * nav.n_locations > CLOCKED_STATES)):  # (the default L >= n + 4)
         # the round graph without a bound: the default L, and the breadth-first searches it takes, are not needed
         return round_model(nav, wps, None, make_qas(profile, domain), profile, domain)
     L = mission.max_steps_per_round or default_round_steps(nav, wps)
-    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * len(nav.graph) <= CLOCKED_STATES
+    clocked = patrol_model == "clock" or (patrol_model == "auto" and L * nav.n_locations <= CLOCKED_STATES
                                           and L <= limit("max_steps_per_round"))
     if clocked and L > limit("max_steps_per_round"):  # the MDP grows with L times the locations: refuse before building
         raise MapError(f"{where}: max_steps_per_round: " + over_limit("max_steps_per_round", L))
@@ -426,6 +478,8 @@ def _patrol_mdp(nav: NavMap, mission: Mission, profile: CostProfile, domain: Dom
 
 def round_starts(mdp: MDP) -> np.ndarray:
     """Per state: is it the first step of a patrol round? All False in a goal mission."""
+    if isinstance(mdp.states, GoalStates):  # no walk over a million states made on demand
+        return np.zeros(mdp.n_states, dtype=bool)
     return np.array([s.attrs.get("clock") == 0 and s.attrs.get("leg") == 1 for s in mdp.states], dtype=bool)
 
 
