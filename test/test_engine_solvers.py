@@ -419,7 +419,9 @@ def test_a_clipped_big_m_is_reported_as_not_proven():
     assert not res.proven and "clipped" in res.message
     contrast = find_alternatives(m, AlternativeSettings(method="milp"))
     assert contrast.alternatives and all(not a.proven_optimal for a in contrast.alternatives)
-    auto = solve_constrained(m, k, weights={"risk": 0.1})
+    # ~16 s of the default 30 s on a quiet machine; a loaded one (CI beside other jobs) ran out of
+    # it and answered unproven, which is not what this test is about: give the proof its time.
+    auto = solve_constrained(m, k, weights={"risk": 0.1}, time_limit=300.0)
     assert auto.status is SolveStatus.OPTIMAL and auto.proven and auto.gap == 0.0
     assert auto.objective == pytest.approx(res.objective, rel=1e-7)
 
