@@ -334,3 +334,34 @@ def test_cli_explain_and_render_take_a_regions_file(lattice_files, capsys, tmp_p
     assert main(["explain", "--mission", str(d / "mission.yaml"), "--regions", str(tmp_path / "bad.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--regions.regions[0].polygon" in err
+
+
+def test_shortest_way_is_a_shortest_route_with_exposure_breaking_ties():
+    """The csgraph search against networkx with the same weights, on 150 random maps."""
+    import random
+
+    import networkx as nx
+
+    from explainable_nav.navigation.map import Area, Corridor, Density, Location, NavMap
+    from explainable_nav.navigation.route_words import shortest_way
+
+    rng = random.Random(3)
+    for _ in range(150):
+        n = rng.randint(2, 40)
+        locs = [Location(f"l{i}", rng.random() * 10, rng.random() * 10, rng.choice(list(Area))) for i in range(n)]
+        edges = {(rng.randrange(i), i) for i in range(1, n)}
+        for _ in range(rng.randint(0, 2 * n)):
+            a, b = rng.sample(range(n), 2)
+            edges.add((min(a, b), max(a, b)))
+        nav = NavMap.build(locs, [Corridor(f"l{a}", f"l{b}", rng.choice([1.0, 1.5, 2.0, 0.1 + 3 * rng.random()]),
+                                           rng.choice(list(Density))) for a, b in edges])
+
+        def weight(u, v, d, nav=nav):
+            exposed = nav.location(v).area is not Area.PUBLIC or d["corridor"].density is not Density.CLEAR
+            return d["corridor"].length * (1 - 1e-6 if exposed else 1.0)
+
+        s, g = (f"l{i}" for i in rng.sample(range(n), 2))
+        way = shortest_way(nav, s, g)
+        assert way[0] == s and way[-1] == g and all(nav.graph.has_edge(a, b) for a, b in zip(way, way[1:]))
+        got = sum(weight(a, b, nav.graph.edges[a, b]) for a, b in zip(way, way[1:]))
+        assert got == pytest.approx(nx.shortest_path_length(nav.graph, s, g, weight=weight), rel=1e-12)

@@ -28,6 +28,11 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import networkx as nx
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from explainable_nav.navigation.map import Area, Density
 
 Point = tuple[float, float]
 COMPASS = ("east", "north-east", "north", "north-west", "west", "south-west", "south", "south-east")
@@ -362,13 +367,27 @@ def exposure_words(mine: dict[str, float], theirs: dict[str, float], tol: float 
 def shortest_way(navmap: Any, start: str, goal: str) -> list[str]:
     """The shortest route by length alone (what the robot would drive if nothing else counted); of
     routes equally short, one through private areas and obstacles (a millionth off their length),
-    so that a plan the masks moved at no cost is compared with the way they moved it from."""
-    def weight(u: str, v: str, d: Any) -> float:
-        c = d["corridor"]
-        exposed = navmap.location(v).area.value != "public" or c.density.value != "clear"
-        return c.length * (1 - 1e-6) if exposed else c.length
+    so that a plan the masks moved at no cost is compared with the way they moved it from.
 
-    return nx.shortest_path(navmap.graph, start, goal, weight=weight)
+    One csgraph Dijkstra over the map's arrays: this runs with every explanation on a lattice,
+    whose maps reach 10^5-10^6 locations (a networkx search with a Python weight per edge took
+    tens of seconds there).
+    """
+    arr = navmap.arrays()
+    n = len(arr.ids)
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(arr.ptr))
+    exposed = (arr.area[arr.dst] != list(Area).index(Area.PUBLIC)) | (arr.density != list(Density).index(Density.CLEAR))
+    # A zero-length corridor stays an edge (an explicit zero would be one, but a floor keeps it).
+    w = np.maximum(arr.length * np.where(exposed, 1 - 1e-6, 1.0), 1e-12)
+    pos = navmap.index
+    s, g = pos[start], pos[goal]
+    _, pred = dijkstra(csr_matrix((w, (src, arr.dst)), shape=(n, n)), indices=s, return_predecessors=True)
+    if g != s and pred[g] < 0:
+        raise nx.NetworkXNoPath(f"no route from {start} to {goal}")
+    path = [g]
+    while path[-1] != s:
+        path.append(int(pred[path[-1]]))
+    return [arr.ids[i] for i in reversed(path)]
 
 
 def avoided_words(navmap: Any, plan_ids: Sequence[str], regions: Any = None) -> str | None:
