@@ -16,10 +16,10 @@ from typing import Any, Callable, Mapping, Sequence
 from explainable_nav.core.model import QA, ModelError
 from explainable_nav.core.results import SkipReason, optimality_phrase
 from explainable_nav.explain.facts import AlternativeFacts, ExplanationFacts, PlanFacts, SkippedFacts
-from explainable_nav.navigation.lattice_facts import with_sentence
+from explainable_nav.navigation.lattice_facts import route_texts, with_sentence
 from explainable_nav.navigation.policy_io import route_text
 from explainable_nav.navigation.problem_context import ProblemContext
-from explainable_nav.navigation.route_words import avoided_words, difference_words, route_words
+from explainable_nav.navigation.route_words import avoided_words
 from explainable_nav_msgs import msg as xmsg
 
 
@@ -81,24 +81,17 @@ def route_ids(plan: "xmsg.Plan") -> list[str]:
     return [moves[0].location] + [s.target for s in moves] if moves else []
 
 
-def place_describer(context: ProblemContext, solution: "xmsg.Plan") -> Callable[["xmsg.Plan"], str]:
-    """How the text refers to a plan on a lattice or with regions: its route in regions and turns
-    (:func:`~explainable_nav.navigation.route_words.route_words`), an alternative also by how it
-    differs from ``solution``'s route, as the CLI says them."""
-    pos = context.positions
-    xs, ys = [p[0] for p in pos.values()], [p[1] for p in pos.values()]
-    box = (min(xs), min(ys), max(xs), max(ys)) if pos else (0.0, 0.0, 0.0, 0.0)
-    regions = context.region_lookup()
-    plan_ids = route_ids(solution)
-
-    def describe(plan: "xmsg.Plan") -> str:
-        ids = route_ids(plan)
-        text = route_words([pos[i] for i in ids], box, regions)
-        if plan is not solution:
-            text += "; " + difference_words(plan_ids, ids, pos.__getitem__, regions)
-        return text
-
-    return describe
+def place_describer(context: ProblemContext, msg: "xmsg.Explanation") -> Callable[["xmsg.Plan"], str]:
+    """How the text refers to a plan of ``msg`` on a lattice or with regions: the CLI's words
+    (:func:`~explainable_nav.navigation.lattice_facts.route_texts`: each route in regions and
+    turns, an alternative also by how it differs from the solution's), from the message's routes
+    and move speeds."""
+    plans = [msg.solution] + [a.plan for a in msg.alternatives]
+    moves = [[s for s in p.policy if s.action_type == xmsg.PolicyStep.ACTION_MOVE_TO] for p in plans]
+    texts = route_texts(context.navmap, [route_ids(p) for p in plans], context.region_lookup(),
+                        [[s.speed for s in m] for m in moves])
+    by = {id(p): text for p, text in zip(plans, texts)}
+    return lambda plan: by[id(plan)]
 
 
 def told_in_places(context: ProblemContext, style: str) -> bool:
@@ -117,7 +110,7 @@ def explanation_text(msg: "xmsg.Explanation", context: ProblemContext, style: st
     refs.update({id(a.plan): f"altPolicy{i}.json" for i, a in enumerate(msg.alternatives, 1)})
     places = told_in_places(context, style)
     if places:
-        describe = place_describer(context, msg.solution)
+        describe = place_describer(context, msg)
     else:
         positions = context.positions if context.lattice else None
 
