@@ -29,6 +29,7 @@ def test_map_file_map_server_yaml_equals_the_cli_and_the_map_topic(rclpy_context
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params + [
             Parameter("map_file", value=str(path))])) as from_file:
         nav = from_file.maps.navmap
+        assert from_file.outputs.lattice(nav)  # a grid map_file is told as a lattice, as /map is
     cli = load_map(path, RoadmapParams(spacing=0.5, robot_radius=0.2))
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params)) as over_ros:
         over_ros._grid_callback("map", "map")(messages.grid_msg(floor()))
@@ -79,8 +80,8 @@ def test_a_roadmap_file_with_masks_and_the_same_grids_on_topics_give_one_explana
     texts, navs = [], []
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params + [
             Parameter("map_file", value=str(tmp_path / "roadmap.yaml"))])) as from_file:
-        navs.append(from_file._navmap)
-        solved = from_file.planning.solve_joined(from_file._snapper, start, goal, 1.5, "/initialpose")
+        navs.append(from_file.maps.navmap)
+        solved = from_file.planning.solve_joined(from_file.maps.snapper, start, goal, 1.5, "/initialpose")
         texts.append(explain(solved.problem, contrast=solved.contrast).text)
     with closing(PlannerNode(context=rclpy_context, parameter_overrides=params)) as over_ros:
         for key, g in (("map", occ), ("area_mask", area), ("density_mask", dens)):
@@ -105,3 +106,12 @@ def test_a_roadmap_file_with_masks_and_the_same_grids_on_topics_give_one_explana
         assert [(c.a, c.b, c.length, c.density) for c in navs[0].corridors] == \
             [(c.a, c.b, c.length, c.density) for c in other.corridors]
     assert texts[0] == texts[1] == texts[2] and texts[0].strip()
+
+
+def test_a_hand_made_map_file_is_not_told_as_a_lattice(rclpy_context):
+    from explainable_nav.navigation.domain import find_config
+
+    floor_map = find_config("maps/default_floor.yaml")
+    with closing(PlannerNode(context=rclpy_context, parameter_overrides=[
+            Parameter("map_file", value=str(floor_map)), Parameter("start", value="lobby")])) as node:
+        assert not node.outputs.lattice(node.maps.navmap)

@@ -19,6 +19,7 @@ from explainable_nav.navigation.change import ReplanReason
 from explainable_nav.navigation.map import NavMap
 from explainable_nav.ros import messages, names
 from explainable_nav.ros.common import LATCHED, Recording, failure_reason
+from explainable_nav.navigation.lattice_facts import is_lattice
 from explainable_nav.navigation.problem_context import ProblemContext
 from explainable_nav.navigation.regions import Regions
 from explainable_nav.ros.context import context_of, to_msg
@@ -52,6 +53,7 @@ class PlannerOutputs:
         self._status_lock = threading.RLock()
         self._context_key: ProblemContext | None = None
         self.regions: Regions | None = None  # the planner's regions_file, read at configure
+        self._lattice_of: tuple[Any, bool] | None = None  # (roadmap, whether it is a lattice)
 
     def open(self, recording: Recording) -> None:
         self.recording, self._context_key = recording, None
@@ -71,10 +73,15 @@ class PlannerOutputs:
         self.recording.close()
         self.recording, self._context_key = Recording(None), None
 
-    @property
-    def lattice(self) -> bool:
-        """The roadmap is built from grids (routes are told by their straight runs)."""
-        return not self._p("map_file")
+    def lattice(self, navmap: Any) -> bool:
+        """The roadmap is a lattice built from grids (routes are told by their straight runs): one
+        built from /map, or a ``map_file`` that is a grid map (a map_server YAML, a roadmap file);
+        a hand-made map's named locations are told by name. Found once per roadmap."""
+        if not self._p("map_file"):
+            return True
+        if self._lattice_of is None or self._lattice_of[0] is not navmap:
+            self._lattice_of = (navmap, is_lattice(navmap))
+        return self._lattice_of[1]
 
     def header(self) -> Header:
         return Header(frame_id=self._p("frame_id"), stamp=self.node.get_clock().now().to_msg())
@@ -136,7 +143,7 @@ class PlannerOutputs:
 
     def problem_context(self, solved: Solved) -> ProblemContext:
         """The context of ``solved`` as the explainer reads it (each location's region found once here)."""
-        return context_of(solved, self._p("frame_id"), lattice=self.lattice, regions=self.regions)
+        return context_of(solved, self._p("frame_id"), lattice=self.lattice(solved.navmap), regions=self.regions)
 
     def context(self, solved: Solved) -> None:
         """Publish the context when it differs from the last one (it changes with the map or settings)."""
@@ -153,7 +160,7 @@ class PlannerOutputs:
         Published before the new plan and delivered first: the two come on separate topics, whose
         order DDS does not keep, and a change that came after a newer plan would be said late."""
         try:
-            change = plan_change_of(announced, solved, reason, lattice=self.lattice)
+            change = plan_change_of(announced, solved, reason, lattice=self.lattice(solved.navmap))
         except Exception as exc:  # noqa: BLE001 - the new plan goes out; a failed contrast is one log line
             self.node.get_logger().error(f"plan {solved.plan_id}: cannot contrast it with plan {announced.plan_id}: "
                                          f"{failure_reason(exc)}")
