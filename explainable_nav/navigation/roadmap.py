@@ -22,8 +22,8 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
 - Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
   square lattice) where the disc fits, and near obstacles those of a lattice ``refine`` times
   finer (default 4: 0.25 m at the default 1 m): on every lattice square that holds a free cell and
-  comes within ``spacing`` + clearance (in x and in y) of a cell that is not free or of the grid's
-  edge, so that passages narrower than the spacing are kept and routes bend where they must
+  comes within ``spacing`` + clearance (in x and in y) of a cell that is not free, of the grid's
+  edge or of an area boundary (a cell beside one of another kind), so that passages narrower than the spacing are kept and routes bend where they must
   (bench/bench_real_maps.py on Nav2's and the TurtleBots' maps: routes 0.99-1.04x the shortest
   free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two
   neighbours of the fine lattice, or two of the lattice itself (so the open floor stays sparse)
@@ -31,7 +31,10 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   (1, 2) when ``knight``: 16 directions -- when the disc swept along the whole straight segment
   between them fits. Its length is the distance between the two
   positions, its density the densest class (clear < sparse < dense) met on the cells the
-  segment's centre line crosses. A location's area kind is the mask's kind at its cell.
+  segment's centre line crosses. A location's area kind is the mask's kind at its cell. A
+  corridor whose centre line passes (exactly, the point robot's half-open cells) a cell of a kind
+  more intrusive than both its ends is not built: intrusiveness is charged per location reached,
+  so it would cross that area uncharged; the route must go through a location in the area.
 - The resolution is taken as the float32 an OccupancyGrid carries
   (:func:`canonical_resolution`), so a map file and the same map over ROS give one roadmap.
 
