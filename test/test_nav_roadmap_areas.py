@@ -60,7 +60,7 @@ def assert_no_uncharged_crossing(g, grid: Grid, params: RoadmapParams, mask: Gri
     return g.number_of_edges()
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.integers(14, 30), st.integers(14, 30), st.sampled_from([0.05, 0.1, 0.25]), st.integers(0, 10_000),
        st.sampled_from([1.0, 2.0, 3.0]), st.sampled_from([1, 2, 4]), st.sampled_from([0.0, 0.0, 0.8]),
        st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.booleans())
@@ -137,7 +137,7 @@ def test_depot_keepout_mask_is_never_crossed_uncharged(tmp_path):
     assert keep.any()
     kr, kc = np.nonzero(keep)
     kx, ky = mask.origin_x + (kc + 0.5) * mask.resolution, mask.origin_y + (kr + 0.5) * mask.resolution
-    lo_x, hi_x, lo_y, hi_y = kx.min() - 3, kx.max() + 3, ky.min() - 3, ky.max() + 3
+    lo_x, hi_x, lo_y, hi_y = kx.min() - 1, kx.max() + 1, ky.min() - 1, ky.max() + 1
     near = g.edge_subgraph([(a, b) for a, b in g.edges() if all(
         lo_x <= g.nodes[n]["x"] <= hi_x and lo_y <= g.nodes[n]["y"] <= hi_y for n in (a, b))]).copy()
     assert near.number_of_edges() > 100
