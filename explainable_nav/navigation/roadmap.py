@@ -23,7 +23,8 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   square lattice) where the disc fits, and near obstacles those of a lattice ``refine`` times
   finer (default 4: 0.25 m at the default 1 m): on every lattice square that holds a free cell and
   comes within ``spacing`` + clearance (in x and in y) of a cell that is not free, of the grid's
-  edge or of an area boundary (a cell beside one of another kind), so that passages narrower than the spacing are kept and routes bend where they must
+  edge or of an area boundary (a cell beside one of another kind), so that passages narrower
+  than the spacing are kept, routes bend where they must and areas get the fine lattice's points
   (bench/bench_real_maps.py on Nav2's and the TurtleBots' maps: routes 0.99-1.04x the shortest
   free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two
   neighbours of the fine lattice, or two of the lattice itself (so the open floor stays sparse)
