@@ -127,7 +127,8 @@ def nav2_map(tmp_path: Path, stem: str) -> Path:
 def test_depot_keepout_mask_is_never_crossed_uncharged(tmp_path):
     """The case found on a render: the corridor (16, 9) -> (18, 10) crossed a keep-out bar at about
     (17, 9.5) between two public locations. Now no corridor on depot crosses a keep-out cell with
-    both ends public, checked cell by cell on the corridors near the zones."""
+    both ends public, checked cell by cell on the corridors near the zones; and the roadmap is in as
+    many connected parts as without the mask."""
     grid = read_map_yaml(nav2_map(tmp_path, "depot"))
     mask = read_map_yaml(nav2_map(tmp_path, "depot_keepout"))
     params = RoadmapParams(robot_radius=0.2)
@@ -143,3 +144,6 @@ def test_depot_keepout_mask_is_never_crossed_uncharged(tmp_path):
     assert near.number_of_edges() > 100
     assert assert_no_uncharged_crossing(near, grid, params, mask) == near.number_of_edges()
     assert any(d["area"] is not Area.PUBLIC for _, d in g.nodes(data=True))  # locations in the zones
+    # passages through the zones stay possible: the mask cuts the roadmap into no more parts
+    plain = lattice_graph(grid, params)
+    assert nx.number_connected_components(g) == nx.number_connected_components(plain)
