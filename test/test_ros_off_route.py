@@ -60,7 +60,7 @@ def test_over_dds_a_robot_pushed_off_its_route_replans_once_and_says_why(tmp_pat
         client.spin_until(lambda: amcl.get_subscription_count(), 20, "the planner on amcl_pose")
         for xy in ((1.0, 0.0), (2.5, 0.1), (3.0, 0.1)):  # driving along the announced route
             _stream(client, amcl, xy, 5)
-        _stream(client, amcl, (4.1, 3.9), 40)  # pushed to the upper corridor, and it stays there
+        _stream(client, amcl, (4.1, 4.1), 40)  # pushed to the upper corridor, and it stays there
         change = client.spin_until(lambda: next((c for c in changes if c.text), None), 60, "the change explanation")
         assert change.reason == PlanChange.REASON_POSE and change.previous_plan_id == first.plan_id
         assert [(c.kind, c.before, c.after) for c in change.changes] == [("start", "(0, 0)", "(4, 4)")]
@@ -70,8 +70,8 @@ def test_over_dds_a_robot_pushed_off_its_route_replans_once_and_says_why(tmp_pat
         assert second.plan_id == change.new_plan_id and (second.start, second.goal) == ("(4, 4)", "(8, 0)")
         done = client.spin_until(lambda: next((s for s in client.statuses if s.state == PlannerStatus.DONE
                                                and s.plan_id == second.plan_id), None), 10, "the re-plan's status")
-        assert done.message.endswith("start: (4.10, 3.90) from /amcl_pose (re-planned: the start changed)")
-        _stream(client, amcl, (4.1, 3.9), 20)  # still there: on the new route now
+        assert done.message.endswith("start: (4.10, 4.10) from /amcl_pose (re-planned: the start changed)")
+        _stream(client, amcl, (4.1, 4.1), 20)  # still there: on the new route now
         _stream(client, amcl, (6.0, 4.0), 10)  # and on along it
         # A pose in another frame is the last message: its ERROR says the planner took the poses before it.
         mark = len(client.statuses)
@@ -82,6 +82,6 @@ def test_over_dds_a_robot_pushed_off_its_route_replans_once_and_says_why(tmp_pat
         tear_down(procs, client)
     rec = recorded(tmp_path)
     requests = [json.loads(m.message().data) for m in rec.on(REQUESTS_TOPIC)]
-    assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 3.9])]
+    assert [(r["why"], r["start"]) for r in requests] == [("goal", [0.0, 0.0]), ("pose", [4.1, 4.1])]
     assert SAID in [e.text for e in replay.explanations(rec)]
     assert_replan_reproduces(rec, 3)
