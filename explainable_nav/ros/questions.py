@@ -10,6 +10,9 @@ forwards each request and publishes every answer, refusals too, on :data:`QUESTI
 (``explainable_nav_msgs/QuestionAnswer``: the question with its answer), which the explainer's
 recording holds and ``explainable-nav replay`` shows. Both sides use the query QoS and groups of
 :mod:`explainable_nav.ros.services`: concurrent calls are queued and all answered.
+
+Named like navigation/questions.py: the same questions at two levels, that one the answers, this
+one their service.
 """
 
 from __future__ import annotations

@@ -6,6 +6,9 @@
 - a plan's route as the CLI writes it (:func:`describe_route`); on a lattice roadmap, or with the
   planner's regions layer, in regions and turns as the CLI's ``--regions`` does
   (:mod:`~explainable_nav.navigation.route_words`, called here on the context's positions).
+
+Named like explain/words.py: words at two levels, that one a QA's words and number formats, this
+one an explanation message's words, built on them.
 """
 
 from __future__ import annotations
