@@ -122,7 +122,14 @@ def test_bringup_with_the_launch_arguments_and_ros_args_straight_after(tmp_path,
         values = future.result().values
         assert [values[0].double_value, values[1].string_value, values[2].bool_value] == \
             [0.9, "config/maps/default_floor.yaml", False]
-        assert "/robot7/planner" in [f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()]
+        def names() -> list[str]:
+            return [f"{ns.rstrip('/')}/{n}" for n, ns in node.get_node_names_and_namespaces()]
+
+        # The graph's node list comes by its own discovery messages, which can trail the
+        # service's: one loaded run saw only this client at first.
+        while time.monotonic() < deadline and "/robot7/planner" not in names():
+            _spin(node, rclpy_context)
+        assert "/robot7/planner" in names()
     finally:
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=20)
