@@ -25,8 +25,7 @@ from explainable_nav.navigation.map import MapError
 from explainable_nav.navigation.profiles import Price, PriceProfile
 from explainable_nav.navigation.regions import Regions, load_regions
 from explainable_nav.navigation.roadmap import RoadmapParams, build_roadmap
-from explainable_nav.testing import floor_plan
-from explainable_nav.testing.floor_plan import floor, regions_yaml
+from explainable_nav.testing.floor_plan import floor, regions_yaml, room_of
 
 PROFILE = PriceProfile({"travel_time": Price(1), "collision": Price(10, 0.1), "intrusiveness": Price(3)})
 
@@ -47,18 +46,6 @@ def north(nav):
     """Office 1 to office 4: the corridor (slow, no private area) against the rooms' side doors."""
     problem = build(nav, Mission("goal", PROFILE, "(5, 40)", "(80, 40)"))
     return problem, explain(problem).contrast
-
-
-def room_of(x: float, y: float) -> str | None:
-    """The floor's own layout, independent of the polygon code."""
-    lo, hi = floor_plan.CORRIDOR
-    if lo < y < hi:
-        return "west corridor" if x < 30 else "middle corridor" if x < 55 else "east corridor"
-    names = floor_plan.NORTH if y >= hi else floor_plan.SOUTH
-    for name, x0, x1 in zip(names, floor_plan.ROOM_XS, floor_plan.ROOM_XS[1:]):
-        if x0 <= x < x1:
-            return name
-    return None
 
 
 def _collapse(names):

@@ -17,7 +17,7 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message, serialize_message
 
 from explainable_nav.testing import floor_plan
-from explainable_nav.testing.floor_plan import floor, regions_yaml
+from explainable_nav.testing.floor_plan import floor, regions_yaml, room_of
 
 from explainable_nav.navigation.lattice_facts import describer
 from explainable_nav.navigation.regions import load_regions
@@ -28,18 +28,6 @@ from explainable_nav.ros.planner_node import PlannerNode
 
 START, GOAL = (5.0, 40.0), (80.0, 40.0)
 COORDINATES = re.compile(r"\(\d+(\.\d+)?, \d+(\.\d+)?\)")  # a lattice location's id
-
-
-def room_of(x: float, y: float) -> str | None:
-    """The floor's own layout, independent of the polygon code."""
-    lo, hi = floor_plan.CORRIDOR
-    if lo < y < hi:
-        return "west corridor" if x < 30 else "middle corridor" if x < 55 else "east corridor"
-    names = floor_plan.NORTH if y >= hi else floor_plan.SOUTH
-    for name, x0, x1 in zip(names, floor_plan.ROOM_XS, floor_plan.ROOM_XS[1:]):
-        if x0 <= x < x1:
-            return name
-    return None
 
 
 def _wire(msg):

@@ -22,6 +22,19 @@ NORTH = ("office 1", "office 2", "lab 3", "office 4")
 SOUTH = ("store room", "kitchen", "loading dock", "workshop")
 
 
+def room_of(x: float, y: float) -> str | None:
+    """Which room or corridor of the floor (x, y) is in, by its layout, independent of the regions'
+    polygon code (the tests' reference); None on a wall."""
+    lo, hi = CORRIDOR
+    if lo < y < hi:
+        return "west corridor" if x < 30 else "middle corridor" if x < 55 else "east corridor"
+    names = NORTH if y >= hi else SOUTH
+    for name, x0, x1 in zip(names, ROOM_XS, ROOM_XS[1:]):
+        if x0 <= x < x1:
+            return name
+    return None
+
+
 def floor(scale: float = 1.0) -> tuple[Grid, Grid, Grid]:
     """(occupancy grid, area mask, density mask); ``scale`` shrinks the cell count (res / scale)."""
     res = RES / scale
