@@ -4,7 +4,7 @@ Every way in — an action goal, a ``goal_pose`` message, a re-plan (map, mask, 
 — becomes one :class:`Request` through :meth:`Requests.submit`, which gives it the next plan id
 and supersedes the request before it (as Nav2's planner server aborts an older goal for a newer
 one). The solver thread :meth:`~Requests.take`\\ s the pending request, asks
-:meth:`~Requests.stopped` between stages (superseded, cancelled or closing), :meth:`~Requests.claim`\ s
+:meth:`~Requests.stopped` between stages (superseded, cancelled or closing), :meth:`~Requests.claim`\\ s
 it before it publishes the plan, and ends it with :meth:`~Requests.finish`. A caller that wants the outcome (an action goal) passes ``on_end``:
 it is called exactly once, with the :class:`Outcome`, when the request is solved, fails, is
 superseded or is cancelled, whichever comes first. Once claimed, a request's plan is being
