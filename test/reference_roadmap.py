@@ -1,8 +1,6 @@
 """The roadmap's lattice graph built one segment at a time, whether the robot fits checked by the
 brute-force geometry of brute_clearance: the reference the vectorised
-navigation/roadmap.lattice_arrays must reproduce node for node and edge for edge. A corridor is
-also refused when a cell its centre line passes (brute_clearance.cells_passed) is of an area kind
-more intrusive than both its ends, each cell's kind looked up in the mask one by one."""
+navigation/roadmap.lattice_arrays must reproduce node for node and edge for edge."""
 
 from __future__ import annotations
 
@@ -14,7 +12,7 @@ import numpy as np
 
 import brute_clearance
 
-from explainable_nav.navigation.map import Area, Density, parse_area, parse_density
+from explainable_nav.navigation.map import Density, parse_area, parse_density
 from explainable_nav.navigation.roadmap import (Grid, RoadmapParams, _lattice_cells, classify, lattice_offsets,
                                                 location_id, refine_factor)
 
@@ -24,35 +22,10 @@ def _segment_cells(r1: int, c1: int, r2: int, c2: int) -> tuple[np.ndarray, np.n
     return (np.rint(np.linspace(r1, r2, n)).astype(np.int64), np.rint(np.linspace(c1, c2, n)).astype(np.int64))
 
 
-def area_of_cell(area_mask: Grid | None, grid: Grid, params: RoadmapParams, r: int, c: int) -> int:
-    """The kind (index into list(Area), public < semi-private < private) of one cell, at its centre."""
-    if area_mask is None:
-        return list(Area).index(parse_area(next(iter(params.area_values))))
-    x, y = grid.origin_x + (c + 0.5) * grid.resolution, grid.origin_y + (r + 0.5) * grid.resolution
-    col = math.floor((x - area_mask.origin_x) / area_mask.resolution)
-    row = math.floor((y - area_mask.origin_y) / area_mask.resolution)
-    inside = 0 <= row < area_mask.height and 0 <= col < area_mask.width
-    v = int(area_mask.data[row, col]) if inside else -1
-    names = list(params.area_values)
-    if v < 0:
-        return list(Area).index(parse_area(names[0]))
-    best = min(range(len(names)), key=lambda i: (abs(v - int(params.area_values[names[i]])), i))
-    return list(Area).index(parse_area(names[best]))
-
-
-def boundary_cells(kind: np.ndarray) -> np.ndarray:
-    """Cells with a 4-neighbour of another kind, one by one."""
-    h, w = kind.shape
-    return np.array([[any(0 <= r + a < h and 0 <= c + b < w and kind[r + a, c + b] != kind[r, c]
-                          for a, b in ((1, 0), (-1, 0), (0, 1), (0, -1))) for c in range(w)] for r in range(h)],
-                    dtype=bool).reshape(h, w)
-
-
-def refined_square(free: np.ndarray, grid: Grid, params: RoadmapParams, qi: int, qj: int,
-                   boundary: np.ndarray | None = None) -> bool:
+def refined_square(free: np.ndarray, grid: Grid, params: RoadmapParams, qi: int, qj: int) -> bool:
     """Whether the lattice square [qj s, (qj + 1) s] x [qi s, (qi + 1) s] is refined, cell by cell:
-    a cell that is not free or on an area boundary meets it grown by spacing + clearance (or the
-    grown square leaves the grid), and a free cell meets the square itself."""
+    a cell that is not free meets it grown by spacing + clearance (or the grown square leaves the
+    grid), and a free cell meets the square itself."""
     s, res, ox, oy = params.spacing, grid.resolution, grid.origin_x, grid.origin_y
     m = s + params.clearance
     x0, x1, y0, y1 = qj * s, (qj + 1) * s, qi * s, (qi + 1) * s
@@ -63,8 +36,7 @@ def refined_square(free: np.ndarray, grid: Grid, params: RoadmapParams, qi: int,
                 and oy + r * res <= y1 + grow and oy + (r + 1) * res > y0 - grow)
 
     leaves = not (ox <= x0 - m and oy <= y0 - m and ox + w * res > x1 + m and oy + h * res > y1 + m)
-    near = leaves or any((not free[r, c] or (boundary is not None and boundary[r, c])) and meets(r, c, m)
-                         for r in range(h) for c in range(w))
+    near = leaves or any(not free[r, c] and meets(r, c, m) for r in range(h) for c in range(w))
     return near and any(free[r, c] and meets(r, c, 0.0) for r in range(h) for c in range(w))
 
 
@@ -82,13 +54,10 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     rows, ys, cols, xs = _lattice_cells(grid, fine)
     gi, gj = [int(round(v / fine)) for v in ys], [int(round(v / fine)) for v in xs]
     squares: dict = {}
-    kind = np.array([[area_of_cell(area_mask, grid, params, r, c) for c in range(grid.width)]
-                     for r in range(grid.height)], dtype=np.int64).reshape(grid.data.shape)
-    boundary = boundary_cells(kind) if area_mask is not None else None
 
     def refined(qi: int, qj: int) -> bool:
         if (qi, qj) not in squares:
-            squares[qi, qj] = refined_square(free, grid, params, qi, qj, boundary)
+            squares[qi, qj] = refined_square(free, grid, params, qi, qj)
         return squares[qi, qj]
 
     def coarse(i: int, j: int) -> bool:
@@ -101,6 +70,7 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
         q_cols = {gj[j] // k, (gj[j] - 1) // k}
         return any(refined(a, b) for a in q_rows for b in q_cols)
 
+    areas = [parse_area(k) for k in params.area_values]
     # Rank densities clear < sparse < dense whatever order the parameters list them in.
     densities = [parse_density(k) for k in params.density_values]
     rank = np.array([list(Density).index(d) for d in densities])
@@ -116,12 +86,13 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
     ok = np.array([[exists(i, j) and brute_clearance.fits(free, res, ox, oy, (float(x), float(y)), (float(x), float(y)),
                                                           radius)
                     for j, x in enumerate(xs)] for i, y in enumerate(ys)], dtype=bool).reshape(rr.shape)
+    node_area = kinds(area_mask, rr, cc, params.area_values)
 
     def name(i: int, j: int) -> str:
         return location_id(float(xs[j]), float(ys[i]))
 
     for (i, j) in zip(*np.nonzero(ok)):
-        g.add_node(name(i, j), x=float(xs[j]), y=float(ys[i]), area=list(Area)[int(kind[rr[i, j], cc[i, j]])],
+        g.add_node(name(i, j), x=float(xs[j]), y=float(ys[i]), area=areas[int(node_area[i, j])],
                    cell=(int(rr[i, j]), int(cc[i, j])))
     offsets = lattice_offsets(params)
     offsets = offsets + ([(di * k, dj * k) for di, dj in offsets] if k > 1 else [])
@@ -138,10 +109,6 @@ def lattice_graph(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
             if not brute_clearance.fits(free, res, ox, oy, (float(xs[j]), float(ys[i])), (float(xs[j2]), float(ys[i2])),
                                         radius):
                 continue
-            p, q = (float(xs[j]), float(ys[i])), (float(xs[j2]), float(ys[i2]))
-            top = max(kind[r1, c1], kind[r2, c2])
-            if any(kind[r, c] > top for r, c in brute_clearance.cells_passed(res, ox, oy, p, q)):
-                continue  # it would cross a more intrusive area than either end, uncharged
             dens = kinds(density_mask, sr, sc, params.density_values)
             length = math.hypot(float(xs[j2] - xs[j]), float(ys[i2] - ys[i]))
             g.add_edge(name(i, j), name(i2, j2), length=length, density=densities[int(dens[np.argmax(rank[dens])])])

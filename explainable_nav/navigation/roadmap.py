@@ -22,9 +22,8 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
 - Locations are the map-frame points whose x and y are whole multiples of ``spacing`` (a
   square lattice) where the disc fits, and near obstacles those of a lattice ``refine`` times
   finer (default 4: 0.25 m at the default 1 m): on every lattice square that holds a free cell and
-  comes within ``spacing`` + clearance (in x and in y) of a cell that is not free, of the grid's
-  edge or of an area boundary (a cell beside one of another kind), so that passages narrower
-  than the spacing are kept, routes bend where they must and areas get the fine lattice's points
+  comes within ``spacing`` + clearance (in x and in y) of a cell that is not free or of the grid's
+  edge, so that passages narrower than the spacing are kept and routes bend where they must
   (bench/bench_real_maps.py on Nav2's and the TurtleBots' maps: routes 0.99-1.04x the shortest
   free path, against up to 1.48x on the plain 1 m lattice; one run). A corridor joins two
   neighbours of the fine lattice, or two of the lattice itself (so the open floor stays sparse)
@@ -32,10 +31,7 @@ metres per cell, origin of cell (0, 0) in the map frame), exactly the fields of 
   (1, 2) when ``knight``: 16 directions -- when the disc swept along the whole straight segment
   between them fits. Its length is the distance between the two
   positions, its density the densest class (clear < sparse < dense) met on the cells the
-  segment's centre line crosses. A location's area kind is the mask's kind at its cell. A
-  corridor whose centre line passes (exactly, the point robot's half-open cells) a cell of a kind
-  more intrusive than both its ends is not built: intrusiveness is charged per location reached,
-  so it would cross that area uncharged; the route must go through a location in the area.
+  segment's centre line crosses. A location's area kind is the mask's kind at its cell.
 - The resolution is taken as the float32 an OccupancyGrid carries
   (:func:`canonical_resolution`), so a map file and the same map over ROS give one roadmap.
 
@@ -235,17 +231,13 @@ def coarse_points(ys: np.ndarray, xs: np.ndarray, fine: float, k: int) -> np.nda
     return (gi % k == 0)[:, None] & (gj % k == 0)[None, :]
 
 
-def lattice_points(grid: Grid, params: RoadmapParams, cell_area: np.ndarray | None = None
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+def lattice_points(grid: Grid, params: RoadmapParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                                np.ndarray, int]:
     """(rows, ys, cols, xs, exists, k): the fine lattice (spacing / k) and its cells, ``exists[i, j]``
     where a point is a lattice point or lies on a refined lattice square: one within
-    ``spacing + clearance`` of a cell that is not free (or of the grid's edge), or of an area
-    boundary of ``cell_area`` (:func:`area_boundary`), that holds a free cell.
+    ``spacing + clearance`` of a cell that is not free (or of the grid's edge) that holds a free cell.
     Refining only there keeps the open floor's lattice sparse; the margin of one spacing lets a
-    route leave the coarse lattice before an obstacle rather than at it. Near an area boundary it
-    puts locations in a thin area and on both sides of it, so that a route can still cross it
-    through a location there (charged) where the coarse corridor over it is refused
-    (:func:`lattice_arrays`)."""
+    route leave the coarse lattice before an obstacle rather than at it."""
     k = refine_factor(grid, params)
     fine = params.spacing / k
     rows, ys, cols, xs = _lattice_cells(grid, fine)
@@ -254,8 +246,7 @@ def lattice_points(grid: Grid, params: RoadmapParams, cell_area: np.ndarray | No
     gi, gj = np.rint(ys / fine).astype(np.int64), np.rint(xs / fine).astype(np.int64)  # global fine indices
     coarse = coarse_points(ys, xs, fine, k)
     free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
-    near_cells = ~free if cell_area is None else ~free | area_boundary(cell_area)
-    blocked_sat, free_sat = summed_area(near_cells), summed_area(free)
+    blocked_sat, free_sat = summed_area(~free), summed_area(free)
     qi = np.arange(gi.min() // k - 1, gi.max() // k + 1) if gi.size else np.zeros(0, dtype=np.int64)
     qj = np.arange(gj.min() // k - 1, gj.max() // k + 1) if gj.size else np.zeros(0, dtype=np.int64)
     s, res, h, w = params.spacing, grid.resolution, grid.height, grid.width
@@ -284,34 +275,6 @@ def lattice_points(grid: Grid, params: RoadmapParams, cell_area: np.ndarray | No
     return rows, ys, cols, xs, coarse | on, k
 
 
-def cell_areas(grid: Grid, params: RoadmapParams, area_mask: Grid | None) -> np.ndarray | None:
-    """Per cell of ``grid``, the area kind (index into ``list(Area)``, which ranks them public <
-    semi-private < private) the mask gives at the cell's centre, as a location takes it; None
-    without a mask."""
-    if area_mask is None:
-        return None
-    codes = np.array([list(Area).index(parse_area(k)) for k in params.area_values], dtype=np.int8)
-    same = (area_mask.data.shape == grid.data.shape and area_mask.resolution == grid.resolution
-            and area_mask.origin_x == grid.origin_x and area_mask.origin_y == grid.origin_y)
-    if same:  # the usual Nav2 mask, drawn on the map's own cells: no lookup by position
-        values = area_mask.data
-    else:
-        rows, cols = np.meshgrid(np.arange(grid.height), np.arange(grid.width), indexing="ij")
-        values = area_mask.values_at(*grid.position(rows, cols))
-    return codes[classify(values, params.area_values)]
-
-
-def area_boundary(cell_area: np.ndarray) -> np.ndarray:
-    """Cells with a 4-neighbour of another area kind (both sides of every boundary)."""
-    out = np.zeros(cell_area.shape, dtype=bool)
-    dr, dc = cell_area[1:, :] != cell_area[:-1, :], cell_area[:, 1:] != cell_area[:, :-1]
-    out[1:, :] |= dr
-    out[:-1, :] |= dr
-    out[:, 1:] |= dc
-    out[:, :-1] |= dc
-    return out
-
-
 def lattice_offsets(params: RoadmapParams) -> list[tuple[int, int]]:
     """The (row, col) lattice steps a corridor may take from a location, one of each opposite pair."""
     return ([(0, 1), (1, 0)] + ([(1, 1), (1, -1)] if params.diagonal else [])
@@ -333,12 +296,12 @@ BYTES_PER_LOCATION = 16_000
 
 
 def check_budget(grid: Grid, params: RoadmapParams, budget: int = DEFAULT_MEMORY_BUDGET, name: str = "roadmap",
-                 budget_name: str = "the memory budget", area_mask: Grid | None = None) -> int:
+                 budget_name: str = "the memory budget") -> int:
     """The lattice's location count (an upper bound: every lattice point free) if a roadmap and MDP of
     it fit ``budget`` bytes; otherwise a :class:`ModelError` naming ``roadmap.spacing`` and the budget,
     raised before anything is built. ``budget_name``: how the user raises the budget (the planner
     node says its parameter, ``roadmap.memory_budget_mb``)."""
-    n = int(lattice_points(grid, params, cell_areas(grid, params, area_mask))[4].sum())
+    n = int(lattice_points(grid, params)[4].sum())
     need = n * BYTES_PER_LOCATION
     if need > budget:
         coarser = params.spacing * math.sqrt(need / budget) * 1.01
@@ -369,8 +332,7 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         if mask is not None:
             check_mask_values(mask, what)
     free = (grid.data >= 0) & (grid.data < int(params.occupied_threshold))
-    cell_area = cell_areas(grid, params, area_mask)
-    rows, ys, cols, xs, exists, refine = lattice_points(grid, params, cell_area)
+    rows, ys, cols, xs, exists, refine = lattice_points(grid, params)
     area_codes = np.array([list(Area).index(parse_area(k)) for k in params.area_values], dtype=np.int64)
     dens_codes = np.array([list(Density).index(parse_density(k)) for k in params.density_values], dtype=np.int64)
     rr, cc = np.meshgrid(rows, cols, indexing="ij")
@@ -384,16 +346,10 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
     node = np.full(ok.shape, -1, dtype=np.int64)
     ii, jj = np.nonzero(ok)
     node[ii, jj] = np.arange(ii.size)
-    area = np.full(ii.size, area_codes[0]) if cell_area is None else cell_area[rr[ii, jj], cc[ii, jj]].astype(np.int64)
-    # Intrusiveness is charged per location reached, so a corridor's own cells must be no more
-    # intrusive than its more intrusive end: one over a thin keep-out bar between two public
-    # locations would cross it uncharged. Such a corridor is refused rather than charged as a
-    # whole (a corridor has no area kind in the model); the refined lattice near area boundaries
-    # keeps a location in or beside the area for the route to cross it through, paying for it.
-    # The cells are the centre line's, as a location's kind is its centre's cell: the point
-    # robot's exact half-open cells of navigation/clearance.py, one "blocked" grid per kind.
-    intrusive = [] if cell_area is None else [(lv, cell_area > lv) for lv in range(int(cell_area.max()))]
-    intrusive = [(lv, more, summed_area(more)) for lv, more in intrusive]
+    if area_mask is None:
+        area = np.full(ii.size, area_codes[0])
+    else:
+        area = area_codes[classify(area_mask.values_at(*grid.position(rr[ii, jj], cc[ii, jj])), params.area_values)]
     # fine steps where the fine lattice is, and the lattice's own steps between its points everywhere
     offsets = lattice_offsets(params)
     if refine > 1:
@@ -421,13 +377,6 @@ def lattice_arrays(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mas
         # the sampled cells only give the density; whether the robot fits is the exact swept disc
         clear = segments_clear(blocked, grid.resolution, grid.origin_x, grid.origin_y, xs[j1], ys[i1], xs[j2],
                                ys[i2], reach, sat)
-        if intrusive:
-            ends = np.maximum(area[node[i1, j1]], area[node[i2, j2]])
-            for lv, more, more_sat in intrusive:
-                sel = np.nonzero(clear & (ends == lv))[0]
-                if sel.size:
-                    clear[sel] = segments_clear(more, grid.resolution, grid.origin_x, grid.origin_y, xs[j1[sel]],
-                                                ys[i1[sel]], xs[j2[sel]], ys[i2[sel]], 0.0, more_sat)
         a_all.append(node[i1[clear], j1[clear]])
         b_all.append(node[i2[clear], j2[clear]])
         len_all.append(np.hypot(xs[j2[clear]] - xs[j1[clear]], ys[i2[clear]] - ys[i1[clear]]))
@@ -473,7 +422,7 @@ def build_roadmap(grid: Grid, params: RoadmapParams = RoadmapParams(), area_mask
                   memory_budget: int = DEFAULT_MEMORY_BUDGET, budget_name: str = "the memory budget") -> NavMap:
     """The :class:`NavMap` of a grid and its masks (see the module docstring for the rules); a
     lattice over ``memory_budget`` bytes is refused before it is built (:func:`check_budget`)."""
-    check_budget(grid, params, memory_budget, name, budget_name, area_mask)
+    check_budget(grid, params, memory_budget, name, budget_name)
     d = lattice_arrays(grid, params, area_mask, density_mask)
     if not d["ids"]:
         raise ModelError(f"{name}: no free cell on the {params.spacing:g} m lattice of the "
