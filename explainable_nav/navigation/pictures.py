@@ -117,31 +117,15 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
     plan as one line; a regions layer (:class:`~explainable_nav.navigation.regions.Regions`) is outlined
     and named.
     """
+    _check_plans(navmap, plans, start, goal, waypoints, greyed, gone)
     if grid is not None or is_large(navmap):
-        _check_plans(navmap, plans, start, goal, waypoints, greyed, gone)
         return _render_large(navmap, plans, start=start, goal=goal, waypoints=waypoints, overlay=overlay,
                              title=title, greyed=greyed, highlight=highlight, gone=gone, grid=grid,
                              area_mask=area_mask, density_mask=density_mask, roadmap=roadmap,
                              regions=regions)
-    if not plans:
-        raise ValueError("plans: nothing to draw; give at least one plan")
     locs = {loc.id: loc for loc in navmap.locations}
     ghosts = {loc.id: loc for loc in (gone.locations if gone is not None else ()) if loc.id not in locs}
-    for p in greyed:
-        for leg in p.legs:
-            for end in (leg.a, leg.b):
-                if end not in locs and end not in ghosts:
-                    raise ValueError(f"old plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
     starts = [start] if isinstance(start, str) else list(start or [])
-    for which, ids in (("start", starts), ("goal", [goal] if goal else []), ("waypoints", list(waypoints))):
-        for i in ids:
-            if i not in locs:
-                raise ValueError(f"{which}: unknown location '{i}'")
-    for p in plans:
-        for leg in p.legs:
-            for end in (leg.a, leg.b):
-                if end not in locs:
-                    raise ValueError(f"plan '{p.name}': leg {leg.a}->{leg.b} names unknown location '{end}'")
     xs = [loc.x for loc in [*locs.values(), *ghosts.values()]]
     ys = [loc.y for loc in [*locs.values(), *ghosts.values()]]
     span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
@@ -184,7 +168,8 @@ def render(navmap: Any, plans: Sequence[DrawnPlan], *, start: str | Iterable[str
 
 
 def _check_plans(navmap, plans, start, goal, waypoints, greyed, gone) -> None:
-    """The checks :func:`render` makes of its arguments, for the large-map drawing."""
+    """The checks :func:`render` makes of its arguments, for both drawings: each plan's legs on the
+    map, the old plans' on it or on the map they were planned on (``gone``), the ends on the map."""
     if not plans:
         raise ValueError("plans: nothing to draw; give at least one plan")
     here = {loc.id for loc in navmap.locations}
